@@ -1,0 +1,24 @@
+# vloc_add_module(NAME SOURCES ... [PUBLIC deps...] [PRIVATE deps...])
+#
+# Each folder under sdk/src/ is one module: an OBJECT library, so the same object
+# files make both libvloc.so and libvloc.a without compiling twice. (COLMAP uses
+# static libraries per folder; objects serve the same layering here.) Usage
+# requirements flow through target_link_libraries as usual.
+set(VLOC_MODULES "" CACHE INTERNAL "")
+function(vloc_add_module name)
+  cmake_parse_arguments(M "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  add_library(${name} OBJECT ${M_SOURCES})
+  target_compile_features(${name} PUBLIC cxx_std_17)
+  set_target_properties(${name} PROPERTIES
+    POSITION_INDEPENDENT_CODE ON
+    CXX_VISIBILITY_PRESET hidden
+    VISIBILITY_INLINES_HIDDEN ON)
+  target_include_directories(${name} PUBLIC
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/sdk/include>
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/sdk/src>
+    $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated>)
+  target_compile_options(${name} PRIVATE
+    $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wno-unused-parameter>)
+  target_link_libraries(${name} PUBLIC ${M_PUBLIC} PRIVATE ${M_PRIVATE})
+  set(VLOC_MODULES ${VLOC_MODULES} ${name} CACHE INTERNAL "")
+endfunction()

@@ -1,0 +1,249 @@
+/*
+ * vloc: on-device visual localisation.
+ *
+ * One header, valid C99 and C++. An app opens a map (a memory-mapped, read-only
+ * `.vloc` file built offline by `vloc-map build`), creates a localizer on it, and
+ * passes camera frames, with the gravity direction when it has one. It gets back
+ * the camera pose in the map frame, or an explicit VLOC_NOT_LOCALISED.
+ *
+ * Conventions
+ *   - Poses are world-to-camera: x_cam = R * x_world + t, quaternion (w, x, y, z).
+ *   - Camera frame: x right, y down, z forward (OpenCV, COLMAP, kapture).
+ *   - Units are the map's units (metres for the datasets we ship tests for).
+ *
+ * Thread safety (libcamera's vocabulary)
+ *   - vloc_map: immutable after open; thread-safe. Any number of localizers on any
+ *     threads may share one map.
+ *   - vloc_localizer: reentrant, not thread-safe. One thread at a time per
+ *     localizer; use one localizer per thread.
+ *   - vloc_status_str, vloc_version_number: thread-safe.
+ *
+ * Errors
+ *   Every call that can fail returns a vloc_status. Constructors write NULL to their
+ *   out-parameter on failure. Destroy/close accept NULL. No C++ exception crosses
+ *   this boundary.
+ */
+#ifndef VLOC_VLOC_H_
+#define VLOC_VLOC_H_
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* The one place the version is defined; CMake reads these three lines. */
+#define VLOC_VERSION_MAJOR 0
+#define VLOC_VERSION_MINOR 1
+#define VLOC_VERSION_PATCH 0
+#define VLOC_VERSION_NUMBER \
+  (VLOC_VERSION_MAJOR * 10000 + VLOC_VERSION_MINOR * 100 + VLOC_VERSION_PATCH)
+
+#if defined(_WIN32) && defined(VLOC_SHARED_BUILD)
+#define VLOC_API __declspec(dllexport)
+#elif defined(_WIN32) && defined(VLOC_SHARED)
+#define VLOC_API __declspec(dllimport)
+#elif defined(__GNUC__) || defined(__clang__)
+#define VLOC_API __attribute__((visibility("default")))
+#else
+#define VLOC_API
+#endif
+
+/* Status codes. Pinned: never renumbered, only appended. */
+typedef enum vloc_status {
+  VLOC_OK = 0,
+  VLOC_NOT_LOCALISED = 1,           /* ran correctly; no pose could be verified */
+  VLOC_ERROR_INVALID_ARGUMENT = 2,  /* NULL pointer, bad size, NaN, bad enum... */
+  VLOC_ERROR_IO = 3,                /* file missing, unreadable, or mmap failed */
+  VLOC_ERROR_OUT_OF_MEMORY = 4,
+  VLOC_ERROR_MAP_BAD_IDENTIFIER = 5,   /* not a .vloc map file */
+  VLOC_ERROR_MAP_UNSUPPORTED_VERSION = 6, /* schema newer (or older) than this library */
+  VLOC_ERROR_MAP_TRUNCATED = 7,        /* file shorter than its header says */
+  VLOC_ERROR_MAP_CORRUPT = 8,          /* FlatBuffers verifier or a consistency check failed */
+  VLOC_ERROR_MAP_CHECKSUM = 9,         /* a section's checksum does not match */
+  VLOC_ERROR_UNSUPPORTED = 10,         /* e.g. an image format or option not built in */
+  VLOC_ERROR_INTERNAL = 11             /* a bug in vloc; please report */
+} vloc_status;
+
+/* Static text naming a status; never NULL. */
+VLOC_API const char* vloc_status_str(vloc_status status);
+
+/* VLOC_VERSION_NUMBER of the library actually linked. */
+VLOC_API int vloc_version_number(void);
+
+/* ------------------------------------------------------------------ maps */
+
+typedef struct vloc_map vloc_map;
+
+/* Open a map file, memory-mapped read-only and used in place. Checks, in order:
+ * identifier, schema version, size, FlatBuffers verifier, section checksums.
+ * `path` is borrowed for the call. On failure *out_map is NULL; if `error_message`
+ * is not NULL it receives up to `error_message_size` bytes of a NUL-terminated
+ * message saying what is wrong. */
+VLOC_API vloc_status vloc_map_open(const char* path, vloc_map** out_map, char* error_message,
+                                   size_t error_message_size);
+
+/* Open a map held in memory. `data` is borrowed: it must stay valid and unchanged
+ * until vloc_map_close, and be 8-byte aligned. Nothing is copied. */
+VLOC_API vloc_status vloc_map_open_buffer(const void* data, size_t size, vloc_map** out_map,
+                                          char* error_message, size_t error_message_size);
+
+/* Accepts NULL. The map must outlive every localizer created from it. */
+VLOC_API void vloc_map_close(vloc_map* map);
+
+typedef struct vloc_map_info {
+  uint32_t struct_size; /* set to sizeof(vloc_map_info) before the call */
+  uint32_t schema_version;
+  uint64_t file_size_bytes;
+  uint32_t num_images;
+  uint32_t num_keypoints;
+  uint32_t num_keypoints_with_depth;
+  uint32_t num_points3d;
+  uint32_t descriptor_dim; /* stored (compressed) descriptor length */
+  uint32_t has_index;      /* a retrieval kd-forest is stored */
+  uint32_t has_gravity;    /* the map frame's gravity direction is known */
+  double gravity_world[3]; /* unit vector pointing down, world frame, if has_gravity */
+  double bounds_min[3];    /* axis-aligned bounds of camera centres and points */
+  double bounds_max[3];
+} vloc_map_info;
+
+/* Fills `info` (borrowed). info->struct_size must be set by the caller. */
+VLOC_API vloc_status vloc_map_get_info(const vloc_map* map, vloc_map_info* info);
+
+/* Name of database image `index` (as in the source records_camera.txt), or NULL if
+ * out of range. Owned by the map; valid until vloc_map_close. */
+VLOC_API const char* vloc_map_image_name(const vloc_map* map, uint32_t index);
+
+/* ------------------------------------------------------------ localizing */
+
+typedef enum vloc_pixel_format {
+  VLOC_PIXEL_GRAY8 = 0,
+  VLOC_PIXEL_RGB8 = 1,
+  VLOC_PIXEL_BGR8 = 2,
+  VLOC_PIXEL_RGBA8 = 3,
+  VLOC_PIXEL_NV12 = 4, /* Y plane (stride bytes/row) then interleaved UV plane */
+  VLOC_PIXEL_YUYV = 5
+} vloc_pixel_format;
+
+/* An image borrowed for the duration of one call. */
+typedef struct vloc_image {
+  uint32_t struct_size;
+  vloc_pixel_format format;
+  uint32_t width;
+  uint32_t height;
+  uint32_t stride; /* bytes per row of the first plane; 0 means tightly packed */
+  const uint8_t* data;
+  /* NV12 only: the UV plane; NULL means it follows the Y plane at height*stride. */
+  const uint8_t* uv_data;
+  uint32_t uv_stride; /* 0 means same as stride */
+} vloc_image;
+
+/* Pinhole intrinsics in pixels of the image passed, with optional OPENCV
+ * distortion (k1, k2, p1, p2). */
+typedef struct vloc_camera {
+  uint32_t struct_size;
+  double fx, fy, cx, cy;
+  uint32_t has_distortion;
+  double k1, k2, p1, p2;
+} vloc_camera;
+
+typedef enum vloc_gravity_kind {
+  /* A unit (or any non-zero length) vector pointing down, camera frame. */
+  VLOC_GRAVITY_DIRECTION = 0,
+  /* Raw accelerometer reading at rest, camera frame, m/s^2: the specific force,
+   * pointing away from the ground (about (0, -9.8, 0) for an upright camera). */
+  VLOC_GRAVITY_ACCELEROMETER = 1
+} vloc_gravity_kind;
+
+typedef struct vloc_gravity {
+  uint32_t struct_size;
+  vloc_gravity_kind kind;
+  double v[3];
+} vloc_gravity;
+
+typedef enum vloc_solver {
+  VLOC_SOLVER_AUTO = 0,    /* upright P2P when gravity is given and the map knows it, else P3P */
+  VLOC_SOLVER_PNP = 1,     /* P3P in LO-RANSAC; gravity ignored for hypotheses */
+  VLOC_SOLVER_UPRIGHT = 2  /* gravity-aligned 2-point solver; needs gravity */
+} vloc_solver;
+
+typedef struct vloc_localizer_options {
+  uint32_t struct_size;
+  uint32_t max_image_size;     /* query is downscaled so its longer side is at most this */
+  uint32_t max_features;       /* SIFT features kept per query */
+  uint32_t num_candidates;     /* database images verified after voting (top-K) */
+  uint32_t num_pose_candidates;/* verified candidates tried for a pose */
+  uint32_t kd_max_checks;      /* leaves visited per query descriptor in the kd-forest */
+  uint32_t min_inliers;        /* fewer pose inliers than this gives NOT_LOCALISED */
+  double reprojection_error_px;/* RANSAC inlier threshold, pixels of the working image */
+  vloc_solver solver;
+  uint32_t ransac_max_iterations;
+  uint64_t random_seed;        /* RANSAC is deterministic for a given seed */
+} vloc_localizer_options;
+
+/* Fills `options` with the defaults; sets struct_size. */
+VLOC_API void vloc_localizer_options_default(vloc_localizer_options* options);
+
+typedef struct vloc_localizer vloc_localizer;
+
+/* `map` must outlive the localizer. `options` is borrowed; NULL means defaults. */
+VLOC_API vloc_status vloc_localizer_create(const vloc_map* map,
+                                           const vloc_localizer_options* options,
+                                           vloc_localizer** out_localizer);
+
+/* Accepts NULL. */
+VLOC_API void vloc_localizer_destroy(vloc_localizer* localizer);
+
+/* Time spent per stage of one vloc_localize call, milliseconds. */
+typedef struct vloc_stage_times {
+  double convert_ms; /* pixel format conversion and resize */
+  double extract_ms; /* SIFT */
+  double search_ms;  /* kd-forest nearest neighbours */
+  double vote_ms;    /* votes per database image, top-K */
+  double verify_ms;  /* fundamental-matrix RANSAC, orientation check */
+  double pose_ms;    /* 2D-3D, P3P / P2P LO-RANSAC, refinement */
+  double total_ms;
+} vloc_stage_times;
+
+typedef struct vloc_result {
+  uint32_t struct_size; /* set by the caller to sizeof(vloc_result) */
+  vloc_status status;   /* VLOC_OK or VLOC_NOT_LOCALISED (same as returned) */
+  /* Pose, world to camera. Valid only when status == VLOC_OK. */
+  double qw, qx, qy, qz;
+  double tx, ty, tz;
+  double position[3]; /* camera centre in the world frame: -R^T t */
+  /* Best database image (a hint even when NOT_LOCALISED; UINT32_MAX if none). */
+  uint32_t db_image_index;
+  uint32_t num_features;      /* query features extracted */
+  uint32_t num_matches;       /* 2D-3D correspondences given to the pose solver */
+  uint32_t num_verified;      /* matches surviving the fundamental-matrix check */
+  uint32_t num_inliers;       /* pose inliers */
+  uint32_t ransac_iterations;
+  double mean_reprojection_error_px;
+  double confidence;          /* in [0, 1]; monotone in the verification evidence */
+  uint32_t used_gravity;      /* the upright solver produced the pose */
+  vloc_stage_times times;
+} vloc_result;
+
+/* Localise one frame.
+ *   image:   borrowed for the call.
+ *   camera:  borrowed; intrinsics of `image` as passed (not of the working size).
+ *   gravity: borrowed; NULL when there is no accelerometer.
+ *   result:  filled; result->struct_size must be set.
+ * Returns VLOC_OK with a pose, VLOC_NOT_LOCALISED with no pose (and the best
+ * database image as a hint), or an error status with a message available from
+ * vloc_localizer_last_error. */
+VLOC_API vloc_status vloc_localize(vloc_localizer* localizer, const vloc_image* image,
+                                   const vloc_camera* camera, const vloc_gravity* gravity,
+                                   vloc_result* result);
+
+/* The message of the last error on this localizer ("" if none). Owned by the
+ * localizer; valid until the next call on it. */
+VLOC_API const char* vloc_localizer_last_error(const vloc_localizer* localizer);
+
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+
+#endif /* VLOC_VLOC_H_ */

@@ -1,0 +1,48 @@
+#include "common/mapped_file.h"
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
+namespace vloc {
+
+MappedFile::~MappedFile() {
+  if (data_ != nullptr && size_ > 0) munmap(const_cast<uint8_t*>(data_), size_);
+}
+
+Status MappedFile::Open(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) {
+    return {VLOC_ERROR_IO, "cannot open '" + path + "': " + std::strerror(errno)};
+  }
+  struct stat st;
+  if (fstat(fd, &st) != 0) {
+    const int e = errno;
+    ::close(fd);
+    return {VLOC_ERROR_IO, "cannot stat '" + path + "': " + std::strerror(e)};
+  }
+  if (!S_ISREG(st.st_mode)) {
+    ::close(fd);
+    return {VLOC_ERROR_IO, "'" + path + "' is not a regular file"};
+  }
+  size_ = static_cast<size_t>(st.st_size);
+  if (size_ == 0) {
+    ::close(fd);
+    return {VLOC_ERROR_MAP_TRUNCATED, "'" + path + "' is empty"};
+  }
+  void* p = mmap(nullptr, size_, PROT_READ, MAP_SHARED, fd, 0);
+  const int e = errno;
+  ::close(fd);
+  if (p == MAP_FAILED) {
+    size_ = 0;
+    return {VLOC_ERROR_IO, "cannot mmap '" + path + "': " + std::strerror(e)};
+  }
+  data_ = static_cast<const uint8_t*>(p);
+  return Status::Ok();
+}
+
+}  // namespace vloc

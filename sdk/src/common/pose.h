@@ -1,0 +1,51 @@
+// Rigid poses, always world-to-camera: x_cam = R * x_world + t (COLMAP, kapture).
+#ifndef VLOC_COMMON_POSE_H_
+#define VLOC_COMMON_POSE_H_
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+namespace vloc {
+
+struct Pose {
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+
+  // Quaternion (w, x, y, z), normalised on the way in.
+  static Pose FromQuaternion(double qw, double qx, double qy, double qz, const Eigen::Vector3d& t) {
+    Pose p;
+    p.R = Eigen::Quaterniond(qw, qx, qy, qz).normalized().toRotationMatrix();
+    p.t = t;
+    return p;
+  }
+  // Unit quaternion with w >= 0, the benchmark format's convention.
+  Eigen::Quaterniond Quaternion() const {
+    Eigen::Quaterniond q(R);
+    q.normalize();
+    if (q.w() < 0) q.coeffs() *= -1.0;
+    return q;
+  }
+  Eigen::Vector3d Centre() const { return -R.transpose() * t; }
+  Eigen::Vector3d Transform(const Eigen::Vector3d& x_world) const { return R * x_world + t; }
+  Pose Inverse() const {
+    Pose p;
+    p.R = R.transpose();
+    p.t = -p.R * t;
+    return p;
+  }
+  // (a * b)(x) = a(b(x)).
+  friend Pose operator*(const Pose& a, const Pose& b) {
+    Pose p;
+    p.R = a.R * b.R;
+    p.t = a.R * b.t + a.t;
+    return p;
+  }
+};
+
+// Angle of R_a * R_b^T in degrees, and the distance between camera centres.
+double RotationErrorDeg(const Pose& a, const Pose& b);
+double PositionError(const Pose& a, const Pose& b);
+
+}  // namespace vloc
+
+#endif  // VLOC_COMMON_POSE_H_

@@ -1,0 +1,30 @@
+#ifndef VLOC_COMMON_TIMER_H_
+#define VLOC_COMMON_TIMER_H_
+
+#include <chrono>
+
+namespace vloc {
+
+// Wall-clock stopwatch in milliseconds.
+class Timer {
+ public:
+  Timer() : start_(std::chrono::steady_clock::now()) {}
+  double ElapsedMs() const {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_)
+        .count();
+  }
+  // Milliseconds since the last Lap (or construction), then restarts.
+  double LapMs() {
+    const auto now = std::chrono::steady_clock::now();
+    const double ms = std::chrono::duration<double, std::milli>(now - start_).count();
+    start_ = now;
+    return ms;
+  }
+
+ private:
+  std::chrono::steady_clock::time_point start_;
+};
+
+}  // namespace vloc
+
+#endif  // VLOC_COMMON_TIMER_H_

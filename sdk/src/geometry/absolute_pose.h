@@ -1,0 +1,67 @@
+// Robust absolute pose from 2D-3D correspondences: P3P (or gravity-aligned
+// upright P2P) hypotheses inside LO-RANSAC, then non-linear refinement of the
+// reprojection error over the inliers.
+//
+// Poses are world-to-camera (x_cam = R x_world + t). Image points are pixels of
+// an undistorted pinhole camera K.
+#ifndef VLOC_GEOMETRY_ABSOLUTE_POSE_H_
+#define VLOC_GEOMETRY_ABSOLUTE_POSE_H_
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "common/pose.h"
+
+namespace vloc {
+
+struct PinholeK {
+  double fx = 1, fy = 1, cx = 0, cy = 0;
+  Eigen::Vector3d Bearing(const Eigen::Vector2d& px) const {  // unit ray, camera frame
+    return Eigen::Vector3d((px.x() - cx) / fx, (px.y() - cy) / fy, 1.0).normalized();
+  }
+  Eigen::Vector2d Project(const Eigen::Vector3d& x_cam) const {
+    return Eigen::Vector2d(fx * x_cam.x() / x_cam.z() + cx, fy * x_cam.y() / x_cam.z() + cy);
+  }
+};
+
+struct AbsolutePoseOptions {
+  double max_reprojection_error_px = 4.0;  // inlier threshold
+  uint32_t max_iterations = 1000;
+  uint32_t min_iterations = 10;
+  double confidence = 0.9999;  // adaptive stopping (standard RANSAC bound)
+  uint64_t seed = 1;
+  // Upright P2P: when set, hypotheses come from the 2-point solver constrained so
+  // that R * gravity_world = gravity_cam (both unit vectors pointing down).
+  bool use_gravity = false;
+  Eigen::Vector3d gravity_cam = Eigen::Vector3d(0, 1, 0);
+  Eigen::Vector3d gravity_world = Eigen::Vector3d(0, 1, 0);
+  bool refine = true;  // Gauss-Newton/LM on the inliers at the end (and in LO)
+};
+
+struct AbsolutePoseStats {
+  uint32_t iterations = 0;
+  uint32_t num_inliers = 0;
+  double mean_reprojection_error_px = 0;  // over the final inliers
+  double score = 0;                       // MSAC score of the best model (lower is better)
+  std::vector<char> inlier_mask;          // one per correspondence
+};
+
+// Returns false when no model has at least the minimal sample's worth of inliers
+// (or fewer correspondences than the solver needs).
+bool EstimateAbsolutePose(const std::vector<Eigen::Vector2d>& points2d,
+                          const std::vector<Eigen::Vector3d>& points3d, const PinholeK& camera,
+                          const AbsolutePoseOptions& options, Pose* pose,
+                          AbsolutePoseStats* stats);
+
+// Minimises the sum of squared reprojection errors (Huber-robustified with
+// `huber_px`) over the correspondences with mask != 0, starting from *pose.
+// Returns false if there are fewer than 3 such points or it diverges.
+bool RefineAbsolutePose(const std::vector<Eigen::Vector2d>& points2d,
+                        const std::vector<Eigen::Vector3d>& points3d,
+                        const std::vector<char>& mask, const PinholeK& camera, double huber_px,
+                        Pose* pose);
+
+}  // namespace vloc
+
+#endif  // VLOC_GEOMETRY_ABSOLUTE_POSE_H_

@@ -1,0 +1,1 @@
+vloc_add_module(vloc_index SOURCES kd_forest.cc)

@@ -1,0 +1,41 @@
+// The .vloc file layout around the FlatBuffer (maps/schema/vloc_map.fbs).
+//
+//   offset  size  field
+//   0       8     magic "VLOCMAP\0"             (the file identifier)
+//   8       4     schema version, little-endian (kSchemaVersion)
+//   12      4     header size (32)
+//   16      8     payload size in bytes
+//   24      8     XXH3-64 of bytes 0..23
+//   32      ...   FlatBuffer payload, root `vloc.fb.Map`, identifier "VLOC"
+//
+// The payload starts 8-byte aligned when the file is mapped at a page boundary,
+// as FlatBuffers requires for its doubles and 64-bit integers.
+#ifndef VLOC_MAP_MAP_FORMAT_H_
+#define VLOC_MAP_MAP_FORMAT_H_
+
+#include <cstdint>
+
+namespace vloc {
+
+constexpr char kMapMagic[8] = {'V', 'L', 'O', 'C', 'M', 'A', 'P', '\0'};
+constexpr uint32_t kSchemaVersion = 1;
+constexpr uint32_t kMapHeaderSize = 32;
+
+struct MapHeader {
+  char magic[8];
+  uint32_t schema_version;
+  uint32_t header_size;
+  uint64_t payload_size;
+  uint64_t header_hash;
+};
+static_assert(sizeof(MapHeader) == kMapHeaderSize, "header layout");
+
+// Keypoint encoding inside a per-image block (see keypoint_block.h).
+constexpr float kKeypointCoordScale = 8.0f;     // int16 in 1/8 pixel
+constexpr float kKeypointCoordLimit = 4095.0f;  // |x|, |y| must stay below this
+constexpr float kKeypointSizeCodeScale = 16.0f; // uint8 = round(16 * log2(size))
+constexpr uint32_t kNoPoint = 0xFFFFFFFFu;
+
+}  // namespace vloc
+
+#endif  // VLOC_MAP_MAP_FORMAT_H_

@@ -1,0 +1,75 @@
+// Readers for the two input conventions of the field: kapture 1.1 text folders
+// (naver/kapture, kapture_format.adoc) and COLMAP text models (cameras.txt,
+// images.txt). Both give the same list of posed images.
+#ifndef VLOC_MAPPING_KAPTURE_H_
+#define VLOC_MAPPING_KAPTURE_H_
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "common/pose.h"
+#include "common/status.h"
+
+namespace vloc {
+
+// The camera models both formats share (COLMAP's names and parameter order).
+enum class CameraModelType { kSimplePinhole, kPinhole, kSimpleRadial, kRadial, kOpenCV };
+
+struct CameraIntrinsics {
+  CameraModelType model = CameraModelType::kPinhole;
+  uint32_t width = 0, height = 0;
+  std::vector<double> params;  // COLMAP order, e.g. OPENCV: fx fy cx cy k1 k2 p1 p2
+
+  double fx() const;
+  double fy() const;
+  double cx() const;
+  double cy() const;
+  // OPENCV-order coefficients (k1, k2, p1, p2); zeros for models without them.
+  Eigen::Vector4d Distortion() const;
+  bool HasDistortion() const;
+  // Pixel of the distorted camera -> pixel of the pinhole (fx, fy, cx, cy) with
+  // the distortion removed (iterative inversion, exact to < 1e-6 px).
+  Eigen::Vector2d Undistort(const Eigen::Vector2d& px) const;
+  // Inverse of Undistort: pinhole pixel -> distorted pixel.
+  Eigen::Vector2d Distort(const Eigen::Vector2d& px) const;
+};
+
+// Parses a COLMAP/kapture model name ("PINHOLE", ...) and its parameters; checks
+// the parameter count. Returns false, with `error` set, on an unknown model.
+bool ParseCameraModel(const std::string& name, const std::vector<double>& params, uint32_t width,
+                      uint32_t height, CameraIntrinsics* camera, std::string* error);
+
+struct PosedImage {
+  std::string name;       // image_path as in records_camera.txt (or COLMAP's NAME)
+  std::string path;       // file to read: records_data/<name>, or images_dir/<name>
+  std::string sensor_id;  // camera id
+  int64_t timestamp = 0;
+  CameraIntrinsics camera;
+  bool has_pose = false;
+  Pose pose;  // world to camera; rigs already composed
+};
+
+struct ImageDataset {
+  std::vector<PosedImage> images;  // in records order
+  // Accelerometer samples by timestamp (kapture records_accelerometer.txt), camera frame.
+  std::map<int64_t, Eigen::Vector3d> accelerometer;
+};
+
+// Reads a kapture folder: `dir` holds sensors/ (or is the sensors/ folder's
+// parent split, e.g. mapping/ or query/). `trajectories_override`, if non-empty,
+// replaces sensors/trajectories.txt. When `require_poses`, an image without a
+// pose is an error naming it. Errors name the file and line.
+Status ReadKapture(const std::string& dir, bool require_poses, ImageDataset* out,
+                   const std::string& trajectories_override = "");
+
+// Reads a COLMAP text model (cameras.txt, images.txt; points3D.txt is ignored)
+// with images under `images_dir`.
+Status ReadColmapText(const std::string& model_dir, const std::string& images_dir,
+                      ImageDataset* out);
+
+}  // namespace vloc
+
+#endif  // VLOC_MAPPING_KAPTURE_H_

@@ -1,0 +1,22 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Where the shared real datasets live; tests skip with a message where absent.
+set(VLOC_DATASETS_DIR "${PROJECT_SOURCE_DIR}/../shared/datasets" CACHE PATH
+    "Folder of the shared kapture datasets")
+
+# vloc_add_test(NAME SOURCES ... [LIBS ...])
+function(vloc_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE vloc_core ${T_LIBS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    VLOC_DATASETS_DIR="${VLOC_DATASETS_DIR}"
+    VLOC_BIN_DIR="${PROJECT_BINARY_DIR}/bin")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 1800)
+endfunction()
+
+add_subdirectory(unit)
+if(VLOC_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
