@@ -1,0 +1,43 @@
+#include "features/sift.h"
+
+#include <opencv2/imgproc.hpp>
+#include <algorithm>
+
+namespace vloc {
+
+double ResizeToWorking(const cv::Mat& gray, uint32_t max_image_size, cv::Mat* working) {
+  const int longer = std::max(gray.cols, gray.rows);
+  if (max_image_size == 0 || longer <= int(max_image_size)) {
+    *working = gray;
+    return 1.0;
+  }
+  const double s = double(max_image_size) / double(longer);
+  const cv::Size size(std::max(1, int(std::lround(gray.cols * s))),
+                      std::max(1, int(std::lround(gray.rows * s))));
+  cv::resize(gray, *working, size, 0, 0, cv::INTER_AREA);
+  // The exact scale of the resampling, per axis equal up to rounding.
+  return double(size.width) / double(gray.cols);
+}
+
+void ExtractSift(const cv::Mat& gray, uint32_t max_image_size, uint32_t max_features,
+                 SiftFeatures* out) {
+  cv::Mat working;
+  out->scale = ResizeToWorking(gray, max_image_size, &working);
+  // One detector per call: cv::SIFT holds no state worth keeping, and a fresh one
+  // is thread-safe without locks.
+  cv::Ptr<cv::SIFT> sift = cv::SIFT::create(int(max_features));
+  out->keypoints.clear();
+  sift->detectAndCompute(working, cv::noArray(), out->keypoints, out->descriptors);
+  if (out->descriptors.type() != CV_32F) out->descriptors.convertTo(out->descriptors, CV_32F);
+  // OpenCV can return slightly more than nfeatures when responses tie.
+  if (out->keypoints.size() > max_features && max_features > 0) {
+    out->keypoints.resize(max_features);
+    out->descriptors = out->descriptors.rowRange(0, int(max_features)).clone();
+  }
+  for (cv::KeyPoint& k : out->keypoints) {
+    k.pt = WorkingToOriginal(k.pt, out->scale);
+    k.size = float(k.size / out->scale);
+  }
+}
+
+}  // namespace vloc

@@ -58,10 +58,14 @@ struct ImageDataset {
   std::map<int64_t, Eigen::Vector3d> accelerometer;
 };
 
-// Reads a kapture folder: `dir` holds sensors/ (or is the sensors/ folder's
-// parent split, e.g. mapping/ or query/). `trajectories_override`, if non-empty,
-// replaces sensors/trajectories.txt. When `require_poses`, an image without a
-// pose is an error naming it. Errors name the file and line.
+// Reads a kapture folder: `dir` is the split that holds sensors/ (e.g. mapping/
+// or query/), or the sensors/ folder itself. `trajectories_override`, if
+// non-empty, replaces sensors/trajectories.txt. A camera without its own pose
+// takes its rig's (rigs.txt): world->camera = rig->camera * world->rig. When
+// `require_poses`, an image without a pose is an error naming it. Errors
+// (VLOC_ERROR_IO for missing files, VLOC_ERROR_INVALID_ARGUMENT for bad content)
+// are one line naming the file and line. sensors/records_accelerometer.txt, when
+// present, fills `accelerometer`.
 Status ReadKapture(const std::string& dir, bool require_poses, ImageDataset* out,
                    const std::string& trajectories_override = "");
 

@@ -1,0 +1,437 @@
+#include "mapping/map_builder.h"
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <numeric>
+#include <unordered_map>
+
+#include "common/parallel.h"
+#include "common/progress.h"
+#include "common/timer.h"
+#include "features/descriptor_codec.h"
+#include "features/sift.h"
+#include "geometry/triangulation.h"
+#include "map/map_format.h"
+
+namespace vloc {
+namespace {
+
+using RowMatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+struct ImageFeatures {
+  std::vector<Eigen::Vector2d> px;  // undistorted pinhole pixels, working resolution
+  std::vector<float> size, angle;
+  std::vector<uint8_t> sift;        // n x 128 raw SIFT, rounded to bytes (lossless for SIFT)
+  PinholeCamera camera;             // working resolution, undistorted
+  Pose pose;
+  size_t n() const { return px.size(); }
+};
+
+Eigen::Matrix3d Intrinsics(const PinholeCamera& c) {
+  Eigen::Matrix3d K;
+  K << c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1;
+  return K;
+}
+
+Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d S;
+  S << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return S;
+}
+
+// Exact fundamental matrix from the known poses: x2^T F x1 = 0.
+Eigen::Matrix3d FundamentalFromPoses(const ImageFeatures& a, const ImageFeatures& b) {
+  const Eigen::Matrix3d R = b.pose.R * a.pose.R.transpose();
+  const Eigen::Vector3d t = b.pose.t - R * a.pose.t;
+  return Intrinsics(b.camera).inverse().transpose() * Skew(t) * R * Intrinsics(a.camera).inverse();
+}
+
+double SampsonDistance(const Eigen::Matrix3d& F, const Eigen::Vector2d& p1,
+                       const Eigen::Vector2d& p2) {
+  const Eigen::Vector3d x1(p1.x(), p1.y(), 1), x2(p2.x(), p2.y(), 1);
+  const Eigen::Vector3d Fx1 = F * x1, Ftx2 = F.transpose() * x2;
+  const double e = x2.dot(Fx1);
+  const double d = Fx1.x() * Fx1.x() + Fx1.y() * Fx1.y() + Ftx2.x() * Ftx2.x() + Ftx2.y() * Ftx2.y();
+  return d > 0 ? std::sqrt(e * e / d) : 1e9;
+}
+
+RowMatrixXf RootSiftMatrix(const ImageFeatures& f) {
+  RowMatrixXf m(f.n(), kSiftDim);
+  for (size_t i = 0; i < f.n(); ++i) {
+    for (uint32_t j = 0; j < kSiftDim; ++j) m(i, j) = f.sift[i * kSiftDim + j];
+    RootSift(m.row(i).data(), kSiftDim);
+  }
+  return m;
+}
+
+// Mutual nearest neighbours passing the ratio test on both sides. RootSIFT rows
+// are unit vectors, so squared distance = 2 - 2 * dot.
+std::vector<std::pair<uint32_t, uint32_t>> MatchPair(const RowMatrixXf& a, const RowMatrixXf& b,
+                                                     double ratio) {
+  std::vector<std::pair<uint32_t, uint32_t>> out;
+  if (a.rows() < 2 || b.rows() < 2) return out;
+  const Eigen::MatrixXf sim = a * b.transpose();
+  const float r2 = float(ratio * ratio);
+  auto best_two = [](const float* v, Eigen::Index n, Eigen::Index stride, Eigen::Index* best,
+                     float* d1, float* d2) {
+    float s1 = -2, s2 = -2;
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const float s = v[j * stride];
+      if (s > s1) { s2 = s1; s1 = s; *best = j; } else if (s > s2) { s2 = s; }
+    }
+    *d1 = std::max(0.f, 2 - 2 * s1);
+    *d2 = std::max(0.f, 2 - 2 * s2);
+  };
+  // Column-major sim: column j holds b_j's similarities to every a_i.
+  std::vector<Eigen::Index> best_of_b(b.rows(), -1);
+  for (Eigen::Index j = 0; j < b.rows(); ++j) {
+    Eigen::Index best = 0;
+    float d1, d2;
+    best_two(sim.data() + j * sim.rows(), sim.rows(), 1, &best, &d1, &d2);
+    if (d1 < r2 * d2) best_of_b[j] = best;
+  }
+  for (Eigen::Index i = 0; i < a.rows(); ++i) {
+    Eigen::Index best = 0;
+    float d1, d2;
+    best_two(sim.data() + i, sim.cols(), sim.rows(), &best, &d1, &d2);
+    if (d1 < r2 * d2 && best_of_b[best] == i) out.emplace_back(uint32_t(i), uint32_t(best));
+  }
+  return out;
+}
+
+struct UnionFind {
+  std::vector<uint32_t> parent;
+  explicit UnionFind(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
+  uint32_t Find(uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  void Union(uint32_t a, uint32_t b) {
+    a = Find(a);
+    b = Find(b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  }
+};
+
+struct Observation {
+  uint32_t image, keypoint;
+  bool operator<(const Observation& o) const {
+    return image < o.image || (image == o.image && keypoint < o.keypoint);
+  }
+};
+
+// Reprojection error in pixels, or infinity behind the camera.
+double ReprojectionError(const ImageFeatures& f, const Eigen::Vector3d& X, uint32_t k) {
+  const Eigen::Vector3d xc = f.pose.Transform(X);
+  if (xc.z() <= 1e-9) return std::numeric_limits<double>::infinity();
+  const Eigen::Vector2d p(f.camera.fx * xc.x() / xc.z() + f.camera.cx,
+                          f.camera.fy * xc.y() / xc.z() + f.camera.cy);
+  return (p - f.px[k]).norm();
+}
+
+// Gauss-Newton on the reprojection error of one point (3 unknowns).
+void RefinePoint(const std::vector<ImageFeatures>& feats, const std::vector<Observation>& obs,
+                 Eigen::Vector3d* X) {
+  for (int it = 0; it < 4; ++it) {
+    Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d g = Eigen::Vector3d::Zero();
+    for (const Observation& o : obs) {
+      const ImageFeatures& f = feats[o.image];
+      const Eigen::Vector3d xc = f.pose.Transform(*X);
+      if (xc.z() <= 1e-9) return;
+      const double iz = 1.0 / xc.z();
+      const Eigen::Vector2d r(f.camera.fx * xc.x() * iz + f.camera.cx - f.px[o.keypoint].x(),
+                              f.camera.fy * xc.y() * iz + f.camera.cy - f.px[o.keypoint].y());
+      Eigen::Matrix<double, 2, 3> Jp;
+      Jp << f.camera.fx * iz, 0, -f.camera.fx * xc.x() * iz * iz, 0, f.camera.fy * iz,
+          -f.camera.fy * xc.y() * iz * iz;
+      const Eigen::Matrix<double, 2, 3> J = Jp * f.pose.R;
+      H += J.transpose() * J;
+      g += J.transpose() * r;
+    }
+    const Eigen::Vector3d dx = H.ldlt().solve(-g);
+    if (!dx.allFinite()) return;
+    *X += dx;
+    if (dx.norm() < 1e-10 * (1 + X->norm())) return;
+  }
+}
+
+}  // namespace
+
+Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map,
+                MapBuildReport* report) {
+  MapBuildReport rep;
+  Timer total, stage;
+  const size_t N = ds.images.size();
+  if (N < 2) return {VLOC_ERROR_INVALID_ARGUMENT, "need at least 2 posed images to build a map"};
+  if (opt.max_image_size < 64 || opt.max_image_size > 4000) {
+    return {VLOC_ERROR_INVALID_ARGUMENT, "--max-image-size must be between 64 and 4000"};
+  }
+  if (opt.max_features < 16) return {VLOC_ERROR_INVALID_ARGUMENT, "--max-features must be >= 16"};
+  for (const PosedImage& im : ds.images) {
+    if (!im.has_pose) {
+      return {VLOC_ERROR_INVALID_ARGUMENT,
+              "image '" + im.name + "' has no pose: every mapping image needs one in "
+                                    "trajectories.txt"};
+    }
+  }
+  const unsigned threads = ResolveThreads(opt.threads);
+  const int saved_cv_threads = cv::getNumThreads();
+  cv::setNumThreads(1);  // we parallelise over images; nested pools only oversubscribe
+  struct RestoreThreads {
+    int n;
+    ~RestoreThreads() { cv::setNumThreads(n); }
+  } restore{saved_cv_threads};
+
+  // 1. SIFT per image, undistorted, at the working resolution.
+  std::vector<ImageFeatures> feats(N);
+  {
+    Progress progress("features", N, opt.quiet);
+    ParallelFor(N, threads, [&](size_t i) {
+      const PosedImage& im = ds.images[i];
+      cv::Mat gray = cv::imread(im.path, cv::IMREAD_GRAYSCALE);
+      if (gray.empty()) {
+        throw Error(VLOC_ERROR_IO, "cannot read image '" + im.path + "' (missing or not an image)");
+      }
+      if (uint32_t(gray.cols) != im.camera.width || uint32_t(gray.rows) != im.camera.height) {
+        throw Error(VLOC_ERROR_INVALID_ARGUMENT,
+                    "image '" + im.path + "' is " + std::to_string(gray.cols) + "x" +
+                        std::to_string(gray.rows) + " but its camera '" + im.sensor_id +
+                        "' says " + std::to_string(im.camera.width) + "x" +
+                        std::to_string(im.camera.height));
+      }
+      SiftFeatures sf;
+      ExtractSift(gray, opt.max_image_size, opt.max_features, &sf);
+      ImageFeatures& f = feats[i];
+      const double s = sf.scale;
+      f.camera = {uint32_t(std::lround(gray.cols * s)), uint32_t(std::lround(gray.rows * s)),
+                  im.camera.fx() * s, im.camera.fy() * s, (im.camera.cx() + 0.5) * s - 0.5,
+                  (im.camera.cy() + 0.5) * s - 0.5};
+      f.pose = im.pose;
+      for (size_t k = 0; k < sf.keypoints.size(); ++k) {
+        const cv::KeyPoint& kp = sf.keypoints[k];
+        Eigen::Vector2d p(kp.pt.x, kp.pt.y);
+        if (im.camera.HasDistortion()) p = im.camera.Undistort(p);
+        p = (p.array() + 0.5) * s - 0.5;
+        if (!(std::fabs(p.x()) < kKeypointCoordLimit - 1 && std::fabs(p.y()) < kKeypointCoordLimit - 1)) {
+          continue;
+        }
+        f.px.push_back(p);
+        f.size.push_back(float(kp.size * s));
+        f.angle.push_back(kp.angle);
+        const float* d = sf.descriptors.ptr<float>(int(k));
+        for (uint32_t j = 0; j < kSiftDim; ++j) {
+          f.sift.push_back(uint8_t(std::clamp(std::lround(d[j]), 0L, 255L)));
+        }
+      }
+      progress.Advance();
+    });
+    progress.Finish();
+  }
+  rep.images = uint32_t(N);
+  for (const ImageFeatures& f : feats) rep.keypoints += f.n();
+  rep.extract_s = stage.LapMs() / 1000.0;
+
+  // 2. Pairs from the known poses: nearest cameras whose optical axes agree.
+  std::vector<std::pair<uint32_t, uint32_t>> pairs;
+  {
+    const double cos_max = std::cos(opt.max_pair_angle_deg * M_PI / 180.0);
+    std::vector<std::pair<uint32_t, uint32_t>> all;
+    for (uint32_t i = 0; i < N; ++i) {
+      const Eigen::Vector3d ci = feats[i].pose.Centre();
+      const Eigen::Vector3d zi = feats[i].pose.R.row(2).transpose();
+      std::vector<std::pair<double, uint32_t>> cand;
+      for (uint32_t j = 0; j < N; ++j) {
+        if (j == i) continue;
+        const Eigen::Vector3d zj = feats[j].pose.R.row(2).transpose();
+        if (zi.dot(zj) < cos_max) continue;
+        cand.emplace_back((feats[j].pose.Centre() - ci).norm(), j);
+      }
+      std::sort(cand.begin(), cand.end());
+      for (size_t k = 0; k < cand.size() && k < opt.pair_neighbours; ++k) {
+        all.emplace_back(std::min(i, cand[k].second), std::max(i, cand[k].second));
+      }
+    }
+    std::sort(all.begin(), all.end());
+    all.erase(std::unique(all.begin(), all.end()), all.end());
+    pairs = std::move(all);
+  }
+  rep.pairs = uint32_t(pairs.size());
+
+  // 3. Matching with the ratio test, then the epipolar filter with the exact F.
+  std::vector<uint64_t> offsets(N + 1, 0);
+  for (size_t i = 0; i < N; ++i) offsets[i + 1] = offsets[i] + feats[i].n();
+  if (offsets[N] >= kNoPoint) return {VLOC_ERROR_INVALID_ARGUMENT, "too many keypoints"};
+  UnionFind uf(offsets[N]);
+  {
+    std::mutex mu;
+    std::atomic<uint64_t> n_ratio{0}, n_epi{0};
+    Progress progress("matching", pairs.size(), opt.quiet);
+    ParallelFor(pairs.size(), threads, [&](size_t p) {
+      const auto [i, j] = pairs[p];
+      const std::vector<std::pair<uint32_t, uint32_t>> m =
+          MatchPair(RootSiftMatrix(feats[i]), RootSiftMatrix(feats[j]), opt.ratio);
+      const Eigen::Matrix3d F = FundamentalFromPoses(feats[i], feats[j]);
+      std::vector<std::pair<uint32_t, uint32_t>> kept;
+      for (const auto& [a, b] : m) {
+        if (SampsonDistance(F, feats[i].px[a], feats[j].px[b]) < opt.epipolar_px) kept.emplace_back(a, b);
+      }
+      n_ratio += m.size();
+      n_epi += kept.size();
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        for (const auto& [a, b] : kept) uf.Union(uint32_t(offsets[i] + a), uint32_t(offsets[j] + b));
+      }
+      progress.Advance();
+    });
+    progress.Finish();
+    rep.matches_ratio = n_ratio;
+    rep.matches_epipolar = n_epi;
+  }
+  rep.match_s = stage.LapMs() / 1000.0;
+
+  // 4. Tracks: connected keypoints. A track that sees one image twice keeps
+  // neither of that image's observations (they cannot both be right).
+  std::unordered_map<uint32_t, std::vector<Observation>> by_root;
+  for (uint32_t i = 0; i < N; ++i) {
+    for (uint32_t k = 0; k < feats[i].n(); ++k) {
+      const uint32_t g = uint32_t(offsets[i] + k);
+      by_root[uf.Find(g)].push_back({i, k});
+    }
+  }
+  std::vector<std::vector<Observation>> tracks;
+  for (auto& [root, obs] : by_root) {
+    if (obs.size() < 2) continue;
+    std::sort(obs.begin(), obs.end());
+    std::vector<Observation> clean;
+    for (size_t a = 0; a < obs.size();) {
+      size_t b = a;
+      while (b < obs.size() && obs[b].image == obs[a].image) ++b;
+      if (b - a == 1) clean.push_back(obs[a]);
+      a = b;
+    }
+    if (clean.size() >= 2) tracks.push_back(std::move(clean));
+  }
+  by_root.clear();
+  std::sort(tracks.begin(), tracks.end());  // deterministic order whatever the hash map did
+  rep.tracks = tracks.size();
+
+  // 5. Triangulate each track: midpoint (eq. 1) over every view, drop the worst
+  // observation while any reprojects badly, polish by Gauss-Newton, then check
+  // cheirality, triangulation angle and reprojection error again.
+  std::vector<Eigen::Vector3d> track_point(tracks.size());
+  std::vector<char> track_ok(tracks.size(), 0);
+  ParallelFor(tracks.size(), threads, [&](size_t t) {
+    std::vector<Observation>& obs = tracks[t];
+    Eigen::Vector3d X;
+    for (;;) {
+      if (obs.size() < 2) return;
+      std::vector<Eigen::Vector3d> origins, dirs;
+      for (const Observation& o : obs) {
+        const ImageFeatures& f = feats[o.image];
+        const Eigen::Vector2d& p = f.px[o.keypoint];
+        const Eigen::Vector3d ray((p.x() - f.camera.cx) / f.camera.fx,
+                                  (p.y() - f.camera.cy) / f.camera.fy, 1.0);
+        origins.push_back(f.pose.Centre());
+        dirs.push_back(f.pose.R.transpose() * ray);
+      }
+      if (!TriangulateMidpoint(origins, dirs, &X)) return;
+      size_t worst = 0;
+      double worst_err = -1;
+      for (size_t o = 0; o < obs.size(); ++o) {
+        const double e = ReprojectionError(feats[obs[o].image], X, obs[o].keypoint);
+        if (e > worst_err) { worst_err = e; worst = o; }
+      }
+      if (worst_err <= 4 * opt.max_reprojection_px) break;
+      obs.erase(obs.begin() + long(worst));
+    }
+    RefinePoint(feats, obs, &X);
+    // Final pruning at the strict threshold, after the polish.
+    std::vector<Observation> kept;
+    for (const Observation& o : obs) {
+      if (ReprojectionError(feats[o.image], X, o.keypoint) <= opt.max_reprojection_px) kept.push_back(o);
+    }
+    if (kept.size() < 2) return;
+    std::vector<Eigen::Vector3d> centres;
+    for (const Observation& o : kept) centres.push_back(feats[o.image].pose.Centre());
+    if (MaxTriangulationAngleDeg(centres, X) < opt.min_triangulation_angle_deg) return;
+    obs = std::move(kept);
+    track_point[t] = X;
+    track_ok[t] = 1;
+  });
+
+  // 6. Assemble the map: points, sparse depth per keypoint.
+  MapData& m = *map;
+  m = MapData();
+  m.max_image_size = opt.max_image_size;
+  m.max_features = opt.max_features;
+  m.gravity_known = opt.gravity_known;
+  m.gravity_world = opt.gravity_world.normalized();
+  m.descriptor_dim = opt.descriptor_dim;
+  m.images.resize(N);
+  for (size_t i = 0; i < N; ++i) {
+    MapImageData& mi = m.images[i];
+    const ImageFeatures& f = feats[i];
+    mi.name = ds.images[i].name;
+    mi.pose = f.pose;
+    mi.camera = f.camera;
+    mi.keypoints.resize(f.n());
+    for (size_t k = 0; k < f.n(); ++k) {
+      DbKeypoint& d = mi.keypoints[k];
+      d.x = float(f.px[k].x());
+      d.y = float(f.px[k].y());
+      d.size = f.size[k];
+      d.angle_deg = f.angle[k];
+    }
+  }
+  for (size_t t = 0; t < tracks.size(); ++t) {
+    if (!track_ok[t]) continue;
+    const uint32_t id = uint32_t(m.points.size());
+    m.points.push_back(track_point[t].cast<float>());
+    for (const Observation& o : tracks[t]) {
+      DbKeypoint& d = m.images[o.image].keypoints[o.keypoint];
+      d.point_id = id;
+      d.depth = float(feats[o.image].pose.Transform(track_point[t]).z());
+    }
+  }
+  rep.points = m.points.size();
+  for (const MapImageData& mi : m.images) {
+    for (const DbKeypoint& d : mi.keypoints) rep.keypoints_with_depth += d.has_depth();
+  }
+  rep.triangulate_s = stage.LapMs() / 1000.0;
+
+  // 7. Descriptor codec (PCA of RootSIFT) and codes; then the kd-forest.
+  {
+    std::vector<float> sample;
+    const size_t stride = std::max<size_t>(1, rep.keypoints / 200000);
+    size_t g = 0;
+    for (const ImageFeatures& f : feats) {
+      for (size_t k = 0; k < f.n(); ++k, ++g) {
+        if (g % stride) continue;
+        for (uint32_t j = 0; j < kSiftDim; ++j) sample.push_back(f.sift[k * kSiftDim + j]);
+      }
+    }
+    m.codec = FitDescriptorCodec(sample.data(), sample.size() / kSiftDim, opt.descriptor_dim);
+    ParallelFor(N, threads, [&](size_t i) {
+      const ImageFeatures& f = feats[i];
+      std::vector<float> raw(f.sift.begin(), f.sift.end());
+      m.images[i].descriptors.resize(f.n() * opt.descriptor_dim);
+      EncodeDescriptors(m.codec.view(), raw.data(), f.n(), m.images[i].descriptors.data());
+    });
+    std::vector<int8_t> all;
+    all.reserve(rep.keypoints * opt.descriptor_dim);
+    for (const MapImageData& mi : m.images) all.insert(all.end(), mi.descriptors.begin(), mi.descriptors.end());
+    m.index = BuildKdForest({all.data(), size_t(rep.keypoints), opt.descriptor_dim}, opt.index);
+  }
+  rep.index_s = stage.LapMs() / 1000.0;
+  rep.total_s = total.ElapsedMs() / 1000.0;
+  if (report) *report = rep;
+  return Status::Ok();
+}
+
+}  // namespace vloc

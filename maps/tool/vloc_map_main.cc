@@ -1,0 +1,255 @@
+// vloc-map: builds, inspects and verifies .vloc map files.
+#include <sys/stat.h>
+
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "common/mapped_file.h"
+#include "common/timer.h"
+#include "map/map_format.h"
+#include "map/map_reader.h"
+#include "map/map_writer.h"
+#include "mapping/kapture.h"
+#include "mapping/map_builder.h"
+#include "tooling/args.h"
+#include "tooling/map_plot.h"
+
+namespace vloc {
+namespace {
+
+const char* kUsage =
+    "usage:\n"
+    "  vloc-map build --kapture DIR --out FILE [options]\n"
+    "  vloc-map build --colmap MODEL_DIR --images DIR --out FILE [options]\n"
+    "      --max-image-size N   longer side of the working image (default 1600)\n"
+    "      --max-features N     SIFT features per image (default 2000)\n"
+    "      --threads N          worker threads (default: all cores)\n"
+    "      --descriptor-dim N   stored descriptor dimension, PCA of RootSIFT (default 32)\n"
+    "      --trees N            kd-trees in the retrieval forest (default 4)\n"
+    "      --gravity X,Y,Z      the world's down direction, if known (e.g. 0,1,0)\n"
+    "      --quiet              no progress\n"
+    "  vloc-map inspect FILE [--json] [--plot OUT.png]\n"
+    "  vloc-map verify FILE\n";
+
+int Fail(const std::string& msg) {
+  std::fprintf(stderr, "vloc-map: %s\n", msg.c_str());
+  return 1;
+}
+
+bool IsDir(const std::string& p) {
+  struct stat st;
+  return stat(p.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+int Build(int argc, char** argv) {
+  Args args(argc, argv, 2,
+            {"--kapture", "--colmap", "--images", "--out", "--max-image-size", "--max-features",
+             "--threads", "--descriptor-dim", "--trees", "--gravity"},
+            {"--quiet"});
+  if (!args.ok()) return Fail(args.error() + "\n" + kUsage);
+  const std::string out = args.Get("--out");
+  if (out.empty()) return Fail(std::string("build needs --out FILE\n") + kUsage);
+  MapBuildOptions opt;
+  opt.max_image_size = uint32_t(args.GetUint("--max-image-size", opt.max_image_size));
+  opt.max_features = uint32_t(args.GetUint("--max-features", opt.max_features));
+  opt.threads = uint32_t(args.GetUint("--threads", 0));
+  opt.descriptor_dim = uint32_t(args.GetUint("--descriptor-dim", opt.descriptor_dim));
+  opt.index.num_trees = uint32_t(args.GetUint("--trees", opt.index.num_trees));
+  opt.quiet = args.Has("--quiet");
+  double g[3];
+  if (args.GetVec3("--gravity", g)) {
+    const Eigen::Vector3d gv(g[0], g[1], g[2]);
+    if (gv.norm() < 1e-9) return Fail("--gravity must be a non-zero vector");
+    opt.gravity_known = true;
+    opt.gravity_world = gv.normalized();
+  }
+  if (!args.ok()) return Fail(args.error());
+  if (opt.descriptor_dim < 8 || opt.descriptor_dim > 128) {
+    return Fail("--descriptor-dim must be between 8 and 128");
+  }
+  if (opt.index.num_trees < 1 || opt.index.num_trees > 16) return Fail("--trees must be 1 to 16");
+
+  ImageDataset ds;
+  std::string source;
+  Status st;
+  if (args.Has("--kapture")) {
+    std::string dir = args.Get("--kapture");
+    if (!IsDir(dir + "/sensors") && IsDir(dir + "/mapping/sensors")) {
+      dir += "/mapping";
+      if (!opt.quiet) std::fprintf(stderr, "using the mapping split: %s\n", dir.c_str());
+    }
+    source = dir;
+    st = ReadKapture(dir, /*require_poses=*/true, &ds);
+  } else if (args.Has("--colmap")) {
+    if (!args.Has("--images")) return Fail("--colmap needs --images DIR");
+    source = args.Get("--colmap");
+    st = ReadColmapText(args.Get("--colmap"), args.Get("--images"), &ds);
+  } else {
+    return Fail(std::string("build needs --kapture DIR or --colmap MODEL_DIR --images DIR\n") +
+                kUsage);
+  }
+  if (!st.ok()) return Fail(st.message);
+
+  MapData map;
+  MapBuildReport rep;
+  try {
+    st = BuildMap(ds, opt, &map, &rep);
+  } catch (const Error& e) {
+    st = {e.code(), e.what()};
+  } catch (const std::exception& e) {
+    st = {VLOC_ERROR_INTERNAL, e.what()};
+  }
+  if (!st.ok()) return Fail(st.message + " (no map written)");
+  map.source = source;
+  MapWriteStats ws;
+  Timer wt;
+  st = WriteMap(map, out, &ws);
+  if (!st.ok()) return Fail(st.message);
+  const double n = rep.images;
+  std::printf("map %s\n", out.c_str());
+  std::printf("  images               %u\n", rep.images);
+  std::printf("  keypoints            %llu (%.0f per image)\n", (unsigned long long)rep.keypoints,
+              rep.keypoints / n);
+  std::printf("  pairs matched        %u\n", rep.pairs);
+  std::printf("  matches              %llu after ratio test, %llu after epipolar filter\n",
+              (unsigned long long)rep.matches_ratio, (unsigned long long)rep.matches_epipolar);
+  std::printf("  3D points            %llu (from %llu tracks)\n", (unsigned long long)rep.points,
+              (unsigned long long)rep.tracks);
+  std::printf("  keypoints with depth %llu (%.1f%%)\n", (unsigned long long)rep.keypoints_with_depth,
+              100.0 * double(rep.keypoints_with_depth) / std::max<double>(1, double(rep.keypoints)));
+  std::printf("  file                 %.1f KB (%.1f KB per image)\n", ws.file_bytes / 1024.0,
+              ws.file_bytes / 1024.0 / n);
+  std::printf("  per image            descriptors %.1f KB, keypoints %.1f KB (zstd; %.1f KB raw), "
+              "index %.1f KB\n",
+              ws.descriptor_bytes / 1024.0 / n, ws.keypoint_compressed_bytes / 1024.0 / n,
+              ws.keypoint_raw_bytes / 1024.0 / n, ws.index_bytes / 1024.0 / n);
+  std::printf("  time                 %.1f s (%.2f s per image: features %.1f s, matching %.1f s, "
+              "triangulation %.1f s, index %.1f s, write %.2f s)\n",
+              rep.total_s, rep.total_s / n, rep.extract_s, rep.match_s, rep.triangulate_s,
+              rep.index_s, wt.ElapsedMs() / 1000.0);
+  return 0;
+}
+
+int OpenMap(const std::string& path, MappedFile* file, MapView* view) {
+  Status st = file->Open(path);
+  if (st.ok()) st = MapView::Open(file->data(), file->size(), view);
+  if (!st.ok()) {
+    std::fprintf(stderr, "vloc-map: %s: %s (%s)\n", path.c_str(), st.message.c_str(),
+                 vloc_status_str(st.code));
+    return int(st.code) + 1;
+  }
+  return 0;
+}
+
+int Inspect(int argc, char** argv) {
+  Args args(argc, argv, 2, {"--plot"}, {"--json"});
+  if (!args.ok() || args.positional().size() != 1) {
+    return Fail((args.ok() ? std::string("inspect takes one FILE") : args.error()) + "\n" + kUsage);
+  }
+  const std::string path = args.positional()[0];
+  MappedFile file;
+  MapView map;
+  if (int rc = OpenMap(path, &file, &map)) return rc;
+  // Track statistics need the keypoint blocks: decode them all (inspect only).
+  std::vector<uint32_t> track_len(map.num_points(), 0);
+  std::vector<DbKeypoint> kps;
+  for (uint32_t i = 0; i < map.num_images(); ++i) {
+    const Status st = map.DecodeKeypoints(i, &kps);
+    if (!st.ok()) return Fail(st.message);
+    for (const DbKeypoint& k : kps) {
+      if (k.point_id != kNoPoint) ++track_len[k.point_id];
+    }
+  }
+  double mean_track = 0;
+  for (uint32_t t : track_len) mean_track += t;
+  mean_track /= std::max<double>(1, map.num_points());
+  const auto sections = map.SectionSizes();
+  const double n = std::max<double>(1, map.num_images());
+  const double share = double(map.num_keypoints_with_depth()) / std::max<double>(1, map.num_keypoints());
+  const Eigen::Vector3d lo = map.bounds_min(), hi = map.bounds_max();
+  if (args.Has("--json")) {
+    std::printf("{\"file\": \"%s\", \"schema_version\": %u, \"file_bytes\": %zu, \"images\": %u, "
+                "\"keypoints\": %u, \"keypoints_with_depth\": %u, \"depth_share\": %.4f, "
+                "\"points3d\": %u, \"mean_track_length\": %.3f, \"descriptor_dim\": %u, "
+                "\"has_index\": %s, \"gravity_known\": %s, \"bytes_per_image\": %.1f, "
+                "\"bounds_min\": [%.4f, %.4f, %.4f], \"bounds_max\": [%.4f, %.4f, %.4f], "
+                "\"sections\": {",
+                path.c_str(), map.schema_version(), map.size_bytes(), map.num_images(),
+                map.num_keypoints(), map.num_keypoints_with_depth(), share, map.num_points(),
+                mean_track, map.descriptor_dim(), map.has_index() ? "true" : "false",
+                map.gravity_known() ? "true" : "false", map.size_bytes() / n, lo.x(), lo.y(),
+                lo.z(), hi.x(), hi.y(), hi.z());
+    for (size_t i = 0; i < sections.size(); ++i) {
+      std::printf("%s\"%s\": %llu", i ? ", " : "", sections[i].first.c_str(),
+                  (unsigned long long)sections[i].second);
+    }
+    std::printf("}}\n");
+  } else {
+    std::printf("map %s (schema %u, %.1f KB)\n", path.c_str(), map.schema_version(),
+                map.size_bytes() / 1024.0);
+    std::printf("  images               %u\n", map.num_images());
+    std::printf("  keypoints            %u (%.0f per image)\n", map.num_keypoints(),
+                map.num_keypoints() / n);
+    std::printf("  keypoints with depth %u (%.1f%%)\n", map.num_keypoints_with_depth(), 100 * share);
+    std::printf("  3D points            %u (mean track length %.2f)\n", map.num_points(), mean_track);
+    std::printf("  descriptors          %u-D int8 (PCA of RootSIFT)\n", map.descriptor_dim());
+    std::printf("  retrieval index      %s\n", map.has_index() ? "kd-forest" : "none");
+    std::printf("  gravity              %s\n", map.gravity_known() ? "known" : "unknown");
+    std::printf("  bounds               [%.2f %.2f %.2f] .. [%.2f %.2f %.2f]\n", lo.x(), lo.y(),
+                lo.z(), hi.x(), hi.y(), hi.z());
+    std::printf("  bytes per image      %.1f KB\n", map.size_bytes() / 1024.0 / n);
+    std::printf("  sections (KB):\n");
+    for (const auto& [name, bytes] : sections) {
+      std::printf("    %-20s %10.1f  (%.2f per image)\n", name.c_str(), bytes / 1024.0, bytes / 1024.0 / n);
+    }
+  }
+  if (args.Has("--plot")) {
+    const Status st = PlotMapTopDown(map, {}, args.Get("--plot"));
+    if (!st.ok()) return Fail(st.message);
+    if (!args.Has("--json")) std::printf("  plot                 %s\n", args.Get("--plot").c_str());
+  }
+  return 0;
+}
+
+int Verify(int argc, char** argv) {
+  Args args(argc, argv, 2, {}, {});
+  if (!args.ok() || args.positional().size() != 1) return Fail(std::string("verify takes one FILE\n") + kUsage);
+  const std::string path = args.positional()[0];
+  MappedFile file;
+  MapView map;
+  Timer t;
+  if (int rc = OpenMap(path, &file, &map)) return rc;
+  // Deep check: every keypoint block decodes and refers to existing points.
+  std::vector<DbKeypoint> kps;
+  for (uint32_t i = 0; i < map.num_images(); ++i) {
+    const Status st = map.DecodeKeypoints(i, &kps);
+    if (!st.ok()) {
+      std::fprintf(stderr, "vloc-map: %s: image %u: %s\n", path.c_str(), i, st.message.c_str());
+      return int(st.code) + 1;
+    }
+  }
+  std::printf("%s: OK (%u images, %u keypoints, %u points; checked in %.1f ms)\n", path.c_str(),
+              map.num_images(), map.num_keypoints(), map.num_points(), t.ElapsedMs());
+  return 0;
+}
+
+}  // namespace
+}  // namespace vloc
+
+int main(int argc, char** argv) {
+  if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
+    std::fputs(vloc::kUsage, argc < 2 ? stderr : stdout);
+    return argc < 2 ? 2 : 0;
+  }
+  const std::string cmd = argv[1];
+  try {
+    if (cmd == "build") return vloc::Build(argc, argv);
+    if (cmd == "inspect") return vloc::Inspect(argc, argv);
+    if (cmd == "verify") return vloc::Verify(argc, argv);
+  } catch (const std::exception& e) {
+    return vloc::Fail(std::string("internal error: ") + e.what());
+  }
+  return vloc::Fail("unknown command '" + cmd + "'\n" + vloc::kUsage);
+}

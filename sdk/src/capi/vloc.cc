@@ -1,0 +1,225 @@
+// The C API: a thin layer that validates arguments, owns handles, and turns
+// every C++ exception into a status. No exception crosses this boundary.
+#include "vloc/vloc.h"
+
+#include <cstring>
+#include <memory>
+#include <new>
+#include <string>
+
+#include "common/mapped_file.h"
+#include "common/status.h"
+#include "localize/localizer.h"
+#include "map/map_reader.h"
+
+struct vloc_map {
+  vloc::MappedFile file;  // empty for vloc_map_open_buffer
+  vloc::MapView view;
+};
+
+struct vloc_localizer {
+  const vloc_map* map = nullptr;
+  std::unique_ptr<vloc::Localizer> impl;
+  std::string last_error;
+};
+
+namespace {
+
+void CopyMessage(const std::string& msg, char* out, size_t size) {
+  if (out == nullptr || size == 0) return;
+  const size_t n = std::min(size - 1, msg.size());
+  std::memcpy(out, msg.data(), n);
+  out[n] = '\0';
+}
+
+vloc_status Report(vloc_status code, const std::string& msg, char* out, size_t size) {
+  CopyMessage(msg, out, size);
+  return code;
+}
+
+}  // namespace
+
+extern "C" {
+
+const char* vloc_status_str(vloc_status status) {
+  switch (status) {
+    case VLOC_OK: return "ok";
+    case VLOC_NOT_LOCALISED: return "not localised";
+    case VLOC_ERROR_INVALID_ARGUMENT: return "invalid argument";
+    case VLOC_ERROR_IO: return "i/o error";
+    case VLOC_ERROR_OUT_OF_MEMORY: return "out of memory";
+    case VLOC_ERROR_MAP_BAD_IDENTIFIER: return "not a vloc map";
+    case VLOC_ERROR_MAP_UNSUPPORTED_VERSION: return "unsupported map schema version";
+    case VLOC_ERROR_MAP_TRUNCATED: return "map truncated";
+    case VLOC_ERROR_MAP_CORRUPT: return "map corrupt";
+    case VLOC_ERROR_MAP_CHECKSUM: return "map checksum mismatch";
+    case VLOC_ERROR_UNSUPPORTED: return "unsupported";
+    case VLOC_ERROR_INTERNAL: return "internal error";
+  }
+  return "unknown status";
+}
+
+int vloc_version_number(void) { return VLOC_VERSION_NUMBER; }
+
+vloc_status vloc_map_open(const char* path, vloc_map** out_map, char* error_message,
+                          size_t error_message_size) {
+  if (out_map == nullptr) {
+    return Report(VLOC_ERROR_INVALID_ARGUMENT, "out_map is NULL", error_message, error_message_size);
+  }
+  *out_map = nullptr;
+  if (path == nullptr) {
+    return Report(VLOC_ERROR_INVALID_ARGUMENT, "path is NULL", error_message, error_message_size);
+  }
+  try {
+    std::unique_ptr<vloc_map> map(new vloc_map);
+    vloc::Status st = map->file.Open(path);
+    if (st.ok()) st = vloc::MapView::Open(map->file.data(), map->file.size(), &map->view);
+    if (!st.ok()) {
+      return Report(st.code, std::string(path) + ": " + st.message, error_message, error_message_size);
+    }
+    *out_map = map.release();
+    CopyMessage("", error_message, error_message_size);
+    return VLOC_OK;
+  } catch (const std::bad_alloc&) {
+    return Report(VLOC_ERROR_OUT_OF_MEMORY, "out of memory", error_message, error_message_size);
+  } catch (const std::exception& e) {
+    return Report(VLOC_ERROR_INTERNAL, e.what(), error_message, error_message_size);
+  }
+}
+
+vloc_status vloc_map_open_buffer(const void* data, size_t size, vloc_map** out_map,
+                                 char* error_message, size_t error_message_size) {
+  if (out_map == nullptr) {
+    return Report(VLOC_ERROR_INVALID_ARGUMENT, "out_map is NULL", error_message, error_message_size);
+  }
+  *out_map = nullptr;
+  if (data == nullptr) {
+    return Report(VLOC_ERROR_INVALID_ARGUMENT, "data is NULL", error_message, error_message_size);
+  }
+  try {
+    std::unique_ptr<vloc_map> map(new vloc_map);
+    const vloc::Status st =
+        vloc::MapView::Open(static_cast<const uint8_t*>(data), size, &map->view);
+    if (!st.ok()) return Report(st.code, st.message, error_message, error_message_size);
+    *out_map = map.release();
+    CopyMessage("", error_message, error_message_size);
+    return VLOC_OK;
+  } catch (const std::bad_alloc&) {
+    return Report(VLOC_ERROR_OUT_OF_MEMORY, "out of memory", error_message, error_message_size);
+  } catch (const std::exception& e) {
+    return Report(VLOC_ERROR_INTERNAL, e.what(), error_message, error_message_size);
+  }
+}
+
+void vloc_map_close(vloc_map* map) { delete map; }
+
+vloc_status vloc_map_get_info(const vloc_map* map, vloc_map_info* info) {
+  if (map == nullptr || info == nullptr) return VLOC_ERROR_INVALID_ARGUMENT;
+  if (info->struct_size < sizeof(vloc_map_info)) return VLOC_ERROR_INVALID_ARGUMENT;
+  const vloc::MapView& v = map->view;
+  const uint32_t size = info->struct_size;
+  std::memset(static_cast<void*>(info), 0, sizeof(*info));
+  info->struct_size = size;
+  info->schema_version = v.schema_version();
+  info->file_size_bytes = v.size_bytes();
+  info->num_images = v.num_images();
+  info->num_keypoints = v.num_keypoints();
+  info->num_keypoints_with_depth = v.num_keypoints_with_depth();
+  info->num_points3d = v.num_points();
+  info->descriptor_dim = v.descriptor_dim();
+  info->has_index = v.has_index();
+  info->has_gravity = v.gravity_known();
+  const Eigen::Vector3d g = v.gravity_world(), lo = v.bounds_min(), hi = v.bounds_max();
+  for (int k = 0; k < 3; ++k) {
+    info->gravity_world[k] = v.gravity_known() ? g[k] : 0.0;
+    info->bounds_min[k] = lo[k];
+    info->bounds_max[k] = hi[k];
+  }
+  return VLOC_OK;
+}
+
+const char* vloc_map_image_name(const vloc_map* map, uint32_t index) {
+  if (map == nullptr || index >= map->view.num_images()) return nullptr;
+  // The map stores names NUL-terminated (checked at open), so this points in place.
+  return map->view.image_name(index).data();
+}
+
+void vloc_localizer_options_default(vloc_localizer_options* o) {
+  if (o == nullptr) return;
+  std::memset(static_cast<void*>(o), 0, sizeof(*o));
+  o->struct_size = sizeof(*o);
+  o->max_image_size = 800;
+  o->max_features = 1500;
+  o->num_candidates = 10;
+  o->num_pose_candidates = 3;
+  o->kd_max_checks = 64;
+  o->min_inliers = 20;
+  o->reprojection_error_px = 4.0;
+  o->solver = VLOC_SOLVER_AUTO;
+  o->ransac_max_iterations = 1000;
+  o->random_seed = 1;
+}
+
+vloc_status vloc_localizer_create(const vloc_map* map, const vloc_localizer_options* options,
+                                  vloc_localizer** out) {
+  if (out == nullptr) return VLOC_ERROR_INVALID_ARGUMENT;
+  *out = nullptr;
+  if (map == nullptr) return VLOC_ERROR_INVALID_ARGUMENT;
+  vloc_localizer_options opt;
+  vloc_localizer_options_default(&opt);
+  if (options != nullptr) {
+    if (options->struct_size < sizeof(vloc_localizer_options)) return VLOC_ERROR_INVALID_ARGUMENT;
+    opt = *options;
+    opt.struct_size = sizeof(opt);
+  }
+  if (!vloc::Localizer::ValidateOptions(opt).ok()) return VLOC_ERROR_INVALID_ARGUMENT;
+  try {
+    std::unique_ptr<vloc_localizer> loc(new vloc_localizer);
+    loc->map = map;
+    loc->impl.reset(new vloc::Localizer(&map->view, opt));
+    *out = loc.release();
+    return VLOC_OK;
+  } catch (const std::bad_alloc&) {
+    return VLOC_ERROR_OUT_OF_MEMORY;
+  } catch (...) {
+    return VLOC_ERROR_INTERNAL;
+  }
+}
+
+void vloc_localizer_destroy(vloc_localizer* localizer) { delete localizer; }
+
+vloc_status vloc_localize(vloc_localizer* loc, const vloc_image* image, const vloc_camera* camera,
+                          const vloc_gravity* gravity, vloc_result* result) {
+  if (loc == nullptr) return VLOC_ERROR_INVALID_ARGUMENT;
+  loc->last_error.clear();
+  if (image == nullptr || camera == nullptr || result == nullptr) {
+    loc->last_error = std::string(image == nullptr ? "image" : camera == nullptr ? "camera" : "result") +
+                      " is NULL";
+    return VLOC_ERROR_INVALID_ARGUMENT;
+  }
+  if (result->struct_size < sizeof(vloc_result)) {
+    loc->last_error = "result->struct_size must be set to sizeof(vloc_result)";
+    return VLOC_ERROR_INVALID_ARGUMENT;
+  }
+  try {
+    return loc->impl->Localize(*image, *camera, gravity, result, &loc->last_error);
+  } catch (const vloc::Error& e) {
+    loc->last_error = e.what();
+    result->status = e.code();
+    return e.code();
+  } catch (const std::bad_alloc&) {
+    loc->last_error = "out of memory";
+    result->status = VLOC_ERROR_OUT_OF_MEMORY;
+    return VLOC_ERROR_OUT_OF_MEMORY;
+  } catch (const std::exception& e) {
+    loc->last_error = std::string("internal error: ") + e.what();
+    result->status = VLOC_ERROR_INTERNAL;
+    return VLOC_ERROR_INTERNAL;
+  }
+}
+
+const char* vloc_localizer_last_error(const vloc_localizer* loc) {
+  return loc == nullptr ? "localizer is NULL" : loc->last_error.c_str();
+}
+
+}  // extern "C"

@@ -1,0 +1,441 @@
+#include "localize/localizer.h"
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "common/timer.h"
+#include "features/descriptor_codec.h"
+#include "features/image_convert.h"
+#include "features/sift.h"
+#include "geometry/absolute_pose.h"
+#include "map/map_format.h"
+
+namespace vloc {
+namespace {
+
+constexpr size_t kCacheImages = 64;
+constexpr uint32_t kNeighbours = 8;       // k of the k-NN search per query descriptor
+constexpr float kRatio2 = 0.8f * 0.8f;    // Lowe's ratio, on squared distances
+constexpr double kOrientationTol = 0.2;   // radians, seed 000
+constexpr uint32_t kMinVotes = 6;
+constexpr uint32_t kMinVerified = 12;
+constexpr double kVerifyPx = 3.0;         // F-RANSAC threshold, working pixels
+constexpr double kBorrowRadiusFrac = 0.02;// of the database image diagonal
+
+bool Finite(double v) { return std::isfinite(v); }
+
+struct Match {
+  uint32_t query;     // query keypoint
+  uint32_t db_local;  // keypoint within the database image
+};
+
+// Keeps matches whose orientation change agrees, within `tol`, with the most
+// common change (the seed compares raw angles; taking the mode instead keeps the
+// test valid when the phone is rolled relative to the database camera).
+std::vector<Match> OrientationConsistent(const std::vector<Match>& m,
+                                         const std::vector<float>& q_angle,
+                                         const std::vector<DbKeypoint>& db, double tol) {
+  const int bins = 72;
+  std::vector<double> d(m.size());
+  std::vector<int> hist(bins, 0);
+  for (size_t i = 0; i < m.size(); ++i) {
+    double a = (q_angle[m[i].query] - db[m[i].db_local].angle_deg) * M_PI / 180.0;
+    a = std::fmod(a, 2 * M_PI);
+    if (a < 0) a += 2 * M_PI;
+    d[i] = a;
+    hist[std::min(bins - 1, int(a / (2 * M_PI) * bins))]++;
+  }
+  // Mode by a circular window of +-tol over the histogram.
+  const int half = std::max(1, int(std::ceil(tol / (2 * M_PI) * bins)));
+  int best_bin = 0, best = -1;
+  for (int b = 0; b < bins; ++b) {
+    int s = 0;
+    for (int o = -half; o <= half; ++o) s += hist[(b + o + bins) % bins];
+    if (s > best) { best = s; best_bin = b; }
+  }
+  // Refine the centre as the circular mean of the window's members.
+  const double c0 = (best_bin + 0.5) * 2 * M_PI / bins;
+  double sx = 0, sy = 0;
+  for (double a : d) {
+    const double diff = std::remainder(a - c0, 2 * M_PI);
+    if (std::fabs(diff) <= (half + 0.5) * 2 * M_PI / bins) { sx += std::cos(a); sy += std::sin(a); }
+  }
+  const double centre = std::atan2(sy, sx);
+  std::vector<Match> out;
+  for (size_t i = 0; i < m.size(); ++i) {
+    if (std::fabs(std::remainder(d[i] - centre, 2 * M_PI)) <= tol) out.push_back(m[i]);
+  }
+  return out;
+}
+
+Eigen::Vector3d DbPointFromDepth(const Pose& pose, const PinholeCamera& cam, double x, double y,
+                                 double depth) {
+  const Eigen::Vector3d xc((x - cam.cx) / cam.fx * depth, (y - cam.cy) / cam.fy * depth, depth);
+  return pose.R.transpose() * (xc - pose.t);
+}
+
+}  // namespace
+
+Localizer::Localizer(const MapView* map, const vloc_localizer_options& options)
+    : map_(map), opt_(options), searcher_(map->index()) {}
+
+Status Localizer::ValidateOptions(const vloc_localizer_options& o) {
+  if (o.struct_size < sizeof(vloc_localizer_options)) {
+    return {VLOC_ERROR_INVALID_ARGUMENT,
+            "options.struct_size is too small: initialise with vloc_localizer_options_default"};
+  }
+  if (o.max_image_size < 64 || o.max_image_size > 8192) {
+    return {VLOC_ERROR_INVALID_ARGUMENT, "max_image_size must be 64 to 8192"};
+  }
+  if (o.max_features < 16 || o.max_features > 65536) {
+    return {VLOC_ERROR_INVALID_ARGUMENT, "max_features must be 16 to 65536"};
+  }
+  if (o.num_candidates < 1 || o.num_candidates > 1000 || o.num_pose_candidates < 1) {
+    return {VLOC_ERROR_INVALID_ARGUMENT, "num_candidates and num_pose_candidates must be >= 1"};
+  }
+  if (o.kd_max_checks < 1 || o.min_inliers < 4 || o.ransac_max_iterations < 1) {
+    return {VLOC_ERROR_INVALID_ARGUMENT,
+            "kd_max_checks, ransac_max_iterations must be >= 1 and min_inliers >= 4"};
+  }
+  if (!(o.reprojection_error_px > 0) || !Finite(o.reprojection_error_px)) {
+    return {VLOC_ERROR_INVALID_ARGUMENT, "reprojection_error_px must be a positive number"};
+  }
+  if (o.solver != VLOC_SOLVER_AUTO && o.solver != VLOC_SOLVER_PNP &&
+      o.solver != VLOC_SOLVER_UPRIGHT) {
+    return {VLOC_ERROR_INVALID_ARGUMENT, "unknown solver"};
+  }
+  return Status::Ok();
+}
+
+const std::vector<DbKeypoint>& Localizer::Keypoints(uint32_t image) {
+  auto it = cache_index_.find(image);
+  if (it != cache_index_.end()) {
+    cache_.splice(cache_.begin(), cache_, it->second);
+    return it->second->second;
+  }
+  std::vector<DbKeypoint> kps;
+  const Status st = map_->DecodeKeypoints(image, &kps);
+  if (!st.ok()) throw Error(st.code, st.message);
+  cache_.emplace_front(image, std::move(kps));
+  cache_index_[image] = cache_.begin();
+  if (cache_.size() > kCacheImages) {
+    cache_index_.erase(cache_.back().first);
+    cache_.pop_back();
+  }
+  return cache_.front().second;
+}
+
+vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& camera,
+                                const vloc_gravity* gravity, vloc_result* result,
+                                std::string* error, LocalizeDetails* details) {
+  Timer total, lap;
+  const size_t rsize = result->struct_size;
+  std::memset(static_cast<void*>(result), 0, sizeof(vloc_result));
+  result->struct_size = uint32_t(rsize);
+  result->db_image_index = UINT32_MAX;
+  auto invalid = [&](const std::string& why) {
+    *error = why;
+    result->status = VLOC_ERROR_INVALID_ARGUMENT;
+    return VLOC_ERROR_INVALID_ARGUMENT;
+  };
+  // Inputs.
+  if (camera.struct_size < sizeof(vloc_camera)) return invalid("camera.struct_size is not set");
+  if (!(camera.fx > 0) || !(camera.fy > 0) || !Finite(camera.fx) || !Finite(camera.fy) ||
+      !Finite(camera.cx) || !Finite(camera.cy)) {
+    return invalid("camera intrinsics must be finite with fx, fy > 0 (pixels of the image passed)");
+  }
+  if (camera.has_distortion &&
+      !(Finite(camera.k1) && Finite(camera.k2) && Finite(camera.p1) && Finite(camera.p2))) {
+    return invalid("camera distortion coefficients must be finite");
+  }
+  if (image.struct_size < sizeof(vloc_image)) return invalid("image.struct_size is not set");
+  Eigen::Vector3d g_cam = Eigen::Vector3d::Zero();
+  const bool have_gravity = gravity != nullptr;
+  if (have_gravity) {
+    if (gravity->struct_size < sizeof(vloc_gravity)) return invalid("gravity.struct_size is not set");
+    const Eigen::Vector3d v(gravity->v[0], gravity->v[1], gravity->v[2]);
+    if (!v.allFinite() || v.norm() < 1e-6) {
+      return invalid("gravity must be a finite, non-zero vector (pass NULL when there is none)");
+    }
+    if (gravity->kind == VLOC_GRAVITY_DIRECTION) {
+      g_cam = v.normalized();
+    } else if (gravity->kind == VLOC_GRAVITY_ACCELEROMETER) {
+      g_cam = -v.normalized();  // specific force points away from the ground
+    } else {
+      return invalid("unknown gravity kind");
+    }
+  }
+  if (opt_.solver == VLOC_SOLVER_UPRIGHT && (!have_gravity || !map_->gravity_known())) {
+    return invalid(have_gravity ? "the upright solver needs a map built with --gravity"
+                                : "the upright solver needs a gravity vector");
+  }
+  cv::Mat gray;
+  {
+    const Status st = ImageToGray(image, &gray);
+    if (!st.ok()) return invalid(st.message);
+  }
+  result->times.convert_ms = lap.LapMs();
+
+  // 1. Features, undistorted, in working pixels.
+  SiftFeatures sf;
+  ExtractSift(gray, opt_.max_image_size, opt_.max_features, &sf);
+  const double s = sf.scale;
+  const size_t nq = sf.keypoints.size();
+  result->num_features = uint32_t(nq);
+  std::vector<cv::Point2f> q_px(nq);
+  for (size_t i = 0; i < nq; ++i) q_px[i] = sf.keypoints[i].pt;
+  if (camera.has_distortion && nq > 0) {
+    const cv::Matx33d K(camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1);
+    const cv::Vec4d dist(camera.k1, camera.k2, camera.p1, camera.p2);
+    std::vector<cv::Point2f> und;
+    cv::undistortPoints(q_px, und, K, dist, cv::noArray(), K);
+    q_px = und;
+  }
+  std::vector<Eigen::Vector2d> q_work(nq);
+  std::vector<float> q_angle(nq);
+  for (size_t i = 0; i < nq; ++i) {
+    q_work[i] = (Eigen::Vector2d(q_px[i].x, q_px[i].y).array() + 0.5) * s - 0.5;
+    q_angle[i] = sf.keypoints[i].angle;
+  }
+  const PinholeK Kq{camera.fx * s, camera.fy * s, (camera.cx + 0.5) * s - 0.5,
+                    (camera.cy + 0.5) * s - 0.5};
+  std::vector<int8_t> codes(nq * map_->descriptor_dim());
+  if (nq > 0) {
+    EncodeDescriptors(map_->codec(), sf.descriptors.ptr<float>(0), nq, codes.data());
+  }
+  result->times.extract_ms = lap.LapMs();
+
+  // 2. Nearest neighbours in the kd-forest.
+  const uint32_t dim = map_->descriptor_dim();
+  std::vector<std::vector<Neighbour>> nn(nq);
+  if (map_->has_index()) {
+    const KdSearchOptions so{kNeighbours, opt_.kd_max_checks};
+    for (size_t i = 0; i < nq; ++i) searcher_.Search(&codes[i * dim], so, &nn[i]);
+  } else {
+    for (size_t i = 0; i < nq; ++i) LinearSearch(map_->descriptor_set(), &codes[i * dim], kNeighbours, &nn[i]);
+  }
+  result->times.search_ms = lap.LapMs();
+
+  // 3. Votes: a query descriptor votes for an image when its best neighbour there
+  // passes the ratio test against the second best there (or, when the search
+  // found only one there, against the farthest neighbour found at all).
+  std::unordered_map<uint32_t, std::vector<Match>> tentative;
+  for (size_t i = 0; i < nq; ++i) {
+    const std::vector<Neighbour>& n = nn[i];
+    if (n.empty()) continue;
+    const float far = float(n.back().distance2);
+    for (size_t a = 0; a < n.size(); ++a) {
+      const uint32_t img = map_->image_of_keypoint(n[a].index);
+      bool first_in_image = true;
+      for (size_t b = 0; b < a && first_in_image; ++b) {
+        first_in_image = map_->image_of_keypoint(n[b].index) != img;
+      }
+      if (!first_in_image) continue;
+      float second = far;
+      bool found_second = false;
+      for (size_t b = a + 1; b < n.size(); ++b) {
+        if (map_->image_of_keypoint(n[b].index) == img) {
+          second = float(n[b].distance2);
+          found_second = true;
+          break;
+        }
+      }
+      const float d1 = float(n[a].distance2);
+      const bool pass = found_second || n.size() >= kNeighbours ? d1 < kRatio2 * second
+                                                                : a == 0;
+      if (pass) {
+        tentative[img].push_back({uint32_t(i), n[a].index - map_->image_keypoint_begin(img)});
+      }
+    }
+  }
+  std::vector<std::pair<uint32_t, uint32_t>> ranked;  // (votes, image)
+  uint32_t total_votes = 0;
+  for (const auto& [img, m] : tentative) {
+    ranked.emplace_back(uint32_t(m.size()), img);
+    total_votes += uint32_t(m.size());
+  }
+  std::sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) {
+    return a.first > b.first || (a.first == b.first && a.second < b.second);
+  });
+  if (ranked.size() > opt_.num_candidates) ranked.resize(opt_.num_candidates);
+  if (details) details->total_votes = total_votes;
+  if (!ranked.empty()) result->db_image_index = ranked[0].second;
+  result->times.vote_ms = lap.LapMs();
+
+  // 4. Geometric verification per candidate.
+  struct Verified {
+    CandidateReport report;
+    std::vector<Match> matches;  // F-inliers
+  };
+  std::vector<Verified> cands;
+  for (const auto& [votes, img] : ranked) {
+    Verified v;
+    v.report.image = img;
+    v.report.votes = votes;
+    const std::vector<Match>& m = tentative[img];
+    v.report.matches = uint32_t(m.size());
+    if (votes >= kMinVotes) {
+      const std::vector<DbKeypoint>& db = Keypoints(img);
+      const std::vector<Match> oc = OrientationConsistent(m, q_angle, db, kOrientationTol);
+      v.report.orientation_ok = uint32_t(oc.size());
+      if (oc.size() >= kMinVerified) {
+        std::vector<cv::Point2f> a, b;
+        for (const Match& x : oc) {
+          a.emplace_back(float(q_work[x.query].x()), float(q_work[x.query].y()));
+          b.emplace_back(db[x.db_local].x, db[x.db_local].y);
+        }
+        std::vector<uchar> mask;
+        cv::Mat F = cv::findFundamentalMat(a, b, cv::FM_RANSAC, kVerifyPx, 0.999, mask);
+        if (!F.empty() && mask.size() == oc.size()) {
+          for (size_t k = 0; k < oc.size(); ++k) {
+            if (mask[k]) v.matches.push_back(oc[k]);
+          }
+        }
+        v.report.verified = uint32_t(v.matches.size());
+      }
+    }
+    cands.push_back(std::move(v));
+  }
+  std::stable_sort(cands.begin(), cands.end(), [](const Verified& a, const Verified& b) {
+    return a.report.verified > b.report.verified;
+  });
+  if (!cands.empty() && cands[0].report.verified > 0) result->db_image_index = cands[0].report.image;
+  result->num_verified = cands.empty() ? 0 : cands[0].report.verified;
+  result->times.verify_ms = lap.LapMs();
+
+  // 5. Pose: 2D-3D from the sparse depth; where a matched database keypoint has
+  // none, the nearest keypoint with depth lends it (seed 000), within a radius.
+  AbsolutePoseOptions po;
+  po.max_reprojection_error_px = opt_.reprojection_error_px;
+  po.max_iterations = opt_.ransac_max_iterations;
+  po.seed = opt_.random_seed;
+  const bool upright = map_->gravity_known() && have_gravity && opt_.solver != VLOC_SOLVER_PNP;
+  if (upright) {
+    po.use_gravity = true;
+    po.gravity_cam = g_cam;
+    po.gravity_world = map_->gravity_world();
+  }
+  auto correspondences = [&](const Verified& v, std::vector<Eigen::Vector2d>* p2,
+                             std::vector<Eigen::Vector3d>* p3, std::vector<uint32_t>* qidx) {
+    const std::vector<DbKeypoint>& db = Keypoints(v.report.image);
+    const Pose pose = map_->image_pose(v.report.image);
+    const PinholeCamera cam = map_->image_camera(v.report.image);
+    const double radius = kBorrowRadiusFrac * std::hypot(double(cam.width), double(cam.height));
+    for (const Match& m : v.matches) {
+      const DbKeypoint& k = db[m.db_local];
+      if (k.point_id != kNoPoint) {
+        p2->push_back(q_work[m.query]);
+        p3->push_back(map_->point(k.point_id).cast<double>());
+        qidx->push_back(m.query);
+        continue;
+      }
+      double best = radius * radius;
+      const DbKeypoint* lender = nullptr;
+      for (const DbKeypoint& o : db) {
+        if (!o.has_depth()) continue;
+        const double d2 = (o.x - k.x) * (o.x - k.x) + (o.y - k.y) * (o.y - k.y);
+        if (d2 < best) { best = d2; lender = &o; }
+      }
+      if (lender) {
+        p2->push_back(q_work[m.query]);
+        p3->push_back(DbPointFromDepth(pose, cam, k.x, k.y, lender->depth));
+        qidx->push_back(m.query);
+      }
+    }
+  };
+  Pose best_pose;
+  AbsolutePoseStats best_stats;
+  bool have_pose = false;
+  uint32_t tried = 0;
+  // The pool holds one correspondence per query keypoint: the one from the
+  // best-ranked candidate that has it, so no inlier is counted twice.
+  std::vector<Eigen::Vector2d> pool2;
+  std::vector<Eigen::Vector3d> pool3;
+  std::vector<char> in_pool(nq, 0);
+  for (Verified& v : cands) {
+    if (v.report.verified < kMinVerified) break;
+    std::vector<Eigen::Vector2d> p2;
+    std::vector<Eigen::Vector3d> p3;
+    std::vector<uint32_t> qi;
+    correspondences(v, &p2, &p3, &qi);
+    for (size_t k = 0; k < p2.size(); ++k) {
+      if (in_pool[qi[k]]) continue;
+      in_pool[qi[k]] = 1;
+      pool2.push_back(p2[k]);
+      pool3.push_back(p3[k]);
+    }
+    if (tried >= opt_.num_pose_candidates) continue;  // still pooled below
+    ++tried;
+    Pose pose;
+    AbsolutePoseStats stats;
+    if (p2.size() >= 4 && EstimateAbsolutePose(p2, p3, Kq, po, &pose, &stats)) {
+      v.report.pose_inliers = stats.num_inliers;
+      if (!have_pose || stats.num_inliers > best_stats.num_inliers) {
+        best_pose = pose;
+        best_stats = stats;
+        have_pose = true;
+        result->num_matches = uint32_t(p2.size());
+      }
+    }
+  }
+  // Re-score the best pose on the matches of every verified candidate and refine
+  // on the union of inliers (seed 001 re-ranks candidate poses the same way).
+  if (have_pose && pool2.size() > result->num_matches) {
+    const double thr2 = po.max_reprojection_error_px * po.max_reprojection_error_px;
+    std::vector<char> mask(pool2.size(), 0);
+    uint32_t count = 0;
+    for (size_t i = 0; i < pool2.size(); ++i) {
+      const Eigen::Vector3d xc = best_pose.Transform(pool3[i]);
+      if (xc.z() > 0 && (Kq.Project(xc) - pool2[i]).squaredNorm() < thr2) { mask[i] = 1; ++count; }
+    }
+    Pose refined = best_pose;
+    if (count > best_stats.num_inliers &&
+        RefineAbsolutePose(pool2, pool3, mask, Kq, po.max_reprojection_error_px, &refined)) {
+      uint32_t n2 = 0;
+      double err = 0;
+      for (size_t i = 0; i < pool2.size(); ++i) {
+        const Eigen::Vector3d xc = refined.Transform(pool3[i]);
+        if (xc.z() <= 0) continue;
+        const double e2 = (Kq.Project(xc) - pool2[i]).squaredNorm();
+        if (e2 < thr2) { ++n2; err += std::sqrt(e2); }
+      }
+      if (n2 >= count) {
+        best_pose = refined;
+        best_stats.num_inliers = n2;
+        best_stats.mean_reprojection_error_px = n2 ? err / n2 : 0;
+        result->num_matches = uint32_t(pool2.size());
+      }
+    }
+  }
+  result->times.pose_ms = lap.LapMs();
+  if (details) {
+    details->candidates.clear();
+    for (const Verified& v : cands) details->candidates.push_back(v.report);
+  }
+
+  result->ransac_iterations = best_stats.iterations;
+  result->num_inliers = have_pose ? best_stats.num_inliers : 0;
+  result->used_gravity = have_pose && upright;
+  const bool localised = have_pose && best_stats.num_inliers >= opt_.min_inliers;
+  if (localised) {
+    const Eigen::Quaterniond q = best_pose.Quaternion();
+    result->qw = q.w(); result->qx = q.x(); result->qy = q.y(); result->qz = q.z();
+    result->tx = best_pose.t.x(); result->ty = best_pose.t.y(); result->tz = best_pose.t.z();
+    const Eigen::Vector3d c = best_pose.Centre();
+    result->position[0] = c.x(); result->position[1] = c.y(); result->position[2] = c.z();
+    result->mean_reprojection_error_px = best_stats.mean_reprojection_error_px;
+    // Provisional confidence (a learned model replaces it): monotone in the
+    // inlier count, 0.5 at twice the minimum.
+    const double x = (double(best_stats.num_inliers) - 2.0 * opt_.min_inliers) / (0.5 * opt_.min_inliers);
+    result->confidence = 1.0 / (1.0 + std::exp(-x));
+  }
+  result->status = localised ? VLOC_OK : VLOC_NOT_LOCALISED;
+  result->times.total_ms = total.ElapsedMs();
+  return result->status;
+}
+
+}  // namespace vloc

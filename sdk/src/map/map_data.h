@@ -1,0 +1,50 @@
+// An in-memory map, as the builder produces it and the writer serialises it.
+#ifndef VLOC_MAP_MAP_DATA_H_
+#define VLOC_MAP_MAP_DATA_H_
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "common/pose.h"
+#include "features/descriptor_codec.h"
+#include "index/kd_forest.h"
+#include "map/keypoint_block.h"
+
+namespace vloc {
+
+struct PinholeCamera {
+  uint32_t width = 0, height = 0;
+  double fx = 0, fy = 0, cx = 0, cy = 0;
+};
+
+struct MapImageData {
+  std::string name;
+  Pose pose;  // world to camera
+  PinholeCamera camera;
+  std::vector<DbKeypoint> keypoints;
+  std::vector<int8_t> descriptors;  // keypoints.size() x descriptor_dim
+};
+
+struct MapData {
+  std::string tool = "vloc-map";
+  std::string source;
+  std::string units = "m";
+  int64_t created_unix_s = 0;
+  bool gravity_known = false;
+  Eigen::Vector3d gravity_world = Eigen::Vector3d(0, 1, 0);  // unit, pointing down
+  uint32_t max_image_size = 0;
+  uint32_t max_features = 0;
+
+  uint32_t descriptor_dim = 0;
+  DescriptorCodecData codec;
+  std::vector<MapImageData> images;
+  std::vector<Eigen::Vector3f> points;
+  KdForestData index;  // empty when num_trees == 0
+  std::vector<float> confidence_retrieval, confidence_pose;  // empty until calibrated
+};
+
+}  // namespace vloc
+
+#endif  // VLOC_MAP_MAP_DATA_H_

@@ -1,0 +1,302 @@
+#include "map/map_reader.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "common/hash.h"
+#include "map/map_format.h"
+#include "map/vloc_map_generated.h"
+
+namespace vloc {
+namespace {
+
+Status Corrupt(const std::string& what) {
+  return {VLOC_ERROR_MAP_CORRUPT,
+          "map is corrupt: " + what + "; rebuild it with vloc-map build or copy it again"};
+}
+
+template <typename T>
+uint64_t Bytes(const flatbuffers::Vector<T>* v) {
+  return v ? uint64_t(v->size()) * sizeof(T) : 0;
+}
+
+bool Finite(double v) { return std::isfinite(v); }
+
+}  // namespace
+
+const char* SectionName(uint8_t s) {
+  switch (fb::Section(s)) {
+    case fb::Section::Images: return "images";
+    case fb::Section::Names: return "names";
+    case fb::Section::Descriptors: return "descriptors";
+    case fb::Section::KeypointBlocks: return "keypoint_blocks";
+    case fb::Section::Points: return "points";
+    case fb::Section::CodecMean: return "codec_mean";
+    case fb::Section::CodecBasis: return "codec_basis";
+    case fb::Section::IndexNodes: return "index_nodes";
+    case fb::Section::IndexTreeBegin: return "index_tree_begin";
+    case fb::Section::IndexPermutation: return "index_permutation";
+    case fb::Section::ConfidenceRetrieval: return "confidence_retrieval";
+    case fb::Section::ConfidencePose: return "confidence_pose";
+  }
+  return "unknown";
+}
+
+Status MapView::Open(const uint8_t* data, size_t size, MapView* out) {
+  *out = MapView();
+  if (data == nullptr) return {VLOC_ERROR_INVALID_ARGUMENT, "map buffer is NULL"};
+  // 1. Identifier.
+  const size_t magic_len = std::min(size, sizeof(kMapMagic));
+  if (magic_len == 0 || std::memcmp(data, kMapMagic, magic_len) != 0) {
+    return {VLOC_ERROR_MAP_BAD_IDENTIFIER,
+            "not a vloc map (bad identifier); build one with vloc-map build"};
+  }
+  if (size < kMapHeaderSize) {
+    return {VLOC_ERROR_MAP_TRUNCATED, "map is truncated: " + std::to_string(size) +
+                                          " bytes, shorter than its 32-byte header"};
+  }
+  MapHeader header;
+  std::memcpy(&header, data, sizeof(header));
+  // 2. Schema version.
+  if (header.schema_version != kSchemaVersion) {
+    const bool newer = header.schema_version > kSchemaVersion;
+    return {VLOC_ERROR_MAP_UNSUPPORTED_VERSION,
+            "map schema version " + std::to_string(header.schema_version) + " is " +
+                (newer ? "newer" : "older") + " than this library's (" +
+                std::to_string(kSchemaVersion) + "); " +
+                (newer ? "upgrade vloc" : "rebuild the map with this vloc-map")};
+  }
+  if (Hash64(&header, offsetof(MapHeader, header_hash)) != header.header_hash ||
+      header.header_size != kMapHeaderSize) {
+    return {VLOC_ERROR_MAP_CHECKSUM, "map header checksum mismatch: the file is damaged"};
+  }
+  // 3. Size.
+  if (header.payload_size > size - kMapHeaderSize) {
+    return {VLOC_ERROR_MAP_TRUNCATED,
+            "map is truncated: header says " + std::to_string(header.payload_size + kMapHeaderSize) +
+                " bytes, file has " + std::to_string(size) + "; copy it again"};
+  }
+  if (header.payload_size < size - kMapHeaderSize) {
+    return Corrupt("trailing bytes after the payload");
+  }
+  if (header.payload_size > FLATBUFFERS_MAX_BUFFER_SIZE) return Corrupt("payload too large");
+  const uint8_t* payload = data + kMapHeaderSize;
+  if (reinterpret_cast<uintptr_t>(payload) % 8 != 0) {
+    return {VLOC_ERROR_INVALID_ARGUMENT, "map buffer must be 8-byte aligned"};
+  }
+  // 4. FlatBuffers verifier.
+  if (!fb::MapBufferHasIdentifier(payload)) return Corrupt("payload identifier is not VLOC");
+  flatbuffers::Verifier verifier(payload, size_t(header.payload_size), 64, 1000000);
+  if (!fb::VerifyMapBuffer(verifier)) return Corrupt("the FlatBuffers verifier rejected it");
+  const fb::Map* root = fb::GetMap(payload);
+
+  // 5. Required sections and consistency (O(images), never O(keypoints)).
+  if (!root->images() || !root->names() || !root->descriptors() || !root->keypoint_blocks() ||
+      !root->points() || !root->codec() || !root->codec()->mean() || !root->codec()->basis() ||
+      !root->checksums() || !root->info()) {
+    return Corrupt("a required section is missing");
+  }
+  const uint32_t dim = root->descriptor_dim();
+  const uint32_t nkp = root->num_keypoints();
+  if (dim == 0 || dim > 1024) return Corrupt("descriptor dimension " + std::to_string(dim));
+  if (uint64_t(nkp) * dim != root->descriptors()->size()) {
+    return Corrupt("descriptor section size does not match keypoint count");
+  }
+  const fb::DescriptorCodec* codec = root->codec();
+  if (codec->input_dim() != kSiftDim || codec->output_dim() != dim ||
+      codec->mean()->size() != kSiftDim || codec->basis()->size() != size_t(dim) * kSiftDim ||
+      !std::isfinite(codec->scale()) || codec->scale() <= 0) {
+    return Corrupt("descriptor codec does not match the descriptors");
+  }
+  const auto* images = root->images();
+  uint64_t expect_begin = 0;
+  for (flatbuffers::uoffset_t i = 0; i < images->size(); ++i) {
+    const fb::ImageRecord* im = images->Get(i);
+    const fb::Pose& p = im->pose();
+    const fb::PinholeCamera& c = im->camera();
+    const std::string which = "image " + std::to_string(i);
+    if (im->keypoint_begin() != expect_begin) return Corrupt(which + " keypoint range");
+    expect_begin += im->keypoint_count();
+    if (uint64_t(im->name_begin()) + im->name_length() >= root->names()->size() ||
+        root->names()->Get(im->name_begin() + im->name_length()) != 0) {
+      return Corrupt(which + " name range");
+    }
+    if (im->block_begin() + im->block_size() > root->keypoint_blocks()->size()) {
+      return Corrupt(which + " keypoint block range");
+    }
+    if (im->num_with_depth() > im->keypoint_count()) return Corrupt(which + " depth count");
+    const double qn = p.qw() * p.qw() + p.qx() * p.qx() + p.qy() * p.qy() + p.qz() * p.qz();
+    if (!Finite(qn) || std::fabs(qn - 1.0) > 1e-3 || !Finite(p.tx()) || !Finite(p.ty()) ||
+        !Finite(p.tz())) {
+      return Corrupt(which + " pose");
+    }
+    if (!(c.fx() > 0) || !(c.fy() > 0) || !Finite(c.fx()) || !Finite(c.fy()) || !Finite(c.cx()) ||
+        !Finite(c.cy()) || c.width() == 0 || c.height() == 0) {
+      return Corrupt(which + " camera");
+    }
+  }
+  if (expect_begin != nkp) return Corrupt("images do not cover every keypoint");
+  if (root->num_keypoints_with_depth() > nkp) return Corrupt("keypoints-with-depth count");
+  const fb::KdForest* index = root->index();
+  if (index) {
+    if (!index->nodes() || !index->tree_node_begin() || !index->permutation() ||
+        index->num_trees() == 0 || index->tree_node_begin()->size() != index->num_trees() ||
+        uint64_t(index->num_trees()) * nkp != index->permutation()->size()) {
+      return Corrupt("kd-forest sections do not match the descriptors");
+    }
+    for (uint32_t t = 0; t < index->num_trees(); ++t) {
+      if (index->tree_node_begin()->Get(t) >= index->nodes()->size()) {
+        return Corrupt("kd-forest tree root out of range");
+      }
+    }
+  }
+  const fb::ConfidenceModel* conf = root->confidence();
+
+  // 6. Section checksums: every section present must have one, and it must match.
+  struct Sec {
+    fb::Section id;
+    const void* data;
+    uint64_t bytes;
+  };
+  std::vector<Sec> secs = {
+      {fb::Section::Images, images->Data(), Bytes(images)},
+      {fb::Section::Names, root->names()->Data(), Bytes(root->names())},
+      {fb::Section::Descriptors, root->descriptors()->Data(), Bytes(root->descriptors())},
+      {fb::Section::KeypointBlocks, root->keypoint_blocks()->Data(), Bytes(root->keypoint_blocks())},
+      {fb::Section::Points, root->points()->Data(), Bytes(root->points())},
+      {fb::Section::CodecMean, codec->mean()->Data(), Bytes(codec->mean())},
+      {fb::Section::CodecBasis, codec->basis()->Data(), Bytes(codec->basis())},
+  };
+  if (index) {
+    secs.push_back({fb::Section::IndexNodes, index->nodes()->Data(), Bytes(index->nodes())});
+    secs.push_back({fb::Section::IndexTreeBegin, index->tree_node_begin()->Data(),
+                    Bytes(index->tree_node_begin())});
+    secs.push_back(
+        {fb::Section::IndexPermutation, index->permutation()->Data(), Bytes(index->permutation())});
+  }
+  if (conf && conf->retrieval_weights()) {
+    secs.push_back({fb::Section::ConfidenceRetrieval, conf->retrieval_weights()->Data(),
+                    Bytes(conf->retrieval_weights())});
+  }
+  if (conf && conf->pose_weights()) {
+    secs.push_back(
+        {fb::Section::ConfidencePose, conf->pose_weights()->Data(), Bytes(conf->pose_weights())});
+  }
+  for (const Sec& s : secs) {
+    const fb::SectionChecksum* found = nullptr;
+    for (const fb::SectionChecksum* c : *root->checksums()) {
+      if (c->section() == uint8_t(s.id)) found = c;
+    }
+    const std::string name = SectionName(uint8_t(s.id));
+    if (!found) return Corrupt("section '" + name + "' has no checksum");
+    if (Hash64(s.data, s.bytes) != found->xxh3()) {
+      return {VLOC_ERROR_MAP_CHECKSUM, "map section '" + name +
+                                           "' fails its checksum: the file is damaged; copy it "
+                                           "again or rebuild it"};
+    }
+  }
+
+  MapView v;
+  v.data_ = data;
+  v.size_ = size;
+  v.root_ = root;
+  v.schema_version_ = header.schema_version;
+  v.num_images_ = images->size();
+  v.images_ = images->Data() ? reinterpret_cast<const fb::ImageRecord*>(images->Data()) : nullptr;
+  v.num_keypoints_ = nkp;
+  v.descriptor_dim_ = dim;
+  v.descriptors_ = reinterpret_cast<const int8_t*>(root->descriptors()->Data());
+  v.num_points_ = root->points()->size();
+  v.codec_ = {codec->input_dim(), codec->output_dim(), codec->scale(), codec->mean()->data(),
+              codec->basis()->data()};
+  if (index) {
+    v.index_.num_trees = index->num_trees();
+    v.index_.nodes = reinterpret_cast<const KdNode*>(index->nodes()->Data());
+    v.index_.num_nodes = index->nodes()->size();
+    v.index_.tree_node_begin = index->tree_node_begin()->data();
+    v.index_.permutation = index->permutation()->data();
+    v.index_.permutation_size = index->permutation()->size();
+    v.index_.points = v.descriptor_set();
+  }
+  *out = v;
+  return Status::Ok();
+}
+
+std::string_view MapView::image_name(uint32_t i) const {
+  const fb::ImageRecord& im = images_[i];
+  return {reinterpret_cast<const char*>(root_->names()->Data()) + im.name_begin(),
+          im.name_length()};
+}
+
+Pose MapView::image_pose(uint32_t i) const {
+  const fb::Pose& p = images_[i].pose();
+  return Pose::FromQuaternion(p.qw(), p.qx(), p.qy(), p.qz(),
+                              Eigen::Vector3d(p.tx(), p.ty(), p.tz()));
+}
+
+PinholeCamera MapView::image_camera(uint32_t i) const {
+  const fb::PinholeCamera& c = images_[i].camera();
+  return {c.width(), c.height(), c.fx(), c.fy(), c.cx(), c.cy()};
+}
+
+uint32_t MapView::image_keypoint_begin(uint32_t i) const { return images_[i].keypoint_begin(); }
+uint32_t MapView::image_keypoint_count(uint32_t i) const { return images_[i].keypoint_count(); }
+uint32_t MapView::image_num_with_depth(uint32_t i) const { return images_[i].num_with_depth(); }
+uint32_t MapView::num_keypoints_with_depth() const { return root_->num_keypoints_with_depth(); }
+
+uint32_t MapView::image_of_keypoint(uint32_t g) const {
+  uint32_t lo = 0, hi = num_images_;
+  while (hi - lo > 1) {
+    const uint32_t mid = (lo + hi) / 2;
+    if (images_[mid].keypoint_begin() <= g) lo = mid; else hi = mid;
+  }
+  return lo;
+}
+
+Status MapView::DecodeKeypoints(uint32_t i, std::vector<DbKeypoint>* out) const {
+  if (i >= num_images_) return {VLOC_ERROR_INVALID_ARGUMENT, "image index out of range"};
+  const fb::ImageRecord& im = images_[i];
+  return DecodeKeypointBlock(root_->keypoint_blocks()->Data() + im.block_begin(), im.block_size(),
+                             im.keypoint_count(), num_points_, out);
+}
+
+Eigen::Vector3f MapView::point(uint32_t i) const {
+  const fb::Point3* p = root_->points()->Get(i);
+  return {p->x(), p->y(), p->z()};
+}
+
+bool MapView::gravity_known() const { return root_->info()->gravity_known(); }
+Eigen::Vector3d MapView::gravity_world() const {
+  const fb::Vec3d* g = root_->info()->gravity_world();
+  return g ? Eigen::Vector3d(g->x(), g->y(), g->z()) : Eigen::Vector3d(0, 1, 0);
+}
+Eigen::Vector3d MapView::bounds_min() const {
+  const fb::Vec3d* b = root_->info()->bounds_min();
+  return b ? Eigen::Vector3d(b->x(), b->y(), b->z()) : Eigen::Vector3d::Zero();
+}
+Eigen::Vector3d MapView::bounds_max() const {
+  const fb::Vec3d* b = root_->info()->bounds_max();
+  return b ? Eigen::Vector3d(b->x(), b->y(), b->z()) : Eigen::Vector3d::Zero();
+}
+
+std::vector<std::pair<std::string, uint64_t>> MapView::SectionSizes() const {
+  std::vector<std::pair<std::string, uint64_t>> s = {
+      {"images", Bytes(root_->images())},
+      {"names", Bytes(root_->names())},
+      {"descriptors", Bytes(root_->descriptors())},
+      {"keypoint_blocks", Bytes(root_->keypoint_blocks())},
+      {"points", Bytes(root_->points())},
+      {"codec", Bytes(root_->codec()->mean()) + Bytes(root_->codec()->basis())},
+  };
+  if (const fb::KdForest* ix = root_->index()) {
+    s.push_back({"index_nodes", Bytes(ix->nodes()) + Bytes(ix->tree_node_begin())});
+    s.push_back({"index_permutation", Bytes(ix->permutation())});
+  }
+  if (const fb::ConfidenceModel* c = root_->confidence()) {
+    s.push_back({"confidence", Bytes(c->retrieval_weights()) + Bytes(c->pose_weights())});
+  }
+  return s;
+}
+
+}  // namespace vloc

@@ -1,0 +1,86 @@
+// A verified, read-only view of a .vloc map held in memory (usually mmap'ed).
+// Nothing is copied: accessors point into the buffer.
+#ifndef VLOC_MAP_MAP_READER_H_
+#define VLOC_MAP_MAP_READER_H_
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "common/pose.h"
+#include "common/status.h"
+#include "features/descriptor_codec.h"
+#include "index/kd_forest.h"
+#include "map/keypoint_block.h"
+#include "map/map_data.h"
+
+namespace vloc {
+namespace fb {
+struct Map;
+struct ImageRecord;
+}  // namespace fb
+
+class MapView {
+ public:
+  // Checks, in this order: identifier, schema version, header checksum, size,
+  // alignment, FlatBuffers verifier, required sections and their consistency,
+  // then every section checksum. Each fault gets its own status and a message.
+  static Status Open(const uint8_t* data, size_t size, MapView* out);
+
+  const fb::Map* root() const { return root_; }
+  uint32_t schema_version() const { return schema_version_; }
+  size_t size_bytes() const { return size_; }
+
+  uint32_t num_images() const { return num_images_; }
+  std::string_view image_name(uint32_t i) const;
+  Pose image_pose(uint32_t i) const;
+  PinholeCamera image_camera(uint32_t i) const;
+  uint32_t image_keypoint_begin(uint32_t i) const;
+  uint32_t image_keypoint_count(uint32_t i) const;
+  uint32_t image_num_with_depth(uint32_t i) const;
+  // Image owning global keypoint `g` (binary search over keypoint_begin).
+  uint32_t image_of_keypoint(uint32_t g) const;
+  // Decompresses image i's keypoints (with depth and 3D point ids).
+  Status DecodeKeypoints(uint32_t i, std::vector<DbKeypoint>* out) const;
+
+  uint32_t num_keypoints() const { return num_keypoints_; }
+  uint32_t num_keypoints_with_depth() const;
+  uint32_t descriptor_dim() const { return descriptor_dim_; }
+  const int8_t* descriptors() const { return descriptors_; }
+  DescriptorSet descriptor_set() const { return {descriptors_, num_keypoints_, descriptor_dim_}; }
+  DescriptorCodecView codec() const { return codec_; }
+
+  uint32_t num_points() const { return num_points_; }
+  Eigen::Vector3f point(uint32_t i) const;
+
+  bool has_index() const { return !index_.empty(); }
+  const KdForestView& index() const { return index_; }
+
+  bool gravity_known() const;
+  Eigen::Vector3d gravity_world() const;
+  Eigen::Vector3d bounds_min() const;
+  Eigen::Vector3d bounds_max() const;
+
+  // Bytes per section, for inspect: (name, bytes).
+  std::vector<std::pair<std::string, uint64_t>> SectionSizes() const;
+
+ private:
+  const uint8_t* data_ = nullptr;
+  size_t size_ = 0;
+  const fb::Map* root_ = nullptr;
+  uint32_t schema_version_ = 0;
+  uint32_t num_images_ = 0, num_keypoints_ = 0, descriptor_dim_ = 0, num_points_ = 0;
+  const fb::ImageRecord* images_ = nullptr;
+  const int8_t* descriptors_ = nullptr;
+  DescriptorCodecView codec_;
+  KdForestView index_;
+};
+
+// Section names as messages and inspect print them.
+const char* SectionName(uint8_t section);
+
+}  // namespace vloc
+
+#endif  // VLOC_MAP_MAP_READER_H_

@@ -1,0 +1,201 @@
+#include "map/map_writer.h"
+
+#include <ctime>
+#include <cstring>
+
+#include "common/atomic_file.h"
+#include "common/hash.h"
+#include "map/map_format.h"
+#include "map/vloc_map_generated.h"
+
+namespace vloc {
+namespace {
+
+constexpr int kZstdLevel = 19;
+
+fb::Vec3d ToFb(const Eigen::Vector3d& v) { return fb::Vec3d(v.x(), v.y(), v.z()); }
+
+template <typename T>
+uint64_t HashVector(const flatbuffers::Vector<T>* v) {
+  return v ? Hash64(v->Data(), v->size() * sizeof(T)) : 0;
+}
+
+}  // namespace
+
+std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
+  const uint32_t dim = map.descriptor_dim;
+  if (dim == 0 || map.codec.output_dim != dim || map.codec.input_dim != kSiftDim ||
+      map.codec.mean.size() != kSiftDim || map.codec.basis.size() != size_t(dim) * kSiftDim) {
+    throw Error(VLOC_ERROR_INVALID_ARGUMENT, "map: descriptor codec does not match descriptor_dim");
+  }
+  flatbuffers::FlatBufferBuilder fbb(1 << 20);
+  MapWriteStats st;
+
+  // Images, names, keypoint blocks, descriptors: global keypoint order = image order.
+  std::vector<fb::ImageRecord> records;
+  std::vector<uint8_t> names, blocks;
+  std::vector<int8_t> descriptors;
+  uint32_t kp_total = 0, with_depth_total = 0;
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+  for (const MapImageData& im : map.images) {
+    const uint32_t n = uint32_t(im.keypoints.size());
+    if (im.descriptors.size() != size_t(n) * dim) {
+      throw Error(VLOC_ERROR_INVALID_ARGUMENT, "map: image '" + im.name + "' descriptor count");
+    }
+    uint32_t with_depth = 0;
+    for (const DbKeypoint& k : im.keypoints) {
+      with_depth += k.has_depth();
+      if (k.point_id != kNoPoint && k.point_id >= map.points.size()) {
+        throw Error(VLOC_ERROR_INVALID_ARGUMENT, "map: keypoint refers to a missing 3D point");
+      }
+    }
+    const uint64_t block_begin = blocks.size();
+    EncodeKeypointBlock(im.keypoints.data(), n, kZstdLevel, &blocks);
+    const Eigen::Quaterniond q = im.pose.Quaternion();
+    const fb::Pose pose(q.w(), q.x(), q.y(), q.z(), im.pose.t.x(), im.pose.t.y(), im.pose.t.z());
+    const fb::PinholeCamera cam(im.camera.width, im.camera.height, im.camera.fx, im.camera.fy,
+                                im.camera.cx, im.camera.cy);
+    records.emplace_back(pose, cam, kp_total, n, uint32_t(names.size()), uint32_t(im.name.size()),
+                         block_begin, uint32_t(blocks.size() - block_begin), with_depth);
+    names.insert(names.end(), im.name.begin(), im.name.end());
+    names.push_back(0);  // NUL-terminated, so the C API can hand out pointers in place
+    descriptors.insert(descriptors.end(), im.descriptors.begin(), im.descriptors.end());
+    kp_total += n;
+    with_depth_total += with_depth;
+    lo = lo.cwiseMin(im.pose.Centre());
+    hi = hi.cwiseMax(im.pose.Centre());
+  }
+  std::vector<fb::Point3> points;
+  points.reserve(map.points.size());
+  for (const Eigen::Vector3f& p : map.points) {
+    points.emplace_back(p.x(), p.y(), p.z());
+    lo = lo.cwiseMin(p.cast<double>());
+    hi = hi.cwiseMax(p.cast<double>());
+  }
+  if (map.images.empty()) lo = hi = Eigen::Vector3d::Zero();
+
+  st.descriptor_bytes = descriptors.size();
+  st.keypoint_raw_bytes = uint64_t(kp_total) * kKeypointRawBytes;
+  st.keypoint_compressed_bytes = blocks.size();
+  st.points_bytes = points.size() * sizeof(fb::Point3);
+
+  const auto v_images = fbb.CreateVectorOfStructs(records);
+  const auto v_names = fbb.CreateVector(names);
+  const auto v_desc = fbb.CreateVector(descriptors);
+  const auto v_blocks = fbb.CreateVector(blocks);
+  const auto v_points = fbb.CreateVectorOfStructs(points);
+  const auto codec = fb::CreateDescriptorCodec(fbb, map.codec.input_dim, map.codec.output_dim,
+                                               map.codec.scale, fbb.CreateVector(map.codec.mean),
+                                               fbb.CreateVector(map.codec.basis));
+  flatbuffers::Offset<fb::KdForest> index;
+  if (map.index.num_trees > 0) {
+    if (map.index.permutation.size() != size_t(map.index.num_trees) * kp_total ||
+        map.index.tree_node_begin.size() != map.index.num_trees) {
+      throw Error(VLOC_ERROR_INVALID_ARGUMENT, "map: kd-forest does not match the descriptors");
+    }
+    static_assert(sizeof(fb::KdNode) == sizeof(KdNode), "KdNode layout");
+    const auto v_nodes = fbb.CreateVectorOfStructs(
+        reinterpret_cast<const fb::KdNode*>(map.index.nodes.data()), map.index.nodes.size());
+    index = fb::CreateKdForest(fbb, map.index.num_trees, map.index.leaf_size, v_nodes,
+                               fbb.CreateVector(map.index.tree_node_begin),
+                               fbb.CreateVector(map.index.permutation));
+    st.index_bytes = map.index.nodes.size() * sizeof(KdNode) +
+                     map.index.permutation.size() * 4 + map.index.tree_node_begin.size() * 4;
+  }
+  flatbuffers::Offset<fb::ConfidenceModel> confidence;
+  if (!map.confidence_retrieval.empty() || !map.confidence_pose.empty()) {
+    confidence = fb::CreateConfidenceModel(fbb, fbb.CreateVector(map.confidence_retrieval),
+                                           fbb.CreateVector(map.confidence_pose));
+  }
+  const fb::Vec3d g = ToFb(map.gravity_world), blo = ToFb(lo), bhi = ToFb(hi);
+  const int64_t created = map.created_unix_s ? map.created_unix_s : int64_t(std::time(nullptr));
+  const auto info = fb::CreateCreationInfo(
+      fbb, fbb.CreateString(map.tool), created, fbb.CreateString(map.source),
+      fbb.CreateString(map.units), map.gravity_known, &g, &blo, &bhi, map.max_image_size,
+      map.max_features);
+
+  // Checksums are patched in after Finish, once every section's bytes are final.
+  std::vector<fb::SectionChecksum> sums;
+  auto add = [&](fb::Section s) { sums.emplace_back(uint8_t(s), 0); };
+  for (fb::Section s : {fb::Section::Images, fb::Section::Names, fb::Section::Descriptors,
+                        fb::Section::KeypointBlocks, fb::Section::Points, fb::Section::CodecMean,
+                        fb::Section::CodecBasis}) {
+    add(s);
+  }
+  if (!index.IsNull()) {
+    add(fb::Section::IndexNodes);
+    add(fb::Section::IndexTreeBegin);
+    add(fb::Section::IndexPermutation);
+  }
+  if (!confidence.IsNull()) {
+    add(fb::Section::ConfidenceRetrieval);
+    add(fb::Section::ConfidencePose);
+  }
+  const auto v_sums = fbb.CreateVectorOfStructs(sums);
+
+  fb::MapBuilder mb(fbb);
+  mb.add_info(info);
+  mb.add_images(v_images);
+  mb.add_names(v_names);
+  mb.add_descriptor_dim(dim);
+  mb.add_descriptors(v_desc);
+  mb.add_keypoint_blocks(v_blocks);
+  mb.add_points(v_points);
+  mb.add_codec(codec);
+  if (!index.IsNull()) mb.add_index(index);
+  if (!confidence.IsNull()) mb.add_confidence(confidence);
+  mb.add_checksums(v_sums);
+  mb.add_num_keypoints(kp_total);
+  mb.add_num_keypoints_with_depth(with_depth_total);
+  fb::FinishMapBuffer(fbb, mb.Finish());
+
+  std::vector<uint8_t> file(kMapHeaderSize + fbb.GetSize());
+  std::memcpy(file.data() + kMapHeaderSize, fbb.GetBufferPointer(), fbb.GetSize());
+  fb::Map* root = fb::GetMutableMap(file.data() + kMapHeaderSize);
+  auto* msums = root->mutable_checksums();
+  for (flatbuffers::uoffset_t i = 0; i < msums->size(); ++i) {
+    fb::SectionChecksum* s = msums->GetMutableObject(i);
+    uint64_t h = 0;
+    switch (fb::Section(s->section())) {
+      case fb::Section::Images: h = HashVector(root->images()); break;
+      case fb::Section::Names: h = HashVector(root->names()); break;
+      case fb::Section::Descriptors: h = HashVector(root->descriptors()); break;
+      case fb::Section::KeypointBlocks: h = HashVector(root->keypoint_blocks()); break;
+      case fb::Section::Points: h = HashVector(root->points()); break;
+      case fb::Section::CodecMean: h = HashVector(root->codec()->mean()); break;
+      case fb::Section::CodecBasis: h = HashVector(root->codec()->basis()); break;
+      case fb::Section::IndexNodes: h = HashVector(root->index()->nodes()); break;
+      case fb::Section::IndexTreeBegin: h = HashVector(root->index()->tree_node_begin()); break;
+      case fb::Section::IndexPermutation: h = HashVector(root->index()->permutation()); break;
+      case fb::Section::ConfidenceRetrieval:
+        h = HashVector(root->confidence()->retrieval_weights());
+        break;
+      case fb::Section::ConfidencePose: h = HashVector(root->confidence()->pose_weights()); break;
+    }
+    s->mutate_xxh3(h);
+  }
+
+  MapHeader header;
+  std::memcpy(header.magic, kMapMagic, sizeof(header.magic));
+  header.schema_version = kSchemaVersion;
+  header.header_size = kMapHeaderSize;
+  header.payload_size = fbb.GetSize();
+  header.header_hash = Hash64(&header, offsetof(MapHeader, header_hash));
+  std::memcpy(file.data(), &header, sizeof(header));
+  st.file_bytes = file.size();
+  if (stats) *stats = st;
+  return file;
+}
+
+Status WriteMap(const MapData& map, const std::string& path, MapWriteStats* stats) {
+  std::vector<uint8_t> bytes;
+  try {
+    bytes = SerializeMap(map, stats);
+  } catch (const Error& e) {
+    return {e.code(), e.what()};
+  }
+  const ByteSpan part{bytes.data(), bytes.size()};
+  return WriteFileAtomic(path, &part, 1);
+}
+
+}  // namespace vloc

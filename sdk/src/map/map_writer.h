@@ -1,0 +1,32 @@
+// Serialises a MapData to a .vloc file (atomically) or to bytes.
+#ifndef VLOC_MAP_MAP_WRITER_H_
+#define VLOC_MAP_MAP_WRITER_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "common/status.h"
+#include "map/map_data.h"
+
+namespace vloc {
+
+struct MapWriteStats {
+  uint64_t file_bytes = 0;
+  uint64_t descriptor_bytes = 0;
+  uint64_t keypoint_raw_bytes = 0;         // before zstd
+  uint64_t keypoint_compressed_bytes = 0;  // after
+  uint64_t index_bytes = 0;
+  uint64_t points_bytes = 0;
+};
+
+// Returns the complete file contents (header + FlatBuffer). Throws vloc::Error
+// on data that cannot be stored (e.g. a keypoint out of range).
+std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats = nullptr);
+
+// Writes via a temporary file, fsync and rename: never a half-written map.
+Status WriteMap(const MapData& map, const std::string& path, MapWriteStats* stats = nullptr);
+
+}  // namespace vloc
+
+#endif  // VLOC_MAP_MAP_WRITER_H_

@@ -1,0 +1,55 @@
+// Builds a map from posed images, after seed 000 section II: SIFT per image,
+// pairs of overlapping images chosen from the known poses, ratio-test matching,
+// epipolar filtering, multi-view midpoint triangulation (eq. 1, extended to every
+// view of a track), and sparse depth per keypoint. Then the descriptor codec and
+// the retrieval kd-forest.
+#ifndef VLOC_MAPPING_MAP_BUILDER_H_
+#define VLOC_MAPPING_MAP_BUILDER_H_
+
+#include <cstdint>
+#include <string>
+
+#include "common/status.h"
+#include "index/kd_forest.h"
+#include "map/map_data.h"
+#include "mapping/kapture.h"
+
+namespace vloc {
+
+struct MapBuildOptions {
+  uint32_t max_image_size = 1600;  // longer side of the working image (COLMAP's default)
+  uint32_t max_features = 2000;
+  uint32_t threads = 0;            // 0: all cores
+  bool quiet = false;
+  uint32_t descriptor_dim = 32;
+  // Pairs: each image is matched with up to this many others, nearest first, whose
+  // optical axes are within max_pair_angle_deg of its own.
+  uint32_t pair_neighbours = 10;
+  double max_pair_angle_deg = 75.0;
+  double ratio = 0.8;               // Lowe's ratio test
+  double epipolar_px = 2.0;         // Sampson distance to the exact F, working pixels
+  double max_reprojection_px = 1.5; // per observation, working pixels
+  double min_triangulation_angle_deg = 1.5;
+  bool gravity_known = false;
+  Eigen::Vector3d gravity_world = Eigen::Vector3d(0, 1, 0);
+  KdForestBuildOptions index;
+};
+
+struct MapBuildReport {
+  uint32_t images = 0;
+  uint64_t keypoints = 0;
+  uint32_t pairs = 0;
+  uint64_t matches_ratio = 0;     // after the ratio test and cross-check
+  uint64_t matches_epipolar = 0;  // after the epipolar filter
+  uint64_t tracks = 0;
+  uint64_t points = 0;
+  uint64_t keypoints_with_depth = 0;
+  double extract_s = 0, match_s = 0, triangulate_s = 0, index_s = 0, total_s = 0;
+};
+
+Status BuildMap(const ImageDataset& dataset, const MapBuildOptions& options, MapData* map,
+                MapBuildReport* report);
+
+}  // namespace vloc
+
+#endif  // VLOC_MAPPING_MAP_BUILDER_H_

@@ -1,0 +1,5 @@
+add_executable(vloc-localize vloc_localize.cc)
+target_link_libraries(vloc-localize PRIVATE vloc_tooling vloc_core opencv_imgcodecs)
+add_executable(vloc-eval vloc_eval.cc)
+target_link_libraries(vloc-eval PRIVATE vloc_tooling vloc_core)
+install(TARGETS vloc-localize vloc-eval RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

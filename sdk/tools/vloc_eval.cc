@@ -1,0 +1,147 @@
+// vloc-eval: scores benchmark-format poses against kapture ground truth.
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "common/pose.h"
+#include "mapping/kapture.h"
+#include "tooling/args.h"
+
+namespace vloc {
+namespace {
+
+const char* kUsage =
+    "usage: vloc-eval --gt QUERY_DIR_OR_TRAJECTORIES --query QUERY_DIR --est POSES.txt [--json]\n"
+    "  POSES.txt: 'image_path qw qx qy qz tx ty tz' per line, world to camera.\n";
+
+int Fail(const std::string& msg) {
+  std::fprintf(stderr, "vloc-eval: %s\n", msg.c_str());
+  return 1;
+}
+
+bool IsFile(const std::string& p) {
+  struct stat st;
+  return stat(p.c_str(), &st) == 0 && S_ISREG(st.st_mode);
+}
+bool IsDir(const std::string& p) {
+  struct stat st;
+  return stat(p.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+}
+std::string Basename(const std::string& p) {
+  const size_t s = p.find_last_of('/');
+  return s == std::string::npos ? p : p.substr(s + 1);
+}
+
+int Run(int argc, char** argv) {
+  Args args(argc, argv, 1, {"--gt", "--query", "--est"}, {"--json", "--help"});
+  if (!args.ok()) return Fail(args.error() + "\n" + kUsage);
+  if (args.Has("--help")) { std::fputs(kUsage, stdout); return 0; }
+  if (!args.Has("--est") || (!args.Has("--gt") && !args.Has("--query"))) {
+    return Fail(std::string("--est and --gt (or --query) are required\n") + kUsage);
+  }
+  std::string gt = args.Get("--gt", args.Get("--query"));
+  std::string qdir = args.Get("--query", gt);
+  if (!IsDir(qdir + "/sensors") && IsDir(qdir + "/query/sensors")) qdir += "/query";
+  if (IsDir(gt) && !IsDir(gt + "/sensors") && IsDir(gt + "/query/sensors")) gt += "/query";
+  ImageDataset ds;
+  const std::string traj = IsFile(gt) ? gt : "";
+  Status st = ReadKapture(qdir, /*require_poses=*/true, &ds, traj);
+  if (!st.ok()) return Fail(st.message);
+
+  std::map<std::string, Pose> est;
+  std::ifstream in(args.Get("--est"));
+  if (!in) return Fail("cannot read " + args.Get("--est"));
+  std::string line;
+  int lineno = 0;
+  while (std::getline(in, line)) {
+    ++lineno;
+    std::replace(line.begin(), line.end(), ',', ' ');
+    std::istringstream ss(line);
+    std::string name;
+    if (!(ss >> name) || name[0] == '#') continue;
+    double v[7];
+    for (double& x : v) {
+      if (!(ss >> x) || !std::isfinite(x)) {
+        return Fail(args.Get("--est") + ":" + std::to_string(lineno) +
+                    ": expected 'image_path qw qx qy qz tx ty tz'");
+      }
+    }
+    if (std::hypot(std::hypot(v[0], v[1]), std::hypot(v[2], v[3])) < 1e-12) {
+      return Fail(args.Get("--est") + ":" + std::to_string(lineno) + ": zero quaternion");
+    }
+    est[name] = Pose::FromQuaternion(v[0], v[1], v[2], v[3], Eigen::Vector3d(v[4], v[5], v[6]));
+  }
+
+  struct Err { double m, deg; };
+  std::vector<Err> errs;
+  for (const PosedImage& im : ds.images) {
+    auto it = est.find(im.name);
+    if (it == est.end()) it = est.find(Basename(im.name));
+    if (it == est.end()) {
+      errs.push_back({std::numeric_limits<double>::infinity(), 180.0});
+      continue;
+    }
+    errs.push_back({PositionError(it->second, im.pose), RotationErrorDeg(it->second, im.pose)});
+  }
+  const size_t n = errs.size();
+  if (n == 0) return Fail("no query images in " + qdir);
+  const std::pair<double, double> th[] = {{0.25, 2}, {0.5, 5}, {5, 10}, {0.25, 10}, {1, 10}};
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const size_t k = v.size();
+    return k % 2 ? v[k / 2] : 0.5 * (v[k / 2 - 1] + v[k / 2]);
+  };
+  std::vector<double> em, ed;
+  size_t missing = 0;
+  for (const Err& e : errs) {
+    em.push_back(e.m);
+    ed.push_back(e.deg);
+    missing += !std::isfinite(e.m);
+  }
+  const double med_m = median(em), med_deg = median(ed);
+  double share[5];
+  for (int k = 0; k < 5; ++k) {
+    size_t c = 0;
+    for (const Err& e : errs) c += e.m <= th[k].first && e.deg <= th[k].second;
+    share[k] = double(c) / double(n);
+  }
+  if (args.Has("--json")) {
+    std::printf("{\"0.25m,2deg\": %.4f, \"0.5m,5deg\": %.4f, \"5m,10deg\": %.4f, "
+                "\"0.25m,10deg\": %.4f, \"1m,10deg\": %.4f, \"n\": %zu, \"missing\": %zu, ",
+                share[0], share[1], share[2], share[3], share[4], n, missing);
+    if (std::isfinite(med_m)) std::printf("\"median_m\": %.6f, ", med_m);
+    else std::printf("\"median_m\": null, ");
+    std::printf("\"median_deg\": %.6f}\n", med_deg);
+    return 0;
+  }
+  std::printf("queries            %zu (%zu with no pose)\n", n, missing);
+  for (int k = 0; k < 5; ++k) {
+    char label[32];
+    std::snprintf(label, sizeof(label), "(%gm, %gdeg)", th[k].first, th[k].second);
+    std::printf("%-18s %5.1f%%  (%zu/%zu)\n", label, 100 * share[k],
+                size_t(std::lround(share[k] * n)), n);
+  }
+  if (std::isfinite(med_m)) std::printf("median position    %.4f m\n", med_m);
+  else std::printf("median position    inf (most queries have no pose)\n");
+  std::printf("median rotation    %.3f deg\n", med_deg);
+  return 0;
+}
+
+}  // namespace
+}  // namespace vloc
+
+int main(int argc, char** argv) {
+  try {
+    return vloc::Run(argc, argv);
+  } catch (const std::exception& e) {
+    return vloc::Fail(std::string("internal error: ") + e.what());
+  }
+}

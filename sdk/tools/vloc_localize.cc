@@ -1,0 +1,222 @@
+// vloc-localize: localises the images of a kapture query folder against a map,
+// through the public C API, and writes the benchmark pose format.
+#include <opencv2/imgcodecs.hpp>
+
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/parallel.h"
+#include "common/progress.h"
+#include "common/timer.h"
+#include "mapping/kapture.h"
+#include "tooling/args.h"
+#include "vloc/vloc.h"
+
+namespace vloc {
+namespace {
+
+const char* kUsage =
+    "usage: vloc-localize --map FILE --kapture QUERY_DIR --out POSES.txt [options]\n"
+    "  --jsonl DETAILS.jsonl   per query: status, confidence, inliers, database image, times\n"
+    "  --no-gravity            ignore records_accelerometer.txt\n"
+    "  --solver auto|pnp|upright\n"
+    "  --max-image-size N      query working resolution, longer side (default 800)\n"
+    "  --max-features N        (default 1500)\n"
+    "  --threads N             queries in parallel, one localizer each (default 1)\n"
+    "  --quiet\n";
+
+int Fail(const std::string& msg) {
+  std::fprintf(stderr, "vloc-localize: %s\n", msg.c_str());
+  return 1;
+}
+
+bool IsDir(const std::string& p) {
+  struct stat st;
+  return stat(p.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+struct Outcome {
+  vloc_status status = VLOC_ERROR_INTERNAL;
+  vloc_result result{};
+  std::string error;
+  double decode_ms = 0;
+};
+
+std::string JsonEscape(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '"' || c == '\\') o += '\\';
+    if (static_cast<unsigned char>(c) < 0x20) continue;
+    o += c;
+  }
+  return o;
+}
+
+int Run(int argc, char** argv) {
+  Args args(argc, argv, 1,
+            {"--map", "--kapture", "--out", "--jsonl", "--solver", "--max-image-size",
+             "--max-features", "--threads"},
+            {"--no-gravity", "--quiet", "--help"});
+  if (!args.ok()) return Fail(args.error() + "\n" + kUsage);
+  if (args.Has("--help")) { std::fputs(kUsage, stdout); return 0; }
+  if (!args.Has("--map") || !args.Has("--kapture") || !args.Has("--out")) {
+    return Fail(std::string("--map, --kapture and --out are required\n") + kUsage);
+  }
+  vloc_localizer_options opt;
+  vloc_localizer_options_default(&opt);
+  opt.max_image_size = uint32_t(args.GetUint("--max-image-size", opt.max_image_size));
+  opt.max_features = uint32_t(args.GetUint("--max-features", opt.max_features));
+  const unsigned threads = unsigned(std::max(1ul, args.GetUint("--threads", 1)));
+  const std::string solver = args.Get("--solver", "auto");
+  if (solver == "auto") opt.solver = VLOC_SOLVER_AUTO;
+  else if (solver == "pnp") opt.solver = VLOC_SOLVER_PNP;
+  else if (solver == "upright") opt.solver = VLOC_SOLVER_UPRIGHT;
+  else return Fail("--solver must be auto, pnp or upright");
+  if (!args.ok()) return Fail(args.error());
+  const bool quiet = args.Has("--quiet");
+
+  std::string qdir = args.Get("--kapture");
+  if (!IsDir(qdir + "/sensors") && IsDir(qdir + "/query/sensors")) qdir += "/query";
+  ImageDataset ds;
+  Status st = ReadKapture(qdir, /*require_poses=*/false, &ds);
+  if (!st.ok()) return Fail(st.message);
+
+  vloc_map* map = nullptr;
+  char msg[512];
+  Timer open_timer;
+  vloc_status s = vloc_map_open(args.Get("--map").c_str(), &map, msg, sizeof(msg));
+  if (s != VLOC_OK) return Fail(std::string(msg) + " (" + vloc_status_str(s) + ")");
+  const double open_ms = open_timer.ElapsedMs();
+  vloc_map_info info;
+  info.struct_size = sizeof(info);
+  vloc_map_get_info(map, &info);
+
+  const size_t n = ds.images.size();
+  std::vector<Outcome> out(n);
+  std::vector<vloc_localizer*> locs(threads, nullptr);
+  for (unsigned t = 0; t < threads; ++t) {
+    s = vloc_localizer_create(map, &opt, &locs[t]);
+    if (s != VLOC_OK) return Fail(std::string("cannot create a localizer: ") + vloc_status_str(s));
+  }
+  Progress progress("localising", n, quiet);
+  ParallelForWithWorker(n, threads, [&](size_t i, unsigned worker) {
+    vloc_localizer* loc = locs[worker];  // a localizer belongs to one thread
+    const PosedImage& im = ds.images[i];
+    Outcome& o = out[i];
+    Timer dt;
+    cv::Mat bgr = cv::imread(im.path, cv::IMREAD_COLOR);
+    o.decode_ms = dt.ElapsedMs();
+    if (bgr.empty()) {
+      o.status = VLOC_ERROR_IO;
+      o.error = "cannot read " + im.path;
+      progress.Advance();
+      return;
+    }
+    vloc_image vi{};
+    vi.struct_size = sizeof(vi);
+    vi.format = VLOC_PIXEL_BGR8;
+    vi.width = uint32_t(bgr.cols);
+    vi.height = uint32_t(bgr.rows);
+    vi.stride = uint32_t(bgr.step[0]);
+    vi.data = bgr.data;
+    // Intrinsics are given for the sensor's size; scale them if the file differs.
+    const double sx = double(bgr.cols) / std::max(1u, im.camera.width);
+    const double sy = double(bgr.rows) / std::max(1u, im.camera.height);
+    vloc_camera cam{};
+    cam.struct_size = sizeof(cam);
+    cam.fx = im.camera.fx() * sx;
+    cam.fy = im.camera.fy() * sy;
+    cam.cx = (im.camera.cx() + 0.5) * sx - 0.5;
+    cam.cy = (im.camera.cy() + 0.5) * sy - 0.5;
+    if (im.camera.HasDistortion()) {
+      const Eigen::Vector4d d = im.camera.Distortion();
+      cam.has_distortion = 1;
+      cam.k1 = d[0]; cam.k2 = d[1]; cam.p1 = d[2]; cam.p2 = d[3];
+    }
+    vloc_gravity g{};
+    const vloc_gravity* gp = nullptr;
+    auto acc = ds.accelerometer.find(im.timestamp);
+    if (!args.Has("--no-gravity") && acc != ds.accelerometer.end()) {
+      g.struct_size = sizeof(g);
+      g.kind = VLOC_GRAVITY_ACCELEROMETER;
+      for (int k = 0; k < 3; ++k) g.v[k] = acc->second[k];
+      gp = &g;
+    }
+    o.result.struct_size = sizeof(o.result);
+    o.status = vloc_localize(loc, &vi, &cam, gp, &o.result);
+    if (o.status != VLOC_OK && o.status != VLOC_NOT_LOCALISED) o.error = vloc_localizer_last_error(loc);
+    progress.Advance();
+  });
+  progress.Finish();
+
+  FILE* f = std::fopen(args.Get("--out").c_str(), "w");
+  if (!f) return Fail("cannot write " + args.Get("--out"));
+  FILE* j = nullptr;
+  if (args.Has("--jsonl")) {
+    j = std::fopen(args.Get("--jsonl").c_str(), "w");
+    if (!j) return Fail("cannot write " + args.Get("--jsonl"));
+  }
+  size_t ok = 0, errors = 0;
+  std::vector<double> totals;
+  for (size_t i = 0; i < n; ++i) {
+    const Outcome& o = out[i];
+    const vloc_result& r = o.result;
+    if (o.status == VLOC_OK) {
+      ++ok;
+      std::fprintf(f, "%s %.10f %.10f %.10f %.10f %.10f %.10f %.10f\n", ds.images[i].name.c_str(),
+                   r.qw, r.qx, r.qy, r.qz, r.tx, r.ty, r.tz);
+    } else if (o.status != VLOC_NOT_LOCALISED) {
+      ++errors;
+      std::fprintf(stderr, "vloc-localize: %s: %s (%s)\n", ds.images[i].name.c_str(),
+                   o.error.c_str(), vloc_status_str(o.status));
+    }
+    if (o.status == VLOC_OK || o.status == VLOC_NOT_LOCALISED) totals.push_back(r.times.total_ms);
+    if (j) {
+      const char* db = r.db_image_index != UINT32_MAX ? vloc_map_image_name(map, r.db_image_index) : nullptr;
+      std::fprintf(j,
+                   "{\"image\": \"%s\", \"status\": \"%s\", \"confidence\": %.4f, "
+                   "\"features\": %u, \"verified\": %u, \"matches\": %u, \"inliers\": %u, "
+                   "\"reprojection_px\": %.3f, \"used_gravity\": %s, \"db_image\": %s%s%s, "
+                   "\"times_ms\": {\"decode\": %.2f, \"convert\": %.2f, \"extract\": %.2f, "
+                   "\"search\": %.2f, \"vote\": %.2f, \"verify\": %.2f, \"pose\": %.2f, "
+                   "\"total\": %.2f}%s%s%s}\n",
+                   JsonEscape(ds.images[i].name).c_str(), vloc_status_str(o.status), r.confidence,
+                   r.num_features, r.num_verified, r.num_matches, r.num_inliers,
+                   r.mean_reprojection_error_px, r.used_gravity ? "true" : "false",
+                   db ? "\"" : "", db ? JsonEscape(db).c_str() : "null", db ? "\"" : "",
+                   o.decode_ms, r.times.convert_ms, r.times.extract_ms, r.times.search_ms,
+                   r.times.vote_ms, r.times.verify_ms, r.times.pose_ms, r.times.total_ms,
+                   o.error.empty() ? "" : ", \"error\": \"", JsonEscape(o.error).c_str(),
+                   o.error.empty() ? "" : "\"");
+    }
+  }
+  std::fclose(f);
+  if (j) std::fclose(j);
+  std::sort(totals.begin(), totals.end());
+  const double median = totals.empty() ? 0 : totals[totals.size() / 2];
+  if (!quiet) {
+    std::printf("localised %zu of %zu queries (%zu not localised, %zu errors); map opened in "
+                "%.1f ms; median %.1f ms per query\n",
+                ok, n, n - ok - errors, errors, open_ms, median);
+  }
+  for (vloc_localizer* l : locs) vloc_localizer_destroy(l);
+  vloc_map_close(map);
+  return errors ? 1 : 0;
+}
+
+}  // namespace
+}  // namespace vloc
+
+int main(int argc, char** argv) {
+  try {
+    return vloc::Run(argc, argv);
+  } catch (const std::exception& e) {
+    return vloc::Fail(std::string("internal error: ") + e.what());
+  }
+}
