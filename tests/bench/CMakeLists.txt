@@ -1,0 +1,2 @@
+add_executable(bench_kd_forest bench_kd_forest.cc)
+target_link_libraries(bench_kd_forest PRIVATE vloc_core opencv_flann opencv_features2d opencv_imgcodecs opencv_imgproc)

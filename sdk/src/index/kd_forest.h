@@ -41,7 +41,7 @@ struct DescriptorSet {
 
 struct KdForestBuildOptions {
   uint32_t num_trees = 4;
-  uint32_t leaf_size = 8;      // max points per leaf
+  uint32_t leaf_size = 16;     // max points per leaf (bench_kd_forest: best recall per microsecond)
   uint32_t top_variance_dims = 5;  // split dimension drawn among this many
   uint32_t variance_sample = 128;  // points sampled to estimate mean/variance per node
   uint64_t seed = 42;
