@@ -5,11 +5,15 @@ include(GoogleTest)
 set(VLOC_DATASETS_DIR "${PROJECT_SOURCE_DIR}/../shared/datasets" CACHE PATH
     "Folder of the shared kapture datasets")
 
+add_library(vloc_test_support STATIC support/synthetic_map.cc)
+target_include_directories(vloc_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(vloc_test_support PUBLIC vloc_core)
+
 # vloc_add_test(NAME SOURCES ... [LIBS ...])
 function(vloc_add_test name)
   cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
-  target_link_libraries(${name} PRIVATE vloc_core ${T_LIBS} GTest::gtest GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE vloc_test_support vloc_core ${T_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     VLOC_DATASETS_DIR="${VLOC_DATASETS_DIR}"
     VLOC_BIN_DIR="${PROJECT_BINARY_DIR}/bin")
@@ -20,3 +24,4 @@ add_subdirectory(unit)
 if(VLOC_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
+add_subdirectory(data)

@@ -1,0 +1,15 @@
+# Real-data tests on ../shared/datasets: a fixture builds the maps once per run.
+set(VLOC_TEST_MAPS_DIR ${PROJECT_BINARY_DIR}/test_maps)
+add_test(NAME build_test_maps
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/build_test_maps.sh ${PROJECT_BINARY_DIR}/bin
+          ${VLOC_DATASETS_DIR} ${VLOC_TEST_MAPS_DIR})
+set_tests_properties(build_test_maps PROPERTIES
+  FIXTURES_SETUP vloc_data_maps SKIP_RETURN_CODE 77 TIMEOUT 1800)
+
+add_executable(data_test data_test.cc)
+target_link_libraries(data_test PRIVATE vloc_test_support vloc_core opencv_imgcodecs
+                      GTest::gtest GTest::gtest_main)
+target_compile_definitions(data_test PRIVATE
+  VLOC_DATASETS_DIR="${VLOC_DATASETS_DIR}" VLOC_TEST_MAPS_DIR="${VLOC_TEST_MAPS_DIR}")
+gtest_discover_tests(data_test DISCOVERY_TIMEOUT 60
+  PROPERTIES FIXTURES_REQUIRED vloc_data_maps TIMEOUT 1800)

@@ -1,0 +1,478 @@
+// Real data: maps of the shared datasets (built by the build_test_maps fixture)
+// checked against their ground truth, and queries localised through the C API.
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/mapped_file.h"
+#include "common/pose.h"
+#include "map/map_format.h"
+#include "map/map_reader.h"
+#include "mapping/kapture.h"
+#include "vloc/vloc.h"
+
+namespace vloc {
+namespace {
+
+const char* kDatasets[] = {"virtual-gallery", "strecha-entry-P10", "strecha-castle-P19", "fox"};
+
+bool Exists(const std::string& p) {
+  struct stat st;
+  return stat(p.c_str(), &st) == 0;
+}
+std::string DatasetDir(const std::string& d) { return std::string(VLOC_DATASETS_DIR) + "/" + d; }
+std::string MapPath(const std::string& d) { return std::string(VLOC_TEST_MAPS_DIR) + "/" + d + ".vloc"; }
+
+#define REQUIRE_DATASET(d)                                                               \
+  do {                                                                                   \
+    if (!Exists(DatasetDir(d))) GTEST_SKIP() << DatasetDir(d) << " is absent";           \
+    ASSERT_TRUE(Exists(MapPath(d))) << "the build_test_maps fixture did not build " << d; \
+  } while (0)
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0 : v[v.size() / 2];
+}
+
+// ---------------------------------------------------------------- the maps
+
+class MapOfDataset : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(MapOfDataset, EveryPointReprojectsIntoItsImagesWithinTwoPixels) {
+  const std::string d = GetParam();
+  REQUIRE_DATASET(d);
+  MappedFile file;
+  ASSERT_TRUE(file.Open(MapPath(d)).ok());
+  MapView map;
+  const Status st = MapView::Open(file.data(), file.size(), &map);
+  ASSERT_TRUE(st.ok()) << st.message;
+  // Ground truth is the dataset's own poses and intrinsics, read independently.
+  ImageDataset ds;
+  ASSERT_TRUE(ReadKapture(DatasetDir(d) + "/mapping", true, &ds).ok());
+  ASSERT_EQ(ds.images.size(), map.num_images());
+  std::vector<double> errors;
+  std::vector<DbKeypoint> kps;
+  for (uint32_t i = 0; i < map.num_images(); ++i) {
+    const PosedImage& gt = ds.images[i];
+    ASSERT_EQ(std::string(map.image_name(i)), gt.name);
+    ASSERT_TRUE(map.DecodeKeypoints(i, &kps).ok());
+    const PinholeCamera c = map.image_camera(i);
+    const double s = double(c.width) / gt.camera.width;  // working / original
+    for (const DbKeypoint& k : kps) {
+      if (k.point_id == kNoPoint) continue;
+      const Eigen::Vector3d xc = gt.pose.Transform(map.point(k.point_id).cast<double>());
+      ASSERT_GT(xc.z(), 0) << "point behind camera " << i;
+      EXPECT_NEAR(xc.z(), k.depth, 2e-3 * xc.z() + 1e-6);
+      // Project with the original intrinsics into original pixels (undistorted),
+      // then into the map's working pixels, where the keypoint is stored.
+      const Eigen::Vector2d orig(gt.camera.fx() * xc.x() / xc.z() + gt.camera.cx(),
+                                 gt.camera.fy() * xc.y() / xc.z() + gt.camera.cy());
+      const Eigen::Vector2d work = (orig.array() + 0.5) * s - 0.5;
+      errors.push_back((work - Eigen::Vector2d(k.x, k.y)).norm());
+    }
+  }
+  ASSERT_GT(errors.size(), 200u);
+  const double worst = *std::max_element(errors.begin(), errors.end());
+  const double share = double(map.num_keypoints_with_depth()) / map.num_keypoints();
+  std::printf("%s: %u points, %zu observations, reprojection median %.3f px, max %.3f px, "
+              "keypoints with depth %.1f%%\n",
+              d.c_str(), map.num_points(), errors.size(), Median(errors), worst, 100 * share);
+  EXPECT_LE(worst, 2.0);
+  EXPECT_LT(Median(errors), 1.0);
+  EXPECT_GT(share, 0.05);
+  EXPECT_GT(map.num_points(), 300u);
+}
+
+INSTANTIATE_TEST_SUITE_P(Datasets, MapOfDataset, ::testing::ValuesIn(kDatasets),
+                         [](const auto& info) {
+                           std::string n = info.param;
+                           std::replace(n.begin(), n.end(), '-', '_');
+                           return n;
+                         });
+
+// ------------------------------------------------------------ localising
+
+struct Outcome {
+  vloc_status status;
+  vloc_result result;
+};
+
+struct Queries {
+  ImageDataset ds;
+  std::vector<cv::Mat> images;  // BGR
+};
+
+Queries LoadQueries(const std::string& d) {
+  Queries q;
+  const Status st = ReadKapture(DatasetDir(d) + "/query", true, &q.ds);
+  EXPECT_TRUE(st.ok()) << st.message;
+  for (const PosedImage& im : q.ds.images) q.images.push_back(cv::imread(im.path, cv::IMREAD_COLOR));
+  return q;
+}
+
+vloc_camera CameraOf(const PosedImage& im) {
+  vloc_camera c{};
+  c.struct_size = sizeof(c);
+  c.fx = im.camera.fx();
+  c.fy = im.camera.fy();
+  c.cx = im.camera.cx();
+  c.cy = im.camera.cy();
+  if (im.camera.HasDistortion()) {
+    const Eigen::Vector4d k = im.camera.Distortion();
+    c.has_distortion = 1;
+    c.k1 = k[0]; c.k2 = k[1]; c.p1 = k[2]; c.p2 = k[3];
+  }
+  return c;
+}
+
+vloc_image ImageOf(const cv::Mat& bgr) {
+  vloc_image v{};
+  v.struct_size = sizeof(v);
+  v.format = VLOC_PIXEL_BGR8;
+  v.width = uint32_t(bgr.cols);
+  v.height = uint32_t(bgr.rows);
+  v.stride = uint32_t(bgr.step[0]);
+  v.data = bgr.data;
+  return v;
+}
+
+Outcome LocalizeOne(vloc_localizer* loc, const Queries& q, size_t i, bool gravity) {
+  Outcome o{};
+  o.result.struct_size = sizeof(o.result);
+  const vloc_image img = ImageOf(q.images[i]);
+  const vloc_camera cam = CameraOf(q.ds.images[i]);
+  vloc_gravity g{};
+  const vloc_gravity* gp = nullptr;
+  auto it = q.ds.accelerometer.find(q.ds.images[i].timestamp);
+  if (gravity && it != q.ds.accelerometer.end()) {
+    g.struct_size = sizeof(g);
+    g.kind = VLOC_GRAVITY_ACCELEROMETER;
+    for (int k = 0; k < 3; ++k) g.v[k] = it->second[k];
+    gp = &g;
+  }
+  o.status = vloc_localize(loc, &img, &cam, gp, &o.result);
+  return o;
+}
+
+Pose PoseOf(const vloc_result& r) {
+  return Pose::FromQuaternion(r.qw, r.qx, r.qy, r.qz, Eigen::Vector3d(r.tx, r.ty, r.tz));
+}
+
+struct MapHandle {
+  vloc_map* map = nullptr;
+  explicit MapHandle(const std::string& path) {
+    char msg[512];
+    EXPECT_EQ(vloc_map_open(path.c_str(), &map, msg, sizeof(msg)), VLOC_OK) << msg;
+  }
+  ~MapHandle() { vloc_map_close(map); }
+};
+
+// Share of queries within (max_m, max_deg); prints every query's errors.
+double Recall(const std::string& d, double max_m, double max_deg, bool gravity) {
+  MapHandle map(MapPath(d));
+  if (!map.map) return 0;
+  vloc_localizer* loc = nullptr;
+  EXPECT_EQ(vloc_localizer_create(map.map, nullptr, &loc), VLOC_OK);
+  const Queries q = LoadQueries(d);
+  size_t good = 0;
+  for (size_t i = 0; i < q.images.size(); ++i) {
+    const Outcome o = LocalizeOne(loc, q, i, gravity);
+    EXPECT_TRUE(o.status == VLOC_OK || o.status == VLOC_NOT_LOCALISED) << vloc_localizer_last_error(loc);
+    if (o.status != VLOC_OK) {
+      std::printf("  %s: not localised\n", q.ds.images[i].name.c_str());
+      continue;
+    }
+    const Pose est = PoseOf(o.result);
+    const double em = PositionError(est, q.ds.images[i].pose);
+    const double ed = RotationErrorDeg(est, q.ds.images[i].pose);
+    std::printf("  %s: %.4f m %.3f deg, %u inliers, confidence %.2f\n",
+                q.ds.images[i].name.c_str(), em, ed, o.result.num_inliers, o.result.confidence);
+    good += em <= max_m && ed <= max_deg;
+  }
+  vloc_localizer_destroy(loc);
+  return double(good) / double(q.images.size());
+}
+
+TEST(Localize, VirtualGalleryAllWithinQuarterMetreTwoDegrees) {
+  REQUIRE_DATASET("virtual-gallery");
+  EXPECT_EQ(Recall("virtual-gallery", 0.25, 2.0, true), 1.0);
+  EXPECT_EQ(Recall("virtual-gallery", 0.25, 2.0, false), 1.0);
+}
+
+TEST(Localize, StrechaEntryAtLeast80Percent) {
+  REQUIRE_DATASET("strecha-entry-P10");
+  EXPECT_GE(Recall("strecha-entry-P10", 0.25, 2.0, true), 0.8);
+}
+
+TEST(Localize, StrechaCastleAtLeast80Percent) {
+  REQUIRE_DATASET("strecha-castle-P19");
+  EXPECT_GE(Recall("strecha-castle-P19", 0.25, 2.0, true), 0.8);
+}
+
+TEST(Localize, FoxWithinTwoDegreesAndOneFiftiethOfTheSpread) {
+  REQUIRE_DATASET("fox");
+  // Fox's scale is arbitrary: the position bar is 1/50 of the mapping cameras' spread.
+  ImageDataset mapping;
+  ASSERT_TRUE(ReadKapture(DatasetDir("fox") + "/mapping", true, &mapping).ok());
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+  for (const PosedImage& im : mapping.images) {
+    lo = lo.cwiseMin(im.pose.Centre());
+    hi = hi.cwiseMax(im.pose.Centre());
+  }
+  const double spread = (hi - lo).norm();
+  std::printf("fox camera-position spread %.3f units, bar %.4f\n", spread, spread / 50);
+  EXPECT_GE(Recall("fox", spread / 50, 2.0, false), 0.8);
+}
+
+// The two Strecha scenes are one castle (entry-P10 is its entrance) scanned in
+// one world frame: their queries localise in each other's maps at the right
+// pose (measured: entry queries in the castle map, 5/5 within 0.25 m). For that
+// pair, every answer must be correct in the shared frame; for every other pair,
+// every answer must be NOT_LOCALISED.
+bool SameScene(const std::string& a, const std::string& b) {
+  return a.rfind("strecha-", 0) == 0 && b.rfind("strecha-", 0) == 0;
+}
+
+TEST(Localize, QueriesOfAnotherDatasetAreNotLocalised) {
+  for (const char* m : kDatasets) REQUIRE_DATASET(m);
+  size_t total = 0, wrong = 0, same_scene = 0, same_scene_localised = 0;
+  for (const char* m : kDatasets) {
+    MapHandle map(MapPath(m));
+    vloc_localizer* loc = nullptr;
+    ASSERT_EQ(vloc_localizer_create(map.map, nullptr, &loc), VLOC_OK);
+    for (const char* d : kDatasets) {
+      if (std::strcmp(m, d) == 0) continue;
+      const Queries q = LoadQueries(d);
+      for (size_t i = 0; i < q.images.size(); ++i) {
+        const Outcome o = LocalizeOne(loc, q, i, false);
+        ASSERT_TRUE(o.status == VLOC_OK || o.status == VLOC_NOT_LOCALISED);
+        if (SameScene(m, d)) {
+          ++same_scene;
+          if (o.status != VLOC_OK) continue;
+          ++same_scene_localised;
+          const Pose est = PoseOf(o.result);
+          EXPECT_LT(PositionError(est, q.ds.images[i].pose), 0.5) << d << " in " << m;
+          EXPECT_LT(RotationErrorDeg(est, q.ds.images[i].pose), 5.0) << d << " in " << m;
+          continue;
+        }
+        ++total;
+        if (o.status != VLOC_NOT_LOCALISED) {
+          ++wrong;
+          ADD_FAILURE() << d << " query " << q.ds.images[i].name << " localised in the map of " << m
+                        << " with " << o.result.num_inliers << " inliers";
+        }
+        EXPECT_EQ(o.result.confidence, 0.0);  // a hint is allowed, a pose is not
+      }
+    }
+    vloc_localizer_destroy(loc);
+  }
+  std::printf("cross-dataset queries: %zu, wrongly localised: %zu; same-scene Strecha pairs: "
+              "%zu queries, %zu localised (all checked against the shared frame)\n",
+              total, wrong, same_scene, same_scene_localised);
+  EXPECT_GT(total, 50u);
+}
+
+TEST(Localize, FourThreadsGiveTheSameResultsAsOne) {
+  REQUIRE_DATASET("virtual-gallery");
+  REQUIRE_DATASET("strecha-entry-P10");
+  MapHandle vg(MapPath("virtual-gallery"));
+  const Queries q = LoadQueries("virtual-gallery");
+  const size_t n = q.images.size();
+  std::vector<Outcome> single(n);
+  {
+    vloc_localizer* loc = nullptr;
+    ASSERT_EQ(vloc_localizer_create(vg.map, nullptr, &loc), VLOC_OK);
+    for (size_t i = 0; i < n; ++i) single[i] = LocalizeOne(loc, q, i, true);
+    vloc_localizer_destroy(loc);
+  }
+  // 4 threads, each with its own localizer on the one shared map, each
+  // localising every query twice in a different order.
+  std::vector<std::vector<Outcome>> multi(4, std::vector<Outcome>(2 * n));
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t) {
+    threads.emplace_back([&, t]() {
+      vloc_localizer* loc = nullptr;
+      if (vloc_localizer_create(vg.map, nullptr, &loc) != VLOC_OK) return;
+      for (size_t k = 0; k < 2 * n; ++k) {
+        const size_t i = (k + size_t(t)) % n;
+        multi[t][k] = LocalizeOne(loc, q, i, true);
+      }
+      vloc_localizer_destroy(loc);
+    });
+  }
+  for (std::thread& th : threads) th.join();
+  for (int t = 0; t < 4; ++t) {
+    for (size_t k = 0; k < 2 * n; ++k) {
+      const size_t i = (k + size_t(t)) % n;
+      const vloc_result& a = single[i].result;
+      const vloc_result& b = multi[t][k].result;
+      ASSERT_EQ(single[i].status, multi[t][k].status);
+      EXPECT_EQ(a.qw, b.qw); EXPECT_EQ(a.qx, b.qx); EXPECT_EQ(a.qy, b.qy); EXPECT_EQ(a.qz, b.qz);
+      EXPECT_EQ(a.tx, b.tx); EXPECT_EQ(a.ty, b.ty); EXPECT_EQ(a.tz, b.tz);
+      EXPECT_EQ(a.num_inliers, b.num_inliers);
+      EXPECT_EQ(a.db_image_index, b.db_image_index);
+    }
+  }
+}
+
+TEST(Localize, EveryPixelFormatAndStrideGivesThePose) {
+  REQUIRE_DATASET("virtual-gallery");
+  MapHandle map(MapPath("virtual-gallery"));
+  vloc_localizer* loc = nullptr;
+  ASSERT_EQ(vloc_localizer_create(map.map, nullptr, &loc), VLOC_OK);
+  const Queries q = LoadQueries("virtual-gallery");
+  const cv::Mat& bgr = q.images[0];
+  const Pose truth = q.ds.images[0].pose;
+  const vloc_camera cam = CameraOf(q.ds.images[0]);
+  const int W = bgr.cols, H = bgr.rows, pad = 24;
+  cv::Mat gray, rgb, rgba, yuv_i420;
+  cv::cvtColor(bgr, gray, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  cv::cvtColor(bgr, rgba, cv::COLOR_BGR2RGBA);
+  cv::cvtColor(bgr, yuv_i420, cv::COLOR_BGR2YUV_I420);
+  // NV12 from I420: Y plane, then interleaved U,V; YUYV from Y and subsampled U,V.
+  const uint8_t* Y = yuv_i420.data;
+  const uint8_t* U = Y + W * H;
+  const uint8_t* V = U + (W / 2) * (H / 2);
+  struct Case {
+    vloc_pixel_format fmt;
+    std::vector<uint8_t> bytes;
+    uint32_t stride;
+  };
+  std::vector<Case> cases;
+  auto padded = [&](const cv::Mat& m, vloc_pixel_format f) {
+    const size_t row = size_t(m.cols) * m.elemSize();
+    Case c{f, std::vector<uint8_t>((row + pad) * size_t(m.rows), 0xAB), uint32_t(row + pad)};
+    for (int r = 0; r < m.rows; ++r) std::memcpy(&c.bytes[size_t(r) * c.stride], m.ptr(r), row);
+    return c;
+  };
+  cases.push_back(padded(gray, VLOC_PIXEL_GRAY8));
+  cases.push_back(padded(rgb, VLOC_PIXEL_RGB8));
+  cases.push_back(padded(bgr, VLOC_PIXEL_BGR8));
+  cases.push_back(padded(rgba, VLOC_PIXEL_RGBA8));
+  {
+    Case c{VLOC_PIXEL_NV12, std::vector<uint8_t>(size_t(W + pad) * H * 3 / 2, 0), uint32_t(W + pad)};
+    for (int r = 0; r < H; ++r) std::memcpy(&c.bytes[size_t(r) * c.stride], Y + size_t(r) * W, W);
+    for (int r = 0; r < H / 2; ++r) {
+      uint8_t* uv = &c.bytes[size_t(H) * c.stride + size_t(r) * c.stride];
+      for (int x = 0; x < W / 2; ++x) {
+        uv[2 * x] = U[r * (W / 2) + x];
+        uv[2 * x + 1] = V[r * (W / 2) + x];
+      }
+    }
+    cases.push_back(std::move(c));
+  }
+  {
+    Case c{VLOC_PIXEL_YUYV, std::vector<uint8_t>(size_t(2 * W + pad) * H, 0), uint32_t(2 * W + pad)};
+    for (int r = 0; r < H; ++r) {
+      uint8_t* row = &c.bytes[size_t(r) * c.stride];
+      for (int x = 0; x < W; x += 2) {
+        row[2 * x] = Y[r * W + x];
+        row[2 * x + 1] = U[(r / 2) * (W / 2) + x / 2];
+        row[2 * x + 2] = Y[r * W + x + 1];
+        row[2 * x + 3] = V[(r / 2) * (W / 2) + x / 2];
+      }
+    }
+    cases.push_back(std::move(c));
+  }
+  for (const Case& c : cases) {
+    vloc_image img{};
+    img.struct_size = sizeof(img);
+    img.format = c.fmt;
+    img.width = uint32_t(W);
+    img.height = uint32_t(H);
+    img.stride = c.stride;
+    img.data = c.bytes.data();
+    vloc_result r{};
+    r.struct_size = sizeof(r);
+    ASSERT_EQ(vloc_localize(loc, &img, &cam, nullptr, &r), VLOC_OK)
+        << "format " << c.fmt << ": " << vloc_localizer_last_error(loc);
+    const Pose est = PoseOf(r);
+    EXPECT_LT(PositionError(est, truth), 0.25) << "format " << c.fmt;
+    EXPECT_LT(RotationErrorDeg(est, truth), 2.0) << "format " << c.fmt;
+  }
+  vloc_localizer_destroy(loc);
+}
+
+TEST(Localize, BadInputGetsAStatusAndAMessage) {
+  REQUIRE_DATASET("virtual-gallery");
+  MapHandle map(MapPath("virtual-gallery"));
+  vloc_localizer* loc = nullptr;
+  ASSERT_EQ(vloc_localizer_create(map.map, nullptr, &loc), VLOC_OK);
+  std::vector<uint8_t> pixels(640 * 480, 128);
+  vloc_image img{};
+  img.struct_size = sizeof(img);
+  img.format = VLOC_PIXEL_GRAY8;
+  img.width = 640;
+  img.height = 480;
+  img.data = pixels.data();
+  vloc_camera cam{};
+  cam.struct_size = sizeof(cam);
+  cam.fx = cam.fy = 500;
+  cam.cx = 320;
+  cam.cy = 240;
+  vloc_result r{};
+  r.struct_size = sizeof(r);
+  auto expect_invalid = [&](const vloc_image* i, const vloc_camera* c, const vloc_gravity* g,
+                            vloc_result* res, const char* needle) {
+    EXPECT_EQ(vloc_localize(loc, i, c, g, res), VLOC_ERROR_INVALID_ARGUMENT) << needle;
+    EXPECT_NE(std::string(vloc_localizer_last_error(loc)).find(needle), std::string::npos)
+        << vloc_localizer_last_error(loc);
+  };
+  expect_invalid(nullptr, &cam, nullptr, &r, "image");
+  expect_invalid(&img, nullptr, nullptr, &r, "camera");
+  expect_invalid(&img, &cam, nullptr, nullptr, "result");
+  vloc_image bad = img;
+  bad.width = 0;
+  expect_invalid(&bad, &cam, nullptr, &r, "size");
+  bad = img;
+  bad.data = nullptr;
+  expect_invalid(&bad, &cam, nullptr, &r, "NULL");
+  bad = img;
+  bad.stride = 100;
+  expect_invalid(&bad, &cam, nullptr, &r, "stride");
+  bad = img;
+  bad.format = vloc_pixel_format(42);
+  expect_invalid(&bad, &cam, nullptr, &r, "format");
+  vloc_camera badcam = cam;
+  badcam.fx = 0;
+  expect_invalid(&img, &badcam, nullptr, &r, "intrinsics");
+  badcam = cam;
+  badcam.cx = NAN;
+  expect_invalid(&img, &badcam, nullptr, &r, "intrinsics");
+  vloc_gravity g{};
+  g.struct_size = sizeof(g);
+  g.v[0] = NAN;
+  expect_invalid(&img, &cam, &g, &r, "gravity");
+  g.v[0] = g.v[1] = g.v[2] = 0;
+  expect_invalid(&img, &cam, &g, &r, "gravity");
+  vloc_result small{};
+  small.struct_size = 8;
+  expect_invalid(&img, &cam, nullptr, &small, "struct_size");
+  // A blank image is valid input with nothing to find: not localised, no crash.
+  EXPECT_EQ(vloc_localize(loc, &img, &cam, nullptr, &r), VLOC_NOT_LOCALISED);
+  EXPECT_EQ(r.status, VLOC_NOT_LOCALISED);
+  vloc_localizer_destroy(loc);
+  // Options and constructor arguments.
+  vloc_localizer_options o;
+  vloc_localizer_options_default(&o);
+  o.max_image_size = 10;
+  EXPECT_EQ(vloc_localizer_create(map.map, &o, &loc), VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(loc, nullptr);
+  EXPECT_EQ(vloc_localizer_create(nullptr, nullptr, &loc), VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(vloc_localizer_create(map.map, nullptr, nullptr), VLOC_ERROR_INVALID_ARGUMENT);
+  vloc_localizer_destroy(nullptr);
+  EXPECT_EQ(vloc_localize(nullptr, &img, &cam, nullptr, &r), VLOC_ERROR_INVALID_ARGUMENT);
+}
+
+}  // namespace
+}  // namespace vloc

@@ -1,0 +1,283 @@
+// The map file: write/read round trip and every corruption class.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "map/map_format.h"
+#include "map/map_reader.h"
+#include "map/map_writer.h"
+#include "map/sections.h"
+#include "map/vloc_map_generated.h"
+#include "support/synthetic_map.h"
+#include "vloc/vloc.h"
+
+namespace vloc {
+namespace {
+
+// Map bytes in 8-byte aligned storage, as mmap would give.
+struct AlignedBytes {
+  std::vector<uint64_t> storage;
+  size_t size = 0;
+  explicit AlignedBytes(const std::vector<uint8_t>& b) : storage((b.size() + 7) / 8 + 1), size(b.size()) {
+    std::memcpy(storage.data(), b.data(), b.size());
+  }
+  uint8_t* data() { return reinterpret_cast<uint8_t*>(storage.data()); }
+};
+
+Status OpenBytes(const std::vector<uint8_t>& bytes) {
+  AlignedBytes a(bytes);
+  MapView v;
+  return MapView::Open(a.data(), a.size, &v);
+}
+
+class MapFileTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    map_ = MakeSyntheticMap(6, 40, 32, /*with_index=*/true, 7);
+    bytes_ = SerializeMap(map_);
+  }
+  MapData map_;
+  std::vector<uint8_t> bytes_;
+};
+
+TEST_F(MapFileTest, RoundTripPreservesEverything) {
+  AlignedBytes a(bytes_);
+  MapView v;
+  const Status st = MapView::Open(a.data(), a.size, &v);
+  ASSERT_TRUE(st.ok()) << st.message;
+  ASSERT_EQ(v.num_images(), map_.images.size());
+  ASSERT_EQ(v.num_points(), map_.points.size());
+  EXPECT_EQ(v.schema_version(), kSchemaVersion);
+  EXPECT_EQ(v.descriptor_dim(), 32u);
+  EXPECT_TRUE(v.gravity_known());
+  EXPECT_TRUE(v.has_index());
+  uint32_t kp_total = 0, with_depth = 0;
+  for (uint32_t i = 0; i < v.num_images(); ++i) {
+    const MapImageData& im = map_.images[i];
+    EXPECT_EQ(std::string(v.image_name(i)), im.name);
+    const Pose p = v.image_pose(i);
+    EXPECT_LT((p.R - im.pose.R).norm(), 1e-12);
+    EXPECT_LT((p.t - im.pose.t).norm(), 1e-12);
+    EXPECT_EQ(v.image_camera(i).fx, im.camera.fx);
+    EXPECT_EQ(v.image_keypoint_begin(i), kp_total);
+    std::vector<DbKeypoint> kps;
+    ASSERT_TRUE(v.DecodeKeypoints(i, &kps).ok());
+    ASSERT_EQ(kps.size(), im.keypoints.size());
+    for (size_t k = 0; k < kps.size(); ++k) {
+      const DbKeypoint q = QuantiseKeypoint(im.keypoints[k]);
+      EXPECT_EQ(kps[k].x, q.x);
+      EXPECT_EQ(kps[k].y, q.y);
+      EXPECT_EQ(kps[k].size, q.size);
+      EXPECT_EQ(kps[k].angle_deg, q.angle_deg);
+      EXPECT_EQ(kps[k].depth, q.depth);
+      EXPECT_EQ(kps[k].point_id, im.keypoints[k].point_id);
+      // Quantisation bounds: 1/16 px, 2.2% in size, half a step in angle, half-float depth.
+      EXPECT_LE(std::fabs(kps[k].x - im.keypoints[k].x), 1.0f / 16 + 1e-6f);
+      if (im.keypoints[k].depth > 0) {
+        EXPECT_NEAR(kps[k].depth, im.keypoints[k].depth, 1e-3f * im.keypoints[k].depth);
+      }
+      with_depth += kps[k].has_depth();
+      EXPECT_EQ(v.image_of_keypoint(kp_total + uint32_t(k)), i);
+    }
+    EXPECT_EQ(0, std::memcmp(v.descriptors() + size_t(kp_total) * 32, im.descriptors.data(),
+                             im.descriptors.size()));
+    kp_total += uint32_t(kps.size());
+  }
+  EXPECT_EQ(v.num_keypoints(), kp_total);
+  EXPECT_EQ(v.num_keypoints_with_depth(), with_depth);
+  for (uint32_t p = 0; p < v.num_points(); ++p) EXPECT_EQ(v.point(p), map_.points[p]);
+  // The stored forest is the built one, searchable in place.
+  ASSERT_EQ(v.index().num_nodes, map_.index.nodes.size());
+  EXPECT_EQ(0, std::memcmp(v.index().permutation, map_.index.permutation.data(),
+                           map_.index.permutation.size() * 4));
+  KdSearcher searcher(v.index());
+  std::vector<Neighbour> nn;
+  searcher.Search(v.descriptors() + 5 * 32, {1, 1000}, &nn);
+  ASSERT_FALSE(nn.empty());
+  EXPECT_EQ(nn[0].distance2, 0);
+}
+
+TEST_F(MapFileTest, EveryStoredPointReprojectsToItsKeypoints) {
+  AlignedBytes a(bytes_);
+  MapView v;
+  ASSERT_TRUE(MapView::Open(a.data(), a.size, &v).ok());
+  std::vector<DbKeypoint> kps;
+  for (uint32_t i = 0; i < v.num_images(); ++i) {
+    ASSERT_TRUE(v.DecodeKeypoints(i, &kps).ok());
+    const Pose pose = v.image_pose(i);
+    const PinholeCamera c = v.image_camera(i);
+    for (const DbKeypoint& k : kps) {
+      if (k.point_id == kNoPoint) continue;
+      const Eigen::Vector3d xc = pose.Transform(v.point(k.point_id).cast<double>());
+      EXPECT_NEAR(c.fx * xc.x() / xc.z() + c.cx, k.x, 0.07);
+      EXPECT_NEAR(c.fy * xc.y() / xc.z() + c.cy, k.y, 0.07);
+      EXPECT_NEAR(xc.z(), k.depth, 2e-3 * xc.z());
+    }
+  }
+}
+
+TEST_F(MapFileTest, TruncationAtAnyLengthIsReported) {
+  for (size_t n = 0; n < bytes_.size(); n += (n < 64 ? 1 : 97)) {
+    std::vector<uint8_t> cut(bytes_.begin(), bytes_.begin() + long(n));
+    const Status st = OpenBytes(cut);
+    EXPECT_EQ(st.code, VLOC_ERROR_MAP_TRUNCATED) << "length " << n << ": " << st.message;
+  }
+}
+
+TEST_F(MapFileTest, WrongIdentifier) {
+  std::vector<uint8_t> b = bytes_;
+  b[3] ^= 0x20;
+  const Status st = OpenBytes(b);
+  EXPECT_EQ(st.code, VLOC_ERROR_MAP_BAD_IDENTIFIER);
+  EXPECT_NE(st.message.find("vloc-map build"), std::string::npos);
+  std::vector<uint8_t> png = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  png.resize(4096, 0);
+  EXPECT_EQ(OpenBytes(png).code, VLOC_ERROR_MAP_BAD_IDENTIFIER);
+}
+
+TEST_F(MapFileTest, FutureAndPastSchemaVersions) {
+  for (uint32_t version : {kSchemaVersion + 1, 1000u, 0u}) {
+    std::vector<uint8_t> b = bytes_;
+    std::memcpy(b.data() + offsetof(MapHeader, schema_version), &version, 4);
+    const Status st = OpenBytes(b);
+    EXPECT_EQ(st.code, VLOC_ERROR_MAP_UNSUPPORTED_VERSION) << version;
+    EXPECT_NE(st.message.find(version > kSchemaVersion ? "upgrade" : "rebuild"), std::string::npos)
+        << st.message;
+  }
+}
+
+TEST_F(MapFileTest, BitFlipInEachSectionNamesTheSection) {
+  AlignedBytes a(bytes_);
+  const fb::Map* root = fb::GetMap(a.data() + kMapHeaderSize);
+  const std::vector<SectionRange> sections = EnumerateSections(root);
+  ASSERT_GE(sections.size(), 10u);  // images .. index permutation
+  for (const SectionRange& s : sections) {
+    if (s.bytes == 0) continue;
+    const size_t offset = size_t(s.data - a.data()) + s.bytes / 2;
+    std::vector<uint8_t> b = bytes_;
+    b[offset] ^= 0x10;
+    const Status st = OpenBytes(b);
+    const std::string name = SectionName(s.section);
+    EXPECT_EQ(st.code, VLOC_ERROR_MAP_CHECKSUM) << name << ": " << st.message;
+    EXPECT_NE(st.message.find("'" + name + "'"), std::string::npos) << st.message;
+  }
+}
+
+TEST_F(MapFileTest, EverySingleBitFlipAnywhereIsCaught) {
+  // No byte of the file is unchecked: header, tables, counts, sections.
+  std::mt19937 rng(3);
+  size_t by_code[16] = {};
+  for (size_t i = 0; i < bytes_.size(); ++i) {
+    std::vector<uint8_t> b = bytes_;
+    b[i] ^= uint8_t(1u << (rng() % 8));
+    const Status st = OpenBytes(b);
+    ASSERT_FALSE(st.ok()) << "a flip at byte " << i << " went unnoticed";
+    ASSERT_FALSE(st.message.empty());
+    by_code[st.code]++;
+  }
+  EXPECT_GT(by_code[VLOC_ERROR_MAP_CHECKSUM], 0u);
+  std::printf("single-bit flips over %zu bytes: checksum %zu, corrupt %zu, identifier %zu, "
+              "version %zu, truncated %zu\n",
+              bytes_.size(), by_code[VLOC_ERROR_MAP_CHECKSUM], by_code[VLOC_ERROR_MAP_CORRUPT],
+              by_code[VLOC_ERROR_MAP_BAD_IDENTIFIER], by_code[VLOC_ERROR_MAP_UNSUPPORTED_VERSION],
+              by_code[VLOC_ERROR_MAP_TRUNCATED]);
+}
+
+TEST(MapOpenBuffer, RandomBytesNeverCrash) {
+  std::mt19937_64 rng(11);
+  const std::vector<uint8_t> valid = SerializeMap(MakeSyntheticMap(3, 20, 16, true, 1));
+  for (int trial = 0; trial < 3000; ++trial) {
+    const size_t n = rng() % 4096;
+    std::vector<uint64_t> storage(n / 8 + 1);
+    uint8_t* p = reinterpret_cast<uint8_t*>(storage.data());
+    for (size_t i = 0; i < n; ++i) p[i] = uint8_t(rng());
+    // Half the trials keep a valid header so the verifier and checksums are reached.
+    if (trial % 2 && n >= kMapHeaderSize) std::memcpy(p, valid.data(), kMapHeaderSize);
+    vloc_map* map = reinterpret_cast<vloc_map*>(1);
+    char msg[256];
+    const vloc_status st = vloc_map_open_buffer(p, n, &map, msg, sizeof(msg));
+    ASSERT_NE(st, VLOC_OK);
+    EXPECT_EQ(map, nullptr);
+    EXPECT_GT(std::strlen(msg), 0u);
+  }
+}
+
+TEST(MapOpenBuffer, NullAndMisalignedArguments) {
+  vloc_map* map = nullptr;
+  char msg[128];
+  EXPECT_EQ(vloc_map_open_buffer(nullptr, 10, &map, msg, sizeof(msg)), VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(vloc_map_open_buffer(msg, 10, nullptr, msg, sizeof(msg)), VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(vloc_map_open(nullptr, &map, msg, sizeof(msg)), VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(map, nullptr);
+  EXPECT_EQ(vloc_map_open("/nonexistent/x.vloc", &map, msg, sizeof(msg)), VLOC_ERROR_IO);
+  EXPECT_NE(std::string(msg).find("/nonexistent/x.vloc"), std::string::npos);
+  const std::vector<uint8_t> valid = SerializeMap(MakeSyntheticMap(3, 20, 16, true, 1));
+  std::vector<uint64_t> storage(valid.size() / 8 + 2);
+  uint8_t* odd = reinterpret_cast<uint8_t*>(storage.data()) + 1;
+  std::memcpy(odd, valid.data(), valid.size());
+  EXPECT_EQ(vloc_map_open_buffer(odd, valid.size(), &map, msg, sizeof(msg)),
+            VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(msg).find("aligned"), std::string::npos);
+  std::memcpy(storage.data(), valid.data(), valid.size());
+  ASSERT_EQ(vloc_map_open_buffer(storage.data(), valid.size(), &map, msg, sizeof(msg)), VLOC_OK);
+  vloc_map_info info;
+  info.struct_size = sizeof(info);
+  ASSERT_EQ(vloc_map_get_info(map, &info), VLOC_OK);
+  EXPECT_EQ(info.num_images, 3u);
+  EXPECT_EQ(info.schema_version, kSchemaVersion);
+  EXPECT_STREQ(vloc_map_image_name(map, 1), "images/synthetic_1.png");
+  EXPECT_EQ(vloc_map_image_name(map, 3), nullptr);
+  info.struct_size = 4;
+  EXPECT_EQ(vloc_map_get_info(map, &info), VLOC_ERROR_INVALID_ARGUMENT);
+  vloc_map_close(map);
+  vloc_map_close(nullptr);
+}
+
+TEST(MapWriter, AtomicWriteLeavesNoTemporaryAndRefusesBadDirectories) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("vloc_map_test_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const MapData m = MakeSyntheticMap(4, 30, 32, true, 5);
+  const std::string path = (dir / "a.vloc").string();
+  ASSERT_TRUE(WriteMap(m, path).ok());
+  // Overwrite in place: the old file stays valid until the rename.
+  ASSERT_TRUE(WriteMap(m, path).ok());
+  size_t files = 0;
+  for (const auto& e : fs::directory_iterator(dir)) { (void)e; ++files; }
+  EXPECT_EQ(files, 1u);
+  vloc_map* map = nullptr;
+  char msg[256];
+  EXPECT_EQ(vloc_map_open(path.c_str(), &map, msg, sizeof(msg)), VLOC_OK) << msg;
+  vloc_map_close(map);
+  const Status st = WriteMap(m, (dir / "missing" / "b.vloc").string());
+  EXPECT_EQ(st.code, VLOC_ERROR_IO);
+  EXPECT_FALSE(fs::exists(dir / "missing"));
+  fs::remove_all(dir);
+}
+
+TEST(MapWriter, RefusesKeypointsOutOfRange) {
+  MapData m = MakeSyntheticMap(2, 10, 16, false, 2);
+  m.images[0].keypoints[0].x = 5000;
+  EXPECT_THROW(SerializeMap(m), Error);
+  m = MakeSyntheticMap(2, 10, 16, false, 2);
+  m.images[0].keypoints[0].point_id = 100000;
+  EXPECT_THROW(SerializeMap(m), Error);
+}
+
+TEST(StatusStrings, AreStaticAndDistinct) {
+  std::set<std::string> seen;
+  for (int s = VLOC_OK; s <= VLOC_ERROR_INTERNAL; ++s) {
+    const char* t = vloc_status_str(vloc_status(s));
+    ASSERT_NE(t, nullptr);
+    EXPECT_TRUE(seen.insert(t).second) << t;
+  }
+  EXPECT_STREQ(vloc_status_str(vloc_status(999)), "unknown status");
+  EXPECT_EQ(vloc_version_number(), VLOC_VERSION_NUMBER);
+}
+
+}  // namespace
+}  // namespace vloc
