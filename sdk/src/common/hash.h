@@ -10,6 +10,20 @@ namespace vloc {
 
 uint64_t Hash64(const void* data, size_t size);
 
+// Streaming XXH3-64 of several pieces: the same value as Hash64 of their concatenation.
+class Hasher {
+ public:
+  Hasher();
+  ~Hasher();
+  Hasher(const Hasher&) = delete;
+  Hasher& operator=(const Hasher&) = delete;
+  void Update(const void* data, size_t size);
+  uint64_t Digest() const;
+
+ private:
+  void* state_;
+};
+
 }  // namespace vloc
 
 #endif  // VLOC_COMMON_HASH_H_

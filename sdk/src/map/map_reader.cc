@@ -6,6 +6,7 @@
 
 #include "common/hash.h"
 #include "map/map_format.h"
+#include "map/sections.h"
 #include "map/vloc_map_generated.h"
 
 namespace vloc {
@@ -39,6 +40,7 @@ const char* SectionName(uint8_t s) {
     case fb::Section::IndexPermutation: return "index_permutation";
     case fb::Section::ConfidenceRetrieval: return "confidence_retrieval";
     case fb::Section::ConfidencePose: return "confidence_pose";
+    case fb::Section::Meta: return "meta";
   }
   return "unknown";
 }
@@ -48,7 +50,8 @@ Status MapView::Open(const uint8_t* data, size_t size, MapView* out) {
   if (data == nullptr) return {VLOC_ERROR_INVALID_ARGUMENT, "map buffer is NULL"};
   // 1. Identifier.
   const size_t magic_len = std::min(size, sizeof(kMapMagic));
-  if (magic_len == 0 || std::memcmp(data, kMapMagic, magic_len) != 0) {
+  if (size == 0) return {VLOC_ERROR_MAP_TRUNCATED, "map is empty (0 bytes)"};
+  if (std::memcmp(data, kMapMagic, magic_len) != 0) {
     return {VLOC_ERROR_MAP_BAD_IDENTIFIER,
             "not a vloc map (bad identifier); build one with vloc-map build"};
   }
@@ -151,50 +154,32 @@ Status MapView::Open(const uint8_t* data, size_t size, MapView* out) {
       }
     }
   }
-  const fb::ConfidenceModel* conf = root->confidence();
 
-  // 6. Section checksums: every section present must have one, and it must match.
-  struct Sec {
-    fb::Section id;
-    const void* data;
-    uint64_t bytes;
-  };
-  std::vector<Sec> secs = {
-      {fb::Section::Images, images->Data(), Bytes(images)},
-      {fb::Section::Names, root->names()->Data(), Bytes(root->names())},
-      {fb::Section::Descriptors, root->descriptors()->Data(), Bytes(root->descriptors())},
-      {fb::Section::KeypointBlocks, root->keypoint_blocks()->Data(), Bytes(root->keypoint_blocks())},
-      {fb::Section::Points, root->points()->Data(), Bytes(root->points())},
-      {fb::Section::CodecMean, codec->mean()->Data(), Bytes(codec->mean())},
-      {fb::Section::CodecBasis, codec->basis()->Data(), Bytes(codec->basis())},
-  };
-  if (index) {
-    secs.push_back({fb::Section::IndexNodes, index->nodes()->Data(), Bytes(index->nodes())});
-    secs.push_back({fb::Section::IndexTreeBegin, index->tree_node_begin()->Data(),
-                    Bytes(index->tree_node_begin())});
-    secs.push_back(
-        {fb::Section::IndexPermutation, index->permutation()->Data(), Bytes(index->permutation())});
+  // 6. Section checksums: every section present must have one and match, and
+  // Meta covers every other byte of the payload.
+  const std::vector<SectionRange> sections = EnumerateSections(root);
+  const auto* sums = root->checksums();
+  if (sums->size() != sections.size() + 1) {
+    return Corrupt("checksum table has " + std::to_string(sums->size()) + " entries, expected " +
+                   std::to_string(sections.size() + 1));
   }
-  if (conf && conf->retrieval_weights()) {
-    secs.push_back({fb::Section::ConfidenceRetrieval, conf->retrieval_weights()->Data(),
-                    Bytes(conf->retrieval_weights())});
-  }
-  if (conf && conf->pose_weights()) {
-    secs.push_back(
-        {fb::Section::ConfidencePose, conf->pose_weights()->Data(), Bytes(conf->pose_weights())});
-  }
-  for (const Sec& s : secs) {
-    const fb::SectionChecksum* found = nullptr;
-    for (const fb::SectionChecksum* c : *root->checksums()) {
-      if (c->section() == uint8_t(s.id)) found = c;
-    }
-    const std::string name = SectionName(uint8_t(s.id));
-    if (!found) return Corrupt("section '" + name + "' has no checksum");
-    if (Hash64(s.data, s.bytes) != found->xxh3()) {
+  for (size_t i = 0; i < sections.size(); ++i) {
+    const SectionRange& s = sections[i];
+    const fb::SectionChecksum* sum = sums->Get(flatbuffers::uoffset_t(i));
+    const std::string name = SectionName(s.section);
+    if (sum->section() != s.section) return Corrupt("checksum table out of order at '" + name + "'");
+    if (Hash64(s.data, s.bytes) != sum->xxh3()) {
       return {VLOC_ERROR_MAP_CHECKSUM, "map section '" + name +
                                            "' fails its checksum: the file is damaged; copy it "
                                            "again or rebuild it"};
     }
+  }
+  const fb::SectionChecksum* meta = sums->Get(flatbuffers::uoffset_t(sections.size()));
+  if (meta->section() != uint64_t(fb::Section::Meta)) return Corrupt("no metadata checksum");
+  if (MetaChecksum(payload, size_t(header.payload_size), root, sections) != meta->xxh3()) {
+    return {VLOC_ERROR_MAP_CHECKSUM,
+            "map section 'meta' (tables and counts) fails its checksum: the file is damaged; "
+            "copy it again or rebuild it"};
   }
 
   MapView v;

@@ -6,6 +6,7 @@
 #include "common/atomic_file.h"
 #include "common/hash.h"
 #include "map/map_format.h"
+#include "map/sections.h"
 #include "map/vloc_map_generated.h"
 
 namespace vloc {
@@ -14,11 +15,6 @@ namespace {
 constexpr int kZstdLevel = 19;
 
 fb::Vec3d ToFb(const Eigen::Vector3d& v) { return fb::Vec3d(v.x(), v.y(), v.z()); }
-
-template <typename T>
-uint64_t HashVector(const flatbuffers::Vector<T>* v) {
-  return v ? Hash64(v->Data(), v->size() * sizeof(T)) : 0;
-}
 
 }  // namespace
 
@@ -114,23 +110,10 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
       fbb.CreateString(map.units), map.gravity_known, &g, &blo, &bhi, map.max_image_size,
       map.max_features);
 
-  // Checksums are patched in after Finish, once every section's bytes are final.
-  std::vector<fb::SectionChecksum> sums;
-  auto add = [&](fb::Section s) { sums.emplace_back(uint8_t(s), 0); };
-  for (fb::Section s : {fb::Section::Images, fb::Section::Names, fb::Section::Descriptors,
-                        fb::Section::KeypointBlocks, fb::Section::Points, fb::Section::CodecMean,
-                        fb::Section::CodecBasis}) {
-    add(s);
-  }
-  if (!index.IsNull()) {
-    add(fb::Section::IndexNodes);
-    add(fb::Section::IndexTreeBegin);
-    add(fb::Section::IndexPermutation);
-  }
-  if (!confidence.IsNull()) {
-    add(fb::Section::ConfidenceRetrieval);
-    add(fb::Section::ConfidencePose);
-  }
+  // Checksums are patched in after Finish, once every section's bytes are final:
+  // one slot per section present, plus Meta.
+  const size_t num_sections = 7 + (index.IsNull() ? 0 : 3) + (confidence.IsNull() ? 0 : 2);
+  std::vector<fb::SectionChecksum> sums(num_sections + 1, fb::SectionChecksum(0, 0));
   const auto v_sums = fbb.CreateVectorOfStructs(sums);
 
   fb::MapBuilder mb(fbb);
@@ -151,29 +134,21 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
 
   std::vector<uint8_t> file(kMapHeaderSize + fbb.GetSize());
   std::memcpy(file.data() + kMapHeaderSize, fbb.GetBufferPointer(), fbb.GetSize());
-  fb::Map* root = fb::GetMutableMap(file.data() + kMapHeaderSize);
+  uint8_t* payload = file.data() + kMapHeaderSize;
+  fb::Map* root = fb::GetMutableMap(payload);
+  const std::vector<SectionRange> sections = EnumerateSections(root);
+  if (sections.size() != num_sections) throw Error(VLOC_ERROR_INTERNAL, "map: section count");
   auto* msums = root->mutable_checksums();
-  for (flatbuffers::uoffset_t i = 0; i < msums->size(); ++i) {
-    fb::SectionChecksum* s = msums->GetMutableObject(i);
-    uint64_t h = 0;
-    switch (fb::Section(s->section())) {
-      case fb::Section::Images: h = HashVector(root->images()); break;
-      case fb::Section::Names: h = HashVector(root->names()); break;
-      case fb::Section::Descriptors: h = HashVector(root->descriptors()); break;
-      case fb::Section::KeypointBlocks: h = HashVector(root->keypoint_blocks()); break;
-      case fb::Section::Points: h = HashVector(root->points()); break;
-      case fb::Section::CodecMean: h = HashVector(root->codec()->mean()); break;
-      case fb::Section::CodecBasis: h = HashVector(root->codec()->basis()); break;
-      case fb::Section::IndexNodes: h = HashVector(root->index()->nodes()); break;
-      case fb::Section::IndexTreeBegin: h = HashVector(root->index()->tree_node_begin()); break;
-      case fb::Section::IndexPermutation: h = HashVector(root->index()->permutation()); break;
-      case fb::Section::ConfidenceRetrieval:
-        h = HashVector(root->confidence()->retrieval_weights());
-        break;
-      case fb::Section::ConfidencePose: h = HashVector(root->confidence()->pose_weights()); break;
-    }
-    s->mutate_xxh3(h);
+  flatbuffers::uoffset_t slot = 0;
+  for (const SectionRange& r : sections) {
+    fb::SectionChecksum* c = msums->GetMutableObject(slot++);
+    c->mutate_section(r.section);
+    c->mutate_xxh3(Hash64(r.data, r.bytes));
   }
+  // Meta last: it skips the checksum vector, so patching that does not change it.
+  fb::SectionChecksum* meta = msums->GetMutableObject(slot);
+  meta->mutate_section(uint8_t(fb::Section::Meta));
+  meta->mutate_xxh3(MetaChecksum(payload, fbb.GetSize(), root, sections));
 
   MapHeader header;
   std::memcpy(header.magic, kMapMagic, sizeof(header.magic));

@@ -38,7 +38,8 @@ Status PlotMapTopDown(const MapView& map, const std::vector<PlotQuery>& queries,
     const Eigen::Vector3d v = eig.eigenvectors().col(2);
     if ((v - v.dot(down) * down).norm() > 1e-6) e1 = (v - v.dot(down) * down).normalized();
   }
-  const Eigen::Vector3d e2 = down.cross(e1).normalized();
+  // Seen from above (looking along "down"), (e1, e2) must be right-handed.
+  const Eigen::Vector3d e2 = e1.cross(down).normalized();
   auto to2 = [&](const Eigen::Vector3d& p) { return Eigen::Vector2d(p.dot(e1), p.dot(e2)); };
 
   // Extent from the cameras and the central 98% of points.
