@@ -20,5 +20,8 @@ function(vloc_add_module name)
   target_compile_options(${name} PRIVATE
     $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wno-unused-parameter>)
   target_link_libraries(${name} PUBLIC ${M_PUBLIC} PRIVATE ${M_PRIVATE})
+  if(VLOC_BUILD_FUZZERS)
+    target_compile_options(${name} PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
+  endif()
   set(VLOC_MODULES ${VLOC_MODULES} ${name} CACHE INTERNAL "")
 endfunction()

@@ -23,9 +23,31 @@ foreach(t vloc vloc_static)
   set_target_properties(${t} PROPERTIES OUTPUT_NAME vloc)
 endforeach()
 target_link_libraries(vloc PRIVATE ${_third_party})
-target_link_libraries(vloc_static INTERFACE
-  $<BUILD_INTERFACE:${_third_party}>)
+target_link_libraries(vloc_static INTERFACE ${_third_party})
 set_target_properties(vloc PROPERTIES
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 add_library(vloc::vloc ALIAS vloc)
 add_library(vloc::vloc_static ALIAS vloc_static)
+
+# Install: shared and static libraries, the header, a CMake package
+# (vloc::vloc, vloc::vloc_static) with a version file, and a pkg-config file.
+include(CMakePackageConfigHelpers)
+install(TARGETS vloc vloc_static EXPORT vlocTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES ${PROJECT_SOURCE_DIR}/sdk/include/vloc/vloc.h
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/vloc)
+set(_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/vloc)
+install(EXPORT vlocTargets NAMESPACE vloc:: DESTINATION ${_cmake_dir})
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/vlocConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/vlocConfig.cmake INSTALL_DESTINATION ${_cmake_dir})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/vlocConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/vlocConfig.cmake ${PROJECT_BINARY_DIR}/vlocConfigVersion.cmake
+  DESTINATION ${_cmake_dir})
+# Relocatable: the prefix is found relative to the .pc file itself.
+file(RELATIVE_PATH VLOC_PC_RELATIVE_PREFIX ${CMAKE_INSTALL_FULL_LIBDIR}/pkgconfig ${CMAKE_INSTALL_PREFIX})
+string(REGEX REPLACE "/$" "" VLOC_PC_RELATIVE_PREFIX "${VLOC_PC_RELATIVE_PREFIX}")
+configure_file(${PROJECT_SOURCE_DIR}/cmake/vloc.pc.in ${PROJECT_BINARY_DIR}/vloc.pc @ONLY)
+install(FILES ${PROJECT_BINARY_DIR}/vloc.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)

@@ -1,0 +1,15 @@
+# libFuzzer targets (clang only), one per entry point that reads untrusted bytes.
+set(_objs $<TARGET_OBJECTS:vloc_capi> $<TARGET_OBJECTS:vloc_map> $<TARGET_OBJECTS:vloc_common>
+          $<TARGET_OBJECTS:vloc_index> $<TARGET_OBJECTS:vloc_features>
+          $<TARGET_OBJECTS:vloc_localize> $<TARGET_OBJECTS:vloc_geometry>)
+add_executable(fuzz_map_open fuzz_map_open.cc ${_objs})
+target_link_libraries(fuzz_map_open PRIVATE vloc_capi vloc_map vloc_localize
+  opencv_core opencv_imgproc opencv_features2d opencv_calib3d ${VLOC_ZSTD_TARGET})
+target_compile_options(fuzz_map_open PRIVATE -fsanitize=fuzzer,address,undefined)
+target_link_options(fuzz_map_open PRIVATE -fsanitize=fuzzer,address,undefined)
+
+add_executable(make_seed_map make_seed_map.cc ${PROJECT_SOURCE_DIR}/tests/support/synthetic_map.cc ${_objs})
+target_include_directories(make_seed_map PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(make_seed_map PRIVATE vloc_capi vloc_map vloc_localize
+  opencv_core opencv_imgproc opencv_features2d opencv_calib3d ${VLOC_ZSTD_TARGET})
+target_link_options(make_seed_map PRIVATE -fsanitize=address,undefined)
