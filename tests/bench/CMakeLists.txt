@@ -1,2 +1,4 @@
 add_executable(bench_kd_forest bench_kd_forest.cc)
 target_link_libraries(bench_kd_forest PRIVATE vloc_core opencv_flann opencv_features2d opencv_imgcodecs opencv_imgproc)
+add_executable(bench_localize bench_localize.cc)
+target_link_libraries(bench_localize PRIVATE vloc_tooling vloc_core opencv_imgcodecs)

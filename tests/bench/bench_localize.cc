@@ -1,0 +1,188 @@
+// bench_localize: single-threaded per-stage timing of the query path on real
+// data, and the accuracy/time trade-off of the working resolution.
+//
+//   bench_localize --map FILE --kapture QUERY_DIR [--sizes 640,800,1024,1600]
+//                  [--repeats 3] [--no-gravity] [--checks 64]
+//
+// One table row per working resolution: recall at (0.25 m, 2 deg), median
+// position/rotation error, and the median and p90 of each stage over every
+// query x repeat. Then the process's peak resident memory.
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "common/pose.h"
+#include "mapping/kapture.h"
+#include "tooling/args.h"
+#include "vloc/vloc.h"
+
+namespace vloc {
+namespace {
+
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, size_t(q * double(v.size())))];
+}
+
+std::string ProcStatus(const char* key) {
+  std::ifstream f("/proc/self/status");
+  std::string line;
+  while (std::getline(f, line)) {
+    if (line.rfind(key, 0) == 0) {
+      std::istringstream ss(line.substr(std::strlen(key)));
+      std::string kb;
+      ss >> kb;
+      return kb;
+    }
+  }
+  return "?";
+}
+
+std::vector<unsigned> ParseList(const std::string& s) {
+  std::vector<unsigned> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) out.push_back(unsigned(std::stoul(item)));
+  return out;
+}
+
+bool IsDir(const std::string& p) {
+  struct stat st;
+  return stat(p.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+int Run(int argc, char** argv) {
+  Args args(argc, argv, 1, {"--map", "--kapture", "--sizes", "--repeats", "--checks", "--features"},
+            {"--no-gravity"});
+  if (!args.ok() || !args.Has("--map") || !args.Has("--kapture")) {
+    std::fprintf(stderr, "usage: bench_localize --map FILE --kapture QUERY_DIR [--sizes 640,800] "
+                         "[--repeats 3] [--checks N] [--features N] [--no-gravity]\n%s\n",
+                 args.error().c_str());
+    return 2;
+  }
+  cv::setNumThreads(1);  // one core: OpenCV's SIFT would otherwise use them all
+  std::string qdir = args.Get("--kapture");
+  if (!IsDir(qdir + "/sensors") && IsDir(qdir + "/query/sensors")) qdir += "/query";
+  ImageDataset ds;
+  const Status st = ReadKapture(qdir, true, &ds);
+  if (!st.ok()) {
+    std::fprintf(stderr, "%s\n", st.message.c_str());
+    return 1;
+  }
+  std::vector<cv::Mat> images;
+  for (const PosedImage& im : ds.images) images.push_back(cv::imread(im.path, cv::IMREAD_COLOR));
+  vloc_map* map = nullptr;
+  char msg[512];
+  if (vloc_map_open(args.Get("--map").c_str(), &map, msg, sizeof(msg)) != VLOC_OK) {
+    std::fprintf(stderr, "%s\n", msg);
+    return 1;
+  }
+  const unsigned repeats = unsigned(args.GetUint("--repeats", 3));
+  const std::vector<unsigned> sizes = ParseList(args.Get("--sizes", "640,800,1024,1600"));
+  vloc_localizer_options base;
+  vloc_localizer_options_default(&base);
+  base.kd_max_checks = uint32_t(args.GetUint("--checks", base.kd_max_checks));
+  base.max_features = uint32_t(args.GetUint("--features", base.max_features));
+  const bool gravity = !args.Has("--no-gravity");
+
+  std::printf("map %s, %zu queries x %u repeats, single thread, kd checks %u, features %u, "
+              "gravity %s\n\n",
+              args.Get("--map").c_str(), images.size(), repeats, base.kd_max_checks,
+              base.max_features, gravity ? "on" : "off");
+  std::printf("%6s %8s %9s %9s | %-17s %-17s %-17s %-17s %-17s %-17s | %-17s\n", "size",
+              "recall", "med m", "med deg", "extract ms", "search ms", "vote ms", "verify ms",
+              "pose ms", "other ms", "total ms");
+  std::printf("%6s %8s %9s %9s | %-17s %-17s %-17s %-17s %-17s %-17s | %-17s\n", "", "", "", "",
+              "median   p90", "median   p90", "median   p90", "median   p90", "median   p90",
+              "median   p90", "median   p90");
+  for (unsigned size : sizes) {
+    vloc_localizer_options o = base;
+    o.max_image_size = size;
+    vloc_localizer* loc = nullptr;
+    if (vloc_localizer_create(map, &o, &loc) != VLOC_OK) return 1;
+    std::vector<double> t_ext, t_search, t_vote, t_verify, t_pose, t_other, t_total, em, ed;
+    size_t good = 0;
+    for (size_t i = 0; i < images.size(); ++i) {
+      const PosedImage& im = ds.images[i];
+      vloc_image vi{};
+      vi.struct_size = sizeof(vi);
+      vi.format = VLOC_PIXEL_BGR8;
+      vi.width = uint32_t(images[i].cols);
+      vi.height = uint32_t(images[i].rows);
+      vi.stride = uint32_t(images[i].step[0]);
+      vi.data = images[i].data;
+      vloc_camera cam{};
+      cam.struct_size = sizeof(cam);
+      cam.fx = im.camera.fx(); cam.fy = im.camera.fy(); cam.cx = im.camera.cx(); cam.cy = im.camera.cy();
+      if (im.camera.HasDistortion()) {
+        const Eigen::Vector4d k = im.camera.Distortion();
+        cam.has_distortion = 1;
+        cam.k1 = k[0]; cam.k2 = k[1]; cam.p1 = k[2]; cam.p2 = k[3];
+      }
+      vloc_gravity g{};
+      const vloc_gravity* gp = nullptr;
+      auto it = ds.accelerometer.find(im.timestamp);
+      if (gravity && it != ds.accelerometer.end()) {
+        g.struct_size = sizeof(g);
+        g.kind = VLOC_GRAVITY_ACCELEROMETER;
+        for (int k = 0; k < 3; ++k) g.v[k] = it->second[k];
+        gp = &g;
+      }
+      for (unsigned r = 0; r < repeats; ++r) {
+        vloc_result res{};
+        res.struct_size = sizeof(res);
+        const vloc_status s = vloc_localize(loc, &vi, &cam, gp, &res);
+        const vloc_stage_times& t = res.times;
+        t_ext.push_back(t.extract_ms);
+        t_search.push_back(t.search_ms);
+        t_vote.push_back(t.vote_ms);
+        t_verify.push_back(t.verify_ms);
+        t_pose.push_back(t.pose_ms);
+        t_other.push_back(t.total_ms - t.extract_ms - t.search_ms - t.vote_ms - t.verify_ms - t.pose_ms);
+        t_total.push_back(t.total_ms);
+        if (r > 0) continue;
+        if (s == VLOC_OK) {
+          const Pose est = Pose::FromQuaternion(res.qw, res.qx, res.qy, res.qz,
+                                                Eigen::Vector3d(res.tx, res.ty, res.tz));
+          const double m = PositionError(est, im.pose), d = RotationErrorDeg(est, im.pose);
+          em.push_back(m);
+          ed.push_back(d);
+          good += m <= 0.25 && d <= 2.0;
+        } else {
+          em.push_back(1e9);
+          ed.push_back(180);
+        }
+      }
+    }
+    vloc_localizer_destroy(loc);
+    auto col = [](const std::vector<double>& v) {
+      char b[32];
+      std::snprintf(b, sizeof(b), "%7.1f %7.1f", Quantile(v, 0.5), Quantile(v, 0.9));
+      return std::string(b);
+    };
+    std::printf("%6u %7.0f%% %9.4f %9.3f | %-17s %-17s %-17s %-17s %-17s %-17s | %-17s\n", size,
+                100.0 * double(good) / double(images.size()), Quantile(em, 0.5), Quantile(ed, 0.5),
+                col(t_ext).c_str(), col(t_search).c_str(), col(t_vote).c_str(),
+                col(t_verify).c_str(), col(t_pose).c_str(), col(t_other).c_str(),
+                col(t_total).c_str());
+  }
+  std::printf("\npeak resident memory %s kB (VmHWM; includes decoded query images)\n",
+              ProcStatus("VmHWM:").c_str());
+  vloc_map_close(map);
+  return 0;
+}
+
+}  // namespace
+}  // namespace vloc
+
+int main(int argc, char** argv) { return vloc::Run(argc, argv); }
