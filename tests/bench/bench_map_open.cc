@@ -1,0 +1,83 @@
+// bench_map_open: vloc_map_open time, cold (the file's pages evicted from the
+// page cache with posix_fadvise(DONTNEED) before each open) and warm, for each
+// map file given. Prints one row per file with medians.
+//
+//   bench_map_open MAP.vloc [MAP2.vloc ...] [--repeats N]
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "vloc/vloc.h"
+
+namespace {
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+bool Evict(const char* path) {
+  const int fd = open(path, O_RDONLY);
+  if (fd < 0) return false;
+  fdatasync(fd);
+  const bool ok = posix_fadvise(fd, 0, 0, POSIX_FADV_DONTNEED) == 0;
+  close(fd);
+  return ok;
+}
+
+double OpenMs(const char* path, bool* ok) {
+  vloc_map* map = nullptr;
+  char msg[256];
+  const auto t0 = std::chrono::steady_clock::now();
+  const vloc_status s = vloc_map_open(path, &map, msg, sizeof(msg));
+  const auto t1 = std::chrono::steady_clock::now();
+  *ok = s == VLOC_OK;
+  if (!*ok) std::fprintf(stderr, "%s\n", msg);
+  vloc_map_close(map);
+  return std::chrono::duration<double, std::milli>(t1 - t0).count();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int repeats = 7;
+  std::vector<const char*> files;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--repeats") && i + 1 < argc) repeats = std::atoi(argv[++i]);
+    else files.push_back(argv[i]);
+  }
+  if (files.empty()) {
+    std::fprintf(stderr, "usage: bench_map_open MAP.vloc [...] [--repeats N]\n");
+    return 2;
+  }
+  std::printf("%-48s %10s %12s %12s %10s\n", "map", "MB", "cold ms", "warm ms", "warm GB/s");
+  for (const char* f : files) {
+    struct stat st;
+    if (stat(f, &st) != 0) {
+      std::fprintf(stderr, "%s: missing\n", f);
+      return 1;
+    }
+    std::vector<double> cold, warm;
+    bool ok = true;
+    for (int r = 0; r < repeats && ok; ++r) {
+      if (!Evict(f)) std::fprintf(stderr, "warning: could not evict %s\n", f);
+      cold.push_back(OpenMs(f, &ok));
+    }
+    OpenMs(f, &ok);  // warm up
+    for (int r = 0; r < repeats && ok; ++r) warm.push_back(OpenMs(f, &ok));
+    if (!ok) return 1;
+    const double mb = double(st.st_size) / 1e6;
+    std::printf("%-48s %10.2f %12.2f %12.2f %10.1f\n", f, mb, Median(cold), Median(warm),
+                mb / 1e3 / (Median(warm) / 1e3));
+  }
+  std::printf("(medians of %d opens; an open checks identifier, version, verifier and every "
+              "section checksum)\n", repeats);
+  return 0;
+}
