@@ -361,6 +361,7 @@ TEST(KdForestSearch, RecallAt64Checks) {
   for (uint32_t trees : {1u, 4u}) {
     KdForestBuildOptions o;
     o.num_trees = trees;
+    o.leaf_size = 8;  // the bounds below were measured with leaf 8
     const KdForestData f = BuildKdForest(points, o);
     KdSearcher searcher(ViewOf(f, points));
     std::vector<Neighbour> got, want;
