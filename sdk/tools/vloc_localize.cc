@@ -26,7 +26,7 @@ const char* kUsage =
     "  --jsonl DETAILS.jsonl   per query: status, confidence, inliers, database image, times\n"
     "  --no-gravity            ignore records_accelerometer.txt\n"
     "  --solver auto|pnp|upright\n"
-    "  --max-image-size N      query working resolution, longer side (default 800)\n"
+    "  --max-image-size N      query working resolution, longer side (default 640)\n"
     "  --max-features N        (default 1500)\n"
     "  --threads N             queries in parallel, one localizer each (default 1)\n"
     "  --quiet\n";

@@ -148,7 +148,7 @@ void vloc_localizer_options_default(vloc_localizer_options* o) {
   if (o == nullptr) return;
   std::memset(static_cast<void*>(o), 0, sizeof(*o));
   o->struct_size = sizeof(*o);
-  o->max_image_size = 800;
+  o->max_image_size = 640;  // bench_localize: ~50 ms median on one core, 100% recall
   o->max_features = 1500;
   o->num_candidates = 10;
   o->num_pose_candidates = 3;

@@ -22,6 +22,11 @@ constexpr uint32_t kNeighbours = 8;       // k of the k-NN search per query desc
 constexpr float kRatio2 = 0.8f * 0.8f;    // Lowe's ratio, on squared distances
 constexpr double kOrientationTol = 0.2;   // radians, seed 000
 constexpr uint32_t kMinVotes = 6;
+// A candidate with fewer votes than this share of the best one's is not worth a
+// RANSAC: on real data it never out-verified the leader, and wrong candidates
+// (low inlier ratios) are exactly where RANSAC runs to its iteration cap.
+constexpr double kMinVoteShare = 0.15;
+constexpr int kVerifyIterations = 500;
 constexpr uint32_t kMinVerified = 12;
 constexpr double kVerifyPx = 3.0;         // F-RANSAC threshold, working pixels
 constexpr double kBorrowRadiusFrac = 0.02;// of the database image diagonal
@@ -278,7 +283,8 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
     v.report.votes = votes;
     const std::vector<Match>& m = tentative[img];
     v.report.matches = uint32_t(m.size());
-    if (votes >= kMinVotes) {
+    const double gate = std::max<double>(kMinVotes, kMinVoteShare * ranked[0].first);
+    if (votes >= gate) {
       const std::vector<DbKeypoint>& db = Keypoints(img);
       const std::vector<Match> oc = OrientationConsistent(m, q_angle, db, kOrientationTol);
       v.report.orientation_ok = uint32_t(oc.size());
@@ -289,7 +295,8 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
           b.emplace_back(db[x.db_local].x, db[x.db_local].y);
         }
         std::vector<uchar> mask;
-        cv::Mat F = cv::findFundamentalMat(a, b, cv::FM_RANSAC, kVerifyPx, 0.999, mask);
+        cv::Mat F = cv::findFundamentalMat(a, b, cv::USAC_FAST, kVerifyPx, 0.999,
+                                           kVerifyIterations, mask);
         if (!F.empty() && mask.size() == oc.size()) {
           for (size_t k = 0; k < oc.size(); ++k) {
             if (mask[k]) v.matches.push_back(oc[k]);
