@@ -125,6 +125,13 @@ int Build(int argc, char** argv) {
               "index %.1f KB\n",
               ws.descriptor_bytes / 1024.0 / n, ws.keypoint_compressed_bytes / 1024.0 / n,
               ws.keypoint_raw_bytes / 1024.0 / n, ws.index_bytes / 1024.0 / n);
+  // The same content stored plainly: float x, y, size, angle, depth and a
+  // uint32 point id (24 B) plus 128 SIFT bytes per keypoint.
+  const double plain = double(rep.keypoints) * (24 + 128) / 1024.0 / n;
+  const double stored = double(ws.descriptor_bytes + ws.keypoint_compressed_bytes) / 1024.0 / n;
+  std::printf("  image data           %.1f KB per image stored, %.1f KB plain (%.1fx smaller); "
+              "%.1f KB with the index\n",
+              stored, plain, plain / std::max(stored, 1e-9), stored + ws.index_bytes / 1024.0 / n);
   std::printf("  time                 %.1f s (%.2f s per image: features %.1f s, matching %.1f s, "
               "triangulation %.1f s, index %.1f s, write %.2f s)\n",
               rep.total_s, rep.total_s / n, rep.extract_s, rep.match_s, rep.triangulate_s,
