@@ -14,3 +14,7 @@ add_test(NAME find_package_test
           ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test_maps/virtual-gallery.vloc)
 set_tests_properties(find_package_test PROPERTIES
   FIXTURES_REQUIRED vloc_data_maps SKIP_RETURN_CODE 77 TIMEOUT 600)
+
+# The README's C example must compile as strict C99.
+add_test(NAME readme_c_example
+  COMMAND sh -c "sed -n '/^```c$/,/^```$/p' '${PROJECT_SOURCE_DIR}/README.md' | sed '1d;$d' > '${CMAKE_CURRENT_BINARY_DIR}/readme_example.c' && ${CMAKE_C_COMPILER} -std=c99 -Wall -Wextra -Werror -pedantic -Wno-unused-function -I'${PROJECT_SOURCE_DIR}/sdk/include' -c '${CMAKE_CURRENT_BINARY_DIR}/readme_example.c' -o '${CMAKE_CURRENT_BINARY_DIR}/readme_example.o'")
