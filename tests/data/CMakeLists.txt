@@ -10,6 +10,7 @@ add_executable(data_test data_test.cc)
 target_link_libraries(data_test PRIVATE vloc_test_support vloc_core opencv_imgcodecs
                       GTest::gtest GTest::gtest_main)
 target_compile_definitions(data_test PRIVATE
-  VLOC_DATASETS_DIR="${VLOC_DATASETS_DIR}" VLOC_TEST_MAPS_DIR="${VLOC_TEST_MAPS_DIR}")
+  VLOC_DATASETS_DIR="${VLOC_DATASETS_DIR}" VLOC_TEST_MAPS_DIR="${VLOC_TEST_MAPS_DIR}"
+  VLOC_BIN_DIR="${PROJECT_BINARY_DIR}/bin")
 gtest_discover_tests(data_test DISCOVERY_TIMEOUT 60
   PROPERTIES FIXTURES_REQUIRED vloc_data_maps TIMEOUT 1800)

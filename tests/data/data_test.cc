@@ -6,7 +6,10 @@
 
 #include <sys/stat.h>
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <cstdlib>
 #include <cmath>
 #include <cstring>
 #include <string>
@@ -98,6 +101,55 @@ INSTANTIATE_TEST_SUITE_P(Datasets, MapOfDataset, ::testing::ValuesIn(kDatasets),
                            std::replace(n.begin(), n.end(), '-', '_');
                            return n;
                          });
+
+// The COLMAP text input gives the same map as the kapture input it was
+// converted from (rig poses composed), through the vloc-map CLI.
+TEST(MapBuildInputs, ColmapTextModelGivesTheSameMapAsKapture) {
+  const std::string d = "virtual-gallery";
+  REQUIRE_DATASET(d);
+  ImageDataset ds;
+  ASSERT_TRUE(ReadKapture(DatasetDir(d) + "/mapping", true, &ds).ok());
+  const std::string dir = std::string(VLOC_TEST_MAPS_DIR) + "/colmap_model_" + std::to_string(::getpid());
+  ASSERT_EQ(std::system(("mkdir -p '" + dir + "'").c_str()), 0);
+  {
+    FILE* cams = std::fopen((dir + "/cameras.txt").c_str(), "w");
+    FILE* imgs = std::fopen((dir + "/images.txt").c_str(), "w");
+    ASSERT_TRUE(cams && imgs);
+    std::fprintf(cams, "# CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n");
+    std::fprintf(imgs, "# IMAGE_ID, QW, QX, QY, QZ, TX, TY, TZ, CAMERA_ID, NAME\n");
+    for (size_t i = 0; i < ds.images.size(); ++i) {
+      const PosedImage& im = ds.images[i];
+      std::fprintf(cams, "%zu PINHOLE %u %u %.17g %.17g %.17g %.17g\n", i + 1, im.camera.width,
+                   im.camera.height, im.camera.fx(), im.camera.fy(), im.camera.cx(), im.camera.cy());
+      const Eigen::Quaterniond q = im.pose.Quaternion();
+      std::fprintf(imgs, "%zu %.17g %.17g %.17g %.17g %.17g %.17g %.17g %zu %s\n\n", i + 1, q.w(),
+                   q.x(), q.y(), q.z(), im.pose.t.x(), im.pose.t.y(), im.pose.t.z(), i + 1,
+                   im.name.c_str());
+    }
+    std::fclose(cams);
+    std::fclose(imgs);
+  }
+  const std::string bin = VLOC_BIN_DIR;
+  const std::string common = " --max-image-size 640 --max-features 800 --threads 1 --quiet > /dev/null";
+  const std::string a = dir + "/from_kapture.vloc", b = dir + "/from_colmap.vloc";
+  ASSERT_EQ(std::system((bin + "/vloc-map build --kapture '" + DatasetDir(d) + "/mapping' --out '" + a +
+                         "'" + common).c_str()), 0);
+  ASSERT_EQ(std::system((bin + "/vloc-map build --colmap '" + dir + "' --images '" + DatasetDir(d) +
+                         "/mapping/sensors/records_data' --out '" + b + "'" + common).c_str()), 0);
+  MappedFile fa, fb;
+  MapView va, vb;
+  ASSERT_TRUE(fa.Open(a).ok() && fb.Open(b).ok());
+  ASSERT_TRUE(MapView::Open(fa.data(), fa.size(), &va).ok());
+  ASSERT_TRUE(MapView::Open(fb.data(), fb.size(), &vb).ok());
+  EXPECT_EQ(va.num_images(), vb.num_images());
+  EXPECT_EQ(va.num_keypoints(), vb.num_keypoints());
+  EXPECT_EQ(va.num_points(), vb.num_points());
+  EXPECT_GT(va.num_points(), 300u);
+  for (uint32_t i = 0; i < std::min(va.num_points(), vb.num_points()); ++i) {
+    ASSERT_LT((va.point(i) - vb.point(i)).norm(), 1e-4f) << "point " << i;
+  }
+  std::system(("rm -rf '" + dir + "'").c_str());
+}
 
 // ------------------------------------------------------------ localising
 
