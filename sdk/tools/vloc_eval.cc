@@ -12,7 +12,10 @@
 #include <vector>
 
 #include "common/pose.h"
+#include "common/mapped_file.h"
+#include "map/map_reader.h"
 #include "mapping/kapture.h"
+#include "tooling/map_plot.h"
 #include "tooling/args.h"
 
 namespace vloc {
@@ -20,6 +23,9 @@ namespace {
 
 const char* kUsage =
     "usage: vloc-eval --gt QUERY_DIR_OR_TRAJECTORIES --query QUERY_DIR --est POSES.txt [--json]\n"
+    "                 [--plot OUT.png --map MAP.vloc]\n"
+    "  --plot: top-down map, true and estimated query positions joined by lines coloured by\n"
+    "          error (green < 0.25 m, yellow < 1 m, red otherwise; a red cross: no pose)\n"
     "  POSES.txt: 'image_path qw qx qy qz tx ty tz' per line, world to camera.\n";
 
 int Fail(const std::string& msg) {
@@ -41,7 +47,7 @@ std::string Basename(const std::string& p) {
 }
 
 int Run(int argc, char** argv) {
-  Args args(argc, argv, 1, {"--gt", "--query", "--est"}, {"--json", "--help"});
+  Args args(argc, argv, 1, {"--gt", "--query", "--est", "--plot", "--map"}, {"--json", "--help"});
   if (!args.ok()) return Fail(args.error() + "\n" + kUsage);
   if (args.Has("--help")) { std::fputs(kUsage, stdout); return 0; }
   if (!args.Has("--est") || (!args.Has("--gt") && !args.Has("--query"))) {
@@ -82,9 +88,11 @@ int Run(int argc, char** argv) {
 
   struct Err { double m, deg; };
   std::vector<Err> errs;
+  std::vector<PlotQuery> plot;
   for (const PosedImage& im : ds.images) {
     auto it = est.find(im.name);
     if (it == est.end()) it = est.find(Basename(im.name));
+    plot.push_back({im.pose, it != est.end(), it != est.end() ? it->second : Pose()});
     if (it == est.end()) {
       errs.push_back({std::numeric_limits<double>::infinity(), 180.0});
       continue;
@@ -93,6 +101,15 @@ int Run(int argc, char** argv) {
   }
   const size_t n = errs.size();
   if (n == 0) return Fail("no query images in " + qdir);
+  if (args.Has("--plot")) {
+    if (!args.Has("--map")) return Fail("--plot needs --map MAP.vloc");
+    MappedFile file;
+    MapView view;
+    Status ps = file.Open(args.Get("--map"));
+    if (ps.ok()) ps = MapView::Open(file.data(), file.size(), &view);
+    if (ps.ok()) ps = PlotMapTopDown(view, plot, args.Get("--plot"));
+    if (!ps.ok()) return Fail(ps.message);
+  }
   const std::pair<double, double> th[] = {{0.25, 2}, {0.5, 5}, {5, 10}, {0.25, 10}, {1, 10}};
   auto median = [](std::vector<double> v) {
     std::sort(v.begin(), v.end());

@@ -13,7 +13,12 @@
 
 #include "common/parallel.h"
 #include "common/progress.h"
+#include "common/mapped_file.h"
 #include "common/timer.h"
+#include "localize/localizer.h"
+#include "map/map_reader.h"
+#include "map/vloc_map_generated.h"
+#include "tooling/match_overlay.h"
 #include "mapping/kapture.h"
 #include "tooling/args.h"
 #include "vloc/vloc.h"
@@ -29,6 +34,9 @@ const char* kUsage =
     "  --max-image-size N      query working resolution, longer side (default 640)\n"
     "  --max-features N        (default 1500)\n"
     "  --threads N             queries in parallel, one localizer each (default 1)\n"
+    "  --overlay OUT.png       draw the query with the most inliers beside its database image\n"
+    "  --db-images DIR         where the database images are (default: the map's source\n"
+    "                          folder's sensors/records_data)\n"
     "  --quiet\n";
 
 int Fail(const std::string& msg) {
@@ -58,10 +66,66 @@ std::string JsonEscape(const std::string& s) {
   return o;
 }
 
+// Re-localises one query through the C++ localizer, whose details carry the
+// inlier matches, and draws them.
+Status WriteOverlay(const std::string& map_path, const PosedImage& query,
+                    const vloc_localizer_options& opt, std::string db_dir, const std::string& png) {
+  MappedFile file;
+  MapView view;
+  Status st = file.Open(map_path);
+  if (st.ok()) st = MapView::Open(file.data(), file.size(), &view);
+  if (!st.ok()) return st;
+  if (db_dir.empty()) {
+    const auto* info = view.root()->info();
+    db_dir = std::string(info && info->source() ? info->source()->str() : ".") + "/sensors/records_data";
+  }
+  cv::Mat bgr = cv::imread(query.path, cv::IMREAD_COLOR);
+  if (bgr.empty()) return {VLOC_ERROR_IO, "cannot read " + query.path};
+  vloc_image vi{};
+  vi.struct_size = sizeof(vi);
+  vi.format = VLOC_PIXEL_BGR8;
+  vi.width = uint32_t(bgr.cols);
+  vi.height = uint32_t(bgr.rows);
+  vi.stride = uint32_t(bgr.step[0]);
+  vi.data = bgr.data;
+  vloc_camera cam{};
+  cam.struct_size = sizeof(cam);
+  cam.fx = query.camera.fx(); cam.fy = query.camera.fy();
+  cam.cx = query.camera.cx(); cam.cy = query.camera.cy();
+  if (query.camera.HasDistortion()) {
+    const Eigen::Vector4d d = query.camera.Distortion();
+    cam.has_distortion = 1;
+    cam.k1 = d[0]; cam.k2 = d[1]; cam.p1 = d[2]; cam.p2 = d[3];
+  }
+  Localizer loc(&view, opt);
+  vloc_result r{};
+  r.struct_size = sizeof(r);
+  std::string error;
+  LocalizeDetails details;
+  if (loc.Localize(vi, cam, nullptr, &r, &error, &details) != VLOC_OK) {
+    return {VLOC_ERROR_INTERNAL, "the overlay query did not localise again: " + error};
+  }
+  const std::string db_name(view.image_name(r.db_image_index));
+  const std::string db_path = db_dir + "/" + db_name;
+  cv::Mat db = cv::imread(db_path, cv::IMREAD_COLOR);
+  if (db.empty()) return {VLOC_ERROR_IO, "cannot read database image " + db_path + " (use --db-images DIR)"};
+  const double s = double(view.image_camera(r.db_image_index).width) / db.cols;
+  std::vector<OverlayMatch> m;
+  for (const InlierMatch& x : details.inliers) {
+    if (x.db_image != r.db_image_index) continue;
+    m.push_back({cv::Point2f(x.query_px.x(), x.query_px.y()),
+                 cv::Point2f(float((x.db_px.x() + 0.5) / s - 0.5), float((x.db_px.y() + 0.5) / s - 0.5))});
+  }
+  char caption[512];
+  std::snprintf(caption, sizeof(caption), "%s  <->  %s   %zu of %u pose inliers shown, confidence %.2f",
+                query.name.c_str(), db_name.c_str(), m.size(), r.num_inliers, r.confidence);
+  return DrawMatchOverlay(bgr, db, m, caption, png);
+}
+
 int Run(int argc, char** argv) {
   Args args(argc, argv, 1,
             {"--map", "--kapture", "--out", "--jsonl", "--solver", "--max-image-size",
-             "--max-features", "--threads"},
+             "--max-features", "--threads", "--overlay", "--db-images"},
             {"--no-gravity", "--quiet", "--help"});
   if (!args.ok()) return Fail(args.error() + "\n" + kUsage);
   if (args.Has("--help")) { std::fputs(kUsage, stdout); return 0; }
@@ -207,6 +271,20 @@ int Run(int argc, char** argv) {
   }
   for (vloc_localizer* l : locs) vloc_localizer_destroy(l);
   vloc_map_close(map);
+  if (args.Has("--overlay")) {
+    size_t best = n;
+    for (size_t i = 0; i < n; ++i) {
+      if (out[i].status == VLOC_OK && (best == n || out[i].result.num_inliers > out[best].result.num_inliers)) best = i;
+    }
+    if (best == n) {
+      std::fprintf(stderr, "vloc-localize: no query was localised; no overlay written\n");
+    } else {
+      const Status ost = WriteOverlay(args.Get("--map"), ds.images[best], opt, args.Get("--db-images"),
+                                      args.Get("--overlay"));
+      if (!ost.ok()) return Fail(ost.message);
+      if (!quiet) std::printf("overlay %s (%s)\n", args.Get("--overlay").c_str(), ds.images[best].name.c_str());
+    }
+  }
   return errors ? 1 : 0;
 }
 

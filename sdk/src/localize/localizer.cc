@@ -326,8 +326,26 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
     po.gravity_cam = g_cam;
     po.gravity_world = map_->gravity_world();
   }
-  auto correspondences = [&](const Verified& v, std::vector<Eigen::Vector2d>* p2,
-                             std::vector<Eigen::Vector3d>* p3, std::vector<uint32_t>* qidx) {
+  // 2D-3D correspondences with where each came from.
+  struct Correspondences {
+    std::vector<Eigen::Vector2d> p2;  // query, working pixels
+    std::vector<Eigen::Vector3d> p3;  // world
+    std::vector<uint32_t> query;      // query keypoint
+    std::vector<uint32_t> db_image;
+    std::vector<Eigen::Vector2f> db_px;
+    void Add(const Eigen::Vector2d& q, const Eigen::Vector3d& X, uint32_t qi, uint32_t img,
+             float x, float y) {
+      p2.push_back(q);
+      p3.push_back(X);
+      query.push_back(qi);
+      db_image.push_back(img);
+      db_px.emplace_back(x, y);
+    }
+    void AddFrom(const Correspondences& o, size_t k) {
+      Add(o.p2[k], o.p3[k], o.query[k], o.db_image[k], o.db_px[k].x(), o.db_px[k].y());
+    }
+  };
+  auto correspondences = [&](const Verified& v, Correspondences* out) {
     const std::vector<DbKeypoint>& db = Keypoints(v.report.image);
     const Pose pose = map_->image_pose(v.report.image);
     const PinholeCamera cam = map_->image_camera(v.report.image);
@@ -335,9 +353,8 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
     for (const Match& m : v.matches) {
       const DbKeypoint& k = db[m.db_local];
       if (k.point_id != kNoPoint) {
-        p2->push_back(q_work[m.query]);
-        p3->push_back(map_->point(k.point_id).cast<double>());
-        qidx->push_back(m.query);
+        out->Add(q_work[m.query], map_->point(k.point_id).cast<double>(), m.query,
+                 v.report.image, k.x, k.y);
         continue;
       }
       double best = radius * radius;
@@ -348,9 +365,8 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
         if (d2 < best) { best = d2; lender = &o; }
       }
       if (lender) {
-        p2->push_back(q_work[m.query]);
-        p3->push_back(DbPointFromDepth(pose, cam, k.x, k.y, lender->depth));
-        qidx->push_back(m.query);
+        out->Add(q_work[m.query], DbPointFromDepth(pose, cam, k.x, k.y, lender->depth), m.query,
+                 v.report.image, k.x, k.y);
       }
     }
   };
@@ -360,20 +376,20 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
   uint32_t tried = 0;
   // The pool holds one correspondence per query keypoint: the one from the
   // best-ranked candidate that has it, so no inlier is counted twice.
-  std::vector<Eigen::Vector2d> pool2;
-  std::vector<Eigen::Vector3d> pool3;
+  Correspondences pool;
+  const std::vector<Eigen::Vector2d>& pool2 = pool.p2;
+  const std::vector<Eigen::Vector3d>& pool3 = pool.p3;
   std::vector<char> in_pool(nq, 0);
   for (Verified& v : cands) {
     if (v.report.verified < kMinVerified) break;
-    std::vector<Eigen::Vector2d> p2;
-    std::vector<Eigen::Vector3d> p3;
-    std::vector<uint32_t> qi;
-    correspondences(v, &p2, &p3, &qi);
+    Correspondences c;
+    correspondences(v, &c);
+    const std::vector<Eigen::Vector2d>& p2 = c.p2;
+    const std::vector<Eigen::Vector3d>& p3 = c.p3;
     for (size_t k = 0; k < p2.size(); ++k) {
-      if (in_pool[qi[k]]) continue;
-      in_pool[qi[k]] = 1;
-      pool2.push_back(p2[k]);
-      pool3.push_back(p3[k]);
+      if (in_pool[c.query[k]]) continue;
+      in_pool[c.query[k]] = 1;
+      pool.AddFrom(c, k);
     }
     if (tried >= opt_.num_pose_candidates) continue;  // still pooled below
     ++tried;
@@ -422,6 +438,15 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
   if (details) {
     details->candidates.clear();
     for (const Verified& v : cands) details->candidates.push_back(v.report);
+    // The final inliers, in original query pixels, for match overlays.
+    details->inliers.clear();
+    const double thr2 = po.max_reprojection_error_px * po.max_reprojection_error_px;
+    for (size_t i = 0; have_pose && i < pool2.size(); ++i) {
+      const Eigen::Vector3d xc = best_pose.Transform(pool3[i]);
+      if (xc.z() <= 0 || (Kq.Project(xc) - pool2[i]).squaredNorm() >= thr2) continue;
+      const cv::Point2f& qo = sf.keypoints[pool.query[i]].pt;
+      details->inliers.push_back({Eigen::Vector2f(qo.x, qo.y), pool.db_image[i], pool.db_px[i]});
+    }
   }
 
   result->ransac_iterations = best_stats.iterations;

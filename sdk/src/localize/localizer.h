@@ -34,9 +34,16 @@ struct CandidateReport {
   uint32_t pose_inliers = 0;  // 0 when no pose was tried
 };
 
+struct InlierMatch {
+  Eigen::Vector2f query_px;  // original query image pixels (as passed, distorted)
+  uint32_t db_image;
+  Eigen::Vector2f db_px;     // database working pixels (undistorted)
+};
+
 struct LocalizeDetails {
   std::vector<CandidateReport> candidates;  // in final (re-ranked) order
   uint32_t total_votes = 0;
+  std::vector<InlierMatch> inliers;         // of the returned pose (empty if none)
 };
 
 class Localizer {
