@@ -14,6 +14,7 @@
 #include "mapping/kapture.h"
 #include "mapping/map_builder.h"
 #include "tooling/args.h"
+#include "tooling/calibrate.h"
 #include "tooling/map_plot.h"
 
 namespace vloc {
@@ -30,6 +31,12 @@ const char* kUsage =
     "      --trees N            kd-trees in the retrieval forest (default 4)\n"
     "      --gravity X,Y,Z      the world's down direction, if known (e.g. 0,1,0)\n"
     "      --quiet              no progress\n"
+    "      --calibrate          then train the confidence model (as vloc-map calibrate)\n"
+    "  vloc-map calibrate FILE --kapture MAPPING_DIR [--out FILE2] [--holdout N]\n"
+    "                     [--pose-threshold-m M] [--pose-threshold-deg D] [--threads N] [--quiet]\n"
+    "      trains the retrieval and pose confidence models from the map's own mapping\n"
+    "      images (held out one at a time) and altered copies as negatives; writes them\n"
+    "      into the map (in place, atomically, unless --out)\n"
     "  vloc-map inspect FILE [--json] [--plot OUT.png]\n"
     "  vloc-map verify FILE\n";
 
@@ -43,11 +50,102 @@ bool IsDir(const std::string& p) {
   return stat(p.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
 }
 
+int OpenMap(const std::string& path, MappedFile* file, MapView* view);
+
+// Trains the confidence model on `map` (through an in-memory copy of its file)
+// and stores it in `map`. Prints the calibration report.
+int CalibrateInto(MapData* map, const ImageDataset& mapping, CalibrationOptions copt,
+                  unsigned threads, bool quiet) {
+  std::vector<uint8_t> bytes;
+  try {
+    map->confidence_retrieval.clear();
+    map->confidence_pose.clear();
+    bytes = SerializeMap(*map);
+  } catch (const Error& e) {
+    return Fail(e.what());
+  }
+  std::vector<uint64_t> aligned(bytes.size() / 8 + 1);
+  std::memcpy(aligned.data(), bytes.data(), bytes.size());
+  MapView view;
+  Status st = MapView::Open(reinterpret_cast<const uint8_t*>(aligned.data()), bytes.size(), &view);
+  if (!st.ok()) return Fail(st.message);
+  vloc_localizer_options_default(&copt.localizer);
+  copt.threads = threads;
+  copt.quiet = quiet;
+  ConfidenceModel model;
+  CalibrationReport rep;
+  try {
+    st = Calibrate(view, mapping, copt, &model, &rep);
+  } catch (const Error& e) {
+    st = {e.code(), e.what()};
+  }
+  if (!st.ok()) return Fail(st.message + " (map not changed)");
+  size_t pos_r = 0, pos_p = 0;
+  for (const CalibrationSample& c : rep.samples) {
+    pos_r += c.retrieval_label;
+    pos_p += c.pose_label;
+  }
+  std::printf("calibration: %zu samples (%zu with a pose); %zu right retrievals, %zu right poses\n",
+              rep.retrieval_samples, rep.pose_samples, pos_r, pos_p);
+  std::printf("  2-fold cross-validated label accuracy: retrieval %.1f%%, pose %.1f%%, overall "
+              "%.1f%% (product) / %.1f%% (seed's mean); false 'localised' %.1f%% / %.1f%%; using %s\n",
+              100 * rep.retrieval_accuracy, 100 * rep.pose_accuracy, 100 * rep.overall_accuracy,
+              100 * rep.overall_accuracy_mean, 100 * rep.false_localised_rate,
+              100 * rep.false_localised_rate_mean,
+              model.combination == Combination::kMean ? "the mean" : "the product");
+  std::printf("  retrieval weights:");
+  for (size_t i = 0; i < kRetrievalFeatures; ++i) {
+    std::printf(" %s %.3g%s", RetrievalFeatureName(i), model.retrieval.weights[i],
+                i + 1 < kRetrievalFeatures ? "," : "\n");
+  }
+  std::printf("  pose weights:");
+  for (size_t i = 0; i < kPoseFeatures; ++i) {
+    std::printf(" %s %.3g%s", PoseFeatureName(i), model.pose.weights[i], i + 1 < kPoseFeatures ? "," : "\n");
+  }
+  map->confidence_retrieval = model.RetrievalBlob();
+  map->confidence_pose = model.PoseBlob();
+  return 0;
+}
+
+int CalibrateCommand(int argc, char** argv) {
+  Args args(argc, argv, 2,
+            {"--kapture", "--out", "--holdout", "--pose-threshold-m", "--pose-threshold-deg", "--threads"},
+            {"--quiet"});
+  if (!args.ok() || args.positional().size() != 1 || !args.Has("--kapture")) {
+    return Fail((args.ok() ? std::string("calibrate takes FILE --kapture MAPPING_DIR") : args.error()) +
+                "\n" + kUsage);
+  }
+  CalibrationOptions copt;
+  copt.max_holdout = uint32_t(args.GetUint("--holdout", copt.max_holdout));
+  copt.pose_threshold_m = args.GetDouble("--pose-threshold-m", copt.pose_threshold_m);
+  copt.pose_threshold_deg = args.GetDouble("--pose-threshold-deg", copt.pose_threshold_deg);
+  const unsigned threads = unsigned(args.GetUint("--threads", 0));
+  if (!args.ok()) return Fail(args.error());
+  const std::string path = args.positional()[0];
+  MappedFile file;
+  MapView view;
+  if (int rc = OpenMap(path, &file, &view)) return rc;
+  MapData map;
+  Status st = LoadMapData(view, &map);
+  if (!st.ok()) return Fail(st.message);
+  std::string dir = args.Get("--kapture");
+  if (!IsDir(dir + "/sensors") && IsDir(dir + "/mapping/sensors")) dir += "/mapping";
+  ImageDataset ds;
+  st = ReadKapture(dir, true, &ds);
+  if (!st.ok()) return Fail(st.message);
+  if (int rc = CalibrateInto(&map, ds, copt, threads, args.Has("--quiet"))) return rc;
+  const std::string out = args.Get("--out", path);
+  st = WriteMap(map, out);
+  if (!st.ok()) return Fail(st.message);
+  std::printf("wrote %s\n", out.c_str());
+  return 0;
+}
+
 int Build(int argc, char** argv) {
   Args args(argc, argv, 2,
             {"--kapture", "--colmap", "--images", "--out", "--max-image-size", "--max-features",
              "--threads", "--descriptor-dim", "--trees", "--gravity"},
-            {"--quiet"});
+            {"--quiet", "--calibrate"});
   if (!args.ok()) return Fail(args.error() + "\n" + kUsage);
   const std::string out = args.Get("--out");
   if (out.empty()) return Fail(std::string("build needs --out FILE\n") + kUsage);
@@ -103,6 +201,10 @@ int Build(int argc, char** argv) {
   }
   if (!st.ok()) return Fail(st.message + " (no map written)");
   map.source = source;
+  if (args.Has("--calibrate")) {
+    const int rc = CalibrateInto(&map, ds, CalibrationOptions{}, opt.threads, opt.quiet);
+    if (rc) return rc;
+  }
   MapWriteStats ws;
   Timer wt;
   st = WriteMap(map, out, &ws);
@@ -255,6 +357,7 @@ int main(int argc, char** argv) {
     if (cmd == "build") return vloc::Build(argc, argv);
     if (cmd == "inspect") return vloc::Inspect(argc, argv);
     if (cmd == "verify") return vloc::Verify(argc, argv);
+    if (cmd == "calibrate") return vloc::CalibrateCommand(argc, argv);
   } catch (const std::exception& e) {
     return vloc::Fail(std::string("internal error: ") + e.what());
   }

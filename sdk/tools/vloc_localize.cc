@@ -245,12 +245,16 @@ int Run(int argc, char** argv) {
       const char* db = r.db_image_index != UINT32_MAX ? vloc_map_image_name(map, r.db_image_index) : nullptr;
       std::fprintf(j,
                    "{\"image\": \"%s\", \"status\": \"%s\", \"confidence\": %.4f, "
+                   "\"retrieval_confidence\": %.4f, \"pose_confidence\": %.4f, "
+                   "\"predicted_error\": %.4f, \"calibrated\": %s, "
                    "\"features\": %u, \"verified\": %u, \"matches\": %u, \"inliers\": %u, "
                    "\"reprojection_px\": %.3f, \"used_gravity\": %s, \"db_image\": %s%s%s, "
                    "\"times_ms\": {\"decode\": %.2f, \"convert\": %.2f, \"extract\": %.2f, "
                    "\"search\": %.2f, \"vote\": %.2f, \"verify\": %.2f, \"pose\": %.2f, "
                    "\"total\": %.2f}%s%s%s}\n",
                    JsonEscape(ds.images[i].name).c_str(), vloc_status_str(o.status), r.confidence,
+                   r.retrieval_confidence, r.pose_confidence, r.predicted_position_error,
+                   r.has_calibrated_confidence ? "true" : "false",
                    r.num_features, r.num_verified, r.num_matches, r.num_inliers,
                    r.mean_reprojection_error_px, r.used_gravity ? "true" : "false",
                    db ? "\"" : "", db ? JsonEscape(db).c_str() : "null", db ? "\"" : "",

@@ -221,9 +221,20 @@ typedef struct vloc_result {
   uint32_t num_inliers;       /* pose inliers */
   uint32_t ransac_iterations;
   double mean_reprojection_error_px;
-  double confidence;          /* in [0, 1]; monotone in the verification evidence */
+  /* Overall confidence in [0, 1]: the probability that the pose is within the
+   * map's calibration threshold (default 1 m, 10 deg), when the map carries a
+   * model from `vloc-map calibrate`; otherwise a monotone function of the
+   * inlier count. 0 when not localised. */
+  double confidence;
   uint32_t used_gravity;      /* the upright solver produced the pose */
   vloc_stage_times times;
+  /* Appended in 0.1: the two halves of the calibrated confidence (seed 000
+   * section IV) and the predicted position error (map units); all three are 0
+   * when the map has no calibrated model (has_calibrated_confidence == 0). */
+  double retrieval_confidence;
+  double pose_confidence;
+  double predicted_position_error;
+  uint32_t has_calibrated_confidence;
 } vloc_result;
 
 /* Localise one frame.

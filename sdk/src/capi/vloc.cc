@@ -2,6 +2,7 @@
 // every C++ exception into a status. No exception crosses this boundary.
 #include "vloc/vloc.h"
 
+#include <cstddef>
 #include <cstring>
 #include <memory>
 #include <new>
@@ -197,7 +198,8 @@ vloc_status vloc_localize(vloc_localizer* loc, const vloc_image* image, const vl
                       " is NULL";
     return VLOC_ERROR_INVALID_ARGUMENT;
   }
-  if (result->struct_size < sizeof(vloc_result)) {
+  // Fields appended after 0.1's first layout are optional for older callers.
+  if (result->struct_size < offsetof(vloc_result, retrieval_confidence)) {
     loc->last_error = "result->struct_size must be set to sizeof(vloc_result)";
     return VLOC_ERROR_INVALID_ARGUMENT;
   }

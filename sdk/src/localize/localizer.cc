@@ -4,6 +4,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cstddef>
+#include <limits>
 #include <cmath>
 #include <numeric>
 
@@ -86,7 +88,29 @@ Eigen::Vector3d DbPointFromDepth(const Pose& pose, const PinholeCamera& cam, dou
 }  // namespace
 
 Localizer::Localizer(const MapView* map, const vloc_localizer_options& options)
-    : map_(map), opt_(options), searcher_(map->index()) {}
+    : map_(map), opt_(options), searcher_(map->index()) {
+  size_t nr = 0, np = 0;
+  const float* r = map->confidence_retrieval(&nr);
+  const float* p = map->confidence_pose(&np);
+  if (nr && np) ConfidenceModel::Parse(r, nr, p, np, &model_);  // malformed: stay uncalibrated
+  // Median nearest-neighbour spacing of the database cameras (a sample of at
+  // most 256 images), the unit of the retrieval-proximity feature.
+  const uint32_t n = map->num_images();
+  std::vector<double> nn;
+  const uint32_t step = std::max<uint32_t>(1, n / 256);
+  for (uint32_t i = 0; i < n; i += step) {
+    const Eigen::Vector3d ci = map->image_pose(i).Centre();
+    double best = std::numeric_limits<double>::infinity();
+    for (uint32_t j = 0; j < n; ++j) {
+      if (j != i) best = std::min(best, (map->image_pose(j).Centre() - ci).norm());
+    }
+    if (std::isfinite(best) && best > 0) nn.push_back(best);
+  }
+  if (!nn.empty()) {
+    std::nth_element(nn.begin(), nn.begin() + long(nn.size() / 2), nn.end());
+    camera_spacing_ = nn[nn.size() / 2];
+  }
+}
 
 Status Localizer::ValidateOptions(const vloc_localizer_options& o) {
   if (o.struct_size < sizeof(vloc_localizer_options)) {
@@ -139,7 +163,8 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
                                 std::string* error, LocalizeDetails* details) {
   Timer total, lap;
   const size_t rsize = result->struct_size;
-  std::memset(static_cast<void*>(result), 0, sizeof(vloc_result));
+  // An older caller's smaller struct: clear and fill only what it has.
+  std::memset(static_cast<void*>(result), 0, std::min(rsize, sizeof(vloc_result)));
   result->struct_size = uint32_t(rsize);
   result->db_image_index = UINT32_MAX;
   auto invalid = [&](const std::string& why) {
@@ -260,6 +285,7 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
   std::vector<std::pair<uint32_t, uint32_t>> ranked;  // (votes, image)
   uint32_t total_votes = 0;
   for (const auto& [img, m] : tentative) {
+    if (img < excluded_.size() && excluded_[img]) continue;
     ranked.emplace_back(uint32_t(m.size()), img);
     total_votes += uint32_t(m.size());
   }
@@ -449,10 +475,56 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
     }
   }
 
+  // Confidence features (seed 000 section IV), cheap: everything is at hand.
+  RetrievalFeatures rf{};
+  PoseFeatures pf{};
+  if (!cands.empty()) {
+    const CandidateReport& a = cands[0].report;
+    rf[0] = std::log1p(double(a.votes));
+    rf[1] = std::log1p(double(a.verified));
+    rf[2] = double(a.verified) / std::max(1.0, double(a.votes));
+    rf[3] = double(a.votes) / std::max(1.0, double(total_votes));
+    const double second = cands.size() > 1 ? double(cands[1].report.verified) : 0.0;
+    rf[4] = (double(a.verified) - second) / std::max(1.0, double(a.verified));
+    if (cands.size() > 1) {
+      const double d = (map_->image_pose(a.image).Centre() -
+                        map_->image_pose(cands[1].report.image).Centre()).norm();
+      rf[5] = std::log1p(d / camera_spacing_);
+    }
+  }
+  if (have_pose) {
+    pf[0] = std::log1p(double(best_stats.num_inliers));
+    pf[1] = best_stats.mean_reprojection_error_px;
+    pf[2] = std::log1p(double(result->num_matches));
+    pf[3] = double(best_stats.num_inliers) / std::max(1.0, double(result->num_matches));
+    pf[4] = std::log1p(double(best_stats.iterations));
+    if (have_gravity && map_->gravity_known()) {
+      const Eigen::Vector3d g_est = best_pose.R * map_->gravity_world();
+      pf[5] = std::acos(std::clamp(g_est.normalized().dot(g_cam), -1.0, 1.0)) * 180.0 / M_PI;
+      pf[6] = 1.0;
+    }
+  }
+  if (details) {
+    details->retrieval_features = rf;
+    details->pose_features = pf;
+    details->have_pose = have_pose;
+    details->pose = best_pose;
+  }
+
   result->ransac_iterations = best_stats.iterations;
   result->num_inliers = have_pose ? best_stats.num_inliers : 0;
   result->used_gravity = have_pose && upright;
-  const bool localised = have_pose && best_stats.num_inliers >= opt_.min_inliers;
+  bool localised = have_pose && best_stats.num_inliers >= opt_.min_inliers;
+  ConfidenceOutput conf;
+  const bool calibrated = !model_.empty();
+  if (localised && calibrated) {
+    conf = Evaluate(model_, rf, pf);
+    localised = conf.overall >= model_.threshold;
+  } else if (localised) {
+    // Uncalibrated map: monotone in the inlier count, 0.5 at twice the minimum.
+    const double x = (double(best_stats.num_inliers) - 2.0 * opt_.min_inliers) / (0.5 * opt_.min_inliers);
+    conf.overall = 1.0 / (1.0 + std::exp(-x));
+  }
   if (localised) {
     const Eigen::Quaterniond q = best_pose.Quaternion();
     result->qw = q.w(); result->qx = q.x(); result->qy = q.y(); result->qz = q.z();
@@ -460,10 +532,13 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
     const Eigen::Vector3d c = best_pose.Centre();
     result->position[0] = c.x(); result->position[1] = c.y(); result->position[2] = c.z();
     result->mean_reprojection_error_px = best_stats.mean_reprojection_error_px;
-    // Provisional confidence (a learned model replaces it): monotone in the
-    // inlier count, 0.5 at twice the minimum.
-    const double x = (double(best_stats.num_inliers) - 2.0 * opt_.min_inliers) / (0.5 * opt_.min_inliers);
-    result->confidence = 1.0 / (1.0 + std::exp(-x));
+    result->confidence = conf.overall;
+    if (rsize >= offsetof(vloc_result, has_calibrated_confidence) + sizeof(uint32_t) && calibrated) {
+      result->retrieval_confidence = conf.retrieval;
+      result->pose_confidence = conf.pose;
+      result->predicted_position_error = conf.predicted_error;
+      result->has_calibrated_confidence = 1;
+    }
   }
   result->status = localised ? VLOC_OK : VLOC_NOT_LOCALISED;
   result->times.total_ms = total.ElapsedMs();

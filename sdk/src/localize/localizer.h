@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "common/pose.h"
+#include "confidence/confidence.h"
 #include "common/status.h"
 #include "index/kd_forest.h"
 #include "map/map_reader.h"
@@ -44,6 +45,10 @@ struct LocalizeDetails {
   std::vector<CandidateReport> candidates;  // in final (re-ranked) order
   uint32_t total_votes = 0;
   std::vector<InlierMatch> inliers;         // of the returned pose (empty if none)
+  RetrievalFeatures retrieval_features{};
+  PoseFeatures pose_features{};
+  bool have_pose = false;  // a pose was estimated (it may still be NOT_LOCALISED)
+  Pose pose;               // that pose, for calibration
 };
 
 class Localizer {
@@ -59,6 +64,13 @@ class Localizer {
 
   static Status ValidateOptions(const vloc_localizer_options& options);
 
+  // Calibration (vloc-map calibrate): database images that must not be
+  // candidates, e.g. the held-out image itself. Empty: none.
+  void SetExcludedImages(std::vector<char> excluded) { excluded_ = std::move(excluded); }
+  // Replaces the map's confidence model (calibration evaluates candidates).
+  void SetConfidenceModel(const ConfidenceModel& m) { model_ = m; }
+  const ConfidenceModel& confidence_model() const { return model_; }
+
  private:
   const std::vector<DbKeypoint>& Keypoints(uint32_t image);
 
@@ -68,6 +80,9 @@ class Localizer {
   // Decoded keypoint blocks, least recently used first out; bounded.
   std::list<std::pair<uint32_t, std::vector<DbKeypoint>>> cache_;
   std::unordered_map<uint32_t, decltype(cache_)::iterator> cache_index_;
+  std::vector<char> excluded_;
+  ConfidenceModel model_;          // empty when the map is not calibrated
+  double camera_spacing_ = 1.0;    // median nearest-neighbour distance of database cameras
 };
 
 }  // namespace vloc

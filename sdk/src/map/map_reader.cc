@@ -251,6 +251,18 @@ Eigen::Vector3f MapView::point(uint32_t i) const {
   return {p->x(), p->y(), p->z()};
 }
 
+const float* MapView::confidence_retrieval(size_t* n) const {
+  const fb::ConfidenceModel* c = root_->confidence();
+  *n = c && c->retrieval_weights() ? c->retrieval_weights()->size() : 0;
+  return *n ? c->retrieval_weights()->data() : nullptr;
+}
+
+const float* MapView::confidence_pose(size_t* n) const {
+  const fb::ConfidenceModel* c = root_->confidence();
+  *n = c && c->pose_weights() ? c->pose_weights()->size() : 0;
+  return *n ? c->pose_weights()->data() : nullptr;
+}
+
 bool MapView::gravity_known() const { return root_->info()->gravity_known(); }
 Eigen::Vector3d MapView::gravity_world() const {
   const fb::Vec3d* g = root_->info()->gravity_world();
@@ -282,6 +294,58 @@ std::vector<std::pair<std::string, uint64_t>> MapView::SectionSizes() const {
     s.push_back({"confidence", Bytes(c->retrieval_weights()) + Bytes(c->pose_weights())});
   }
   return s;
+}
+
+}  // namespace vloc
+
+namespace vloc {
+
+Status LoadMapData(const MapView& v, MapData* out) {
+  MapData m;
+  const fb::CreationInfo* info = v.root()->info();
+  if (info->tool()) m.tool = info->tool()->str();
+  if (info->source()) m.source = info->source()->str();
+  if (info->units()) m.units = info->units()->str();
+  m.created_unix_s = info->created_unix_s();
+  m.gravity_known = v.gravity_known();
+  m.gravity_world = v.gravity_world();
+  m.max_image_size = info->max_image_size();
+  m.max_features = info->max_features();
+  m.descriptor_dim = v.descriptor_dim();
+  const DescriptorCodecView c = v.codec();
+  m.codec.input_dim = c.input_dim;
+  m.codec.output_dim = c.output_dim;
+  m.codec.scale = c.scale;
+  m.codec.mean.assign(c.mean, c.mean + c.input_dim);
+  m.codec.basis.assign(c.basis, c.basis + size_t(c.input_dim) * c.output_dim);
+  m.images.resize(v.num_images());
+  for (uint32_t i = 0; i < v.num_images(); ++i) {
+    MapImageData& im = m.images[i];
+    im.name = std::string(v.image_name(i));
+    im.pose = v.image_pose(i);
+    im.camera = v.image_camera(i);
+    const Status st = v.DecodeKeypoints(i, &im.keypoints);
+    if (!st.ok()) return st;
+    const int8_t* d = v.descriptors() + size_t(v.image_keypoint_begin(i)) * v.descriptor_dim();
+    im.descriptors.assign(d, d + size_t(v.image_keypoint_count(i)) * v.descriptor_dim());
+  }
+  m.points.reserve(v.num_points());
+  for (uint32_t p = 0; p < v.num_points(); ++p) m.points.push_back(v.point(p));
+  if (v.has_index()) {
+    const KdForestView& ix = v.index();
+    m.index.num_trees = ix.num_trees;
+    m.index.leaf_size = v.root()->index()->leaf_size();
+    m.index.nodes.assign(ix.nodes, ix.nodes + ix.num_nodes);
+    m.index.tree_node_begin.assign(ix.tree_node_begin, ix.tree_node_begin + ix.num_trees);
+    m.index.permutation.assign(ix.permutation, ix.permutation + ix.permutation_size);
+  }
+  size_t nr = 0, np = 0;
+  const float* r = v.confidence_retrieval(&nr);
+  const float* p = v.confidence_pose(&np);
+  if (r) m.confidence_retrieval.assign(r, r + nr);
+  if (p) m.confidence_pose.assign(p, p + np);
+  *out = std::move(m);
+  return Status::Ok();
 }
 
 }  // namespace vloc

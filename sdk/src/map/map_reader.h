@@ -58,6 +58,11 @@ class MapView {
   bool has_index() const { return !index_.empty(); }
   const KdForestView& index() const { return index_; }
 
+  // The confidence model's float blobs (see confidence/confidence.h); sizes 0
+  // when the map is not calibrated.
+  const float* confidence_retrieval(size_t* n) const;
+  const float* confidence_pose(size_t* n) const;
+
   bool gravity_known() const;
   Eigen::Vector3d gravity_world() const;
   Eigen::Vector3d bounds_min() const;
@@ -77,6 +82,10 @@ class MapView {
   DescriptorCodecView codec_;
   KdForestView index_;
 };
+
+// Everything in `map` as an owning MapData (decodes every keypoint block), for
+// tools that rewrite a map, e.g. to add a calibrated confidence model.
+Status LoadMapData(const MapView& map, MapData* out);
 
 // Section names as messages and inspect print them.
 const char* SectionName(uint8_t section);

@@ -1,0 +1,177 @@
+#include "confidence/confidence.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+
+namespace vloc {
+
+const char* RetrievalFeatureName(size_t i) {
+  static const char* names[kRetrievalFeatures] = {
+      "log(1+votes)",       "log(1+verified)",         "verified/votes",
+      "vote share",         "verified margin over #2", "log(1+#1-#2 distance/spacing)"};
+  return i < kRetrievalFeatures ? names[i] : "?";
+}
+
+const char* PoseFeatureName(size_t i) {
+  static const char* names[kPoseFeatures] = {
+      "log(1+inliers)", "reprojection px", "log(1+2D-3D matches)", "inlier ratio",
+      "log(1+iterations)", "gravity disagreement deg", "has gravity"};
+  return i < kPoseFeatures ? names[i] : "?";
+}
+
+double LinearModel::Linear(const double* x, size_t n) const {
+  double s = bias;
+  for (size_t i = 0; i < n && i < weights.size(); ++i) s += weights[i] * x[i];
+  return s;
+}
+
+double LinearModel::Probability(const double* x, size_t n) const {
+  const double z = std::clamp(Linear(x, n), -40.0, 40.0);
+  return 1.0 / (1.0 + std::exp(-z));
+}
+
+namespace {
+
+void Append(const LinearModel& m, std::vector<float>* out) {
+  out->push_back(float(m.weights.size()));
+  out->push_back(float(m.bias));
+  for (double w : m.weights) out->push_back(float(w));
+}
+
+// Reads [n, bias, w_1..w_n] at *pos; false if malformed or not `expect` long.
+bool Take(const float* v, size_t size, size_t* pos, size_t expect, LinearModel* m) {
+  if (*pos + 2 > size) return false;
+  const float n = v[*pos];
+  if (!(n == float(expect)) || *pos + 2 + expect > size) return false;
+  m->bias = v[*pos + 1];
+  m->weights.assign(v + *pos + 2, v + *pos + 2 + expect);
+  *pos += 2 + expect;
+  if (!std::isfinite(m->bias)) return false;
+  for (double w : m->weights) {
+    if (!std::isfinite(w)) return false;
+  }
+  return true;
+}
+
+struct Standardiser {
+  Eigen::VectorXd mean, scale;
+  Standardiser(const std::vector<std::vector<double>>& x, size_t d) : mean(Eigen::VectorXd::Zero(d)), scale(Eigen::VectorXd::Ones(d)) {
+    if (x.empty()) return;
+    for (const auto& r : x) for (size_t j = 0; j < d; ++j) mean[j] += r[j];
+    mean /= double(x.size());
+    Eigen::VectorXd var = Eigen::VectorXd::Zero(d);
+    for (const auto& r : x) for (size_t j = 0; j < d; ++j) var[j] += (r[j] - mean[j]) * (r[j] - mean[j]);
+    for (size_t j = 0; j < d; ++j) {
+      const double s = std::sqrt(var[j] / double(x.size()));
+      scale[j] = s > 1e-9 ? s : 1.0;
+    }
+  }
+  Eigen::MatrixXd Design(const std::vector<std::vector<double>>& x, size_t d) const {
+    Eigen::MatrixXd A(x.size(), d + 1);
+    for (size_t i = 0; i < x.size(); ++i) {
+      A(i, 0) = 1.0;
+      for (size_t j = 0; j < d; ++j) A(i, j + 1) = (x[i][j] - mean[j]) / scale[j];
+    }
+    return A;
+  }
+  // Folds the standardisation into raw-feature weights.
+  LinearModel Fold(const Eigen::VectorXd& beta, size_t d) const {
+    LinearModel m;
+    m.bias = beta[0];
+    m.weights.resize(d);
+    for (size_t j = 0; j < d; ++j) {
+      m.weights[j] = beta[j + 1] / scale[j];
+      m.bias -= beta[j + 1] * mean[j] / scale[j];
+    }
+    return m;
+  }
+};
+
+}  // namespace
+
+std::vector<float> ConfidenceModel::RetrievalBlob() const {
+  std::vector<float> out;
+  Append(retrieval, &out);
+  return out;
+}
+
+std::vector<float> ConfidenceModel::PoseBlob() const {
+  std::vector<float> out;
+  Append(pose, &out);
+  Append(log_error, &out);
+  out.push_back(float(threshold));
+  out.push_back(float(int(combination)));
+  return out;
+}
+
+bool ConfidenceModel::Parse(const float* r, size_t nr, const float* p, size_t np,
+                            ConfidenceModel* out) {
+  ConfidenceModel m;
+  size_t pos = 0;
+  if (!r || !Take(r, nr, &pos, kRetrievalFeatures, &m.retrieval) || pos != nr) return false;
+  pos = 0;
+  if (!p || !Take(p, np, &pos, kPoseFeatures, &m.pose)) return false;
+  if (!Take(p, np, &pos, kPoseFeatures, &m.log_error)) return false;
+  if (pos + 2 != np || !(p[pos] > 0 && p[pos] < 1)) return false;
+  m.threshold = p[pos];
+  if (p[pos + 1] != 0.0f && p[pos + 1] != 1.0f) return false;
+  m.combination = Combination(int(p[pos + 1]));
+  *out = m;
+  return true;
+}
+
+ConfidenceOutput Evaluate(const ConfidenceModel& m, const RetrievalFeatures& r,
+                          const PoseFeatures& p) {
+  ConfidenceOutput o;
+  o.retrieval = m.retrieval.Probability(r.data(), r.size());
+  o.pose = m.pose.Probability(p.data(), p.size());
+  o.overall = m.combination == Combination::kMean ? 0.5 * (o.retrieval + o.pose)  // the seed's
+                                                  : o.retrieval * o.pose;
+  o.predicted_error = std::exp(std::clamp(m.log_error.Linear(p.data(), p.size()), -20.0, 20.0));
+  return o;
+}
+
+LinearModel FitLogistic(const std::vector<std::vector<double>>& x, const std::vector<int>& y,
+                        double l2) {
+  const size_t d = x.empty() ? 0 : x[0].size();
+  const Standardiser st(x, d);
+  const Eigen::MatrixXd A = st.Design(x, d);
+  Eigen::VectorXd beta = Eigen::VectorXd::Zero(Eigen::Index(d + 1));
+  Eigen::VectorXd t(x.size());
+  for (size_t i = 0; i < x.size(); ++i) t[Eigen::Index(i)] = y[i] ? 1.0 : 0.0;
+  for (int it = 0; it < 50; ++it) {
+    const Eigen::VectorXd z = A * beta;
+    Eigen::VectorXd p(z.size()), w(z.size());
+    for (Eigen::Index i = 0; i < z.size(); ++i) {
+      p[i] = 1.0 / (1.0 + std::exp(-std::clamp(z[i], -40.0, 40.0)));
+      w[i] = std::max(p[i] * (1 - p[i]), 1e-9);
+    }
+    Eigen::MatrixXd H = A.transpose() * w.asDiagonal() * A;
+    Eigen::VectorXd g = A.transpose() * (p - t);
+    for (Eigen::Index j = 1; j < H.rows(); ++j) {  // no penalty on the bias
+      H(j, j) += l2;
+      g[j] += l2 * beta[j];
+    }
+    const Eigen::VectorXd step = H.ldlt().solve(g);
+    if (!step.allFinite()) break;
+    beta -= step;
+    if (step.norm() < 1e-8) break;
+  }
+  return st.Fold(beta, d);
+}
+
+LinearModel FitLinear(const std::vector<std::vector<double>>& x, const std::vector<double>& y,
+                      double l2) {
+  const size_t d = x.empty() ? 0 : x[0].size();
+  const Standardiser st(x, d);
+  const Eigen::MatrixXd A = st.Design(x, d);
+  Eigen::VectorXd t(x.size());
+  for (size_t i = 0; i < x.size(); ++i) t[Eigen::Index(i)] = y[i];
+  Eigen::MatrixXd H = A.transpose() * A;
+  for (Eigen::Index j = 1; j < H.rows(); ++j) H(j, j) += l2;
+  const Eigen::VectorXd beta = H.ldlt().solve(A.transpose() * t);
+  return st.Fold(beta, d);
+}
+
+}  // namespace vloc

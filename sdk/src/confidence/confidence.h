@@ -1,0 +1,80 @@
+// Confidence that means what it says (seed 000 section IV): two logistic
+// regressions, one on retrieval evidence and one on pose evidence, trained per
+// map by `vloc-map calibrate`, and a linear regression of the log position
+// error (the seed uses an SVR). The features are the seed's lists (a)-(e) plus a
+// few that measured useful, all computed on the query path at no extra cost.
+#ifndef VLOC_CONFIDENCE_CONFIDENCE_H_
+#define VLOC_CONFIDENCE_CONFIDENCE_H_
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace vloc {
+
+// Retrieval: (a) tentative matches of the best candidate before the geometric
+// check, (b) after it, their ratio, (c) the vote distribution (the best
+// candidate's share of all votes; its margin over the runner-up after
+// verification), (e) the physical proximity of the two best candidates.
+constexpr size_t kRetrievalFeatures = 6;
+// Pose: (a) inliers, (b) mean reprojection error, (c) matches before RANSAC,
+// the inlier ratio, (d) RANSAC iterations, and the disagreement with the
+// measured gravity when there is one.
+constexpr size_t kPoseFeatures = 7;
+
+using RetrievalFeatures = std::array<double, kRetrievalFeatures>;
+using PoseFeatures = std::array<double, kPoseFeatures>;
+
+const char* RetrievalFeatureName(size_t i);
+const char* PoseFeatureName(size_t i);
+
+// A logistic model on standardised features, folded into plain weights:
+// p = sigmoid(bias + sum w_i x_i).
+struct LinearModel {
+  double bias = 0;
+  std::vector<double> weights;
+  bool empty() const { return weights.empty(); }
+  double Linear(const double* x, size_t n) const;
+  double Probability(const double* x, size_t n) const;  // sigmoid(Linear)
+};
+
+// How the two probabilities make the overall confidence: the seed's mean, or
+// their product (both must hold). Calibration measures both and keeps the better.
+enum class Combination : int { kMean = 0, kProduct = 1 };
+
+struct ConfidenceModel {
+  LinearModel retrieval;   // P(best database image overlaps the query)
+  LinearModel pose;        // P(pose within the calibration threshold)
+  LinearModel log_error;   // log(position error), map units
+  double threshold = 0.5;  // on the overall confidence, for the localised label
+  Combination combination = Combination::kProduct;
+  bool empty() const { return retrieval.empty() || pose.empty(); }
+
+  // Serialised as floats for the map's ConfidenceModel table: [n, bias, w...].
+  static bool Parse(const float* retrieval, size_t nr, const float* pose, size_t np,
+                    ConfidenceModel* out);
+  std::vector<float> RetrievalBlob() const;
+  std::vector<float> PoseBlob() const;  // pose model, error model, threshold, combination
+};
+
+struct ConfidenceOutput {
+  double retrieval = 0, pose = 0, overall = 0;
+  double predicted_error = 0;
+};
+
+ConfidenceOutput Evaluate(const ConfidenceModel& m, const RetrievalFeatures& r,
+                          const PoseFeatures& p);
+
+// L2-regularised logistic regression by Newton's method (IRLS) on standardised
+// features; the returned weights apply to the raw features.
+LinearModel FitLogistic(const std::vector<std::vector<double>>& x, const std::vector<int>& y,
+                        double l2 = 1.0);
+// Ridge regression, same conventions.
+LinearModel FitLinear(const std::vector<std::vector<double>>& x, const std::vector<double>& y,
+                      double l2 = 1.0);
+
+}  // namespace vloc
+
+#endif  // VLOC_CONFIDENCE_CONFIDENCE_H_

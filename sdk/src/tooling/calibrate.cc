@@ -1,0 +1,232 @@
+#include "tooling/calibrate.h"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <mutex>
+#include <numeric>
+#include <random>
+#include <unordered_map>
+
+#include "common/parallel.h"
+#include "common/progress.h"
+#include "localize/localizer.h"
+#include "map/map_format.h"
+
+namespace vloc {
+namespace {
+
+// Share of the candidate's 3D points that fall inside the true view.
+double Covisibility(const MapView& map, uint32_t candidate, const PosedImage& truth) {
+  std::vector<DbKeypoint> kps;
+  if (!map.DecodeKeypoints(candidate, &kps).ok()) return 0;
+  size_t with = 0, inside = 0;
+  for (const DbKeypoint& k : kps) {
+    if (k.point_id == kNoPoint) continue;
+    ++with;
+    const Eigen::Vector3d xc = truth.pose.Transform(map.point(k.point_id).cast<double>());
+    if (xc.z() <= 0) continue;
+    const double u = truth.camera.fx() * xc.x() / xc.z() + truth.camera.cx();
+    const double v = truth.camera.fy() * xc.y() / xc.z() + truth.camera.cy();
+    inside += u >= 0 && v >= 0 && u < truth.camera.width && v < truth.camera.height;
+  }
+  return with ? double(inside) / double(with) : 0.0;
+}
+
+cv::Mat ShuffleTiles(const cv::Mat& img, uint64_t seed) {
+  const int n = 4, tw = img.cols / n, th = img.rows / n;
+  std::vector<int> order(n * n);
+  std::iota(order.begin(), order.end(), 0);
+  std::mt19937_64 rng(seed);
+  for (int i = n * n - 1; i > 0; --i) std::swap(order[i], order[rng() % uint64_t(i + 1)]);
+  cv::Mat out = img.clone();
+  for (int t = 0; t < n * n; ++t) {
+    const int s = order[t];
+    img(cv::Rect((s % n) * tw, (s / n) * th, tw, th)).copyTo(out(cv::Rect((t % n) * tw, (t / n) * th, tw, th)));
+  }
+  return out;
+}
+
+vloc_camera CameraOf(const CameraIntrinsics& c, bool mirrored) {
+  vloc_camera cam{};
+  cam.struct_size = sizeof(cam);
+  cam.fx = c.fx();
+  cam.fy = c.fy();
+  cam.cx = mirrored ? double(c.width) - 1 - c.cx() : c.cx();
+  cam.cy = c.cy();
+  if (c.HasDistortion()) {
+    const Eigen::Vector4d d = c.Distortion();
+    cam.has_distortion = 1;
+    cam.k1 = d[0]; cam.k2 = d[1]; cam.p1 = mirrored ? -d[2] : d[2]; cam.p2 = d[3];
+  }
+  return cam;
+}
+
+struct Fitted {
+  ConfidenceModel model;
+};
+
+ConfidenceModel Fit(const std::vector<const CalibrationSample*>& s) {
+  std::vector<std::vector<double>> xr, xp;
+  std::vector<int> yr, yp;
+  std::vector<double> ye;
+  for (const CalibrationSample* c : s) {
+    xr.emplace_back(c->retrieval.begin(), c->retrieval.end());
+    yr.push_back(c->retrieval_label);
+    if (!c->have_pose) continue;
+    xp.emplace_back(c->pose.begin(), c->pose.end());
+    yp.push_back(c->pose_label);
+    // Wrong answers count as 100 units off, as the seed does for its negatives.
+    ye.push_back(std::log(std::clamp(c->kind == "held-out" ? c->error_m : 100.0, 1e-3, 100.0)));
+  }
+  ConfidenceModel m;
+  m.retrieval = FitLogistic(xr, yr);
+  m.pose = FitLogistic(xp, yp);
+  m.log_error = FitLinear(xp, ye);
+  m.threshold = 0.5;
+  return m;
+}
+
+}  // namespace
+
+Status Calibrate(const MapView& map, const ImageDataset& mapping, const CalibrationOptions& opt,
+                 ConfidenceModel* model, CalibrationReport* report) {
+  std::unordered_map<std::string, uint32_t> index_of;
+  for (uint32_t i = 0; i < map.num_images(); ++i) index_of[std::string(map.image_name(i))] = i;
+  std::vector<size_t> held;  // indices into mapping.images
+  const size_t n = mapping.images.size();
+  const size_t want = std::min<size_t>(opt.max_holdout, n);
+  for (size_t k = 0; k < want; ++k) held.push_back(k * n / want);
+  for (size_t h : held) {
+    if (!mapping.images[h].has_pose) return {VLOC_ERROR_INVALID_ARGUMENT, "calibration images need poses"};
+    if (!index_of.count(mapping.images[h].name)) {
+      return {VLOC_ERROR_INVALID_ARGUMENT, "image '" + mapping.images[h].name +
+                                               "' is not in the map: calibrate with the map's own "
+                                               "mapping folder"};
+    }
+  }
+  const unsigned threads = ResolveThreads(opt.threads);
+  std::vector<std::unique_ptr<Localizer>> locs;
+  for (unsigned t = 0; t < threads; ++t) {
+    locs.emplace_back(new Localizer(&map, opt.localizer));
+    locs.back()->SetConfidenceModel(ConfidenceModel());  // features only; uncalibrated decisions
+  }
+  std::vector<std::array<CalibrationSample, 3>> out(held.size());
+  Progress progress("calibrating", held.size(), opt.quiet);
+  ParallelForWithWorker(held.size(), threads, [&](size_t k, unsigned worker) {
+    const PosedImage& im = mapping.images[held[k]];
+    Localizer& loc = *locs[worker];
+    std::vector<char> excluded(map.num_images(), 0);
+    excluded[index_of.at(im.name)] = 1;
+    loc.SetExcludedImages(excluded);
+    cv::Mat bgr = cv::imread(im.path, cv::IMREAD_COLOR);
+    if (bgr.empty()) throw Error(VLOC_ERROR_IO, "cannot read " + im.path);
+    cv::Mat mirrored, shuffled;
+    cv::flip(bgr, mirrored, 1);
+    shuffled = ShuffleTiles(bgr, 1000 + k);
+    const cv::Mat* imgs[3] = {&bgr, &mirrored, &shuffled};
+    const char* kinds[3] = {"held-out", "mirrored", "shuffled"};
+    for (int v = 0; v < 3; ++v) {
+      vloc_image vi{};
+      vi.struct_size = sizeof(vi);
+      vi.format = VLOC_PIXEL_BGR8;
+      vi.width = uint32_t(imgs[v]->cols);
+      vi.height = uint32_t(imgs[v]->rows);
+      vi.stride = uint32_t(imgs[v]->step[0]);
+      vi.data = imgs[v]->data;
+      const vloc_camera cam = CameraOf(im.camera, v == 1);
+      // Half the held-out images carry a simulated accelerometer (the true down
+      // direction tilted by about 1 degree), so the model sees both regimes.
+      vloc_gravity g{};
+      const vloc_gravity* gp = nullptr;
+      if (map.gravity_known() && k % 2 == 0) {
+        std::mt19937_64 rng(77 + k);
+        std::normal_distribution<double> noise(0.0, 1.0 * M_PI / 180.0);
+        Eigen::Vector3d down = im.pose.R * map.gravity_world();
+        down = (Eigen::AngleAxisd(noise(rng), Eigen::Vector3d::UnitX()) *
+                Eigen::AngleAxisd(noise(rng), Eigen::Vector3d::UnitZ()) * down).normalized();
+        if (v == 1) down.x() = -down.x();  // the mirror flips x
+        g.struct_size = sizeof(g);
+        g.kind = VLOC_GRAVITY_DIRECTION;
+        for (int a = 0; a < 3; ++a) g.v[a] = down[a];
+        gp = &g;
+      }
+      vloc_result r{};
+      r.struct_size = sizeof(r);
+      std::string error;
+      LocalizeDetails d;
+      const vloc_status s = loc.Localize(vi, cam, gp, &r, &error, &d);
+      if (s != VLOC_OK && s != VLOC_NOT_LOCALISED) throw Error(s, im.name + ": " + error);
+      CalibrationSample& c = out[k][size_t(v)];
+      c.image = im.name;
+      c.kind = kinds[v];
+      c.retrieval = d.retrieval_features;
+      c.pose = d.pose_features;
+      c.have_pose = d.have_pose;
+      const bool has_candidate = !d.candidates.empty() && d.candidates[0].verified > 0;
+      // Mirrored views match no real camera; shuffled ones keep the right image
+      // but not its geometry, so only their retrieval can be right.
+      c.retrieval_label = v != 1 && has_candidate && Covisibility(map, d.candidates[0].image, im) >= 0.25;
+      if (v == 0 && d.have_pose) {
+        c.error_m = PositionError(d.pose, im.pose);
+        c.pose_label = c.error_m <= opt.pose_threshold_m &&
+                       RotationErrorDeg(d.pose, im.pose) <= opt.pose_threshold_deg;
+      }
+    }
+    progress.Advance();
+  });
+  progress.Finish();
+
+  CalibrationReport rep;
+  std::vector<const CalibrationSample*> all, fold[2];
+  for (size_t k = 0; k < out.size(); ++k) {
+    for (const CalibrationSample& c : out[k]) {
+      rep.samples.push_back(c);
+      all.push_back(&c);
+      fold[k % 2].push_back(&c);
+    }
+  }
+  for (const CalibrationSample* c : all) {
+    rep.retrieval_samples += 1;
+    rep.pose_samples += c->have_pose;
+  }
+  size_t nr = 0, np = 0, no = 0, okr = 0, okp = 0;
+  size_t oko[2] = {0, 0}, false_loc[2] = {0, 0};  // by combination
+  for (int f = 0; f < 2; ++f) {
+    if (fold[1 - f].empty()) continue;
+    ConfidenceModel m = Fit(fold[1 - f]);
+    for (const CalibrationSample* c : fold[f]) {
+      ++nr;
+      ++no;
+      for (int comb = 0; comb < 2; ++comb) {
+        m.combination = Combination(comb);
+        const ConfidenceOutput o = Evaluate(m, c->retrieval, c->pose);
+        const bool localised = c->have_pose && o.overall >= m.threshold;
+        oko[comb] += localised == bool(c->pose_label);
+        false_loc[comb] += localised && !c->pose_label;
+        if (comb) continue;
+        okr += (o.retrieval >= 0.5) == bool(c->retrieval_label);
+        if (c->have_pose) {
+          ++np;
+          okp += (o.pose >= 0.5) == bool(c->pose_label);
+        }
+      }
+    }
+  }
+  auto share = [](size_t a, size_t b) { return b ? double(a) / double(b) : 0.0; };
+  rep.retrieval_accuracy = share(okr, nr);
+  rep.pose_accuracy = share(okp, np);
+  rep.overall_accuracy = share(oko[1], no);
+  rep.false_localised_rate = share(false_loc[1], no);
+  rep.overall_accuracy_mean = share(oko[0], no);
+  rep.false_localised_rate_mean = share(false_loc[0], no);
+  *model = Fit(all);
+  // Keep the seed's mean only where it measured strictly better.
+  model->combination = oko[0] > oko[1] ? Combination::kMean : Combination::kProduct;
+  if (report) *report = std::move(rep);
+  return Status::Ok();
+}
+
+}  // namespace vloc

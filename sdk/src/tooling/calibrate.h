@@ -1,0 +1,56 @@
+// Trains a map's confidence model (seed 000 section IV) from the map's own
+// mapping images, so nothing external is needed: each held-out mapping image is
+// localised with itself excluded from the candidates (a positive when the pose
+// comes out right), and two altered copies that no real camera could have taken
+// are localised as negatives (the seed uses 50 images from elsewhere): the image
+// mirrored left-right, and the image cut into a 4x4 grid of shuffled tiles.
+#ifndef VLOC_TOOLING_CALIBRATE_H_
+#define VLOC_TOOLING_CALIBRATE_H_
+
+#include <string>
+#include <vector>
+
+#include "common/status.h"
+#include "confidence/confidence.h"
+#include "map/map_reader.h"
+#include "mapping/kapture.h"
+#include "vloc/vloc.h"
+
+namespace vloc {
+
+struct CalibrationOptions {
+  uint32_t max_holdout = 150;       // mapping images localised (evenly spaced)
+  double pose_threshold_m = 1.0;    // a pose is "right" within this and...
+  double pose_threshold_deg = 10.0; // ...this (the (1 m, 10 deg))
+  unsigned threads = 0;
+  bool quiet = false;
+  vloc_localizer_options localizer;  // as the app will run it
+};
+
+struct CalibrationSample {
+  std::string image;
+  std::string kind;  // "held-out", "mirrored", "shuffled"
+  RetrievalFeatures retrieval{};
+  PoseFeatures pose{};
+  bool have_pose = false;
+  int retrieval_label = 0;  // best candidate overlaps the true view
+  int pose_label = 0;       // pose within the thresholds
+  double error_m = 0;
+};
+
+struct CalibrationReport {
+  std::vector<CalibrationSample> samples;
+  // Two-fold cross-validated label accuracy (folds by held-out image).
+  double retrieval_accuracy = 0, pose_accuracy = 0, overall_accuracy = 0;
+  double false_localised_rate = 0;  // localised but wrong, over all samples
+  // The same two figures with the seed's mean combination, for comparison.
+  double overall_accuracy_mean = 0, false_localised_rate_mean = 0;
+  size_t retrieval_samples = 0, pose_samples = 0;
+};
+
+Status Calibrate(const MapView& map, const ImageDataset& mapping, const CalibrationOptions& opt,
+                 ConfidenceModel* model, CalibrationReport* report);
+
+}  // namespace vloc
+
+#endif  // VLOC_TOOLING_CALIBRATE_H_
