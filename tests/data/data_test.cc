@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <cmath>
 #include <cstring>
@@ -331,6 +332,39 @@ TEST(Localize, QueriesOfAnotherDatasetAreNotLocalised) {
               "%zu queries, %zu localised (all checked against the shared frame)\n",
               total, wrong, same_scene, same_scene_localised);
   EXPECT_GT(total, 50u);
+}
+
+// A calibrated map keeps every right answer (with a confidence that says so)
+// and still refuses every other dataset's queries.
+TEST(Confidence, CalibratedMapKeepsRightAnswersAndRefusesForeignQueries) {
+  for (const char* m : kDatasets) REQUIRE_DATASET(m);
+  const std::string cal = std::string(VLOC_TEST_MAPS_DIR) + "/fox_calibrated_" + std::to_string(::getpid()) + ".vloc";
+  ASSERT_EQ(std::system((std::string(VLOC_BIN_DIR) + "/vloc-map calibrate '" + MapPath("fox") +
+                         "' --kapture '" + DatasetDir("fox") + "/mapping' --out '" + cal +
+                         "' --quiet --threads 2").c_str()), 0);
+  MapHandle map(cal);
+  vloc_localizer* loc = nullptr;
+  ASSERT_EQ(vloc_localizer_create(map.map, nullptr, &loc), VLOC_OK);
+  const Queries own = LoadQueries("fox");
+  for (size_t i = 0; i < own.images.size(); ++i) {
+    const Outcome o = LocalizeOne(loc, own, i, false);
+    ASSERT_EQ(o.status, VLOC_OK) << own.ds.images[i].name;
+    EXPECT_EQ(o.result.has_calibrated_confidence, 1u);
+    EXPECT_GT(o.result.confidence, 0.5);
+    EXPECT_GE(o.result.confidence, 0.0);
+    EXPECT_LE(o.result.confidence, 1.0);
+    const double r = o.result.retrieval_confidence, p = o.result.pose_confidence;
+    EXPECT_TRUE(std::fabs(o.result.confidence - r * p) < 1e-9 ||
+                std::fabs(o.result.confidence - 0.5 * (r + p)) < 1e-9);
+  }
+  for (const char* d : {"virtual-gallery", "strecha-entry-P10", "strecha-castle-P19"}) {
+    const Queries q = LoadQueries(d);
+    for (size_t i = 0; i < q.images.size(); ++i) {
+      EXPECT_EQ(LocalizeOne(loc, q, i, false).status, VLOC_NOT_LOCALISED) << d << " " << i;
+    }
+  }
+  vloc_localizer_destroy(loc);
+  std::remove(cal.c_str());
 }
 
 TEST(Localize, FourThreadsGiveTheSameResultsAsOne) {
