@@ -1,19 +1,28 @@
 # vloc_core: every module's objects in one internal static library, for the
 # tools and the tests, which use the C++ internals as well as the C API.
-set(_objects)
+set(_all_objects)
 foreach(m IN LISTS VLOC_MODULES)
-  list(APPEND _objects $<TARGET_OBJECTS:${m}>)
+  list(APPEND _all_objects $<TARGET_OBJECTS:${m}>)
 endforeach()
 vloc_add_module(vloc_capi SOURCES vloc.cc PUBLIC vloc_localize vloc_map)
 target_compile_definitions(vloc_capi PRIVATE VLOC_SHARED_BUILD)
 
-set(_third_party opencv_core opencv_imgproc opencv_imgcodecs opencv_features2d opencv_calib3d
-    opencv_flann ${VLOC_ZSTD_TARGET} Threads::Threads)
+add_library(vloc_core STATIC ${_all_objects} $<TARGET_OBJECTS:vloc_capi>)
+target_link_libraries(vloc_core PUBLIC ${VLOC_MODULES} vloc_capi
+  opencv_core opencv_imgproc opencv_imgcodecs opencv_features2d opencv_calib3d
+  ${VLOC_ZSTD_TARGET} Threads::Threads)
 
-add_library(vloc_core STATIC ${_objects} $<TARGET_OBJECTS:vloc_capi>)
-target_link_libraries(vloc_core PUBLIC ${VLOC_MODULES} vloc_capi ${_third_party})
-
-# The public libraries: C API only; everything else hidden.
+# The public libraries hold only what the C API runs on the device: no map
+# builder, no simulator, no image codecs (the app hands over pixels), so an
+# embedded image needs just OpenCV's core, imgproc, features2d and calib3d.
+set(VLOC_RUNTIME_MODULES vloc_common vloc_map vloc_features vloc_index vloc_geometry
+    vloc_confidence vloc_localize)
+set(_objects)
+foreach(m IN LISTS VLOC_RUNTIME_MODULES)
+  list(APPEND _objects $<TARGET_OBJECTS:${m}>)
+endforeach()
+set(_third_party opencv_core opencv_imgproc opencv_features2d opencv_calib3d
+    ${VLOC_ZSTD_TARGET} Threads::Threads)
 add_library(vloc SHARED $<TARGET_OBJECTS:vloc_capi> ${_objects})
 add_library(vloc_static STATIC $<TARGET_OBJECTS:vloc_capi> ${_objects})
 foreach(t vloc vloc_static)
