@@ -13,6 +13,7 @@
 #include "map/map_writer.h"
 #include "mapping/kapture.h"
 #include "mapping/map_builder.h"
+#include "tooling/api_glue.h"
 #include "tooling/args.h"
 #include "tooling/calibrate.h"
 #include "tooling/map_plot.h"
@@ -45,10 +46,6 @@ int Fail(const std::string& msg) {
   return 1;
 }
 
-bool IsDir(const std::string& p) {
-  struct stat st;
-  return stat(p.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
-}
 
 int OpenMap(const std::string& path, MappedFile* file, MapView* view);
 
@@ -128,8 +125,7 @@ int CalibrateCommand(int argc, char** argv) {
   MapData map;
   Status st = LoadMapData(view, &map);
   if (!st.ok()) return Fail(st.message);
-  std::string dir = args.Get("--kapture");
-  if (!IsDir(dir + "/sensors") && IsDir(dir + "/mapping/sensors")) dir += "/mapping";
+  const std::string dir = ResolveKaptureSplit(args.Get("--kapture"), "mapping");
   ImageDataset ds;
   st = ReadKapture(dir, true, &ds);
   if (!st.ok()) return Fail(st.message);
@@ -173,10 +169,9 @@ int Build(int argc, char** argv) {
   std::string source;
   Status st;
   if (args.Has("--kapture")) {
-    std::string dir = args.Get("--kapture");
-    if (!IsDir(dir + "/sensors") && IsDir(dir + "/mapping/sensors")) {
-      dir += "/mapping";
-      if (!opt.quiet) std::fprintf(stderr, "using the mapping split: %s\n", dir.c_str());
+    const std::string dir = ResolveKaptureSplit(args.Get("--kapture"), "mapping");
+    if (dir != args.Get("--kapture") && !opt.quiet) {
+      std::fprintf(stderr, "using the mapping split: %s\n", dir.c_str());
     }
     source = dir;
     st = ReadKapture(dir, /*require_poses=*/true, &ds);

@@ -17,6 +17,7 @@
 #include "map/map_reader.h"
 #include "mapping/kapture.h"
 #include "tooling/map_plot.h"
+#include "tooling/api_glue.h"
 #include "tooling/args.h"
 
 namespace vloc {
@@ -37,14 +38,6 @@ int Fail(const std::string& msg) {
   return 1;
 }
 
-bool IsFile(const std::string& p) {
-  struct stat st;
-  return stat(p.c_str(), &st) == 0 && S_ISREG(st.st_mode);
-}
-bool IsDir(const std::string& p) {
-  struct stat st;
-  return stat(p.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
-}
 std::string Basename(const std::string& p) {
   const size_t s = p.find_last_of('/');
   return s == std::string::npos ? p : p.substr(s + 1);
@@ -131,11 +124,10 @@ int Run(int argc, char** argv) {
     return Fail(std::string("--est and --gt (or --query) are required\n") + kUsage);
   }
   std::string gt = args.Get("--gt", args.Get("--query"));
-  std::string qdir = args.Get("--query", gt);
-  if (!IsDir(qdir + "/sensors") && IsDir(qdir + "/query/sensors")) qdir += "/query";
-  if (IsDir(gt) && !IsDir(gt + "/sensors") && IsDir(gt + "/query/sensors")) gt += "/query";
+  const std::string qdir = ResolveKaptureSplit(args.Get("--query", gt), "query");
+  if (IsDirectory(gt)) gt = ResolveKaptureSplit(gt, "query");
   ImageDataset ds;
-  const std::string traj = IsFile(gt) ? gt : "";
+  const std::string traj = IsRegularFile(gt) ? gt : "";
   Status st = ReadKapture(qdir, /*require_poses=*/true, &ds, traj);
   if (!st.ok()) return Fail(st.message);
 

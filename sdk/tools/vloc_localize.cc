@@ -20,6 +20,7 @@
 #include "map/vloc_map_generated.h"
 #include "tooling/match_overlay.h"
 #include "mapping/kapture.h"
+#include "tooling/api_glue.h"
 #include "tooling/args.h"
 #include "vloc/vloc.h"
 
@@ -42,11 +43,6 @@ const char* kUsage =
 int Fail(const std::string& msg) {
   std::fprintf(stderr, "vloc-localize: %s\n", msg.c_str());
   return 1;
-}
-
-bool IsDir(const std::string& p) {
-  struct stat st;
-  return stat(p.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
 }
 
 struct Outcome {
@@ -81,22 +77,8 @@ Status WriteOverlay(const std::string& map_path, const PosedImage& query,
   }
   cv::Mat bgr = cv::imread(query.path, cv::IMREAD_COLOR);
   if (bgr.empty()) return {VLOC_ERROR_IO, "cannot read " + query.path};
-  vloc_image vi{};
-  vi.struct_size = sizeof(vi);
-  vi.format = VLOC_PIXEL_BGR8;
-  vi.width = uint32_t(bgr.cols);
-  vi.height = uint32_t(bgr.rows);
-  vi.stride = uint32_t(bgr.step[0]);
-  vi.data = bgr.data;
-  vloc_camera cam{};
-  cam.struct_size = sizeof(cam);
-  cam.fx = query.camera.fx(); cam.fy = query.camera.fy();
-  cam.cx = query.camera.cx(); cam.cy = query.camera.cy();
-  if (query.camera.HasDistortion()) {
-    const Eigen::Vector4d d = query.camera.Distortion();
-    cam.has_distortion = 1;
-    cam.k1 = d[0]; cam.k2 = d[1]; cam.p1 = d[2]; cam.p2 = d[3];
-  }
+  const vloc_image vi = ToVlocImage(bgr);
+  const vloc_camera cam = ToVlocCamera(query.camera, bgr.cols, bgr.rows);
   Localizer loc(&view, opt);
   vloc_result r{};
   r.struct_size = sizeof(r);
@@ -145,8 +127,7 @@ int Run(int argc, char** argv) {
   if (!args.ok()) return Fail(args.error());
   const bool quiet = args.Has("--quiet");
 
-  std::string qdir = args.Get("--kapture");
-  if (!IsDir(qdir + "/sensors") && IsDir(qdir + "/query/sensors")) qdir += "/query";
+  const std::string qdir = ResolveKaptureSplit(args.Get("--kapture"), "query");
   ImageDataset ds;
   Status st = ReadKapture(qdir, /*require_poses=*/false, &ds);
   if (!st.ok()) return Fail(st.message);
@@ -182,34 +163,14 @@ int Run(int argc, char** argv) {
       progress.Advance();
       return;
     }
-    vloc_image vi{};
-    vi.struct_size = sizeof(vi);
-    vi.format = VLOC_PIXEL_BGR8;
-    vi.width = uint32_t(bgr.cols);
-    vi.height = uint32_t(bgr.rows);
-    vi.stride = uint32_t(bgr.step[0]);
-    vi.data = bgr.data;
-    // Intrinsics are given for the sensor's size; scale them if the file differs.
-    const double sx = double(bgr.cols) / std::max(1u, im.camera.width);
-    const double sy = double(bgr.rows) / std::max(1u, im.camera.height);
-    vloc_camera cam{};
-    cam.struct_size = sizeof(cam);
-    cam.fx = im.camera.fx() * sx;
-    cam.fy = im.camera.fy() * sy;
-    cam.cx = (im.camera.cx() + 0.5) * sx - 0.5;
-    cam.cy = (im.camera.cy() + 0.5) * sy - 0.5;
-    if (im.camera.HasDistortion()) {
-      const Eigen::Vector4d d = im.camera.Distortion();
-      cam.has_distortion = 1;
-      cam.k1 = d[0]; cam.k2 = d[1]; cam.p1 = d[2]; cam.p2 = d[3];
-    }
+    const vloc_image vi = ToVlocImage(bgr);
+    // Intrinsics are given for the sensor's size; scaled if the file differs.
+    const vloc_camera cam = ToVlocCamera(im.camera, bgr.cols, bgr.rows);
     vloc_gravity g{};
     const vloc_gravity* gp = nullptr;
     auto acc = ds.accelerometer.find(im.timestamp);
     if (!args.Has("--no-gravity") && acc != ds.accelerometer.end()) {
-      g.struct_size = sizeof(g);
-      g.kind = VLOC_GRAVITY_ACCELEROMETER;
-      for (int k = 0; k < 3; ++k) g.v[k] = acc->second[k];
+      g = ToVlocGravity(acc->second);
       gp = &g;
     }
     o.result.struct_size = sizeof(o.result);

@@ -22,6 +22,7 @@
 
 #include "common/pose.h"
 #include "mapping/kapture.h"
+#include "tooling/api_glue.h"
 #include "tooling/args.h"
 #include "vloc/vloc.h"
 
@@ -56,11 +57,6 @@ std::vector<unsigned> ParseList(const std::string& s) {
   return out;
 }
 
-bool IsDir(const std::string& p) {
-  struct stat st;
-  return stat(p.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
-}
-
 int Run(int argc, char** argv) {
   Args args(argc, argv, 1, {"--map", "--kapture", "--sizes", "--repeats", "--checks", "--features"},
             {"--no-gravity"});
@@ -71,8 +67,7 @@ int Run(int argc, char** argv) {
     return 2;
   }
   cv::setNumThreads(1);  // one core: OpenCV's SIFT would otherwise use them all
-  std::string qdir = args.Get("--kapture");
-  if (!IsDir(qdir + "/sensors") && IsDir(qdir + "/query/sensors")) qdir += "/query";
+  const std::string qdir = ResolveKaptureSplit(args.Get("--kapture"), "query");
   ImageDataset ds;
   const Status st = ReadKapture(qdir, true, &ds);
   if (!st.ok()) {
@@ -114,28 +109,13 @@ int Run(int argc, char** argv) {
     size_t good = 0;
     for (size_t i = 0; i < images.size(); ++i) {
       const PosedImage& im = ds.images[i];
-      vloc_image vi{};
-      vi.struct_size = sizeof(vi);
-      vi.format = VLOC_PIXEL_BGR8;
-      vi.width = uint32_t(images[i].cols);
-      vi.height = uint32_t(images[i].rows);
-      vi.stride = uint32_t(images[i].step[0]);
-      vi.data = images[i].data;
-      vloc_camera cam{};
-      cam.struct_size = sizeof(cam);
-      cam.fx = im.camera.fx(); cam.fy = im.camera.fy(); cam.cx = im.camera.cx(); cam.cy = im.camera.cy();
-      if (im.camera.HasDistortion()) {
-        const Eigen::Vector4d k = im.camera.Distortion();
-        cam.has_distortion = 1;
-        cam.k1 = k[0]; cam.k2 = k[1]; cam.p1 = k[2]; cam.p2 = k[3];
-      }
+      const vloc_image vi = ToVlocImage(images[i]);
+      const vloc_camera cam = ToVlocCamera(im.camera, images[i].cols, images[i].rows);
       vloc_gravity g{};
       const vloc_gravity* gp = nullptr;
       auto it = ds.accelerometer.find(im.timestamp);
       if (gravity && it != ds.accelerometer.end()) {
-        g.struct_size = sizeof(g);
-        g.kind = VLOC_GRAVITY_ACCELEROMETER;
-        for (int k = 0; k < 3; ++k) g.v[k] = it->second[k];
+        g = ToVlocGravity(it->second);
         gp = &g;
       }
       for (unsigned r = 0; r < repeats; ++r) {

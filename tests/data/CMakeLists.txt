@@ -7,7 +7,7 @@ set_tests_properties(build_test_maps PROPERTIES
   FIXTURES_SETUP vloc_data_maps SKIP_RETURN_CODE 77 TIMEOUT 1800)
 
 add_executable(data_test data_test.cc)
-target_link_libraries(data_test PRIVATE vloc_test_support vloc_core opencv_imgcodecs
+target_link_libraries(data_test PRIVATE vloc_test_support vloc_tooling vloc_core opencv_imgcodecs
                       GTest::gtest GTest::gtest_main)
 target_compile_definitions(data_test PRIVATE
   VLOC_DATASETS_DIR="${VLOC_DATASETS_DIR}" VLOC_TEST_MAPS_DIR="${VLOC_TEST_MAPS_DIR}"

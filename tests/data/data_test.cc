@@ -22,6 +22,7 @@
 #include "map/map_format.h"
 #include "map/map_reader.h"
 #include "mapping/kapture.h"
+#include "tooling/api_glue.h"
 #include "vloc/vloc.h"
 
 namespace vloc {
@@ -172,31 +173,8 @@ Queries LoadQueries(const std::string& d) {
   return q;
 }
 
-vloc_camera CameraOf(const PosedImage& im) {
-  vloc_camera c{};
-  c.struct_size = sizeof(c);
-  c.fx = im.camera.fx();
-  c.fy = im.camera.fy();
-  c.cx = im.camera.cx();
-  c.cy = im.camera.cy();
-  if (im.camera.HasDistortion()) {
-    const Eigen::Vector4d k = im.camera.Distortion();
-    c.has_distortion = 1;
-    c.k1 = k[0]; c.k2 = k[1]; c.p1 = k[2]; c.p2 = k[3];
-  }
-  return c;
-}
-
-vloc_image ImageOf(const cv::Mat& bgr) {
-  vloc_image v{};
-  v.struct_size = sizeof(v);
-  v.format = VLOC_PIXEL_BGR8;
-  v.width = uint32_t(bgr.cols);
-  v.height = uint32_t(bgr.rows);
-  v.stride = uint32_t(bgr.step[0]);
-  v.data = bgr.data;
-  return v;
-}
+vloc_camera CameraOf(const PosedImage& im) { return ToVlocCamera(im.camera); }
+vloc_image ImageOf(const cv::Mat& bgr) { return ToVlocImage(bgr); }
 
 Outcome LocalizeOne(vloc_localizer* loc, const Queries& q, size_t i, bool gravity) {
   Outcome o{};
@@ -207,9 +185,7 @@ Outcome LocalizeOne(vloc_localizer* loc, const Queries& q, size_t i, bool gravit
   const vloc_gravity* gp = nullptr;
   auto it = q.ds.accelerometer.find(q.ds.images[i].timestamp);
   if (gravity && it != q.ds.accelerometer.end()) {
-    g.struct_size = sizeof(g);
-    g.kind = VLOC_GRAVITY_ACCELEROMETER;
-    for (int k = 0; k < 3; ++k) g.v[k] = it->second[k];
+    g = ToVlocGravity(it->second);
     gp = &g;
   }
   o.status = vloc_localize(loc, &img, &cam, gp, &o.result);

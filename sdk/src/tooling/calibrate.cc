@@ -14,6 +14,7 @@
 #include "common/progress.h"
 #include "localize/localizer.h"
 #include "map/map_format.h"
+#include "tooling/api_glue.h"
 
 namespace vloc {
 namespace {
@@ -49,17 +50,12 @@ cv::Mat ShuffleTiles(const cv::Mat& img, uint64_t seed) {
   return out;
 }
 
+// The camera of the image as given, or of its left-right mirror image.
 vloc_camera CameraOf(const CameraIntrinsics& c, bool mirrored) {
-  vloc_camera cam{};
-  cam.struct_size = sizeof(cam);
-  cam.fx = c.fx();
-  cam.fy = c.fy();
-  cam.cx = mirrored ? double(c.width) - 1 - c.cx() : c.cx();
-  cam.cy = c.cy();
-  if (c.HasDistortion()) {
-    const Eigen::Vector4d d = c.Distortion();
-    cam.has_distortion = 1;
-    cam.k1 = d[0]; cam.k2 = d[1]; cam.p1 = mirrored ? -d[2] : d[2]; cam.p2 = d[3];
+  vloc_camera cam = ToVlocCamera(c);
+  if (mirrored) {
+    cam.cx = double(c.width) - 1 - cam.cx;
+    cam.p1 = -cam.p1;  // x -> -x flips the sign of the p1 term
   }
   return cam;
 }
@@ -129,13 +125,7 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
     const cv::Mat* imgs[3] = {&bgr, &mirrored, &shuffled};
     const char* kinds[3] = {"held-out", "mirrored", "shuffled"};
     for (int v = 0; v < 3; ++v) {
-      vloc_image vi{};
-      vi.struct_size = sizeof(vi);
-      vi.format = VLOC_PIXEL_BGR8;
-      vi.width = uint32_t(imgs[v]->cols);
-      vi.height = uint32_t(imgs[v]->rows);
-      vi.stride = uint32_t(imgs[v]->step[0]);
-      vi.data = imgs[v]->data;
+      const vloc_image vi = ToVlocImage(*imgs[v]);
       const vloc_camera cam = CameraOf(im.camera, v == 1);
       // Half the held-out images carry a simulated accelerometer (the true down
       // direction tilted by about 1 degree), so the model sees both regimes.
