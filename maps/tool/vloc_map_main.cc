@@ -216,6 +216,10 @@ int Build(int argc, char** argv) {
               (unsigned long long)rep.tracks);
   std::printf("  keypoints with depth %llu (%.1f%%)\n", (unsigned long long)rep.keypoints_with_depth,
               100.0 * double(rep.keypoints_with_depth) / std::max<double>(1, double(rep.keypoints)));
+  if (opt.gravity_known) {
+    std::printf("  building directions  %u dominant horizontal (%s)\n", rep.building_directions,
+                rep.building_manhattan ? "Manhattan" : "not Manhattan");
+  }
   std::printf("  file                 %.1f KB (%.1f KB per image)\n", ws.file_bytes / 1024.0,
               ws.file_bytes / 1024.0 / n);
   std::printf("  per image            descriptors %.1f KB, keypoints %.1f KB (zstd; %.1f KB raw), "

@@ -42,6 +42,10 @@ struct MapData {
   std::vector<MapImageData> images;
   std::vector<Eigen::Vector3f> points;
   KdForestData index;  // empty when num_trees == 0
+  // Dominant horizontal world directions (unit) and their weights; empty when unknown.
+  std::vector<Eigen::Vector3d> building_directions;
+  std::vector<double> building_weights;
+  bool building_manhattan = false;
   std::vector<float> confidence_retrieval, confidence_pose;  // empty until calibrated
 };
 

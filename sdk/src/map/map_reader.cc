@@ -141,6 +141,19 @@ Status MapView::Open(const uint8_t* data, size_t size, MapView* out) {
   }
   if (expect_begin != nkp) return Corrupt("images do not cover every keypoint");
   if (root->num_keypoints_with_depth() > nkp) return Corrupt("keypoints-with-depth count");
+  if (const fb::BuildingDirections* b = root->building_directions()) {
+    if (!b->directions() || !b->weights() || b->directions()->size() != b->weights()->size() ||
+        b->directions()->size() > 16) {
+      return Corrupt("building directions");
+    }
+    for (flatbuffers::uoffset_t i = 0; i < b->directions()->size(); ++i) {
+      const fb::Vec3d* d = b->directions()->Get(i);
+      const double n = d->x() * d->x() + d->y() * d->y() + d->z() * d->z();
+      if (!Finite(n) || std::fabs(n - 1) > 1e-3 || !Finite(b->weights()->Get(i))) {
+        return Corrupt("building direction " + std::to_string(i));
+      }
+    }
+  }
   const fb::KdForest* index = root->index();
   if (index) {
     if (!index->nodes() || !index->tree_node_begin() || !index->permutation() ||
@@ -263,6 +276,22 @@ const float* MapView::confidence_pose(size_t* n) const {
   return *n ? c->pose_weights()->data() : nullptr;
 }
 
+bool MapView::building_directions(std::vector<Eigen::Vector3d>* directions,
+                                  std::vector<double>* weights, bool* manhattan) const {
+  const fb::BuildingDirections* b = root_->building_directions();
+  directions->clear();
+  weights->clear();
+  *manhattan = false;
+  if (!b || !b->directions() || b->directions()->size() == 0) return false;
+  for (flatbuffers::uoffset_t i = 0; i < b->directions()->size(); ++i) {
+    const fb::Vec3d* d = b->directions()->Get(i);
+    directions->emplace_back(d->x(), d->y(), d->z());
+    weights->push_back(b->weights()->Get(i));
+  }
+  *manhattan = b->manhattan();
+  return true;
+}
+
 bool MapView::gravity_known() const { return root_->info()->gravity_known(); }
 Eigen::Vector3d MapView::gravity_world() const {
   const fb::Vec3d* g = root_->info()->gravity_world();
@@ -339,6 +368,7 @@ Status LoadMapData(const MapView& v, MapData* out) {
     m.index.tree_node_begin.assign(ix.tree_node_begin, ix.tree_node_begin + ix.num_trees);
     m.index.permutation.assign(ix.permutation, ix.permutation + ix.permutation_size);
   }
+  v.building_directions(&m.building_directions, &m.building_weights, &m.building_manhattan);
   size_t nr = 0, np = 0;
   const float* r = v.confidence_retrieval(&nr);
   const float* p = v.confidence_pose(&np);

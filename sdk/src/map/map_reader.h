@@ -63,6 +63,11 @@ class MapView {
   const float* confidence_retrieval(size_t* n) const;
   const float* confidence_pose(size_t* n) const;
 
+  // The building's dominant horizontal directions (see the schema); false when
+  // the map has none.
+  bool building_directions(std::vector<Eigen::Vector3d>* directions, std::vector<double>* weights,
+                           bool* manhattan) const;
+
   bool gravity_known() const;
   Eigen::Vector3d gravity_world() const;
   Eigen::Vector3d bounds_min() const;

@@ -110,6 +110,18 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
       fbb.CreateString(map.units), map.gravity_known, &g, &blo, &bhi, map.max_image_size,
       map.max_features);
 
+  flatbuffers::Offset<fb::BuildingDirections> building;
+  if (!map.building_directions.empty()) {
+    if (map.building_weights.size() != map.building_directions.size() ||
+        map.building_directions.size() > 16) {
+      throw Error(VLOC_ERROR_INVALID_ARGUMENT, "map: building directions and weights differ");
+    }
+    std::vector<fb::Vec3d> dirs;
+    for (const Eigen::Vector3d& d : map.building_directions) dirs.push_back(ToFb(d));
+    building = fb::CreateBuildingDirections(fbb, fbb.CreateVectorOfStructs(dirs),
+                                            fbb.CreateVector(map.building_weights),
+                                            map.building_manhattan);
+  }
   // Checksums are patched in after Finish, once every section's bytes are final:
   // one slot per section present, plus Meta.
   const size_t num_sections = 7 + (index.IsNull() ? 0 : 3) + (confidence.IsNull() ? 0 : 2);
@@ -130,6 +142,7 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
   mb.add_checksums(v_sums);
   mb.add_num_keypoints(kp_total);
   mb.add_num_keypoints_with_depth(with_depth_total);
+  if (!building.IsNull()) mb.add_building_directions(building);
   fb::FinishMapBuffer(fbb, mb.Finish());
 
   std::vector<uint8_t> file(kMapHeaderSize + fbb.GetSize());

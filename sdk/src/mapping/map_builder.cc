@@ -16,6 +16,7 @@
 #include "features/descriptor_codec.h"
 #include "features/sift.h"
 #include "geometry/triangulation.h"
+#include "geometry/vanishing.h"
 #include "map/map_format.h"
 
 namespace vloc {
@@ -190,6 +191,9 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
 
   // 1. SIFT per image, undistorted, at the working resolution.
   std::vector<ImageFeatures> feats(N);
+  // Horizontal vanishing directions per database image, in the world frame
+  // (only with a known gravity): the building's dominant directions come from them.
+  std::vector<std::vector<WeightedDirection>> world_dirs(N);
   {
     Progress progress("features", N, opt.quiet);
     ParallelFor(N, threads, [&](size_t i) {
@@ -204,6 +208,10 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
                         std::to_string(gray.rows) + " but its camera '" + im.sensor_id +
                         "' says " + std::to_string(im.camera.width) + "x" +
                         std::to_string(im.camera.height));
+      }
+      if (opt.gravity_known) {
+        const PinholeK K{im.camera.fx(), im.camera.fy(), im.camera.cx(), im.camera.cy()};
+        world_dirs[i] = DetectWorldHorizontalDirections(gray, K, im.pose.R, opt.gravity_world.normalized());
       }
       SiftFeatures sf;
       ExtractSift(gray, opt.max_image_size, opt.max_features, &sf);
@@ -398,6 +406,18 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
       d.point_id = id;
       d.depth = float(feats[o.image].pose.Transform(track_point[t]).z());
     }
+  }
+  if (opt.gravity_known) {
+    std::vector<WeightedDirection> all;
+    for (const auto& d : world_dirs) all.insert(all.end(), d.begin(), d.end());
+    const DominantDirections dom = DominantWorldDirections(all, m.gravity_world);
+    for (const WeightedDirection& d : dom.directions) {
+      m.building_directions.push_back(d.direction.normalized());
+      m.building_weights.push_back(d.weight);
+    }
+    m.building_manhattan = dom.manhattan;
+    rep.building_directions = uint32_t(dom.directions.size());
+    rep.building_manhattan = dom.manhattan;
   }
   rep.points = m.points.size();
   for (const MapImageData& mi : m.images) {

@@ -44,6 +44,8 @@ struct MapBuildReport {
   uint64_t tracks = 0;
   uint64_t points = 0;
   uint64_t keypoints_with_depth = 0;
+  uint32_t building_directions = 0;  // dominant horizontal directions found (gravity known)
+  bool building_manhattan = false;
   double extract_s = 0, match_s = 0, triangulate_s = 0, index_s = 0, total_s = 0;
 };
 
