@@ -31,7 +31,7 @@ const char* kUsage =
     "usage: vloc-localize --map FILE --kapture QUERY_DIR --out POSES.txt [options]\n"
     "  --jsonl DETAILS.jsonl   per query: status, confidence, inliers, database image, times\n"
     "  --no-gravity            ignore records_accelerometer.txt\n"
-    "  --solver auto|pnp|upright\n"
+    "  --solver auto|pnp|upright|vp-homography|vp-translation\n"
     "  --max-image-size N      query working resolution, longer side (default 640)\n"
     "  --max-features N        (default 1500)\n"
     "  --threads N             queries in parallel, one localizer each (default 1)\n"
@@ -123,7 +123,9 @@ int Run(int argc, char** argv) {
   if (solver == "auto") opt.solver = VLOC_SOLVER_AUTO;
   else if (solver == "pnp") opt.solver = VLOC_SOLVER_PNP;
   else if (solver == "upright") opt.solver = VLOC_SOLVER_UPRIGHT;
-  else return Fail("--solver must be auto, pnp or upright");
+  else if (solver == "vp-homography") opt.solver = VLOC_SOLVER_VP_HOMOGRAPHY;
+  else if (solver == "vp-translation") opt.solver = VLOC_SOLVER_VP_TRANSLATION;
+  else return Fail("--solver must be auto, pnp, upright, vp-homography or vp-translation");
   if (!args.ok()) return Fail(args.error());
   const bool quiet = args.Has("--quiet");
 

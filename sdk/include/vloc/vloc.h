@@ -163,9 +163,15 @@ typedef struct vloc_gravity {
 } vloc_gravity;
 
 typedef enum vloc_solver {
-  VLOC_SOLVER_AUTO = 0,    /* upright P2P when gravity is given and the map knows it, else P3P */
+  VLOC_SOLVER_AUTO = 0,    /* per query, from the evidence (see the README's ablation) */
   VLOC_SOLVER_PNP = 1,     /* P3P in LO-RANSAC; gravity ignored for hypotheses */
-  VLOC_SOLVER_UPRIGHT = 2  /* gravity-aligned 2-point solver; needs gravity */
+  VLOC_SOLVER_UPRIGHT = 2, /* gravity-aligned 2-point solver; needs gravity */
+  /* Seed 000: pitch/roll from gravity, yaw from vanishing points aligned to the
+   * map's building directions, then translation by the constrained homography
+   * with scale from the sparse depth. Needs gravity and a map built with it. */
+  VLOC_SOLVER_VP_HOMOGRAPHY = 3,
+  /* The same rotation, translation directly from 2D-3D matches (2-point). */
+  VLOC_SOLVER_VP_TRANSLATION = 4
 } vloc_solver;
 
 typedef struct vloc_localizer_options {

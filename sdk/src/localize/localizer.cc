@@ -14,6 +14,9 @@
 #include "features/image_convert.h"
 #include "features/sift.h"
 #include "geometry/absolute_pose.h"
+#include "geometry/translation_known_rotation.h"
+#include "geometry/vanishing.h"
+#include "geometry/yaw_from_vp.h"
 #include "map/map_format.h"
 
 namespace vloc {
@@ -32,6 +35,7 @@ constexpr int kVerifyIterations = 500;
 constexpr uint32_t kMinVerified = 12;
 constexpr double kVerifyPx = 3.0;         // F-RANSAC threshold, working pixels
 constexpr double kBorrowRadiusFrac = 0.02;// of the database image diagonal
+constexpr size_t kMaxYawCandidates = 8;
 
 bool Finite(double v) { return std::isfinite(v); }
 
@@ -87,8 +91,22 @@ Eigen::Vector3d DbPointFromDepth(const Pose& pose, const PinholeCamera& cam, dou
 
 }  // namespace
 
+vloc_solver Localizer::AutoSolver(bool can_use_gravity) {
+  return can_use_gravity ? VLOC_SOLVER_UPRIGHT : VLOC_SOLVER_PNP;
+}
+
 Localizer::Localizer(const MapView* map, const vloc_localizer_options& options)
     : map_(map), opt_(options), searcher_(map->index()) {
+  {
+    std::vector<Eigen::Vector3d> dirs;
+    std::vector<double> weights;
+    bool manhattan = false;
+    if (map->building_directions(&dirs, &weights, &manhattan)) {
+      for (size_t i = 0; i < dirs.size(); ++i) building_.directions.push_back({dirs[i], weights[i]});
+      building_.manhattan = manhattan;
+      has_building_ = true;
+    }
+  }
   size_t nr = 0, np = 0;
   const float* r = map->confidence_retrieval(&nr);
   const float* p = map->confidence_pose(&np);
@@ -133,8 +151,7 @@ Status Localizer::ValidateOptions(const vloc_localizer_options& o) {
   if (!(o.reprojection_error_px > 0) || !Finite(o.reprojection_error_px)) {
     return {VLOC_ERROR_INVALID_ARGUMENT, "reprojection_error_px must be a positive number"};
   }
-  if (o.solver != VLOC_SOLVER_AUTO && o.solver != VLOC_SOLVER_PNP &&
-      o.solver != VLOC_SOLVER_UPRIGHT) {
+  if (o.solver < VLOC_SOLVER_AUTO || o.solver > VLOC_SOLVER_VP_TRANSLATION) {
     return {VLOC_ERROR_INVALID_ARGUMENT, "unknown solver"};
   }
   return Status::Ok();
@@ -199,9 +216,15 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
       return invalid("unknown gravity kind");
     }
   }
-  if (opt_.solver == VLOC_SOLVER_UPRIGHT && (!have_gravity || !map_->gravity_known())) {
-    return invalid(have_gravity ? "the upright solver needs a map built with --gravity"
-                                : "the upright solver needs a gravity vector");
+  const bool vp_solver =
+      opt_.solver == VLOC_SOLVER_VP_HOMOGRAPHY || opt_.solver == VLOC_SOLVER_VP_TRANSLATION;
+  if ((opt_.solver == VLOC_SOLVER_UPRIGHT || vp_solver) && (!have_gravity || !map_->gravity_known())) {
+    return invalid(have_gravity ? "this solver needs a map built with --gravity"
+                                : "this solver needs a gravity vector");
+  }
+  if (vp_solver && !has_building_) {
+    return invalid("the vanishing-point solvers need a map with building directions "
+                   "(build it with --gravity)");
   }
   cv::Mat gray;
   {
@@ -346,12 +369,29 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
   po.max_reprojection_error_px = opt_.reprojection_error_px;
   po.max_iterations = opt_.ransac_max_iterations;
   po.seed = opt_.random_seed;
-  const bool upright = map_->gravity_known() && have_gravity && opt_.solver != VLOC_SOLVER_PNP;
-  if (upright) {
-    po.use_gravity = true;
+  const bool can_use_gravity = map_->gravity_known() && have_gravity;
+  vloc_solver solver = opt_.solver;
+  if (solver == VLOC_SOLVER_AUTO) solver = AutoSolver(can_use_gravity);
+  if (can_use_gravity) {
     po.gravity_cam = g_cam;
     po.gravity_world = map_->gravity_world();
   }
+  // Rotation hypotheses from gravity and vanishing points (seed 000 III),
+  // computed on first use: line detection costs 10-30 ms.
+  std::vector<YawCandidate> yaws;
+  bool have_yaws = false;
+  auto yaw_candidates = [&]() -> const std::vector<YawCandidate>& {
+    if (have_yaws) return yaws;
+    have_yaws = true;
+    const PinholeK Korig{camera.fx, camera.fy, camera.cx, camera.cy};
+    const VanishingPoints vps = DetectVanishingPoints(gray, Korig, g_cam);
+    const Eigen::Vector3d down = vps.vertical.refined ? vps.down : g_cam;
+    YawFromVpOptions yo;
+    yo.manhattan = building_.manhattan;
+    yaws = YawCandidatesFromVanishingPoints(down, vps, building_, map_->gravity_world(), yo);
+    if (yaws.size() > kMaxYawCandidates) yaws.resize(kMaxYawCandidates);
+    return yaws;
+  };
   // 2D-3D correspondences with where each came from.
   struct Correspondences {
     std::vector<Eigen::Vector2d> p2;  // query, working pixels
@@ -359,16 +399,19 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
     std::vector<uint32_t> query;      // query keypoint
     std::vector<uint32_t> db_image;
     std::vector<Eigen::Vector2f> db_px;
+    std::vector<double> db_depth;     // own or lent sparse depth
     void Add(const Eigen::Vector2d& q, const Eigen::Vector3d& X, uint32_t qi, uint32_t img,
-             float x, float y) {
+             float x, float y, double depth) {
       p2.push_back(q);
       p3.push_back(X);
       query.push_back(qi);
       db_image.push_back(img);
       db_px.emplace_back(x, y);
+      db_depth.push_back(depth);
     }
     void AddFrom(const Correspondences& o, size_t k) {
-      Add(o.p2[k], o.p3[k], o.query[k], o.db_image[k], o.db_px[k].x(), o.db_px[k].y());
+      Add(o.p2[k], o.p3[k], o.query[k], o.db_image[k], o.db_px[k].x(), o.db_px[k].y(),
+          o.db_depth[k]);
     }
   };
   auto correspondences = [&](const Verified& v, Correspondences* out) {
@@ -380,7 +423,7 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
       const DbKeypoint& k = db[m.db_local];
       if (k.point_id != kNoPoint) {
         out->Add(q_work[m.query], map_->point(k.point_id).cast<double>(), m.query,
-                 v.report.image, k.x, k.y);
+                 v.report.image, k.x, k.y, k.depth);
         continue;
       }
       double best = radius * radius;
@@ -392,7 +435,7 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
       }
       if (lender) {
         out->Add(q_work[m.query], DbPointFromDepth(pose, cam, k.x, k.y, lender->depth), m.query,
-                 v.report.image, k.x, k.y);
+                 v.report.image, k.x, k.y, lender->depth);
       }
     }
   };
@@ -421,7 +464,55 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
     ++tried;
     Pose pose;
     AbsolutePoseStats stats;
-    if (p2.size() >= 4 && EstimateAbsolutePose(p2, p3, Kq, po, &pose, &stats)) {
+    bool solved = false;
+    // One solver's attempt on this candidate's correspondences.
+    auto attempt = [&](vloc_solver which) {
+      if (p2.size() < 4) return;
+      Pose cp;
+      AbsolutePoseStats cs;
+      bool ok = false;
+      if (which == VLOC_SOLVER_PNP || which == VLOC_SOLVER_UPRIGHT) {
+        AbsolutePoseOptions o = po;
+        o.use_gravity = which == VLOC_SOLVER_UPRIGHT;
+        ok = EstimateAbsolutePose(p2, p3, Kq, o, &cp, &cs);
+      } else {
+        // Each yaw candidate fixes the rotation; the feature matches pick one.
+        const Pose db_pose = map_->image_pose(v.report.image);
+        const PinholeCamera dc = map_->image_camera(v.report.image);
+        const PinholeK Kdb{dc.fx, dc.fy, dc.cx, dc.cy};
+        std::vector<Eigen::Vector2d> db2(c.db_px.size());
+        for (size_t k = 0; k < db2.size(); ++k) db2[k] = c.db_px[k].cast<double>();
+        for (const YawCandidate& y : yaw_candidates()) {
+          Pose yp;
+          AbsolutePoseStats ys;
+          const bool yok = which == VLOC_SOLVER_VP_HOMOGRAPHY
+                               ? EstimateTranslationConstrainedHomography(p2, db2, c.db_depth, Kq, Kdb,
+                                                                          y.R, db_pose, po, &yp, &ys)
+                               : EstimateTranslationKnownRotation(p2, p3, Kq, y.R, po, &yp, &ys);
+          if (yok && (!ok || ys.num_inliers > cs.num_inliers)) {
+            cp = yp;
+            cs = ys;
+            ok = true;
+          }
+        }
+      }
+      if (ok && (!solved || cs.num_inliers > stats.num_inliers)) {
+        pose = cp;
+        stats = cs;
+        solved = true;
+      }
+    };
+    attempt(solver);
+    // AUTO falls back when the first choice finds too little support: a bad
+    // accelerometer reading (a phone in motion) can mislead the upright
+    // solver, and vanishing points can rescue a query with very few matches.
+    if (opt_.solver == VLOC_SOLVER_AUTO && (!solved || stats.num_inliers < opt_.min_inliers)) {
+      if (solver == VLOC_SOLVER_UPRIGHT) attempt(VLOC_SOLVER_PNP);
+      if ((!solved || stats.num_inliers < opt_.min_inliers) && can_use_gravity && has_building_) {
+        attempt(VLOC_SOLVER_VP_TRANSLATION);
+      }
+    }
+    if (solved) {
       v.report.pose_inliers = stats.num_inliers;
       if (!have_pose || stats.num_inliers > best_stats.num_inliers) {
         best_pose = pose;
@@ -513,7 +604,7 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
 
   result->ransac_iterations = best_stats.iterations;
   result->num_inliers = have_pose ? best_stats.num_inliers : 0;
-  result->used_gravity = have_pose && upright;
+  result->used_gravity = have_pose && solver != VLOC_SOLVER_PNP;
   bool localised = have_pose && best_stats.num_inliers >= opt_.min_inliers;
   ConfidenceOutput conf;
   const bool calibrated = !model_.empty();

@@ -19,6 +19,7 @@
 
 #include "common/pose.h"
 #include "confidence/confidence.h"
+#include "geometry/vanishing.h"
 #include "common/status.h"
 #include "index/kd_forest.h"
 #include "map/map_reader.h"
@@ -71,6 +72,9 @@ class Localizer {
   void SetConfidenceModel(const ConfidenceModel& m) { model_ = m; }
   const ConfidenceModel& confidence_model() const { return model_; }
 
+  // What VLOC_SOLVER_AUTO becomes for a query (bench_solvers measured it).
+  static vloc_solver AutoSolver(bool can_use_gravity);
+
  private:
   const std::vector<DbKeypoint>& Keypoints(uint32_t image);
 
@@ -83,6 +87,8 @@ class Localizer {
   std::vector<char> excluded_;
   ConfidenceModel model_;          // empty when the map is not calibrated
   double camera_spacing_ = 1.0;    // median nearest-neighbour distance of database cameras
+  DominantDirections building_;    // the map's building directions, for vanishing-point yaw
+  bool has_building_ = false;
 };
 
 }  // namespace vloc
