@@ -37,6 +37,8 @@ include(VlocModule)
 add_subdirectory(maps/schema)
 add_subdirectory(sdk)
 add_subdirectory(maps/tool)
+add_subdirectory(platform)
+add_subdirectory(samples)
 
 if(VLOC_BUILD_TESTS)
   enable_testing()

@@ -13,6 +13,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   clang
   python3-numpy
+  libcamera-dev libcpp-httplib-dev
 )
 
 missing=()

@@ -1,0 +1,566 @@
+// localize_server: the off-board mode. A device sends a JPEG or PNG frame with
+// its intrinsics (and, if it has one, its accelerometer reading); the server
+// localises it against its map and answers with the pose as JSON.
+//
+//   POST /localize   body: the image itself (any Content-Type), or
+//                    multipart/form-data with the image in the field "image".
+//                    Parameters, as query parameters or form fields:
+//                      fx, fy, cx, cy        pixels of the image sent (required)
+//                      k1, k2, p1, p2        OPENCV distortion (optional)
+//                      gravity=x,y,z         accelerometer at rest, camera frame,
+//                                            m/s^2 (optional)
+//                      gravity_kind=accelerometer|direction (default accelerometer)
+//   GET /health      the map and the limits.
+//
+// Answers: 200 with {"status": "ok" | "not localised", pose, confidence, ...};
+// 400 bad or missing parameters, an image that is neither JPEG nor PNG or does
+// not decode; 413 a body over --max-body-mb or an image over --max-side pixels
+// a side; 415 a raw image sent as application/x-www-form-urlencoded (curl's
+// default for --data-binary); 404 unknown path; 405 wrong method. Every error body is
+// {"error": "...", "code": N}.
+//
+// It binds 127.0.0.1 by default: there is no authentication or TLS, so any other
+// address needs --allow-remote. Requests run on httplib's connection threads;
+// each localisation takes one of --threads localizers from a mutex-protected
+// pool (a localizer belongs to one thread at a time; the map is shared).
+#include <arpa/inet.h>
+#include <httplib.h>
+#include <signal.h>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <atomic>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/timer.h"
+#include "tooling/args.h"
+#include "vloc/vloc.h"
+
+namespace vloc {
+namespace {
+
+const char* kUsage =
+    "usage: localize_server --map FILE [options]\n"
+    "  --host ADDR          address to bind (default 127.0.0.1)\n"
+    "  --port N             port (default 8080; 0: any free port)\n"
+    "  --port-file PATH     write the bound port there once listening\n"
+    "  --threads N          localisations at once, one localizer each (default 2)\n"
+    "  --max-body-mb N      largest request body (default 20)\n"
+    "  --max-side N         largest image side in pixels (default 8192)\n"
+    "  --max-seconds S      exit after S seconds (default 0: run until SIGINT/SIGTERM)\n"
+    "  --allow-remote       allow binding an address other than loopback\n"
+    "  --solver auto|pnp|upright  --max-image-size N  --max-features N\n"
+    "  --quiet              no request log on stderr\n";
+
+std::atomic<bool> g_stop{false};
+void OnSignal(int) { g_stop = true; }
+
+int Fail(const std::string& msg) {
+  std::fprintf(stderr, "localize_server: %s\n", msg.c_str());
+  return 1;
+}
+
+std::string JsonString(const std::string& s) {
+  std::string o = "\"";
+  for (char c : s) {
+    const unsigned char u = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\') {
+      o += '\\';
+      o += c;
+    } else if (u < 0x20) {
+      char b[8];
+      std::snprintf(b, sizeof(b), "\\u%04x", u);
+      o += b;
+    } else {
+      o += c;
+    }
+  }
+  return o + "\"";
+}
+
+std::string Num(double v, const char* fmt = "%.9g") {
+  if (!std::isfinite(v)) return "null";
+  char b[64];
+  std::snprintf(b, sizeof(b), fmt, v);
+  return b;
+}
+
+void SendError(httplib::Response& res, int code, const std::string& message) {
+  res.status = code;
+  res.set_content("{\"error\": " + JsonString(message) + ", \"code\": " + std::to_string(code) + "}\n",
+                  "application/json");
+}
+
+bool IsLoopback(const std::string& host) {
+  if (host == "localhost") return true;
+  in_addr a4{};
+  if (inet_pton(AF_INET, host.c_str(), &a4) == 1) return (ntohl(a4.s_addr) >> 24) == 127;
+  in6_addr a6{};
+  if (inet_pton(AF_INET6, host.c_str(), &a6) == 1) return IN6_IS_ADDR_LOOPBACK(&a6);
+  return false;
+}
+
+// Width and height from a PNG or JPEG header, without decoding, so that a huge
+// image is refused before it is decompressed.
+enum class ImageKind { kUnknown, kJpeg, kPng };
+ImageKind Sniff(const std::string& b) {
+  if (b.size() >= 3 && uint8_t(b[0]) == 0xFF && uint8_t(b[1]) == 0xD8 && uint8_t(b[2]) == 0xFF) {
+    return ImageKind::kJpeg;
+  }
+  static const unsigned char kPng[8] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
+  if (b.size() >= 8 && std::equal(kPng, kPng + 8, reinterpret_cast<const unsigned char*>(b.data()))) {
+    return ImageKind::kPng;
+  }
+  return ImageKind::kUnknown;
+}
+
+uint32_t Be16(const std::string& b, size_t i) { return (uint32_t(uint8_t(b[i])) << 8) | uint8_t(b[i + 1]); }
+uint32_t Be32(const std::string& b, size_t i) { return (Be16(b, i) << 16) | Be16(b, i + 2); }
+
+bool HeaderSize(const std::string& b, ImageKind kind, uint32_t* w, uint32_t* h) {
+  if (kind == ImageKind::kPng) {
+    // Signature, then the IHDR chunk: length (4), "IHDR", width (4), height (4).
+    if (b.size() < 24 || b.compare(12, 4, "IHDR") != 0) return false;
+    *w = Be32(b, 16);
+    *h = Be32(b, 20);
+    return true;
+  }
+  // JPEG: walk the marker segments to the first start-of-frame (SOF0..SOF15,
+  // but not DHT C4, JPG C8, DAC CC): length, precision, height, width.
+  size_t i = 2;
+  while (i + 4 <= b.size()) {
+    if (uint8_t(b[i]) != 0xFF) return false;
+    uint8_t m = uint8_t(b[i + 1]);
+    if (m == 0xFF) {  // fill byte
+      ++i;
+      continue;
+    }
+    if (m == 0xD8 || m == 0x01 || (m >= 0xD0 && m <= 0xD7)) {
+      i += 2;
+      continue;
+    }
+    if (m == 0xD9 || m == 0xDA) return false;  // end of image, or scan data before any SOF
+    const uint32_t len = Be16(b, i + 2);
+    if (len < 2) return false;
+    if (m >= 0xC0 && m <= 0xCF && m != 0xC4 && m != 0xC8 && m != 0xCC) {
+      if (i + 9 > b.size()) return false;
+      *h = Be16(b, i + 5);
+      *w = Be16(b, i + 7);
+      return true;
+    }
+    i += 2 + len;
+  }
+  return false;
+}
+
+// A localizer per worker: taken for a request, given back after.
+class LocalizerPool {
+ public:
+  ~LocalizerPool() {
+    for (vloc_localizer* l : all_) vloc_localizer_destroy(l);
+  }
+  vloc_status Create(const vloc_map* map, const vloc_localizer_options& opt, unsigned n) {
+    for (unsigned i = 0; i < n; ++i) {
+      vloc_localizer* l = nullptr;
+      const vloc_status s = vloc_localizer_create(map, &opt, &l);
+      if (s != VLOC_OK) return s;
+      all_.push_back(l);
+      free_.push_back(l);
+    }
+    return VLOC_OK;
+  }
+  vloc_localizer* Take() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    cond_.wait(lock, [&] { return !free_.empty(); });
+    vloc_localizer* l = free_.back();
+    free_.pop_back();
+    return l;
+  }
+  void Give(vloc_localizer* l) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      free_.push_back(l);
+    }
+    cond_.notify_one();
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable cond_;
+  std::vector<vloc_localizer*> all_, free_;
+};
+
+struct Config {
+  size_t max_body = 20u << 20;
+  uint32_t max_side = 8192;
+};
+
+// A parameter from the query string, or else from a multipart form field.
+std::optional<std::string> Param(const httplib::Request& req, const std::string& name) {
+  if (req.has_param(name.c_str())) return req.get_param_value(name.c_str());
+  if (req.is_multipart_form_data() && req.has_file(name.c_str())) {
+    return req.get_file_value(name.c_str()).content;
+  }
+  return std::nullopt;
+}
+
+// Parses a finite number; on failure fills `error`.
+bool ParseNumber(const std::string& name, const std::string& text, double* v, std::string* error) {
+  const char* s = text.c_str();
+  char* end = nullptr;
+  errno = 0;
+  *v = std::strtod(s, &end);
+  while (end && *end == ' ') ++end;
+  if (end == s || *end != '\0' || !std::isfinite(*v)) {
+    *error = name + " must be a number, not '" + text.substr(0, 40) + "'";
+    return false;
+  }
+  return true;
+}
+
+void HandleLocalize(const httplib::Request& req, httplib::Response& res, const vloc_map* map,
+                    LocalizerPool* pool, const Config& cfg) {
+  Timer request_timer;
+  // The image.
+  const std::string* bytes = nullptr;
+  std::string form_image;
+  if (req.is_multipart_form_data()) {
+    if (!req.has_file("image")) {
+      return SendError(res, 400, "a multipart body needs the image in the field 'image'");
+    }
+    form_image = req.get_file_value("image").content;
+    bytes = &form_image;
+  } else {
+    bytes = &req.body;
+  }
+  if (bytes->empty()) {
+    return SendError(res, 400,
+                     "no image: send a JPEG or PNG as the body, or as the multipart field 'image'");
+  }
+
+  // Intrinsics, distortion, gravity.
+  vloc_camera cam{};
+  cam.struct_size = sizeof(cam);
+  double* fields[4] = {&cam.fx, &cam.fy, &cam.cx, &cam.cy};
+  const char* names[4] = {"fx", "fy", "cx", "cy"};
+  std::string error;
+  for (int k = 0; k < 4; ++k) {
+    const std::optional<std::string> v = Param(req, names[k]);
+    if (!v) {
+      return SendError(res, 400, std::string("missing ") + names[k] +
+                                     ": give the intrinsics fx, fy, cx, cy (pixels of the image "
+                                     "sent) as query parameters or form fields");
+    }
+    if (!ParseNumber(names[k], *v, fields[k], &error)) return SendError(res, 400, error);
+  }
+  if (!(cam.fx > 0) || !(cam.fy > 0)) return SendError(res, 400, "fx and fy must be positive");
+  double* dist[4] = {&cam.k1, &cam.k2, &cam.p1, &cam.p2};
+  const char* dist_names[4] = {"k1", "k2", "p1", "p2"};
+  for (int k = 0; k < 4; ++k) {
+    const std::optional<std::string> v = Param(req, dist_names[k]);
+    if (!v) continue;
+    if (!ParseNumber(dist_names[k], *v, dist[k], &error)) return SendError(res, 400, error);
+    cam.has_distortion = 1;
+  }
+  vloc_gravity grav{};
+  bool has_gravity = false;
+  if (const std::optional<std::string> g = Param(req, "gravity")) {
+    grav.struct_size = sizeof(grav);
+    grav.kind = VLOC_GRAVITY_ACCELEROMETER;
+    const std::string bad = "gravity must be x,y,z (three numbers, not all zero), not '" +
+                            g->substr(0, 60) + "'";
+    const char* s = g->c_str();
+    for (int k = 0; k < 3; ++k) {
+      char* end = nullptr;
+      grav.v[k] = std::strtod(s, &end);
+      if (end == s || !std::isfinite(grav.v[k])) return SendError(res, 400, bad);
+      s = end;
+      if (k < 2) {
+        if (*s != ',') return SendError(res, 400, bad);
+        ++s;
+      }
+    }
+    if (*s != '\0' || (grav.v[0] == 0 && grav.v[1] == 0 && grav.v[2] == 0)) {
+      return SendError(res, 400, bad);
+    }
+    has_gravity = true;
+    if (const std::optional<std::string> kind = Param(req, "gravity_kind")) {
+      if (*kind == "direction") grav.kind = VLOC_GRAVITY_DIRECTION;
+      else if (*kind != "accelerometer") {
+        return SendError(res, 400, "gravity_kind must be accelerometer or direction");
+      }
+    }
+  }
+
+  // Decode, after checking the size in the header.
+  const ImageKind kind = Sniff(*bytes);
+  if (kind == ImageKind::kUnknown) return SendError(res, 400, "the image is neither JPEG nor PNG");
+  uint32_t w = 0, h = 0;
+  if (!HeaderSize(*bytes, kind, &w, &h) || w == 0 || h == 0) {
+    return SendError(res, 400, std::string("cannot read the image size from its ") +
+                                   (kind == ImageKind::kJpeg ? "JPEG" : "PNG") +
+                                   " header (corrupt or truncated)");
+  }
+  if (w > cfg.max_side || h > cfg.max_side) {
+    return SendError(res, 413, "the image is " + std::to_string(w) + "x" + std::to_string(h) +
+                                   " pixels; the limit is " + std::to_string(cfg.max_side) +
+                                   " a side");
+  }
+  Timer decode_timer;
+  const cv::Mat raw(1, int(bytes->size()), CV_8UC1, const_cast<char*>(bytes->data()));
+  cv::Mat bgr;
+  try {
+    bgr = cv::imdecode(raw, cv::IMREAD_COLOR);
+  } catch (const cv::Exception&) {
+    bgr.release();
+  }
+  if (bgr.empty()) {
+    return SendError(res, 400, std::string("cannot decode the ") +
+                                   (kind == ImageKind::kJpeg ? "JPEG" : "PNG") +
+                                   " image (corrupt or truncated)");
+  }
+  const double decode_ms = decode_timer.ElapsedMs();
+
+  vloc_image im{};
+  im.struct_size = sizeof(im);
+  im.format = VLOC_PIXEL_BGR8;
+  im.width = uint32_t(bgr.cols);
+  im.height = uint32_t(bgr.rows);
+  im.stride = uint32_t(bgr.step[0]);
+  im.data = bgr.data;
+  vloc_result r{};
+  r.struct_size = sizeof(r);
+  vloc_localizer* loc = pool->Take();
+  const vloc_status st = vloc_localize(loc, &im, &cam, has_gravity ? &grav : nullptr, &r);
+  const std::string loc_error = (st == VLOC_OK || st == VLOC_NOT_LOCALISED) ? "" : vloc_localizer_last_error(loc);
+  pool->Give(loc);
+  if (st == VLOC_ERROR_INVALID_ARGUMENT) return SendError(res, 400, loc_error);
+  if (st != VLOC_OK && st != VLOC_NOT_LOCALISED) {
+    return SendError(res, 500, std::string(vloc_status_str(st)) + ": " + loc_error);
+  }
+  std::string j = "{\"status\": " + JsonString(vloc_status_str(st));
+  if (st == VLOC_OK) {
+    j += ", \"qw\": " + Num(r.qw) + ", \"qx\": " + Num(r.qx) + ", \"qy\": " + Num(r.qy) +
+         ", \"qz\": " + Num(r.qz) + ", \"tx\": " + Num(r.tx) + ", \"ty\": " + Num(r.ty) +
+         ", \"tz\": " + Num(r.tz) + ", \"position\": [" + Num(r.position[0]) + ", " +
+         Num(r.position[1]) + ", " + Num(r.position[2]) + "]";
+  } else {
+    j += ", \"qw\": null, \"qx\": null, \"qy\": null, \"qz\": null, \"tx\": null, \"ty\": null, "
+         "\"tz\": null, \"position\": null";
+  }
+  const char* db = r.db_image_index != UINT32_MAX ? vloc_map_image_name(map, r.db_image_index) : nullptr;
+  j += ", \"confidence\": " + Num(r.confidence, "%.4f") + ", \"inliers\": " +
+       std::to_string(r.num_inliers) + ", \"matches\": " + std::to_string(r.num_matches) +
+       ", \"features\": " + std::to_string(r.num_features) +
+       ", \"db_image\": " + (db ? JsonString(db) : std::string("null")) +
+       ", \"used_gravity\": " + (r.used_gravity ? "true" : "false") +
+       ", \"width\": " + std::to_string(im.width) + ", \"height\": " + std::to_string(im.height);
+  j += ", \"times_ms\": {\"decode\": " + Num(decode_ms, "%.2f") + ", \"convert\": " +
+       Num(r.times.convert_ms, "%.2f") + ", \"extract\": " + Num(r.times.extract_ms, "%.2f") +
+       ", \"search\": " + Num(r.times.search_ms, "%.2f") + ", \"vote\": " +
+       Num(r.times.vote_ms, "%.2f") + ", \"verify\": " + Num(r.times.verify_ms, "%.2f") +
+       ", \"pose\": " + Num(r.times.pose_ms, "%.2f") + ", \"localize\": " +
+       Num(r.times.total_ms, "%.2f") + ", \"request\": " + Num(request_timer.ElapsedMs(), "%.2f") +
+       "}}\n";
+  res.status = 200;
+  res.set_content(j, "application/json");
+}
+
+int Run(int argc, char** argv) {
+  Args args(argc, argv, 1,
+            {"--map", "--host", "--port", "--port-file", "--threads", "--max-body-mb", "--max-side",
+             "--max-seconds", "--solver", "--max-image-size", "--max-features"},
+            {"--allow-remote", "--quiet", "--help"});
+  if (!args.ok()) return Fail(args.error() + "\n" + kUsage);
+  if (args.Has("--help")) {
+    std::fputs(kUsage, stdout);
+    return 0;
+  }
+  if (!args.Has("--map")) return Fail(std::string("--map is required\n") + kUsage);
+  const std::string host = args.Get("--host", "127.0.0.1");
+  const unsigned long port = args.GetUint("--port", 8080);
+  const unsigned threads = unsigned(std::max(1ul, args.GetUint("--threads", 2)));
+  Config cfg;
+  cfg.max_body = size_t(args.GetUint("--max-body-mb", 20)) << 20;
+  cfg.max_side = uint32_t(args.GetUint("--max-side", 8192));
+  const unsigned long max_seconds = args.GetUint("--max-seconds", 0);
+  vloc_localizer_options opt;
+  vloc_localizer_options_default(&opt);
+  opt.max_image_size = uint32_t(args.GetUint("--max-image-size", opt.max_image_size));
+  opt.max_features = uint32_t(args.GetUint("--max-features", opt.max_features));
+  const std::string solver = args.Get("--solver", "auto");
+  if (solver == "auto") opt.solver = VLOC_SOLVER_AUTO;
+  else if (solver == "pnp") opt.solver = VLOC_SOLVER_PNP;
+  else if (solver == "upright") opt.solver = VLOC_SOLVER_UPRIGHT;
+  else return Fail("--solver must be auto, pnp or upright");
+  if (!args.ok()) return Fail(args.error());
+  if (port > 65535) return Fail("--port must be 0 to 65535");
+  if (!IsLoopback(host) && !args.Has("--allow-remote")) {
+    return Fail(host + " is not a loopback address; the server has no authentication or TLS, so "
+                "binding another address needs --allow-remote");
+  }
+  const bool quiet = args.Has("--quiet");
+
+  vloc_map* map = nullptr;
+  char msg[512];
+  const std::string map_path = args.Get("--map");
+  vloc_status s = vloc_map_open(map_path.c_str(), &map, msg, sizeof(msg));
+  if (s != VLOC_OK) return Fail(std::string(msg) + " (" + vloc_status_str(s) + ")");
+  vloc_map_info info{};
+  info.struct_size = sizeof(info);
+  vloc_map_get_info(map, &info);
+  int rc = 0;
+  {
+    LocalizerPool pool;
+    s = pool.Create(map, opt, threads);
+    if (s != VLOC_OK) {
+      vloc_map_close(map);
+      return Fail(std::string("cannot create a localizer: ") + vloc_status_str(s));
+    }
+
+    httplib::Server svr;
+    // httplib holds a thread per open connection (keep-alive included), so the
+    // connection threads outnumber the localizers: an idle client must not
+    // stall the others. Localisations wait for a free localizer instead.
+    const size_t connection_threads = 2 * size_t(threads) + 2;
+    svr.new_task_queue = [connection_threads] { return new httplib::ThreadPool(connection_threads); };
+    svr.set_payload_max_length(cfg.max_body);
+    svr.set_read_timeout(30, 0);
+    svr.set_write_timeout(30, 0);
+    svr.Post("/localize", [&](const httplib::Request& req, httplib::Response& res) {
+      HandleLocalize(req, res, map, &pool, cfg);
+    });
+    const std::string health =
+        "{\"status\": \"ok\", \"version\": \"" + std::to_string(VLOC_VERSION_MAJOR) + "." +
+        std::to_string(VLOC_VERSION_MINOR) + "." + std::to_string(VLOC_VERSION_PATCH) +
+        "\", \"map\": {\"path\": " + JsonString(map_path) + ", \"images\": " +
+        std::to_string(info.num_images) + ", \"points3d\": " + std::to_string(info.num_points3d) +
+        ", \"has_gravity\": " + (info.has_gravity ? "true" : "false") + "}, \"threads\": " +
+        std::to_string(threads) + ", \"limits\": {\"max_body_bytes\": " +
+        std::to_string(cfg.max_body) + ", \"max_side\": " + std::to_string(cfg.max_side) + "}}\n";
+    svr.Get("/health", [&](const httplib::Request&, httplib::Response& res) {
+      res.set_content(health, "application/json");
+    });
+    // Known paths, wrong method: 405 with Allow.
+    auto method_not_allowed = [](const char* allow) {
+      return [allow](const httplib::Request& req, httplib::Response& res) {
+        res.set_header("Allow", allow);
+        SendError(res, 405, req.method + " " + req.path + " is not allowed; use " + allow);
+      };
+    };
+    svr.Get("/localize", method_not_allowed("POST"));
+    svr.Put("/localize", method_not_allowed("POST"));
+    svr.Delete("/localize", method_not_allowed("POST"));
+    svr.Patch("/localize", method_not_allowed("POST"));
+    svr.Post("/health", method_not_allowed("GET"));
+    svr.Put("/health", method_not_allowed("GET"));
+    svr.Delete("/health", method_not_allowed("GET"));
+    svr.Patch("/health", method_not_allowed("GET"));
+    // Every other error (404 from routing, 413 from the body limit, 400 from a
+    // malformed request) gets a JSON body too, unless a handler wrote one.
+    svr.set_error_handler([&cfg](const httplib::Request& req, httplib::Response& res) {
+      if (!res.body.empty()) return;
+      if (res.status == 404) {
+        SendError(res, 404, "no such endpoint " + req.path + "; there are POST /localize and GET /health");
+      } else if (res.status == 413 &&
+                 req.get_header_value("Content-Type").rfind("application/x-www-form-urlencoded", 0) == 0 &&
+                 std::strtoull(req.get_header_value("Content-Length").c_str(), nullptr, 10) <= cfg.max_body) {
+        // httplib parses form-urlencoded bodies as parameters, up to 8 KB: what
+        // `curl --data-binary @image.jpg` sends without -H 'Content-Type: ...'.
+        SendError(res, 415, "an image body needs a Content-Type such as image/jpeg, image/png or "
+                            "application/octet-stream, not application/x-www-form-urlencoded");
+      } else if (res.status == 413) {
+        SendError(res, 413, "the request body is larger than " + std::to_string(cfg.max_body >> 20) + " MB");
+      } else {
+        SendError(res, res.status, res.status == 400 ? "malformed HTTP request"
+                                                     : "HTTP error " + std::to_string(res.status));
+      }
+    });
+    svr.set_exception_handler([](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {
+      std::string what = "unknown exception";
+      try {
+        if (ep) std::rethrow_exception(ep);
+      } catch (const std::exception& e) {
+        what = e.what();
+      } catch (...) {
+      }
+      SendError(res, 500, "internal error: " + what);
+    });
+    if (!quiet) {
+      svr.set_logger([](const httplib::Request& req, const httplib::Response& res) {
+        const std::string in = req.get_header_value("Content-Length");
+        std::fprintf(stderr, "localize_server: %s %s -> %d (%s bytes in, %zu out)\n", req.method.c_str(),
+                     req.path.c_str(), res.status, in.empty() ? "0" : in.c_str(), res.body.size());
+      });
+    }
+
+    // Before the port is announced, so that a stop request is never lost.
+    signal(SIGINT, OnSignal);
+    signal(SIGTERM, OnSignal);
+    int bound = int(port);
+    if (port == 0) {
+      bound = svr.bind_to_any_port(host.c_str());
+      if (bound <= 0) rc = Fail("cannot bind " + host + " to any port");
+    } else if (!svr.bind_to_port(host.c_str(), int(port))) {
+      rc = Fail("cannot bind " + host + ":" + std::to_string(port) + " (in use?)");
+    }
+    if (rc == 0) {
+      if (args.Has("--port-file")) {
+        // Written whole then renamed, so that a reader never sees half a number.
+        const std::string path = args.Get("--port-file"), tmp = path + ".tmp";
+        std::ofstream(tmp) << bound << "\n";
+        if (std::rename(tmp.c_str(), path.c_str()) != 0) rc = Fail("cannot write " + path);
+      }
+    }
+    if (rc == 0) {
+      std::printf("localize_server: listening on http://%s:%d (map %s, %u images, %u threads)\n",
+                  host.c_str(), bound, map_path.c_str(), info.num_images, threads);
+      std::fflush(stdout);
+      // Stops the server on SIGINT/SIGTERM or after --max-seconds. stop() does
+      // nothing before listening has begun, so it is repeated until listening ends.
+      std::atomic<bool> listening_done{false};
+      std::thread watcher([&] {
+        const auto start = std::chrono::steady_clock::now();
+        while (!g_stop && !listening_done) {
+          if (max_seconds && std::chrono::steady_clock::now() - start > std::chrono::seconds(max_seconds)) {
+            std::fprintf(stderr, "localize_server: --max-seconds %lu reached\n", max_seconds);
+            break;
+          }
+          std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        }
+        while (!listening_done) {
+          svr.stop();
+          std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        }
+      });
+      svr.listen_after_bind();
+      listening_done = true;
+      watcher.join();
+      if (!quiet) std::fprintf(stderr, "localize_server: stopped\n");
+    }
+  }
+  vloc_map_close(map);
+  return rc;
+}
+
+}  // namespace
+}  // namespace vloc
+
+int main(int argc, char** argv) {
+  try {
+    return vloc::Run(argc, argv);
+  } catch (const std::exception& e) {
+    return vloc::Fail(std::string("internal error: ") + e.what());
+  }
+}

@@ -1,0 +1,67 @@
+# platform/ backends and the samples. Device tests skip (GTEST_SKIP) where no
+# camera exists; real-data tests use the maps of the build_test_maps fixture.
+
+# As vloc_add_test, plus a "platform." prefix on the discovered names so that
+# `ctest -R platform` selects them (the suites are CamelCase, ctest -R is not).
+function(vloc_platform_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE vloc_test_support vloc_core ${T_LIBS}
+                        GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    VLOC_DATASETS_DIR="${VLOC_DATASETS_DIR}" VLOC_BIN_DIR="${PROJECT_BINARY_DIR}/bin")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_PREFIX "platform."
+    PROPERTIES TIMEOUT 600)
+endfunction()
+
+if(TARGET vloc_platform_files)
+  vloc_platform_test(platform_files_test SOURCES files_source_test.cc
+                     LIBS vloc_platform_files opencv_videoio)
+endif()
+if(TARGET vloc_platform_imu AND TARGET vloc_platform_files)
+  vloc_platform_test(platform_imu_test SOURCES imu_test.cc
+                     LIBS vloc_platform_imu vloc_platform_files)
+endif()
+if(TARGET vloc_platform_v4l2)
+  vloc_platform_test(platform_v4l2_test SOURCES v4l2_source_test.cc LIBS vloc_platform_v4l2)
+endif()
+if(TARGET vloc_platform_libcamera)
+  vloc_platform_test(platform_libcamera_test SOURCES libcamera_source_test.cc
+                     LIBS vloc_platform_libcamera)
+endif()
+
+# localize_server over HTTP and c_app, as programs. Not vloc_add_test: the
+# discovered tests need the map fixture.
+if(TARGET localize_server AND TARGET c_app)
+  add_executable(samples_test samples_test.cc)
+  target_link_libraries(samples_test PRIVATE vloc_test_support vloc_core opencv_imgcodecs
+                        opencv_imgproc PkgConfig::HTTPLIB GTest::gtest GTest::gtest_main)
+  target_include_directories(samples_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(samples_test PRIVATE
+    VLOC_DATASETS_DIR="${VLOC_DATASETS_DIR}"
+    VLOC_BIN_DIR="${PROJECT_BINARY_DIR}/bin"
+    VLOC_TEST_MAPS_DIR="${PROJECT_BINARY_DIR}/test_maps")
+  add_dependencies(samples_test localize_server c_app)
+  gtest_discover_tests(samples_test DISCOVERY_TIMEOUT 60 TEST_PREFIX "samples."
+    PROPERTIES FIXTURES_REQUIRED vloc_data_maps TIMEOUT 600)
+endif()
+
+# capture_and_localize over the virtual-gallery query, checked by a script
+# against the ground truth; 77 when the dataset is absent.
+find_package(Python3 COMPONENTS Interpreter)
+if(TARGET capture_and_localize AND TARGET vloc_platform_files AND TARGET vloc_platform_imu
+   AND Python3_Interpreter_FOUND)
+  foreach(_mode IN ITEMS kapture skip_busy)
+    set(_extra "")
+    if(_mode STREQUAL "skip_busy")
+      set(_extra "--skip-busy")
+    endif()
+    add_test(NAME capture_and_localize_${_mode}
+      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_capture_and_localize.py
+              --bin $<TARGET_FILE:capture_and_localize>
+              --map ${PROJECT_BINARY_DIR}/test_maps/virtual-gallery.vloc
+              --query ${VLOC_DATASETS_DIR}/virtual-gallery/query ${_extra})
+    set_tests_properties(capture_and_localize_${_mode} PROPERTIES
+      FIXTURES_REQUIRED vloc_data_maps SKIP_RETURN_CODE 77 TIMEOUT 900)
+  endforeach()
+endif()

@@ -1,0 +1,437 @@
+// The samples as programs: localize_server over real HTTP (httplib::Client on
+// loopback), and c_app. The protocol tests serve a synthetic map, so they need
+// no dataset; the localisation tests use the virtual-gallery map that the
+// build_test_maps fixture builds and check the poses against ground truth.
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/pose.h"
+#include "map/map_writer.h"
+#include "mapping/kapture.h"
+#include "subprocess.h"
+#include "support/synthetic_map.h"
+// Last: httplib.h brings <resolv.h>, whose `_res` macro breaks Eigen's headers
+// when they come after it.
+#include <httplib.h>
+
+namespace vloc {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kBin = VLOC_BIN_DIR;
+const std::string kGalleryMap = std::string(VLOC_TEST_MAPS_DIR) + "/virtual-gallery.vloc";
+const std::string kGalleryQuery = std::string(VLOC_DATASETS_DIR) + "/virtual-gallery/query";
+
+fs::path TempDir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("vloc_" + name + "_" + std::to_string(getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+// A number or string field of a flat JSON object (what the samples print).
+bool JsonNumber(const std::string& json, const std::string& key, double* v) {
+  const std::string k = "\"" + key + "\": ";
+  const size_t i = json.find(k);
+  if (i == std::string::npos) return false;
+  char* end = nullptr;
+  *v = std::strtod(json.c_str() + i + k.size(), &end);
+  return end != json.c_str() + i + k.size();
+}
+std::string JsonString(const std::string& json, const std::string& key) {
+  const std::string k = "\"" + key + "\": \"";
+  const size_t i = json.find(k);
+  if (i == std::string::npos) return "";
+  const size_t e = json.find('"', i + k.size());
+  return json.substr(i + k.size(), e - i - k.size());
+}
+bool JsonPosition(const std::string& json, Eigen::Vector3d* p) {
+  const std::string k = "\"position\": [";
+  const size_t i = json.find(k);
+  if (i == std::string::npos) return false;
+  return std::sscanf(json.c_str() + i + k.size(), "%lf, %lf, %lf", &p->x(), &p->y(), &p->z()) == 3;
+}
+
+// ---------------------------------------------------------------- server
+
+// localize_server on a free loopback port (it binds port 0 and writes the
+// port it got to a file), stopped with SIGTERM when the test ends.
+class Server {
+ public:
+  bool Start(const std::string& map, std::string* why) {
+    dir_ = TempDir("server");
+    const std::string port_file = (dir_ / "port").string();
+    if (!proc_.Start({kBin + "/localize_server", "--map", map, "--host", "127.0.0.1", "--port", "0",
+                      "--port-file", port_file, "--threads", "2", "--max-seconds", "900"})) {
+      *why = "cannot start " + kBin + "/localize_server";
+      return false;
+    }
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (std::chrono::steady_clock::now() < deadline) {
+      if (!proc_.Running()) {
+        *why = "localize_server exited before listening";
+        return false;
+      }
+      if (fs::exists(port_file)) {
+        port_ = std::atoi(ReadFile(port_file).c_str());
+        return port_ > 0;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    *why = "localize_server did not listen within 60 s";
+    return false;
+  }
+  int Stop() { return proc_.Stop(10); }
+  ~Server() {
+    proc_.Stop(5);
+    if (!dir_.empty()) fs::remove_all(dir_);
+  }
+  std::unique_ptr<httplib::Client> Client() const {
+    auto c = std::make_unique<httplib::Client>("127.0.0.1", port_);
+    c->set_connection_timeout(10, 0);
+    c->set_read_timeout(120, 0);
+    c->set_write_timeout(60, 0);
+    return c;
+  }
+
+ private:
+  test::BackgroundProcess proc_;
+  fs::path dir_;
+  int port_ = 0;
+};
+
+std::string Png(int w, int h, uint64_t seed) {
+  cv::Mat img(h, w, CV_8UC3);
+  cv::theRNG().state = seed;
+  cv::randu(img, cv::Scalar::all(0), cv::Scalar::all(255));
+  std::vector<uint8_t> buf;
+  cv::imencode(".png", img, buf);
+  return std::string(buf.begin(), buf.end());
+}
+
+// The protocol, against a synthetic map.
+class ServerProtocol : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = TempDir("server_map");
+    map_ = (dir_ / "synthetic.vloc").string();
+    ASSERT_TRUE(WriteMap(MakeSyntheticMap(6, 40, 32, /*with_index=*/true, 7), map_).ok());
+    std::string why;
+    ASSERT_TRUE(server_.Start(map_, &why)) << why;
+    client_ = server_.Client();
+  }
+  void TearDown() override {
+    client_.reset();
+    EXPECT_EQ(server_.Stop(), 0) << "localize_server did not exit cleanly on SIGTERM";
+    fs::remove_all(dir_);
+  }
+  // Expects `code` and an {"error": ...} body containing `text`.
+  static void ExpectError(const httplib::Result& r, int code, const std::string& text) {
+    ASSERT_TRUE(r) << httplib::to_string(r.error());
+    EXPECT_EQ(r->status, code) << r->body;
+    EXPECT_EQ(r->get_header_value("Content-Type"), "application/json");
+    EXPECT_NE(r->body.find("\"error\": "), std::string::npos) << r->body;
+    EXPECT_NE(r->body.find(text), std::string::npos) << r->body;
+  }
+
+  fs::path dir_;
+  std::string map_;
+  Server server_;
+  std::unique_ptr<httplib::Client> client_;
+};
+
+const char* kIntrinsics = "/localize?fx=300&fy=300&cx=159.5&cy=119.5";
+
+TEST_F(ServerProtocol, HealthDescribesTheMapAndLimits) {
+  auto r = client_->Get("/health");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200);
+  EXPECT_NE(r->body.find("\"status\": \"ok\""), std::string::npos) << r->body;
+  EXPECT_NE(r->body.find("\"images\": 6"), std::string::npos) << r->body;
+  EXPECT_NE(r->body.find("\"max_body_bytes\": 20971520"), std::string::npos) << r->body;
+  EXPECT_NE(r->body.find("\"max_side\": 8192"), std::string::npos) << r->body;
+}
+
+TEST_F(ServerProtocol, UnknownPathsAndWrongMethods) {
+  ExpectError(client_->Get("/nope"), 404, "no such endpoint /nope");
+  ExpectError(client_->Post("/localise", "x", "image/png"), 404, "no such endpoint");
+  auto r = client_->Get("/localize");
+  ExpectError(r, 405, "use POST");
+  EXPECT_EQ(r->get_header_value("Allow"), "POST");
+  r = client_->Delete("/health");
+  ExpectError(r, 405, "use GET");
+  EXPECT_EQ(r->get_header_value("Allow"), "GET");
+  ExpectError(client_->Put("/localize", "x", "image/png"), 405, "PUT /localize is not allowed");
+}
+
+TEST_F(ServerProtocol, MissingOrBadIntrinsicsAre400) {
+  const std::string png = Png(320, 240, 1);
+  ExpectError(client_->Post("/localize?fx=300&fy=300&cx=159.5", png, "image/png"), 400, "missing cy");
+  ExpectError(client_->Post("/localize", png, "image/png"), 400, "missing fx");
+  ExpectError(client_->Post("/localize?fx=abc&fy=300&cx=1&cy=1", png, "image/png"), 400,
+              "fx must be a number, not 'abc'");
+  ExpectError(client_->Post("/localize?fx=-300&fy=300&cx=1&cy=1", png, "image/png"), 400,
+              "must be positive");
+  ExpectError(client_->Post("/localize?fx=inf&fy=300&cx=1&cy=1", png, "image/png"), 400,
+              "fx must be a number");
+  ExpectError(client_->Post(std::string(kIntrinsics) + "&k1=x", png, "image/png"), 400,
+              "k1 must be a number");
+  ExpectError(client_->Post(std::string(kIntrinsics) + "&gravity=1,2", png, "image/png"), 400,
+              "gravity must be x,y,z");
+  ExpectError(client_->Post(std::string(kIntrinsics) + "&gravity=0,0,0", png, "image/png"), 400,
+              "not all zero");
+  ExpectError(client_->Post(std::string(kIntrinsics) + "&gravity=0,-9.8,0&gravity_kind=up", png,
+                            "image/png"),
+              400, "gravity_kind");
+}
+
+TEST_F(ServerProtocol, ImagesThatAreNotJpegOrPngOrDoNotDecodeAre4xx) {
+  ExpectError(client_->Post(kIntrinsics, "", "image/jpeg"), 400, "no image");
+  // What `curl --data-binary @x.png` sends without a Content-Type: httplib
+  // would parse it as form parameters.
+  ExpectError(client_->Post(kIntrinsics, Png(320, 240, 4), "application/x-www-form-urlencoded"), 415,
+              "needs a Content-Type such as image/jpeg");
+  ExpectError(client_->Post(kIntrinsics, "GIF89a this is not what we take", "image/gif"), 400,
+              "neither JPEG nor PNG");
+  // A PNG cut after its header: the size is readable, the pixels are not.
+  const std::string png = Png(320, 240, 2);
+  ExpectError(client_->Post(kIntrinsics, png.substr(0, 60), "image/png"), 400,
+              "cannot decode the PNG image");
+  // A JPEG whose segments end before any frame header.
+  const std::string jpeg_head = std::string("\xFF\xD8\xFF\xE0\x00\x04zz\xFF\xD9", 10);
+  ExpectError(client_->Post(kIntrinsics, jpeg_head, "image/jpeg"), 400, "cannot read the image size");
+}
+
+TEST_F(ServerProtocol, TooLargeBodiesAndImagesAre413) {
+  // 21 MB: over the 20 MB body limit.
+  const std::string big(21u << 20, '\x55');
+  ExpectError(client_->Post(kIntrinsics, big, "application/octet-stream"), 413,
+              "larger than 20 MB");
+  // A PNG header saying 9000 x 10: refused before anything is decoded.
+  std::string png("\x89PNG\r\n\x1A\n", 8);
+  png += std::string("\x00\x00\x00\x0DIHDR", 8);
+  png += std::string("\x00\x00\x23\x28\x00\x00\x00\x0A\x08\x02\x00\x00\x00", 13);
+  png += std::string(4, '\0');
+  ExpectError(client_->Post(kIntrinsics, png, "image/png"), 413,
+              "the image is 9000x10 pixels; the limit is 8192 a side");
+}
+
+TEST_F(ServerProtocol, MultipartNeedsTheImageField) {
+  httplib::MultipartFormDataItems items = {{"fx", "300", "", ""}, {"fy", "300", "", ""},
+                                           {"cx", "159.5", "", ""}, {"cy", "119.5", "", ""}};
+  ExpectError(client_->Post("/localize", items), 400, "field 'image'");
+  // Intrinsics as form fields, image as a file field: decodes and runs.
+  items.push_back({"image", Png(320, 240, 3), "noise.png", "image/png"});
+  auto r = client_->Post("/localize", items);
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200) << r->body;
+}
+
+// Noise matches nothing in the map: a 200 with an explicit "not localised",
+// from several clients at once (two workers, each with its own localizer).
+TEST_F(ServerProtocol, NoiseIsNotLocalisedEvenWithConcurrentClients) {
+  std::vector<std::thread> threads;
+  std::vector<int> codes(4, 0);
+  std::vector<std::string> bodies(4);
+  for (int i = 0; i < 4; ++i) {
+    threads.emplace_back([&, i] {
+      auto c = server_.Client();
+      auto r = c->Post(std::string(kIntrinsics) + "&gravity=0,-9.8,0", Png(320, 240, uint64_t(10 + i)),
+                       "image/png");
+      if (r) {
+        codes[size_t(i)] = r->status;
+        bodies[size_t(i)] = r->body;
+      }
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(codes[size_t(i)], 200) << bodies[size_t(i)];
+    EXPECT_EQ(JsonString(bodies[size_t(i)], "status"), "not localised") << bodies[size_t(i)];
+    EXPECT_NE(bodies[size_t(i)].find("\"qw\": null"), std::string::npos);
+    EXPECT_NE(bodies[size_t(i)].find("\"width\": 320"), std::string::npos);
+  }
+}
+
+TEST(ServerCommandLine, RefusesNonLoopbackAddressesWithoutAllowRemote) {
+  const test::ProcessResult r =
+      test::RunProcess({kBin + "/localize_server", "--map", "/nonexistent.vloc", "--host", "0.0.0.0"}, 60);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("not a loopback address"), std::string::npos) << r.err;
+  const test::ProcessResult m = test::RunProcess({kBin + "/localize_server"}, 60);
+  EXPECT_EQ(m.exit_code, 1);
+  EXPECT_NE(m.err.find("--map is required"), std::string::npos) << m.err;
+}
+
+// ---------------------------------------------- real data: virtual-gallery
+
+#define REQUIRE_GALLERY()                                                                  \
+  do {                                                                                     \
+    if (!fs::exists(kGalleryQuery)) GTEST_SKIP() << kGalleryQuery << " is absent";         \
+    ASSERT_TRUE(fs::exists(kGalleryMap)) << "the build_test_maps fixture did not build " \
+                                         << kGalleryMap;                                   \
+  } while (0)
+
+std::string Fmt(double v) {
+  char b[64];
+  std::snprintf(b, sizeof(b), "%.10g", v);
+  return b;
+}
+
+void ExpectNearGroundTruth(const std::string& body, const PosedImage& im) {
+  double qw, qx, qy, qz, tx, ty, tz;
+  ASSERT_TRUE(JsonNumber(body, "qw", &qw) && JsonNumber(body, "qx", &qx) && JsonNumber(body, "qy", &qy) &&
+              JsonNumber(body, "qz", &qz) && JsonNumber(body, "tx", &tx) && JsonNumber(body, "ty", &ty) &&
+              JsonNumber(body, "tz", &tz))
+      << body;
+  const Pose est = Pose::FromQuaternion(qw, qx, qy, qz, Eigen::Vector3d(tx, ty, tz));
+  EXPECT_LT(PositionError(est, im.pose), 0.25) << im.name;
+  EXPECT_LT(RotationErrorDeg(est, im.pose), 2.0) << im.name;
+  Eigen::Vector3d p;
+  ASSERT_TRUE(JsonPosition(body, &p)) << body;
+  EXPECT_LT((p - im.pose.Centre()).norm(), 0.25) << im.name;
+}
+
+TEST(ServerVirtualGallery, LocalisesQueriesSentRawAndAsMultipart) {
+  REQUIRE_GALLERY();
+  ImageDataset ds;
+  const Status st = ReadKapture(kGalleryQuery, /*require_poses=*/true, &ds);
+  ASSERT_TRUE(st.ok()) << st.message;
+  ASSERT_EQ(ds.images.size(), 4u);
+  Server server;
+  std::string why;
+  ASSERT_TRUE(server.Start(kGalleryMap, &why)) << why;
+  auto client = server.Client();
+
+  // 1: the JPEG as the body, intrinsics and the accelerometer in the query string.
+  {
+    const PosedImage& im = ds.images[0];
+    const Eigen::Vector3d a = ds.accelerometer.at(im.timestamp);
+    const std::string url = "/localize?fx=" + Fmt(im.camera.fx()) + "&fy=" + Fmt(im.camera.fy()) +
+                            "&cx=" + Fmt(im.camera.cx()) + "&cy=" + Fmt(im.camera.cy()) +
+                            "&gravity=" + Fmt(a.x()) + "," + Fmt(a.y()) + "," + Fmt(a.z());
+    auto r = client->Post(url, ReadFile(im.path), "image/jpeg");
+    ASSERT_TRUE(r) << httplib::to_string(r.error());
+    std::cout << "POST " << url << "\n  -> " << r->status << " " << r->body;
+    ASSERT_EQ(r->status, 200) << r->body;
+    EXPECT_EQ(JsonString(r->body, "status"), "ok") << r->body;
+    EXPECT_NE(r->body.find("\"used_gravity\": true"), std::string::npos) << r->body;
+    EXPECT_NE(r->body.find("\"width\": 1920"), std::string::npos) << r->body;
+    double conf = 0;
+    ASSERT_TRUE(JsonNumber(r->body, "confidence", &conf));
+    EXPECT_GT(conf, 0.5);
+    ExpectNearGroundTruth(r->body, im);
+  }
+  // 2: multipart, every parameter a form field, no gravity.
+  {
+    const PosedImage& im = ds.images[2];
+    httplib::MultipartFormDataItems items = {
+        {"image", ReadFile(im.path), fs::path(im.path).filename().string(), "image/jpeg"},
+        {"fx", Fmt(im.camera.fx()), "", ""},
+        {"fy", Fmt(im.camera.fy()), "", ""},
+        {"cx", Fmt(im.camera.cx()), "", ""},
+        {"cy", Fmt(im.camera.cy()), "", ""}};
+    auto r = client->Post("/localize", items);
+    ASSERT_TRUE(r) << httplib::to_string(r.error());
+    std::cout << "POST /localize (multipart)\n  -> " << r->status << " " << r->body;
+    ASSERT_EQ(r->status, 200) << r->body;
+    EXPECT_EQ(JsonString(r->body, "status"), "ok") << r->body;
+    EXPECT_NE(r->body.find("\"used_gravity\": false"), std::string::npos) << r->body;
+    ExpectNearGroundTruth(r->body, im);
+  }
+  EXPECT_EQ(server.Stop(), 0);
+}
+
+// ------------------------------------------------------------------ c_app
+
+TEST(CApp, RejectsBadImagesWithAMessage) {
+  const fs::path dir = TempDir("c_app");
+  const std::string app = kBin + "/c_app";
+  auto run = [&](const std::string& image) {
+    return test::RunProcess({app, "/nonexistent/map.vloc", image, "500", "500", "320", "240"}, 60);
+  };
+  std::ofstream(dir / "text.pgm") << "hello";
+  test::ProcessResult r = run((dir / "text.pgm").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("not a binary PGM (P5) or PPM (P6) file"), std::string::npos) << r.err;
+  std::ofstream(dir / "deep.pgm", std::ios::binary) << "P5 4 4 65535\n" << std::string(32, '\1');
+  r = run((dir / "deep.pgm").string());
+  EXPECT_NE(r.err.find("16-bit"), std::string::npos) << r.err;
+  std::ofstream(dir / "short.ppm", std::ios::binary) << "P6\n4 4\n255\n" << std::string(20, '\1');
+  r = run((dir / "short.ppm").string());
+  EXPECT_NE(r.err.find("truncated"), std::string::npos) << r.err;
+  r = run((dir / "missing.ppm").string());
+  EXPECT_NE(r.err.find("cannot open the file"), std::string::npos) << r.err;
+  // A good image (with a header comment) gets as far as the map.
+  std::ofstream(dir / "ok.pgm", std::ios::binary) << "P5\n# a comment\n4 2\n255\n" << std::string(8, '\x80');
+  r = run((dir / "ok.pgm").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("cannot open the map"), std::string::npos) << r.err;
+  // Bad command lines.
+  EXPECT_EQ(test::RunProcess({app}, 60).exit_code, 2);
+  EXPECT_EQ(test::RunProcess({app, "m", (dir / "ok.pgm").string(), "x", "1", "1", "1"}, 60).exit_code, 2);
+  EXPECT_EQ(test::RunProcess({app, "m", (dir / "ok.pgm").string(), "0", "1", "1", "1"}, 60).exit_code, 2);
+  fs::remove_all(dir);
+}
+
+TEST(CApp, LocalisesAVirtualGalleryQueryFromPpmAndPgm) {
+  REQUIRE_GALLERY();
+  ImageDataset ds;
+  ASSERT_TRUE(ReadKapture(kGalleryQuery, true, &ds).ok());
+  const PosedImage& im = ds.images[1];
+  const fs::path dir = TempDir("c_app_gallery");
+  const cv::Mat bgr = cv::imread(im.path, cv::IMREAD_COLOR);
+  ASSERT_FALSE(bgr.empty());
+  const std::string ppm = (dir / "query.ppm").string(), pgm = (dir / "query.pgm").string();
+  ASSERT_TRUE(cv::imwrite(ppm, bgr));  // binary P6
+  cv::Mat gray;
+  cv::cvtColor(bgr, gray, cv::COLOR_BGR2GRAY);
+  ASSERT_TRUE(cv::imwrite(pgm, gray));  // binary P5
+  const Eigen::Vector3d a = ds.accelerometer.at(im.timestamp);
+  for (const std::string& image : {ppm, pgm}) {
+    std::vector<std::string> args = {kBin + "/c_app", kGalleryMap, image, Fmt(im.camera.fx()),
+                                     Fmt(im.camera.fy()), Fmt(im.camera.cx()), Fmt(im.camera.cy())};
+    if (image == ppm) {
+      for (int k = 0; k < 3; ++k) args.push_back(Fmt(a[k]));
+    }
+    const test::ProcessResult r = test::RunProcess(args, 300);
+    std::cout << "c_app " << image << ":\n" << r.out;
+    ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+    EXPECT_NE(r.out.find("status: ok"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find(image == ppm ? "gravity used: yes" : "gravity used: no"), std::string::npos)
+        << r.out;
+    const size_t i = r.out.find("position: ");
+    ASSERT_NE(i, std::string::npos) << r.out;
+    Eigen::Vector3d p;
+    ASSERT_EQ(std::sscanf(r.out.c_str() + i + 10, "%lf %lf %lf", &p.x(), &p.y(), &p.z()), 3);
+    EXPECT_LT((p - im.pose.Centre()).norm(), 0.25) << r.out;
+  }
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace vloc
