@@ -27,6 +27,7 @@
 #include "platform/capture.h"
 #include "platform/imu.h"
 #include "tooling/args.h"
+#include "tooling/json.h"
 #include "vloc/vloc.h"
 #ifdef VLOC_HAVE_PLATFORM_FILES
 #include "platform/files/files_source.h"
@@ -81,29 +82,7 @@ int Fail(const std::string& msg) {
   return 1;
 }
 
-std::string JsonString(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    const unsigned char u = static_cast<unsigned char>(c);
-    if (c == '"' || c == '\\') {
-      o += '\\';
-      o += c;
-    } else if (u < 0x20) {
-      char b[8];
-      std::snprintf(b, sizeof(b), "\\u%04x", u);
-      o += b;
-    } else {
-      o += c;
-    }
-  }
-  return o + "\"";
-}
-
-std::string Num(double v, const char* fmt = "%.9g") {
-  char b[64];
-  std::snprintf(b, sizeof(b), fmt, v);
-  return b;
-}
+std::string Num(double v, const char* fmt = "%.9g") { return JsonNumber(v, fmt); }
 
 // What is localised: a frame's pixels (borrowed or copied) and what came with them.
 struct Job {

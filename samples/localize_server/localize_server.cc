@@ -45,6 +45,7 @@
 
 #include "common/timer.h"
 #include "tooling/args.h"
+#include "tooling/json.h"
 #include "vloc/vloc.h"
 
 namespace vloc {
@@ -71,30 +72,7 @@ int Fail(const std::string& msg) {
   return 1;
 }
 
-std::string JsonString(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    const unsigned char u = static_cast<unsigned char>(c);
-    if (c == '"' || c == '\\') {
-      o += '\\';
-      o += c;
-    } else if (u < 0x20) {
-      char b[8];
-      std::snprintf(b, sizeof(b), "\\u%04x", u);
-      o += b;
-    } else {
-      o += c;
-    }
-  }
-  return o + "\"";
-}
-
-std::string Num(double v, const char* fmt = "%.9g") {
-  if (!std::isfinite(v)) return "null";
-  char b[64];
-  std::snprintf(b, sizeof(b), fmt, v);
-  return b;
-}
+std::string Num(double v, const char* fmt = "%.9g") { return JsonNumber(v, fmt); }
 
 void SendError(httplib::Response& res, int code, const std::string& message) {
   res.status = code;

@@ -22,6 +22,7 @@
 #include "mapping/kapture.h"
 #include "tooling/api_glue.h"
 #include "tooling/args.h"
+#include "tooling/json.h"
 #include "vloc/vloc.h"
 
 namespace vloc {
@@ -51,16 +52,6 @@ struct Outcome {
   std::string error;
   double decode_ms = 0;
 };
-
-std::string JsonEscape(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    if (c == '"' || c == '\\') o += '\\';
-    if (static_cast<unsigned char>(c) < 0x20) continue;
-    o += c;
-  }
-  return o;
-}
 
 // Re-localises one query through the C++ localizer, whose details carry the
 // inlier matches, and draws them.
@@ -102,6 +93,12 @@ Status WriteOverlay(const std::string& map_path, const PosedImage& query,
   std::snprintf(caption, sizeof(caption), "%s  <->  %s   %zu of %u pose inliers shown, confidence %.2f",
                 query.name.c_str(), db_name.c_str(), m.size(), r.num_inliers, r.confidence);
   return DrawMatchOverlay(bgr, db, m, caption, png);
+}
+
+// JsonString without its quotes, for printf templates that carry them.
+std::string JsonEscapeBody(const std::string& s) {
+  const std::string q = JsonString(s);
+  return q.substr(1, q.size() - 2);
 }
 
 int Run(int argc, char** argv) {
@@ -215,15 +212,15 @@ int Run(int argc, char** argv) {
                    "\"times_ms\": {\"decode\": %.2f, \"convert\": %.2f, \"extract\": %.2f, "
                    "\"search\": %.2f, \"vote\": %.2f, \"verify\": %.2f, \"pose\": %.2f, "
                    "\"total\": %.2f}%s%s%s}\n",
-                   JsonEscape(ds.images[i].name).c_str(), vloc_status_str(o.status), r.confidence,
+                   JsonEscapeBody(ds.images[i].name).c_str(), vloc_status_str(o.status), r.confidence,
                    r.retrieval_confidence, r.pose_confidence, r.predicted_position_error,
                    r.has_calibrated_confidence ? "true" : "false",
                    r.num_features, r.num_verified, r.num_matches, r.num_inliers,
                    r.mean_reprojection_error_px, r.used_gravity ? "true" : "false",
-                   db ? "\"" : "", db ? JsonEscape(db).c_str() : "null", db ? "\"" : "",
+                   db ? "\"" : "", db ? JsonEscapeBody(db).c_str() : "null", db ? "\"" : "",
                    o.decode_ms, r.times.convert_ms, r.times.extract_ms, r.times.search_ms,
                    r.times.vote_ms, r.times.verify_ms, r.times.pose_ms, r.times.total_ms,
-                   o.error.empty() ? "" : ", \"error\": \"", JsonEscape(o.error).c_str(),
+                   o.error.empty() ? "" : ", \"error\": \"", JsonEscapeBody(o.error).c_str(),
                    o.error.empty() ? "" : "\"");
     }
   }
