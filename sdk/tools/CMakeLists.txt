@@ -3,3 +3,5 @@ target_link_libraries(vloc-localize PRIVATE vloc_tooling vloc_core opencv_imgcod
 add_executable(vloc-eval vloc_eval.cc)
 target_link_libraries(vloc-eval PRIVATE vloc_tooling vloc_core)
 install(TARGETS vloc-localize vloc-eval RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+add_executable(vloc-sim vloc_sim.cc)
+target_link_libraries(vloc-sim PRIVATE vloc_tooling vloc_core)

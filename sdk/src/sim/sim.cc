@@ -1,0 +1,941 @@
+// vloc-sim: mapping walk, query planning, image development and the kapture
+// writer. See sim.h.
+#include "sim/sim.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <unordered_map>
+#include <utility>
+
+#include <Eigen/Geometry>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "common/parallel.h"
+#include "common/progress.h"
+#include "common/timer.h"
+
+namespace vloc {
+namespace sim {
+
+namespace {
+
+namespace fs = std::filesystem;
+using Eigen::Matrix3d;
+using Eigen::Vector2d;
+using Eigen::Vector3d;
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
+constexpr double kGravity = 9.81;
+
+// Camera (or rig) to world rotation for a level view along horizontal heading h.
+Matrix3d Base(const Vector2d& h) {
+  Matrix3d R;
+  R.col(0) = Vector3d(h.y(), 0, -h.x());
+  R.col(1) = Vector3d(0, 1, 0);
+  R.col(2) = Vector3d(h.x(), 0, h.y());
+  return R;
+}
+// Pitch: positive looks up (y is down). Yaw: positive turns right. Roll: about z.
+Matrix3d Rx(double a) {
+  Matrix3d R;
+  R << 1, 0, 0, 0, std::cos(a), -std::sin(a), 0, std::sin(a), std::cos(a);
+  return R;
+}
+Matrix3d Ry(double a) {
+  Matrix3d R;
+  R << std::cos(a), 0, std::sin(a), 0, 1, 0, -std::sin(a), 0, std::cos(a);
+  return R;
+}
+Matrix3d Rz(double a) {
+  Matrix3d R;
+  R << std::cos(a), -std::sin(a), 0, std::sin(a), std::cos(a), 0, 0, 0, 1;
+  return R;
+}
+Vector2d RightOf(const Vector2d& h) { return Vector2d(h.y(), -h.x()); }
+Vector2d Turn(const Vector2d& h, double a) { return std::cos(a) * h + std::sin(a) * RightOf(h); }
+
+Pose CameraToWorld(const Matrix3d& R_cw, const Vector3d& centre) {
+  Pose p;
+  p.R = R_cw.transpose();
+  p.t = -p.R * centre;
+  return p;
+}
+
+std::string Format(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
+std::string Format(const char* fmt, ...) {
+  char buf[512];
+  va_list ap;
+  va_start(ap, fmt);
+  std::vsnprintf(buf, sizeof(buf), fmt, ap);
+  va_end(ap);
+  return buf;
+}
+
+// CPU time of the calling thread, ms: render costs that do not depend on the load.
+double ThreadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
+Status Fail(vloc_status code, const std::string& message) {
+  Status s;
+  s.code = code;
+  s.message = message;
+  return s;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------
+// Layout and walk.
+
+MallLayout ChooseLayout(int mapping_images, int floors, double spacing) {
+  MallLayout L;
+  L.floors = std::min(2, std::max(1, floors));
+  spacing = std::min(0.5, std::max(0.05, spacing));
+  const int frames = std::max(1, (mapping_images + 1) / 2);
+  double len = L.floors == 1 ? (frames - 1) * spacing
+                             : ((frames - 2) * spacing - 2 * L.walkway_offset) / 3.0;
+  len = std::max(len, 4.0);
+  if (len <= 100.0) {
+    L.grid = false;
+    L.length = len;
+    return L;
+  }
+  L.grid = true;
+  const double need = (frames - L.floors) * spacing;
+  for (int n = 1; n < 1000; ++n) {
+    for (int extra = 0; extra <= 1; ++extra) {
+      L.nx = n + extra;
+      L.nz = n;
+      double total = 0;
+      for (const auto& path : WalkPaths(L)) total += PolylineLength(path);
+      if (total >= need) return L;
+    }
+  }
+  return L;
+}
+
+Pose RoundTripPose(const Pose& pose, std::string* text) {
+  const Eigen::Quaterniond q = pose.Quaternion();
+  const std::string s = Format("%.12f, %.12f, %.12f, %.12f, %.9f, %.9f, %.9f", q.w(), q.x(), q.y(),
+                               q.z(), pose.t.x(), pose.t.y(), pose.t.z());
+  double v[7];
+  const char* p = s.c_str();
+  for (int k = 0; k < 7; ++k) {
+    char* end = nullptr;
+    v[k] = std::strtod(p, &end);
+    p = end;
+    while (*p == ',' || *p == ' ') ++p;
+  }
+  if (text) *text = s;
+  return Pose::FromQuaternion(v[0], v[1], v[2], v[3], Vector3d(v[4], v[5], v[6]));
+}
+
+std::vector<RigFrame> MappingWalk(const World& world, int frames, uint64_t seed) {
+  const auto& paths = world.walk_paths;
+  const int floors = int(paths.size());
+  std::vector<double> lens;
+  double total = 0;
+  for (const auto& p : paths) total += (lens.emplace_back(PolylineLength(p)), lens.back());
+  std::vector<int> count(size_t(floors), 0);
+  if (floors == 1 || frames < floors || total <= 0) {
+    count[0] = frames;
+  } else {
+    int used = 0;
+    for (int f = 0; f < floors; ++f)
+      used += (count[size_t(f)] = int(frames * lens[size_t(f)] / total));
+    for (int f = 0; used < frames; f = (f + 1) % floors, ++used) ++count[size_t(f)];
+  }
+  std::vector<RigFrame> out;
+  int64_t ts = 0;
+  for (int f = 0; f < floors; ++f) {
+    const int n = count[size_t(f)];
+    if (n <= 0) continue;
+    const auto& path = paths[size_t(f)];
+    const double len = lens[size_t(f)];
+    const double step = n > 1 ? std::min(0.5, len / (n - 1)) : 0.0;
+    Rng r(Mix(seed, 0x3A1C, uint64_t(f)));
+    double ph[8];
+    for (double& x : ph) x = r.Uniform(0, 2 * kPi);
+    for (int i = 0; i < n; ++i) {
+      const double s = i * step;
+      const Vector2d p = PolylinePoint(path, s);
+      Vector2d h = PolylinePoint(path, s + 1.0) - PolylinePoint(path, s - 1.0);
+      if (h.norm() < 1e-9) h = Vector2d(1, 0);
+      h.normalize();
+      // A person walking: sway, step bob, small head turns and tilts.
+      const double lateral =
+          0.08 * std::sin(2 * kPi * s / 7.3 + ph[0]) + 0.03 * std::sin(2 * kPi * s / 2.9 + ph[1]);
+      const double height = 1.65 + 0.015 * std::sin(2 * kPi * s / 0.75 + ph[2]);
+      const double yaw = 2.0 * kDeg * std::sin(2 * kPi * s / 5.1 + ph[3]);
+      const double pitch = (2.0 + 1.0 * std::sin(2 * kPi * s / 3.7 + ph[4])) * kDeg;
+      const double roll = 0.8 * kDeg * std::sin(2 * kPi * s / 1.5 + ph[5]);
+      const Vector2d pos = p + lateral * RightOf(h);
+      const Vector3d centre(pos.x(), world.layout.FloorY(f) - height, pos.y());
+      const Matrix3d R_cw = Base(Turn(h, yaw)) * Rx(pitch) * Rz(roll);
+      RigFrame fr;
+      fr.timestamp = ts++;
+      fr.floor = f;
+      fr.world_to_rig = RoundTripPose(CameraToWorld(R_cw, centre), nullptr);
+      fr.position = pos;
+      fr.heading = h;
+      out.push_back(fr);
+    }
+  }
+  return out;
+}
+
+Pose RigToCamera(int camera) {
+  const double yaw = (camera == 0 ? -45.0 : 45.0) * kDeg;
+  const Vector3d centre_in_rig(camera == 0 ? -0.1 : 0.1, 0, 0);
+  Pose p;
+  p.R = Ry(yaw).transpose();  // camera to rig is Ry(yaw)
+  p.t = -p.R * centre_in_rig;
+  return RoundTripPose(p, nullptr);
+}
+
+const char* RigCameraId(int camera) { return camera == 0 ? "cam_left" : "cam_right"; }
+
+PinholeCamera MappingCamera(const SimOptions& o) {
+  PinholeCamera c;
+  c.width = o.map_width;
+  c.height = o.map_height;
+  c.fx = c.fy = o.map_focal > 0 ? o.map_focal : 500.0 * o.map_width / 640.0;
+  c.cx = (c.width - 1) / 2.0;
+  c.cy = (c.height - 1) / 2.0;
+  return c;
+}
+
+PinholeCamera QueryCamera(const SimOptions& o, bool portrait) {
+  const int w = std::max(o.query_width, o.query_height),
+            h = std::min(o.query_width, o.query_height);
+  const double f = o.query_focal > 0 ? o.query_focal : 0.8 * w;
+  // A phone: square pixels, principal point a little off centre.
+  const double ox = 0.0027 * w, oy = -0.0021 * w;
+  PinholeCamera c;
+  c.fx = c.fy = f;
+  if (!portrait) {
+    c.width = w;
+    c.height = h;
+    c.cx = (w - 1) / 2.0 + ox;
+    c.cy = (h - 1) / 2.0 + oy;
+  } else {
+    c.width = h;
+    c.height = w;
+    c.cx = (h - 1) / 2.0 - oy;
+    c.cy = (w - 1) / 2.0 + ox;
+  }
+  return c;
+}
+
+// ---------------------------------------------------------------------------
+// Image development.
+
+cv::Mat Develop(const cv::Mat& colour, const ImageResponse& r) {
+  cv::Mat src;
+  if (r.blur_sigma > 0) {
+    cv::GaussianBlur(colour, src, cv::Size(0, 0), r.blur_sigma, r.blur_sigma, cv::BORDER_REPLICATE);
+  } else {
+    src = colour;
+  }
+  const int W = src.cols, H = src.rows;
+  constexpr int kLut = 2048;
+  std::vector<float> lut(kLut + 2);
+  for (int i = 0; i <= kLut + 1; ++i)
+    lut[size_t(i)] = float(std::pow(std::min(1.0, double(i) / kLut), r.gamma));
+  Rng noise(r.seed);
+  cv::Mat out(H, W, CV_8UC3);
+  const double ca = std::cos(r.gradient_angle), sa = std::sin(r.gradient_angle);
+  const double hx = 0.5 * (W - 1), hy = 0.5 * (H - 1), diag2 = hx * hx + hy * hy + 1e-9;
+  const double sigma2 = 2.0 * r.noise_sigma;
+  for (int y = 0; y < H; ++y) {
+    const cv::Vec3f* s = src.ptr<cv::Vec3f>(y);
+    cv::Vec3b* o = out.ptr<cv::Vec3b>(y);
+    for (int x = 0; x < W; ++x) {
+      const double dx = x - hx, dy = y - hy;
+      const double spatial = (1.0 + r.gradient * (dx * ca + dy * sa) / std::sqrt(diag2)) *
+                             (1.0 - r.vignette * (dx * dx + dy * dy) / diag2);
+      for (int c = 0; c < 3; ++c) {
+        double v = s[x][c] / 255.0 * r.gain * r.tint[c] * spatial;
+        v = std::min(1.0, std::max(0.0, v)) * kLut;
+        const int i = int(v);
+        const float g = lut[size_t(i)] + float(v - i) * (lut[size_t(i) + 1] - lut[size_t(i)]);
+        // Irwin-Hall(3): close to a unit normal, cheap and platform-independent.
+        double n = noise.Uniform();
+        n += noise.Uniform();
+        n += noise.Uniform();
+        n = (n - 1.5) * sigma2;
+        o[x][c] = cv::saturate_cast<uchar>(g * 255.0 + n);
+      }
+    }
+  }
+  return out;
+}
+
+const char* QueryKindName(QueryKind kind) {
+  switch (kind) {
+    case QueryKind::kHeadOn:
+      return "head-on";
+    case QueryKind::kOblique:
+      return "oblique";
+    case QueryKind::kFree:
+      return "free";
+  }
+  return "free";
+}
+
+// ---------------------------------------------------------------------------
+// Queries.
+
+namespace {
+
+struct MapView {
+  Pose pose;
+  int floor = 0;
+  Vector3d centre, axis;
+};
+
+std::vector<MapView> MapViews(const std::vector<RigFrame>& frames, int images) {
+  std::vector<MapView> views;
+  const Pose rig[2] = {RigToCamera(0), RigToCamera(1)};
+  for (const RigFrame& f : frames) {
+    for (int c = 0; c < 2 && int(views.size()) < images; ++c) {
+      MapView v;
+      v.pose = rig[c] * f.world_to_rig;
+      v.floor = f.floor;
+      v.centre = v.pose.Centre();
+      v.axis = v.pose.R.row(2).transpose();
+      views.push_back(v);
+    }
+  }
+  return views;
+}
+
+class QueryPlanner {
+ public:
+  QueryPlanner(const World& world, const std::vector<RigFrame>& frames, const SimOptions& o,
+               TextureCache* cache)
+      : world_(world),
+        frames_(frames),
+        o_(o),
+        renderer_(world, cache),
+        views_(MapViews(frames, o.mapping_images)) {
+    map_low_ = MappingCamera(o).Scaled(80.0 / o.map_width);
+  }
+
+  QueryShot Plan(int index) {
+    Rng r(Mix(o_.seed, 0x0E4E5, uint64_t(index)));
+    QueryShot best;
+    double best_score = -1;
+    for (int attempt = 0; attempt < 40; ++attempt) {
+      QueryShot shot;
+      if (!Propose(r, index, &shot)) continue;
+      Score(&shot);
+      // Localisable: mostly surfaces the mapping run saw, and enough of them
+      // unique (not only identical doors and railings), not hidden by people.
+      const double score = std::min(1.0, shot.mapped_fraction / 0.6) +
+                           std::min(1.0, shot.distinctive_fraction / 0.3) -
+                           std::max(0.0, shot.occluded_fraction - 0.35);
+      if (score > best_score) {
+        best_score = score;
+        best = shot;
+      }
+      if (shot.mapped_fraction >= 0.6 && shot.distinctive_fraction >= 0.3 &&
+          shot.occluded_fraction <= 0.35)
+        break;
+    }
+    if (best_score < 0) {  // no candidate at all: the first rig frame's view, upright
+      const RigFrame& f = frames_.front();
+      best.timestamp = index;
+      best.camera = QueryCamera(o_, false);
+      best.pose = RoundTripPose(RigToCamera(1) * f.world_to_rig, nullptr);
+      best.floor = f.floor;
+      best.accelerometer = -kGravity * (best.pose.R * Vector3d(0, 1, 0));
+      Score(&best);
+    }
+    return best;
+  }
+
+ private:
+  bool Propose(Rng& r, int index, QueryShot* shot) {
+    const RigFrame& fr = frames_[size_t(r.Int(int(frames_.size())))];
+    const int f = fr.floor;
+    const Vector2d p = fr.position, h = fr.heading;
+    const double u = r.Uniform();
+    QueryKind kind = u < 0.45  ? QueryKind::kHeadOn
+                     : u < 0.8 ? QueryKind::kOblique
+                               : QueryKind::kFree;
+    const double cam_h = r.Uniform(1.35, 1.7);
+    const bool portrait = r.Chance(0.4);
+    const double roll = r.Uniform(-10, 10) * kDeg;
+    Vector2d cam, dir;
+    double pitch = 0, target_dist = 6.0;
+    int store = -1;
+    if (kind != QueryKind::kFree) {
+      std::vector<int> cands;
+      for (int s = 0; s < int(world_.stores.size()); ++s) {
+        const Store& st = world_.stores[size_t(s)];
+        if (st.floor != f) continue;
+        const Vector2d c(st.front_centre.x(), st.front_centre.z());
+        const Vector2d n(st.normal.x(), st.normal.z()), e(st.along.x(), st.along.z());
+        const double d = (p - c).dot(n), a = (p - c).dot(e);
+        if (d > 1.0 && d < 8.0 && std::fabs(a) < 8.0) cands.push_back(s);
+      }
+      if (cands.empty())
+        kind = QueryKind::kFree;
+      else
+        store = cands[size_t(r.Int(int(cands.size())))];
+    }
+    if (kind != QueryKind::kFree) {
+      const Store& st = world_.stores[size_t(store)];
+      const Vector2d c(st.front_centre.x(), st.front_centre.z());
+      const Vector2d n(st.normal.x(), st.normal.z()), e(st.along.x(), st.along.z());
+      const double d = std::min(6.0, std::max(1.8, (p - c).dot(n) + r.Uniform(-0.7, 0.7)));
+      const Vector2d T = c + r.Uniform(-0.3, 0.3) * st.width * e;
+      double ang = 0;
+      if (kind == QueryKind::kHeadOn) {
+        ang = r.Uniform(-6, 6) * kDeg;
+      } else {
+        const double sign = r.Chance(0.5) ? 1.0 : -1.0;
+        ang = sign * r.Uniform(24, 36) * kDeg;
+      }
+      cam = T + d * n + d * std::tan(ang) * e;
+      dir = Turn((T - cam).normalized(), r.Uniform(-3, 3) * kDeg);
+      const double th = kind == QueryKind::kHeadOn ? r.Uniform(1.6, 3.0) : r.Uniform(1.4, 2.8);
+      const double hd = (T - cam).norm();
+      target_dist = hd;
+      pitch = std::min(16.0 * kDeg, std::max(-5.0 * kDeg, std::atan2(th - cam_h, hd))) +
+              r.Uniform(-2, 2) * kDeg;
+    } else {
+      const double lat = f >= 1 ? 0.5 : 1.2;
+      const double along = r.Uniform(-1, 1);
+      cam = p + along * h + r.Uniform(-lat, lat) * RightOf(h);
+      dir = Turn(h, r.Uniform(-70, 70) * kDeg);
+      if (r.Chance(0.25)) dir = -dir;
+      pitch = r.Uniform(-4, 12) * kDeg;
+    }
+    if (!world_.IsStandable(f, cam.x(), cam.y(), 0.9)) return false;
+    const Vector3d centre(cam.x(), world_.layout.FloorY(f) - cam_h, cam.y());
+    const Matrix3d R_cw = Base(dir) * Rx(pitch) * Rz(roll);
+    shot->timestamp = index;
+    shot->portrait = portrait;
+    shot->camera = QueryCamera(o_, portrait);
+    shot->pose = RoundTripPose(CameraToWorld(R_cw, centre), nullptr);
+    shot->floor = f;
+    shot->kind = kind;
+    shot->store = store;
+    // People between the camera and what it looks at.
+    shot->people.clear();
+    const double uc = r.Uniform();
+    const int people = uc < 0.25 ? 0 : uc < 0.65 ? 1 : uc < 0.9 ? 2 : 3;
+    const double half_fov = std::atan(0.5 * shot->camera.width / shot->camera.fx);
+    for (int k = 0; k < people; ++k) {
+      const double dp = r.Uniform(1.2, std::max(1.4, std::min(0.75 * target_dist, 5.0)));
+      const double lat = r.Uniform(-1, 1) * dp * std::tan(half_fov) * 0.9;
+      const double height = r.Uniform(1.55, 1.9);
+      const Vector2d foot = cam + dp * dir + lat * RightOf(dir);
+      TextureSpec ts;
+      ts.kind = TextureKind::kPerson;
+      ts.seed = Mix(o_.seed, 0x9E0F1E, uint64_t(index) * 16 + uint64_t(k));
+      ts.px_per_m = 150;
+      ts.width = 90;
+      ts.height = 270;
+      ts.alpha = true;
+      TextureRef tex = MakeTexture(ts);
+      if (!world_.IsStandable(f, foot.x(), foot.y(), 0.35)) continue;
+      const double width = height / 3.0;
+      Quad q;
+      const Vector2d left = foot - 0.5 * width * RightOf(dir);
+      q.origin = Vector3d(left.x(), world_.layout.FloorY(f) - height, left.y());
+      const Vector2d uu = width * RightOf(dir);
+      q.u = Vector3d(uu.x(), 0, uu.y());
+      q.v = Vector3d(0, height, 0);
+      q.texture = tex;
+      q.double_sided = true;
+      q.surface = Surface::kPerson;
+      q.floor = f;
+      shot->people.push_back(q);
+    }
+    // Accelerometer: specific force (away from the ground) in the camera frame,
+    // tilted by 0.5 to 2 degrees about a random axis, plus white noise.
+    const Vector3d a = -kGravity * (shot->pose.R * Vector3d(0, 1, 0));
+    Vector3d axis;
+    for (int k = 0; k < 3; ++k) axis[k] = r.Normal();
+    axis -= axis.dot(a.normalized()) * a.normalized();
+    if (axis.norm() < 1e-9) axis = a.unitOrthogonal();
+    const double tilt = r.Uniform(0.5, 2.0) * kDeg;
+    Vector3d meas = Eigen::AngleAxisd(tilt, axis.normalized()) * a;
+    for (int k = 0; k < 3; ++k) meas[k] += 0.02 * r.Normal();
+    shot->accelerometer = meas;
+    // Lighting and camera response unlike the mapping run.
+    ImageResponse& resp = shot->response;
+    resp.gain = r.Uniform(0.65, 1.35);
+    resp.gamma = r.Uniform(0.8, 1.25);
+    for (int k = 0; k < 3; ++k) resp.tint[k] = r.Uniform(0.88, 1.12);
+    resp.gradient = r.Uniform(-0.15, 0.15);
+    resp.gradient_angle = r.Uniform(0, 2 * kPi);
+    resp.vignette = r.Uniform(0.1, 0.3);
+    resp.blur_sigma = r.Uniform(0.5, 0.9);
+    resp.noise_sigma = r.Uniform(1.5, 3.0);
+    resp.seed = Mix(o_.seed, 0xDE7, uint64_t(index));
+    return true;
+  }
+
+  const cv::Mat& MapDepth(size_t view) {
+    auto it = map_depth_.find(view);
+    if (it != map_depth_.end()) return it->second;
+    if (map_depth_.size() > 4000) map_depth_.clear();
+    RenderOptions ro;
+    ro.colour = false;
+    RenderResult rr;
+    renderer_.Render(map_low_, views_[view].pose, {}, ro, &rr);
+    return map_depth_[view] = rr.depth;
+  }
+
+  // Share of the query seen by at least two mapping images (depth-consistent),
+  // share on shop fronts, share hidden by people; on a 1/8 resolution render.
+  void Score(QueryShot* shot) {
+    const PinholeCamera low = shot->camera.Scaled(0.125);
+    RenderOptions ro;
+    ro.colour = false;
+    RenderResult rr;
+    renderer_.Render(low, shot->pose, shot->people, ro, &rr);
+    const Vector3d C = shot->pose.Centre();
+    const Vector3d axis = shot->pose.R.row(2).transpose();
+    std::vector<std::pair<double, size_t>> near;
+    for (size_t v = 0; v < views_.size(); ++v) {
+      if (views_[v].floor != shot->floor) continue;
+      const double d = (views_[v].centre - C).norm();
+      if (d < 15.0 && views_[v].axis.dot(axis) > std::cos(80 * kDeg)) near.emplace_back(d, v);
+    }
+    std::sort(near.begin(), near.end());
+    if (near.size() > 24) near.resize(24);
+    const size_t world_quads = world_.quads.size();
+    int mapped = 0, facade = 0, distinctive = 0, occluded = 0;
+    const int total = low.width * low.height;
+    for (int y = 0; y < low.height; ++y) {
+      for (int x = 0; x < low.width; ++x) {
+        const int id = rr.ids.at<int>(y, x);
+        if (id < 0) continue;
+        if (size_t(id) >= world_quads) {
+          ++occluded;
+          continue;
+        }
+        const Quad& quad = world_.quads[size_t(id)];
+        if (IsFacade(quad.surface)) {
+          ++facade;
+          distinctive += !quad.repeated;
+        }
+        const double z = rr.depth.at<float>(y, x);
+        const Vector3d X = shot->pose.R.transpose() * (z * low.Ray(x, y) - shot->pose.t);
+        int seen = 0;
+        for (const auto& [d, v] : near) {
+          const Vector3d Xc = views_[v].pose.Transform(X);
+          if (Xc.z() < 0.1) continue;
+          const Eigen::Vector2d px = map_low_.Project(Xc);
+          const int u = int(std::lround(px.x())), w = int(std::lround(px.y()));
+          if (u < 0 || w < 0 || u >= map_low_.width || w >= map_low_.height) continue;
+          const float dm = MapDepth(v).at<float>(w, u);
+          if (dm > 0 && std::fabs(dm - Xc.z()) < 0.03 * Xc.z() + 0.02) {
+            if (++seen >= 2) break;
+          }
+        }
+        if (seen >= 2) ++mapped;
+      }
+    }
+    shot->mapped_fraction = double(mapped) / total;
+    shot->facade_fraction = double(facade) / total;
+    shot->distinctive_fraction = double(distinctive) / total;
+    shot->occluded_fraction = double(occluded) / total;
+  }
+
+  const World& world_;
+  const std::vector<RigFrame>& frames_;
+  const SimOptions& o_;
+  Renderer renderer_;
+  std::vector<MapView> views_;
+  PinholeCamera map_low_;
+  std::unordered_map<size_t, cv::Mat> map_depth_;
+};
+
+}  // namespace
+
+std::vector<QueryShot> PlanQueries(const World& world, const std::vector<RigFrame>& frames,
+                                   const SimOptions& options, TextureCache* cache) {
+  std::vector<QueryShot> shots;
+  if (frames.empty()) return shots;
+  QueryPlanner planner(world, frames, options, cache);
+  for (int q = 0; q < options.queries; ++q) shots.push_back(planner.Plan(q));
+  return shots;
+}
+
+// ---------------------------------------------------------------------------
+// Writing.
+
+namespace {
+
+const char* kHeader = "# kapture format: 1.1\n";
+
+Status WriteText(const std::string& path, const std::string& text) {
+  std::error_code ec;
+  fs::create_directories(fs::path(path).parent_path(), ec);
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << text;
+  out.close();
+  if (!out)
+    return Fail(VLOC_ERROR_IO, path + ": cannot write; check the folder and the free space");
+  return Status::Ok();
+}
+
+std::string CameraLine(const std::string& id, const std::string& name, const PinholeCamera& c) {
+  return Format("%s, %s, camera, PINHOLE, %d, %d, %.6f, %.6f, %.6f, %.6f\n", id.c_str(),
+                name.c_str(), c.width, c.height, c.fx, c.fy, c.cx, c.cy);
+}
+
+std::string Frame6(int64_t i) { return Format("%06lld", static_cast<long long>(i)); }
+
+// 16-bit PNG in millimetres; 0 where nothing was hit, 65535 for 65.535 m or more.
+cv::Mat DepthMillimetres(const cv::Mat& depth) {
+  cv::Mat out(depth.size(), CV_16U);
+  for (int y = 0; y < depth.rows; ++y) {
+    const float* d = depth.ptr<float>(y);
+    uint16_t* o = out.ptr<uint16_t>(y);
+    for (int x = 0; x < depth.cols; ++x) {
+      o[x] = d[x] <= 0
+                 ? 0
+                 : uint16_t(std::min(65535.0, std::max(1.0, std::round(double(d[x]) * 1000.0))));
+    }
+  }
+  return out;
+}
+
+Status PrepareOutput(const std::string& out) {
+  std::error_code ec;
+  const fs::path root(out);
+  const fs::path readme = root / "README.txt";
+  bool ours = false;
+  if (fs::exists(readme, ec)) {
+    std::ifstream in(readme);
+    std::string first;
+    std::getline(in, first);
+    ours = first.rfind("vloc-sim", 0) == 0;
+  }
+  for (const char* sub : {"mapping", "query"}) {
+    const fs::path p = root / sub;
+    if (!fs::exists(p, ec)) continue;
+    if (!ours && !fs::is_empty(p, ec)) {
+      return Fail(
+          VLOC_ERROR_INVALID_ARGUMENT,
+          p.string() + " exists and was not written by vloc-sim; choose an empty --out folder");
+    }
+    fs::remove_all(p, ec);
+    if (ec)
+      return Fail(VLOC_ERROR_IO,
+                  p.string() + ": cannot remove the previous output: " + ec.message());
+  }
+  fs::create_directories(root, ec);
+  if (ec) return Fail(VLOC_ERROR_IO, out + ": cannot create the folder: " + ec.message());
+  return Status::Ok();
+}
+
+std::string Readme(const SimOptions& o, const World& world, const SimReport& rep) {
+  std::ostringstream s;
+  const MallLayout& L = world.layout;
+  s << "vloc-sim synthetic mall dataset (kapture 1.1)\n"
+    << "==============================================\n\n"
+    << "Generated by: vloc-sim --seed " << o.seed << " --mapping-images " << o.mapping_images
+    << " --queries " << o.queries << " --floors " << o.floors << " --image-size " << o.map_width
+    << "x" << o.map_height << "\n"
+    << "World: " << world.Describe() << "\n\n"
+    << "World frame\n"
+    << "  Metres. +y points DOWN: gravity in the world is (0, 1, 0) (build maps with --gravity "
+       "0,1,0).\n"
+    << "  x and z are horizontal. Level f (0-based) has its floor at y = " << -L.floor_spacing
+    << " * f and its ceiling " << L.ceiling_height << " m above it.\n";
+  if (L.grid) {
+    s << "  Grid layout: " << L.nx << " x " << L.nz
+      << " blocks of shops; corridor centre lines at x = i * " << L.pitch << " (i = 0.." << L.nx
+      << ") and z = k * " << L.pitch << " (k = 0.." << L.nz << "), corridors " << L.corridor_width
+      << " m wide.\n";
+  } else {
+    s << "  Straight corridor along +x, centre line z = 0, " << L.corridor_width
+      << " m wide; the walk runs from x = 0"
+      << " to x = " << L.length << ", end walls " << L.end_margin << " m beyond.\n";
+  }
+  if (L.floors > 1) {
+    s << "  Upper level: a " << L.void_width
+      << " m wide void down the middle of each corridor segment, with "
+      << "railings; its walk keeps " << L.walkway_offset << " m right of the centre line.\n";
+  }
+  s << "\nCameras and poses\n"
+    << "  trajectories.txt: world-to-device, x_cam = R * x_world + t (kapture / COLMAP).\n"
+    << "  Camera frame x right, y down, z forward (OpenCV). PINHOLE, no distortion.\n"
+    << "  Pixel centres at integer coordinates (OpenCV): X projects to (fx X/Z + cx, fy Y/Z + "
+       "cy).\n"
+    << "  mapping/: a backpack rig 'backpack' (rigs.txt: rig-to-camera) at about 1.65 m, cameras "
+       "cam_left and\n"
+    << "    cam_right at -45 and +45 degrees of yaw, 0.2 m apart, one rig frame every "
+    << Format("%.2f", o.spacing) << " to 0.5 m; trajectories.txt\n"
+    << "    holds the rig's poses. Timestamps are frame numbers.\n"
+    << "  query/: phone photos, sensors phone_landscape and phone_portrait (own intrinsics), pitch "
+       "-5..16 deg,\n"
+    << "    roll +-10 deg, other exposure / gamma / tint / vignetting / noise, up to 3 people in "
+       "the way;\n"
+    << "    head-on at shop fronts, at about 30 degrees, or free views. Ground truth in "
+       "trajectories.txt.\n"
+    << "    query_details.txt gives each query's kind, shop, people and the share of it the "
+       "mapping sees.\n"
+    << "  query/sensors/records_accelerometer.txt: specific force in the camera frame, m/s^2, "
+       "pointing away\n"
+    << "    from the ground: -9.81 * R * (0, 1, 0), i.e. about (0, -9.81, 0) upright, tilted by "
+       "0.5 to 2\n"
+    << "    degrees about a random axis, plus white noise of 0.02 m/s^2. Same timestamp as its "
+       "image.\n"
+    << "\nDepth\n"
+    << "  mapping/depth/ and query/depth/ hold one 16-bit PNG per image, same relative path as the "
+       "image\n"
+    << "  with .png: z along the optical axis in MILLIMETRES (uint16), 0 where nothing was hit, "
+       "65535 for\n"
+    << "  65.535 m or more. Query depth includes the people.\n"
+    << "\nContents\n"
+    << "  mapping images: " << rep.mapping_images << " (" << rep.rig_frames << " rig frames, "
+    << o.map_width << "x" << o.map_height << ")\n"
+    << "  query images:   " << rep.queries << " (" << rep.head_on << " head-on, " << rep.oblique
+    << " oblique, " << rep.free_view << " free; " << rep.occluded << " with people in view)\n"
+    << "  stores: " << world.stores.size() << ", quads: " << world.quads.size() << "\n";
+  return s.str();
+}
+
+}  // namespace
+
+Status Generate(const SimOptions& o, SimReport* report) {
+  SimReport rep;
+  Timer total;
+  if (o.out_dir.empty()) return Fail(VLOC_ERROR_INVALID_ARGUMENT, "no output folder given");
+  if (o.mapping_images < 1 || o.mapping_images > 10000000) {
+    return Fail(VLOC_ERROR_INVALID_ARGUMENT, "the number of mapping images must be at least 1");
+  }
+  if (o.queries < 0)
+    return Fail(VLOC_ERROR_INVALID_ARGUMENT, "the number of queries cannot be negative");
+  if (o.floors < 1 || o.floors > 2)
+    return Fail(VLOC_ERROR_INVALID_ARGUMENT, "floors must be 1 or 2");
+  if (o.map_width < 16 || o.map_height < 16 || o.map_width > 8192 || o.map_height > 8192 ||
+      o.query_width < 16 || o.query_height < 16 || o.query_width > 8192 || o.query_height > 8192) {
+    return Fail(VLOC_ERROR_INVALID_ARGUMENT, "image sizes must be between 16 and 8192 pixels");
+  }
+  if (!(o.spacing >= 0.1 && o.spacing <= 0.5)) {
+    return Fail(VLOC_ERROR_INVALID_ARGUMENT, "the frame spacing must be between 0.1 and 0.5 m");
+  }
+  Status st = PrepareOutput(o.out_dir);
+  if (!st.ok()) return st;
+
+  Timer lap;
+  const MallLayout layout = ChooseLayout(o.mapping_images, o.floors, o.spacing);
+  const World world = BuildMall(layout, o.seed);
+  const int frames_needed = (o.mapping_images + 1) / 2;
+  const std::vector<RigFrame> frames = MappingWalk(world, frames_needed, Mix(o.seed, 0x3A1C));
+  rep.world = world.Describe();
+  rep.layout = layout;
+  rep.quads = world.quads.size();
+  rep.stores = world.stores.size();
+  rep.rig_frames = int(frames.size());
+  for (const auto& p : world.walk_paths) rep.walk_m += PolylineLength(p);
+  rep.world_s = lap.LapMs() / 1000.0;
+
+  TextureCache cache(size_t(1) << 30);
+  const std::vector<QueryShot> shots = PlanQueries(world, frames, o, &cache);
+  for (const QueryShot& q : shots) {
+    rep.head_on += q.kind == QueryKind::kHeadOn;
+    rep.oblique += q.kind == QueryKind::kOblique;
+    rep.free_view += q.kind == QueryKind::kFree;
+    rep.occluded += !q.people.empty();
+  }
+  rep.plan_s = lap.LapMs() / 1000.0;
+
+  const std::string mdir = o.out_dir + "/mapping", qdir = o.out_dir + "/query";
+  const PinholeCamera mcam = MappingCamera(o);
+  // Mapping text files.
+  {
+    std::string sensors =
+        kHeader + std::string("# sensor_id, name, sensor_type, [sensor_params]+\n");
+    for (int c = 0; c < 2; ++c)
+      sensors += CameraLine(RigCameraId(c), c == 0 ? "backpack left" : "backpack right", mcam);
+    std::string rigs = kHeader + std::string("# rig_id, sensor_id, qw, qx, qy, qz, tx, ty, tz\n");
+    for (int c = 0; c < 2; ++c) {
+      std::string text;
+      RoundTripPose(RigToCamera(c), &text);
+      rigs += std::string("backpack, ") + RigCameraId(c) + ", " + text + "\n";
+    }
+    std::string traj =
+        kHeader + std::string("# timestamp, device_id, qw, qx, qy, qz, tx, ty, tz\n");
+    std::string records = kHeader + std::string("# timestamp, device_id, image_path\n");
+    int written = 0;
+    for (const RigFrame& f : frames) {
+      std::string text;
+      RoundTripPose(f.world_to_rig, &text);
+      traj += std::to_string(f.timestamp) + ", backpack, " + text + "\n";
+      for (int c = 0; c < 2 && written < o.mapping_images; ++c, ++written) {
+        records += std::to_string(f.timestamp) + ", " + RigCameraId(c) + ", " + RigCameraId(c) +
+                   "/" + Frame6(f.timestamp) + ".jpg\n";
+      }
+    }
+    for (const auto& [name, text] :
+         {std::make_pair("sensors.txt", sensors), std::make_pair("rigs.txt", rigs),
+          std::make_pair("trajectories.txt", traj),
+          std::make_pair("records_camera.txt", records)}) {
+      st = WriteText(mdir + "/sensors/" + name, text);
+      if (!st.ok()) return st;
+    }
+  }
+  // Query text files.
+  {
+    const PinholeCamera land = QueryCamera(o, false), port = QueryCamera(o, true);
+    std::string sensors =
+        kHeader + std::string("# sensor_id, name, sensor_type, [sensor_params]+\n");
+    sensors += CameraLine("phone_landscape", "phone", land);
+    sensors += CameraLine("phone_portrait", "phone", port);
+    sensors += "accel, phone accelerometer, accelerometer\n";
+    std::string traj =
+        kHeader + std::string("# timestamp, device_id, qw, qx, qy, qz, tx, ty, tz\n");
+    std::string records = kHeader + std::string("# timestamp, device_id, image_path\n");
+    std::string accel = kHeader + std::string("# timestamp, device_id, x_acc, y_acc, z_acc\n");
+    std::string details =
+        "# timestamp, image_path, kind, floor, store, people, mapped_fraction, facade_fraction, "
+        "distinctive_fraction, occluded_fraction\n";
+    for (const QueryShot& q : shots) {
+      const std::string dev = q.portrait ? "phone_portrait" : "phone_landscape";
+      const std::string name = "phone/" + Frame6(q.timestamp) + ".jpg";
+      std::string text;
+      RoundTripPose(q.pose, &text);
+      traj += std::to_string(q.timestamp) + ", " + dev + ", " + text + "\n";
+      records += std::to_string(q.timestamp) + ", " + dev + ", " + name + "\n";
+      accel += Format("%lld, accel, %.6f, %.6f, %.6f\n", static_cast<long long>(q.timestamp),
+                      q.accelerometer.x(), q.accelerometer.y(), q.accelerometer.z());
+      details +=
+          Format("%lld, %s, %s, %d, %s, %zu, %.3f, %.3f, %.3f, %.3f\n",
+                 static_cast<long long>(q.timestamp), name.c_str(), QueryKindName(q.kind), q.floor,
+                 q.store >= 0 ? world.stores[size_t(q.store)].name.c_str() : "-", q.people.size(),
+                 q.mapped_fraction, q.facade_fraction, q.distinctive_fraction, q.occluded_fraction);
+    }
+    for (const auto& [name, text] : {std::make_pair("sensors/sensors.txt", sensors),
+                                     std::make_pair("sensors/trajectories.txt", traj),
+                                     std::make_pair("sensors/records_camera.txt", records),
+                                     std::make_pair("sensors/records_accelerometer.txt", accel),
+                                     std::make_pair("query_details.txt", details)}) {
+      st = WriteText(qdir + "/" + name, text);
+      if (!st.ok()) return st;
+    }
+  }
+
+  std::mutex err_mu;
+  std::string error;
+  auto report_error = [&](const std::string& msg) {
+    std::lock_guard<std::mutex> lock(err_mu);
+    if (error.empty()) error = msg;
+  };
+  const std::vector<int> jpeg = {cv::IMWRITE_JPEG_QUALITY, o.jpeg_quality};
+  const Renderer renderer(world, &cache);
+  std::mutex time_mu;
+  double render_ms = 0;
+  auto save = [&](const std::string& image_path, const std::string& depth_path, const cv::Mat& img,
+                  const cv::Mat& depth) {
+    std::error_code ec;
+    fs::create_directories(fs::path(image_path).parent_path(), ec);
+    if (!cv::imwrite(image_path, img, jpeg)) report_error(image_path + ": cannot write the image");
+    if (o.depth) {
+      fs::create_directories(fs::path(depth_path).parent_path(), ec);
+      if (!cv::imwrite(depth_path, DepthMillimetres(depth)))
+        report_error(depth_path + ": cannot write the depth map");
+    }
+  };
+
+  // Mapping images.
+  {
+    const Pose rig[2] = {RigToCamera(0), RigToCamera(1)};
+    std::vector<std::pair<size_t, int>> jobs;
+    for (size_t f = 0; f < frames.size(); ++f)
+      for (int c = 0; c < 2 && int(jobs.size()) < o.mapping_images; ++c) jobs.emplace_back(f, c);
+    rep.mapping_images = int(jobs.size());
+    Progress progress("mapping images", jobs.size(), o.quiet);
+    ParallelFor(jobs.size(), o.threads, [&](size_t i) {
+      const auto [f, c] = jobs[i];
+      const RigFrame& fr = frames[f];
+      RenderResult rr;
+      const double t0 = ThreadCpuMs();
+      renderer.Render(mcam, rig[c] * fr.world_to_rig, {}, RenderOptions(), &rr);
+      const double ms = ThreadCpuMs() - t0;
+      ImageResponse resp;
+      Rng r(Mix(o.seed, 0x4A9, i));
+      resp.gain = r.Uniform(0.95, 1.05) * (c == 0 ? 1.0 : 0.98);
+      resp.tint = c == 0 ? cv::Vec3d(1.0, 1.0, 1.0) : cv::Vec3d(1.02, 1.0, 0.98);
+      resp.vignette = 0.12;
+      resp.blur_sigma = 0.6;
+      resp.noise_sigma = 1.0;
+      resp.seed = Mix(o.seed, 0x1A6E, i);
+      const cv::Mat img = Develop(rr.colour, resp);
+      const std::string rel = std::string(RigCameraId(c)) + "/" + Frame6(fr.timestamp);
+      save(mdir + "/sensors/records_data/" + rel + ".jpg", mdir + "/depth/" + rel + ".png", img,
+           rr.depth);
+      {
+        std::lock_guard<std::mutex> lock(time_mu);
+        render_ms += ms;
+      }
+      progress.Advance();
+    });
+    progress.Finish();
+    rep.render_ms_mapping = jobs.empty() ? 0 : render_ms / jobs.size();
+  }
+  rep.mapping_s = lap.LapMs() / 1000.0;
+  if (!error.empty()) return Fail(VLOC_ERROR_IO, error);
+
+  // Queries.
+  {
+    render_ms = 0;
+    Progress progress("query images", shots.size(), o.quiet);
+    ParallelFor(shots.size(), o.threads, [&](size_t i) {
+      const QueryShot& q = shots[i];
+      RenderResult rr;
+      const double t0 = ThreadCpuMs();
+      renderer.Render(q.camera, q.pose, q.people, RenderOptions(), &rr);
+      const double ms = ThreadCpuMs() - t0;
+      const cv::Mat img = Develop(rr.colour, q.response);
+      const std::string rel = "phone/" + Frame6(q.timestamp);
+      save(qdir + "/sensors/records_data/" + rel + ".jpg", qdir + "/depth/" + rel + ".png", img,
+           rr.depth);
+      {
+        std::lock_guard<std::mutex> lock(time_mu);
+        render_ms += ms;
+      }
+      progress.Advance();
+    });
+    progress.Finish();
+    rep.queries = int(shots.size());
+    rep.render_ms_query = shots.empty() ? 0 : render_ms / shots.size();
+  }
+  rep.query_s = lap.LapMs() / 1000.0;
+  if (!error.empty()) return Fail(VLOC_ERROR_IO, error);
+  rep.textures = cache.generated();
+  st = WriteText(o.out_dir + "/README.txt", Readme(o, world, rep));
+  if (!st.ok()) return st;
+  rep.total_s = total.ElapsedMs() / 1000.0;
+  if (report) *report = rep;
+  return Status::Ok();
+}
+
+}  // namespace sim
+}  // namespace vloc

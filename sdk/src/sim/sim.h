@@ -1,0 +1,139 @@
+// vloc-sim's dataset generator: the mapping walk (a backpack rig with two
+// cameras at -45 / +45 degrees of yaw), phone queries (own intrinsics, pitch and
+// roll, other lighting, people in the way, accelerometer with tilt error), and
+// the kapture 1.1 writer with ground-truth depth maps.
+//
+// Output (see WriteReadme for the text that goes with it):
+//   OUT/README.txt
+//   OUT/mapping/sensors/{sensors,rigs,trajectories,records_camera}.txt
+//   OUT/mapping/sensors/records_data/cam_{left,right}/NNNNNN.jpg
+//   OUT/mapping/depth/cam_{left,right}/NNNNNN.png     16-bit PNG, millimetres
+//   OUT/query/sensors/{sensors,trajectories,records_camera,records_accelerometer}.txt
+//   OUT/query/sensors/records_data/phone/NNNNNN.jpg
+//   OUT/query/depth/phone/NNNNNN.png
+//   OUT/query/query_details.txt                     kind, store, occluders, coverage
+// Everything is a function of the options (seed included): the same options
+// give byte-identical files, whatever the thread count.
+#ifndef VLOC_SIM_SIM_H_
+#define VLOC_SIM_SIM_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "common/pose.h"
+#include "common/status.h"
+#include "sim/mall.h"
+#include "sim/render.h"
+#include "sim/texture.h"
+
+namespace vloc {
+namespace sim {
+
+struct SimOptions {
+  std::string out_dir;
+  uint64_t seed = 1;
+  int mapping_images = 60;  // exact; two per rig frame (the last frame may have one)
+  int queries = 12;
+  int floors = 1;  // 1 or 2
+  int map_width = 640, map_height = 480;
+  double map_focal = 0;                        // 0: 500 * map_width / 640
+  int query_width = 1152, query_height = 864;  // landscape; portrait shots swap them
+  double query_focal = 0;                      // 0: 0.8 * the longer side
+  double spacing = 0.4;                        // metres between rig frames (0.3 to 0.5)
+  bool depth = true;                           // write depth maps
+  bool quiet = false;
+  unsigned threads = 1;  // images rendered in parallel (output is the same)
+  int jpeg_quality = 95;
+};
+
+struct SimReport {
+  std::string world;  // World::Describe()
+  MallLayout layout;
+  int mapping_images = 0, rig_frames = 0, queries = 0;
+  int head_on = 0, oblique = 0, free_view = 0, occluded = 0;
+  double walk_m = 0;
+  double world_s = 0, plan_s = 0, mapping_s = 0, query_s = 0, total_s = 0;
+  // Mean CPU time per image of rendering alone (texture generation included).
+  double render_ms_mapping = 0, render_ms_query = 0;
+  size_t quads = 0, stores = 0, textures = 0;
+};
+
+// The layout whose walk gives `mapping_images` images at `spacing` (straight
+// corridor up to about 100 m of walk, then the smallest grid that is long enough).
+MallLayout ChooseLayout(int mapping_images, int floors, double spacing);
+
+struct RigFrame {
+  int64_t timestamp = 0;
+  int floor = 0;
+  Pose world_to_rig;
+  Eigen::Vector2d position = Eigen::Vector2d::Zero();  // (x, z) on the route
+  Eigen::Vector2d heading = Eigen::Vector2d::UnitX();  // walking direction, unit
+};
+
+// `frames` rig frames along World::walk_paths, spread over the levels in
+// proportion to their route lengths, evenly over each route but at most 0.5 m
+// apart (a route too long for its frames is cut short, not sampled more
+// sparsely). ChooseLayout sizes the routes for the requested spacing.
+std::vector<RigFrame> MappingWalk(const World& world, int frames, uint64_t seed);
+
+// Rig to camera (kapture rigs.txt) of camera 0 (left, yaw -45 deg) and 1 (right).
+Pose RigToCamera(int camera);
+const char* RigCameraId(int camera);
+PinholeCamera MappingCamera(const SimOptions& options);
+PinholeCamera QueryCamera(const SimOptions& options, bool portrait);
+
+// A synthetic camera's response: exposure, gamma, tint, a light gradient,
+// vignetting, blur and sensor noise.
+struct ImageResponse {
+  double gain = 1, gamma = 1;
+  cv::Vec3d tint = cv::Vec3d(1, 1, 1);
+  double gradient = 0, gradient_angle = 0;  // brightness slope across the image
+  double vignette = 0;
+  double blur_sigma = 0.6;
+  double noise_sigma = 1.0;  // grey levels
+  uint64_t seed = 0;
+};
+// CV_32FC3 (0..255) -> CV_8UC3.
+cv::Mat Develop(const cv::Mat& colour, const ImageResponse& response);
+
+enum class QueryKind { kHeadOn, kOblique, kFree };
+const char* QueryKindName(QueryKind kind);
+
+struct QueryShot {
+  int64_t timestamp = 0;
+  bool portrait = false;
+  PinholeCamera camera;
+  Pose pose;  // world to camera
+  int floor = 0;
+  QueryKind kind = QueryKind::kFree;
+  int store = -1;            // the shop aimed at, or -1
+  std::vector<Quad> people;  // occluders, rendered with this query only
+  Eigen::Vector3d accelerometer = Eigen::Vector3d(0, -9.81, 0);  // camera frame, m/s^2
+  ImageResponse response;
+  double mapped_fraction = 0;       // share of the image seen by >= 2 mapping images
+  double facade_fraction = 0;       // share of the image on shop fronts, signs, posters
+  double distinctive_fraction = 0;  // the part of that whose texture is unique
+  double occluded_fraction = 0;
+};
+
+// Plans `options.queries` queries near the mapping walk, each checked (on a
+// low-resolution render) to look mostly at surfaces that the mapping images see.
+std::vector<QueryShot> PlanQueries(const World& world, const std::vector<RigFrame>& frames,
+                                   const SimOptions& options, TextureCache* cache);
+
+// Writes `text` and parses it back as ReadKapture would, so that what is
+// rendered is exactly what the files say.
+Pose RoundTripPose(const Pose& pose, std::string* text);
+
+// The whole dataset. Errors: VLOC_ERROR_INVALID_ARGUMENT for bad options,
+// VLOC_ERROR_IO for files.
+Status Generate(const SimOptions& options, SimReport* report);
+
+}  // namespace sim
+}  // namespace vloc
+
+#endif  // VLOC_SIM_SIM_H_
