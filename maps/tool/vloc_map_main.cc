@@ -84,12 +84,14 @@ int CalibrateInto(MapData* map, const ImageDataset& mapping, CalibrationOptions 
   }
   std::printf("calibration: %zu samples (%zu with a pose); %zu right retrievals, %zu right poses\n",
               rep.retrieval_samples, rep.pose_samples, pos_r, pos_p);
-  std::printf("  2-fold cross-validated label accuracy: retrieval %.1f%%, pose %.1f%%, overall "
-              "%.1f%% (product) / %.1f%% (seed's mean); false 'localised' %.1f%% / %.1f%%; using %s\n",
-              100 * rep.retrieval_accuracy, 100 * rep.pose_accuracy, 100 * rep.overall_accuracy,
-              100 * rep.overall_accuracy_mean, 100 * rep.false_localised_rate,
-              100 * rep.false_localised_rate_mean,
-              model.combination == Combination::kMean ? "the mean" : "the product");
+  std::printf("  2-fold cross-validated: retrieval label accuracy %.1f%%, pose label accuracy %.1f%%\n",
+              100 * rep.retrieval_accuracy, 100 * rep.pose_accuracy);
+  const char* names[3] = {"mean (seed)", "product", "pose only"};
+  for (int c = 0; c < 3; ++c) {
+    std::printf("  overall = %-12s label accuracy %5.1f%%, false 'localised' %5.1f%%, Brier %.4f%s\n",
+                names[c], 100 * rep.overall_accuracy[c], 100 * rep.false_localised_rate[c],
+                rep.brier[c], int(rep.chosen) == c ? "  <- chosen" : "");
+  }
   std::printf("  retrieval weights:");
   for (size_t i = 0; i < kRetrievalFeatures; ++i) {
     std::printf(" %s %.3g%s", RetrievalFeatureName(i), model.retrieval.weights[i],

@@ -331,7 +331,8 @@ TEST(Confidence, CalibratedMapKeepsRightAnswersAndRefusesForeignQueries) {
     EXPECT_LE(o.result.confidence, 1.0);
     const double r = o.result.retrieval_confidence, p = o.result.pose_confidence;
     EXPECT_TRUE(std::fabs(o.result.confidence - r * p) < 1e-9 ||
-                std::fabs(o.result.confidence - 0.5 * (r + p)) < 1e-9);
+                std::fabs(o.result.confidence - 0.5 * (r + p)) < 1e-9 ||
+                std::fabs(o.result.confidence - p) < 1e-9);
   }
   for (const char* d : {"virtual-gallery", "strecha-entry-P10", "strecha-castle-P19"}) {
     const Queries q = LoadQueries(d);

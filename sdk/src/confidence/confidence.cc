@@ -16,7 +16,7 @@ const char* RetrievalFeatureName(size_t i) {
 const char* PoseFeatureName(size_t i) {
   static const char* names[kPoseFeatures] = {
       "log(1+inliers)", "reprojection px", "log(1+2D-3D matches)", "inlier ratio",
-      "log(1+iterations)", "gravity disagreement deg", "has gravity"};
+      "log(1+iterations)", "gravity disagreement deg", "has gravity", "inlier coverage"};
   return i < kPoseFeatures ? names[i] : "?";
 }
 
@@ -115,7 +115,7 @@ bool ConfidenceModel::Parse(const float* r, size_t nr, const float* p, size_t np
   if (!Take(p, np, &pos, kPoseFeatures, &m.log_error)) return false;
   if (pos + 2 != np || !(p[pos] > 0 && p[pos] < 1)) return false;
   m.threshold = p[pos];
-  if (p[pos + 1] != 0.0f && p[pos + 1] != 1.0f) return false;
+  if (p[pos + 1] != 0.0f && p[pos + 1] != 1.0f && p[pos + 1] != 2.0f) return false;
   m.combination = Combination(int(p[pos + 1]));
   *out = m;
   return true;
@@ -126,8 +126,11 @@ ConfidenceOutput Evaluate(const ConfidenceModel& m, const RetrievalFeatures& r,
   ConfidenceOutput o;
   o.retrieval = m.retrieval.Probability(r.data(), r.size());
   o.pose = m.pose.Probability(p.data(), p.size());
-  o.overall = m.combination == Combination::kMean ? 0.5 * (o.retrieval + o.pose)  // the seed's
-                                                  : o.retrieval * o.pose;
+  switch (m.combination) {
+    case Combination::kMean: o.overall = 0.5 * (o.retrieval + o.pose); break;  // the seed's
+    case Combination::kProduct: o.overall = o.retrieval * o.pose; break;
+    case Combination::kPose: o.overall = o.pose; break;
+  }
   o.predicted_error = std::exp(std::clamp(m.log_error.Linear(p.data(), p.size()), -20.0, 20.0));
   return o;
 }

@@ -20,9 +20,10 @@ namespace vloc {
 // verification), (e) the physical proximity of the two best candidates.
 constexpr size_t kRetrievalFeatures = 6;
 // Pose: (a) inliers, (b) mean reprojection error, (c) matches before RANSAC,
-// the inlier ratio, (d) RANSAC iterations, and the disagreement with the
-// measured gravity when there is one.
-constexpr size_t kPoseFeatures = 7;
+// the inlier ratio, (d) RANSAC iterations, the disagreement with the measured
+// gravity when there is one, and how much of the image the inliers cover (a
+// pose held up by one small patch is weak however many inliers it has).
+constexpr size_t kPoseFeatures = 8;
 
 using RetrievalFeatures = std::array<double, kRetrievalFeatures>;
 using PoseFeatures = std::array<double, kPoseFeatures>;
@@ -40,9 +41,11 @@ struct LinearModel {
   double Probability(const double* x, size_t n) const;  // sigmoid(Linear)
 };
 
-// How the two probabilities make the overall confidence: the seed's mean, or
-// their product (both must hold). Calibration measures both and keeps the better.
-enum class Combination : int { kMean = 0, kProduct = 1 };
+// How the two probabilities make the overall confidence: the seed's mean,
+// their product (both must hold), or the pose probability alone (a right pose
+// implies a right retrieval). Calibration keeps the one with the lowest
+// cross-validated Brier score against "the pose is right".
+enum class Combination : int { kMean = 0, kProduct = 1, kPose = 2 };
 
 struct ConfidenceModel {
   LinearModel retrieval;   // P(best database image overlaps the query)

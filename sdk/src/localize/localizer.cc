@@ -594,6 +594,18 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
       pf[5] = std::acos(std::clamp(g_est.normalized().dot(g_cam), -1.0, 1.0)) * 180.0 / M_PI;
       pf[6] = 1.0;
     }
+    // Share of a 4x4 grid over the working image holding at least one inlier.
+    const double thr2 = po.max_reprojection_error_px * po.max_reprojection_error_px;
+    const double W = gray.cols * s, H = gray.rows * s;
+    bool cell[16] = {};
+    for (size_t i = 0; i < pool2.size(); ++i) {
+      const Eigen::Vector3d xc = best_pose.Transform(pool3[i]);
+      if (xc.z() <= 0 || (Kq.Project(xc) - pool2[i]).squaredNorm() >= thr2) continue;
+      const int cx = std::clamp(int(4 * pool2[i].x() / W), 0, 3);
+      const int cy = std::clamp(int(4 * pool2[i].y() / H), 0, 3);
+      cell[cy * 4 + cx] = true;
+    }
+    pf[7] = double(std::count(cell, cell + 16, true)) / 16.0;
   }
   if (details) {
     details->retrieval_features = rf;

@@ -19,6 +19,8 @@
 namespace vloc {
 namespace {
 
+constexpr double kCalibrationL2 = 10.0;
+
 // Share of the candidate's 3D points that fall inside the true view.
 double Covisibility(const MapView& map, uint32_t candidate, const PosedImage& truth) {
   std::vector<DbKeypoint> kps;
@@ -75,12 +77,16 @@ ConfidenceModel Fit(const std::vector<const CalibrationSample*>& s) {
     xp.emplace_back(c->pose.begin(), c->pose.end());
     yp.push_back(c->pose_label);
     // Wrong answers count as 100 units off, as the seed does for its negatives.
-    ye.push_back(std::log(std::clamp(c->kind == "held-out" ? c->error_m : 100.0, 1e-3, 100.0)));
+    const bool real_view = c->kind == "held-out" || c->kind == "cropped";
+    ye.push_back(std::log(std::clamp(real_view ? c->error_m : 100.0, 1e-3, 100.0)));
   }
+  // Calibration data are often separable; a firm L2 penalty (on standardised
+  // features) keeps the slopes moderate so queries from another camera, with
+  // less evidence than any mapping image, are not pushed to 0 or 1.
   ConfidenceModel m;
-  m.retrieval = FitLogistic(xr, yr);
-  m.pose = FitLogistic(xp, yp);
-  m.log_error = FitLinear(xp, ye);
+  m.retrieval = FitLogistic(xr, yr, kCalibrationL2);
+  m.pose = FitLogistic(xp, yp, kCalibrationL2);
+  m.log_error = FitLinear(xp, ye, kCalibrationL2);
   m.threshold = 0.5;
   return m;
 }
@@ -109,7 +115,7 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
     locs.emplace_back(new Localizer(&map, opt.localizer));
     locs.back()->SetConfidenceModel(ConfidenceModel());  // features only; uncalibrated decisions
   }
-  std::vector<std::array<CalibrationSample, 3>> out(held.size());
+  std::vector<std::array<CalibrationSample, 4>> out(held.size());
   Progress progress("calibrating", held.size(), opt.quiet);
   ParallelForWithWorker(held.size(), threads, [&](size_t k, unsigned worker) {
     const PosedImage& im = mapping.images[held[k]];
@@ -119,14 +125,27 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
     loc.SetExcludedImages(excluded);
     cv::Mat bgr = cv::imread(im.path, cv::IMREAD_COLOR);
     if (bgr.empty()) throw Error(VLOC_ERROR_IO, "cannot read " + im.path);
-    cv::Mat mirrored, shuffled;
+    cv::Mat mirrored, shuffled, cropped;
     cv::flip(bgr, mirrored, 1);
     shuffled = ShuffleTiles(bgr, 1000 + k);
-    const cv::Mat* imgs[3] = {&bgr, &mirrored, &shuffled};
-    const char* kinds[3] = {"held-out", "mirrored", "shuffled"};
-    for (int v = 0; v < 3; ++v) {
+    // A harder positive, closer to a query from another camera: the central
+    // 60% of the view, darker (gamma 1.6). Same pose, shifted principal point.
+    const cv::Rect crop(int(0.2 * bgr.cols), int(0.2 * bgr.rows), int(0.6 * bgr.cols),
+                        int(0.6 * bgr.rows));
+    {
+      cv::Mat lut(1, 256, CV_8U);
+      for (int i = 0; i < 256; ++i) lut.at<uint8_t>(i) = cv::saturate_cast<uint8_t>(255.0 * std::pow(i / 255.0, 1.6));
+      cv::LUT(bgr(crop), lut, cropped);
+    }
+    const cv::Mat* imgs[4] = {&bgr, &mirrored, &shuffled, &cropped};
+    const char* kinds[4] = {"held-out", "mirrored", "shuffled", "cropped"};
+    for (int v = 0; v < 4; ++v) {
       const vloc_image vi = ToVlocImage(*imgs[v]);
-      const vloc_camera cam = CameraOf(im.camera, v == 1);
+      vloc_camera cam = CameraOf(im.camera, v == 1);
+      if (v == 3) {
+        cam.cx -= crop.x;
+        cam.cy -= crop.y;
+      }
       // Half the held-out images carry a simulated accelerometer (the true down
       // direction tilted by about 1 degree), so the model sees both regimes.
       vloc_gravity g{};
@@ -159,7 +178,7 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
       // Mirrored views match no real camera; shuffled ones keep the right image
       // but not its geometry, so only their retrieval can be right.
       c.retrieval_label = v != 1 && has_candidate && Covisibility(map, d.candidates[0].image, im) >= 0.25;
-      if (v == 0 && d.have_pose) {
+      if ((v == 0 || v == 3) && d.have_pose) {
         c.error_m = PositionError(d.pose, im.pose);
         c.pose_label = c.error_m <= opt.pose_threshold_m &&
                        RotationErrorDeg(d.pose, im.pose) <= opt.pose_threshold_deg;
@@ -183,19 +202,22 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
     rep.pose_samples += c->have_pose;
   }
   size_t nr = 0, np = 0, no = 0, okr = 0, okp = 0;
-  size_t oko[2] = {0, 0}, false_loc[2] = {0, 0};  // by combination
+  size_t oko[3] = {0, 0, 0}, false_loc[3] = {0, 0, 0};  // by combination
+  double brier[3] = {0, 0, 0};
   for (int f = 0; f < 2; ++f) {
     if (fold[1 - f].empty()) continue;
     ConfidenceModel m = Fit(fold[1 - f]);
     for (const CalibrationSample* c : fold[f]) {
       ++nr;
       ++no;
-      for (int comb = 0; comb < 2; ++comb) {
+      for (int comb = 0; comb < 3; ++comb) {
         m.combination = Combination(comb);
         const ConfidenceOutput o = Evaluate(m, c->retrieval, c->pose);
-        const bool localised = c->have_pose && o.overall >= m.threshold;
+        const double overall = c->have_pose ? o.overall : 0.0;
+        const bool localised = c->have_pose && overall >= m.threshold;
         oko[comb] += localised == bool(c->pose_label);
         false_loc[comb] += localised && !c->pose_label;
+        brier[comb] += (overall - c->pose_label) * (overall - c->pose_label);
         if (comb) continue;
         okr += (o.retrieval >= 0.5) == bool(c->retrieval_label);
         if (c->have_pose) {
@@ -205,16 +227,19 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
       }
     }
   }
-  auto share = [](size_t a, size_t b) { return b ? double(a) / double(b) : 0.0; };
-  rep.retrieval_accuracy = share(okr, nr);
-  rep.pose_accuracy = share(okp, np);
-  rep.overall_accuracy = share(oko[1], no);
-  rep.false_localised_rate = share(false_loc[1], no);
-  rep.overall_accuracy_mean = share(oko[0], no);
-  rep.false_localised_rate_mean = share(false_loc[0], no);
+  auto share = [](double a, size_t b) { return b ? a / double(b) : 0.0; };
+  rep.retrieval_accuracy = share(double(okr), nr);
+  rep.pose_accuracy = share(double(okp), np);
+  int best = 1;
+  for (int comb = 0; comb < 3; ++comb) {
+    rep.overall_accuracy[comb] = share(double(oko[comb]), no);
+    rep.false_localised_rate[comb] = share(double(false_loc[comb]), no);
+    rep.brier[comb] = share(brier[comb], no);
+    if (rep.brier[comb] < rep.brier[best] - 1e-12) best = comb;
+  }
   *model = Fit(all);
-  // Keep the seed's mean only where it measured strictly better.
-  model->combination = oko[0] > oko[1] ? Combination::kMean : Combination::kProduct;
+  model->combination = Combination(best);
+  rep.chosen = model->combination;
   if (report) *report = std::move(rep);
   return Status::Ok();
 }

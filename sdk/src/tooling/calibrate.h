@@ -3,7 +3,8 @@
 // localised with itself excluded from the candidates (a positive when the pose
 // comes out right), and two altered copies that no real camera could have taken
 // are localised as negatives (the seed uses 50 images from elsewhere): the image
-// mirrored left-right, and the image cut into a 4x4 grid of shuffled tiles.
+// mirrored left-right, and the image cut into a 4x4 grid of shuffled tiles. A
+// darker central crop of each adds a harder positive.
 #ifndef VLOC_TOOLING_CALIBRATE_H_
 #define VLOC_TOOLING_CALIBRATE_H_
 
@@ -29,7 +30,7 @@ struct CalibrationOptions {
 
 struct CalibrationSample {
   std::string image;
-  std::string kind;  // "held-out", "mirrored", "shuffled"
+  std::string kind;  // "held-out", "mirrored", "shuffled", "cropped"
   RetrievalFeatures retrieval{};
   PoseFeatures pose{};
   bool have_pose = false;
@@ -41,10 +42,13 @@ struct CalibrationSample {
 struct CalibrationReport {
   std::vector<CalibrationSample> samples;
   // Two-fold cross-validated label accuracy (folds by held-out image).
-  double retrieval_accuracy = 0, pose_accuracy = 0, overall_accuracy = 0;
-  double false_localised_rate = 0;  // localised but wrong, over all samples
-  // The same two figures with the seed's mean combination, for comparison.
-  double overall_accuracy_mean = 0, false_localised_rate_mean = 0;
+  double retrieval_accuracy = 0, pose_accuracy = 0;
+  // By combination (confidence.h: mean, product, pose): label accuracy, false
+  // 'localised' rate and Brier score of the overall confidence, cross-validated.
+  double overall_accuracy[3] = {0, 0, 0};
+  double false_localised_rate[3] = {0, 0, 0};
+  double brier[3] = {0, 0, 0};
+  Combination chosen = Combination::kProduct;
   size_t retrieval_samples = 0, pose_samples = 0;
 };
 
