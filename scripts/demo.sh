@@ -27,7 +27,7 @@ echo "== 2/4 building and calibrating the map from the mapping walk"
 echo
 echo "== 3/4 localising the phone photos (one thread)"
 "$bin/vloc-localize" --map "$out/mall.vloc" --kapture "$out/mall/query" --out "$out/poses.txt" \
-  --jsonl "$out/details.jsonl" --overlay "$out/match_overlay.png" --quiet > "$out/localize.txt"
+  --jsonl "$out/details.jsonl" --overlay "$out/match_overlay.png" > "$out/localize.txt" 2>/dev/null
 cat "$out/localize.txt"
 
 echo
@@ -36,7 +36,7 @@ echo "== 4/4 accuracy against the generator's ground truth"
   --plot "$out/map.png" --map "$out/mall.vloc"
 
 size=$(stat -c %s "$out/mall.vloc")
-images=$("$bin/vloc-map" inspect "$out/mall.vloc" --json | sed -n 's/.*"images": \([0-9]*\).*/\1/p')
+images=$("$bin/vloc-map" inspect "$out/mall.vloc" --json | grep -o '"images": [0-9]*' | head -1 | grep -o '[0-9]*$')
 median=$(sed -n 's/.*median \([0-9.]*\) ms per query.*/\1/p' "$out/localize.txt")
 echo
 echo "map: $out/mall.vloc, $(awk -v s="$size" 'BEGIN{printf "%.1f MB", s/1e6}') for $images database images"
