@@ -562,7 +562,8 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
       const Eigen::Vector3d xc = best_pose.Transform(pool3[i]);
       if (xc.z() <= 0 || (Kq.Project(xc) - pool2[i]).squaredNorm() >= thr2) continue;
       const cv::Point2f& qo = sf.keypoints[pool.query[i]].pt;
-      details->inliers.push_back({Eigen::Vector2f(qo.x, qo.y), pool.db_image[i], pool.db_px[i]});
+      details->inliers.push_back({Eigen::Vector2f(qo.x, qo.y), pool.db_image[i], pool.db_px[i],
+                                  pool3[i].cast<float>()});
     }
   }
 

@@ -40,6 +40,7 @@ struct InlierMatch {
   Eigen::Vector2f query_px;  // original query image pixels (as passed, distorted)
   uint32_t db_image;
   Eigen::Vector2f db_px;     // database working pixels (undistorted)
+  Eigen::Vector3f point;     // the world point used (from the sparse depth)
 };
 
 struct LocalizeDetails {
