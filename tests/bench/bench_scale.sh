@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# bench_scale: builds and localises synthetic malls of growing size and prints
+# one row per size: build time, file size, open time (cold, warm), peak
+# resident memory while localising, median and p90 time per query (one
+# thread), and recall at (0.25 m, 2 deg).
+#   tests/bench/bench_scale.sh BUILD_DIR WORK_DIR SIZE [SIZE ...]
+set -euo pipefail
+bin=$1/bin work=$2
+shift 2
+mkdir -p "$work"
+rows=()
+for n in "$@"; do
+  d=$work/mall$n
+  if [ ! -f "$d/query/sensors/records_camera.txt" ]; then
+    "$bin/vloc-sim" --out "$d" --mapping-images "$n" --queries 24 --seed 7 --quiet >/dev/null
+  fi
+  t0=$(date +%s.%N)
+  "$bin/vloc-map" build --kapture "$d/mapping" --out "$d.vloc" --gravity 0,1,0 --quiet > "$d.build.txt"
+  t1=$(date +%s.%N)
+  build_s=$(echo "$t1 - $t0" | bc)
+  mb=$(stat -c %s "$d.vloc" | awk '{printf "%.1f", $1/1e6}')
+  open=$("$bin/bench_map_open" "$d.vloc" --repeats 5 | awk 'NR==2 {printf "%s / %s", $3, $4}')
+  "$bin/bench_localize" --map "$d.vloc" --kapture "$d/query" --sizes 640 --repeats 1 > "$d.bench.txt"
+  row=$(awk '$1 == "640" {print $2, $(NF-1), $NF}' "$d.bench.txt")
+  rss=$(sed -n 's/peak resident memory \([0-9]*\) kB.*/\1/p' "$d.bench.txt" | awk '{printf "%.0f", $1/1024}')
+  set -- $row
+  rows+=("$(printf '%8s %10.1f %8s %16s %9s %10s %10s %8s' "$n" "$build_s" "$mb" "$open" "$rss" "$2" "$3" "$1")")
+  set -- "${@:4}" 2>/dev/null || true
+done
+printf '%8s %10s %8s %16s %9s %10s %10s %8s\n' images "build s" MB "open ms c/w" "RSS MB" "median ms" "p90 ms" recall
+for r in "${rows[@]}"; do echo "$r"; done
