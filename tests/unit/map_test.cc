@@ -167,6 +167,27 @@ TEST_F(MapFileTest, BitFlipInEachSectionNamesTheSection) {
   }
 }
 
+TEST_F(MapFileTest, StructSectionsSpanTheirWholeVector) {
+  // FlatBuffers types a vector of structs as Vector<const S*>: a section is
+  // count * sizeof(S) bytes, on 32-bit targets as on 64-bit ones, or a map
+  // written on one fails its section checksums on the other.
+  AlignedBytes a(bytes_);
+  const fb::Map* root = fb::GetMap(a.data() + kMapHeaderSize);
+  int checked = 0;
+  for (const SectionRange& s : EnumerateSections(root)) {
+    size_t expect = 0;
+    switch (fb::Section(s.section)) {
+      case fb::Section::Images: expect = root->images()->size() * sizeof(fb::ImageRecord); break;
+      case fb::Section::Points: expect = root->points()->size() * sizeof(fb::Point3); break;
+      case fb::Section::IndexNodes: expect = root->index()->nodes()->size() * sizeof(fb::KdNode); break;
+      default: continue;
+    }
+    EXPECT_EQ(s.bytes, expect) << SectionName(s.section);
+    ++checked;
+  }
+  EXPECT_EQ(checked, 3);
+}
+
 TEST_F(MapFileTest, EverySingleBitFlipAnywhereIsCaught) {
   // No byte of the file is unchecked: header, tables, counts, sections.
   std::mt19937 rng(3);

@@ -19,7 +19,7 @@ Status Corrupt(const std::string& what) {
 
 template <typename T>
 uint64_t Bytes(const flatbuffers::Vector<T>* v) {
-  return v ? uint64_t(v->size()) * sizeof(T) : 0;
+  return v ? uint64_t(v->size()) * flatbuffers::IndirectHelper<T>::element_stride : 0;
 }
 
 bool Finite(double v) { return std::isfinite(v); }

@@ -8,9 +8,15 @@
 namespace vloc {
 namespace {
 
+// A vector of structs is a Vector<const S*>: its elements are sizeof(S) bytes,
+// not sizeof(const S*) (8 on 64-bit targets, 4 on 32-bit ones); element_stride
+// is the element size for every kind of vector.
 template <typename T>
 void Add(std::vector<SectionRange>* out, fb::Section s, const flatbuffers::Vector<T>* v) {
-  if (v) out->push_back({uint8_t(s), v->Data(), size_t(v->size()) * sizeof(T)});
+  if (v) {
+    out->push_back({uint8_t(s), v->Data(),
+                    size_t(v->size()) * flatbuffers::IndirectHelper<T>::element_stride});
+  }
 }
 
 }  // namespace
