@@ -14,3 +14,9 @@ target_compile_definitions(data_test PRIVATE
   VLOC_BIN_DIR="${PROJECT_BINARY_DIR}/bin")
 gtest_discover_tests(data_test DISCOVERY_TIMEOUT 60
   PROPERTIES FIXTURES_REQUIRED vloc_data_maps TIMEOUT 1800)
+
+# A generated mall, end to end through the command-line tools (no datasets needed).
+add_test(NAME sim_end_to_end
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sim_end_to_end.sh ${PROJECT_BINARY_DIR}/bin
+          ${PROJECT_BINARY_DIR}/sim_end_to_end)
+set_tests_properties(sim_end_to_end PROPERTIES TIMEOUT 900)
