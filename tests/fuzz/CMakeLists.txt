@@ -1,7 +1,9 @@
 # libFuzzer targets (clang only), one per entry point that reads untrusted bytes.
-set(_objs $<TARGET_OBJECTS:vloc_capi> $<TARGET_OBJECTS:vloc_map> $<TARGET_OBJECTS:vloc_common>
-          $<TARGET_OBJECTS:vloc_index> $<TARGET_OBJECTS:vloc_features>
-          $<TARGET_OBJECTS:vloc_localize> $<TARGET_OBJECTS:vloc_geometry>)
+# The objects of libvloc itself (the list lives in sdk/src/capi).
+set(_objs $<TARGET_OBJECTS:vloc_capi>)
+foreach(m IN LISTS VLOC_RUNTIME_MODULES)
+  list(APPEND _objs $<TARGET_OBJECTS:${m}>)
+endforeach()
 add_executable(fuzz_map_open fuzz_map_open.cc ${_objs})
 target_link_libraries(fuzz_map_open PRIVATE vloc_capi vloc_map vloc_localize
   opencv_core opencv_imgproc opencv_features2d opencv_calib3d ${VLOC_ZSTD_TARGET})

@@ -16,7 +16,7 @@ target_link_libraries(vloc_core PUBLIC ${VLOC_MODULES} vloc_capi
 # builder, no simulator, no image codecs (the app hands over pixels), so an
 # embedded image needs just OpenCV's core, imgproc, features2d and calib3d.
 set(VLOC_RUNTIME_MODULES vloc_common vloc_map vloc_features vloc_index vloc_geometry
-    vloc_confidence vloc_localize)
+    vloc_confidence vloc_localize CACHE INTERNAL "the modules libvloc is made of")
 set(_objects)
 foreach(m IN LISTS VLOC_RUNTIME_MODULES)
   list(APPEND _objects $<TARGET_OBJECTS:${m}>)
