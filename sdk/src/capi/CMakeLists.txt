@@ -34,7 +34,11 @@ endforeach()
 target_link_libraries(vloc PRIVATE ${_third_party})
 target_link_libraries(vloc_static INTERFACE ${_third_party})
 set_target_properties(vloc PROPERTIES
-  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+  LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/vloc.map)
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux" OR CMAKE_SYSTEM_NAME STREQUAL "Android")
+  target_link_options(vloc PRIVATE "LINKER:--version-script=${CMAKE_CURRENT_SOURCE_DIR}/vloc.map")
+endif()
 add_library(vloc::vloc ALIAS vloc)
 add_library(vloc::vloc_static ALIAS vloc_static)
 
