@@ -1,6 +1,4 @@
 // vloc-map: builds, inspects and verifies .vloc map files.
-#include <sys/stat.h>
-
 #include <cstdio>
 #include <cstring>
 #include <string>

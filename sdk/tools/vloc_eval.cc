@@ -1,6 +1,4 @@
 // vloc-eval: scores benchmark-format poses against kapture ground truth.
-#include <sys/stat.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>

@@ -2,8 +2,6 @@
 // through the public C API, and writes the benchmark pose format.
 #include <opencv2/imgcodecs.hpp>
 
-#include <sys/stat.h>
-
 #include <algorithm>
 #include <cstdio>
 #include <cstring>

@@ -327,7 +327,6 @@ TEST(Confidence, CalibratedMapKeepsRightAnswersAndRefusesForeignQueries) {
     ASSERT_EQ(o.status, VLOC_OK) << own.ds.images[i].name;
     EXPECT_EQ(o.result.has_calibrated_confidence, 1u);
     EXPECT_GT(o.result.confidence, 0.5);
-    EXPECT_GE(o.result.confidence, 0.0);
     EXPECT_LE(o.result.confidence, 1.0);
     const double r = o.result.retrieval_confidence, p = o.result.pose_confidence;
     EXPECT_TRUE(std::fabs(o.result.confidence - r * p) < 1e-9 ||

@@ -62,10 +62,6 @@ vloc_camera CameraOf(const CameraIntrinsics& c, bool mirrored) {
   return cam;
 }
 
-struct Fitted {
-  ConfidenceModel model;
-};
-
 ConfidenceModel Fit(const std::vector<const CalibrationSample*>& s) {
   std::vector<std::vector<double>> xr, xp;
   std::vector<int> yr, yp;
