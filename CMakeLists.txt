@@ -15,9 +15,16 @@ project(vloc
   DESCRIPTION "On-device visual localisation SDK"
   LANGUAGES C CXX)
 
-option(VLOC_BUILD_TOOLS "Build vloc-map, vloc-localize and vloc-eval" ON)
-option(VLOC_BUILD_TESTS "Build the GoogleTest suite" ON)
-option(VLOC_BUILD_BENCHMARKS "Build the benchmark programs" ON)
+# As fmt does: install rules and tests default to ON only when vloc is the
+# top-level project, not when another project add_subdirectory()s it.
+set(_vloc_top_level OFF)
+if(CMAKE_CURRENT_SOURCE_DIR STREQUAL CMAKE_SOURCE_DIR)
+  set(_vloc_top_level ON)
+endif()
+option(VLOC_INSTALL "Generate the install and export rules" ${_vloc_top_level})
+option(VLOC_BUILD_TESTS "Build the GoogleTest suite" ${_vloc_top_level})
+option(VLOC_BUILD_TOOLS "Build vloc-map, vloc-sim, vloc-localize and vloc-eval" ON)
+option(VLOC_BUILD_BENCHMARKS "Build the benchmark programs" ${VLOC_BUILD_TESTS})
 option(VLOC_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -34,11 +41,17 @@ list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(VlocDependencies)
 include(VlocModule)
 
+# Where the code runs: sdk/ is libvloc (the device library) and the SDK's
+# programs; maps/ makes maps, offline; platform/ and samples/ are the device
+# side around the library.
 add_subdirectory(maps/schema)
 add_subdirectory(sdk)
-add_subdirectory(maps/tool)
+add_subdirectory(maps)
 add_subdirectory(platform)
 add_subdirectory(samples)
+if(VLOC_INSTALL)
+  include(VlocInstall)
+endif()
 
 if(VLOC_BUILD_TESTS)
   enable_testing()

@@ -20,3 +20,7 @@ find_program(FLATC_EXECUTABLE flatc REQUIRED)
 # xxHash is used header-only (XXH_INLINE_ALL).
 find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
 find_package(Threads REQUIRED)
+# The programs (sdk/tools, maps/tool, maps/sim, samples): CLI11 for arguments,
+# nlohmann-json for JSON in and out. Both header-only.
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)

@@ -25,3 +25,20 @@ function(vloc_add_module name)
   endif()
   set(VLOC_MODULES ${VLOC_MODULES} ${name} CACHE INTERNAL "")
 endfunction()
+
+# vloc_add_offline_library(NAME SOURCES ... [PUBLIC deps...] [PRIVATE deps...])
+#
+# A static library of the offline side (maps/: map making, plots, the synthetic
+# mall; sdk/tools: the programs' helpers). Never part of libvloc; includes are
+# rooted at maps/ as well as at sdk/src/.
+function(vloc_add_offline_library name)
+  cmake_parse_arguments(M "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  add_library(${name} STATIC ${M_SOURCES})
+  target_compile_features(${name} PUBLIC cxx_std_17)
+  target_include_directories(${name} PUBLIC
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/maps>
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/sdk/tools>)
+  target_compile_options(${name} PRIVATE
+    $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wno-unused-parameter>)
+  target_link_libraries(${name} PUBLIC ${M_PUBLIC} PRIVATE ${M_PRIVATE})
+endfunction()

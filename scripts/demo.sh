@@ -36,7 +36,7 @@ echo "== 4/4 accuracy against the generator's ground truth"
   --plot "$out/map.png" --map "$out/mall.vloc"
 
 size=$(stat -c %s "$out/mall.vloc")
-images=$("$bin/vloc-map" inspect "$out/mall.vloc" --json | grep -o '"images": [0-9]*' | head -1 | grep -o '[0-9]*$')
+images=$("$bin/vloc-map" inspect "$out/mall.vloc" --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["images"])')
 median=$(sed -n 's/.*median \([0-9.]*\) ms per query.*/\1/p' "$out/localize.txt")
 echo
 echo "map: $out/mall.vloc, $(awk -v s="$size" 'BEGIN{printf "%.1f MB", s/1e6}') for $images database images"

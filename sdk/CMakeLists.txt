@@ -1,14 +1,12 @@
+# libvloc: the modules that run on the device, one folder each, and the C API.
 add_subdirectory(src/common)
 add_subdirectory(src/map)
 add_subdirectory(src/features)
 add_subdirectory(src/index)
 add_subdirectory(src/geometry)
-add_subdirectory(src/sim)
 add_subdirectory(src/confidence)
-add_subdirectory(src/mapping)
 add_subdirectory(src/localize)
-add_subdirectory(src/tooling)
 add_subdirectory(src/capi)
-if(VLOC_BUILD_TOOLS)
-  add_subdirectory(tools)
-endif()
+# The programs' side: vloc-localize, vloc-eval and their shared main helper.
+add_subdirectory(tools)
+add_subdirectory(src/tooling)

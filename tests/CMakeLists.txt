@@ -7,7 +7,7 @@ set(VLOC_DATASETS_DIR "${PROJECT_SOURCE_DIR}/../shared/datasets" CACHE PATH
 
 add_library(vloc_test_support STATIC support/synthetic_map.cc)
 target_include_directories(vloc_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(vloc_test_support PUBLIC vloc_core)
+target_link_libraries(vloc_test_support PUBLIC vloc_maps vloc_core)
 
 # vloc_add_test(NAME SOURCES ... [LIBS ...])
 function(vloc_add_test name)

@@ -1,5 +1,5 @@
-if(VLOC_BUILD_TOOLS)
-  add_executable(vloc-map vloc_map_main.cc)
-  target_link_libraries(vloc-map PRIVATE vloc_tooling vloc_core)
+add_executable(vloc-map vloc_map_main.cc)
+target_link_libraries(vloc-map PRIVATE vloc_maps vloc_tool_main)
+if(VLOC_INSTALL)
   install(TARGETS vloc-map RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()

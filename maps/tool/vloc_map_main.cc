@@ -1,4 +1,6 @@
-// vloc-map: builds, inspects and verifies .vloc map files.
+// vloc-map: builds, calibrates, inspects and verifies .vloc map files.
+#include <nlohmann/json.hpp>
+
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -8,42 +10,18 @@
 #include "common/timer.h"
 #include "map/map_format.h"
 #include "map/map_reader.h"
-#include "map/map_writer.h"
+#include "mapping/map_writer.h"
 #include "mapping/kapture.h"
 #include "mapping/map_builder.h"
-#include "tooling/api_glue.h"
-#include "tooling/args.h"
-#include "tooling/calibrate.h"
-#include "tooling/map_plot.h"
+#include "mapping/api_glue.h"
+#include "mapping/calibrate.h"
+#include "plot/map_plot.h"
+#include "tool_main.h"
 
 namespace vloc {
 namespace {
 
-const char* kUsage =
-    "usage:\n"
-    "  vloc-map build --kapture DIR --out FILE [options]\n"
-    "  vloc-map build --colmap MODEL_DIR --images DIR --out FILE [options]\n"
-    "      --max-image-size N   longer side of the working image (default 1600)\n"
-    "      --max-features N     SIFT features per image (default 2000)\n"
-    "      --threads N          worker threads (default: all cores)\n"
-    "      --descriptor-dim N   stored descriptor dimension, PCA of RootSIFT (default 32)\n"
-    "      --trees N            kd-trees in the retrieval forest (default 4)\n"
-    "      --gravity X,Y,Z      the world's down direction, if known (e.g. 0,1,0)\n"
-    "      --quiet              no progress\n"
-    "      --calibrate          then train the confidence model (as vloc-map calibrate)\n"
-    "  vloc-map calibrate FILE --kapture MAPPING_DIR [--out FILE2] [--holdout N]\n"
-    "                     [--pose-threshold-m M] [--pose-threshold-deg D] [--threads N] [--quiet]\n"
-    "      trains the retrieval and pose confidence models from the map's own mapping\n"
-    "      images (held out one at a time) and altered copies as negatives; writes them\n"
-    "      into the map (in place, atomically, unless --out)\n"
-    "  vloc-map inspect FILE [--json] [--plot OUT.png]\n"
-    "  vloc-map verify FILE\n";
-
-int Fail(const std::string& msg) {
-  std::fprintf(stderr, "vloc-map: %s\n", msg.c_str());
-  return 1;
-}
-
+using tools::Fail;
 
 int OpenMap(const std::string& path, MappedFile* file, MapView* view);
 
@@ -104,84 +82,114 @@ int CalibrateInto(MapData* map, const ImageDataset& mapping, CalibrationOptions 
   return 0;
 }
 
-int CalibrateCommand(int argc, char** argv) {
-  Args args(argc, argv, 2,
-            {"--kapture", "--out", "--holdout", "--pose-threshold-m", "--pose-threshold-deg", "--threads"},
-            {"--quiet"});
-  if (!args.ok() || args.positional().size() != 1 || !args.Has("--kapture")) {
-    return Fail((args.ok() ? std::string("calibrate takes FILE --kapture MAPPING_DIR") : args.error()) +
-                "\n" + kUsage);
-  }
-  CalibrationOptions copt;
-  copt.max_holdout = uint32_t(args.GetUint("--holdout", copt.max_holdout));
-  copt.pose_threshold_m = args.GetDouble("--pose-threshold-m", copt.pose_threshold_m);
-  copt.pose_threshold_deg = args.GetDouble("--pose-threshold-deg", copt.pose_threshold_deg);
-  const unsigned threads = unsigned(args.GetUint("--threads", 0));
-  if (!args.ok()) return Fail(args.error());
-  const std::string path = args.positional()[0];
+struct CalibrateArgs {
+  std::string map, kapture, out;
+  CalibrationOptions calibration;
+  unsigned threads = 0;
+  bool quiet = false;
+};
+
+CLI::App* AddCalibrate(CLI::App* app, CalibrateArgs* a) {
+  CLI::App* c = app->add_subcommand(
+      "calibrate",
+      "Train the retrieval and pose confidence models from the map's own mapping images (held "
+      "out one at a time) and altered copies as negatives; writes them into the map (in place, "
+      "atomically, unless --out)");
+  c->add_option("map", a->map, "The .vloc map")->required();
+  c->add_option("--kapture", a->kapture, "The kapture folder the map was built from")->required();
+  c->add_option("--out", a->out, "Write the calibrated map here instead of in place");
+  c->add_option("--holdout", a->calibration.max_holdout, "Mapping images held out at most");
+  c->add_option("--pose-threshold-m", a->calibration.pose_threshold_m,
+                "A right pose is within this position error")
+      ->check(CLI::PositiveNumber);
+  c->add_option("--pose-threshold-deg", a->calibration.pose_threshold_deg,
+                "... and this rotation error")
+      ->check(CLI::PositiveNumber);
+  c->add_option("--threads", a->threads, "Worker threads (0: all cores)")->check(CLI::Range(0u, 1024u));
+  c->add_flag("--quiet", a->quiet, "No progress");
+  return c;
+}
+
+int CalibrateCommand(const CalibrateArgs& args) {
+  CalibrationOptions copt = args.calibration;
+  const unsigned threads = args.threads;
+  const std::string path = args.map;
   MappedFile file;
   MapView view;
   if (int rc = OpenMap(path, &file, &view)) return rc;
   MapData map;
   Status st = LoadMapData(view, &map);
   if (!st.ok()) return Fail(st.message);
-  const std::string dir = ResolveKaptureSplit(args.Get("--kapture"), "mapping");
+  const std::string dir = ResolveKaptureSplit(args.kapture, "mapping");
   ImageDataset ds;
   st = ReadKapture(dir, true, &ds);
   if (!st.ok()) return Fail(st.message);
-  if (int rc = CalibrateInto(&map, ds, copt, threads, args.Has("--quiet"))) return rc;
-  const std::string out = args.Get("--out", path);
+  if (int rc = CalibrateInto(&map, ds, copt, threads, args.quiet)) return rc;
+  const std::string out = args.out.empty() ? path : args.out;
   st = WriteMap(map, out);
   if (!st.ok()) return Fail(st.message);
   std::printf("wrote %s\n", out.c_str());
   return 0;
 }
 
-int Build(int argc, char** argv) {
-  Args args(argc, argv, 2,
-            {"--kapture", "--colmap", "--images", "--out", "--max-image-size", "--max-features",
-             "--threads", "--descriptor-dim", "--trees", "--gravity"},
-            {"--quiet", "--calibrate"});
-  if (!args.ok()) return Fail(args.error() + "\n" + kUsage);
-  const std::string out = args.Get("--out");
-  if (out.empty()) return Fail(std::string("build needs --out FILE\n") + kUsage);
-  MapBuildOptions opt;
-  opt.max_image_size = uint32_t(args.GetUint("--max-image-size", opt.max_image_size));
-  opt.max_features = uint32_t(args.GetUint("--max-features", opt.max_features));
-  opt.threads = uint32_t(args.GetUint("--threads", 0));
-  opt.descriptor_dim = uint32_t(args.GetUint("--descriptor-dim", opt.descriptor_dim));
-  opt.index.num_trees = uint32_t(args.GetUint("--trees", opt.index.num_trees));
-  opt.quiet = args.Has("--quiet");
+struct BuildArgs {
+  std::string kapture, colmap, images, out, gravity;
+  MapBuildOptions map;
+  bool calibrate = false;
+};
+
+CLI::App* AddBuild(CLI::App* app, BuildArgs* a) {
+  CLI::App* c = app->add_subcommand(
+      "build", "Build a map from images with known poses (kapture, or a COLMAP text model)");
+  CLI::Option* k = c->add_option("--kapture", a->kapture, "kapture folder (or its mapping/ split)");
+  CLI::Option* m = c->add_option("--colmap", a->colmap, "COLMAP text model folder (cameras.txt, images.txt)");
+  c->add_option("--images", a->images, "Image folder of the COLMAP model")->needs(m);
+  k->excludes(m);
+  c->add_option("--out", a->out, "The .vloc file to write (atomically)")->required();
+  c->add_option("--max-image-size", a->map.max_image_size, "Longer side of the working image")
+      ->check(CLI::Range(64u, 16384u));
+  c->add_option("--max-features", a->map.max_features, "SIFT features per image")
+      ->check(CLI::Range(16u, 65536u));
+  c->add_option("--threads", a->map.threads, "Worker threads (0: all cores)")->check(CLI::Range(0u, 1024u));
+  c->add_option("--descriptor-dim", a->map.descriptor_dim,
+                "Stored descriptor dimension, PCA of RootSIFT")
+      ->check(CLI::Range(8u, 128u));
+  c->add_option("--trees", a->map.index.num_trees, "kd-trees in the retrieval forest")
+      ->check(CLI::Range(1u, 16u));
+  c->add_option("--gravity", a->gravity, "The world's down direction, if known (e.g. 0,1,0)")
+      ->check(tools::kVec3);
+  c->add_flag("--quiet", a->map.quiet, "No progress");
+  c->add_flag("--calibrate", a->calibrate, "Then train the confidence model (as vloc-map calibrate)");
+  return c;
+}
+
+int Build(const BuildArgs& args) {
+  const std::string& out = args.out;
+  MapBuildOptions opt = args.map;
   double g[3];
-  if (args.GetVec3("--gravity", g)) {
+  if (!args.gravity.empty() && tools::ParseVec3(args.gravity, g)) {
     const Eigen::Vector3d gv(g[0], g[1], g[2]);
     if (gv.norm() < 1e-9) return Fail("--gravity must be a non-zero vector");
     opt.gravity_known = true;
     opt.gravity_world = gv.normalized();
   }
-  if (!args.ok()) return Fail(args.error());
-  if (opt.descriptor_dim < 8 || opt.descriptor_dim > 128) {
-    return Fail("--descriptor-dim must be between 8 and 128");
-  }
-  if (opt.index.num_trees < 1 || opt.index.num_trees > 16) return Fail("--trees must be 1 to 16");
 
   ImageDataset ds;
   std::string source;
   Status st;
-  if (args.Has("--kapture")) {
-    const std::string dir = ResolveKaptureSplit(args.Get("--kapture"), "mapping");
-    if (dir != args.Get("--kapture") && !opt.quiet) {
+  if (!args.kapture.empty()) {
+    const std::string dir = ResolveKaptureSplit(args.kapture, "mapping");
+    if (dir != args.kapture && !opt.quiet) {
       std::fprintf(stderr, "using the mapping split: %s\n", dir.c_str());
     }
     source = dir;
     st = ReadKapture(dir, /*require_poses=*/true, &ds);
-  } else if (args.Has("--colmap")) {
-    if (!args.Has("--images")) return Fail("--colmap needs --images DIR");
-    source = args.Get("--colmap");
-    st = ReadColmapText(args.Get("--colmap"), args.Get("--images"), &ds);
+  } else if (!args.colmap.empty()) {
+    if (args.images.empty()) return Fail("--colmap needs --images DIR");
+    source = args.colmap;
+    st = ReadColmapText(args.colmap, args.images, &ds);
   } else {
-    return Fail(std::string("build needs --kapture DIR or --colmap MODEL_DIR --images DIR\n") +
-                kUsage);
+    return Fail("build needs --kapture DIR or --colmap MODEL_DIR --images DIR (see vloc-map build --help)");
   }
   if (!st.ok()) return Fail(st.message);
 
@@ -196,7 +204,7 @@ int Build(int argc, char** argv) {
   }
   if (!st.ok()) return Fail(st.message + " (no map written)");
   map.source = source;
-  if (args.Has("--calibrate")) {
+  if (args.calibrate) {
     const int rc = CalibrateInto(&map, ds, CalibrationOptions{}, opt.threads, opt.quiet);
     if (rc) return rc;
   }
@@ -246,17 +254,27 @@ int OpenMap(const std::string& path, MappedFile* file, MapView* view) {
   if (!st.ok()) {
     std::fprintf(stderr, "vloc-map: %s: %s (%s)\n", path.c_str(), st.message.c_str(),
                  vloc_status_str(st.code));
-    return int(st.code) + 1;
+    return tools::kExitFailure;
   }
   return 0;
 }
 
-int Inspect(int argc, char** argv) {
-  Args args(argc, argv, 2, {"--plot"}, {"--json"});
-  if (!args.ok() || args.positional().size() != 1) {
-    return Fail((args.ok() ? std::string("inspect takes one FILE") : args.error()) + "\n" + kUsage);
-  }
-  const std::string path = args.positional()[0];
+struct InspectArgs {
+  std::string map, plot;
+  bool json = false;
+};
+
+CLI::App* AddInspect(CLI::App* app, InspectArgs* a) {
+  CLI::App* c = app->add_subcommand(
+      "inspect", "Counts, bytes per section and per image, and a top-down picture of a map");
+  c->add_option("map", a->map, "The .vloc map")->required();
+  c->add_flag("--json", a->json, "One JSON object instead of text");
+  c->add_option("--plot", a->plot, "Also draw cameras and points from above into this PNG");
+  return c;
+}
+
+int Inspect(const InspectArgs& args) {
+  const std::string& path = args.map;
   MappedFile file;
   MapView map;
   if (int rc = OpenMap(path, &file, &map)) return rc;
@@ -277,23 +295,27 @@ int Inspect(int argc, char** argv) {
   const double n = std::max<double>(1, map.num_images());
   const double share = double(map.num_keypoints_with_depth()) / std::max<double>(1, map.num_keypoints());
   const Eigen::Vector3d lo = map.bounds_min(), hi = map.bounds_max();
-  if (args.Has("--json")) {
-    std::printf("{\"file\": \"%s\", \"schema_version\": %u, \"file_bytes\": %zu, \"images\": %u, "
-                "\"keypoints\": %u, \"keypoints_with_depth\": %u, \"depth_share\": %.4f, "
-                "\"points3d\": %u, \"mean_track_length\": %.3f, \"descriptor_dim\": %u, "
-                "\"has_index\": %s, \"gravity_known\": %s, \"bytes_per_image\": %.1f, "
-                "\"bounds_min\": [%.4f, %.4f, %.4f], \"bounds_max\": [%.4f, %.4f, %.4f], "
-                "\"sections\": {",
-                path.c_str(), map.schema_version(), map.size_bytes(), map.num_images(),
-                map.num_keypoints(), map.num_keypoints_with_depth(), share, map.num_points(),
-                mean_track, map.descriptor_dim(), map.has_index() ? "true" : "false",
-                map.gravity_known() ? "true" : "false", map.size_bytes() / n, lo.x(), lo.y(),
-                lo.z(), hi.x(), hi.y(), hi.z());
-    for (size_t i = 0; i < sections.size(); ++i) {
-      std::printf("%s\"%s\": %llu", i ? ", " : "", sections[i].first.c_str(),
-                  (unsigned long long)sections[i].second);
-    }
-    std::printf("}}\n");
+  if (args.json) {
+    nlohmann::ordered_json j = {
+        {"file", path},
+        {"schema_version", map.schema_version()},
+        {"file_bytes", map.size_bytes()},
+        {"images", map.num_images()},
+        {"keypoints", map.num_keypoints()},
+        {"keypoints_with_depth", map.num_keypoints_with_depth()},
+        {"depth_share", share},
+        {"points3d", map.num_points()},
+        {"mean_track_length", mean_track},
+        {"descriptor_dim", map.descriptor_dim()},
+        {"has_index", map.has_index()},
+        {"gravity_known", map.gravity_known()},
+        {"bytes_per_image", map.size_bytes() / n},
+        {"bounds_min", {lo.x(), lo.y(), lo.z()}},
+        {"bounds_max", {hi.x(), hi.y(), hi.z()}}};
+    nlohmann::ordered_json& sj = j["sections"];
+    sj = nlohmann::ordered_json::object();
+    for (const auto& [name, bytes] : sections) sj[name] = bytes;
+    std::printf("%s\n", j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
   } else {
     std::printf("map %s (schema %u, %.1f KB)\n", path.c_str(), map.schema_version(),
                 map.size_bytes() / 1024.0);
@@ -313,18 +335,15 @@ int Inspect(int argc, char** argv) {
       std::printf("    %-20s %10.1f  (%.2f per image)\n", name.c_str(), bytes / 1024.0, bytes / 1024.0 / n);
     }
   }
-  if (args.Has("--plot")) {
-    const Status st = PlotMapTopDown(map, {}, args.Get("--plot"));
+  if (!args.plot.empty()) {
+    const Status st = PlotMapTopDown(map, {}, args.plot);
     if (!st.ok()) return Fail(st.message);
-    if (!args.Has("--json")) std::printf("  plot                 %s\n", args.Get("--plot").c_str());
+    if (!args.json) std::printf("  plot                 %s\n", args.plot.c_str());
   }
   return 0;
 }
 
-int Verify(int argc, char** argv) {
-  Args args(argc, argv, 2, {}, {});
-  if (!args.ok() || args.positional().size() != 1) return Fail(std::string("verify takes one FILE\n") + kUsage);
-  const std::string path = args.positional()[0];
+int Verify(const std::string& path) {
   MappedFile file;
   MapView map;
   Timer t;
@@ -335,7 +354,7 @@ int Verify(int argc, char** argv) {
     const Status st = map.DecodeKeypoints(i, &kps);
     if (!st.ok()) {
       std::fprintf(stderr, "vloc-map: %s: image %u: %s\n", path.c_str(), i, st.message.c_str());
-      return int(st.code) + 1;
+      return tools::kExitFailure;
     }
   }
   std::printf("%s: OK (%u images, %u keypoints, %u points; checked in %.1f ms)\n", path.c_str(),
@@ -347,18 +366,24 @@ int Verify(int argc, char** argv) {
 }  // namespace vloc
 
 int main(int argc, char** argv) {
-  if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
-    std::fputs(vloc::kUsage, argc < 2 ? stderr : stdout);
-    return argc < 2 ? 2 : 0;
-  }
-  const std::string cmd = argv[1];
-  try {
-    if (cmd == "build") return vloc::Build(argc, argv);
-    if (cmd == "inspect") return vloc::Inspect(argc, argv);
-    if (cmd == "verify") return vloc::Verify(argc, argv);
-    if (cmd == "calibrate") return vloc::CalibrateCommand(argc, argv);
-  } catch (const std::exception& e) {
-    return vloc::Fail(std::string("internal error: ") + e.what());
-  }
-  return vloc::Fail("unknown command '" + cmd + "'\n" + vloc::kUsage);
+  using namespace vloc;
+  CLI::App app("Builds, calibrates, inspects and verifies vloc map files.", "vloc-map");
+  tools::ConfigureApp(&app);
+  app.require_subcommand(1);
+  BuildArgs build;
+  CalibrateArgs calibrate;
+  InspectArgs inspect;
+  std::string verify_path;
+  CLI::App* build_cmd = AddBuild(&app, &build);
+  CLI::App* calibrate_cmd = AddCalibrate(&app, &calibrate);
+  CLI::App* inspect_cmd = AddInspect(&app, &inspect);
+  CLI::App* verify_cmd = app.add_subcommand(
+      "verify", "Exit 0 if the map is intact (every section and keypoint block), else 1 with the reason");
+  verify_cmd->add_option("map", verify_path, "The .vloc map")->required();
+  return tools::RunMain(&app, argc, argv, [&] {
+    if (*build_cmd) return Build(build);
+    if (*calibrate_cmd) return CalibrateCommand(calibrate);
+    if (*inspect_cmd) return Inspect(inspect);
+    return Verify(verify_path);
+  });
 }

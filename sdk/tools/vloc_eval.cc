@@ -1,4 +1,6 @@
 // vloc-eval: scores benchmark-format poses against kapture ground truth.
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -14,27 +16,14 @@
 #include "common/mapped_file.h"
 #include "map/map_reader.h"
 #include "mapping/kapture.h"
-#include "tooling/map_plot.h"
-#include "tooling/api_glue.h"
-#include "tooling/args.h"
+#include "plot/map_plot.h"
+#include "mapping/api_glue.h"
+#include "tool_main.h"
 
 namespace vloc {
 namespace {
 
-const char* kUsage =
-    "usage: vloc-eval --gt QUERY_DIR_OR_TRAJECTORIES --query QUERY_DIR --est POSES.txt [--json]\n"
-    "                 [--plot OUT.png --map MAP.vloc] [--details DETAILS.jsonl]\n"
-    "  --details: vloc-localize's per-query JSON lines; adds the confidence evaluation:\n"
-    "          label accuracy, a reliability table (predicted confidence against the observed\n"
-    "          share within (1 m, 10 deg)), and the rate of false 'localised' answers\n"
-    "  --plot: top-down map, true and estimated query positions joined by lines coloured by\n"
-    "          error (green < 0.25 m, yellow < 1 m, red otherwise; a red cross: no pose)\n"
-    "  POSES.txt: 'image_path qw qx qy qz tx ty tz' per line, world to camera.\n";
-
-int Fail(const std::string& msg) {
-  std::fprintf(stderr, "vloc-eval: %s\n", msg.c_str());
-  return 1;
-}
+using tools::Fail;
 
 std::string Basename(const std::string& p) {
   const size_t s = p.find_last_of('/');
@@ -42,23 +31,6 @@ std::string Basename(const std::string& p) {
 }
 
 struct Err { double m, deg; };
-
-// Reads a number field `"key": value` from one JSON line written by vloc-localize.
-bool JsonNumber(const std::string& line, const std::string& key, double* out) {
-  const size_t k = line.find("\"" + key + "\": ");
-  if (k == std::string::npos) return false;
-  char* end = nullptr;
-  *out = std::strtod(line.c_str() + k + key.size() + 4, &end);
-  return end != line.c_str() + k + key.size() + 4;
-}
-bool JsonString(const std::string& line, const std::string& key, std::string* out) {
-  const size_t k = line.find("\"" + key + "\": \"");
-  if (k == std::string::npos) return false;
-  const size_t b = k + key.size() + 5, e = line.find('"', b);
-  if (e == std::string::npos) return false;
-  *out = line.substr(b, e - b);
-  return true;
-}
 
 // Confidence against truth: is "localised" right, and does a confidence of p
 // mean right p of the time? "Right" is within (1 m, 10 deg).
@@ -69,13 +41,21 @@ int ConfidenceReport(const std::string& path, const ImageDataset& ds,
   struct Row { double conf; bool localised, right; };
   std::vector<Row> rows;
   std::string line;
+  int lineno = 0;
   while (std::getline(in, line)) {
-    std::string name, status;
-    double conf = 0;
-    if (!JsonString(line, "image", &name) || !JsonString(line, "status", &status) ||
-        !JsonNumber(line, "confidence", &conf)) {
-      continue;
+    ++lineno;
+    if (line.empty()) continue;
+    const nlohmann::json j = nlohmann::json::parse(line, nullptr, /*allow_exceptions=*/false);
+    if (j.is_discarded() || !j.is_object()) {
+      return Fail(path + ":" + std::to_string(lineno) + ": not a JSON object (expected vloc-localize --jsonl lines)");
     }
+    const auto image = j.find("image"), status_it = j.find("status"), conf_it = j.find("confidence");
+    if (image == j.end() || !image->is_string() || status_it == j.end() || !status_it->is_string() ||
+        conf_it == j.end() || !conf_it->is_number()) {
+      continue;  // not a query line
+    }
+    const std::string name = *image, status = *status_it;
+    const double conf = *conf_it;
     auto it = errs.find(name);
     const bool right = it != errs.end() && it->second.m <= 1.0 && it->second.deg <= 10.0;
     rows.push_back({conf, status == "ok", right});
@@ -114,15 +94,17 @@ int ConfidenceReport(const std::string& path, const ImageDataset& ds,
   return 0;
 }
 
-int Run(int argc, char** argv) {
-  Args args(argc, argv, 1, {"--gt", "--query", "--est", "--plot", "--map", "--details"}, {"--json", "--help"});
-  if (!args.ok()) return Fail(args.error() + "\n" + kUsage);
-  if (args.Has("--help")) { std::fputs(kUsage, stdout); return 0; }
-  if (!args.Has("--est") || (!args.Has("--gt") && !args.Has("--query"))) {
-    return Fail(std::string("--est and --gt (or --query) are required\n") + kUsage);
+struct EvalArgs {
+  std::string gt, query, est, plot, map, details;
+  bool json = false;
+};
+
+int Run(const EvalArgs& args) {
+  if (args.gt.empty() && args.query.empty()) {
+    return Fail("--gt (or --query) is required (see --help)");
   }
-  std::string gt = args.Get("--gt", args.Get("--query"));
-  const std::string qdir = ResolveKaptureSplit(args.Get("--query", gt), "query");
+  std::string gt = args.gt.empty() ? args.query : args.gt;
+  const std::string qdir = ResolveKaptureSplit(args.query.empty() ? gt : args.query, "query");
   if (IsDirectory(gt)) gt = ResolveKaptureSplit(gt, "query");
   ImageDataset ds;
   const std::string traj = IsRegularFile(gt) ? gt : "";
@@ -130,8 +112,8 @@ int Run(int argc, char** argv) {
   if (!st.ok()) return Fail(st.message);
 
   std::map<std::string, Pose> est;
-  std::ifstream in(args.Get("--est"));
-  if (!in) return Fail("cannot read " + args.Get("--est"));
+  std::ifstream in(args.est);
+  if (!in) return Fail("cannot read " + args.est);
   std::string line;
   int lineno = 0;
   while (std::getline(in, line)) {
@@ -143,12 +125,12 @@ int Run(int argc, char** argv) {
     double v[7];
     for (double& x : v) {
       if (!(ss >> x) || !std::isfinite(x)) {
-        return Fail(args.Get("--est") + ":" + std::to_string(lineno) +
+        return Fail(args.est + ":" + std::to_string(lineno) +
                     ": expected 'image_path qw qx qy qz tx ty tz'");
       }
     }
     if (std::hypot(std::hypot(v[0], v[1]), std::hypot(v[2], v[3])) < 1e-12) {
-      return Fail(args.Get("--est") + ":" + std::to_string(lineno) + ": zero quaternion");
+      return Fail(args.est + ":" + std::to_string(lineno) + ": zero quaternion");
     }
     est[name] = Pose::FromQuaternion(v[0], v[1], v[2], v[3], Eigen::Vector3d(v[4], v[5], v[6]));
   }
@@ -169,13 +151,12 @@ int Run(int argc, char** argv) {
   }
   const size_t n = errs.size();
   if (n == 0) return Fail("no query images in " + qdir);
-  if (args.Has("--plot")) {
-    if (!args.Has("--map")) return Fail("--plot needs --map MAP.vloc");
+  if (!args.plot.empty()) {
     MappedFile file;
     MapView view;
-    Status ps = file.Open(args.Get("--map"));
+    Status ps = file.Open(args.map);
     if (ps.ok()) ps = MapView::Open(file.data(), file.size(), &view);
-    if (ps.ok()) ps = PlotMapTopDown(view, plot, args.Get("--plot"));
+    if (ps.ok()) ps = PlotMapTopDown(view, plot, args.plot);
     if (!ps.ok()) return Fail(ps.message);
   }
   const std::pair<double, double> th[] = {{0.25, 2}, {0.5, 5}, {5, 10}, {0.25, 10}, {1, 10}};
@@ -198,17 +179,20 @@ int Run(int argc, char** argv) {
     for (const Err& e : errs) c += e.m <= th[k].first && e.deg <= th[k].second;
     share[k] = double(c) / double(n);
   }
-  if (args.Has("--details")) {
-    const int rc = ConfidenceReport(args.Get("--details"), ds, errs_by_name);
+  if (!args.details.empty()) {
+    const int rc = ConfidenceReport(args.details, ds, errs_by_name);
     if (rc) return rc;
   }
-  if (args.Has("--json")) {
-    std::printf("{\"0.25m,2deg\": %.4f, \"0.5m,5deg\": %.4f, \"5m,10deg\": %.4f, "
-                "\"0.25m,10deg\": %.4f, \"1m,10deg\": %.4f, \"n\": %zu, \"missing\": %zu, ",
-                share[0], share[1], share[2], share[3], share[4], n, missing);
-    if (std::isfinite(med_m)) std::printf("\"median_m\": %.6f, ", med_m);
-    else std::printf("\"median_m\": null, ");
-    std::printf("\"median_deg\": %.6f}\n", med_deg);
+  if (args.json) {
+    auto round = [](double v, double scale) { return std::round(v * scale) / scale; };
+    nlohmann::ordered_json j;
+    const char* keys[5] = {"0.25m,2deg", "0.5m,5deg", "5m,10deg", "0.25m,10deg", "1m,10deg"};
+    for (int k = 0; k < 5; ++k) j[keys[k]] = round(share[k], 1e4);
+    j["n"] = n;
+    j["missing"] = missing;
+    j["median_m"] = std::isfinite(med_m) ? nlohmann::ordered_json(round(med_m, 1e6)) : nlohmann::ordered_json(nullptr);
+    j["median_deg"] = round(med_deg, 1e6);
+    std::printf("%s\n", j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
     return 0;
   }
   std::printf("queries            %zu (%zu with no pose)\n", n, missing);
@@ -228,9 +212,24 @@ int Run(int argc, char** argv) {
 }  // namespace vloc
 
 int main(int argc, char** argv) {
-  try {
-    return vloc::Run(argc, argv);
-  } catch (const std::exception& e) {
-    return vloc::Fail(std::string("internal error: ") + e.what());
-  }
+  CLI::App app("Scores benchmark-format poses against kapture ground truth: the share within "
+               "(0.25 m, 2 deg), (0.5 m, 5 deg), (5 m, 10 deg), (0.25 m, 10 deg), (1 m, 10 deg) "
+               "and the median errors.",
+               "vloc-eval");
+  vloc::tools::ConfigureApp(&app);
+  vloc::EvalArgs a;
+  app.add_option("--gt", a.gt, "kapture query folder, or a trajectories.txt, with the ground truth");
+  app.add_option("--query", a.query, "kapture query folder (default: --gt)");
+  app.add_option("--est", a.est, "Poses: 'image_path qw qx qy qz tx ty tz' per line, world to camera")
+      ->required();
+  CLI::Option* map = app.add_option("--map", a.map, "The map, for --plot");
+  app.add_option("--plot", a.plot,
+                 "Top-down map, true and estimated query positions joined by lines coloured by "
+                 "error (green < 0.25 m, yellow < 1 m, red otherwise; a red cross: no pose)")
+      ->needs(map);
+  app.add_option("--details", a.details,
+                 "vloc-localize's --jsonl lines: adds the confidence evaluation (label accuracy, "
+                 "a reliability table, the rate of false 'localised' answers)");
+  app.add_flag("--json", a.json, "One JSON object instead of text");
+  return vloc::tools::RunMain(&app, argc, argv, [&] { return vloc::Run(a); });
 }

@@ -1,8 +1,11 @@
 // vloc-localize: localises the images of a kapture query folder against a map,
 // through the public C API, and writes the benchmark pose format.
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
+#include <cmath>
+#include <map>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -16,33 +19,16 @@
 #include "localize/localizer.h"
 #include "map/map_reader.h"
 #include "map/vloc_map_generated.h"
-#include "tooling/match_overlay.h"
+#include "plot/match_overlay.h"
 #include "mapping/kapture.h"
-#include "tooling/api_glue.h"
-#include "tooling/args.h"
-#include "tooling/json.h"
+#include "mapping/api_glue.h"
+#include "tool_main.h"
 #include "vloc/vloc.h"
 
 namespace vloc {
 namespace {
 
-const char* kUsage =
-    "usage: vloc-localize --map FILE --kapture QUERY_DIR --out POSES.txt [options]\n"
-    "  --jsonl DETAILS.jsonl   per query: status, confidence, inliers, database image, times\n"
-    "  --no-gravity            ignore records_accelerometer.txt\n"
-    "  --solver auto|pnp|upright|vp-homography|vp-translation\n"
-    "  --max-image-size N      query working resolution, longer side (default 640)\n"
-    "  --max-features N        (default 1500)\n"
-    "  --threads N             queries in parallel, one localizer each (default 1)\n"
-    "  --overlay OUT.png       draw the query with the most inliers beside its database image\n"
-    "  --db-images DIR         where the database images are (default: the map's source\n"
-    "                          folder's sensors/records_data)\n"
-    "  --quiet\n";
-
-int Fail(const std::string& msg) {
-  std::fprintf(stderr, "vloc-localize: %s\n", msg.c_str());
-  return 1;
-}
+using tools::Fail;
 
 struct Outcome {
   vloc_status status = VLOC_ERROR_INTERNAL;
@@ -93,38 +79,55 @@ Status WriteOverlay(const std::string& map_path, const PosedImage& query,
   return DrawMatchOverlay(bgr, db, m, caption, png);
 }
 
-// JsonString without its quotes, for printf templates that carry them.
-std::string JsonEscapeBody(const std::string& s) {
-  const std::string q = JsonString(s);
-  return q.substr(1, q.size() - 2);
+struct LocalizeArgs {
+  std::string map, kapture, out, jsonl, overlay, db_images;
+  vloc_solver solver = VLOC_SOLVER_AUTO;
+  uint32_t max_image_size = 0, max_features = 0;
+  unsigned threads = 1;
+  bool no_gravity = false, quiet = false;
+};
+
+void AddOptions(CLI::App* app, LocalizeArgs* a, const vloc_localizer_options& defaults) {
+  a->max_image_size = defaults.max_image_size;
+  a->max_features = defaults.max_features;
+  app->add_option("--map", a->map, "The .vloc map")->required();
+  app->add_option("--kapture", a->kapture, "kapture query folder (or its query/ split)")->required();
+  app->add_option("--out", a->out, "Poses, one line per localised query: image_path qw qx qy qz tx ty tz "
+                                   "(world to camera); not-localised queries are left out")
+      ->required();
+  app->add_option("--jsonl", a->jsonl,
+                  "Per query: status, confidence, inliers, solver, database image, times");
+  const std::map<std::string, vloc_solver> solvers = {
+      {"auto", VLOC_SOLVER_AUTO}, {"pnp", VLOC_SOLVER_PNP}, {"upright", VLOC_SOLVER_UPRIGHT},
+      {"vp-homography", VLOC_SOLVER_VP_HOMOGRAPHY}, {"vp-translation", VLOC_SOLVER_VP_TRANSLATION}};
+  app->add_option("--solver", a->solver, "auto|pnp|upright|vp-homography|vp-translation")
+      ->transform(CLI::CheckedTransformer(solvers, CLI::ignore_case))
+      ->default_str("auto");
+  app->add_option("--max-image-size", a->max_image_size, "Query working resolution, longer side")
+      ->check(CLI::Range(64u, 8192u));
+  app->add_option("--max-features", a->max_features, "SIFT features per query")
+      ->check(CLI::Range(16u, 65536u));
+  app->add_option("--threads", a->threads, "Queries in parallel, one localizer each")
+      ->check(CLI::Range(1u, 256u));
+  app->add_option("--overlay", a->overlay,
+                  "Draw the query with the most inliers beside its database image (PNG)");
+  app->add_option("--db-images", a->db_images,
+                  "Where the database images are (default: the map's source folder's "
+                  "sensors/records_data)");
+  app->add_flag("--no-gravity", a->no_gravity, "Ignore records_accelerometer.txt");
+  app->add_flag("--quiet", a->quiet, "No progress or summary");
 }
 
-int Run(int argc, char** argv) {
-  Args args(argc, argv, 1,
-            {"--map", "--kapture", "--out", "--jsonl", "--solver", "--max-image-size",
-             "--max-features", "--threads", "--overlay", "--db-images"},
-            {"--no-gravity", "--quiet", "--help"});
-  if (!args.ok()) return Fail(args.error() + "\n" + kUsage);
-  if (args.Has("--help")) { std::fputs(kUsage, stdout); return 0; }
-  if (!args.Has("--map") || !args.Has("--kapture") || !args.Has("--out")) {
-    return Fail(std::string("--map, --kapture and --out are required\n") + kUsage);
-  }
+int Run(const LocalizeArgs& args) {
   vloc_localizer_options opt;
   vloc_localizer_options_default(&opt);
-  opt.max_image_size = uint32_t(args.GetUint("--max-image-size", opt.max_image_size));
-  opt.max_features = uint32_t(args.GetUint("--max-features", opt.max_features));
-  const unsigned threads = unsigned(std::max(1ul, args.GetUint("--threads", 1)));
-  const std::string solver = args.Get("--solver", "auto");
-  if (solver == "auto") opt.solver = VLOC_SOLVER_AUTO;
-  else if (solver == "pnp") opt.solver = VLOC_SOLVER_PNP;
-  else if (solver == "upright") opt.solver = VLOC_SOLVER_UPRIGHT;
-  else if (solver == "vp-homography") opt.solver = VLOC_SOLVER_VP_HOMOGRAPHY;
-  else if (solver == "vp-translation") opt.solver = VLOC_SOLVER_VP_TRANSLATION;
-  else return Fail("--solver must be auto, pnp, upright, vp-homography or vp-translation");
-  if (!args.ok()) return Fail(args.error());
-  const bool quiet = args.Has("--quiet");
+  opt.max_image_size = args.max_image_size;
+  opt.max_features = args.max_features;
+  opt.solver = args.solver;
+  const unsigned threads = args.threads;
+  const bool quiet = args.quiet;
 
-  const std::string qdir = ResolveKaptureSplit(args.Get("--kapture"), "query");
+  const std::string qdir = ResolveKaptureSplit(args.kapture, "query");
   ImageDataset ds;
   Status st = ReadKapture(qdir, /*require_poses=*/false, &ds);
   if (!st.ok()) return Fail(st.message);
@@ -132,7 +135,7 @@ int Run(int argc, char** argv) {
   vloc_map* map = nullptr;
   char msg[512];
   Timer open_timer;
-  vloc_status s = vloc_map_open(args.Get("--map").c_str(), &map, msg, sizeof(msg));
+  vloc_status s = vloc_map_open(args.map.c_str(), &map, msg, sizeof(msg));
   if (s != VLOC_OK) return Fail(std::string(msg) + " (" + vloc_status_str(s) + ")");
   const double open_ms = open_timer.ElapsedMs();
   vloc_map_info info;
@@ -166,7 +169,7 @@ int Run(int argc, char** argv) {
     vloc_gravity g{};
     const vloc_gravity* gp = nullptr;
     auto acc = ds.accelerometer.find(im.timestamp);
-    if (!args.Has("--no-gravity") && acc != ds.accelerometer.end()) {
+    if (!args.no_gravity && acc != ds.accelerometer.end()) {
       g = ToVlocGravity(acc->second);
       gp = &g;
     }
@@ -177,12 +180,12 @@ int Run(int argc, char** argv) {
   });
   progress.Finish();
 
-  FILE* f = std::fopen(args.Get("--out").c_str(), "w");
-  if (!f) return Fail("cannot write " + args.Get("--out"));
+  FILE* f = std::fopen(args.out.c_str(), "w");
+  if (!f) return Fail("cannot write " + args.out);
   FILE* j = nullptr;
-  if (args.Has("--jsonl")) {
-    j = std::fopen(args.Get("--jsonl").c_str(), "w");
-    if (!j) return Fail("cannot write " + args.Get("--jsonl"));
+  if (!args.jsonl.empty()) {
+    j = std::fopen(args.jsonl.c_str(), "w");
+    if (!j) return Fail("cannot write " + args.jsonl);
   }
   size_t ok = 0, errors = 0;
   std::vector<double> totals;
@@ -201,25 +204,34 @@ int Run(int argc, char** argv) {
     if (o.status == VLOC_OK || o.status == VLOC_NOT_LOCALISED) totals.push_back(r.times.total_ms);
     if (j) {
       const char* db = r.db_image_index != UINT32_MAX ? vloc_map_image_name(map, r.db_image_index) : nullptr;
-      std::fprintf(j,
-                   "{\"image\": \"%s\", \"status\": \"%s\", \"confidence\": %.4f, "
-                   "\"retrieval_confidence\": %.4f, \"pose_confidence\": %.4f, "
-                   "\"predicted_error\": %.4f, \"calibrated\": %s, "
-                   "\"features\": %u, \"verified\": %u, \"matches\": %u, \"inliers\": %u, "
-                   "\"reprojection_px\": %.3f, \"used_gravity\": %s, \"db_image\": %s%s%s, "
-                   "\"times_ms\": {\"decode\": %.2f, \"convert\": %.2f, \"extract\": %.2f, "
-                   "\"search\": %.2f, \"vote\": %.2f, \"verify\": %.2f, \"pose\": %.2f, "
-                   "\"total\": %.2f}%s%s%s}\n",
-                   JsonEscapeBody(ds.images[i].name).c_str(), vloc_status_str(o.status), r.confidence,
-                   r.retrieval_confidence, r.pose_confidence, r.predicted_position_error,
-                   r.has_calibrated_confidence ? "true" : "false",
-                   r.num_features, r.num_verified, r.num_matches, r.num_inliers,
-                   r.mean_reprojection_error_px, r.used_gravity ? "true" : "false",
-                   db ? "\"" : "", db ? JsonEscapeBody(db).c_str() : "null", db ? "\"" : "",
-                   o.decode_ms, r.times.convert_ms, r.times.extract_ms, r.times.search_ms,
-                   r.times.vote_ms, r.times.verify_ms, r.times.pose_ms, r.times.total_ms,
-                   o.error.empty() ? "" : ", \"error\": \"", JsonEscapeBody(o.error).c_str(),
-                   o.error.empty() ? "" : "\"");
+      // Numbers rounded as before (4 decimals, 3 for pixels, 2 for ms) to keep the lines short.
+      auto round = [](double v, double scale) { return std::round(v * scale) / scale; };
+      nlohmann::ordered_json line = {
+          {"image", ds.images[i].name},
+          {"status", vloc_status_str(o.status)},
+          {"confidence", round(r.confidence, 1e4)},
+          {"retrieval_confidence", round(r.retrieval_confidence, 1e4)},
+          {"pose_confidence", round(r.pose_confidence, 1e4)},
+          {"predicted_error", round(r.predicted_position_error, 1e4)},
+          {"calibrated", r.has_calibrated_confidence != 0},
+          {"features", r.num_features},
+          {"verified", r.num_verified},
+          {"matches", r.num_matches},
+          {"inliers", r.num_inliers},
+          {"reprojection_px", round(r.mean_reprojection_error_px, 1e3)},
+          {"used_gravity", r.used_gravity != 0},
+          {"db_image", db ? nlohmann::ordered_json(db) : nlohmann::ordered_json(nullptr)},
+          {"times_ms",
+           {{"decode", round(o.decode_ms, 1e2)},
+            {"convert", round(r.times.convert_ms, 1e2)},
+            {"extract", round(r.times.extract_ms, 1e2)},
+            {"search", round(r.times.search_ms, 1e2)},
+            {"vote", round(r.times.vote_ms, 1e2)},
+            {"verify", round(r.times.verify_ms, 1e2)},
+            {"pose", round(r.times.pose_ms, 1e2)},
+            {"total", round(r.times.total_ms, 1e2)}}}};
+      if (!o.error.empty()) line["error"] = o.error;
+      std::fprintf(j, "%s\n", line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
     }
   }
   std::fclose(f);
@@ -233,7 +245,7 @@ int Run(int argc, char** argv) {
   }
   for (vloc_localizer* l : locs) vloc_localizer_destroy(l);
   vloc_map_close(map);
-  if (args.Has("--overlay")) {
+  if (!args.overlay.empty()) {
     size_t best = n;
     for (size_t i = 0; i < n; ++i) {
       if (out[i].status == VLOC_OK && (best == n || out[i].result.num_inliers > out[best].result.num_inliers)) best = i;
@@ -241,10 +253,9 @@ int Run(int argc, char** argv) {
     if (best == n) {
       std::fprintf(stderr, "vloc-localize: no query was localised; no overlay written\n");
     } else {
-      const Status ost = WriteOverlay(args.Get("--map"), ds.images[best], opt, args.Get("--db-images"),
-                                      args.Get("--overlay"));
+      const Status ost = WriteOverlay(args.map, ds.images[best], opt, args.db_images, args.overlay);
       if (!ost.ok()) return Fail(ost.message);
-      if (!quiet) std::printf("overlay %s (%s)\n", args.Get("--overlay").c_str(), ds.images[best].name.c_str());
+      if (!quiet) std::printf("overlay %s (%s)\n", args.overlay.c_str(), ds.images[best].name.c_str());
     }
   }
   return errors ? 1 : 0;
@@ -254,9 +265,13 @@ int Run(int argc, char** argv) {
 }  // namespace vloc
 
 int main(int argc, char** argv) {
-  try {
-    return vloc::Run(argc, argv);
-  } catch (const std::exception& e) {
-    return vloc::Fail(std::string("internal error: ") + e.what());
-  }
+  CLI::App app("Localises the images of a kapture query folder against a map, through the public "
+               "C API, and writes the visual-localisation benchmark's pose format.",
+               "vloc-localize");
+  vloc::tools::ConfigureApp(&app);
+  vloc_localizer_options defaults;
+  vloc_localizer_options_default(&defaults);
+  vloc::LocalizeArgs args;
+  vloc::AddOptions(&app, &args, defaults);
+  return vloc::tools::RunMain(&app, argc, argv, [&] { return vloc::Run(args); });
 }

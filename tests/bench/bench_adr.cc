@@ -2,7 +2,7 @@
 // 000's absolute depth ratio (section V): ADR = max(d_sparse, d_true) /
 // min(d_sparse, d_true), over every database keypoint with depth and over the
 // pose inliers of the queries. Prints the mean, the median and a histogram
-// like seed 000 Fig. 12(a).
+// like Liang et al., IPIN 2013, Fig. 12(a).
 //
 //   bench_adr --map MAP.vloc --sim DIR      (DIR: a vloc-sim output folder)
 #include <opencv2/imgcodecs.hpp>
@@ -16,8 +16,8 @@
 #include "localize/localizer.h"
 #include "map/map_reader.h"
 #include "mapping/kapture.h"
-#include "tooling/api_glue.h"
-#include "tooling/args.h"
+#include "mapping/api_glue.h"
+#include "tool_main.h"
 
 namespace vloc {
 namespace {
@@ -60,16 +60,10 @@ void Report(const char* what, std::vector<double> adr) {
   }
 }
 
-int Run(int argc, char** argv) {
-  Args args(argc, argv, 1, {"--map", "--sim"}, {});
-  if (!args.ok() || !args.Has("--map") || !args.Has("--sim")) {
-    std::fprintf(stderr, "usage: bench_adr --map MAP.vloc --sim VLOC_SIM_DIR\n");
-    return 2;
-  }
-  const std::string sim = args.Get("--sim");
+int Run(const std::string& map_path, const std::string& sim) {
   MappedFile file;
   MapView map;
-  Status st = file.Open(args.Get("--map"));
+  Status st = file.Open(map_path);
   if (st.ok()) st = MapView::Open(file.data(), file.size(), &map);
   if (!st.ok()) {
     std::fprintf(stderr, "%s\n", st.message.c_str());
@@ -135,4 +129,13 @@ int Run(int argc, char** argv) {
 }  // namespace
 }  // namespace vloc
 
-int main(int argc, char** argv) { return vloc::Run(argc, argv); }
+int main(int argc, char** argv) {
+  CLI::App app("The absolute depth ratio of a map's sparse depth against vloc-sim's true depth "
+               "(Liang et al., IPIN 2013, Fig. 12(a)).",
+               "bench_adr");
+  vloc::tools::ConfigureApp(&app);
+  std::string map, sim;
+  app.add_option("--map", map, "A map built from the vloc-sim mapping split")->required();
+  app.add_option("--sim", sim, "The vloc-sim output folder (with depth maps)")->required();
+  return vloc::tools::RunMain(&app, argc, argv, [&] { return vloc::Run(map, sim); });
+}

@@ -26,6 +26,8 @@
 
 #include "features/descriptor_codec.h"
 #include "index/kd_forest.h"
+#include "mapping/kd_forest_builder.h"
+#include "tool_main.h"
 
 namespace {
 
@@ -44,40 +46,6 @@ struct Args {
   int repeats = 5;
 };
 
-std::vector<int> ParseList(const std::string& s) {
-  std::vector<int> out;
-  size_t pos = 0;
-  while (pos <= s.size()) {
-    const size_t comma = s.find(',', pos);
-    const std::string item = s.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
-    if (!item.empty()) out.push_back(std::atoi(item.c_str()));
-    if (comma == std::string::npos) break;
-    pos = comma + 1;
-  }
-  return out;
-}
-
-bool ParseArgs(int argc, char** argv, Args* a) {
-  for (int i = 1; i < argc; ++i) {
-    const std::string key = argv[i];
-    if (i + 1 >= argc) return false;
-    const std::string v = argv[++i];
-    if (key == "--images") a->images = v;
-    else if (key == "--max-images") a->max_images = std::atoi(v.c_str());
-    else if (key == "--dim") a->dim = uint32_t(std::atoi(v.c_str()));
-    else if (key == "--trees") a->trees = ParseList(v);
-    else if (key == "--leaf-size") a->leaf_sizes = ParseList(v);
-    else if (key == "--checks") a->checks = ParseList(v);
-    else if (key == "--k") a->k = std::atoi(v.c_str());
-    else if (key == "--max-queries") a->max_queries = std::atoi(v.c_str());
-    else if (key == "--query-every") a->query_every = std::atoi(v.c_str());
-    else if (key == "--repeats") a->repeats = std::atoi(v.c_str());
-    else return false;
-  }
-  return !a->images.empty() && a->dim > 0 && a->dim <= vloc::kSiftDim && a->k > 0 &&
-         a->query_every > 1 && a->repeats > 0 && !a->trees.empty() && !a->checks.empty() &&
-         !a->leaf_sizes.empty();
-}
 
 double NowUs() {
   return std::chrono::duration<double, std::micro>(
@@ -128,15 +96,23 @@ struct Row {
 }  // namespace
 
 int main(int argc, char** argv) {
+  CLI::App app("vloc's kd-forest, searched in place, against OpenCV's FLANN randomised kd-trees "
+               "on the same descriptors: recall of the exact k-NN and microseconds per query.",
+               "bench_kd_forest");
+  vloc::tools::ConfigureApp(&app);
   Args args;
-  if (!ParseArgs(argc, argv, &args)) {
-    std::fprintf(stderr,
-                 "usage: %s --images DIR [--max-images 50] [--dim 32] [--trees 1,4,8]\n"
-                 "          [--leaf-size 8] [--checks 16,32,64,128,256,512] [--k 2]\n"
-                 "          [--max-queries 5000] [--query-every 5] [--repeats 5]\n",
-                 argv[0]);
-    return 2;
-  }
+  app.add_option("--images", args.images, "Folder of images (searched recursively)")->required();
+  app.add_option("--max-images", args.max_images)->check(CLI::Range(1, 1000000));
+  app.add_option("--dim", args.dim, "Descriptor dimension (PCA of RootSIFT)")
+      ->check(CLI::Range(1u, uint32_t(vloc::kSiftDim)));
+  app.add_option("--trees", args.trees)->delimiter(',')->check(CLI::Range(1, 64));
+  app.add_option("--leaf-size", args.leaf_sizes)->delimiter(',')->check(CLI::Range(1, 65535));
+  app.add_option("--checks", args.checks)->delimiter(',')->check(CLI::Range(1, 1 << 24));
+  app.add_option("--k", args.k)->check(CLI::Range(1, 1024));
+  app.add_option("--max-queries", args.max_queries)->check(CLI::NonNegativeNumber);
+  app.add_option("--query-every", args.query_every, "Every Nth image is a query")->check(CLI::Range(2, 1000));
+  app.add_option("--repeats", args.repeats)->check(CLI::Range(1, 1000));
+  return vloc::tools::RunMain(&app, argc, argv, [&]() -> int {
   cv::setNumThreads(1);
 
   // Descriptors.
@@ -296,4 +272,5 @@ int main(int argc, char** argv) {
               "opencv leaf=1 is FLANN's single-point leaves)\n",
               args.repeats);
   return 0;
+  });
 }

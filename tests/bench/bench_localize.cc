@@ -20,8 +20,8 @@
 
 #include "common/pose.h"
 #include "mapping/kapture.h"
-#include "tooling/api_glue.h"
-#include "tooling/args.h"
+#include "mapping/api_glue.h"
+#include "tool_main.h"
 #include "vloc/vloc.h"
 
 namespace vloc {
@@ -47,25 +47,17 @@ std::string ProcStatus(const char* key) {
   return "?";
 }
 
-std::vector<unsigned> ParseList(const std::string& s) {
-  std::vector<unsigned> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) out.push_back(unsigned(std::stoul(item)));
-  return out;
-}
+struct BenchArgs {
+  std::string map, kapture;
+  std::vector<unsigned> sizes{640, 800, 1024, 1600};
+  unsigned repeats = 3;
+  uint32_t checks = 0, features = 0;
+  bool no_gravity = false;
+};
 
-int Run(int argc, char** argv) {
-  Args args(argc, argv, 1, {"--map", "--kapture", "--sizes", "--repeats", "--checks", "--features"},
-            {"--no-gravity"});
-  if (!args.ok() || !args.Has("--map") || !args.Has("--kapture")) {
-    std::fprintf(stderr, "usage: bench_localize --map FILE --kapture QUERY_DIR [--sizes 640,800] "
-                         "[--repeats 3] [--checks N] [--features N] [--no-gravity]\n%s\n",
-                 args.error().c_str());
-    return 2;
-  }
+int Run(const BenchArgs& args) {
   cv::setNumThreads(1);  // one core: OpenCV's SIFT would otherwise use them all
-  const std::string qdir = ResolveKaptureSplit(args.Get("--kapture"), "query");
+  const std::string qdir = ResolveKaptureSplit(args.kapture, "query");
   ImageDataset ds;
   const Status st = ReadKapture(qdir, true, &ds);
   if (!st.ok()) {
@@ -76,21 +68,21 @@ int Run(int argc, char** argv) {
   for (const PosedImage& im : ds.images) images.push_back(cv::imread(im.path, cv::IMREAD_COLOR));
   vloc_map* map = nullptr;
   char msg[512];
-  if (vloc_map_open(args.Get("--map").c_str(), &map, msg, sizeof(msg)) != VLOC_OK) {
+  if (vloc_map_open(args.map.c_str(), &map, msg, sizeof(msg)) != VLOC_OK) {
     std::fprintf(stderr, "%s\n", msg);
     return 1;
   }
-  const unsigned repeats = unsigned(args.GetUint("--repeats", 3));
-  const std::vector<unsigned> sizes = ParseList(args.Get("--sizes", "640,800,1024,1600"));
+  const unsigned repeats = args.repeats;
+  const std::vector<unsigned>& sizes = args.sizes;
   vloc_localizer_options base;
   vloc_localizer_options_default(&base);
-  base.kd_max_checks = uint32_t(args.GetUint("--checks", base.kd_max_checks));
-  base.max_features = uint32_t(args.GetUint("--features", base.max_features));
-  const bool gravity = !args.Has("--no-gravity");
+  if (args.checks) base.kd_max_checks = args.checks;
+  if (args.features) base.max_features = args.features;
+  const bool gravity = !args.no_gravity;
 
   std::printf("map %s, %zu queries x %u repeats, single thread, kd checks %u, features %u, "
               "gravity %s\n\n",
-              args.Get("--map").c_str(), images.size(), repeats, base.kd_max_checks,
+              args.map.c_str(), images.size(), repeats, base.kd_max_checks,
               base.max_features, gravity ? "on" : "off");
   std::printf("%6s %8s %9s %9s | %-17s %-17s %-17s %-17s %-17s %-17s | %-17s\n", "size",
               "recall", "med m", "med deg", "extract ms", "search ms", "vote ms", "verify ms",
@@ -163,4 +155,20 @@ int Run(int argc, char** argv) {
 }  // namespace
 }  // namespace vloc
 
-int main(int argc, char** argv) { return vloc::Run(argc, argv); }
+int main(int argc, char** argv) {
+  CLI::App app("Per-stage time of vloc_localize, one thread, median over queries and repeats, "
+               "at several working sizes.",
+               "bench_localize");
+  vloc::tools::ConfigureApp(&app);
+  vloc::BenchArgs a;
+  app.add_option("--map", a.map, "The .vloc map")->required();
+  app.add_option("--kapture", a.kapture, "kapture query folder")->required();
+  app.add_option("--sizes", a.sizes, "Working sizes (longer side), comma-separated")
+      ->delimiter(',')
+      ->check(CLI::Range(64u, 8192u));
+  app.add_option("--repeats", a.repeats, "Runs per query")->check(CLI::Range(1u, 1000u));
+  app.add_option("--checks", a.checks, "kd-forest leaves visited (default: the library's)");
+  app.add_option("--features", a.features, "SIFT features per query (default: the library's)");
+  app.add_flag("--no-gravity", a.no_gravity, "Ignore records_accelerometer.txt");
+  return vloc::tools::RunMain(&app, argc, argv, [&] { return vloc::Run(a); });
+}

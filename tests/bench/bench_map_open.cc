@@ -3,6 +3,7 @@
 // map file given. Prints one row per file with medians.
 //
 //   bench_map_open MAP.vloc [MAP2.vloc ...] [--repeats N]
+#include <CLI/CLI.hpp>
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -47,16 +48,20 @@ double OpenMs(const char* path, bool* ok) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Only the public API and CLI11: this benchmark links the shared library.
+  CLI::App app("vloc_map_open time, cold and warm, median over repeats.", "bench_map_open");
+  app.set_version_flag("--version", std::to_string(vloc_version_number()));
   int repeats = 7;
+  std::vector<std::string> file_args;
+  app.add_option("maps", file_args, "Map files")->required();
+  app.add_option("--repeats", repeats)->check(CLI::Range(1, 1000));
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
   std::vector<const char*> files;
-  for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--repeats") && i + 1 < argc) repeats = std::atoi(argv[++i]);
-    else files.push_back(argv[i]);
-  }
-  if (files.empty()) {
-    std::fprintf(stderr, "usage: bench_map_open MAP.vloc [...] [--repeats N]\n");
-    return 2;
-  }
+  for (const std::string& f : file_args) files.push_back(f.c_str());
   std::printf("%-48s %10s %12s %12s %10s\n", "map", "MB", "cold ms", "warm ms", "warm GB/s");
   for (const char* f : files) {
     struct stat st;

@@ -1,4 +1,4 @@
-// bench_solvers: the solver ablation of the IMU-aided pose (issue: seed 000's
+// bench_solvers: the solver ablation of the IMU-aided pose (Liang et al., IPIN 2013's
 // gravity + vanishing points + constrained homography against P3P and
 // upright P2P). For each solver and gravity condition it localises every query
 // single-threaded and prints recall at the standard thresholds, the median
@@ -21,8 +21,9 @@
 
 #include "common/pose.h"
 #include "mapping/kapture.h"
-#include "tooling/api_glue.h"
+#include "mapping/api_glue.h"
 #include "vloc/vloc.h"
+#include "tool_main.h"
 
 namespace vloc {
 namespace {
@@ -49,27 +50,15 @@ struct Dataset {
   bool has_gravity_map = false;
 };
 
-int Run(int argc, char** argv) {
-  std::vector<Dataset> sets;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string flag = argv[i], value = argv[i + 1];
-    if (flag == "--map") {
-      sets.emplace_back();
-      sets.back().map_path = value;
-    } else if (flag == "--kapture" && !sets.empty()) {
-      const Status st = ReadKapture(ResolveKaptureSplit(value, "query"), true, &sets.back().ds);
-      if (!st.ok()) {
-        std::fprintf(stderr, "%s\n", st.message.c_str());
-        return 1;
-      }
-    } else {
-      std::fprintf(stderr, "usage: bench_solvers --map MAP --kapture QUERY_DIR [...]\n");
-      return 2;
-    }
+int Run(const std::vector<std::string>& maps, const std::vector<std::string>& queries) {
+  if (maps.size() != queries.size()) {
+    return tools::Fail("give one --kapture QUERY_DIR per --map MAP, in the same order");
   }
-  if (sets.empty()) {
-    std::fprintf(stderr, "usage: bench_solvers --map MAP --kapture QUERY_DIR [...]\n");
-    return 2;
+  std::vector<Dataset> sets(maps.size());
+  for (size_t i = 0; i < maps.size(); ++i) {
+    sets[i].map_path = maps[i];
+    const Status st = ReadKapture(ResolveKaptureSplit(queries[i], "query"), true, &sets[i].ds);
+    if (!st.ok()) return tools::Fail(st.message);
   }
   cv::setNumThreads(1);
   const char* solver_names[] = {"auto", "pnp", "upright", "vp-homography", "vp-translation"};
@@ -165,4 +154,13 @@ int Run(int argc, char** argv) {
 }  // namespace
 }  // namespace vloc
 
-int main(int argc, char** argv) { return vloc::Run(argc, argv); }
+int main(int argc, char** argv) {
+  CLI::App app("The solver ablation: each solver and gravity condition on every query, one "
+               "thread; recall at the standard thresholds, median errors and time.",
+               "bench_solvers");
+  vloc::tools::ConfigureApp(&app);
+  std::vector<std::string> maps, queries;
+  app.add_option("--map", maps, "A map (repeat for several datasets)")->required();
+  app.add_option("--kapture", queries, "Its kapture query folder (one per --map)")->required();
+  return vloc::tools::RunMain(&app, argc, argv, [&] { return vloc::Run(maps, queries); });
+}

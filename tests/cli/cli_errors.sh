@@ -58,7 +58,7 @@ ls "$tmp" | grep -q '\.tmp\.' && { echo "FAIL a temporary file was left behind";
 
 # 5. A missing folder, a bad option value, an unknown command.
 expect missing-folder "sensors.txt" "$bin/vloc-map" build --kapture "$tmp/nope" --out "$tmp/m5.vloc"
-expect bad-number "whole number" "$bin/vloc-map" build --kapture "$tmp/k1" --out "$tmp/m5.vloc" --max-features lots
+expect bad-number "max-features: value lots not in range" "$bin/vloc-map" build --kapture "$tmp/k1" --out "$tmp/m5.vloc" --max-features lots
 expect unknown-command "unknown command" "$bin/vloc-map" frobnicate
 
 # 6. verify and inspect on damaged or foreign files.
@@ -72,6 +72,37 @@ expect localize-missing-map "cannot open" "$bin/vloc-localize" --map "$tmp/none.
 expect localize-no-args "required" "$bin/vloc-localize"
 printf 'a.pgm 1 0 0\n' > "$tmp/bad_poses.txt"
 expect eval-bad-line "expected" "$bin/vloc-eval" --gt "$tmp/k0" --est "$tmp/bad_poses.txt"
+
+# 8. The conventions every program follows: -h/--help and --version exit 0 on
+# every program and subcommand; a usage error exits 2, a failure 1.
+exit_is() {
+  local name=$1 want=$2
+  shift 2
+  "$@" >/dev/null 2>&1
+  local rc=$?
+  if [ $rc -eq "$want" ]; then
+    echo "ok   $name: exit $rc"
+    passes=$((passes + 1))
+  else
+    echo "FAIL $name: exit $rc, expected $want"
+    fails=$((fails + 1))
+  fi
+}
+for p in vloc-map vloc-sim vloc-localize vloc-eval; do
+  exit_is "$p-help" 0 "$bin/$p" --help
+  exit_is "$p-h" 0 "$bin/$p" -h
+  exit_is "$p-version" 0 "$bin/$p" --version
+  exit_is "$p-unknown-option" 2 "$bin/$p" --no-such-option
+done
+for c in build calibrate inspect verify; do
+  exit_is "vloc-map-$c-help" 0 "$bin/vloc-map" "$c" --help
+done
+exit_is vloc-map-no-command 2 "$bin/vloc-map"
+exit_is vloc-map-bad-value 2 "$bin/vloc-map" build --kapture "$tmp/k1" --out "$tmp/m5.vloc" --trees 99
+exit_is vloc-map-opt-equals-value 1 "$bin/vloc-map" verify "$tmp/m4.vloc"
+exit_is vloc-localize-opt-equals 1 "$bin/vloc-localize" --map="$tmp/none.vloc" --kapture="$tmp/k0" --out="$tmp/p.txt"
+exit_is vloc-eval-missing-file 1 "$bin/vloc-eval" --gt "$tmp/k0" --est "$tmp/none.txt"
+[ "$("$bin/vloc-map" --version)" = "$("$bin/vloc-localize" --version)" ] && echo "ok   version: $("$bin/vloc-map" --version)" || { echo "FAIL version strings differ"; fails=$((fails + 1)); }
 
 echo "$passes passed, $fails failed"
 [ $fails -eq 0 ]

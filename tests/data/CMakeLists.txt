@@ -7,7 +7,7 @@ set_tests_properties(build_test_maps PROPERTIES
   FIXTURES_SETUP vloc_data_maps SKIP_RETURN_CODE 77 TIMEOUT 1800)
 
 add_executable(data_test data_test.cc)
-target_link_libraries(data_test PRIVATE vloc_test_support vloc_tooling vloc_core opencv_imgcodecs
+target_link_libraries(data_test PRIVATE vloc_test_support vloc_maps vloc_core opencv_imgcodecs
                       GTest::gtest GTest::gtest_main)
 target_compile_definitions(data_test PRIVATE
   VLOC_DATASETS_DIR="${VLOC_DATASETS_DIR}" VLOC_TEST_MAPS_DIR="${VLOC_TEST_MAPS_DIR}"
@@ -18,5 +18,14 @@ gtest_discover_tests(data_test DISCOVERY_TIMEOUT 60
 # A generated mall, end to end through the command-line tools (no datasets needed).
 add_test(NAME sim_end_to_end
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sim_end_to_end.sh ${PROJECT_BINARY_DIR}/bin
-          ${PROJECT_BINARY_DIR}/sim_end_to_end)
+          ${PROJECT_BINARY_DIR}/sim_end_to_end ${CMAKE_CURRENT_SOURCE_DIR}/golden/mall-seed3.txt)
 set_tests_properties(sim_end_to_end PROPERTIES TIMEOUT 900)
+
+# Localisation results are pinned: the default pipeline gives the poses in
+# golden/ on every shared dataset (poses_unchanged.sh says when to regenerate).
+add_test(NAME poses_unchanged
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/poses_unchanged.sh ${PROJECT_BINARY_DIR}/bin
+          ${VLOC_DATASETS_DIR} ${VLOC_TEST_MAPS_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/golden
+          ${PROJECT_BINARY_DIR}/poses_unchanged)
+set_tests_properties(poses_unchanged PROPERTIES
+  FIXTURES_REQUIRED vloc_data_maps SKIP_RETURN_CODE 77 TIMEOUT 900)

@@ -22,7 +22,7 @@
 #include "map/map_format.h"
 #include "map/map_reader.h"
 #include "mapping/kapture.h"
-#include "tooling/api_glue.h"
+#include "mapping/api_glue.h"
 #include "vloc/vloc.h"
 
 namespace vloc {

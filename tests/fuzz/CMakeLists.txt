@@ -10,8 +10,11 @@ target_link_libraries(fuzz_map_open PRIVATE vloc_capi vloc_map vloc_localize
 target_compile_options(fuzz_map_open PRIVATE -fsanitize=fuzzer,address,undefined)
 target_link_options(fuzz_map_open PRIVATE -fsanitize=fuzzer,address,undefined)
 
-add_executable(make_seed_map make_seed_map.cc ${PROJECT_SOURCE_DIR}/tests/support/synthetic_map.cc ${_objs})
-target_include_directories(make_seed_map PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+add_executable(make_seed_map make_seed_map.cc ${PROJECT_SOURCE_DIR}/tests/support/synthetic_map.cc
+  ${PROJECT_SOURCE_DIR}/maps/mapping/map_writer.cc ${PROJECT_SOURCE_DIR}/maps/mapping/kd_forest_builder.cc
+  ${_objs})
+target_include_directories(make_seed_map PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/maps
+  ${XXHASH_INCLUDE_DIR})
 target_link_libraries(make_seed_map PRIVATE vloc_capi vloc_map vloc_localize
   opencv_core opencv_imgproc opencv_features2d opencv_calib3d ${VLOC_ZSTD_TARGET})
 target_link_options(make_seed_map PRIVATE -fsanitize=address,undefined)

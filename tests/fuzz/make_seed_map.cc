@@ -2,7 +2,7 @@
 #include <cstdio>
 #include <string>
 
-#include "map/map_writer.h"
+#include "mapping/map_writer.h"
 #include "support/synthetic_map.h"
 
 int main(int argc, char** argv) {

@@ -22,7 +22,7 @@
 #include <vector>
 
 #include "common/pose.h"
-#include "map/map_writer.h"
+#include "mapping/map_writer.h"
 #include "mapping/kapture.h"
 #include "subprocess.h"
 #include "support/synthetic_map.h"

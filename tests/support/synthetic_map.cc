@@ -3,6 +3,8 @@
 #include <cmath>
 #include <random>
 
+#include "mapping/kd_forest_builder.h"
+
 namespace vloc {
 
 MapData MakeSyntheticMap(uint32_t num_images, uint32_t points_per_image, uint32_t dim,

@@ -14,22 +14,16 @@
 #include "geometry/absolute_pose.h"
 #include "geometry/p3p.h"
 #include "geometry/ransac.h"
-#include "geometry/triangulation.h"
+#include "mapping/triangulation.h"
 #include "geometry/up2p.h"
+#include "support/test_util.h"
 
 namespace {
 
+using vloc::testing_util::RandomRotation;
+using vloc::testing_util::RandomUnit;
+
 using vloc::Pose;
-
-Eigen::Matrix3d RandomRotation(std::mt19937_64& rng) {
-  std::normal_distribution<double> n01(0.0, 1.0);
-  return Eigen::Quaterniond(n01(rng), n01(rng), n01(rng), n01(rng)).normalized().toRotationMatrix();
-}
-
-Eigen::Vector3d RandomUnit(std::mt19937_64& rng) {
-  std::normal_distribution<double> n01(0.0, 1.0);
-  return Eigen::Vector3d(n01(rng), n01(rng), n01(rng)).normalized();
-}
 
 Pose RandomPose(std::mt19937_64& rng) {
   std::uniform_real_distribution<double> u(-5.0, 5.0);

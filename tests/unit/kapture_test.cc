@@ -1,5 +1,6 @@
 // Tests of the kapture / COLMAP text readers (mapping/kapture.h).
 #include "mapping/kapture.h"
+#include "support/test_util.h"
 
 #include <gtest/gtest.h>
 
@@ -17,35 +18,14 @@
 
 namespace {
 
+using vloc::testing_util::TempDir;
+
 namespace fs = std::filesystem;
 using vloc::CameraIntrinsics;
 using vloc::CameraModelType;
 using vloc::ImageDataset;
 using vloc::Pose;
 using vloc::Status;
-
-// A fresh directory under the test temp dir, removed at the end of the test.
-class TempDir {
- public:
-  TempDir() {
-    static std::atomic<int> counter{0};
-    const auto* info = testing::UnitTest::GetInstance()->current_test_info();
-    std::string name = std::string("kapture_test_") + (info ? info->name() : "x") + "_" +
-                       std::to_string(::getpid()) + "_" + std::to_string(counter++);
-    path_ = fs::path(testing::TempDir()) / name;
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  std::string str() const { return path_.string(); }
-  std::string operator/(const std::string& rel) const { return (path_ / rel).string(); }
-
- private:
-  fs::path path_;
-};
 
 void WriteFile(const std::string& path, const std::string& text) {
   fs::create_directories(fs::path(path).parent_path());

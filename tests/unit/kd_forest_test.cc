@@ -2,6 +2,7 @@
 // budget covers the forest, recall at a realistic budget, deterministic builds, structural
 // invariants (depth, leaves, split sides), and robustness against malformed forests.
 #include "index/kd_forest.h"
+#include "mapping/kd_forest_builder.h"
 
 #include <gtest/gtest.h>
 

@@ -9,7 +9,7 @@
 
 #include "map/map_format.h"
 #include "map/map_reader.h"
-#include "map/map_writer.h"
+#include "mapping/map_writer.h"
 #include "map/sections.h"
 #include "map/vloc_map_generated.h"
 #include "support/synthetic_map.h"

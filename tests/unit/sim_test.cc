@@ -26,8 +26,11 @@
 #include "sim/render.h"
 #include "sim/sim.h"
 #include "sim/texture.h"
+#include "support/test_util.h"
 
 namespace {
+
+using vloc::testing_util::TempDir;
 
 namespace fs = std::filesystem;
 using vloc::ImageDataset;
@@ -44,28 +47,6 @@ using vloc::sim::TextureCache;
 using vloc::sim::World;
 
 constexpr double kPi = 3.14159265358979323846;
-
-// A fresh directory under the test temp dir, removed at the end of the test.
-class TempDir {
- public:
-  TempDir() {
-    static std::atomic<int> counter{0};
-    const auto* info = testing::UnitTest::GetInstance()->current_test_info();
-    const std::string name = std::string("sim_test_") + (info ? info->name() : "x") + "_" +
-                             std::to_string(::getpid()) + "_" + std::to_string(counter++);
-    path_ = fs::path(testing::TempDir()) / name;
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  std::string str() const { return path_.string(); }
-
- private:
-  fs::path path_;
-};
 
 std::string ReadAll(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);

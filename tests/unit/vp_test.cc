@@ -26,8 +26,12 @@
 #include "geometry/vanishing.h"
 #include "geometry/yaw_from_vp.h"
 #include "mapping/kapture.h"
+#include "support/test_util.h"
 
 namespace {
+
+using vloc::testing_util::RandomRotation;
+using vloc::testing_util::RandomUnit;
 
 using vloc::PinholeK;
 using vloc::Pose;
@@ -56,16 +60,6 @@ double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 }
 
 double YawDiffDeg(double a, double b) { return std::abs(vloc::WrapAngle(a - b)) / kDeg; }
-
-Eigen::Matrix3d RandomRotation(std::mt19937_64& rng) {
-  std::normal_distribution<double> n01(0.0, 1.0);
-  return Eigen::Quaterniond(n01(rng), n01(rng), n01(rng), n01(rng)).normalized().toRotationMatrix();
-}
-
-Eigen::Vector3d RandomUnit(std::mt19937_64& rng) {
-  std::normal_distribution<double> n01(0.0, 1.0);
-  return Eigen::Vector3d(n01(rng), n01(rng), n01(rng)).normalized();
-}
 
 // g rotated by `angle` about a random axis perpendicular to it.
 Eigen::Vector3d PerturbDirection(const Eigen::Vector3d& g, double angle, std::mt19937_64& rng) {

@@ -1,5 +1,6 @@
-# vloc_core: every module's objects in one internal static library, for the
-# tools and the tests, which use the C++ internals as well as the C API.
+# vloc_core: libvloc's objects, C API included, as one internal static library
+# for the offline tools (maps/, sdk/tools) and the tests, which use the C++
+# internals as well as the C API.
 set(_all_objects)
 foreach(m IN LISTS VLOC_MODULES)
   list(APPEND _all_objects $<TARGET_OBJECTS:${m}>)
@@ -9,7 +10,7 @@ target_compile_definitions(vloc_capi PRIVATE VLOC_SHARED_BUILD)
 
 add_library(vloc_core STATIC ${_all_objects} $<TARGET_OBJECTS:vloc_capi>)
 target_link_libraries(vloc_core PUBLIC ${VLOC_MODULES} vloc_capi
-  opencv_core opencv_imgproc opencv_imgcodecs opencv_features2d opencv_calib3d
+  opencv_core opencv_imgproc opencv_features2d opencv_calib3d
   ${VLOC_ZSTD_TARGET} Threads::Threads)
 
 # The public libraries hold only what the C API runs on the device: no map
@@ -42,25 +43,3 @@ endif()
 add_library(vloc::vloc ALIAS vloc)
 add_library(vloc::vloc_static ALIAS vloc_static)
 
-# Install: shared and static libraries, the header, a CMake package
-# (vloc::vloc, vloc::vloc_static) with a version file, and a pkg-config file.
-include(CMakePackageConfigHelpers)
-install(TARGETS vloc vloc_static EXPORT vlocTargets
-  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
-  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(FILES ${PROJECT_SOURCE_DIR}/sdk/include/vloc/vloc.h
-  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/vloc)
-set(_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/vloc)
-install(EXPORT vlocTargets NAMESPACE vloc:: DESTINATION ${_cmake_dir})
-configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/vlocConfig.cmake.in
-  ${PROJECT_BINARY_DIR}/vlocConfig.cmake INSTALL_DESTINATION ${_cmake_dir})
-write_basic_package_version_file(${PROJECT_BINARY_DIR}/vlocConfigVersion.cmake
-  COMPATIBILITY SameMinorVersion)
-install(FILES ${PROJECT_BINARY_DIR}/vlocConfig.cmake ${PROJECT_BINARY_DIR}/vlocConfigVersion.cmake
-  DESTINATION ${_cmake_dir})
-# Relocatable: the prefix is found relative to the .pc file itself.
-file(RELATIVE_PATH VLOC_PC_RELATIVE_PREFIX ${CMAKE_INSTALL_FULL_LIBDIR}/pkgconfig ${CMAKE_INSTALL_PREFIX})
-string(REGEX REPLACE "/$" "" VLOC_PC_RELATIVE_PREFIX "${VLOC_PC_RELATIVE_PREFIX}")
-configure_file(${PROJECT_SOURCE_DIR}/cmake/vloc.pc.in ${PROJECT_BINARY_DIR}/vloc.pc @ONLY)
-install(FILES ${PROJECT_BINARY_DIR}/vloc.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)

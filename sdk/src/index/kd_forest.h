@@ -56,8 +56,6 @@ struct KdForestData {
   std::vector<uint32_t> permutation;     // num_trees * num_points point indices
 };
 
-KdForestData BuildKdForest(const DescriptorSet& points, const KdForestBuildOptions& options);
-
 // A non-owning view, e.g. into a memory-mapped map file.
 struct KdForestView {
   uint32_t num_trees = 0;

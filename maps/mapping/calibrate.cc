@@ -1,4 +1,4 @@
-#include "tooling/calibrate.h"
+#include "mapping/calibrate.h"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -14,7 +14,7 @@
 #include "common/progress.h"
 #include "localize/localizer.h"
 #include "map/map_format.h"
-#include "tooling/api_glue.h"
+#include "mapping/api_glue.h"
 
 namespace vloc {
 namespace {

@@ -1,6 +1,6 @@
 // A match overlay: the query beside its database image, inlier matches drawn.
-#ifndef VLOC_TOOLING_MATCH_OVERLAY_H_
-#define VLOC_TOOLING_MATCH_OVERLAY_H_
+#ifndef VLOC_PLOT_MATCH_OVERLAY_H_
+#define VLOC_PLOT_MATCH_OVERLAY_H_
 
 #include <opencv2/core.hpp>
 
@@ -24,4 +24,4 @@ Status DrawMatchOverlay(const cv::Mat& query_bgr, const cv::Mat& db_bgr,
 
 }  // namespace vloc
 
-#endif  // VLOC_TOOLING_MATCH_OVERLAY_H_
+#endif  // VLOC_PLOT_MATCH_OVERLAY_H_

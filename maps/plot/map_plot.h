@@ -1,8 +1,8 @@
-// Top-down pictures of a map, like seed 000 Fig. 5 (sparse points, camera
-// positions and headings) and seed 001 Fig. 12 (true and estimated query
+// Top-down pictures of a map, like Liang et al., IPIN 2013, Fig. 5 (sparse points, camera
+// positions and headings) and the SPRING D2.1 report's Fig. 12 (true and estimated query
 // positions joined by lines, coloured by error).
-#ifndef VLOC_TOOLING_MAP_PLOT_H_
-#define VLOC_TOOLING_MAP_PLOT_H_
+#ifndef VLOC_PLOT_MAP_PLOT_H_
+#define VLOC_PLOT_MAP_PLOT_H_
 
 #include <string>
 #include <vector>
@@ -26,4 +26,4 @@ Status PlotMapTopDown(const MapView& map, const std::vector<PlotQuery>& queries,
 
 }  // namespace vloc
 
-#endif  // VLOC_TOOLING_MAP_PLOT_H_
+#endif  // VLOC_PLOT_MAP_PLOT_H_

@@ -1,4 +1,4 @@
-#include "tooling/match_overlay.h"
+#include "plot/match_overlay.h"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>

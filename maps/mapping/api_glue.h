@@ -1,7 +1,7 @@
 // Glue between the tools' data (kapture records, OpenCV images) and the public
 // C API's structs, written once for every tool, test and benchmark.
-#ifndef VLOC_TOOLING_API_GLUE_H_
-#define VLOC_TOOLING_API_GLUE_H_
+#ifndef VLOC_MAPPING_API_GLUE_H_
+#define VLOC_MAPPING_API_GLUE_H_
 
 #include <opencv2/core.hpp>
 
@@ -31,4 +31,4 @@ bool IsRegularFile(const std::string& path);
 
 }  // namespace vloc
 
-#endif  // VLOC_TOOLING_API_GLUE_H_
+#endif  // VLOC_MAPPING_API_GLUE_H_

@@ -1,4 +1,4 @@
-#include "tooling/map_plot.h"
+#include "plot/map_plot.h"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>

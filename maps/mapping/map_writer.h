@@ -1,6 +1,6 @@
 // Serialises a MapData to a .vloc file (atomically) or to bytes.
-#ifndef VLOC_MAP_MAP_WRITER_H_
-#define VLOC_MAP_MAP_WRITER_H_
+#ifndef VLOC_MAPPING_MAP_WRITER_H_
+#define VLOC_MAPPING_MAP_WRITER_H_
 
 #include <cstdint>
 #include <string>
@@ -29,4 +29,4 @@ Status WriteMap(const MapData& map, const std::string& path, MapWriteStats* stat
 
 }  // namespace vloc
 
-#endif  // VLOC_MAP_MAP_WRITER_H_
+#endif  // VLOC_MAPPING_MAP_WRITER_H_

@@ -15,7 +15,8 @@
 #include "common/timer.h"
 #include "features/descriptor_codec.h"
 #include "features/sift.h"
-#include "geometry/triangulation.h"
+#include "mapping/kd_forest_builder.h"
+#include "mapping/triangulation.h"
 #include "geometry/vanishing.h"
 #include "map/map_format.h"
 

@@ -1,4 +1,4 @@
-#include "geometry/triangulation.h"
+#include "mapping/triangulation.h"
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>

@@ -1,12 +1,12 @@
-// Trains a map's confidence model (seed 000 section IV) from the map's own
+// Trains a map's confidence model (Liang et al., IPIN 2013, section IV) from the map's own
 // mapping images, so nothing external is needed: each held-out mapping image is
 // localised with itself excluded from the candidates (a positive when the pose
 // comes out right), and two altered copies that no real camera could have taken
 // are localised as negatives (the seed uses 50 images from elsewhere): the image
 // mirrored left-right, and the image cut into a 4x4 grid of shuffled tiles. A
 // darker central crop of each adds a harder positive.
-#ifndef VLOC_TOOLING_CALIBRATE_H_
-#define VLOC_TOOLING_CALIBRATE_H_
+#ifndef VLOC_MAPPING_CALIBRATE_H_
+#define VLOC_MAPPING_CALIBRATE_H_
 
 #include <string>
 #include <vector>
@@ -22,7 +22,7 @@ namespace vloc {
 struct CalibrationOptions {
   uint32_t max_holdout = 150;       // mapping images localised (evenly spaced)
   double pose_threshold_m = 1.0;    // a pose is "right" within this and...
-  double pose_threshold_deg = 10.0; // ...this (the (1 m, 10 deg))
+  double pose_threshold_deg = 10.0; // ...and this: (1 m, 10 deg), the looser of the benchmark thresholds
   unsigned threads = 0;
   bool quiet = false;
   vloc_localizer_options localizer;  // as the app will run it
@@ -57,4 +57,4 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
 
 }  // namespace vloc
 
-#endif  // VLOC_TOOLING_CALIBRATE_H_
+#endif  // VLOC_MAPPING_CALIBRATE_H_

@@ -1,4 +1,4 @@
-#include "tooling/api_glue.h"
+#include "mapping/api_glue.h"
 
 #include <sys/stat.h>
 

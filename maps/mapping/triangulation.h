@@ -1,14 +1,14 @@
 // Multi-view midpoint triangulation.
 //
-// Seed 000 (Liang et al., IPIN 2013) eq. 1 intersects two rays: the point x
+// Liang et al., IPIN 2013, eq. 1, intersects two rays: the point x
 // closest, in the least-squares sense, to every ray p_i + s v_i (v_i unit):
 //
 //   x = ( sum_i (I - v_i v_i^T) )^-1 ( sum_i (I - v_i v_i^T) p_i )
 //
 // The same formula holds for any number of rays n >= 2; the seed lists "more
 // images" as future work and this is that extension.
-#ifndef VLOC_GEOMETRY_TRIANGULATION_H_
-#define VLOC_GEOMETRY_TRIANGULATION_H_
+#ifndef VLOC_MAPPING_TRIANGULATION_H_
+#define VLOC_MAPPING_TRIANGULATION_H_
 
 #include <Eigen/Core>
 #include <vector>
@@ -26,4 +26,4 @@ double MaxTriangulationAngleDeg(const std::vector<Eigen::Vector3d>& origins,
 
 }  // namespace vloc
 
-#endif  // VLOC_GEOMETRY_TRIANGULATION_H_
+#endif  // VLOC_MAPPING_TRIANGULATION_H_

@@ -1,4 +1,4 @@
-#include "map/map_writer.h"
+#include "mapping/map_writer.h"
 
 #include <ctime>
 #include <cstring>

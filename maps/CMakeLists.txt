@@ -1,0 +1,19 @@
+# Map making, end to end, offline: nothing here is in libvloc.
+#   mapping/  kapture and COLMAP readers, the builder (matching, triangulation),
+#             the writer, confidence training (calibrate), kapture-to-API glue
+#   plot/     top-down map plots and match overlays
+#   sim/      the synthetic mall and vloc-sim
+#   tool/     the vloc-map program
+#   schema/   the FlatBuffers schema of the map file (added from the top level,
+#             since libvloc's reader needs its generated header)
+vloc_add_offline_library(vloc_maps
+  SOURCES mapping/api_glue.cc mapping/calibrate.cc mapping/kapture.cc mapping/map_builder.cc
+          mapping/map_writer.cc mapping/kd_forest_builder.cc mapping/triangulation.cc plot/map_plot.cc plot/match_overlay.cc
+  PUBLIC vloc_core opencv_core opencv_imgproc opencv_imgcodecs opencv_features2d opencv_calib3d
+  PRIVATE ${VLOC_ZSTD_TARGET})
+target_include_directories(vloc_maps PRIVATE ${XXHASH_INCLUDE_DIR})
+
+add_subdirectory(sim)
+if(VLOC_BUILD_TOOLS)
+  add_subdirectory(tool)
+endif()

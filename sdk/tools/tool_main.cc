@@ -1,0 +1,90 @@
+#include "tool_main.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+#include "vloc/vloc.h"
+
+namespace vloc {
+namespace tools {
+namespace {
+
+std::string g_program = "vloc";
+
+}  // namespace
+
+void ConfigureApp(CLI::App* app) {
+  g_program = app->get_name();
+  app->set_version_flag("--version", std::to_string(VLOC_VERSION_MAJOR) + "." +
+                                         std::to_string(VLOC_VERSION_MINOR) + "." +
+                                         std::to_string(VLOC_VERSION_PATCH));
+  app->footer("Exit codes: 0 success, 1 failure (the message says what), 2 usage.");
+  app->option_defaults()->always_capture_default();
+}
+
+int Fail(const std::string& message) {
+  std::fprintf(stderr, "%s: %s\n", g_program.c_str(), message.c_str());
+  return kExitFailure;
+}
+
+int RunMain(CLI::App* app, int argc, char** argv, const std::function<int()>& run) {
+  g_program = app->get_name();
+  // A word where a command is expected: say which commands there are (CLI11
+  // would only say that one is required).
+  const auto subcommands = app->get_subcommands([](const CLI::App*) { return true; });
+  if (!subcommands.empty() && argc > 1 && argv[1][0] != '-') {
+    std::string names;
+    bool known = false;
+    for (const CLI::App* c : subcommands) {
+      known = known || c->check_name(argv[1]);
+      names += (names.empty() ? "" : ", ") + c->get_name();
+    }
+    if (!known) {
+      std::fprintf(stderr, "%s: unknown command '%s' (commands: %s; see --help)\n",
+                   g_program.c_str(), argv[1], names.c_str());
+      return kExitUsage;
+    }
+  }
+  try {
+    app->parse(argc, argv);
+  } catch (const CLI::Success& e) {  // -h/--help, --version
+    return app->exit(e) == 0 ? kExitSuccess : kExitUsage;
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "%s: %s\nRun with --help for more information.\n", g_program.c_str(),
+                 e.what());
+    return kExitUsage;
+  }
+  try {
+    return run();
+  } catch (const ToolError& e) {
+    return Fail(e.what());
+  } catch (const std::exception& e) {
+    return Fail(std::string("internal error: ") + e.what());
+  }
+}
+
+bool ParseVec3(const std::string& text, double out[3]) {
+  const char* s = text.c_str();
+  for (int k = 0; k < 3; ++k) {
+    char* end = nullptr;
+    out[k] = std::strtod(s, &end);
+    if (end == s || !std::isfinite(out[k])) return false;
+    s = end;
+    if (k < 2) {
+      if (*s != ',') return false;
+      ++s;
+    }
+  }
+  return *s == '\0';
+}
+
+const CLI::Validator kVec3(
+    [](std::string& value) -> std::string {
+      double v[3];
+      return ParseVec3(value, v) ? std::string() : "takes x,y,z (three finite numbers), not '" + value + "'";
+    },
+    "X,Y,Z");
+
+}  // namespace tools
+}  // namespace vloc

@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Pins localisation results: each shared dataset's queries, localised with the
+# default options against the map the build_test_maps fixture made, must give
+# the poses in tests/data/golden/ (written by vloc-localize before the issue-9
+# restructuring, 9c13263) to 1e-6 in every quaternion and translation
+# component, with the same queries localised. A change that is meant to move
+# poses (a new extractor, new defaults) regenerates the golden files in the
+# same commit and says why; a refactoring never does.
+# Skips (exit 77) when the datasets are absent.
+# Usage: poses_unchanged.sh BIN_DIR DATASETS_DIR MAPS_DIR GOLDEN_DIR WORK_DIR
+set -euo pipefail
+bin=$1 datasets=$2 maps=$3 golden=$4 work=$5
+here=$(cd "$(dirname "$0")" && pwd)
+if [ ! -d "$datasets" ]; then
+  echo "SKIP: $datasets is absent"
+  exit 77
+fi
+mkdir -p "$work"
+status=0 compared=0
+for d in virtual-gallery strecha-entry-P10 strecha-castle-P19 fox; do
+  [ -d "$datasets/$d/query" ] && [ -f "$maps/$d.vloc" ] || { echo "SKIP: $d absent"; continue; }
+  "$bin/vloc-localize" --map "$maps/$d.vloc" --kapture "$datasets/$d/query" \
+    --out "$work/$d.txt" --quiet
+  echo "== $d"
+  python3 "$here/compare_poses.py" "$golden/$d.txt" "$work/$d.txt" 1e-6 || status=1
+  compared=$((compared + 1))
+done
+[ "$compared" -gt 0 ] || { echo "SKIP: no dataset found"; exit 77; }
+exit $status
