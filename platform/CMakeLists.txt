@@ -1,7 +1,16 @@
-# Capture and IMU adapters (README.md). The core (capture.h: FrameSource; imu.h:
-# ImuSource and frame/gravity pairing) is always built; each backend is its own
-# static library behind a VLOC_PLATFORM_* option, ON where it can be built.
-option(VLOC_PLATFORM_FILES "Frame source: image folders, kapture query folders, video files" ON)
+# vloc::platform (README.md): one library, libvloc_platform.so, with a public
+# header (include/vloc/platform.hpp) that stands on the C API alone. The core
+# (core.cc, registry.cc) names no backend: each backend's file registers its
+# URI scheme with a registrar object, and is compiled in behind a
+# VLOC_PLATFORM_* option, ON where it can be built.
+#
+# The objects are built once, as an OBJECT library, so that the registrars
+# survive linking whatever links them: the shared library holds them all, and
+# the platform tests link the objects themselves to reach the backends'
+# private headers. (From a static archive the linker would drop a backend's
+# object, registrar and all, since nothing refers to it; that is why there is
+# no libvloc_platform.a. Link the objects, or an archive with --whole-archive.)
+option(VLOC_PLATFORM_FILES "Frame sources files: and kapture: (image folders, kapture, video files)" ON)
 
 set(_vloc_v4l2_default OFF)
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
@@ -11,7 +20,7 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
     set(_vloc_v4l2_default ON)
   endif()
 endif()
-option(VLOC_PLATFORM_V4L2 "Frame source: Video4Linux2 devices (Linux)" ${_vloc_v4l2_default})
+option(VLOC_PLATFORM_V4L2 "Frame source v4l2: Video4Linux2 devices (Linux)" ${_vloc_v4l2_default})
 
 set(_vloc_libcamera_default OFF)
 find_package(PkgConfig QUIET)
@@ -21,48 +30,84 @@ if(PKG_CONFIG_FOUND)
     set(_vloc_libcamera_default ON)
   endif()
 endif()
-option(VLOC_PLATFORM_LIBCAMERA "Frame source: libcamera (default ON when pkg-config finds it)"
+option(VLOC_PLATFORM_LIBCAMERA "Frame source libcamera: (default ON when pkg-config finds it)"
        ${_vloc_libcamera_default})
 
-option(VLOC_PLATFORM_IMU "IMU sources: Linux IIO accelerometer, kapture replay (POSIX)" ${UNIX})
+option(VLOC_PLATFORM_IMU "IMU sources iio: (Linux IIO) and kapture: (replay) (POSIX)" ${UNIX})
 
-# vloc_platform_library(NAME SOURCES ... [LIBS ...])
-function(vloc_platform_library name)
-  cmake_parse_arguments(P "" "" "SOURCES;LIBS" ${ARGN})
-  add_library(${name} STATIC ${P_SOURCES})
-  target_compile_features(${name} PUBLIC cxx_std_17)
-  target_compile_options(${name} PRIVATE
-    $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wno-unused-parameter>)
-  target_link_libraries(${name} PUBLIC ${P_LIBS})
-endfunction()
-
-# Core: interfaces and pairing. Uses only headers of the SDK (vloc/vloc.h,
-# common/status.h); includes are rooted at the source root ("platform/...").
-vloc_platform_library(vloc_platform SOURCES capture.cc imu.cc LIBS Eigen3::Eigen Threads::Threads)
-target_include_directories(vloc_platform PUBLIC
-  ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/sdk/include ${PROJECT_SOURCE_DIR}/sdk/src)
-
+set(_sources core.cc registry.cc kapture_text.cc)
+set(_deps Threads::Threads)
+set(_backends "")
+if(VLOC_PLATFORM_FILES OR VLOC_PLATFORM_V4L2 OR VLOC_PLATFORM_LIBCAMERA)
+  find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+endif()
 if(VLOC_PLATFORM_FILES)
-  add_subdirectory(files)
+  # Image folders, kapture query folders (kapture_text.cc) and video files
+  # (OpenCV videoio).
+  list(APPEND _sources files/files_source.cc)
+  list(APPEND _deps opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio)
+  list(APPEND _backends files kapture)
 endif()
 if(VLOC_PLATFORM_V4L2)
-  add_subdirectory(v4l2)
+  # Video4Linux2 through its ioctls; OpenCV only to decode MJPEG.
+  list(APPEND _sources v4l2/v4l2_source.cc)
+  list(APPEND _deps opencv_core opencv_imgcodecs)
+  list(APPEND _backends v4l2)
 endif()
 if(VLOC_PLATFORM_LIBCAMERA)
   if(NOT LIBCAMERA_FOUND)
     message(FATAL_ERROR "VLOC_PLATFORM_LIBCAMERA is ON but pkg-config does not find libcamera "
                         "(apt-get install libcamera-dev)")
   endif()
-  add_subdirectory(libcamera)
+  # libcamera's C++ API (pkg-config libcamera); OpenCV only to decode MJPEG.
+  list(APPEND _sources libcamera/libcamera_source.cc)
+  list(APPEND _deps PkgConfig::LIBCAMERA opencv_core opencv_imgcodecs)
+  list(APPEND _backends libcamera)
 endif()
 if(VLOC_PLATFORM_IMU)
-  add_subdirectory(imu)
+  # Linux IIO accelerometer (sysfs and the buffered character device; Eigen,
+  # header-only, for its axis arithmetic) and kapture records_accelerometer.txt.
+  list(APPEND _sources imu/iio_accelerometer.cc imu/kapture_imu.cc)
+  list(APPEND _deps Eigen3::Eigen)
+  list(APPEND _backends iio kapture-imu)
 endif()
+list(REMOVE_DUPLICATES _deps)
 
-set(_vloc_backends "")
-foreach(_b files v4l2 libcamera imu)
-  if(TARGET vloc_platform_${_b})
-    list(APPEND _vloc_backends ${_b})
-  endif()
-endforeach()
-message(STATUS "vloc platform backends: ${_vloc_backends}")
+add_library(vloc_platform_objects OBJECT ${_sources})
+target_compile_features(vloc_platform_objects PUBLIC cxx_std_17)
+set_target_properties(vloc_platform_objects PROPERTIES
+  POSITION_INDEPENDENT_CODE ON
+  CXX_VISIBILITY_PRESET hidden
+  VISIBILITY_INLINES_HIDDEN ON)
+# Private headers are included as "platform/..." from the source root; the
+# public one as "vloc/platform.hpp". Only vloc.h's types are used, no vloc_
+# function, so the objects need the header, not the library.
+target_include_directories(vloc_platform_objects PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/sdk/include>)
+target_compile_options(vloc_platform_objects PRIVATE
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wno-unused-parameter>)
+target_link_libraries(vloc_platform_objects PUBLIC ${_deps})
+
+add_library(vloc_platform SHARED $<TARGET_OBJECTS:vloc_platform_objects>)
+add_library(vloc::platform ALIAS vloc_platform)
+target_compile_features(vloc_platform PUBLIC cxx_std_17)
+target_include_directories(vloc_platform PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(vloc_platform PUBLIC vloc PRIVATE ${_deps})
+set_target_properties(vloc_platform PROPERTIES
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+  EXPORT_NAME platform)
+message(STATUS "vloc platform backends: ${_backends}")
+
+# Install: the library, the public header, and the export vlocPlatformTargets
+# (vloc::platform), which cmake/vlocConfig.cmake includes after vlocTargets.
+install(TARGETS vloc_platform EXPORT vlocPlatformTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/include/vloc/platform.hpp
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/vloc)
+install(EXPORT vlocPlatformTargets NAMESPACE vloc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/vloc)

@@ -10,7 +10,8 @@
 #include <filesystem>
 #include <thread>
 
-#include "mapping/kapture.h"
+#include "platform/kapture_text.h"
+#include "platform/source_util.h"
 
 namespace vloc {
 namespace platform {
@@ -28,14 +29,57 @@ bool IsDir(const fs::path& p) {
   return fs::is_directory(p, ec);
 }
 
-// The folder ReadKapture wants (the split holding sensors/, or sensors/ itself),
-// or "" if `dir` is not a kapture folder.
-std::string KaptureSplit(const std::string& dir) {
-  const fs::path d(dir);
-  if (IsFile(d / "sensors" / "records_camera.txt")) return d.string();
-  if (IsFile(d / "records_camera.txt") && IsFile(d / "sensors.txt")) return d.string();
-  if (IsFile(d / "query" / "sensors" / "records_camera.txt")) return (d / "query").string();
-  return "";
+// An image of a folder or a kapture: its file, name, time and intrinsics.
+struct FilesItem {
+  std::string path, name;
+  int64_t timestamp_ns = 0;
+  bool has_camera = false;
+  vloc_camera camera{};
+  uint32_t camera_w = 0, camera_h = 0;  // size the intrinsics are given for
+};
+
+// records_camera.txt for a kapture path, with sensors.txt beside it; "" if
+// `dir` is not a kapture folder.
+std::string KaptureRecords(const std::string& dir) {
+  const std::string records = kapture::FindSensorsFile(dir, "records_camera.txt");
+  if (records.empty() || !IsFile(fs::path(records).parent_path() / "sensors.txt")) return "";
+  return records;
+}
+
+// The images of a kapture folder, with their intrinsics from sensors.txt.
+Status ReadKaptureImages(const std::string& records_path, int64_t time_unit_ns,
+                         std::vector<FilesItem>* items) {
+  const fs::path sensors_dir = fs::path(records_path).parent_path();
+  const std::string sensors_path = (sensors_dir / "sensors.txt").string();
+  std::string error;
+  std::vector<kapture::SensorRecord> sensors;
+  vloc_status st = kapture::ReadSensors(sensors_path, &sensors, &error);
+  if (st != VLOC_OK) return {st, error};
+  std::vector<kapture::CameraRecord> records;
+  st = kapture::ReadRecordsCamera(records_path, &records, &error);
+  if (st != VLOC_OK) return {st, error};
+  for (const kapture::CameraRecord& r : records) {
+    const std::string at = records_path + ":" + std::to_string(r.line) + ": ";
+    const kapture::SensorRecord* sensor = nullptr;
+    for (const kapture::SensorRecord& s : sensors) {
+      if (s.id == r.device_id) sensor = &s;
+    }
+    if (!sensor || sensor->type != "camera") {
+      return {VLOC_ERROR_INVALID_ARGUMENT, at + "device '" + r.device_id + "' is not a camera in " +
+                                               sensors_path};
+    }
+    FilesItem it;
+    it.path = (sensors_dir / "records_data" / r.image_path).string();
+    if (!IsFile(it.path)) return {VLOC_ERROR_IO, at + "image file " + it.path + " not found"};
+    it.name = r.image_path;
+    it.timestamp_ns = r.timestamp * time_unit_ns;
+    const std::string where = sensors_path + ":" + std::to_string(sensor->line) + ": ";
+    st = kapture::CameraFromSensor(*sensor, where, &it.camera, &it.camera_w, &it.camera_h, &error);
+    if (st != VLOC_OK) return {st, error};
+    it.has_camera = true;
+    items->push_back(std::move(it));
+  }
+  return Status::Ok();
 }
 
 const char* KindName(FilesOptions::Kind k) {
@@ -69,15 +113,7 @@ std::vector<std::string> ListImageFiles(const std::string& dir) {
 }
 
 struct FilesSource::Impl {
-  // Image folder or kapture: the files, their names, times and intrinsics.
-  struct Item {
-    std::string path, name;
-    int64_t timestamp_ns = 0;
-    bool has_camera = false;
-    vloc_camera camera{};
-    uint32_t camera_w = 0, camera_h = 0;  // size the intrinsics are given for
-  };
-  std::vector<Item> items;
+  std::vector<FilesItem> items;
   size_t next = 0;
   cv::VideoCapture video;
   double fps = 0;
@@ -117,46 +153,25 @@ Status FilesSource::Open() {
   std::error_code ec;
   if (!fs::exists(path, ec)) return {VLOC_ERROR_IO, path + " does not exist"};
   kind_ = options_.kind;
-  std::string split;
+  std::string records;
   if (kind_ == FilesOptions::Kind::kAuto) {
     if (IsDir(path)) {
-      split = KaptureSplit(path);
-      kind_ = split.empty() ? FilesOptions::Kind::kImageFolder : FilesOptions::Kind::kKapture;
+      records = KaptureRecords(path);
+      kind_ = records.empty() ? FilesOptions::Kind::kImageFolder : FilesOptions::Kind::kKapture;
     } else {
       kind_ = FilesOptions::Kind::kVideo;
     }
   }
   switch (kind_) {
     case FilesOptions::Kind::kKapture: {
-      if (split.empty()) split = KaptureSplit(path);
-      if (split.empty()) {
-        return {VLOC_ERROR_IO, path + " is not a kapture folder (no sensors/records_camera.txt)"};
+      if (records.empty()) records = KaptureRecords(path);
+      if (records.empty()) {
+        return {VLOC_ERROR_IO, path + " is not a kapture folder (no sensors/records_camera.txt "
+                                      "with sensors.txt beside it)"};
       }
-      ImageDataset ds;
-      Status st = ReadKapture(split, /*require_poses=*/false, &ds);
+      Status st = ReadKaptureImages(records, options_.kapture_time_unit_ns, &impl_->items);
       if (!st.ok()) return st;
-      if (ds.images.empty()) return {VLOC_ERROR_IO, path + ": records_camera.txt lists no images"};
-      for (const PosedImage& im : ds.images) {
-        Impl::Item it;
-        it.path = im.path;
-        it.name = im.name;
-        it.timestamp_ns = im.timestamp * options_.kapture_time_unit_ns;
-        if (!options_.has_camera) {
-          it.has_camera = true;
-          it.camera = MakeCamera(im.camera.fx(), im.camera.fy(), im.camera.cx(), im.camera.cy());
-          if (im.camera.HasDistortion()) {
-            const Eigen::Vector4d d = im.camera.Distortion();
-            it.camera.has_distortion = 1;
-            it.camera.k1 = d[0];
-            it.camera.k2 = d[1];
-            it.camera.p1 = d[2];
-            it.camera.p2 = d[3];
-          }
-          it.camera_w = im.camera.width;
-          it.camera_h = im.camera.height;
-        }
-        impl_->items.push_back(std::move(it));
-      }
+      if (impl_->items.empty()) return {VLOC_ERROR_IO, records + " lists no images"};
       break;
     }
     case FilesOptions::Kind::kImageFolder: {
@@ -167,7 +182,7 @@ Status FilesSource::Open() {
                                    path};
       }
       for (size_t i = 0; i < names.size(); ++i) {
-        Impl::Item it;
+        FilesItem it;
         it.path = (fs::path(path) / names[i]).string();
         it.name = names[i];
         it.timestamp_ns = int64_t(i) * options_.frame_period_ns;
@@ -192,7 +207,7 @@ Status FilesSource::Open() {
     if (!(options_.camera.fx > 0) || !(options_.camera.fy > 0)) {
       return {VLOC_ERROR_INVALID_ARGUMENT, "intrinsics need positive focal lengths"};
     }
-    for (Impl::Item& it : impl_->items) {
+    for (FilesItem& it : impl_->items) {
       it.has_camera = true;
       it.camera = options_.camera;
       it.camera.struct_size = sizeof(it.camera);
@@ -219,6 +234,7 @@ Status FilesSource::Next(Frame* out, int timeout_ms, NextResult* result) {
     s.pending = false;
   } else {
     const int flags = options_.gray ? cv::IMREAD_GRAYSCALE : cv::IMREAD_UNCHANGED;
+    FilesItem camera;  // the intrinsics for this frame, and the size they are given for
     if (kind_ == FilesOptions::Kind::kVideo) {
       cv::Mat m;
       if (!s.video.read(m) || m.empty()) {
@@ -242,18 +258,16 @@ Status FilesSource::Next(Frame* out, int timeout_ms, NextResult* result) {
       s.current = m;
       f.timestamp_ns = ts;
       f.name = "frame " + std::to_string(s.sequence);
-      if (options_.has_camera) {
-        f.has_camera = true;
-        f.camera = ScaleCamera(options_.camera, options_.camera_width, options_.camera_height,
-                               uint32_t(m.cols), uint32_t(m.rows));
-        f.camera.struct_size = sizeof(f.camera);
-      }
+      camera.has_camera = options_.has_camera;
+      camera.camera = options_.camera;
+      camera.camera_w = options_.camera_width;
+      camera.camera_h = options_.camera_height;
     } else {
       if (s.next >= s.items.size()) {
         *result = NextResult::kEndOfStream;
         return Status::Ok();
       }
-      const Impl::Item& it = s.items[s.next++];
+      const FilesItem& it = s.items[s.next++];
       cv::Mat m = cv::imread(it.path, flags);
       if (m.empty()) return {VLOC_ERROR_IO, "cannot read the image " + it.path};
       if (m.depth() != CV_8U) {
@@ -267,11 +281,7 @@ Status FilesSource::Next(Frame* out, int timeout_ms, NextResult* result) {
       s.current = m;
       f.timestamp_ns = it.timestamp_ns;
       f.name = it.name;
-      if (it.has_camera) {
-        f.has_camera = true;
-        f.camera = ScaleCamera(it.camera, it.camera_w, it.camera_h, uint32_t(m.cols),
-                               uint32_t(m.rows));
-      }
+      camera = it;
     }
     const cv::Mat& m = s.current;
     if (m.channels() != 1 && m.channels() != 3) {
@@ -284,6 +294,7 @@ Status FilesSource::Next(Frame* out, int timeout_ms, NextResult* result) {
     f.image.height = uint32_t(m.rows);
     f.image.stride = uint32_t(m.step[0]);
     f.image.data = m.data;
+    AttachCamera(camera.has_camera, camera.camera, camera.camera_w, camera.camera_h, &f);
   }
   if (options_.realtime) {
     using Clock = std::chrono::steady_clock;
@@ -316,6 +327,39 @@ void FilesSource::Stop() {
   impl_->pending = false;
   impl_->current.release();
 }
+
+namespace {
+
+Status CreateFiles(FilesOptions::Kind kind, const std::string& location, const SourceOptions& o,
+                   std::unique_ptr<FrameSource>* out) {
+  FilesOptions f;
+  f.path = location;
+  f.kind = kind;
+  f.frame_period_ns = o.frame_period_ns;
+  f.kapture_time_unit_ns = o.time_unit_ns;
+  f.realtime = o.realtime;
+  f.gray = o.gray;
+  f.has_camera = o.has_camera;
+  f.camera = o.camera;
+  *out = std::make_unique<FilesSource>(f);
+  return Status::Ok();
+}
+
+const FrameBackendRegistrar kFiles({
+    "files", "a folder of images, a kapture folder or a video file (files:PATH)",
+    [](const std::string& location, const SourceOptions& o, std::unique_ptr<FrameSource>* out) {
+      return CreateFiles(FilesOptions::Kind::kAuto, location, o, out);
+    },
+    nullptr});
+
+const FrameBackendRegistrar kKapture({
+    "kapture", "a kapture query folder: records_camera.txt, sensors.txt (kapture:DIR)",
+    [](const std::string& location, const SourceOptions& o, std::unique_ptr<FrameSource>* out) {
+      return CreateFiles(FilesOptions::Kind::kKapture, location, o, out);
+    },
+    nullptr});
+
+}  // namespace
 
 }  // namespace platform
 }  // namespace vloc

@@ -5,10 +5,11 @@
 //   - a kapture query folder (the split holding sensors/, the sensors/ folder
 //     itself, or a dataset holding query/sensors/): the images of
 //     records_camera.txt in order, their timestamps, and their intrinsics from
-//     sensors.txt, scaled to the decoded size;
+//     sensors.txt, scaled to the decoded size (read with kapture_text.h);
 //   - a video file (anything cv::VideoCapture opens), timestamps from
 //     CAP_PROP_POS_MSEC (index / fps where the container gives none).
 // Decoded frames are BGR8 (GRAY8 with `gray`, or for a single-channel file).
+// Registered as files:PATH (any of the three) and kapture:PATH (kapture only).
 #ifndef VLOC_PLATFORM_FILES_FILES_SOURCE_H_
 #define VLOC_PLATFORM_FILES_FILES_SOURCE_H_
 
@@ -16,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "platform/capture.h"
+#include "vloc/platform.hpp"
 
 namespace vloc {
 namespace platform {

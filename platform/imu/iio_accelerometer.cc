@@ -18,6 +18,8 @@
 #include <sstream>
 #include <thread>
 
+#include "platform/kapture_text.h"
+
 namespace vloc {
 namespace platform {
 namespace {
@@ -26,11 +28,10 @@ namespace fs = std::filesystem;
 
 const char* kAxes[3] = {"x", "y", "z"};
 
-std::string Trim(const std::string& s) {
-  size_t b = 0, e = s.size();
-  while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
-  while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1]))) --e;
-  return s.substr(b, e - b);
+using kapture::Trim;
+
+Eigen::Matrix3d ToEigen(const AxisMatrix& m) {
+  return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(m.data());
 }
 
 bool Exists(const fs::path& p) {
@@ -229,9 +230,9 @@ struct IioAccelerometer::Impl {
     if (fd >= 0) close(fd);
   }
 
-  Eigen::Vector3d ToCamera(const Eigen::Vector3d& raw) const {
-    const Eigen::Vector3d sensor = (raw + offset).cwiseProduct(scale);
-    return to_camera * sensor;
+  std::array<double, 3> ToCamera(const Eigen::Vector3d& raw) const {
+    const Eigen::Vector3d c = to_camera * (raw + offset).cwiseProduct(scale);
+    return {c.x(), c.y(), c.z()};
   }
 };
 
@@ -297,7 +298,7 @@ Status IioAccelerometer::Open() {
     st = ParseIioMountMatrix(mm, &impl->mount);
     if (!st.ok()) return {st.code, impl->dir.string() + ": " + st.message};
   }
-  impl->to_camera = options_.device_to_camera * impl->mount;
+  impl->to_camera = ToEigen(options_.device_to_camera) * impl->mount;
 
   impl->node = options_.buffer_node.empty()
                    ? (fs::path(options_.root.empty() ? "/" : options_.root) / "dev" / impl->info.id).string()
@@ -477,6 +478,30 @@ void IioAccelerometer::Stop() {
   s.pending.clear();
   s.started = false;
 }
+
+namespace {
+
+const ImuBackendRegistrar kIio({
+    "iio", "a Linux IIO accelerometer (iio:device0, iio:NAME, iio: the first)",
+    [](const std::string& location, const ImuOptions& o, std::unique_ptr<ImuSource>* out) {
+      IioOptions io;
+      io.root = o.root;
+      io.device = location;
+      if (o.has_axes) io.device_to_camera = o.axes;
+      *out = std::make_unique<IioAccelerometer>(io);
+      return Status::Ok();
+    },
+    [](const ImuOptions& o) {
+      std::vector<DeviceInfo> list;
+      for (const IioDeviceInfo& d : ListIioAccelerometers(o.root)) {
+        const std::string modes = std::string(d.polled ? "polled" : "") +
+                                  (d.polled && d.buffered ? ", " : "") + (d.buffered ? "buffered" : "");
+        list.push_back({"iio:" + d.id.substr(d.id.rfind(':') + 1), d.name + " (" + modes + ")"});
+      }
+      return list;
+    }});
+
+}  // namespace
 
 }  // namespace platform
 }  // namespace vloc

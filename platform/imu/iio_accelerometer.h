@@ -14,7 +14,7 @@
 // are per axis (in_accel_x_scale) or shared (in_accel_scale), offset 0 when
 // absent. Then the mount matrix (in_accel_mount_matrix or mount_matrix, rows
 // separated by ';', v_device = M * v_sensor) and the configurable device-to-
-// camera matrix (default AndroidDeviceToCamera(), see platform/imu.h).
+// camera matrix (default AndroidDeviceToCamera(), see vloc/platform.hpp).
 //
 // `root` lets tests point the whole thing at a folder shaped like sysfs and a
 // regular file standing in for the device node (a regular file ends the
@@ -28,7 +28,7 @@
 #include <string>
 #include <vector>
 
-#include "platform/imu.h"
+#include "vloc/platform.hpp"
 
 namespace vloc {
 namespace platform {
@@ -47,7 +47,7 @@ struct IioOptions {
   uint32_t buffer_length = 64;  // samples the kernel buffer holds
   int poll_interval_ms = 10;    // polled mode: 100 Hz
   bool use_mount_matrix = true;
-  Eigen::Matrix3d device_to_camera = AndroidDeviceToCamera();
+  AxisMatrix device_to_camera = AndroidDeviceToCamera();
 };
 
 struct IioDeviceInfo {

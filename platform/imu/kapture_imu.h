@@ -1,6 +1,7 @@
 // Replays a kapture records_accelerometer.txt (kapture 1.1:
-// "timestamp, device_id, x_acc, y_acc, z_acc", m/s^2) as an ImuSource, in
-// timestamp order, as fast as it is read.
+// "timestamp, device_id, x_acc, y_acc, z_acc", m/s^2, read with
+// kapture_text.h) as an ImuSource, in timestamp order, as fast as it is read.
+// Registered as the IMU scheme kapture:PATH.
 //
 // The datasets vloc tests on record the accelerometer in the camera frame
 // already (datasets/README.md), so the default mapping is the identity; give
@@ -8,12 +9,11 @@
 #ifndef VLOC_PLATFORM_IMU_KAPTURE_IMU_H_
 #define VLOC_PLATFORM_IMU_KAPTURE_IMU_H_
 
-#include <Eigen/Core>
 #include <cstdint>
 #include <string>
 #include <vector>
 
-#include "platform/imu.h"
+#include "vloc/platform.hpp"
 
 namespace vloc {
 namespace platform {
@@ -26,20 +26,8 @@ struct KaptureImuOptions {
   // Sample time = kapture timestamp * time_unit_ns (keep it equal to the frame
   // source's kapture_time_unit_ns so that they pair).
   int64_t time_unit_ns = 1;
-  Eigen::Matrix3d to_camera = Eigen::Matrix3d::Identity();
+  AxisMatrix to_camera = {1, 0, 0, 0, 1, 0, 0, 0, 1};
 };
-
-struct KaptureAccelRecord {
-  int64_t timestamp = 0;  // as in the file
-  std::string device_id;
-  Eigen::Vector3d accel = Eigen::Vector3d::Zero();
-};
-
-// Finds records_accelerometer.txt from a KaptureImuOptions::path; "" if none.
-std::string FindKaptureAccelerometerFile(const std::string& path);
-
-// Reads the file; errors name the file and line.
-Status ReadKaptureAccelerometer(const std::string& file, std::vector<KaptureAccelRecord>* records);
 
 class KaptureImuSource : public ImuSource {
  public:

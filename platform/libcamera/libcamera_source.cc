@@ -14,6 +14,8 @@
 #include <map>
 #include <mutex>
 
+#include "platform/source_util.h"
+
 namespace vloc {
 namespace platform {
 namespace {
@@ -372,15 +374,8 @@ Status LibcameraSource::Next(Frame* out, int timeout_ms, NextResult* result) {
       f.image.uv_stride = uint32_t(stride);
     }
   }
-  if (options_.has_camera) {
-    f.has_camera = true;
-    f.camera = ScaleCamera(options_.camera, options_.width, options_.height, f.image.width,
-                           f.image.height);
-    f.camera.struct_size = sizeof(f.camera);
-  }
-  *out = f;
-  *result = NextResult::kFrame;
-  return Status::Ok();
+  return DeliverFrame(std::move(f), options_.has_camera, options_.camera, options_.width,
+                      options_.height, out, result);
 }
 
 void LibcameraSource::Stop() {
@@ -394,6 +389,54 @@ void LibcameraSource::Stop() {
   s.completed.clear();
   s.decoded.release();
 }
+
+namespace {
+
+// "libcamera:" the first camera, "libcamera:N" the N-th (from 0) in
+// CameraManager's order, anything else a camera id.
+Status CreateLibcamera(const std::string& location, const SourceOptions& o,
+                       std::unique_ptr<FrameSource>* out) {
+  LibcameraOptions l;
+  l.camera_id = location;
+  if (!location.empty() && location.find_first_not_of("0123456789") == std::string::npos) {
+    std::vector<LibcameraCameraInfo> cameras;
+    Status st = ListLibcameraCameras(&cameras);
+    if (!st.ok()) return st;
+    const size_t index = std::stoul(location);
+    if (index >= cameras.size()) {
+      return {VLOC_ERROR_IO, "libcamera:" + location + ": there are " +
+                                 std::to_string(cameras.size()) + " cameras"};
+    }
+    l.camera_id = cameras[index].id;
+  }
+  l.width = o.width;
+  l.height = o.height;
+  l.formats = o.formats;
+  l.buffer_count = o.buffer_count;
+  l.gray = o.gray;
+  l.has_camera = o.has_camera;
+  l.camera = o.camera;
+  *out = std::make_unique<LibcameraSource>(l);
+  return Status::Ok();
+}
+
+const FrameBackendRegistrar kLibcamera({
+    "libcamera", "a libcamera camera by index or id (libcamera:0; libcamera: the first)",
+    CreateLibcamera, [] {
+      std::vector<DeviceInfo> list;
+      std::vector<LibcameraCameraInfo> cameras;
+      if (!ListLibcameraCameras(&cameras).ok()) return list;
+      for (size_t i = 0; i < cameras.size(); ++i) {
+        const LibcameraCameraInfo& c = cameras[i];
+        list.push_back({"libcamera:" + std::to_string(i),
+                        c.id + ", model '" + c.model + "', pixel array " +
+                            std::to_string(c.pixel_array_width) + "x" +
+                            std::to_string(c.pixel_array_height)});
+      }
+      return list;
+    }});
+
+}  // namespace
 
 }  // namespace platform
 }  // namespace vloc

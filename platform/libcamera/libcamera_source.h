@@ -28,7 +28,7 @@
 #include <string>
 #include <vector>
 
-#include "platform/capture.h"
+#include "vloc/platform.hpp"
 
 namespace vloc {
 namespace platform {

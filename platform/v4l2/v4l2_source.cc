@@ -18,6 +18,8 @@
 #include <cstring>
 #include <filesystem>
 
+#include "platform/source_util.h"
+
 namespace vloc {
 namespace platform {
 namespace {
@@ -464,15 +466,8 @@ Status V4l2Source::Next(Frame* out, int timeout_ms, NextResult* result) {
   if (!st.ok()) return st;
   f.timestamp_ns = int64_t(b.timestamp.tv_sec) * 1000000000LL + int64_t(b.timestamp.tv_usec) * 1000;
   f.sequence = b.sequence;
-  if (options_.has_camera) {
-    f.has_camera = true;
-    f.camera = ScaleCamera(options_.camera, options_.width, options_.height, f.image.width,
-                           f.image.height);
-    f.camera.struct_size = sizeof(f.camera);
-  }
-  *out = f;
-  *result = NextResult::kFrame;
-  return Status::Ok();
+  return DeliverFrame(std::move(f), options_.has_camera, options_.camera, options_.width,
+                      options_.height, out, result);
 }
 
 void V4l2Source::Stop() {
@@ -556,6 +551,45 @@ Status V4l2Source::SetExposure100us(int32_t value) {
 }
 
 Status V4l2Source::SetGain(int32_t value) { return SetControl(V4L2_CID_GAIN, value); }
+
+namespace {
+
+const FrameBackendRegistrar kV4l2({
+    "v4l2", "a Video4Linux2 capture device (v4l2:/dev/video0)",
+    [](const std::string& location, const SourceOptions& o, std::unique_ptr<FrameSource>* out) {
+      V4l2Options v;
+      if (!location.empty()) v.device = location;
+      v.width = o.width;
+      v.height = o.height;
+      for (const std::string& name : o.formats) {
+        const uint32_t fourcc = FourccFromString(name);
+        if (fourcc == 0) {
+          return Status{VLOC_ERROR_INVALID_ARGUMENT,
+                        "v4l2: a pixel format is a four-character code such as YUYV, not '" + name + "'"};
+        }
+        v.formats.push_back(fourcc);
+      }
+      if (o.buffer_count) v.buffer_count = o.buffer_count;
+      v.gray = o.gray;
+      v.has_camera = o.has_camera;
+      v.camera = o.camera;
+      *out = std::make_unique<V4l2Source>(v);
+      return Status::Ok();
+    },
+    [] {
+      std::vector<DeviceInfo> list;
+      for (const V4l2DeviceInfo& d : EnumerateV4l2Devices()) {
+        std::string formats;
+        for (const V4l2FormatInfo& f : d.formats) {
+          formats += (formats.empty() ? "" : " ") + FourccToString(f.fourcc);
+        }
+        list.push_back({"v4l2:" + d.path, d.card + " (" + d.driver + ", " + d.bus_info +
+                                              ") formats: " + formats});
+      }
+      return list;
+    }});
+
+}  // namespace
 
 }  // namespace platform
 }  // namespace vloc

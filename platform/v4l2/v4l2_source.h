@@ -26,7 +26,7 @@
 #include <string>
 #include <vector>
 
-#include "platform/capture.h"
+#include "vloc/platform.hpp"
 
 namespace cv {
 class Mat;

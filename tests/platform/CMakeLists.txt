@@ -14,20 +14,21 @@ function(vloc_platform_test name)
     PROPERTIES TIMEOUT 600)
 endfunction()
 
-if(TARGET vloc_platform_files)
+# The tests link the platform's objects (not libvloc_platform.so) to reach the
+# backends' private headers; the registrars come with the objects.
+if(VLOC_PLATFORM_FILES)
   vloc_platform_test(platform_files_test SOURCES files_source_test.cc
-                     LIBS vloc_platform_files opencv_videoio)
+                     LIBS vloc_platform_objects opencv_videoio)
 endif()
-if(TARGET vloc_platform_imu AND TARGET vloc_platform_files)
-  vloc_platform_test(platform_imu_test SOURCES imu_test.cc
-                     LIBS vloc_platform_imu vloc_platform_files)
+if(VLOC_PLATFORM_IMU AND VLOC_PLATFORM_FILES)
+  vloc_platform_test(platform_imu_test SOURCES imu_test.cc LIBS vloc_platform_objects)
 endif()
-if(TARGET vloc_platform_v4l2)
-  vloc_platform_test(platform_v4l2_test SOURCES v4l2_source_test.cc LIBS vloc_platform_v4l2)
+if(VLOC_PLATFORM_V4L2)
+  vloc_platform_test(platform_v4l2_test SOURCES v4l2_source_test.cc LIBS vloc_platform_objects)
 endif()
-if(TARGET vloc_platform_libcamera)
+if(VLOC_PLATFORM_LIBCAMERA)
   vloc_platform_test(platform_libcamera_test SOURCES libcamera_source_test.cc
-                     LIBS vloc_platform_libcamera)
+                     LIBS vloc_platform_objects)
 endif()
 
 # localize_server over HTTP and c_app, as programs. Not vloc_add_test: the

@@ -6,6 +6,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -14,11 +15,13 @@
 #include <string>
 #include <vector>
 
-#include "platform/capture.h"
 #include "platform/files/files_source.h"
+#include "vloc/platform.hpp"
 
 namespace vloc {
 namespace {
+
+using platform::Status;
 
 namespace fs = std::filesystem;
 using platform::FilesOptions;
@@ -307,6 +310,65 @@ TEST(FilesSource, ReadsTheVirtualGalleryQueryAsKapture) {
   ASSERT_TRUE(src.Open().ok());
   ASSERT_TRUE(src.Start().ok());
   EXPECT_EQ(ReadAll(&src).timestamps, (std::vector<int64_t>{267000, 446000, 481000, 491000}));
+}
+
+// --------------------------------------------------------------- by URI
+
+TEST(PlatformRegistry, OpensFilesByUriAndNamesTheBuiltInSchemes) {
+  const std::vector<std::string> schemes = platform::FrameSourceSchemes();
+  for (const char* s : {"files", "kapture"}) {
+    EXPECT_NE(std::find(schemes.begin(), schemes.end(), s), schemes.end()) << s;
+  }
+  EXPECT_TRUE(std::is_sorted(schemes.begin(), schemes.end()));
+  std::unique_ptr<platform::FrameSource> src;
+  platform::SourceOptions o;
+  // An unknown scheme: the message lists every scheme this build has.
+  Status st = platform::OpenFrameSource("rtsp://camera/stream", o, &src);
+  EXPECT_EQ(st.code, VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(st.message.find("unknown scheme 'rtsp:'"), std::string::npos) << st.message;
+  for (const std::string& s : schemes) {
+    EXPECT_NE(st.message.find(s + ":"), std::string::npos) << st.message;
+  }
+  EXPECT_EQ(src, nullptr);
+  st = platform::OpenFrameSource("/just/a/path", o, &src);
+  EXPECT_EQ(st.code, VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(st.message.find("has no scheme"), std::string::npos) << st.message;
+
+  // files: opens (Open() done) an image folder; kapture: refuses it.
+  const fs::path dir = TempDir("uri");
+  for (const char* n : {"0.png", "1.png"}) {
+    ASSERT_TRUE(cv::imwrite((dir / n).string(), cv::Mat(8, 8, CV_8UC1, cv::Scalar(9))));
+  }
+  o.has_camera = true;
+  o.camera = platform::MakeCamera(10, 10, 3.5, 3.5);
+  st = platform::OpenFrameSource("files:" + dir.string(), o, &src);
+  ASSERT_TRUE(st.ok()) << st.message;
+  EXPECT_NE(src->Describe().find("image folder"), std::string::npos) << src->Describe();
+  ASSERT_TRUE(src->Start().ok());
+  const Read r = ReadAll(src.get());
+  ASSERT_EQ(r.names.size(), 2u);
+  ASSERT_TRUE(r.has_camera[1]);
+  EXPECT_DOUBLE_EQ(r.cameras[1].fx, 10);
+  st = platform::OpenFrameSource("kapture:" + dir.string(), o, &src);
+  EXPECT_EQ(st.code, VLOC_ERROR_IO);
+  EXPECT_NE(st.message.find("not a kapture folder"), std::string::npos) << st.message;
+  EXPECT_EQ(src, nullptr);
+  fs::remove_all(dir);
+}
+
+TEST(PlatformRegistry, KaptureUriReadsTheVirtualGalleryWithItsTimeUnit) {
+  if (!fs::exists(kQuery)) GTEST_SKIP() << kQuery << " is absent";
+  platform::SourceOptions o;
+  o.time_unit_ns = 1000000;  // milliseconds
+  std::unique_ptr<platform::FrameSource> src;
+  const Status st = platform::OpenFrameSource("kapture:" + kQuery, o, &src);
+  ASSERT_TRUE(st.ok()) << st.message;
+  ASSERT_TRUE(src->Start().ok());
+  const Read r = ReadAll(src.get());
+  // Ground truth: records_camera.txt and sensors.txt of the dataset.
+  EXPECT_EQ(r.timestamps, (std::vector<int64_t>{267000000, 446000000, 481000000, 491000000}));
+  ASSERT_EQ(r.cameras.size(), 4u);
+  EXPECT_NEAR(r.cameras[0].fx, 1760.185, 1e-6);
 }
 
 // ----------------------------------------------------------------- video

@@ -14,9 +14,10 @@
 #include <vector>
 
 #include "platform/files/files_source.h"
-#include "platform/imu.h"
 #include "platform/imu/iio_accelerometer.h"
 #include "platform/imu/kapture_imu.h"
+#include "platform/kapture_text.h"
+#include "vloc/platform.hpp"
 
 namespace vloc {
 namespace {
@@ -25,6 +26,12 @@ namespace fs = std::filesystem;
 using platform::GravityPairer;
 using platform::ImuSample;
 using platform::NextResult;
+using platform::Status;
+
+Eigen::Vector3d V(const std::array<double, 3>& a) { return Eigen::Vector3d(a[0], a[1], a[2]); }
+Eigen::Matrix3d M(const platform::AxisMatrix& m) {
+  return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(m.data());
+}
 
 fs::path TempDir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("vloc_" + name + "_" + std::to_string(getpid()));
@@ -48,7 +55,7 @@ std::string ReadText(const fs::path& p) {
 ImuSample Sample(int64_t t, double x, double y, double z) {
   ImuSample s;
   s.timestamp_ns = t;
-  s.accel = Eigen::Vector3d(x, y, z);
+  s.accel = {x, y, z};
   return s;
 }
 
@@ -57,7 +64,7 @@ constexpr int64_t kMs = 1000000;
 // ---------------------------------------------------------------- axes
 
 TEST(AxisMapping, AndroidDeviceAxesToTheRearCamera) {
-  const Eigen::Matrix3d r = platform::AndroidDeviceToCamera();
+  const Eigen::Matrix3d r = M(platform::AndroidDeviceToCamera());
   // Upright phone: Android reads +g along device y; the camera's y points down.
   const Eigen::Vector3d upright = r * Eigen::Vector3d(0, 9.81, 0);
   EXPECT_NEAR((upright - Eigen::Vector3d(0, -9.81, 0)).norm(), 0, 1e-12);
@@ -65,15 +72,15 @@ TEST(AxisMapping, AndroidDeviceAxesToTheRearCamera) {
   // specific force points back out of the camera, -z in camera axes.
   const Eigen::Vector3d flat = r * Eigen::Vector3d(0, 0, 9.81);
   EXPECT_NEAR((flat - Eigen::Vector3d(0, 0, -9.81)).norm(), 0, 1e-12);
-  EXPECT_TRUE(platform::ValidateAxisMapping(r).ok());
+  EXPECT_TRUE(platform::ValidateAxisMapping(platform::AndroidDeviceToCamera()).ok());
   EXPECT_NEAR(r.determinant(), 1.0, 1e-12);
 }
 
 TEST(AxisMapping, ParsesAndRejectsNonOrthogonalMatrices) {
-  Eigen::Matrix3d m;
+  platform::AxisMatrix m;
   ASSERT_TRUE(platform::ParseAxisMapping("0,-1,0, 1,0,0, 0,0,1", &m).ok());
-  EXPECT_EQ(m(0, 1), -1);
-  EXPECT_EQ(m(1, 0), 1);
+  EXPECT_EQ(m[1], -1);  // row 0, column 1
+  EXPECT_EQ(m[3], 1);   // row 1, column 0
   ASSERT_TRUE(platform::ParseAxisMapping("-1,0,0;0,-1,0;0,0,-1", &m).ok());  // sign flip allowed
   EXPECT_FALSE(platform::ParseAxisMapping("1,0,0,0,1,0", &m).ok());
   EXPECT_FALSE(platform::ParseAxisMapping("1,0,0,0,1,0,0,0,1,", &m).ok());
@@ -260,9 +267,9 @@ TEST(Iio, PolledReadingIsScaledAndMappedToTheCamera) {
     ASSERT_TRUE(acc.Next(&s, 1000, &r).ok());
     ASSERT_EQ(r, NextResult::kFrame);
     // Device axes (Android): (1.18, 9.81, -0.29); camera axes: x, -y, -z.
-    EXPECT_NEAR(s.accel.x(), 120 * 0.00980665, 1e-9);
-    EXPECT_NEAR(s.accel.y(), -1000 * 0.00980665, 1e-9);
-    EXPECT_NEAR(s.accel.z(), 30 * 0.00980665, 1e-9);
+    EXPECT_NEAR(s.accel[0], 120 * 0.00980665, 1e-9);
+    EXPECT_NEAR(s.accel[1], -1000 * 0.00980665, 1e-9);
+    EXPECT_NEAR(s.accel[2], 30 * 0.00980665, 1e-9);
     EXPECT_GT(s.timestamp_ns, 0);
     acc.Stop();
   }
@@ -276,7 +283,7 @@ TEST(Iio, PerAxisScaleOffsetAndMountMatrix) {
   Write(sys.dev / "in_accel_mount_matrix", "0, -1, 0; 1, 0, 0; 0, 0, 1");
   platform::IioOptions o;
   o.root = sys.root.string();
-  o.device_to_camera = Eigen::Matrix3d::Identity();  // look at device axes
+  o.device_to_camera = {1, 0, 0, 0, 1, 0, 0, 0, 1};  // look at device axes
   platform::IioAccelerometer acc(o);
   ASSERT_TRUE(acc.Open().ok());
   EXPECT_DOUBLE_EQ(acc.scale().x(), 0.01);
@@ -288,7 +295,7 @@ TEST(Iio, PerAxisScaleOffsetAndMountMatrix) {
   ASSERT_TRUE(acc.Next(&s, 1000, &r).ok());
   const Eigen::Vector3d sensor(120 * 0.01, (1000 - 100) * 0.00980665, -30 * 0.00980665);
   const Eigen::Vector3d device(-sensor.y(), sensor.x(), sensor.z());
-  EXPECT_NEAR((s.accel - device).norm(), 0, 1e-9);
+  EXPECT_NEAR((V(s.accel) - device).norm(), 0, 1e-9);
 
   // Ignoring the mount matrix gives sensor axes.
   o.use_mount_matrix = false;
@@ -296,7 +303,7 @@ TEST(Iio, PerAxisScaleOffsetAndMountMatrix) {
   ASSERT_TRUE(raw.Open().ok());
   ASSERT_TRUE(raw.Start().ok());
   ASSERT_TRUE(raw.Next(&s, 1000, &r).ok());
-  EXPECT_NEAR((s.accel - sensor).norm(), 0, 1e-9);
+  EXPECT_NEAR((V(s.accel) - sensor).norm(), 0, 1e-9);
 }
 
 TEST(Iio, ErrorsNameTheProblem) {
@@ -326,7 +333,7 @@ TEST(Iio, ErrorsNameTheProblem) {
   EXPECT_NE(st.message.find("no IIO accelerometer"), std::string::npos) << st.message;
 
   o.root = sys.root.string();
-  o.device_to_camera = Eigen::Matrix3d::Identity() * 2;
+  o.device_to_camera = {2, 0, 0, 0, 2, 0, 0, 0, 2};
   EXPECT_EQ(platform::IioAccelerometer(o).Open().code, VLOC_ERROR_INVALID_ARGUMENT);
 }
 
@@ -388,8 +395,8 @@ TEST(Iio, BufferedScansFromARegularFile) {
   EXPECT_EQ(got[0].timestamp_ns, 5000000000LL);
   EXPECT_EQ(got[1].timestamp_ns, 5010000000LL);
   // Android device axes to camera axes: (x, -y, -z).
-  EXPECT_NEAR((got[0].accel - Eigen::Vector3d(100 * k, -1000 * k, 20 * k)).norm(), 0, 1e-9);
-  EXPECT_NEAR((got[1].accel - Eigen::Vector3d(-50 * k, -990 * k, -10 * k)).norm(), 0, 1e-9);
+  EXPECT_NEAR((V(got[0].accel) - Eigen::Vector3d(100 * k, -1000 * k, 20 * k)).norm(), 0, 1e-9);
+  EXPECT_NEAR((V(got[1].accel) - Eigen::Vector3d(-50 * k, -990 * k, -10 * k)).norm(), 0, 1e-9);
   acc.Stop();
   EXPECT_EQ(ReadText(sys.dev / "buffer/enable"), "0");
 
@@ -431,20 +438,22 @@ TEST(KaptureImu, ReadsRecordsAndReportsBadLines) {
   NextResult r;
   ASSERT_TRUE(src.Next(&s, 0, &r).ok());
   EXPECT_EQ(s.timestamp_ns, 10 * kMs);  // sorted by time
-  EXPECT_DOUBLE_EQ(s.accel.y(), -9.8);
+  EXPECT_DOUBLE_EQ(s.accel[1], -9.8);
   ASSERT_TRUE(src.Next(&s, 0, &r).ok());
   EXPECT_EQ(s.timestamp_ns, 20 * kMs);
   ASSERT_TRUE(src.Next(&s, 0, &r).ok());
   EXPECT_EQ(r, NextResult::kEndOfStream);
 
   Write(dir / "bad.txt", "# header\n10, accel, 0.1, x, 0.0\n");
-  std::vector<platform::KaptureAccelRecord> recs;
-  Status st = platform::ReadKaptureAccelerometer((dir / "bad.txt").string(), &recs);
-  EXPECT_EQ(st.code, VLOC_ERROR_INVALID_ARGUMENT);
-  EXPECT_NE(st.message.find("bad.txt:2:"), std::string::npos) << st.message;
+  std::vector<kapture::AccelerometerRecord> recs;
+  std::string error;
+  EXPECT_EQ(kapture::ReadRecordsAccelerometer((dir / "bad.txt").string(), &recs, &error),
+            VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(error.find("bad.txt:2:"), std::string::npos) << error;
   Write(dir / "short.txt", "10, accel, 0.1\n");
-  st = platform::ReadKaptureAccelerometer((dir / "short.txt").string(), &recs);
-  EXPECT_NE(st.message.find("short.txt:1:"), std::string::npos) << st.message;
+  EXPECT_EQ(kapture::ReadRecordsAccelerometer((dir / "short.txt").string(), &recs, &error),
+            VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(error.find("short.txt:1:"), std::string::npos) << error;
   platform::KaptureImuOptions missing;
   missing.path = (dir / "nowhere").string();
   EXPECT_EQ(platform::KaptureImuSource(missing).Open().code, VLOC_ERROR_IO);
@@ -487,6 +496,34 @@ TEST(KaptureImu, PairsTheVirtualGalleryFramesWithTheirReadings) {
     EXPECT_EQ(dt, 0);
     EXPECT_DOUBLE_EQ(g.v[1], expected_y[i]);
   }
+}
+
+TEST(PlatformRegistry, OpensImuSourcesByUri) {
+  const std::vector<std::string> schemes = platform::ImuSourceSchemes();
+  EXPECT_EQ(schemes, (std::vector<std::string>{"iio", "kapture"}));
+  std::unique_ptr<platform::ImuSource> imu;
+  platform::ImuOptions o;
+  Status st = platform::OpenImuSource("serial:/dev/ttyUSB0", o, &imu);
+  EXPECT_EQ(st.code, VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(st.message.find("iio:, kapture:"), std::string::npos) << st.message;
+  // iio: on a fake sysfs tree, with the axes given: device axes as they are.
+  FakeSysfs sys("iio_uri");
+  o.root = sys.root.string();
+  o.has_axes = true;
+  o.axes = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  st = platform::OpenImuSource("iio:accel_3d", o, &imu);
+  ASSERT_TRUE(st.ok()) << st.message;
+  EXPECT_TRUE(imu->live());
+  const std::vector<platform::DeviceInfo> devices = platform::ListImuDevices(o);
+  ASSERT_EQ(devices.size(), 1u);
+  EXPECT_EQ(devices[0].uri, "iio:device1");
+  ASSERT_TRUE(imu->Start().ok());
+  ImuSample s;
+  NextResult r;
+  ASSERT_TRUE(imu->Next(&s, 100, &r).ok());
+  ASSERT_EQ(r, NextResult::kFrame);
+  EXPECT_NEAR(s.accel[1], 1000 * 0.00980665, 1e-9);  // +y: the identity was applied
+  imu->Stop();
 }
 
 }  // namespace

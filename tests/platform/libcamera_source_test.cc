@@ -10,6 +10,8 @@
 namespace vloc {
 namespace {
 
+using platform::Status;
+
 TEST(LibcameraFormats, MappingFollowsDrmByteOrder) {
   vloc_pixel_format f;
   bool decode = true;

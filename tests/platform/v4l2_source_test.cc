@@ -18,6 +18,8 @@
 namespace vloc {
 namespace {
 
+using platform::Status;
+
 namespace fs = std::filesystem;
 using platform::V4l2Conversion;
 
