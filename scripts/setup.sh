@@ -14,6 +14,7 @@ PACKAGES=(
   clang
   python3-numpy
   libcamera-dev libcpp-httplib-dev
+  libcli11-dev nlohmann-json3-dev
 )
 
 missing=()

@@ -23,12 +23,20 @@
 // address needs --allow-remote. Requests run on httplib's connection threads;
 // each localisation takes one of --threads localizers from a mutex-protected
 // pool (a localizer belongs to one thread at a time; the map is shared).
+//
+// Public headers only (vloc/vloc.h), with CLI11 for the arguments and
+// nlohmann-json for every body it writes: this folder builds on its own
+// against an installed vloc (README.md).
 #include <arpa/inet.h>
 #include <httplib.h>
 #include <signal.h>
 
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
 #include <opencv2/imgcodecs.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <chrono>
@@ -43,26 +51,11 @@
 #include <thread>
 #include <vector>
 
-#include "common/timer.h"
-#include "tooling/args.h"
-#include "tooling/json.h"
 #include "vloc/vloc.h"
 
-namespace vloc {
 namespace {
 
-const char* kUsage =
-    "usage: localize_server --map FILE [options]\n"
-    "  --host ADDR          address to bind (default 127.0.0.1)\n"
-    "  --port N             port (default 8080; 0: any free port)\n"
-    "  --port-file PATH     write the bound port there once listening\n"
-    "  --threads N          localisations at once, one localizer each (default 2)\n"
-    "  --max-body-mb N      largest request body (default 20)\n"
-    "  --max-side N         largest image side in pixels (default 8192)\n"
-    "  --max-seconds S      exit after S seconds (default 0: run until SIGINT/SIGTERM)\n"
-    "  --allow-remote       allow binding an address other than loopback\n"
-    "  --solver auto|pnp|upright  --max-image-size N  --max-features N\n"
-    "  --quiet              no request log on stderr\n";
+using Json = nlohmann::ordered_json;
 
 std::atomic<bool> g_stop{false};
 void OnSignal(int) { g_stop = true; }
@@ -72,12 +65,29 @@ int Fail(const std::string& msg) {
   return 1;
 }
 
-std::string Num(double v, const char* fmt = "%.9g") { return JsonNumber(v, fmt); }
+// Milliseconds since `start`, to 0.01 ms.
+double MsSince(std::chrono::steady_clock::time_point start) {
+  const double ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return std::round(ms * 100) / 100;
+}
+
+void SendJson(httplib::Response& res, int code, const Json& body) {
+  res.status = code;
+  res.set_content(body.dump() + "\n", "application/json");
+}
 
 void SendError(httplib::Response& res, int code, const std::string& message) {
-  res.status = code;
-  res.set_content("{\"error\": " + JsonString(message) + ", \"code\": " + std::to_string(code) + "}\n",
-                  "application/json");
+  SendJson(res, code, Json{{"error", message}, {"code", code}});
+}
+
+// The one call to vloc_localizer_create, so that a change to its signature is
+// a change here only.
+vloc_status CreateLocalizer(const vloc_map* map, const vloc_localizer_options& options,
+                            vloc_localizer** out, std::string* error) {
+  const vloc_status st = vloc_localizer_create(map, &options, out);
+  if (st != VLOC_OK) *error = std::string("cannot create a localizer: ") + vloc_status_str(st);
+  return st;
 }
 
 bool IsLoopback(const std::string& host) {
@@ -148,10 +158,11 @@ class LocalizerPool {
   ~LocalizerPool() {
     for (vloc_localizer* l : all_) vloc_localizer_destroy(l);
   }
-  vloc_status Create(const vloc_map* map, const vloc_localizer_options& opt, unsigned n) {
+  vloc_status Create(const vloc_map* map, const vloc_localizer_options& opt, unsigned n,
+                     std::string* error) {
     for (unsigned i = 0; i < n; ++i) {
       vloc_localizer* l = nullptr;
-      const vloc_status s = vloc_localizer_create(map, &opt, &l);
+      const vloc_status s = CreateLocalizer(map, opt, &l, error);
       if (s != VLOC_OK) return s;
       all_.push_back(l);
       free_.push_back(l);
@@ -209,7 +220,7 @@ bool ParseNumber(const std::string& name, const std::string& text, double* v, st
 
 void HandleLocalize(const httplib::Request& req, httplib::Response& res, const vloc_map* map,
                     LocalizerPool* pool, const Config& cfg) {
-  Timer request_timer;
+  const auto request_start = std::chrono::steady_clock::now();
   // The image.
   const std::string* bytes = nullptr;
   std::string form_image;
@@ -295,7 +306,7 @@ void HandleLocalize(const httplib::Request& req, httplib::Response& res, const v
                                    " pixels; the limit is " + std::to_string(cfg.max_side) +
                                    " a side");
   }
-  Timer decode_timer;
+  const auto decode_start = std::chrono::steady_clock::now();
   const cv::Mat raw(1, int(bytes->size()), CV_8UC1, const_cast<char*>(bytes->data()));
   cv::Mat bgr;
   try {
@@ -308,7 +319,7 @@ void HandleLocalize(const httplib::Request& req, httplib::Response& res, const v
                                    (kind == ImageKind::kJpeg ? "JPEG" : "PNG") +
                                    " image (corrupt or truncated)");
   }
-  const double decode_ms = decode_timer.ElapsedMs();
+  const double decode_ms = MsSince(decode_start);
 
   vloc_image im{};
   im.struct_size = sizeof(im);
@@ -327,72 +338,68 @@ void HandleLocalize(const httplib::Request& req, httplib::Response& res, const v
   if (st != VLOC_OK && st != VLOC_NOT_LOCALISED) {
     return SendError(res, 500, std::string(vloc_status_str(st)) + ": " + loc_error);
   }
-  std::string j = "{\"status\": " + JsonString(vloc_status_str(st));
-  if (st == VLOC_OK) {
-    j += ", \"qw\": " + Num(r.qw) + ", \"qx\": " + Num(r.qx) + ", \"qy\": " + Num(r.qy) +
-         ", \"qz\": " + Num(r.qz) + ", \"tx\": " + Num(r.tx) + ", \"ty\": " + Num(r.ty) +
-         ", \"tz\": " + Num(r.tz) + ", \"position\": [" + Num(r.position[0]) + ", " +
-         Num(r.position[1]) + ", " + Num(r.position[2]) + "]";
-  } else {
-    j += ", \"qw\": null, \"qx\": null, \"qy\": null, \"qz\": null, \"tx\": null, \"ty\": null, "
-         "\"tz\": null, \"position\": null";
+  const bool ok = st == VLOC_OK;
+  Json j;
+  j["status"] = vloc_status_str(st);
+  for (const auto& [key, value] : {std::pair<const char*, double>{"qw", r.qw}, {"qx", r.qx},
+                                   {"qy", r.qy}, {"qz", r.qz}, {"tx", r.tx}, {"ty", r.ty},
+                                   {"tz", r.tz}}) {
+    j[key] = ok ? Json(value) : Json(nullptr);
   }
+  j["position"] = ok ? Json::array({r.position[0], r.position[1], r.position[2]}) : Json(nullptr);
   const char* db = r.db_image_index != UINT32_MAX ? vloc_map_image_name(map, r.db_image_index) : nullptr;
-  j += ", \"confidence\": " + Num(r.confidence, "%.4f") + ", \"inliers\": " +
-       std::to_string(r.num_inliers) + ", \"matches\": " + std::to_string(r.num_matches) +
-       ", \"features\": " + std::to_string(r.num_features) +
-       ", \"db_image\": " + (db ? JsonString(db) : std::string("null")) +
-       ", \"used_gravity\": " + (r.used_gravity ? "true" : "false") +
-       ", \"width\": " + std::to_string(im.width) + ", \"height\": " + std::to_string(im.height);
-  j += ", \"times_ms\": {\"decode\": " + Num(decode_ms, "%.2f") + ", \"convert\": " +
-       Num(r.times.convert_ms, "%.2f") + ", \"extract\": " + Num(r.times.extract_ms, "%.2f") +
-       ", \"search\": " + Num(r.times.search_ms, "%.2f") + ", \"vote\": " +
-       Num(r.times.vote_ms, "%.2f") + ", \"verify\": " + Num(r.times.verify_ms, "%.2f") +
-       ", \"pose\": " + Num(r.times.pose_ms, "%.2f") + ", \"localize\": " +
-       Num(r.times.total_ms, "%.2f") + ", \"request\": " + Num(request_timer.ElapsedMs(), "%.2f") +
-       "}}\n";
-  res.status = 200;
-  res.set_content(j, "application/json");
+  j["confidence"] = std::round(r.confidence * 1e4) / 1e4;
+  j["inliers"] = r.num_inliers;
+  j["matches"] = r.num_matches;
+  j["features"] = r.num_features;
+  j["db_image"] = db ? Json(db) : Json(nullptr);
+  j["used_gravity"] = bool(r.used_gravity);
+  j["width"] = im.width;
+  j["height"] = im.height;
+  j["times_ms"] = {{"decode", decode_ms},
+                   {"convert", r.times.convert_ms},
+                   {"extract", r.times.extract_ms},
+                   {"search", r.times.search_ms},
+                   {"vote", r.times.vote_ms},
+                   {"verify", r.times.verify_ms},
+                   {"pose", r.times.pose_ms},
+                   {"localize", r.times.total_ms},
+                   {"request", MsSince(request_start)}};
+  SendJson(res, 200, j);
 }
 
-int Run(int argc, char** argv) {
-  Args args(argc, argv, 1,
-            {"--map", "--host", "--port", "--port-file", "--threads", "--max-body-mb", "--max-side",
-             "--max-seconds", "--solver", "--max-image-size", "--max-features"},
-            {"--allow-remote", "--quiet", "--help"});
-  if (!args.ok()) return Fail(args.error() + "\n" + kUsage);
-  if (args.Has("--help")) {
-    std::fputs(kUsage, stdout);
-    return 0;
-  }
-  if (!args.Has("--map")) return Fail(std::string("--map is required\n") + kUsage);
-  const std::string host = args.Get("--host", "127.0.0.1");
-  const unsigned long port = args.GetUint("--port", 8080);
-  const unsigned threads = unsigned(std::max(1ul, args.GetUint("--threads", 2)));
+struct Args {
+  std::string map, host = "127.0.0.1", port_file, solver = "auto";
+  unsigned port = 8080, threads = 2, max_body_mb = 20, max_side = 8192;
+  unsigned long max_seconds = 0;
+  uint32_t max_image_size = 0, max_features = 0;
+  bool allow_remote = false, quiet = false;
+};
+
+int Run(const Args& a) {
+  const std::string& host = a.host;
+  const unsigned long port = a.port;
+  const unsigned threads = std::max(1u, a.threads);
   Config cfg;
-  cfg.max_body = size_t(args.GetUint("--max-body-mb", 20)) << 20;
-  cfg.max_side = uint32_t(args.GetUint("--max-side", 8192));
-  const unsigned long max_seconds = args.GetUint("--max-seconds", 0);
+  cfg.max_body = size_t(a.max_body_mb) << 20;
+  cfg.max_side = a.max_side;
+  const unsigned long max_seconds = a.max_seconds;
   vloc_localizer_options opt;
   vloc_localizer_options_default(&opt);
-  opt.max_image_size = uint32_t(args.GetUint("--max-image-size", opt.max_image_size));
-  opt.max_features = uint32_t(args.GetUint("--max-features", opt.max_features));
-  const std::string solver = args.Get("--solver", "auto");
-  if (solver == "auto") opt.solver = VLOC_SOLVER_AUTO;
-  else if (solver == "pnp") opt.solver = VLOC_SOLVER_PNP;
-  else if (solver == "upright") opt.solver = VLOC_SOLVER_UPRIGHT;
-  else return Fail("--solver must be auto, pnp or upright");
-  if (!args.ok()) return Fail(args.error());
-  if (port > 65535) return Fail("--port must be 0 to 65535");
-  if (!IsLoopback(host) && !args.Has("--allow-remote")) {
+  if (a.max_image_size) opt.max_image_size = a.max_image_size;
+  if (a.max_features) opt.max_features = a.max_features;
+  opt.solver = a.solver == "pnp"       ? VLOC_SOLVER_PNP
+               : a.solver == "upright" ? VLOC_SOLVER_UPRIGHT
+                                       : VLOC_SOLVER_AUTO;
+  if (!IsLoopback(host) && !a.allow_remote) {
     return Fail(host + " is not a loopback address; the server has no authentication or TLS, so "
                 "binding another address needs --allow-remote");
   }
-  const bool quiet = args.Has("--quiet");
+  const bool quiet = a.quiet;
 
   vloc_map* map = nullptr;
   char msg[512];
-  const std::string map_path = args.Get("--map");
+  const std::string& map_path = a.map;
   vloc_status s = vloc_map_open(map_path.c_str(), &map, msg, sizeof(msg));
   if (s != VLOC_OK) return Fail(std::string(msg) + " (" + vloc_status_str(s) + ")");
   vloc_map_info info{};
@@ -401,10 +408,11 @@ int Run(int argc, char** argv) {
   int rc = 0;
   {
     LocalizerPool pool;
-    s = pool.Create(map, opt, threads);
+    std::string error;
+    s = pool.Create(map, opt, threads, &error);
     if (s != VLOC_OK) {
       vloc_map_close(map);
-      return Fail(std::string("cannot create a localizer: ") + vloc_status_str(s));
+      return Fail(error);
     }
 
     httplib::Server svr;
@@ -419,16 +427,20 @@ int Run(int argc, char** argv) {
     svr.Post("/localize", [&](const httplib::Request& req, httplib::Response& res) {
       HandleLocalize(req, res, map, &pool, cfg);
     });
-    const std::string health =
-        "{\"status\": \"ok\", \"version\": \"" + std::to_string(VLOC_VERSION_MAJOR) + "." +
-        std::to_string(VLOC_VERSION_MINOR) + "." + std::to_string(VLOC_VERSION_PATCH) +
-        "\", \"map\": {\"path\": " + JsonString(map_path) + ", \"images\": " +
-        std::to_string(info.num_images) + ", \"points3d\": " + std::to_string(info.num_points3d) +
-        ", \"has_gravity\": " + (info.has_gravity ? "true" : "false") + "}, \"threads\": " +
-        std::to_string(threads) + ", \"limits\": {\"max_body_bytes\": " +
-        std::to_string(cfg.max_body) + ", \"max_side\": " + std::to_string(cfg.max_side) + "}}\n";
+    const std::string version = std::to_string(VLOC_VERSION_MAJOR) + "." +
+                                std::to_string(VLOC_VERSION_MINOR) + "." +
+                                std::to_string(VLOC_VERSION_PATCH);
+    const Json health = {{"status", "ok"},
+                         {"version", version},
+                         {"map",
+                          {{"path", map_path},
+                           {"images", info.num_images},
+                           {"points3d", info.num_points3d},
+                           {"has_gravity", bool(info.has_gravity)}}},
+                         {"threads", threads},
+                         {"limits", {{"max_body_bytes", cfg.max_body}, {"max_side", cfg.max_side}}}};
     svr.Get("/health", [&](const httplib::Request&, httplib::Response& res) {
-      res.set_content(health, "application/json");
+      SendJson(res, 200, health);
     });
     // Known paths, wrong method: 405 with Allow.
     auto method_not_allowed = [](const char* allow) {
@@ -494,9 +506,9 @@ int Run(int argc, char** argv) {
       rc = Fail("cannot bind " + host + ":" + std::to_string(port) + " (in use?)");
     }
     if (rc == 0) {
-      if (args.Has("--port-file")) {
+      if (!a.port_file.empty()) {
         // Written whole then renamed, so that a reader never sees half a number.
-        const std::string path = args.Get("--port-file"), tmp = path + ".tmp";
+        const std::string path = a.port_file, tmp = path + ".tmp";
         std::ofstream(tmp) << bound << "\n";
         if (std::rename(tmp.c_str(), path.c_str()) != 0) rc = Fail("cannot write " + path);
       }
@@ -533,12 +545,41 @@ int Run(int argc, char** argv) {
 }
 
 }  // namespace
-}  // namespace vloc
 
 int main(int argc, char** argv) {
+  CLI::App app{"Localise images sent over HTTP (POST /localize) against a vloc map."};
+  app.set_version_flag("--version", std::to_string(VLOC_VERSION_MAJOR) + "." +
+                                        std::to_string(VLOC_VERSION_MINOR) + "." +
+                                        std::to_string(VLOC_VERSION_PATCH));
+  Args a;
+  app.add_option("--map", a.map, "the .vloc map")->required();
+  app.add_option("--host", a.host, "address to bind")->capture_default_str();
+  app.add_option("--port", a.port, "port (0: any free port)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 65535));
+  app.add_option("--port-file", a.port_file, "write the bound port there once listening");
+  app.add_option("--threads", a.threads, "localisations at once, one localizer each")
+      ->capture_default_str();
+  app.add_option("--max-body-mb", a.max_body_mb, "largest request body")->capture_default_str();
+  app.add_option("--max-side", a.max_side, "largest image side in pixels")->capture_default_str();
+  app.add_option("--max-seconds", a.max_seconds, "exit after this long (0: run until SIGINT/SIGTERM)")
+      ->capture_default_str();
+  app.add_flag("--allow-remote", a.allow_remote, "allow binding an address other than loopback");
+  app.add_option("--solver", a.solver, "pose solver")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "pnp", "upright"}));
+  app.add_option("--max-image-size", a.max_image_size, "longest image side the localizer uses");
+  app.add_option("--max-features", a.max_features, "features the localizer extracts");
+  app.add_flag("--quiet", a.quiet, "no request log on stderr");
   try {
-    return vloc::Run(argc, argv);
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);  // prints the help, the version or the error
+    return code == 0 ? 0 : 2;
+  }
+  try {
+    return Run(a);
   } catch (const std::exception& e) {
-    return vloc::Fail(std::string("internal error: ") + e.what());
+    return Fail(std::string("internal error: ") + e.what());
   }
 }

@@ -31,18 +31,20 @@ if(VLOC_PLATFORM_LIBCAMERA)
                      LIBS vloc_platform_objects)
 endif()
 
-# localize_server over HTTP and c_app, as programs. Not vloc_add_test: the
-# discovered tests need the map fixture.
-if(TARGET localize_server AND TARGET c_app)
+# localize_server over HTTP, c_app and capture_and_localize's command line, as
+# programs. Not vloc_add_test: the discovered tests need the map fixture.
+if(TARGET localize_server AND TARGET c_app AND TARGET capture_and_localize)
+  find_package(nlohmann_json 3 CONFIG REQUIRED)  # the samples' own find is scoped to samples/
   add_executable(samples_test samples_test.cc)
   target_link_libraries(samples_test PRIVATE vloc_test_support vloc_core opencv_imgcodecs
-                        opencv_imgproc PkgConfig::HTTPLIB GTest::gtest GTest::gtest_main)
+                        opencv_imgproc PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
+                        GTest::gtest GTest::gtest_main)
   target_include_directories(samples_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(samples_test PRIVATE
     VLOC_DATASETS_DIR="${VLOC_DATASETS_DIR}"
     VLOC_BIN_DIR="${PROJECT_BINARY_DIR}/bin"
     VLOC_TEST_MAPS_DIR="${PROJECT_BINARY_DIR}/test_maps")
-  add_dependencies(samples_test localize_server c_app)
+  add_dependencies(samples_test localize_server c_app capture_and_localize)
   gtest_discover_tests(samples_test DISCOVERY_TIMEOUT 60 TEST_PREFIX "samples."
     PROPERTIES FIXTURES_REQUIRED vloc_data_maps TIMEOUT 600)
 endif()
@@ -50,7 +52,7 @@ endif()
 # capture_and_localize over the virtual-gallery query, checked by a script
 # against the ground truth; 77 when the dataset is absent.
 find_package(Python3 COMPONENTS Interpreter)
-if(TARGET capture_and_localize AND TARGET vloc_platform_files AND TARGET vloc_platform_imu
+if(TARGET capture_and_localize AND VLOC_PLATFORM_FILES AND VLOC_PLATFORM_IMU
    AND Python3_Interpreter_FOUND)
   foreach(_mode IN ITEMS kapture skip_busy)
     set(_extra "")
@@ -66,3 +68,15 @@ if(TARGET capture_and_localize AND TARGET vloc_platform_files AND TARGET vloc_pl
       FIXTURES_REQUIRED vloc_data_maps SKIP_RETURN_CODE 77 TIMEOUT 900)
   endforeach()
 endif()
+
+# The samples as a user builds them: `cmake --install` this build into a
+# scratch prefix, then configure samples/ as a project of its own with
+# CMAKE_PREFIX_PATH=<prefix> (find_package(vloc)), build it, and run
+# capture_and_localize on the virtual-gallery query (--help alone when the
+# dataset or the map is absent) and c_app --help.
+add_test(NAME samples_against_install_prefix
+  COMMAND ${PROJECT_SOURCE_DIR}/tests/package/run_samples_package_test.sh ${PROJECT_BINARY_DIR}
+          ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test_maps/virtual-gallery.vloc
+          ${VLOC_DATASETS_DIR}/virtual-gallery/query)
+set_tests_properties(samples_against_install_prefix PROPERTIES
+  FIXTURES_REQUIRED vloc_data_maps TIMEOUT 900)

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """ctest driver for samples/capture_and_localize on the virtual-gallery query.
 
-Runs the sample with --files over the kapture query folder and --imu kapture:
+Runs the sample with --source kapture: over the query folder and --imu kapture:
 over the same folder, then checks its output against the dataset's ground
 truth: one JSON line per frame, every frame localised, each paired with the
 accelerometer reading of its own timestamp, every pose within 0.25 m and
@@ -75,7 +75,7 @@ def main():
     accel = {int(r[0]): [float(v) for v in r[2:5]]
              for r in read_kapture(os.path.join(sensors, "records_accelerometer.txt"))}
 
-    cmd = [a.bin, "--map", a.map, "--files", a.query, "--imu", "kapture:" + a.query]
+    cmd = [a.bin, "--map", a.map, "--source", "kapture:" + a.query, "--imu", "kapture:" + a.query]
     unit_ns = 1
     if a.skip_busy:
         unit_ns = 1000000  # the kapture timestamps as milliseconds: 0, 179, 214, 224 ms

@@ -3,6 +3,7 @@
 // no dataset; the localisation tests use the virtual-gallery map that the
 // build_test_maps fixture builds and check the poses against ground truth.
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -26,6 +27,7 @@
 #include "mapping/kapture.h"
 #include "subprocess.h"
 #include "support/synthetic_map.h"
+#include "vloc/vloc.h"
 // Last: httplib.h brings <resolv.h>, whose `_res` macro breaks Eigen's headers
 // when they come after it.
 #include <httplib.h>
@@ -53,27 +55,28 @@ std::string ReadFile(const std::string& path) {
   return ss.str();
 }
 
-// A number or string field of a flat JSON object (what the samples print).
-bool JsonNumber(const std::string& json, const std::string& key, double* v) {
-  const std::string k = "\"" + key + "\": ";
-  const size_t i = json.find(k);
-  if (i == std::string::npos) return false;
-  char* end = nullptr;
-  *v = std::strtod(json.c_str() + i + k.size(), &end);
-  return end != json.c_str() + i + k.size();
+// A sample's JSON body; null where it does not parse (every check then fails).
+nlohmann::json Parse(const std::string& body) {
+  return nlohmann::json::parse(body, nullptr, /*allow_exceptions=*/false);
 }
-std::string JsonString(const std::string& json, const std::string& key) {
-  const std::string k = "\"" + key + "\": \"";
-  const size_t i = json.find(k);
-  if (i == std::string::npos) return "";
-  const size_t e = json.find('"', i + k.size());
-  return json.substr(i + k.size(), e - i - k.size());
+bool JsonNumber(const std::string& body, const std::string& key, double* v) {
+  const nlohmann::json j = Parse(body);
+  if (!j.is_object() || !j.contains(key) || !j[key].is_number()) return false;
+  *v = j[key].get<double>();
+  return true;
 }
-bool JsonPosition(const std::string& json, Eigen::Vector3d* p) {
-  const std::string k = "\"position\": [";
-  const size_t i = json.find(k);
-  if (i == std::string::npos) return false;
-  return std::sscanf(json.c_str() + i + k.size(), "%lf, %lf, %lf", &p->x(), &p->y(), &p->z()) == 3;
+std::string JsonString(const std::string& body, const std::string& key) {
+  const nlohmann::json j = Parse(body);
+  return j.is_object() && j.contains(key) && j[key].is_string() ? j[key].get<std::string>() : "";
+}
+bool JsonPosition(const std::string& body, Eigen::Vector3d* p) {
+  const nlohmann::json j = Parse(body);
+  if (!j.is_object() || !j.contains("position") || !j["position"].is_array() ||
+      j["position"].size() != 3) {
+    return false;
+  }
+  for (int k = 0; k < 3; ++k) (*p)[k] = j["position"][size_t(k)].get<double>();
+  return true;
 }
 
 // ---------------------------------------------------------------- server
@@ -154,8 +157,10 @@ class ServerProtocol : public ::testing::Test {
     ASSERT_TRUE(r) << httplib::to_string(r.error());
     EXPECT_EQ(r->status, code) << r->body;
     EXPECT_EQ(r->get_header_value("Content-Type"), "application/json");
-    EXPECT_NE(r->body.find("\"error\": "), std::string::npos) << r->body;
-    EXPECT_NE(r->body.find(text), std::string::npos) << r->body;
+    const nlohmann::json j = Parse(r->body);
+    ASSERT_TRUE(j.is_object() && j.contains("error") && j["error"].is_string()) << r->body;
+    EXPECT_EQ(j["code"], code) << r->body;
+    EXPECT_NE(j["error"].get<std::string>().find(text), std::string::npos) << r->body;
   }
 
   fs::path dir_;
@@ -170,10 +175,12 @@ TEST_F(ServerProtocol, HealthDescribesTheMapAndLimits) {
   auto r = client_->Get("/health");
   ASSERT_TRUE(r);
   EXPECT_EQ(r->status, 200);
-  EXPECT_NE(r->body.find("\"status\": \"ok\""), std::string::npos) << r->body;
-  EXPECT_NE(r->body.find("\"images\": 6"), std::string::npos) << r->body;
-  EXPECT_NE(r->body.find("\"max_body_bytes\": 20971520"), std::string::npos) << r->body;
-  EXPECT_NE(r->body.find("\"max_side\": 8192"), std::string::npos) << r->body;
+  const nlohmann::json j = Parse(r->body);
+  ASSERT_TRUE(j.is_object()) << r->body;
+  EXPECT_EQ(j["status"], "ok") << r->body;
+  EXPECT_EQ(j["map"]["images"], 6) << r->body;
+  EXPECT_EQ(j["limits"]["max_body_bytes"], 20971520) << r->body;
+  EXPECT_EQ(j["limits"]["max_side"], 8192) << r->body;
 }
 
 TEST_F(ServerProtocol, UnknownPathsAndWrongMethods) {
@@ -272,8 +279,9 @@ TEST_F(ServerProtocol, NoiseIsNotLocalisedEvenWithConcurrentClients) {
   for (int i = 0; i < 4; ++i) {
     EXPECT_EQ(codes[size_t(i)], 200) << bodies[size_t(i)];
     EXPECT_EQ(JsonString(bodies[size_t(i)], "status"), "not localised") << bodies[size_t(i)];
-    EXPECT_NE(bodies[size_t(i)].find("\"qw\": null"), std::string::npos);
-    EXPECT_NE(bodies[size_t(i)].find("\"width\": 320"), std::string::npos);
+    const nlohmann::json j = Parse(bodies[size_t(i)]);
+    EXPECT_TRUE(j["qw"].is_null()) << bodies[size_t(i)];
+    EXPECT_EQ(j["width"], 320) << bodies[size_t(i)];
   }
 }
 
@@ -282,9 +290,44 @@ TEST(ServerCommandLine, RefusesNonLoopbackAddressesWithoutAllowRemote) {
       test::RunProcess({kBin + "/localize_server", "--map", "/nonexistent.vloc", "--host", "0.0.0.0"}, 60);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("not a loopback address"), std::string::npos) << r.err;
+  // Usage errors are exit status 2 (CLI11), --help and --version 0.
   const test::ProcessResult m = test::RunProcess({kBin + "/localize_server"}, 60);
-  EXPECT_EQ(m.exit_code, 1);
+  EXPECT_EQ(m.exit_code, 2);
   EXPECT_NE(m.err.find("--map is required"), std::string::npos) << m.err;
+  const test::ProcessResult bad = test::RunProcess({kBin + "/localize_server", "--map=x", "--port=70000"}, 60);
+  EXPECT_EQ(bad.exit_code, 2) << bad.err;
+  const test::ProcessResult help = test::RunProcess({kBin + "/localize_server", "--help"}, 60);
+  EXPECT_EQ(help.exit_code, 0);
+  EXPECT_NE(help.out.find("--max-body-mb"), std::string::npos) << help.out;
+  const test::ProcessResult version = test::RunProcess({kBin + "/localize_server", "--version"}, 60);
+  EXPECT_EQ(version.exit_code, 0);
+  EXPECT_NE(version.out.find(std::to_string(VLOC_VERSION_MAJOR) + "." + std::to_string(VLOC_VERSION_MINOR)),
+            std::string::npos) << version.out;
+}
+
+// capture_and_localize: the same exit statuses; a source is a URI whose
+// unknown scheme is refused with the list of the schemes built in.
+TEST(CaptureCommandLine, UsageErrorsHelpAndUnknownSchemes) {
+  const std::string bin = kBin + "/capture_and_localize";
+  const test::ProcessResult help = test::RunProcess({bin, "--help"}, 60);
+  EXPECT_EQ(help.exit_code, 0);
+  EXPECT_NE(help.out.find("kapture:"), std::string::npos) << help.out;
+  EXPECT_EQ(test::RunProcess({bin, "--version"}, 60).exit_code, 0);
+  const test::ProcessResult no_map = test::RunProcess({bin, "--source", "files:/tmp"}, 60);
+  EXPECT_EQ(no_map.exit_code, 2);
+  EXPECT_NE(no_map.err.find("--map is required"), std::string::npos) << no_map.err;
+  EXPECT_EQ(test::RunProcess({bin, "--map=m", "--source=files:/tmp", "--solver=best"}, 60).exit_code, 2);
+  EXPECT_EQ(test::RunProcess({bin, "--map=m", "--source=files:/tmp", "--frobnicate"}, 60).exit_code, 2);
+  // A real map, an unknown scheme: exit 1 with the schemes named.
+  const fs::path dir = TempDir("capture_cli");
+  const std::string map = (dir / "synthetic.vloc").string();
+  ASSERT_TRUE(WriteMap(MakeSyntheticMap(6, 40, 32, /*with_index=*/true, 7), map).ok());
+  const test::ProcessResult r = test::RunProcess({bin, "--map=" + map, "--source=rtsp://cam"}, 60);
+  EXPECT_EQ(r.exit_code, 1);
+  for (const char* scheme : {"unknown scheme 'rtsp:'", "files:", "kapture:"}) {
+    EXPECT_NE(r.err.find(scheme), std::string::npos) << r.err;
+  }
+  fs::remove_all(dir);
 }
 
 // ---------------------------------------------- real data: virtual-gallery
@@ -339,8 +382,8 @@ TEST(ServerVirtualGallery, LocalisesQueriesSentRawAndAsMultipart) {
     std::cout << "POST " << url << "\n  -> " << r->status << " " << r->body;
     ASSERT_EQ(r->status, 200) << r->body;
     EXPECT_EQ(JsonString(r->body, "status"), "ok") << r->body;
-    EXPECT_NE(r->body.find("\"used_gravity\": true"), std::string::npos) << r->body;
-    EXPECT_NE(r->body.find("\"width\": 1920"), std::string::npos) << r->body;
+    EXPECT_EQ(Parse(r->body)["used_gravity"], true) << r->body;
+    EXPECT_EQ(Parse(r->body)["width"], 1920) << r->body;
     double conf = 0;
     ASSERT_TRUE(JsonNumber(r->body, "confidence", &conf));
     EXPECT_GT(conf, 0.5);
@@ -360,7 +403,7 @@ TEST(ServerVirtualGallery, LocalisesQueriesSentRawAndAsMultipart) {
     std::cout << "POST /localize (multipart)\n  -> " << r->status << " " << r->body;
     ASSERT_EQ(r->status, 200) << r->body;
     EXPECT_EQ(JsonString(r->body, "status"), "ok") << r->body;
-    EXPECT_NE(r->body.find("\"used_gravity\": false"), std::string::npos) << r->body;
+    EXPECT_EQ(Parse(r->body)["used_gravity"], false) << r->body;
     ExpectNearGroundTruth(r->body, im);
   }
   EXPECT_EQ(server.Stop(), 0);
