@@ -8,10 +8,12 @@
 #             since libvloc's reader needs its generated header)
 vloc_add_offline_library(vloc_maps
   SOURCES mapping/api_glue.cc mapping/calibrate.cc mapping/kapture.cc mapping/map_builder.cc
-          mapping/map_writer.cc mapping/kd_forest_builder.cc mapping/triangulation.cc plot/map_plot.cc plot/match_overlay.cc
+          mapping/map_writer.cc mapping/kd_forest_builder.cc ${PROJECT_SOURCE_DIR}/platform/kapture_text.cc mapping/triangulation.cc plot/map_plot.cc plot/match_overlay.cc
   PUBLIC vloc_core opencv_core opencv_imgproc opencv_imgcodecs opencv_features2d opencv_calib3d
   PRIVATE ${VLOC_ZSTD_TARGET})
-target_include_directories(vloc_maps PRIVATE ${XXHASH_INCLUDE_DIR})
+# kapture_text.cc: the one reader of kapture's text conventions, shared with
+# the platform's replay sources (it needs only vloc.h and the standard library).
+target_include_directories(vloc_maps PRIVATE ${XXHASH_INCLUDE_DIR} ${PROJECT_SOURCE_DIR})
 
 add_subdirectory(sim)
 if(VLOC_BUILD_TOOLS)

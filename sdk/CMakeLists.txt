@@ -9,4 +9,3 @@ add_subdirectory(src/localize)
 add_subdirectory(src/capi)
 # The programs' side: vloc-localize, vloc-eval and their shared main helper.
 add_subdirectory(tools)
-add_subdirectory(src/tooling)

@@ -2,6 +2,7 @@
 // message is one line: "<file>:<line>: <what is wrong>; <what to do>". Nothing
 // here throws out of the public functions.
 #include "mapping/kapture.h"
+#include "platform/kapture_text.h"
 
 #include <algorithm>
 #include <cctype>
@@ -27,12 +28,9 @@ namespace fs = std::filesystem;
 // ---------------------------------------------------------------------------
 // Text helpers.
 
-std::string Trim(const std::string& s) {
-  size_t b = 0, e = s.size();
-  while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
-  while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1]))) --e;
-  return s.substr(b, e - b);
-}
+// The kapture text conventions are written once, in platform/kapture_text.h,
+// which the device's replay sources use too.
+using kapture::Trim;
 
 std::string Upper(std::string s) {
   for (char& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
@@ -114,15 +112,7 @@ Status ReadLines(const std::string& path, bool skip_blank_and_comments, std::vec
   return Status::Ok();
 }
 
-// Kapture fields: comma separated, spaces around them ignored.
-std::vector<std::string> SplitCommas(const std::string& text) {
-  std::vector<std::string> fields;
-  std::string field;
-  std::istringstream ss(text);
-  while (std::getline(ss, field, ',')) fields.push_back(Trim(field));
-  if (!text.empty() && text.back() == ',') fields.push_back("");
-  return fields;
-}
+std::vector<std::string> SplitCommas(const std::string& text) { return kapture::SplitFields(text); }
 
 // COLMAP fields: separated by runs of white space.
 std::vector<std::string> SplitSpaces(const std::string& text) {
@@ -355,44 +345,32 @@ Status ReadTrajectories(const std::string& path, std::map<PoseKey, Pose>* poses)
   return Status::Ok();
 }
 
-// records_accelerometer.txt: timestamp, device_id, x_acc, y_acc, z_acc.
+// records_accelerometer.txt: timestamp, device_id, x_acc, y_acc, z_acc. The
+// syntax is platform's reader's; what the lines mean together is checked here.
 Status ReadAccelerometer(const std::string& path, const std::map<std::string, SensorInfo>& sensors,
                          const std::string& sensors_path,
                          std::map<int64_t, Eigen::Vector3d>* samples) {
-  std::vector<Line> lines;
-  Status st = ReadLines(path, true, &lines);
-  if (!st.ok()) return st;
+  std::vector<kapture::AccelerometerRecord> records;
+  std::string error;
+  const vloc_status code = kapture::ReadRecordsAccelerometer(path, &records, &error);
+  if (code != VLOC_OK) return MakeError(code, error);
   std::map<int64_t, int> seen;  // timestamp -> line
-  for (const Line& line : lines) {
-    const std::string at = Where(path, line.number);
-    const std::vector<std::string> f = SplitCommas(line.text);
-    if (f.size() != 5) {
+  for (const kapture::AccelerometerRecord& r : records) {
+    const std::string at = Where(path, r.line);
+    if (!sensors.count(r.device_id)) {
       return MakeError(VLOC_ERROR_INVALID_ARGUMENT,
-                       at + "expected 5 fields 'timestamp, device_id, x_acc, y_acc, z_acc', got " +
-                           std::to_string(f.size()) + "; fix the line");
+                       at + "device " + Quote(r.device_id) + " is not in " + sensors_path +
+                           "; add a line '" + r.device_id + ", , accelerometer' there");
     }
-    int64_t ts = 0;
-    std::string error;
-    if (!ParseInt64(f[0], &ts, &error)) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT, at + "timestamp: " + error + "; fix the timestamp");
-    }
-    if (!sensors.count(f[1])) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT,
-                       at + "device " + Quote(f[1]) + " is not in " + sensors_path +
-                           "; add a line '" + f[1] + ", , accelerometer' there");
-    }
-    std::vector<double> v;
-    if (!ParseDoubles(f, 2, 3, &v, &error)) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT, at + error + "; fix the sample");
-    }
-    auto it = seen.find(ts);
+    auto it = seen.find(r.timestamp);
     if (it != seen.end()) {
       return MakeError(VLOC_ERROR_INVALID_ARGUMENT,
-                       at + "second accelerometer sample for timestamp " + f[0] + " (first on line " +
-                           std::to_string(it->second) + "); keep one sample per timestamp");
+                       at + "second accelerometer sample for timestamp " + std::to_string(r.timestamp) +
+                           " (first on line " + std::to_string(it->second) +
+                           "); keep one sample per timestamp");
     }
-    seen[ts] = line.number;
-    (*samples)[ts] = Eigen::Vector3d(v[0], v[1], v[2]);
+    seen[r.timestamp] = r.line;
+    (*samples)[r.timestamp] = Eigen::Vector3d(r.accel[0], r.accel[1], r.accel[2]);
   }
   return Status::Ok();
 }

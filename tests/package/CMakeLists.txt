@@ -1,10 +1,24 @@
-# A separate project that finds the INSTALLED vloc package, as an app would
-# (fmt's find-package-test). Driven by run_package_test.sh.
+# A separate project that finds vloc as an app would (fmt's find-package-test),
+# driven by run_package_test.sh, once per VLOC_CONSUMER:
+#   shared    find_package(vloc) and vloc::vloc; the driver disables
+#             find_package(OpenCV) and find_package(zstd) to show the shared
+#             library's package needs neither
+#   static    find_package(vloc COMPONENTS static) and vloc::vloc_static
+#   c-static  the same from a project whose only language is C
 cmake_minimum_required(VERSION 3.16)
-project(vloc_package_test LANGUAGES C CXX)
-find_package(vloc 0.1 REQUIRED)
-add_executable(uses_shared ../c_api/c99_map_info.c)
-target_link_libraries(uses_shared PRIVATE vloc::vloc)
-add_executable(uses_static ../c_api/c99_map_info.c)
-target_link_libraries(uses_static PRIVATE vloc::vloc_static)
-set_target_properties(uses_static PROPERTIES LINKER_LANGUAGE CXX)
+set(VLOC_CONSUMER shared CACHE STRING "shared, static or c-static")
+if(VLOC_CONSUMER STREQUAL "c-static")
+  project(vloc_package_test LANGUAGES C)
+else()
+  project(vloc_package_test LANGUAGES C CXX)
+endif()
+if(VLOC_CONSUMER STREQUAL "shared")
+  find_package(vloc REQUIRED)
+  set(_lib vloc::vloc)
+else()
+  find_package(vloc REQUIRED COMPONENTS static)
+  set(_lib vloc::vloc_static)
+endif()
+add_executable(consumer ../c_api/c99_map_info.c)
+set_target_properties(consumer PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+target_link_libraries(consumer PRIVATE ${_lib})

@@ -1,23 +1,53 @@
 #!/usr/bin/env bash
 # Installs the build into a scratch prefix, then builds a separate consumer
-# project against it with find_package(vloc) (shared and static) and with
-# pkg-config, and runs each on a map. Usage: run_package_test.sh BUILD_DIR SRC_DIR MAP
+# project against it with find_package(vloc): the shared library (with
+# OpenCV's and zstd's CMake packages made unfindable), the static library from
+# a C and C++ project and from a C-only one, and the build tree itself
+# (vloc_DIR=BUILD_DIR, no install); then a C99 program with pkg-config. Each
+# runs on a map. Usage: run_package_test.sh BUILD_DIR SRC_DIR MAP
 set -euo pipefail
-build=$1 src=$2 map=$3
-prefix=$build/package-test/prefix
-rm -rf "$build/package-test"
+build=$(cd "$1" && pwd) src=$(cd "$2" && pwd) map=$3
+work=$build/package-test
+prefix=$work/prefix
+rm -rf "$work"
 cmake --install "$build" --prefix "$prefix" >/dev/null
-cmake -S "$src/tests/package" -B "$build/package-test/consumer" -DCMAKE_PREFIX_PATH="$prefix" \
-  -DCMAKE_BUILD_TYPE=Release >/dev/null
-cmake --build "$build/package-test/consumer" -j 2 >/dev/null
-export LD_LIBRARY_PATH="$prefix/lib:${LD_LIBRARY_PATH:-}"
 status=0
-for exe in uses_shared uses_static; do
-  "$build/package-test/consumer/$exe" "$map" || status=$?
-  [ $status -eq 0 ] || [ $status -eq 77 ] || { echo "$exe failed ($status)"; exit 1; }
-done
-PKG_CONFIG_PATH="$prefix/lib/pkgconfig" cc -std=c99 -Wall -Wextra -Werror -pedantic \
-  "$src/tests/c_api/c99_map_info.c" -o "$build/package-test/uses_pkgconfig" \
-  $(PKG_CONFIG_PATH="$prefix/lib/pkgconfig" pkg-config --cflags --libs vloc)
-"$build/package-test/uses_pkgconfig" "$map" || status=$?
+run() {  # NAME CONFIGURE_ARGS...
+  local name=$1
+  shift
+  local dir=$work/$name
+  if ! cmake -S "$src/tests/package" -B "$dir" -DCMAKE_BUILD_TYPE=Release "$@" > "$dir.log" 2>&1 ||
+     ! cmake --build "$dir" -j 2 >> "$dir.log" 2>&1; then
+    cat "$dir.log"
+    echo "FAIL $name: the consumer project did not build"
+    status=1
+    return
+  fi
+  local rc=0
+  LD_LIBRARY_PATH="$prefix/lib:$build/lib:${LD_LIBRARY_PATH:-}" "$dir/consumer" "$map" > "$dir.out" 2>&1 || rc=$?
+  if [ $rc -ne 0 ] && [ $rc -ne 77 ]; then
+    cat "$dir.out"
+    echo "FAIL $name: exit $rc"
+    status=1
+  else
+    echo "ok   $name: $(head -1 "$dir.out")"
+  fi
+}
+run shared -DCMAKE_PREFIX_PATH="$prefix" -DVLOC_CONSUMER=shared \
+  -DCMAKE_DISABLE_FIND_PACKAGE_OpenCV=ON -DCMAKE_DISABLE_FIND_PACKAGE_zstd=ON
+run static -DCMAKE_PREFIX_PATH="$prefix" -DVLOC_CONSUMER=static
+run c-static -DCMAKE_PREFIX_PATH="$prefix" -DVLOC_CONSUMER=c-static
+run build-tree -Dvloc_DIR="$build" -DVLOC_CONSUMER=shared
+pc=$work/uses_pkgconfig
+if PKG_CONFIG_PATH="$prefix/lib/pkgconfig" cc -std=c99 -Wall -Wextra -Werror -pedantic \
+     "$src/tests/c_api/c99_map_info.c" -o "$pc" \
+     $(PKG_CONFIG_PATH="$prefix/lib/pkgconfig" pkg-config --cflags --libs vloc); then
+  rc=0
+  LD_LIBRARY_PATH="$prefix/lib" "$pc" "$map" > "$pc.out" 2>&1 || rc=$?
+  if [ $rc -ne 0 ] && [ $rc -ne 77 ]; then cat "$pc.out"; echo "FAIL pkg-config: exit $rc"; status=1
+  else echo "ok   pkg-config: $(head -1 "$pc.out")"; fi
+else
+  echo "FAIL pkg-config: the C99 program did not compile"
+  status=1
+fi
 exit $status

@@ -34,6 +34,10 @@ foreach(t vloc vloc_static)
 endforeach()
 target_link_libraries(vloc PRIVATE ${_third_party})
 target_link_libraries(vloc_static INTERFACE ${_third_party})
+# A C program that links the static library links with the C compiler, which
+# does not add the C++ runtime libvloc.a needs (libstdc++ as GCC and Debian's
+# clang use it).
+target_link_libraries(vloc_static INTERFACE $<$<LINK_LANGUAGE:C>:stdc++ m>)
 set_target_properties(vloc PROPERTIES
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/vloc.map)
