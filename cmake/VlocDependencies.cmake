@@ -20,7 +20,11 @@ find_program(FLATC_EXECUTABLE flatc REQUIRED)
 # xxHash is used header-only (XXH_INLINE_ALL).
 find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
 find_package(Threads REQUIRED)
-# The programs (sdk/tools, maps/tool, maps/sim, samples): CLI11 for arguments,
-# nlohmann-json for JSON in and out. Both header-only.
-find_package(CLI11 CONFIG REQUIRED)
-find_package(nlohmann_json 3 REQUIRED)
+# The programs (sdk/tools, maps/tool, maps/sim, the benchmarks, samples):
+# CLI11 for arguments, nlohmann-json for JSON in and out. Both header-only, and
+# not needed for the libraries and unit tests alone (a cross build of those
+# turns VLOC_BUILD_TOOLS and VLOC_BUILD_BENCHMARKS off).
+if(VLOC_BUILD_TOOLS OR VLOC_BUILD_BENCHMARKS)
+  find_package(CLI11 CONFIG REQUIRED)
+  find_package(nlohmann_json 3 REQUIRED)
+endif()

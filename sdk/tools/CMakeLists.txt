@@ -1,5 +1,8 @@
 # The SDK's command-line front ends and the one helper every program's main
 # uses (tool_main.h: CLI11, --version, exit codes 0/1/2).
+if(NOT TARGET CLI11::CLI11)
+  return()  # neither the tools nor the benchmarks are built
+endif()
 vloc_add_offline_library(vloc_tool_main SOURCES tool_main.cc
   PUBLIC vloc_core CLI11::CLI11 nlohmann_json::nlohmann_json)
 
