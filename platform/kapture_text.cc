@@ -79,7 +79,8 @@ std::vector<std::string> SplitFields(const std::string& line) {
   }
 }
 
-vloc_status ReadDataLines(const std::string& path, std::vector<TextLine>* lines, std::string* error) {
+vloc_status ReadTextLines(const std::string& path, bool skip_blank_and_comments,
+                          std::vector<TextLine>* lines, std::string* error) {
   lines->clear();
   std::ifstream in(path, std::ios::binary);
   if (!in) {
@@ -92,8 +93,10 @@ vloc_status ReadDataLines(const std::string& path, std::vector<TextLine>* lines,
     ++number;
     if (!text.empty() && text.back() == '\r') text.pop_back();
     if (number == 1 && text.compare(0, 3, "\xEF\xBB\xBF") == 0) text.erase(0, 3);
-    const std::string t = Trim(text);
-    if (t.empty() || t[0] == '#') continue;
+    if (skip_blank_and_comments) {
+      const std::string t = Trim(text);
+      if (t.empty() || t[0] == '#') continue;
+    }
     lines->push_back({number, text});
   }
   if (in.bad()) {
@@ -101,6 +104,10 @@ vloc_status ReadDataLines(const std::string& path, std::vector<TextLine>* lines,
     return VLOC_ERROR_IO;
   }
   return VLOC_OK;
+}
+
+vloc_status ReadDataLines(const std::string& path, std::vector<TextLine>* lines, std::string* error) {
+  return ReadTextLines(path, /*skip_blank_and_comments=*/true, lines, error);
 }
 
 std::string FindSensorsFile(const std::string& path, const std::string& file_name) {

@@ -37,6 +37,10 @@ struct TextLine {
 // The lines that hold data: '\r' and a leading UTF-8 BOM removed, blank lines
 // and '#' comments dropped.
 vloc_status ReadDataLines(const std::string& path, std::vector<TextLine>* lines, std::string* error);
+// The same, keeping blank and comment lines when `skip_blank_and_comments` is
+// false (COLMAP's images.txt, whose empty second lines carry meaning).
+vloc_status ReadTextLines(const std::string& path, bool skip_blank_and_comments,
+                          std::vector<TextLine>* lines, std::string* error);
 
 // Where `file_name` (e.g. "records_camera.txt") is for a kapture path given by a
 // user: the file itself, <path>/<file_name>, <path>/sensors/<file_name> (a

@@ -78,38 +78,15 @@ std::string Join(const std::string& a, const std::string& b) {
   return (fs::path(a) / fs::path(b)).string();
 }
 
-struct Line {
-  int number = 0;  // 1-based line number in the file
-  std::string text;
-};
+using Line = kapture::TextLine;  // 1-based line number and text
 
 // Reads the file's lines, with '\r' and a leading UTF-8 BOM removed. Blank lines
 // are kept (the COLMAP reader needs them); `skip_blank_and_comments` drops blank
 // lines and lines whose first non-space character is '#'.
 Status ReadLines(const std::string& path, bool skip_blank_and_comments, std::vector<Line>* lines) {
-  lines->clear();
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    return MakeError(VLOC_ERROR_IO,
-                     path + ": cannot open for reading; check that it exists and is readable");
-  }
-  std::string text;
-  int number = 0;
-  while (std::getline(in, text)) {
-    ++number;
-    if (!text.empty() && text.back() == '\r') text.pop_back();
-    if (number == 1 && text.compare(0, 3, "\xEF\xBB\xBF") == 0) text.erase(0, 3);
-    if (skip_blank_and_comments) {
-      const std::string t = Trim(text);
-      if (t.empty() || t[0] == '#') continue;
-    }
-    lines->push_back({number, text});
-  }
-  if (in.bad()) {
-    return MakeError(VLOC_ERROR_IO, path + ":" + std::to_string(number + 1) +
-                                        ": read error; check the disk and the file");
-  }
-  return Status::Ok();
+  std::string error;
+  const vloc_status code = kapture::ReadTextLines(path, skip_blank_and_comments, lines, &error);
+  return code == VLOC_OK ? Status::Ok() : MakeError(code, error);
 }
 
 std::vector<std::string> SplitCommas(const std::string& text) { return kapture::SplitFields(text); }

@@ -109,32 +109,22 @@ class AbsolutePoseEstimator {
   }
 
   // MSAC: sum_i min(e_i^2, tau^2); points behind the camera cost tau^2.
+  // The squared reprojection error of datum i under `pose`.
+  auto ErrorOf(const Pose& pose) const {
+    return [this, &pose](size_t i) {
+      return SquaredReprojectionError(pose, camera_, points3d_[i], points2d_[i]);
+    };
+  }
+
   double ScoreModel(const Model& pose, double bound, size_t* num_inliers) const {
-    double score = 0;
-    size_t inliers = 0;
-    for (size_t i = 0; i < points3d_.size(); ++i) {
-      const double e2 = SquaredReprojectionError(pose, camera_, points3d_[i], points2d_[i]);
-      if (e2 < tau2_) {
-        score += e2;
-        ++inliers;
-      } else {
-        score += tau2_;
-      }
-      if (score >= bound) return score;  // cannot beat the best any more
-    }
-    *num_inliers = inliers;
-    return score;
+    return MsacScore(points3d_.size(), tau2_, bound, ErrorOf(pose), num_inliers);
   }
 
   // Inlier mask of `pose` into mask_; returns the count.
   size_t ComputeInliers(const Pose& pose) {
-    size_t count = 0;
-    for (size_t i = 0; i < points3d_.size(); ++i) {
-      mask_[i] = SquaredReprojectionError(pose, camera_, points3d_[i], points2d_[i]) < tau2_;
-      count += mask_[i];
-    }
-    return count;
+    return InlierMask(points3d_.size(), tau2_, ErrorOf(pose), &mask_);
   }
+
 
   // LO step: full 6-DoF refinement on the model's own inliers. Needs more
   // inliers than the minimal sample, or there is nothing to average.

@@ -48,6 +48,41 @@
 
 namespace vloc {
 
+// What every estimator's ScoreModel computes: the MSAC cost sum_i
+// min(e2(i), tau2) over data 0..n-1 in that order, returning early once the
+// partial sum reaches `bound` (then *num_inliers is left alone), else storing
+// the inlier count (e2(i) < tau2).
+template <class SquaredError>
+double MsacScore(size_t n, double tau2, double bound, const SquaredError& e2_of,
+                 size_t* num_inliers) {
+  double score = 0;
+  size_t inliers = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const double e2 = e2_of(i);
+    if (e2 < tau2) {
+      score += e2;
+      ++inliers;
+    } else {
+      score += tau2;
+    }
+    if (score >= bound) return score;  // cannot beat the best any more
+  }
+  *num_inliers = inliers;
+  return score;
+}
+
+// The inlier mask of a model (e2(i) < tau2) into (*mask)[0..n-1], which must
+// have n entries; returns the inlier count.
+template <class SquaredError>
+size_t InlierMask(size_t n, double tau2, const SquaredError& e2_of, std::vector<char>* mask) {
+  size_t count = 0;
+  for (size_t i = 0; i < n; ++i) {
+    (*mask)[i] = e2_of(i) < tau2;
+    count += (*mask)[i];
+  }
+  return count;
+}
+
 struct RansacOptions {
   uint32_t max_iterations = 1000;
   uint32_t min_iterations = 10;

@@ -157,31 +157,16 @@ class TranslationEstimator {
     if (SolveNormal(A, b, kSampleSize, &t)) models->push_back(t);
   }
 
-  double ScoreModel(const Model& t, double bound, size_t* num_inliers) const {
-    double score = 0;
-    size_t inliers = 0;
-    for (size_t i = 0; i < px_.size(); ++i) {
-      const double e2 = SquaredError(RX_[i], t, camera_, px_[i]);
-      if (e2 < tau2_) {
-        score += e2;
-        ++inliers;
-      } else {
-        score += tau2_;
-      }
-      if (score >= bound) return score;
-    }
-    *num_inliers = inliers;
-    return score;
+  auto ErrorOf(const Model& t) const {
+    return [this, &t](size_t i) { return SquaredError(RX_[i], t, camera_, px_[i]); };
   }
 
-  size_t ComputeInliers(const Model& t) {
-    size_t count = 0;
-    for (size_t i = 0; i < px_.size(); ++i) {
-      mask_[i] = SquaredError(RX_[i], t, camera_, px_[i]) < tau2_;
-      count += mask_[i];
-    }
-    return count;
+  double ScoreModel(const Model& t, double bound, size_t* num_inliers) const {
+    return MsacScore(px_.size(), tau2_, bound, ErrorOf(t), num_inliers);
   }
+
+  size_t ComputeInliers(const Model& t) { return InlierMask(px_.size(), tau2_, ErrorOf(t), &mask_); }
+
 
   // Linear least squares on the inliers, then Gauss-Newton on t.
   bool RefineModel(Model* t) {
