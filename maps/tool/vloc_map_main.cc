@@ -245,7 +245,7 @@ int OpenMap(const std::string& path, MappedFile* file, MapView* view) {
   if (st.ok()) st = MapView::Open(file->data(), file->size(), view);
   if (!st.ok()) {
     std::fprintf(stderr, "vloc-map: %s: %s (%s)\n", path.c_str(), st.message.c_str(),
-                 vloc_status_str(st.code));
+                 vloc_status_str(vloc_status(st.code)));
     return int(st.code) + 1;
   }
   return 0;

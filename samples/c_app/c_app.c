@@ -81,7 +81,7 @@ int main(int argc, char** argv) {
     goto done;
   }
   vloc_localizer_options_default(&options);
-  status = vloc_localizer_create(map, &options, &localizer);
+  status = vloc_localizer_create(map, &options, &localizer, NULL, 0);
   if (status != VLOC_OK) {
     fprintf(stderr, "c_app: cannot create a localizer: %s\n", vloc_status_str(status));
     goto done;

@@ -397,7 +397,7 @@ int Run(int argc, char** argv) {
   vloc_status vs = vloc_map_open(args.Get("--map").c_str(), &map, msg, sizeof(msg));
   if (vs != VLOC_OK) return Fail(std::string(msg) + " (" + vloc_status_str(vs) + ")");
   vloc_localizer* loc = nullptr;
-  vs = vloc_localizer_create(map, &opt, &loc);
+  vs = vloc_localizer_create(map, &opt, &loc, nullptr, 0);
   if (vs != VLOC_OK) {
     vloc_map_close(map);
     return Fail(std::string("cannot create a localizer: ") + vloc_status_str(vs));

@@ -151,7 +151,7 @@ class LocalizerPool {
   vloc_status Create(const vloc_map* map, const vloc_localizer_options& opt, unsigned n) {
     for (unsigned i = 0; i < n; ++i) {
       vloc_localizer* l = nullptr;
-      const vloc_status s = vloc_localizer_create(map, &opt, &l);
+      const vloc_status s = vloc_localizer_create(map, &opt, &l, nullptr, 0);
       if (s != VLOC_OK) return s;
       all_.push_back(l);
       free_.push_back(l);

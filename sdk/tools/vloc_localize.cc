@@ -12,6 +12,7 @@
 #include "common/parallel.h"
 #include "common/progress.h"
 #include "common/mapped_file.h"
+#include "capi/translate.h"
 #include "common/timer.h"
 #include "localize/localizer.h"
 #include "map/map_reader.h"
@@ -68,12 +69,15 @@ Status WriteOverlay(const std::string& map_path, const PosedImage& query,
   if (bgr.empty()) return {VLOC_ERROR_IO, "cannot read " + query.path};
   const vloc_image vi = ToVlocImage(bgr);
   const vloc_camera cam = ToVlocCamera(query.camera, bgr.cols, bgr.rows);
-  Localizer loc(&view, opt);
+  LocalizerOptions lo;
+  st = capi::ToLocalizerOptions(opt, &lo);
+  if (!st.ok()) return st;
+  Localizer loc(&view, lo);
   vloc_result r{};
   r.struct_size = sizeof(r);
   std::string error;
   LocalizeDetails details;
-  if (loc.Localize(vi, cam, nullptr, &r, &error, &details) != VLOC_OK) {
+  if (capi::Localize(loc, vi, cam, nullptr, &r, &error, &details) != VLOC_OK) {
     return {VLOC_ERROR_INTERNAL, "the overlay query did not localise again: " + error};
   }
   const std::string db_name(view.image_name(r.db_image_index));
@@ -143,8 +147,8 @@ int Run(int argc, char** argv) {
   std::vector<Outcome> out(n);
   std::vector<vloc_localizer*> locs(threads, nullptr);
   for (unsigned t = 0; t < threads; ++t) {
-    s = vloc_localizer_create(map, &opt, &locs[t]);
-    if (s != VLOC_OK) return Fail(std::string("cannot create a localizer: ") + vloc_status_str(s));
+    s = vloc_localizer_create(map, &opt, &locs[t], msg, sizeof(msg));
+    if (s != VLOC_OK) return Fail(std::string("cannot create a localizer: ") + msg);
   }
   Progress progress("localising", n, quiet);
   ParallelForWithWorker(n, threads, [&](size_t i, unsigned worker) {

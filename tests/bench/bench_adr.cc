@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "common/mapped_file.h"
+#include "capi/translate.h"
 #include "localize/localizer.h"
 #include "map/map_reader.h"
 #include "mapping/kapture.h"
@@ -109,7 +110,9 @@ int Run(int argc, char** argv) {
   }
   vloc_localizer_options o;
   vloc_localizer_options_default(&o);
-  Localizer loc(&map, o);
+  LocalizerOptions lo;
+  if (!capi::ToLocalizerOptions(o, &lo).ok()) return 1;
+  Localizer loc(&map, lo);
   std::vector<double> inl;
   for (const PosedImage& im : q.images) {
     cv::Mat bgr = cv::imread(im.path, cv::IMREAD_COLOR);
@@ -119,7 +122,7 @@ int Run(int argc, char** argv) {
     LocalizeDetails det;
     const vloc_image vi = ToVlocImage(bgr);
     const vloc_camera cam = ToVlocCamera(im.camera, bgr.cols, bgr.rows);
-    if (loc.Localize(vi, cam, nullptr, &r, &error, &det) != VLOC_OK) continue;
+    if (capi::Localize(loc, vi, cam, nullptr, &r, &error, &det) != VLOC_OK) continue;
     for (const InlierMatch& m : det.inliers) {
       const cv::Mat& d = depth_of(m.db_image);
       const double scale = double(map.image_camera(m.db_image).width) / d.cols;

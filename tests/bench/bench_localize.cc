@@ -102,7 +102,7 @@ int Run(int argc, char** argv) {
     vloc_localizer_options o = base;
     o.max_image_size = size;
     vloc_localizer* loc = nullptr;
-    if (vloc_localizer_create(map, &o, &loc) != VLOC_OK) return 1;
+    if (vloc_localizer_create(map, &o, &loc, nullptr, 0) != VLOC_OK) return 1;
     std::vector<double> t_ext, t_search, t_vote, t_verify, t_pose, t_other, t_total, em, ed;
     size_t good = 0;
     for (size_t i = 0; i < images.size(); ++i) {

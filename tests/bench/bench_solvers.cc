@@ -109,7 +109,7 @@ int Run(int argc, char** argv) {
         vloc_localizer_options_default(&o);
         o.solver = solvers[si];
         vloc_localizer* loc = nullptr;
-        if (vloc_localizer_create(map, &o, &loc) != VLOC_OK) return 1;
+        if (vloc_localizer_create(map, &o, &loc, nullptr, 0) != VLOC_OK) return 1;
         std::vector<double> em, ed, ms;
         size_t within[5] = {0, 0, 0, 0, 0}, missing = 0;
         const double th[5][2] = {{0.25, 2}, {0.5, 5}, {5, 10}, {0.25, 10}, {1, 10}};

@@ -18,3 +18,35 @@ set_tests_properties(find_package_test PROPERTIES
 # The README's C example must compile as strict C99.
 add_test(NAME readme_c_example
   COMMAND sh -c "sed -n '/^```c$/,/^```$/p' '${PROJECT_SOURCE_DIR}/README.md' | sed '1d;$d' > '${CMAKE_CURRENT_BINARY_DIR}/readme_example.c' && ${CMAKE_C_COMPILER} -std=c99 -Wall -Wextra -Werror -pedantic -Wno-unused-function -I'${PROJECT_SOURCE_DIR}/sdk/include' -c '${CMAKE_CURRENT_BINARY_DIR}/readme_example.c' -o '${CMAKE_CURRENT_BINARY_DIR}/readme_example.o'")
+
+# A dataset query as a binary PGM, for the API tests below (no codec in C).
+set(VLOC_C_API_QUERY_JPG
+  ${VLOC_DATASETS_DIR}/virtual-gallery/query/sensors/records_data/testing/gallery_light1_occlusion1/frames/rgb/camera_0/rgb_00267.jpg)
+# Its intrinsics and accelerometer reading (query/sensors/sensors.txt, records_accelerometer.txt).
+set(VLOC_C_API_QUERY_ARGS 1760.185 1760.185 959.5 539.5 0.107081 -9.778387 -0.736254)
+add_executable(make_query_pgm make_query_pgm.cc)
+target_link_libraries(make_query_pgm PRIVATE opencv_core opencv_imgcodecs)
+add_test(NAME c_api_query_pgm
+  COMMAND make_query_pgm ${VLOC_C_API_QUERY_JPG} ${CMAKE_CURRENT_BINARY_DIR}/query.pgm)
+set_tests_properties(c_api_query_pgm PROPERTIES
+  FIXTURES_SETUP vloc_c_api_query SKIP_RETURN_CODE 77)
+
+# Callers at the 0.1 struct sizes and at larger, newer ones get the same pose.
+add_executable(c99_struct_sizes c99_struct_sizes.c)
+set_target_properties(c99_struct_sizes PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+target_compile_options(c99_struct_sizes PRIVATE -Wall -Wextra -Werror -pedantic)
+target_link_libraries(c99_struct_sizes PRIVATE vloc::vloc)
+add_test(NAME c99_struct_sizes
+  COMMAND c99_struct_sizes ${PROJECT_BINARY_DIR}/test_maps/virtual-gallery.vloc
+          ${CMAKE_CURRENT_BINARY_DIR}/query.pgm ${VLOC_C_API_QUERY_ARGS})
+set_tests_properties(c99_struct_sizes PROPERTIES
+  FIXTURES_REQUIRED "vloc_data_maps;vloc_c_api_query" SKIP_RETURN_CODE 77)
+
+# vloc.hpp alone (and the standard library) against the shared library.
+add_executable(cpp_wrapper_test cpp_wrapper_test.cc)
+target_link_libraries(cpp_wrapper_test PRIVATE vloc::vloc GTest::gtest GTest::gtest_main)
+target_compile_definitions(cpp_wrapper_test PRIVATE
+  VLOC_TEST_MAP="${PROJECT_BINARY_DIR}/test_maps/virtual-gallery.vloc"
+  VLOC_TEST_QUERY_PGM="${CMAKE_CURRENT_BINARY_DIR}/query.pgm")
+gtest_discover_tests(cpp_wrapper_test DISCOVERY_TIMEOUT 60
+  PROPERTIES FIXTURES_REQUIRED "vloc_data_maps;vloc_c_api_query")

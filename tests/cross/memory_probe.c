@@ -108,7 +108,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   report("map opened");
-  if (vloc_localizer_create(map, NULL, &localizer) != VLOC_OK) {
+  if (vloc_localizer_create(map, NULL, &localizer, NULL, 0) != VLOC_OK) {
     fprintf(stderr, "memory_probe: cannot create a localizer\n");
     vloc_map_close(map);
     return 1;

@@ -210,7 +210,7 @@ double Recall(const std::string& d, double max_m, double max_deg, bool gravity) 
   MapHandle map(MapPath(d));
   if (!map.map) return 0;
   vloc_localizer* loc = nullptr;
-  EXPECT_EQ(vloc_localizer_create(map.map, nullptr, &loc), VLOC_OK);
+  EXPECT_EQ(vloc_localizer_create(map.map, nullptr, &loc, nullptr, 0), VLOC_OK);
   const Queries q = LoadQueries(d);
   size_t good = 0;
   for (size_t i = 0; i < q.images.size(); ++i) {
@@ -277,7 +277,7 @@ TEST(Localize, QueriesOfAnotherDatasetAreNotLocalised) {
   for (const char* m : kDatasets) {
     MapHandle map(MapPath(m));
     vloc_localizer* loc = nullptr;
-    ASSERT_EQ(vloc_localizer_create(map.map, nullptr, &loc), VLOC_OK);
+    ASSERT_EQ(vloc_localizer_create(map.map, nullptr, &loc, nullptr, 0), VLOC_OK);
     for (const char* d : kDatasets) {
       if (std::strcmp(m, d) == 0) continue;
       const Queries q = LoadQueries(d);
@@ -320,7 +320,7 @@ TEST(Confidence, CalibratedMapKeepsRightAnswersAndRefusesForeignQueries) {
                          "' --quiet --threads 2").c_str()), 0);
   MapHandle map(cal);
   vloc_localizer* loc = nullptr;
-  ASSERT_EQ(vloc_localizer_create(map.map, nullptr, &loc), VLOC_OK);
+  ASSERT_EQ(vloc_localizer_create(map.map, nullptr, &loc, nullptr, 0), VLOC_OK);
   const Queries own = LoadQueries("fox");
   for (size_t i = 0; i < own.images.size(); ++i) {
     const Outcome o = LocalizeOne(loc, own, i, false);
@@ -352,7 +352,7 @@ TEST(Localize, FourThreadsGiveTheSameResultsAsOne) {
   std::vector<Outcome> single(n);
   {
     vloc_localizer* loc = nullptr;
-    ASSERT_EQ(vloc_localizer_create(vg.map, nullptr, &loc), VLOC_OK);
+    ASSERT_EQ(vloc_localizer_create(vg.map, nullptr, &loc, nullptr, 0), VLOC_OK);
     for (size_t i = 0; i < n; ++i) single[i] = LocalizeOne(loc, q, i, true);
     vloc_localizer_destroy(loc);
   }
@@ -363,7 +363,7 @@ TEST(Localize, FourThreadsGiveTheSameResultsAsOne) {
   for (int t = 0; t < 4; ++t) {
     threads.emplace_back([&, t]() {
       vloc_localizer* loc = nullptr;
-      if (vloc_localizer_create(vg.map, nullptr, &loc) != VLOC_OK) return;
+      if (vloc_localizer_create(vg.map, nullptr, &loc, nullptr, 0) != VLOC_OK) return;
       for (size_t k = 0; k < 2 * n; ++k) {
         const size_t i = (k + size_t(t)) % n;
         multi[t][k] = LocalizeOne(loc, q, i, true);
@@ -390,7 +390,7 @@ TEST(Localize, EveryPixelFormatAndStrideGivesThePose) {
   REQUIRE_DATASET("virtual-gallery");
   MapHandle map(MapPath("virtual-gallery"));
   vloc_localizer* loc = nullptr;
-  ASSERT_EQ(vloc_localizer_create(map.map, nullptr, &loc), VLOC_OK);
+  ASSERT_EQ(vloc_localizer_create(map.map, nullptr, &loc, nullptr, 0), VLOC_OK);
   const Queries q = LoadQueries("virtual-gallery");
   const cv::Mat& bgr = q.images[0];
   const Pose truth = q.ds.images[0].pose;
@@ -469,7 +469,7 @@ TEST(Localize, BadInputGetsAStatusAndAMessage) {
   REQUIRE_DATASET("virtual-gallery");
   MapHandle map(MapPath("virtual-gallery"));
   vloc_localizer* loc = nullptr;
-  ASSERT_EQ(vloc_localizer_create(map.map, nullptr, &loc), VLOC_OK);
+  ASSERT_EQ(vloc_localizer_create(map.map, nullptr, &loc, nullptr, 0), VLOC_OK);
   std::vector<uint8_t> pixels(640 * 480, 128);
   vloc_image img{};
   img.struct_size = sizeof(img);
@@ -528,10 +528,10 @@ TEST(Localize, BadInputGetsAStatusAndAMessage) {
   vloc_localizer_options o;
   vloc_localizer_options_default(&o);
   o.max_image_size = 10;
-  EXPECT_EQ(vloc_localizer_create(map.map, &o, &loc), VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(vloc_localizer_create(map.map, &o, &loc, nullptr, 0), VLOC_ERROR_INVALID_ARGUMENT);
   EXPECT_EQ(loc, nullptr);
-  EXPECT_EQ(vloc_localizer_create(nullptr, nullptr, &loc), VLOC_ERROR_INVALID_ARGUMENT);
-  EXPECT_EQ(vloc_localizer_create(map.map, nullptr, nullptr), VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(vloc_localizer_create(nullptr, nullptr, &loc, nullptr, 0), VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(vloc_localizer_create(map.map, nullptr, nullptr, nullptr, 0), VLOC_ERROR_INVALID_ARGUMENT);
   vloc_localizer_destroy(nullptr);
   EXPECT_EQ(vloc_localize(nullptr, &img, &cam, nullptr, &r), VLOC_ERROR_INVALID_ARGUMENT);
 }

@@ -1,5 +1,6 @@
 // Tests of the kapture / COLMAP text readers (mapping/kapture.h).
 #include "mapping/kapture.h"
+#include "vloc/vloc.h"
 
 #include <gtest/gtest.h>
 

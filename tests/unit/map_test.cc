@@ -198,7 +198,7 @@ TEST_F(MapFileTest, EverySingleBitFlipAnywhereIsCaught) {
     const Status st = OpenBytes(b);
     ASSERT_FALSE(st.ok()) << "a flip at byte " << i << " went unnoticed";
     ASSERT_FALSE(st.message.empty());
-    by_code[st.code]++;
+    by_code[size_t(st.code)]++;
   }
   EXPECT_GT(by_code[VLOC_ERROR_MAP_CHECKSUM], 0u);
   std::printf("single-bit flips over %zu bytes: checksum %zu, corrupt %zu, identifier %zu, "

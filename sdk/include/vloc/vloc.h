@@ -22,6 +22,18 @@
  *   Every call that can fail returns a vloc_status. Constructors write NULL to their
  *   out-parameter on failure. Destroy/close accept NULL. No C++ exception crosses
  *   this boundary.
+ *
+ * Compatibility
+ *   Structs begin with struct_size. The library accepts any size from the struct's
+ *   first release (0.1) upwards: it reads the fields a caller's size covers (an
+ *   older caller's missing fields take their defaults) and ignores a newer caller's
+ *   extra tail; it writes output structs only up to struct_size.
+ *
+ * Changes
+ *   0.2: vloc_localizer_create takes an error-message buffer, as vloc_map_open does
+ *        (a source-incompatible change, allowed before 1.0). vloc_result gains
+ *        `solver`, and `used_gravity` now describes the solver that produced the
+ *        pose (it said 1 when AUTO's upright attempt fell back to P3P).
  */
 #ifndef VLOC_VLOC_H_
 #define VLOC_VLOC_H_
@@ -35,7 +47,7 @@ extern "C" {
 
 /* The one place the version is defined; CMake reads these three lines. */
 #define VLOC_VERSION_MAJOR 0
-#define VLOC_VERSION_MINOR 1
+#define VLOC_VERSION_MINOR 2
 #define VLOC_VERSION_PATCH 0
 #define VLOC_VERSION_NUMBER \
   (VLOC_VERSION_MAJOR * 10000 + VLOC_VERSION_MINOR * 100 + VLOC_VERSION_PATCH)
@@ -193,10 +205,14 @@ VLOC_API void vloc_localizer_options_default(vloc_localizer_options* options);
 
 typedef struct vloc_localizer vloc_localizer;
 
-/* `map` must outlive the localizer. `options` is borrowed; NULL means defaults. */
+/* `map` must outlive the localizer. `options` is borrowed; NULL means defaults.
+ * On failure *out_localizer is NULL; if `error_message` is not NULL it receives up
+ * to `error_message_size` bytes of a NUL-terminated message saying which option
+ * is wrong. */
 VLOC_API vloc_status vloc_localizer_create(const vloc_map* map,
                                            const vloc_localizer_options* options,
-                                           vloc_localizer** out_localizer);
+                                           vloc_localizer** out_localizer, char* error_message,
+                                           size_t error_message_size);
 
 /* Accepts NULL. */
 VLOC_API void vloc_localizer_destroy(vloc_localizer* localizer);
@@ -232,7 +248,9 @@ typedef struct vloc_result {
    * model from `vloc-map calibrate`; otherwise a monotone function of the
    * inlier count. 0 when not localised. */
   double confidence;
-  uint32_t used_gravity;      /* the upright solver produced the pose */
+  /* The solver that produced the pose used gravity (VLOC_SOLVER_UPRIGHT or a
+   * VP_* solver); 0 when AUTO fell back to P3P, and when there is no pose. */
+  uint32_t used_gravity;
   vloc_stage_times times;
   /* Appended in 0.1: the two halves of the calibrated confidence (seed 000
    * section IV) and the predicted position error (map units); all three are 0
@@ -241,6 +259,9 @@ typedef struct vloc_result {
   double pose_confidence;
   double predicted_position_error;
   uint32_t has_calibrated_confidence;
+  /* Appended in 0.2: the vloc_solver value of the solver that produced the pose
+   * (never VLOC_SOLVER_AUTO then); VLOC_SOLVER_AUTO when no pose was estimated. */
+  uint32_t solver;
 } vloc_result;
 
 /* Localise one frame.

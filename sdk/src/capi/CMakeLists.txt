@@ -4,7 +4,7 @@ set(_all_objects)
 foreach(m IN LISTS VLOC_MODULES)
   list(APPEND _all_objects $<TARGET_OBJECTS:${m}>)
 endforeach()
-vloc_add_module(vloc_capi SOURCES vloc.cc PUBLIC vloc_localize vloc_map)
+vloc_add_module(vloc_capi SOURCES vloc.cc translate.cc PUBLIC vloc_localize vloc_map)
 target_compile_definitions(vloc_capi PRIVATE VLOC_SHARED_BUILD)
 
 add_library(vloc_core STATIC ${_all_objects} $<TARGET_OBJECTS:vloc_capi>)
@@ -49,7 +49,7 @@ install(TARGETS vloc vloc_static EXPORT vlocTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(FILES ${PROJECT_SOURCE_DIR}/sdk/include/vloc/vloc.h
+install(FILES ${PROJECT_SOURCE_DIR}/sdk/include/vloc/vloc.h ${PROJECT_SOURCE_DIR}/sdk/include/vloc/vloc.hpp
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/vloc)
 set(_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/vloc)
 install(EXPORT vlocTargets NAMESPACE vloc:: DESTINATION ${_cmake_dir})

@@ -1,5 +1,7 @@
-// The C API: a thin layer that validates arguments, owns handles, and turns
-// every C++ exception into a status. No exception crosses this boundary.
+// The C API: a thin layer that validates arguments, translates the C structs to
+// the core's types (translate.h: struct sizes, enum ranges), owns handles, and
+// turns what the core returns into a vloc_status. The core returns Status; only
+// std::bad_alloc or a bug throws, and no exception crosses this boundary.
 #include "vloc/vloc.h"
 
 #include <cstddef>
@@ -9,6 +11,7 @@
 #include <string>
 
 #include "common/mapped_file.h"
+#include "capi/translate.h"
 #include "common/status.h"
 #include "localize/localizer.h"
 #include "map/map_reader.h"
@@ -25,6 +28,8 @@ struct vloc_localizer {
 };
 
 namespace {
+
+using vloc::capi::ToCStatus;
 
 void CopyMessage(const std::string& msg, char* out, size_t size) {
   if (out == nullptr || size == 0) return;
@@ -76,7 +81,8 @@ vloc_status vloc_map_open(const char* path, vloc_map** out_map, char* error_mess
     vloc::Status st = map->file.Open(path);
     if (st.ok()) st = vloc::MapView::Open(map->file.data(), map->file.size(), &map->view);
     if (!st.ok()) {
-      return Report(st.code, std::string(path) + ": " + st.message, error_message, error_message_size);
+      return Report(ToCStatus(st.code), std::string(path) + ": " + st.message, error_message,
+                    error_message_size);
     }
     *out_map = map.release();
     CopyMessage("", error_message, error_message_size);
@@ -101,7 +107,7 @@ vloc_status vloc_map_open_buffer(const void* data, size_t size, vloc_map** out_m
     std::unique_ptr<vloc_map> map(new vloc_map);
     const vloc::Status st =
         vloc::MapView::Open(static_cast<const uint8_t*>(data), size, &map->view);
-    if (!st.ok()) return Report(st.code, st.message, error_message, error_message_size);
+    if (!st.ok()) return Report(ToCStatus(st.code), st.message, error_message, error_message_size);
     *out_map = map.release();
     CopyMessage("", error_message, error_message_size);
     return VLOC_OK;
@@ -114,11 +120,13 @@ vloc_status vloc_map_open_buffer(const void* data, size_t size, vloc_map** out_m
 
 void vloc_map_close(vloc_map* map) { delete map; }
 
-vloc_status vloc_map_get_info(const vloc_map* map, vloc_map_info* info) {
-  if (map == nullptr || info == nullptr) return VLOC_ERROR_INVALID_ARGUMENT;
-  if (info->struct_size < sizeof(vloc_map_info)) return VLOC_ERROR_INVALID_ARGUMENT;
+vloc_status vloc_map_get_info(const vloc_map* map, vloc_map_info* out) {
+  if (map == nullptr || out == nullptr) return VLOC_ERROR_INVALID_ARGUMENT;
+  const uint32_t size = out->struct_size;
+  if (size < vloc::capi::kFirstReleaseSize_vloc_map_info) return VLOC_ERROR_INVALID_ARGUMENT;
   const vloc::MapView& v = map->view;
-  const uint32_t size = info->struct_size;
+  vloc_map_info full;
+  vloc_map_info* info = &full;
   std::memset(static_cast<void*>(info), 0, sizeof(*info));
   info->struct_size = size;
   info->schema_version = v.schema_version();
@@ -136,6 +144,8 @@ vloc_status vloc_map_get_info(const vloc_map* map, vloc_map_info* info) {
     info->bounds_min[k] = lo[k];
     info->bounds_max[k] = hi[k];
   }
+  // Up to the caller's size: an older caller's struct is shorter.
+  std::memcpy(static_cast<void*>(out), info, std::min<size_t>(size, sizeof(full)));
   return VLOC_OK;
 }
 
@@ -149,41 +159,53 @@ void vloc_localizer_options_default(vloc_localizer_options* o) {
   if (o == nullptr) return;
   std::memset(static_cast<void*>(o), 0, sizeof(*o));
   o->struct_size = sizeof(*o);
-  o->max_image_size = 640;  // bench_localize: ~50 ms median on one core, 100% recall
-  o->max_features = 1500;
-  o->num_candidates = 10;
-  o->num_pose_candidates = 3;
-  o->kd_max_checks = 64;
-  o->min_inliers = 20;
-  o->reprojection_error_px = 4.0;
-  o->solver = VLOC_SOLVER_AUTO;
-  o->ransac_max_iterations = 1000;
-  o->random_seed = 1;
+  const vloc::LocalizerOptions d;  // the defaults are defined there, once
+  o->max_image_size = d.max_image_size;
+  o->max_features = d.max_features;
+  o->num_candidates = d.num_candidates;
+  o->num_pose_candidates = d.num_pose_candidates;
+  o->kd_max_checks = d.kd_max_checks;
+  o->min_inliers = d.min_inliers;
+  o->reprojection_error_px = d.reprojection_error_px;
+  o->solver = static_cast<vloc_solver>(d.solver);
+  o->ransac_max_iterations = d.ransac_max_iterations;
+  o->random_seed = d.random_seed;
 }
 
 vloc_status vloc_localizer_create(const vloc_map* map, const vloc_localizer_options* options,
-                                  vloc_localizer** out) {
-  if (out == nullptr) return VLOC_ERROR_INVALID_ARGUMENT;
-  *out = nullptr;
-  if (map == nullptr) return VLOC_ERROR_INVALID_ARGUMENT;
-  vloc_localizer_options opt;
-  vloc_localizer_options_default(&opt);
-  if (options != nullptr) {
-    if (options->struct_size < sizeof(vloc_localizer_options)) return VLOC_ERROR_INVALID_ARGUMENT;
-    opt = *options;
-    opt.struct_size = sizeof(opt);
+                                  vloc_localizer** out, char* error_message,
+                                  size_t error_message_size) {
+  if (out == nullptr) {
+    return Report(VLOC_ERROR_INVALID_ARGUMENT, "out_localizer is NULL", error_message,
+                  error_message_size);
   }
-  if (!vloc::Localizer::ValidateOptions(opt).ok()) return VLOC_ERROR_INVALID_ARGUMENT;
+  *out = nullptr;
+  if (map == nullptr) {
+    return Report(VLOC_ERROR_INVALID_ARGUMENT, "map is NULL", error_message, error_message_size);
+  }
   try {
+    vloc::LocalizerOptions opt;
+    if (options != nullptr) {
+      vloc::Status st = vloc::capi::ToLocalizerOptions(*options, &opt);
+      if (st.ok()) st = vloc::Localizer::ValidateOptions(opt);
+      if (!st.ok()) {
+        return Report(ToCStatus(st.code), "options: " + st.message, error_message,
+                      error_message_size);
+      }
+    }
     std::unique_ptr<vloc_localizer> loc(new vloc_localizer);
     loc->map = map;
     loc->impl.reset(new vloc::Localizer(&map->view, opt));
     *out = loc.release();
+    CopyMessage("", error_message, error_message_size);
     return VLOC_OK;
   } catch (const std::bad_alloc&) {
-    return VLOC_ERROR_OUT_OF_MEMORY;
+    return Report(VLOC_ERROR_OUT_OF_MEMORY, "out of memory", error_message, error_message_size);
+  } catch (const std::exception& e) {
+    return Report(VLOC_ERROR_INTERNAL, std::string("internal error: ") + e.what(), error_message,
+                  error_message_size);
   } catch (...) {
-    return VLOC_ERROR_INTERNAL;
+    return Report(VLOC_ERROR_INTERNAL, "internal error", error_message, error_message_size);
   }
 }
 
@@ -199,22 +221,22 @@ vloc_status vloc_localize(vloc_localizer* loc, const vloc_image* image, const vl
     return VLOC_ERROR_INVALID_ARGUMENT;
   }
   // Fields appended after 0.1's first layout are optional for older callers.
-  if (result->struct_size < offsetof(vloc_result, retrieval_confidence)) {
+  if (result->struct_size < vloc::capi::kFirstReleaseSize_vloc_result) {
     loc->last_error = "result->struct_size must be set to sizeof(vloc_result)";
     return VLOC_ERROR_INVALID_ARGUMENT;
   }
   try {
-    return loc->impl->Localize(*image, *camera, gravity, result, &loc->last_error);
-  } catch (const vloc::Error& e) {
-    loc->last_error = e.what();
-    result->status = e.code();
-    return e.code();
+    return vloc::capi::Localize(*loc->impl, *image, *camera, gravity, result, &loc->last_error);
   } catch (const std::bad_alloc&) {
     loc->last_error = "out of memory";
     result->status = VLOC_ERROR_OUT_OF_MEMORY;
     return VLOC_ERROR_OUT_OF_MEMORY;
   } catch (const std::exception& e) {
     loc->last_error = std::string("internal error: ") + e.what();
+    result->status = VLOC_ERROR_INTERNAL;
+    return VLOC_ERROR_INTERNAL;
+  } catch (...) {
+    loc->last_error = "internal error";
     result->status = VLOC_ERROR_INTERNAL;
     return VLOC_ERROR_INTERNAL;
   }

@@ -13,7 +13,7 @@ namespace vloc {
 namespace {
 
 Status Fail(const std::string& what, const std::string& path, int err) {
-  return {VLOC_ERROR_IO, what + " '" + path + "': " + std::strerror(err)};
+  return {StatusCode::kIo, what + " '" + path + "': " + std::strerror(err)};
 }
 
 std::string DirName(const std::string& path) {

@@ -17,29 +17,29 @@ MappedFile::~MappedFile() {
 Status MappedFile::Open(const std::string& path) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) {
-    return {VLOC_ERROR_IO, "cannot open '" + path + "': " + std::strerror(errno)};
+    return {StatusCode::kIo, "cannot open '" + path + "': " + std::strerror(errno)};
   }
   struct stat st;
   if (fstat(fd, &st) != 0) {
     const int e = errno;
     ::close(fd);
-    return {VLOC_ERROR_IO, "cannot stat '" + path + "': " + std::strerror(e)};
+    return {StatusCode::kIo, "cannot stat '" + path + "': " + std::strerror(e)};
   }
   if (!S_ISREG(st.st_mode)) {
     ::close(fd);
-    return {VLOC_ERROR_IO, "'" + path + "' is not a regular file"};
+    return {StatusCode::kIo, "'" + path + "' is not a regular file"};
   }
   size_ = static_cast<size_t>(st.st_size);
   if (size_ == 0) {
     ::close(fd);
-    return {VLOC_ERROR_MAP_TRUNCATED, "'" + path + "' is empty"};
+    return {StatusCode::kMapTruncated, "'" + path + "' is empty"};
   }
   void* p = mmap(nullptr, size_, PROT_READ, MAP_SHARED, fd, 0);
   const int e = errno;
   ::close(fd);
   if (p == MAP_FAILED) {
     size_ = 0;
-    return {VLOC_ERROR_IO, "cannot mmap '" + path + "': " + std::strerror(e)};
+    return {StatusCode::kIo, "cannot mmap '" + path + "': " + std::strerror(e)};
   }
   data_ = static_cast<const uint8_t*>(p);
   return Status::Ok();

@@ -17,7 +17,7 @@ class MappedFile {
   MappedFile(const MappedFile&) = delete;
   MappedFile& operator=(const MappedFile&) = delete;
 
-  // Maps `path`; on failure returns VLOC_ERROR_IO with the reason.
+  // Maps `path`; on failure returns StatusCode::kIo with the reason.
   Status Open(const std::string& path);
   const uint8_t* data() const { return data_; }
   size_t size() const { return size_; }

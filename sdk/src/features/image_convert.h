@@ -1,11 +1,11 @@
-// A caller's vloc_image (any format, any stride) as an 8-bit grey cv::Mat.
+// A caller's ImageView (any format, any stride) as an 8-bit grey cv::Mat.
 #ifndef VLOC_FEATURES_IMAGE_CONVERT_H_
 #define VLOC_FEATURES_IMAGE_CONVERT_H_
 
 #include <opencv2/core.hpp>
 
 #include "common/status.h"
-#include "vloc/vloc.h"
+#include "common/image.h"
 
 namespace vloc {
 
@@ -14,7 +14,7 @@ constexpr uint32_t kMaxImageSide = 16384;
 // Validates `image` and converts it to grey. GRAY8 and NV12 (its Y plane) are
 // wrapped without a copy; the others are converted. `gray` may then borrow the
 // caller's memory, valid only as long as the image is.
-Status ImageToGray(const vloc_image& image, cv::Mat* gray);
+Status ImageToGray(const ImageView& image, cv::Mat* gray);
 
 }  // namespace vloc
 

@@ -91,11 +91,11 @@ Eigen::Vector3d DbPointFromDepth(const Pose& pose, const PinholeCamera& cam, dou
 
 }  // namespace
 
-vloc_solver Localizer::AutoSolver(bool can_use_gravity) {
-  return can_use_gravity ? VLOC_SOLVER_UPRIGHT : VLOC_SOLVER_PNP;
+Solver Localizer::AutoSolver(bool can_use_gravity) {
+  return can_use_gravity ? Solver::kUpright : Solver::kPnp;
 }
 
-Localizer::Localizer(const MapView* map, const vloc_localizer_options& options)
+Localizer::Localizer(const MapView* map, const LocalizerOptions& options)
     : map_(map), opt_(options), searcher_(map->index()) {
   {
     std::vector<Eigen::Vector3d> dirs;
@@ -130,67 +130,54 @@ Localizer::Localizer(const MapView* map, const vloc_localizer_options& options)
   }
 }
 
-Status Localizer::ValidateOptions(const vloc_localizer_options& o) {
-  if (o.struct_size < sizeof(vloc_localizer_options)) {
-    return {VLOC_ERROR_INVALID_ARGUMENT,
-            "options.struct_size is too small: initialise with vloc_localizer_options_default"};
-  }
+Status Localizer::ValidateOptions(const LocalizerOptions& o) {
   if (o.max_image_size < 64 || o.max_image_size > 8192) {
-    return {VLOC_ERROR_INVALID_ARGUMENT, "max_image_size must be 64 to 8192"};
+    return {StatusCode::kInvalidArgument, "max_image_size must be 64 to 8192"};
   }
   if (o.max_features < 16 || o.max_features > 65536) {
-    return {VLOC_ERROR_INVALID_ARGUMENT, "max_features must be 16 to 65536"};
+    return {StatusCode::kInvalidArgument, "max_features must be 16 to 65536"};
   }
   if (o.num_candidates < 1 || o.num_candidates > 1000 || o.num_pose_candidates < 1) {
-    return {VLOC_ERROR_INVALID_ARGUMENT, "num_candidates and num_pose_candidates must be >= 1"};
+    return {StatusCode::kInvalidArgument, "num_candidates and num_pose_candidates must be >= 1"};
   }
   if (o.kd_max_checks < 1 || o.min_inliers < 4 || o.ransac_max_iterations < 1) {
-    return {VLOC_ERROR_INVALID_ARGUMENT,
+    return {StatusCode::kInvalidArgument,
             "kd_max_checks, ransac_max_iterations must be >= 1 and min_inliers >= 4"};
   }
   if (!(o.reprojection_error_px > 0) || !Finite(o.reprojection_error_px)) {
-    return {VLOC_ERROR_INVALID_ARGUMENT, "reprojection_error_px must be a positive number"};
+    return {StatusCode::kInvalidArgument, "reprojection_error_px must be a positive number"};
   }
-  if (o.solver < VLOC_SOLVER_AUTO || o.solver > VLOC_SOLVER_VP_TRANSLATION) {
-    return {VLOC_ERROR_INVALID_ARGUMENT, "unknown solver"};
-  }
+  if (uint32_t(o.solver) >= kNumSolvers) return {StatusCode::kInvalidArgument, "unknown solver"};
   return Status::Ok();
 }
 
-const std::vector<DbKeypoint>& Localizer::Keypoints(uint32_t image) {
+Status Localizer::Keypoints(uint32_t image, const std::vector<DbKeypoint>** out) {
   auto it = cache_index_.find(image);
   if (it != cache_index_.end()) {
     cache_.splice(cache_.begin(), cache_, it->second);
-    return it->second->second;
+    *out = &it->second->second;
+    return Status::Ok();
   }
   std::vector<DbKeypoint> kps;
   const Status st = map_->DecodeKeypoints(image, &kps);
-  if (!st.ok()) throw Error(st.code, st.message);
+  if (!st.ok()) return st;
   cache_.emplace_front(image, std::move(kps));
   cache_index_[image] = cache_.begin();
   if (cache_.size() > kCacheImages) {
     cache_index_.erase(cache_.back().first);
     cache_.pop_back();
   }
-  return cache_.front().second;
+  *out = &cache_.front().second;
+  return Status::Ok();
 }
 
-vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& camera,
-                                const vloc_gravity* gravity, vloc_result* result,
-                                std::string* error, LocalizeDetails* details) {
+Status Localizer::Localize(const ImageView& image, const QueryIntrinsics& camera,
+                           const GravityReading* gravity, LocalizeResult* result,
+                           LocalizeDetails* details) {
   Timer total, lap;
-  const size_t rsize = result->struct_size;
-  // An older caller's smaller struct: clear and fill only what it has.
-  std::memset(static_cast<void*>(result), 0, std::min(rsize, sizeof(vloc_result)));
-  result->struct_size = uint32_t(rsize);
-  result->db_image_index = UINT32_MAX;
-  auto invalid = [&](const std::string& why) {
-    *error = why;
-    result->status = VLOC_ERROR_INVALID_ARGUMENT;
-    return VLOC_ERROR_INVALID_ARGUMENT;
-  };
+  *result = LocalizeResult();
+  auto invalid = [&](const std::string& why) { return Status(StatusCode::kInvalidArgument, why); };
   // Inputs.
-  if (camera.struct_size < sizeof(vloc_camera)) return invalid("camera.struct_size is not set");
   if (!(camera.fx > 0) || !(camera.fy > 0) || !Finite(camera.fx) || !Finite(camera.fy) ||
       !Finite(camera.cx) || !Finite(camera.cy)) {
     return invalid("camera intrinsics must be finite with fx, fy > 0 (pixels of the image passed)");
@@ -199,26 +186,24 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
       !(Finite(camera.k1) && Finite(camera.k2) && Finite(camera.p1) && Finite(camera.p2))) {
     return invalid("camera distortion coefficients must be finite");
   }
-  if (image.struct_size < sizeof(vloc_image)) return invalid("image.struct_size is not set");
   Eigen::Vector3d g_cam = Eigen::Vector3d::Zero();
   const bool have_gravity = gravity != nullptr;
   if (have_gravity) {
-    if (gravity->struct_size < sizeof(vloc_gravity)) return invalid("gravity.struct_size is not set");
     const Eigen::Vector3d v(gravity->v[0], gravity->v[1], gravity->v[2]);
     if (!v.allFinite() || v.norm() < 1e-6) {
       return invalid("gravity must be a finite, non-zero vector (pass NULL when there is none)");
     }
-    if (gravity->kind == VLOC_GRAVITY_DIRECTION) {
+    if (gravity->kind == GravityKind::kDirection) {
       g_cam = v.normalized();
-    } else if (gravity->kind == VLOC_GRAVITY_ACCELEROMETER) {
+    } else if (gravity->kind == GravityKind::kAccelerometer) {
       g_cam = -v.normalized();  // specific force points away from the ground
     } else {
       return invalid("unknown gravity kind");
     }
   }
   const bool vp_solver =
-      opt_.solver == VLOC_SOLVER_VP_HOMOGRAPHY || opt_.solver == VLOC_SOLVER_VP_TRANSLATION;
-  if ((opt_.solver == VLOC_SOLVER_UPRIGHT || vp_solver) && (!have_gravity || !map_->gravity_known())) {
+      opt_.solver == Solver::kVpHomography || opt_.solver == Solver::kVpTranslation;
+  if ((opt_.solver == Solver::kUpright || vp_solver) && (!have_gravity || !map_->gravity_known())) {
     return invalid(have_gravity ? "this solver needs a map built with --gravity"
                                 : "this solver needs a gravity vector");
   }
@@ -334,7 +319,10 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
     v.report.matches = uint32_t(m.size());
     const double gate = std::max<double>(kMinVotes, kMinVoteShare * ranked[0].first);
     if (votes >= gate) {
-      const std::vector<DbKeypoint>& db = Keypoints(img);
+      const std::vector<DbKeypoint>* db_keypoints = nullptr;
+      const Status st = Keypoints(img, &db_keypoints);
+      if (!st.ok()) return st;
+      const std::vector<DbKeypoint>& db = *db_keypoints;
       const std::vector<Match> oc = OrientationConsistent(m, q_angle, db, kOrientationTol);
       v.report.orientation_ok = uint32_t(oc.size());
       if (oc.size() >= kMinVerified) {
@@ -370,8 +358,8 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
   po.max_iterations = opt_.ransac_max_iterations;
   po.seed = opt_.random_seed;
   const bool can_use_gravity = map_->gravity_known() && have_gravity;
-  vloc_solver solver = opt_.solver;
-  if (solver == VLOC_SOLVER_AUTO) solver = AutoSolver(can_use_gravity);
+  Solver solver = opt_.solver;
+  if (solver == Solver::kAuto) solver = AutoSolver(can_use_gravity);
   if (can_use_gravity) {
     po.gravity_cam = g_cam;
     po.gravity_world = map_->gravity_world();
@@ -414,8 +402,11 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
           o.db_depth[k]);
     }
   };
-  auto correspondences = [&](const Verified& v, Correspondences* out) {
-    const std::vector<DbKeypoint>& db = Keypoints(v.report.image);
+  auto correspondences = [&](const Verified& v, Correspondences* out) -> Status {
+    const std::vector<DbKeypoint>* db_keypoints = nullptr;
+    const Status st = Keypoints(v.report.image, &db_keypoints);
+    if (!st.ok()) return st;
+    const std::vector<DbKeypoint>& db = *db_keypoints;
     const Pose pose = map_->image_pose(v.report.image);
     const PinholeCamera cam = map_->image_camera(v.report.image);
     const double radius = kBorrowRadiusFrac * std::hypot(double(cam.width), double(cam.height));
@@ -438,9 +429,11 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
                  v.report.image, k.x, k.y, lender->depth);
       }
     }
+    return Status::Ok();
   };
   Pose best_pose;
   AbsolutePoseStats best_stats;
+  Solver best_solver = Solver::kAuto;
   bool have_pose = false;
   uint32_t tried = 0;
   // The pool holds one correspondence per query keypoint: the one from the
@@ -452,7 +445,10 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
   for (Verified& v : cands) {
     if (v.report.verified < kMinVerified) break;
     Correspondences c;
-    correspondences(v, &c);
+    {
+      const Status st = correspondences(v, &c);
+      if (!st.ok()) return st;
+    }
     const std::vector<Eigen::Vector2d>& p2 = c.p2;
     const std::vector<Eigen::Vector3d>& p3 = c.p3;
     for (size_t k = 0; k < p2.size(); ++k) {
@@ -464,16 +460,17 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
     ++tried;
     Pose pose;
     AbsolutePoseStats stats;
+    Solver produced_by = Solver::kAuto;
     bool solved = false;
     // One solver's attempt on this candidate's correspondences.
-    auto attempt = [&](vloc_solver which) {
+    auto attempt = [&](Solver which) {
       if (p2.size() < 4) return;
       Pose cp;
       AbsolutePoseStats cs;
       bool ok = false;
-      if (which == VLOC_SOLVER_PNP || which == VLOC_SOLVER_UPRIGHT) {
+      if (which == Solver::kPnp || which == Solver::kUpright) {
         AbsolutePoseOptions o = po;
-        o.use_gravity = which == VLOC_SOLVER_UPRIGHT;
+        o.use_gravity = which == Solver::kUpright;
         ok = EstimateAbsolutePose(p2, p3, Kq, o, &cp, &cs);
       } else {
         // Each yaw candidate fixes the rotation; the feature matches pick one.
@@ -485,7 +482,7 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
         for (const YawCandidate& y : yaw_candidates()) {
           Pose yp;
           AbsolutePoseStats ys;
-          const bool yok = which == VLOC_SOLVER_VP_HOMOGRAPHY
+          const bool yok = which == Solver::kVpHomography
                                ? EstimateTranslationConstrainedHomography(p2, db2, c.db_depth, Kq, Kdb,
                                                                           y.R, db_pose, po, &yp, &ys)
                                : EstimateTranslationKnownRotation(p2, p3, Kq, y.R, po, &yp, &ys);
@@ -499,6 +496,7 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
       if (ok && (!solved || cs.num_inliers > stats.num_inliers)) {
         pose = cp;
         stats = cs;
+        produced_by = which;
         solved = true;
       }
     };
@@ -506,10 +504,10 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
     // AUTO falls back when the first choice finds too little support: a bad
     // accelerometer reading (a phone in motion) can mislead the upright
     // solver, and vanishing points can rescue a query with very few matches.
-    if (opt_.solver == VLOC_SOLVER_AUTO && (!solved || stats.num_inliers < opt_.min_inliers)) {
-      if (solver == VLOC_SOLVER_UPRIGHT) attempt(VLOC_SOLVER_PNP);
+    if (opt_.solver == Solver::kAuto && (!solved || stats.num_inliers < opt_.min_inliers)) {
+      if (solver == Solver::kUpright) attempt(Solver::kPnp);
       if ((!solved || stats.num_inliers < opt_.min_inliers) && can_use_gravity && has_building_) {
-        attempt(VLOC_SOLVER_VP_TRANSLATION);
+        attempt(Solver::kVpTranslation);
       }
     }
     if (solved) {
@@ -517,6 +515,7 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
       if (!have_pose || stats.num_inliers > best_stats.num_inliers) {
         best_pose = pose;
         best_stats = stats;
+        best_solver = produced_by;
         have_pose = true;
         result->num_matches = uint32_t(p2.size());
       }
@@ -617,7 +616,9 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
 
   result->ransac_iterations = best_stats.iterations;
   result->num_inliers = have_pose ? best_stats.num_inliers : 0;
-  result->used_gravity = have_pose && solver != VLOC_SOLVER_PNP;
+  // The solver that produced the pose: AUTO's P3P fallback uses no gravity.
+  result->solver = have_pose ? best_solver : Solver::kAuto;
+  result->used_gravity = have_pose && SolverUsesGravity(best_solver);
   bool localised = have_pose && best_stats.num_inliers >= opt_.min_inliers;
   ConfidenceOutput conf;
   const bool calibrated = !model_.empty();
@@ -630,23 +631,19 @@ vloc_status Localizer::Localize(const vloc_image& image, const vloc_camera& came
     conf.overall = 1.0 / (1.0 + std::exp(-x));
   }
   if (localised) {
-    const Eigen::Quaterniond q = best_pose.Quaternion();
-    result->qw = q.w(); result->qx = q.x(); result->qy = q.y(); result->qz = q.z();
-    result->tx = best_pose.t.x(); result->ty = best_pose.t.y(); result->tz = best_pose.t.z();
-    const Eigen::Vector3d c = best_pose.Centre();
-    result->position[0] = c.x(); result->position[1] = c.y(); result->position[2] = c.z();
+    result->pose = best_pose;
     result->mean_reprojection_error_px = best_stats.mean_reprojection_error_px;
     result->confidence = conf.overall;
-    if (rsize >= offsetof(vloc_result, has_calibrated_confidence) + sizeof(uint32_t) && calibrated) {
+    if (calibrated) {
       result->retrieval_confidence = conf.retrieval;
       result->pose_confidence = conf.pose;
       result->predicted_position_error = conf.predicted_error;
-      result->has_calibrated_confidence = 1;
+      result->has_calibrated_confidence = true;
     }
   }
-  result->status = localised ? VLOC_OK : VLOC_NOT_LOCALISED;
+  result->status = localised ? StatusCode::kOk : StatusCode::kNotLocalised;
   result->times.total_ms = total.ElapsedMs();
-  return result->status;
+  return Status::Ok();
 }
 
 }  // namespace vloc

@@ -22,8 +22,8 @@
 #include "geometry/vanishing.h"
 #include "common/status.h"
 #include "index/kd_forest.h"
+#include "localize/types.h"
 #include "map/map_reader.h"
-#include "vloc/vloc.h"
 
 namespace vloc {
 
@@ -56,15 +56,18 @@ struct LocalizeDetails {
 class Localizer {
  public:
   // `map` must outlive the localizer. Options must already be validated.
-  Localizer(const MapView* map, const vloc_localizer_options& options);
+  Localizer(const MapView* map, const LocalizerOptions& options);
 
-  // Validates the inputs (errors: VLOC_ERROR_INVALID_ARGUMENT with the reason in
-  // *error) and localises. Returns VLOC_OK or VLOC_NOT_LOCALISED on success.
-  vloc_status Localize(const vloc_image& image, const vloc_camera& camera,
-                       const vloc_gravity* gravity, vloc_result* result, std::string* error,
-                       LocalizeDetails* details = nullptr);
+  // Validates the inputs and localises. Errors (kInvalidArgument with the
+  // reason; kMapCorrupt when a keypoint block does not decode) are returned;
+  // otherwise the status is ok and result->status says kOk or kNotLocalised.
+  // `image` and `gravity` (nullptr: none) are borrowed for the call.
+  Status Localize(const ImageView& image, const QueryIntrinsics& camera,
+                  const GravityReading* gravity, LocalizeResult* result,
+                  LocalizeDetails* details = nullptr);
 
-  static Status ValidateOptions(const vloc_localizer_options& options);
+  // The message names the option that is wrong.
+  static Status ValidateOptions(const LocalizerOptions& options);
 
   // Calibration (vloc-map calibrate): database images that must not be
   // candidates, e.g. the held-out image itself. Empty: none.
@@ -74,13 +77,13 @@ class Localizer {
   const ConfidenceModel& confidence_model() const { return model_; }
 
   // What VLOC_SOLVER_AUTO becomes for a query (bench_solvers measured it).
-  static vloc_solver AutoSolver(bool can_use_gravity);
+  static Solver AutoSolver(bool can_use_gravity);
 
  private:
-  const std::vector<DbKeypoint>& Keypoints(uint32_t image);
+  Status Keypoints(uint32_t image, const std::vector<DbKeypoint>** keypoints);
 
   const MapView* map_;
-  vloc_localizer_options opt_;
+  LocalizerOptions opt_;
   KdSearcher searcher_;
   // Decoded keypoint blocks, least recently used first out; bounded.
   std::list<std::pair<uint32_t, std::vector<DbKeypoint>>> cache_;

@@ -67,12 +67,12 @@ void EncodeKeypointBlock(const DbKeypoint* kp, size_t n, int zstd_level,
   for (size_t i = 0; i < n; ++i) {
     const DbKeypoint& k = kp[i];
     if (!(std::fabs(k.x) < kKeypointCoordLimit && std::fabs(k.y) < kKeypointCoordLimit)) {
-      throw Error(VLOC_ERROR_INVALID_ARGUMENT,
+      throw Error(StatusCode::kInvalidArgument,
                   "keypoint position out of the encodable range (|x|,|y| < 4095 px)");
     }
     const uint16_t depth = EncodeDepth(k.depth);
     if (k.depth > 0 && !std::isfinite(DecodeDepth(depth))) {
-      throw Error(VLOC_ERROR_INVALID_ARGUMENT, "depth too large for a half float (> 65504)");
+      throw Error(StatusCode::kInvalidArgument, "depth too large for a half float (> 65504)");
     }
     Put<int16_t>(&raw, ox + 2 * i, EncodeCoord(k.x));
     Put<int16_t>(&raw, oy + 2 * i, EncodeCoord(k.y));
@@ -86,7 +86,7 @@ void EncodeKeypointBlock(const DbKeypoint* kp, size_t n, int zstd_level,
   out->resize(start + bound);
   const size_t written = ZSTD_compress(out->data() + start, bound, raw.data(), raw.size(), zstd_level);
   if (ZSTD_isError(written)) {
-    throw Error(VLOC_ERROR_INTERNAL, std::string("zstd: ") + ZSTD_getErrorName(written));
+    throw Error(StatusCode::kInternal, std::string("zstd: ") + ZSTD_getErrorName(written));
   }
   out->resize(start + written);
 }
@@ -97,12 +97,12 @@ Status DecodeKeypointBlock(const uint8_t* frame, size_t frame_size, size_t n, ui
   const unsigned long long content = ZSTD_getFrameContentSize(frame, frame_size);
   if (content == ZSTD_CONTENTSIZE_ERROR || content == ZSTD_CONTENTSIZE_UNKNOWN ||
       content != expected) {
-    return {VLOC_ERROR_MAP_CORRUPT, "keypoint block: bad zstd frame header or size"};
+    return {StatusCode::kMapCorrupt, "keypoint block: bad zstd frame header or size"};
   }
   std::vector<uint8_t> raw(expected);
   const size_t got = ZSTD_decompress(raw.data(), raw.size(), frame, frame_size);
   if (ZSTD_isError(got) || got != expected) {
-    return {VLOC_ERROR_MAP_CORRUPT, "keypoint block: zstd frame does not decode"};
+    return {StatusCode::kMapCorrupt, "keypoint block: zstd frame does not decode"};
   }
   const uint8_t* r = raw.data();
   const size_t ox = 0, oy = 2 * n, os = 4 * n, oa = 5 * n, od = 6 * n, op = 8 * n;
@@ -116,10 +116,10 @@ Status DecodeKeypointBlock(const uint8_t* frame, size_t frame_size, size_t n, ui
     k.depth = DecodeDepth(Get<uint16_t>(r, od + 2 * i));
     k.point_id = Get<uint32_t>(r, op + 4 * i);
     if (!std::isfinite(k.depth) || k.depth < 0) {
-      return {VLOC_ERROR_MAP_CORRUPT, "keypoint block: invalid depth value"};
+      return {StatusCode::kMapCorrupt, "keypoint block: invalid depth value"};
     }
     if (k.point_id != kNoPoint && k.point_id >= num_points) {
-      return {VLOC_ERROR_MAP_CORRUPT, "keypoint block: 3D point id out of range"};
+      return {StatusCode::kMapCorrupt, "keypoint block: 3D point id out of range"};
     }
   }
   return Status::Ok();

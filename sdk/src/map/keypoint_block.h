@@ -37,7 +37,7 @@ void EncodeKeypointBlock(const DbKeypoint* keypoints, size_t n, int zstd_level,
                          std::vector<uint8_t>* out);
 
 // Decodes a frame that must hold exactly `n` keypoints. Corrupt input gives
-// VLOC_ERROR_MAP_CORRUPT; point ids >= num_points are corrupt too.
+// StatusCode::kMapCorrupt; point ids >= num_points are corrupt too.
 Status DecodeKeypointBlock(const uint8_t* frame, size_t frame_size, size_t n, uint32_t num_points,
                            std::vector<DbKeypoint>* out);
 

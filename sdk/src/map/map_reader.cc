@@ -13,7 +13,7 @@ namespace vloc {
 namespace {
 
 Status Corrupt(const std::string& what) {
-  return {VLOC_ERROR_MAP_CORRUPT,
+  return {StatusCode::kMapCorrupt,
           "map is corrupt: " + what + "; rebuild it with vloc-map build or copy it again"};
 }
 
@@ -47,16 +47,16 @@ const char* SectionName(uint8_t s) {
 
 Status MapView::Open(const uint8_t* data, size_t size, MapView* out) {
   *out = MapView();
-  if (data == nullptr) return {VLOC_ERROR_INVALID_ARGUMENT, "map buffer is NULL"};
+  if (data == nullptr) return {StatusCode::kInvalidArgument, "map buffer is NULL"};
   // 1. Identifier.
   const size_t magic_len = std::min(size, sizeof(kMapMagic));
-  if (size == 0) return {VLOC_ERROR_MAP_TRUNCATED, "map is empty (0 bytes)"};
+  if (size == 0) return {StatusCode::kMapTruncated, "map is empty (0 bytes)"};
   if (std::memcmp(data, kMapMagic, magic_len) != 0) {
-    return {VLOC_ERROR_MAP_BAD_IDENTIFIER,
+    return {StatusCode::kMapBadIdentifier,
             "not a vloc map (bad identifier); build one with vloc-map build"};
   }
   if (size < kMapHeaderSize) {
-    return {VLOC_ERROR_MAP_TRUNCATED, "map is truncated: " + std::to_string(size) +
+    return {StatusCode::kMapTruncated, "map is truncated: " + std::to_string(size) +
                                           " bytes, shorter than its 32-byte header"};
   }
   MapHeader header;
@@ -64,7 +64,7 @@ Status MapView::Open(const uint8_t* data, size_t size, MapView* out) {
   // 2. Schema version.
   if (header.schema_version != kSchemaVersion) {
     const bool newer = header.schema_version > kSchemaVersion;
-    return {VLOC_ERROR_MAP_UNSUPPORTED_VERSION,
+    return {StatusCode::kMapUnsupportedVersion,
             "map schema version " + std::to_string(header.schema_version) + " is " +
                 (newer ? "newer" : "older") + " than this library's (" +
                 std::to_string(kSchemaVersion) + "); " +
@@ -72,11 +72,11 @@ Status MapView::Open(const uint8_t* data, size_t size, MapView* out) {
   }
   if (Hash64(&header, offsetof(MapHeader, header_hash)) != header.header_hash ||
       header.header_size != kMapHeaderSize) {
-    return {VLOC_ERROR_MAP_CHECKSUM, "map header checksum mismatch: the file is damaged"};
+    return {StatusCode::kMapChecksum, "map header checksum mismatch: the file is damaged"};
   }
   // 3. Size.
   if (header.payload_size > size - kMapHeaderSize) {
-    return {VLOC_ERROR_MAP_TRUNCATED,
+    return {StatusCode::kMapTruncated,
             "map is truncated: header says " + std::to_string(header.payload_size + kMapHeaderSize) +
                 " bytes, file has " + std::to_string(size) + "; copy it again"};
   }
@@ -86,7 +86,7 @@ Status MapView::Open(const uint8_t* data, size_t size, MapView* out) {
   if (header.payload_size > FLATBUFFERS_MAX_BUFFER_SIZE) return Corrupt("payload too large");
   const uint8_t* payload = data + kMapHeaderSize;
   if (reinterpret_cast<uintptr_t>(payload) % 8 != 0) {
-    return {VLOC_ERROR_INVALID_ARGUMENT, "map buffer must be 8-byte aligned"};
+    return {StatusCode::kInvalidArgument, "map buffer must be 8-byte aligned"};
   }
   // 4. FlatBuffers verifier.
   if (!fb::MapBufferHasIdentifier(payload)) return Corrupt("payload identifier is not VLOC");
@@ -182,7 +182,7 @@ Status MapView::Open(const uint8_t* data, size_t size, MapView* out) {
     const std::string name = SectionName(s.section);
     if (sum->section() != s.section) return Corrupt("checksum table out of order at '" + name + "'");
     if (Hash64(s.data, s.bytes) != sum->xxh3()) {
-      return {VLOC_ERROR_MAP_CHECKSUM, "map section '" + name +
+      return {StatusCode::kMapChecksum, "map section '" + name +
                                            "' fails its checksum: the file is damaged; copy it "
                                            "again or rebuild it"};
     }
@@ -190,7 +190,7 @@ Status MapView::Open(const uint8_t* data, size_t size, MapView* out) {
   const fb::SectionChecksum* meta = sums->Get(flatbuffers::uoffset_t(sections.size()));
   if (meta->section() != uint64_t(fb::Section::Meta)) return Corrupt("no metadata checksum");
   if (MetaChecksum(payload, size_t(header.payload_size), root, sections) != meta->xxh3()) {
-    return {VLOC_ERROR_MAP_CHECKSUM,
+    return {StatusCode::kMapChecksum,
             "map section 'meta' (tables and counts) fails its checksum: the file is damaged; "
             "copy it again or rebuild it"};
   }
@@ -253,7 +253,7 @@ uint32_t MapView::image_of_keypoint(uint32_t g) const {
 }
 
 Status MapView::DecodeKeypoints(uint32_t i, std::vector<DbKeypoint>* out) const {
-  if (i >= num_images_) return {VLOC_ERROR_INVALID_ARGUMENT, "image index out of range"};
+  if (i >= num_images_) return {StatusCode::kInvalidArgument, "image index out of range"};
   const fb::ImageRecord& im = images_[i];
   return DecodeKeypointBlock(root_->keypoint_blocks()->Data() + im.block_begin(), im.block_size(),
                              im.keypoint_count(), num_points_, out);

@@ -22,7 +22,7 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
   const uint32_t dim = map.descriptor_dim;
   if (dim == 0 || map.codec.output_dim != dim || map.codec.input_dim != kSiftDim ||
       map.codec.mean.size() != kSiftDim || map.codec.basis.size() != size_t(dim) * kSiftDim) {
-    throw Error(VLOC_ERROR_INVALID_ARGUMENT, "map: descriptor codec does not match descriptor_dim");
+    throw Error(StatusCode::kInvalidArgument, "map: descriptor codec does not match descriptor_dim");
   }
   flatbuffers::FlatBufferBuilder fbb(1 << 20);
   MapWriteStats st;
@@ -36,13 +36,13 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
   for (const MapImageData& im : map.images) {
     const uint32_t n = uint32_t(im.keypoints.size());
     if (im.descriptors.size() != size_t(n) * dim) {
-      throw Error(VLOC_ERROR_INVALID_ARGUMENT, "map: image '" + im.name + "' descriptor count");
+      throw Error(StatusCode::kInvalidArgument, "map: image '" + im.name + "' descriptor count");
     }
     uint32_t with_depth = 0;
     for (const DbKeypoint& k : im.keypoints) {
       with_depth += k.has_depth();
       if (k.point_id != kNoPoint && k.point_id >= map.points.size()) {
-        throw Error(VLOC_ERROR_INVALID_ARGUMENT, "map: keypoint refers to a missing 3D point");
+        throw Error(StatusCode::kInvalidArgument, "map: keypoint refers to a missing 3D point");
       }
     }
     const uint64_t block_begin = blocks.size();
@@ -87,7 +87,7 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
   if (map.index.num_trees > 0) {
     if (map.index.permutation.size() != size_t(map.index.num_trees) * kp_total ||
         map.index.tree_node_begin.size() != map.index.num_trees) {
-      throw Error(VLOC_ERROR_INVALID_ARGUMENT, "map: kd-forest does not match the descriptors");
+      throw Error(StatusCode::kInvalidArgument, "map: kd-forest does not match the descriptors");
     }
     static_assert(sizeof(fb::KdNode) == sizeof(KdNode), "KdNode layout");
     const auto v_nodes = fbb.CreateVectorOfStructs(
@@ -114,7 +114,7 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
   if (!map.building_directions.empty()) {
     if (map.building_weights.size() != map.building_directions.size() ||
         map.building_directions.size() > 16) {
-      throw Error(VLOC_ERROR_INVALID_ARGUMENT, "map: building directions and weights differ");
+      throw Error(StatusCode::kInvalidArgument, "map: building directions and weights differ");
     }
     std::vector<fb::Vec3d> dirs;
     for (const Eigen::Vector3d& d : map.building_directions) dirs.push_back(ToFb(d));
@@ -150,7 +150,7 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
   uint8_t* payload = file.data() + kMapHeaderSize;
   fb::Map* root = fb::GetMutableMap(payload);
   const std::vector<SectionRange> sections = EnumerateSections(root);
-  if (sections.size() != num_sections) throw Error(VLOC_ERROR_INTERNAL, "map: section count");
+  if (sections.size() != num_sections) throw Error(StatusCode::kInternal, "map: section count");
   auto* msums = root->mutable_checksums();
   flatbuffers::uoffset_t slot = 0;
   for (const SectionRange& r : sections) {

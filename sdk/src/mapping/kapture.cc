@@ -2,6 +2,7 @@
 // message is one line: "<file>:<line>: <what is wrong>; <what to do>". Nothing
 // here throws out of the public functions.
 #include "mapping/kapture.h"
+#include "vloc/vloc.h"  // vloc_status codes (until this moves out of sdk/src)
 
 #include <algorithm>
 #include <cctype>
@@ -57,7 +58,7 @@ std::string Quote(const std::string& s) {
 
 Status MakeError(vloc_status code, const std::string& message) {
   Status s;
-  s.code = code;
+  s.code = StatusCode(code);
   s.message = message;
   // One line, whatever went into it.
   std::replace(s.message.begin(), s.message.end(), '\n', ' ');

@@ -1,4 +1,5 @@
 #include "mapping/map_builder.h"
+#include "vloc/vloc.h"  // vloc_status codes (until this moves out of sdk/src)
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>

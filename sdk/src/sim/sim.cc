@@ -1,6 +1,7 @@
 // vloc-sim: mapping walk, query planning, image development and the kapture
 // writer. See sim.h.
 #include "sim/sim.h"
+#include "vloc/vloc.h"  // vloc_status codes (until this moves out of sdk/src)
 
 #include <algorithm>
 #include <atomic>
@@ -93,7 +94,7 @@ double ThreadCpuMs() {
 
 Status Fail(vloc_status code, const std::string& message) {
   Status s;
-  s.code = code;
+  s.code = StatusCode(code);
   s.message = message;
   return s;
 }

@@ -12,6 +12,7 @@
 
 #include "common/parallel.h"
 #include "common/progress.h"
+#include "capi/translate.h"
 #include "localize/localizer.h"
 #include "map/map_format.h"
 #include "tooling/api_glue.h"
@@ -106,9 +107,13 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
     }
   }
   const unsigned threads = ResolveThreads(opt.threads);
+  LocalizerOptions localizer_options;
+  Status options_st = capi::ToLocalizerOptions(opt.localizer, &localizer_options);
+  if (options_st.ok()) options_st = Localizer::ValidateOptions(localizer_options);
+  if (!options_st.ok()) return options_st;
   std::vector<std::unique_ptr<Localizer>> locs;
   for (unsigned t = 0; t < threads; ++t) {
-    locs.emplace_back(new Localizer(&map, opt.localizer));
+    locs.emplace_back(new Localizer(&map, localizer_options));
     locs.back()->SetConfidenceModel(ConfidenceModel());  // features only; uncalibrated decisions
   }
   std::vector<std::array<CalibrationSample, 4>> out(held.size());
@@ -162,7 +167,7 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
       r.struct_size = sizeof(r);
       std::string error;
       LocalizeDetails d;
-      const vloc_status s = loc.Localize(vi, cam, gp, &r, &error, &d);
+      const vloc_status s = capi::Localize(loc, vi, cam, gp, &r, &error, &d);
       if (s != VLOC_OK && s != VLOC_NOT_LOCALISED) throw Error(s, im.name + ": " + error);
       CalibrationSample& c = out[k][size_t(v)];
       c.image = im.name;

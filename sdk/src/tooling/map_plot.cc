@@ -1,4 +1,5 @@
 #include "tooling/map_plot.h"
+#include "vloc/vloc.h"  // vloc_status codes (until this moves out of sdk/src)
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>

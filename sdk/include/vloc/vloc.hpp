@@ -1,0 +1,191 @@
+// vloc.hpp: a header-only C++17 wrapper over the C API (vloc.h) and nothing
+// else: RAII handles, a status with its message, no exceptions.
+//
+//   vloc::api::Map map;
+//   vloc::api::Status st = vloc::api::Map::Open("site.vloc", &map);
+//   if (!st.ok()) { std::fprintf(stderr, "%s\n", st.message.c_str()); return 1; }
+//   vloc::api::Localizer loc;
+//   st = vloc::api::Localizer::Create(map, vloc::api::DefaultOptions(), &loc);
+//   vloc_image image = vloc::api::GrayImage(pixels, width, height);
+//   vloc_camera camera = vloc::api::Pinhole(fx, fy, cx, cy);
+//   vloc::api::Result r;
+//   st = loc.Localize(image, camera, /*gravity=*/nullptr, &r);
+//   if (st.ok() && r.localised()) use(r.c.qw, r.c.qx, r.c.qy, r.c.qz, r.c.tx, r.c.ty, r.c.tz);
+//
+// Namespace vloc::api, not vloc: the library's internal C++ core uses vloc::
+// (vloc::Localizer, vloc::Status), and an app that links libvloc.a statically
+// must not get two definitions of one name.
+//
+// Thread safety is the C API's: a Map is shared by any number of threads; a
+// Localizer belongs to one thread at a time.
+#ifndef VLOC_VLOC_HPP_
+#define VLOC_VLOC_HPP_
+
+#include <cstdint>
+#include <cstring>
+#include <string>
+#include <utility>
+
+#include "vloc/vloc.h"
+
+namespace vloc {
+namespace api {
+
+// A vloc_status and, for errors, what was wrong in words a user can act on.
+struct Status {
+  vloc_status code = VLOC_OK;
+  std::string message;
+
+  Status() = default;
+  Status(vloc_status c, std::string m) : code(c), message(std::move(m)) {}
+  // VLOC_NOT_LOCALISED is not an error: the call ran, no pose verified.
+  bool ok() const { return code == VLOC_OK || code == VLOC_NOT_LOCALISED; }
+  const char* name() const { return vloc_status_str(code); }
+};
+
+// The result of one localisation: the C struct, sized for this header.
+struct Result {
+  vloc_result c;
+  Result() {
+    std::memset(&c, 0, sizeof(c));
+    c.struct_size = sizeof(c);
+  }
+  bool localised() const { return c.status == VLOC_OK; }
+};
+
+inline vloc_localizer_options DefaultOptions() {
+  vloc_localizer_options o;
+  vloc_localizer_options_default(&o);
+  return o;
+}
+
+// An 8-bit grey image, tightly packed; `pixels` is borrowed by each call.
+inline vloc_image GrayImage(const uint8_t* pixels, uint32_t width, uint32_t height,
+                            uint32_t stride = 0) {
+  vloc_image im;
+  std::memset(&im, 0, sizeof(im));
+  im.struct_size = sizeof(im);
+  im.format = VLOC_PIXEL_GRAY8;
+  im.width = width;
+  im.height = height;
+  im.stride = stride;
+  im.data = pixels;
+  return im;
+}
+
+inline vloc_camera Pinhole(double fx, double fy, double cx, double cy) {
+  vloc_camera cam;
+  std::memset(&cam, 0, sizeof(cam));
+  cam.struct_size = sizeof(cam);
+  cam.fx = fx;
+  cam.fy = fy;
+  cam.cx = cx;
+  cam.cy = cy;
+  return cam;
+}
+
+// An accelerometer reading at rest, camera frame, m/s^2.
+inline vloc_gravity Accelerometer(double x, double y, double z) {
+  vloc_gravity g;
+  std::memset(&g, 0, sizeof(g));
+  g.struct_size = sizeof(g);
+  g.kind = VLOC_GRAVITY_ACCELEROMETER;
+  g.v[0] = x;
+  g.v[1] = y;
+  g.v[2] = z;
+  return g;
+}
+
+// An open map file. Movable, not copyable; closes on destruction. It must
+// outlive every Localizer created on it.
+class Map {
+ public:
+  Map() = default;
+  ~Map() { vloc_map_close(map_); }
+  Map(Map&& o) noexcept : map_(std::exchange(o.map_, nullptr)) {}
+  Map& operator=(Map&& o) noexcept {
+    if (this != &o) {
+      vloc_map_close(map_);
+      map_ = std::exchange(o.map_, nullptr);
+    }
+    return *this;
+  }
+  Map(const Map&) = delete;
+  Map& operator=(const Map&) = delete;
+
+  // On failure *out is left empty.
+  static Status Open(const std::string& path, Map* out) {
+    char msg[512] = {0};
+    vloc_map* m = nullptr;
+    const vloc_status s = vloc_map_open(path.c_str(), &m, msg, sizeof(msg));
+    if (s != VLOC_OK) return {s, msg};
+    *out = Map(m);
+    return {};
+  }
+
+  bool valid() const { return map_ != nullptr; }
+  const vloc_map* get() const { return map_; }
+
+  Status Info(vloc_map_info* info) const {
+    std::memset(info, 0, sizeof(*info));
+    info->struct_size = sizeof(*info);
+    const vloc_status s = vloc_map_get_info(map_, info);
+    return s == VLOC_OK ? Status() : Status(s, "vloc_map_get_info failed");
+  }
+  // "" when out of range.
+  std::string ImageName(uint32_t index) const {
+    const char* n = vloc_map_image_name(map_, index);
+    return n ? n : "";
+  }
+
+ private:
+  explicit Map(vloc_map* m) : map_(m) {}
+  vloc_map* map_ = nullptr;
+};
+
+// A localizer on a Map. Movable, not copyable; one thread at a time.
+class Localizer {
+ public:
+  Localizer() = default;
+  ~Localizer() { vloc_localizer_destroy(loc_); }
+  Localizer(Localizer&& o) noexcept : loc_(std::exchange(o.loc_, nullptr)) {}
+  Localizer& operator=(Localizer&& o) noexcept {
+    if (this != &o) {
+      vloc_localizer_destroy(loc_);
+      loc_ = std::exchange(o.loc_, nullptr);
+    }
+    return *this;
+  }
+  Localizer(const Localizer&) = delete;
+  Localizer& operator=(const Localizer&) = delete;
+
+  // The message says which option is wrong. On failure *out is left empty.
+  static Status Create(const Map& map, const vloc_localizer_options& options, Localizer* out) {
+    char msg[512] = {0};
+    vloc_localizer* l = nullptr;
+    const vloc_status s = vloc_localizer_create(map.get(), &options, &l, msg, sizeof(msg));
+    if (s != VLOC_OK) return {s, msg};
+    *out = Localizer(l);
+    return {};
+  }
+
+  bool valid() const { return loc_ != nullptr; }
+
+  // ok() with result->localised() false means VLOC_NOT_LOCALISED. `gravity`
+  // may be nullptr. Everything is borrowed for the call.
+  Status Localize(const vloc_image& image, const vloc_camera& camera, const vloc_gravity* gravity,
+                  Result* result) {
+    const vloc_status s = vloc_localize(loc_, &image, &camera, gravity, &result->c);
+    if (s == VLOC_OK || s == VLOC_NOT_LOCALISED) return {s, ""};
+    return {s, vloc_localizer_last_error(loc_)};
+  }
+
+ private:
+  explicit Localizer(vloc_localizer* l) : loc_(l) {}
+  vloc_localizer* loc_ = nullptr;
+};
+
+}  // namespace api
+}  // namespace vloc
+
+#endif  // VLOC_VLOC_HPP_

@@ -1,0 +1,214 @@
+#include "capi/translate.h"
+
+#include <algorithm>
+#include <cstdint>
+#include <cstring>
+#include <new>
+#include <type_traits>
+
+#include "common/pose.h"
+
+namespace vloc::capi {
+namespace {
+
+// The core's enums mirror the C API's value for value; capi converts by value.
+#define VLOC_SAME_VALUE_(c, cpp) static_assert(uint32_t(c) == uint32_t(cpp), #c)
+VLOC_SAME_VALUE_(VLOC_OK, StatusCode::kOk);
+VLOC_SAME_VALUE_(VLOC_NOT_LOCALISED, StatusCode::kNotLocalised);
+VLOC_SAME_VALUE_(VLOC_ERROR_INVALID_ARGUMENT, StatusCode::kInvalidArgument);
+VLOC_SAME_VALUE_(VLOC_ERROR_IO, StatusCode::kIo);
+VLOC_SAME_VALUE_(VLOC_ERROR_OUT_OF_MEMORY, StatusCode::kOutOfMemory);
+VLOC_SAME_VALUE_(VLOC_ERROR_MAP_BAD_IDENTIFIER, StatusCode::kMapBadIdentifier);
+VLOC_SAME_VALUE_(VLOC_ERROR_MAP_UNSUPPORTED_VERSION, StatusCode::kMapUnsupportedVersion);
+VLOC_SAME_VALUE_(VLOC_ERROR_MAP_TRUNCATED, StatusCode::kMapTruncated);
+VLOC_SAME_VALUE_(VLOC_ERROR_MAP_CORRUPT, StatusCode::kMapCorrupt);
+VLOC_SAME_VALUE_(VLOC_ERROR_MAP_CHECKSUM, StatusCode::kMapChecksum);
+VLOC_SAME_VALUE_(VLOC_ERROR_UNSUPPORTED, StatusCode::kUnsupported);
+VLOC_SAME_VALUE_(VLOC_ERROR_INTERNAL, StatusCode::kInternal);
+VLOC_SAME_VALUE_(VLOC_PIXEL_GRAY8, PixelFormat::kGray8);
+VLOC_SAME_VALUE_(VLOC_PIXEL_RGB8, PixelFormat::kRgb8);
+VLOC_SAME_VALUE_(VLOC_PIXEL_BGR8, PixelFormat::kBgr8);
+VLOC_SAME_VALUE_(VLOC_PIXEL_RGBA8, PixelFormat::kRgba8);
+VLOC_SAME_VALUE_(VLOC_PIXEL_NV12, PixelFormat::kNv12);
+VLOC_SAME_VALUE_(VLOC_PIXEL_YUYV, PixelFormat::kYuyv);
+VLOC_SAME_VALUE_(VLOC_SOLVER_AUTO, Solver::kAuto);
+VLOC_SAME_VALUE_(VLOC_SOLVER_PNP, Solver::kPnp);
+VLOC_SAME_VALUE_(VLOC_SOLVER_UPRIGHT, Solver::kUpright);
+VLOC_SAME_VALUE_(VLOC_SOLVER_VP_HOMOGRAPHY, Solver::kVpHomography);
+VLOC_SAME_VALUE_(VLOC_SOLVER_VP_TRANSLATION, Solver::kVpTranslation);
+VLOC_SAME_VALUE_(VLOC_GRAVITY_DIRECTION, GravityKind::kDirection);
+VLOC_SAME_VALUE_(VLOC_GRAVITY_ACCELEROMETER, GravityKind::kAccelerometer);
+#undef VLOC_SAME_VALUE_
+constexpr uint32_t kNumPixelFormats = 6;
+constexpr uint32_t kNumGravityKinds = 2;
+// Enum fields are read as their 32-bit integer (below); C compilers give these
+// enums 4 bytes, as C++ does.
+static_assert(sizeof(vloc_pixel_format) == 4 && sizeof(vloc_solver) == 4 &&
+              sizeof(vloc_gravity_kind) == 4 && sizeof(vloc_status) == 4);
+
+// The integer in an enum field, without loading it as the enum (an
+// out-of-range value loaded as an enum is undefined behaviour).
+template <typename T>
+uint32_t EnumField(const T& s, size_t offset) {
+  uint32_t v;
+  std::memcpy(&v, reinterpret_cast<const unsigned char*>(&s) + offset, sizeof(v));
+  return v;
+}
+
+// Copies the part of the caller's struct that its struct_size covers over
+// `*out` (which holds the defaults of the fields an older caller lacks).
+template <typename T>
+Status ReadStruct(const T& in, size_t first_release_size, const char* name, T* out) {
+  static_assert(std::is_trivially_copyable_v<T>);
+  const uint32_t size = in.struct_size;
+  if (size < first_release_size) {
+    return {StatusCode::kInvalidArgument,
+            std::string(name) + ".struct_size is " + std::to_string(size) + ", smaller than any " +
+                name + " (set it to sizeof(" + name + "))"};
+  }
+  std::memcpy(static_cast<void*>(out), &in, std::min<size_t>(size, sizeof(T)));
+  out->struct_size = uint32_t(sizeof(T));
+  return Status::Ok();
+}
+
+}  // namespace
+
+StatusCode FromCStatus(vloc_status c) { return static_cast<StatusCode>(c); }
+
+Status ToLocalizerOptions(const vloc_localizer_options& c, LocalizerOptions* out) {
+  vloc_localizer_options o;
+  vloc_localizer_options_default(&o);
+  Status st = ReadStruct(c, kFirstReleaseSize_vloc_localizer_options, "vloc_localizer_options", &o);
+  if (!st.ok()) return st;
+  const uint32_t solver = EnumField(o, offsetof(vloc_localizer_options, solver));
+  if (solver >= kNumSolvers) {
+    return {StatusCode::kInvalidArgument, "options.solver " + std::to_string(solver) +
+                                              " is not a vloc_solver value (0 to 4)"};
+  }
+  LocalizerOptions r;
+  r.max_image_size = o.max_image_size;
+  r.max_features = o.max_features;
+  r.num_candidates = o.num_candidates;
+  r.num_pose_candidates = o.num_pose_candidates;
+  r.kd_max_checks = o.kd_max_checks;
+  r.min_inliers = o.min_inliers;
+  r.reprojection_error_px = o.reprojection_error_px;
+  r.solver = static_cast<Solver>(solver);
+  r.ransac_max_iterations = o.ransac_max_iterations;
+  r.random_seed = o.random_seed;
+  *out = r;
+  return Status::Ok();
+}
+
+Status ToImageView(const vloc_image& c, ImageView* out) {
+  vloc_image im{};
+  Status st = ReadStruct(c, kFirstReleaseSize_vloc_image, "vloc_image", &im);
+  if (!st.ok()) return st;
+  const uint32_t format = EnumField(im, offsetof(vloc_image, format));
+  if (format >= kNumPixelFormats) {
+    return {StatusCode::kInvalidArgument, "unknown pixel format " + std::to_string(format)};
+  }
+  ImageView v;
+  v.format = static_cast<PixelFormat>(format);
+  v.width = im.width;
+  v.height = im.height;
+  v.stride = im.stride;
+  v.data = im.data;
+  v.uv_data = im.uv_data;
+  v.uv_stride = im.uv_stride;
+  *out = v;
+  return Status::Ok();
+}
+
+Status ToQueryIntrinsics(const vloc_camera& c, QueryIntrinsics* out) {
+  vloc_camera cam{};
+  Status st = ReadStruct(c, kFirstReleaseSize_vloc_camera, "vloc_camera", &cam);
+  if (!st.ok()) return st;
+  QueryIntrinsics k;
+  k.fx = cam.fx;
+  k.fy = cam.fy;
+  k.cx = cam.cx;
+  k.cy = cam.cy;
+  k.has_distortion = cam.has_distortion != 0;
+  k.k1 = cam.k1;
+  k.k2 = cam.k2;
+  k.p1 = cam.p1;
+  k.p2 = cam.p2;
+  *out = k;
+  return Status::Ok();
+}
+
+Status ToGravityReading(const vloc_gravity& c, GravityReading* out) {
+  vloc_gravity g{};
+  Status st = ReadStruct(c, kFirstReleaseSize_vloc_gravity, "vloc_gravity", &g);
+  if (!st.ok()) return st;
+  const uint32_t kind = EnumField(g, offsetof(vloc_gravity, kind));
+  if (kind >= kNumGravityKinds) {
+    return {StatusCode::kInvalidArgument, "unknown gravity kind " + std::to_string(kind)};
+  }
+  GravityReading r;
+  r.kind = static_cast<GravityKind>(kind);
+  for (int k = 0; k < 3; ++k) r.v[k] = g.v[k];
+  *out = r;
+  return Status::Ok();
+}
+
+void WriteResult(const LocalizeResult& r, vloc_result* out) {
+  vloc_result c;
+  std::memset(static_cast<void*>(&c), 0, sizeof(c));
+  const uint32_t size = out->struct_size;
+  c.struct_size = size;
+  c.status = ToCStatus(r.status);
+  if (r.status == StatusCode::kOk) {
+    const Eigen::Quaterniond q = r.pose.Quaternion();
+    c.qw = q.w(); c.qx = q.x(); c.qy = q.y(); c.qz = q.z();
+    c.tx = r.pose.t.x(); c.ty = r.pose.t.y(); c.tz = r.pose.t.z();
+    const Eigen::Vector3d centre = r.pose.Centre();
+    c.position[0] = centre.x(); c.position[1] = centre.y(); c.position[2] = centre.z();
+  }
+  c.db_image_index = r.db_image_index;
+  c.num_features = r.num_features;
+  c.num_matches = r.num_matches;
+  c.num_verified = r.num_verified;
+  c.num_inliers = r.num_inliers;
+  c.ransac_iterations = r.ransac_iterations;
+  c.mean_reprojection_error_px = r.mean_reprojection_error_px;
+  c.confidence = r.confidence;
+  c.used_gravity = r.used_gravity ? 1 : 0;
+  c.times.convert_ms = r.times.convert_ms;
+  c.times.extract_ms = r.times.extract_ms;
+  c.times.search_ms = r.times.search_ms;
+  c.times.vote_ms = r.times.vote_ms;
+  c.times.verify_ms = r.times.verify_ms;
+  c.times.pose_ms = r.times.pose_ms;
+  c.times.total_ms = r.times.total_ms;
+  if (r.has_calibrated_confidence) {
+    c.retrieval_confidence = r.retrieval_confidence;
+    c.pose_confidence = r.pose_confidence;
+    c.predicted_position_error = r.predicted_position_error;
+    c.has_calibrated_confidence = 1;
+  }
+  c.solver = uint32_t(r.solver);
+  std::memcpy(static_cast<void*>(out), &c, std::min<size_t>(size, sizeof(c)));
+}
+
+vloc_status Localize(Localizer& localizer, const vloc_image& image, const vloc_camera& camera,
+                     const vloc_gravity* gravity, vloc_result* result, std::string* error,
+                     LocalizeDetails* details) {
+  LocalizeResult r;
+  ImageView iv;
+  QueryIntrinsics k;
+  GravityReading g;
+  Status st = ToQueryIntrinsics(camera, &k);
+  if (st.ok()) st = ToImageView(image, &iv);
+  if (st.ok() && gravity != nullptr) st = ToGravityReading(*gravity, &g);
+  if (st.ok()) st = localizer.Localize(iv, k, gravity != nullptr ? &g : nullptr, &r, details);
+  if (!st.ok()) {
+    *error = st.message;
+    r.status = st.code;
+  }
+  WriteResult(r, result);
+  return ToCStatus(r.status);
+}
+
+}  // namespace vloc::capi

@@ -1,0 +1,94 @@
+// The localizer's own types: options, query camera, gravity, result. Plain C++
+// structs; capi/ translates the C API's structs to and from them (struct
+// sizes, enum range checks), so the core never sees vloc/vloc.h. Here rather
+// than in common/ because only the localizer and its callers use them; the
+// image view, which features/ converts, is in common/image.h.
+#ifndef VLOC_LOCALIZE_TYPES_H_
+#define VLOC_LOCALIZE_TYPES_H_
+
+#include <cstdint>
+
+#include "common/image.h"
+#include "common/pose.h"
+#include "common/status.h"
+
+namespace vloc {
+
+// Values mirror vloc_solver (capi/ checks them with static_asserts).
+enum class Solver : uint32_t {
+  kAuto = 0,    // per query, from the evidence; in a result: no pose
+  kPnp = 1,     // P3P in LO-RANSAC; gravity ignored for hypotheses
+  kUpright = 2, // gravity-aligned 2-point solver
+  // Liang et al., IPIN 2013: pitch and roll from gravity, yaw from vanishing
+  // points aligned with the map's building directions, translation by the
+  // constrained homography with scale from the sparse depth.
+  kVpHomography = 3,
+  kVpTranslation = 4,  // the same rotation, translation from 2D-3D matches
+};
+constexpr uint32_t kNumSolvers = 5;
+
+// Whether `s` uses the gravity direction to make its hypotheses.
+inline bool SolverUsesGravity(Solver s) {
+  return s == Solver::kUpright || s == Solver::kVpHomography || s == Solver::kVpTranslation;
+}
+
+struct LocalizerOptions {
+  uint32_t max_image_size = 640;  // bench_localize: ~50 ms median on one core, 100% recall
+  uint32_t max_features = 1500;
+  uint32_t num_candidates = 10;
+  uint32_t num_pose_candidates = 3;
+  uint32_t kd_max_checks = 64;
+  uint32_t min_inliers = 20;
+  double reprojection_error_px = 4.0;
+  Solver solver = Solver::kAuto;
+  uint32_t ransac_max_iterations = 1000;
+  uint64_t random_seed = 1;
+};
+
+// Pinhole intrinsics in pixels of the image passed, with optional OpenCV
+// distortion (k1, k2, p1, p2).
+struct QueryIntrinsics {
+  double fx = 0, fy = 0, cx = 0, cy = 0;
+  bool has_distortion = false;
+  double k1 = 0, k2 = 0, p1 = 0, p2 = 0;
+};
+
+enum class GravityKind : uint32_t {
+  kDirection = 0,      // pointing down, camera frame, any non-zero length
+  kAccelerometer = 1,  // specific force at rest, camera frame: points up
+};
+
+struct GravityReading {
+  GravityKind kind = GravityKind::kDirection;
+  double v[3] = {0, 0, 0};
+};
+
+// Milliseconds per stage of one Localize call.
+struct StageTimes {
+  double convert_ms = 0, extract_ms = 0, search_ms = 0, vote_ms = 0, verify_ms = 0, pose_ms = 0,
+         total_ms = 0;
+};
+
+struct LocalizeResult {
+  StatusCode status = StatusCode::kNotLocalised;  // kOk or kNotLocalised
+  Pose pose;                                      // world to camera; valid when kOk
+  uint32_t db_image_index = UINT32_MAX;           // a hint even when not localised
+  uint32_t num_features = 0;
+  uint32_t num_matches = 0;
+  uint32_t num_verified = 0;
+  uint32_t num_inliers = 0;
+  uint32_t ransac_iterations = 0;
+  double mean_reprojection_error_px = 0;  // when kOk
+  double confidence = 0;                  // when kOk
+  // The solver that produced the pose (kAuto when there is none), and whether
+  // it used gravity: AUTO's P3P fallback does not.
+  Solver solver = Solver::kAuto;
+  bool used_gravity = false;
+  StageTimes times;
+  bool has_calibrated_confidence = false;  // when kOk and the map is calibrated
+  double retrieval_confidence = 0, pose_confidence = 0, predicted_position_error = 0;
+};
+
+}  // namespace vloc
+
+#endif  // VLOC_LOCALIZE_TYPES_H_

@@ -1,0 +1,103 @@
+// vloc.hpp on its own: only it and the standard library are included, linked
+// against libvloc.so, on a real dataset map (skipped when the map is absent).
+#include "vloc/vloc.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+// Query rgb_00267 of virtual-gallery (tests/c_api/CMakeLists.txt makes the PGM).
+constexpr double kFx = 1760.185, kCx = 959.5, kCy = 539.5;
+constexpr double kAcc[3] = {0.107081, -9.778387, -0.736254};
+
+bool ReadPgm(const std::string& path, std::vector<uint8_t>* pixels, uint32_t* w, uint32_t* h) {
+  std::ifstream in(path, std::ios::binary);
+  std::string magic;
+  unsigned maxval = 0;
+  if (!(in >> magic >> *w >> *h >> maxval) || magic != "P5" || maxval != 255) return false;
+  in.get();
+  pixels->resize(size_t(*w) * *h);
+  return bool(in.read(reinterpret_cast<char*>(pixels->data()), std::streamsize(pixels->size())));
+}
+
+class CppWrapper : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (!std::ifstream(VLOC_TEST_MAP)) GTEST_SKIP() << VLOC_TEST_MAP << " is absent";
+    if (!ReadPgm(VLOC_TEST_QUERY_PGM, &pixels_, &w_, &h_)) GTEST_SKIP() << "no query image";
+    const vloc::api::Status st = vloc::api::Map::Open(VLOC_TEST_MAP, &map_);
+    ASSERT_TRUE(st.ok()) << st.message;
+  }
+  std::vector<uint8_t> pixels_;
+  uint32_t w_ = 0, h_ = 0;
+  vloc::api::Map map_;
+};
+
+TEST_F(CppWrapper, OpenReportsWhyItFailed) {
+  vloc::api::Map m;
+  const vloc::api::Status st = vloc::api::Map::Open("/nonexistent/site.vloc", &m);
+  EXPECT_EQ(st.code, VLOC_ERROR_IO);
+  EXPECT_NE(st.message.find("/nonexistent/site.vloc"), std::string::npos) << st.message;
+  EXPECT_FALSE(m.valid());
+}
+
+TEST_F(CppWrapper, CreateNamesTheBadOption) {
+  vloc_localizer_options o = vloc::api::DefaultOptions();
+  o.max_image_size = 10;
+  vloc::api::Localizer loc;
+  const vloc::api::Status st = vloc::api::Localizer::Create(map_, o, &loc);
+  EXPECT_EQ(st.code, VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(st.message.find("max_image_size"), std::string::npos) << st.message;
+  EXPECT_FALSE(loc.valid());
+}
+
+TEST_F(CppWrapper, LocalisesAQueryNearItsTruePose) {
+  vloc_map_info info;
+  ASSERT_TRUE(map_.Info(&info).ok());
+  EXPECT_GT(info.num_images, 0u);
+  EXPECT_FALSE(map_.ImageName(0).empty());
+  EXPECT_TRUE(map_.ImageName(info.num_images).empty());
+
+  vloc::api::Localizer loc;
+  vloc::api::Status st = vloc::api::Localizer::Create(map_, vloc::api::DefaultOptions(), &loc);
+  ASSERT_TRUE(st.ok()) << st.message;
+  const vloc_image image = vloc::api::GrayImage(pixels_.data(), w_, h_);
+  const vloc_camera camera = vloc::api::Pinhole(kFx, kFx, kCx, kCy);
+  const vloc_gravity g = vloc::api::Accelerometer(kAcc[0], kAcc[1], kAcc[2]);
+  vloc::api::Result r;
+  st = loc.Localize(image, camera, &g, &r);
+  ASSERT_TRUE(st.ok()) << st.message;
+  ASSERT_TRUE(r.localised());
+  // Ground truth: query/sensors/trajectories.txt of virtual-gallery, rgb_00267
+  // (world to camera, as vloc_result). Within 2 degrees and 10 cm.
+  const double q_true[4] = {0.0360384717, -0.0024772539, 0.9986370287, 0.0376719623};
+  const double t_true[3] = {-0.9806765, 0.975211, 1.882934};
+  const double dot = std::fabs(r.c.qw * q_true[0] + r.c.qx * q_true[1] + r.c.qy * q_true[2] +
+                               r.c.qz * q_true[3]);
+  EXPECT_GT(dot, std::cos(2.0 * M_PI / 180.0 / 2));
+  EXPECT_LT(std::hypot(r.c.tx - t_true[0], r.c.ty - t_true[1], r.c.tz - t_true[2]), 0.1);
+  EXPECT_GT(r.c.num_inliers, 20u);
+  EXPECT_NE(r.c.solver, uint32_t(VLOC_SOLVER_AUTO));
+
+  // Moved-from handles are empty; moving keeps the localizer working.
+  vloc::api::Localizer moved = std::move(loc);
+  EXPECT_FALSE(loc.valid());
+  vloc::api::Result again;
+  ASSERT_TRUE(moved.Localize(image, camera, &g, &again).ok());
+  EXPECT_EQ(again.c.qw, r.c.qw);
+  EXPECT_EQ(again.c.tx, r.c.tx);
+
+  // An error carries the localizer's message.
+  vloc_camera bad = camera;
+  bad.fx = -1;
+  st = moved.Localize(image, bad, &g, &again);
+  EXPECT_EQ(st.code, VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(st.message.find("fx"), std::string::npos) << st.message;
+}
+
+}  // namespace
