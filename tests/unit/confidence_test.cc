@@ -73,8 +73,8 @@ TEST(ConfidenceModel, BlobsRoundTripAndMalformedOnesAreRefused) {
   EXPECT_EQ(back.combination, Combination::kMean);
   RetrievalFeatures rf{};
   PoseFeatures pf{};
-  rf.fill(1);
-  pf.fill(1);
+  rf = {1, 1, 1, 1, 1, 1};
+  pf = {1, 1, 1, 1, 1, 1, 1, 1};
   const ConfidenceOutput o = Evaluate(back, rf, pf);
   EXPECT_NEAR(o.retrieval, 1 / (1 + std::exp(-(0.5 + 0.25 * kRetrievalFeatures))), 1e-6);
   EXPECT_NEAR(o.overall, 0.5 * (o.retrieval + o.pose), 1e-12);

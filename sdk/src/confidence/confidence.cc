@@ -124,14 +124,16 @@ bool ConfidenceModel::Parse(const float* r, size_t nr, const float* p, size_t np
 ConfidenceOutput Evaluate(const ConfidenceModel& m, const RetrievalFeatures& r,
                           const PoseFeatures& p) {
   ConfidenceOutput o;
-  o.retrieval = m.retrieval.Probability(r.data(), r.size());
-  o.pose = m.pose.Probability(p.data(), p.size());
+  const std::array<double, kRetrievalFeatures> rv = r.Values();
+  const std::array<double, kPoseFeatures> pv = p.Values();
+  o.retrieval = m.retrieval.Probability(rv.data(), rv.size());
+  o.pose = m.pose.Probability(pv.data(), pv.size());
   switch (m.combination) {
     case Combination::kMean: o.overall = 0.5 * (o.retrieval + o.pose); break;  // the seed's
     case Combination::kProduct: o.overall = o.retrieval * o.pose; break;
     case Combination::kPose: o.overall = o.pose; break;
   }
-  o.predicted_error = std::exp(std::clamp(m.log_error.Linear(p.data(), p.size()), -20.0, 20.0));
+  o.predicted_error = std::exp(std::clamp(m.log_error.Linear(pv.data(), pv.size()), -20.0, 20.0));
   return o;
 }
 

@@ -25,8 +25,36 @@ constexpr size_t kRetrievalFeatures = 6;
 // pose held up by one small patch is weak however many inliers it has).
 constexpr size_t kPoseFeatures = 8;
 
-using RetrievalFeatures = std::array<double, kRetrievalFeatures>;
-using PoseFeatures = std::array<double, kPoseFeatures>;
+// The retrieval evidence, by name; Values() is the model's order (the order of
+// RetrievalFeatureName and of LinearModel::weights).
+struct RetrievalFeatures {
+  double log_votes = 0;                  // log(1 + votes of the best candidate)
+  double log_verified = 0;               // log(1 + its verified matches)
+  double verified_per_vote = 0;          // verified / max(1, votes)
+  double vote_share = 0;                 // its votes / max(1, all votes)
+  double verified_margin = 0;            // (verified - runner-up's) / max(1, verified)
+  double log_runner_up_distance = 0;     // log(1 + #1-#2 camera distance / camera spacing)
+  std::array<double, kRetrievalFeatures> Values() const {
+    return {log_votes, log_verified, verified_per_vote, vote_share, verified_margin,
+            log_runner_up_distance};
+  }
+};
+
+// The pose evidence, by name; Values() is the model's order.
+struct PoseFeatures {
+  double log_inliers = 0;                // log(1 + inliers)
+  double reprojection_px = 0;            // mean reprojection error of the inliers
+  double log_matches = 0;                // log(1 + 2D-3D correspondences scored)
+  double inlier_ratio = 0;               // inliers / max(1, correspondences)
+  double log_iterations = 0;             // log(1 + RANSAC iterations)
+  double gravity_disagreement_deg = 0;   // between the pose's down and the measured one
+  double has_gravity = 0;                // 1 when the query and the map have gravity
+  double inlier_coverage = 0;            // share of a 4x4 image grid holding an inlier
+  std::array<double, kPoseFeatures> Values() const {
+    return {log_inliers,    reprojection_px,          log_matches, inlier_ratio,
+            log_iterations, gravity_disagreement_deg, has_gravity, inlier_coverage};
+  }
+};
 
 const char* RetrievalFeatureName(size_t i);
 const char* PoseFeatureName(size_t i);

@@ -1,40 +1,34 @@
-// The per-query pipeline (seed 000 section III, seed 001 section 2):
-//   SIFT at the working resolution -> codes in the map's descriptor space ->
-//   kd-forest k-NN -> votes per database image -> top-K -> per candidate: the
-//   orientation-consistency test (0.2 rad) and fundamental-matrix RANSAC ->
-//   re-rank by verified matches -> 2D-3D from the sparse depth -> P3P (or
-//   upright P2P with gravity) in LO-RANSAC, refined -> the best-supported pose
-//   over the best few candidates, pooled with the others' matches and refined.
+// The per-query pipeline, one stage per file (after Liang et al., IPIN 2013,
+// section III, and InLoc, Taira et al., CVPR 2018, as the SPRING D2.1 report
+// applies it):
+//   query_features   SIFT at the working resolution, codes in the map's space
+//   retrieval        kd-forest k-NN, votes per database image, top-K
+//   verification     orientation consistency (0.2 rad), fundamental-matrix RANSAC,
+//                    re-rank by verified matches
+//   correspondences  2D-3D from the sparse depth (lent by the nearest keypoint)
+//   pose_estimation  P3P / upright P2P / vanishing-point yaw in LO-RANSAC, AUTO's
+//                    fallbacks; the best-supported pose over the best few candidates
+//   refinement       re-scored on every candidate's matches, pooled, and refined
+//   confidence_features  the evidence the calibrated confidence model reads
 // When nothing verifies the answer is NOT_LOCALISED, never a fallback pose.
 #ifndef VLOC_LOCALIZE_LOCALIZER_H_
 #define VLOC_LOCALIZE_LOCALIZER_H_
 
-#include <opencv2/core.hpp>
-
+#include <Eigen/Core>
 #include <cstdint>
-#include <list>
-#include <string>
-#include <unordered_map>
 #include <vector>
 
 #include "common/pose.h"
+#include "common/status.h"
 #include "confidence/confidence.h"
 #include "geometry/vanishing.h"
-#include "common/status.h"
 #include "index/kd_forest.h"
+#include "localize/keypoint_cache.h"
 #include "localize/types.h"
+#include "localize/verification.h"
 #include "map/map_reader.h"
 
 namespace vloc {
-
-struct CandidateReport {
-  uint32_t image = 0;
-  uint32_t votes = 0;
-  uint32_t matches = 0;       // tentative matches to this image
-  uint32_t orientation_ok = 0;// after the orientation-consistency test
-  uint32_t verified = 0;      // fundamental-matrix inliers
-  uint32_t pose_inliers = 0;  // 0 when no pose was tried
-};
 
 struct InlierMatch {
   Eigen::Vector2f query_px;  // original query image pixels (as passed, distorted)
@@ -76,18 +70,18 @@ class Localizer {
   void SetConfidenceModel(const ConfidenceModel& m) { model_ = m; }
   const ConfidenceModel& confidence_model() const { return model_; }
 
-  // What VLOC_SOLVER_AUTO becomes for a query (bench_solvers measured it).
+  // What Solver::kAuto becomes for a query (bench_solvers measured it).
   static Solver AutoSolver(bool can_use_gravity);
 
  private:
-  Status Keypoints(uint32_t image, const std::vector<DbKeypoint>** keypoints);
+  // The inputs checked; the gravity direction, camera frame (zero when none).
+  Status CheckInputs(const QueryIntrinsics& camera, const GravityReading* gravity,
+                     Eigen::Vector3d* gravity_cam) const;
 
   const MapView* map_;
   LocalizerOptions opt_;
   KdSearcher searcher_;
-  // Decoded keypoint blocks, least recently used first out; bounded.
-  std::list<std::pair<uint32_t, std::vector<DbKeypoint>>> cache_;
-  std::unordered_map<uint32_t, decltype(cache_)::iterator> cache_index_;
+  KeypointCache keypoints_;
   std::vector<char> excluded_;
   ConfidenceModel model_;          // empty when the map is not calibrated
   double camera_spacing_ = 1.0;    // median nearest-neighbour distance of database cameras

@@ -68,10 +68,12 @@ ConfidenceModel Fit(const std::vector<const CalibrationSample*>& s) {
   std::vector<int> yr, yp;
   std::vector<double> ye;
   for (const CalibrationSample* c : s) {
-    xr.emplace_back(c->retrieval.begin(), c->retrieval.end());
+    const auto rv = c->retrieval.Values();
+    xr.emplace_back(rv.begin(), rv.end());
     yr.push_back(c->retrieval_label);
     if (!c->have_pose) continue;
-    xp.emplace_back(c->pose.begin(), c->pose.end());
+    const auto pv = c->pose.Values();
+    xp.emplace_back(pv.begin(), pv.end());
     yp.push_back(c->pose_label);
     // Wrong answers count as 100 units off, as the seed does for its negatives.
     const bool real_view = c->kind == "held-out" || c->kind == "cropped";

@@ -1,0 +1,86 @@
+#include "localize/pose_estimation.h"
+
+#include "geometry/translation_known_rotation.h"
+
+namespace vloc {
+namespace {
+
+constexpr size_t kMaxYawCandidates = 8;
+
+// One solver's attempt; keeps it in *best when it has more inliers.
+void Attempt(const MapView& map, const PoseProblem& pp, const Correspondences& c,
+             uint32_t db_image, Solver which, CandidatePose* best) {
+  const std::vector<Eigen::Vector2d>& p2 = c.p2;
+  const std::vector<Eigen::Vector3d>& p3 = c.p3;
+  const AbsolutePoseOptions& po = pp.ransac;
+  const PinholeK& Kq = pp.K;
+  if (p2.size() < 4) return;
+  Pose cp;
+  AbsolutePoseStats cs;
+  bool ok = false;
+  if (which == Solver::kPnp || which == Solver::kUpright) {
+    AbsolutePoseOptions o = po;
+    o.use_gravity = which == Solver::kUpright;
+    ok = EstimateAbsolutePose(p2, p3, Kq, o, &cp, &cs);
+  } else {
+    // Each yaw candidate fixes the rotation; the feature matches pick one.
+    const Pose db_pose = map.image_pose(db_image);
+    const PinholeCamera dc = map.image_camera(db_image);
+    const PinholeK Kdb{dc.fx, dc.fy, dc.cx, dc.cy};
+    std::vector<Eigen::Vector2d> db2(c.db_px.size());
+    for (size_t k = 0; k < db2.size(); ++k) db2[k] = c.db_px[k].cast<double>();
+    for (const YawCandidate& y : pp.yaws->Get()) {
+      Pose yp;
+      AbsolutePoseStats ys;
+      const bool yok = which == Solver::kVpHomography
+                           ? EstimateTranslationConstrainedHomography(p2, db2, c.db_depth, Kq, Kdb,
+                                                                      y.R, db_pose, po, &yp, &ys)
+                           : EstimateTranslationKnownRotation(p2, p3, Kq, y.R, po, &yp, &ys);
+      if (yok && (!ok || ys.num_inliers > cs.num_inliers)) {
+        cp = yp;
+        cs = ys;
+        ok = true;
+      }
+    }
+  }
+  if (ok && (!best->solved || cs.num_inliers > best->stats.num_inliers)) {
+    best->pose = cp;
+    best->stats = cs;
+    best->solver = which;
+    best->solved = true;
+  }
+}
+
+}  // namespace
+
+const std::vector<YawCandidate>& LazyYawCandidates::Get() {
+  if (done_) return yaws_;
+  done_ = true;
+  const PinholeK Korig{camera_.fx, camera_.fy, camera_.cx, camera_.cy};
+  const VanishingPoints vps = DetectVanishingPoints(gray_, Korig, gravity_cam_);
+  const Eigen::Vector3d down = vps.vertical.refined ? vps.down : gravity_cam_;
+  YawFromVpOptions yo;
+  yo.manhattan = building_.manhattan;
+  yaws_ = YawCandidatesFromVanishingPoints(down, vps, building_, gravity_world_, yo);
+  if (yaws_.size() > kMaxYawCandidates) yaws_.resize(kMaxYawCandidates);
+  return yaws_;
+}
+
+CandidatePose EstimateCandidatePose(const MapView& map, const PoseProblem& pp,
+                                    const Correspondences& c, uint32_t db_image) {
+  CandidatePose best;
+  Attempt(map, pp, c, db_image, pp.first_choice, &best);
+  // AUTO falls back when the first choice finds too little support: a bad
+  // accelerometer reading (a phone in motion) can mislead the upright
+  // solver, and vanishing points can rescue a query with very few matches.
+  if (pp.requested == Solver::kAuto && (!best.solved || best.stats.num_inliers < pp.min_inliers)) {
+    if (pp.first_choice == Solver::kUpright) Attempt(map, pp, c, db_image, Solver::kPnp, &best);
+    if ((!best.solved || best.stats.num_inliers < pp.min_inliers) && pp.can_use_gravity &&
+        pp.has_building) {
+      Attempt(map, pp, c, db_image, Solver::kVpTranslation, &best);
+    }
+  }
+  return best;
+}
+
+}  // namespace vloc

@@ -1,0 +1,39 @@
+#include "localize/query_features.h"
+
+#include <opencv2/calib3d.hpp>
+
+#include "features/descriptor_codec.h"
+#include "features/sift.h"
+
+namespace vloc {
+
+void ExtractQueryFeatures(const cv::Mat& gray, const QueryIntrinsics& camera, const MapView& map,
+                          uint32_t max_image_size, uint32_t max_features, QueryFeatures* out) {
+  SiftFeatures sf;
+  ExtractSift(gray, max_image_size, max_features, &sf);
+  const double s = sf.scale;
+  const size_t nq = sf.keypoints.size();
+  std::vector<cv::Point2f> q_px(nq);
+  for (size_t i = 0; i < nq; ++i) q_px[i] = sf.keypoints[i].pt;
+  out->original_px = q_px;
+  if (camera.has_distortion && nq > 0) {
+    const cv::Matx33d K(camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1);
+    const cv::Vec4d dist(camera.k1, camera.k2, camera.p1, camera.p2);
+    std::vector<cv::Point2f> und;
+    cv::undistortPoints(q_px, und, K, dist, cv::noArray(), K);
+    q_px = und;
+  }
+  out->scale = s;
+  out->work_px.resize(nq);
+  out->angle_deg.resize(nq);
+  for (size_t i = 0; i < nq; ++i) {
+    out->work_px[i] = (Eigen::Vector2d(q_px[i].x, q_px[i].y).array() + 0.5) * s - 0.5;
+    out->angle_deg[i] = sf.keypoints[i].angle;
+  }
+  out->K = PinholeK{camera.fx * s, camera.fy * s, (camera.cx + 0.5) * s - 0.5,
+                    (camera.cy + 0.5) * s - 0.5};
+  out->codes.assign(nq * map.descriptor_dim(), 0);
+  if (nq > 0) EncodeDescriptors(map.codec(), sf.descriptors.ptr<float>(0), nq, out->codes.data());
+}
+
+}  // namespace vloc

@@ -1,0 +1,33 @@
+// Stage 1: the query's SIFT features, undistorted, in working pixels, with
+// their codes in the map's descriptor space.
+#ifndef VLOC_LOCALIZE_QUERY_FEATURES_H_
+#define VLOC_LOCALIZE_QUERY_FEATURES_H_
+
+#include <opencv2/core.hpp>
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "geometry/absolute_pose.h"
+#include "localize/types.h"
+#include "map/map_reader.h"
+
+namespace vloc {
+
+struct QueryFeatures {
+  double scale = 1;                          // working pixels per original pixel
+  std::vector<cv::Point2f> original_px;      // as passed (distorted), for overlays
+  std::vector<Eigen::Vector2d> work_px;      // undistorted, working pixels
+  std::vector<float> angle_deg;              // SIFT orientation
+  std::vector<int8_t> codes;                 // size() x map descriptor_dim
+  PinholeK K;                                // intrinsics in working pixels
+  size_t size() const { return work_px.size(); }
+};
+
+void ExtractQueryFeatures(const cv::Mat& gray, const QueryIntrinsics& camera, const MapView& map,
+                          uint32_t max_image_size, uint32_t max_features, QueryFeatures* out);
+
+}  // namespace vloc
+
+#endif  // VLOC_LOCALIZE_QUERY_FEATURES_H_
