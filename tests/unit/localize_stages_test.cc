@@ -1,0 +1,296 @@
+// The localizer's stages one at a time on tests/support's synthetic map, whose
+// geometry is exact: a query camera between two database cameras sees the
+// map's points at their true projections, with the descriptors the map stores
+// for them, so every stage has a ground truth to meet.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <vector>
+
+#include "common/pose.h"
+#include "localize/confidence_features.h"
+#include "localize/correspondences.h"
+#include "localize/keypoint_cache.h"
+#include "localize/pose_estimation.h"
+#include "localize/refinement.h"
+#include "localize/retrieval.h"
+#include "localize/verification.h"
+#include "map/map_format.h"
+#include "map/map_reader.h"
+#include "map/map_writer.h"
+#include "support/synthetic_map.h"
+
+namespace vloc {
+namespace {
+
+constexpr uint32_t kImages = 8;
+constexpr uint32_t kTarget = 3;  // the database image the query is taken beside
+const PinholeK kK{500, 500, 319.5, 239.5};
+
+class LocalizeStages : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    data_ = MakeSyntheticMap(kImages, 150, 32, /*with_index=*/true, 11);
+    bytes_ = SerializeMap(data_);
+    ASSERT_TRUE(MapView::Open(bytes_.data(), bytes_.size(), &map_).ok());
+    // The query: database camera kTarget turned 4 degrees about the vertical
+    // and moved 5 cm sideways.
+    const Pose& db = data_.images[kTarget].pose;
+    truth_.R = Eigen::AngleAxisd(4 * M_PI / 180, Eigen::Vector3d::UnitY()).toRotationMatrix() * db.R;
+    truth_.t = -truth_.R * (db.Centre() + db.R.transpose() * Eigen::Vector3d(0.05, 0, 0));
+    const MapImageData& im = data_.images[kTarget];
+    const uint32_t dim = data_.descriptor_dim;
+    for (size_t k = 0; k < im.keypoints.size(); ++k) {
+      const DbKeypoint& kp = im.keypoints[k];
+      if (kp.point_id == kNoPoint) continue;
+      const Eigen::Vector3d xc = truth_.Transform(data_.points[kp.point_id].cast<double>());
+      if (xc.z() < 0.5) continue;
+      const Eigen::Vector2d px = kK.Project(xc);
+      if (px.x() < 0 || px.y() < 0 || px.x() > 639 || px.y() > 479) continue;
+      query_px_.push_back(px);
+      // A constant orientation change of 30 degrees (the query is rolled).
+      query_angle_.push_back(kp.angle_deg + 30.f);
+      query_point_.push_back(kp.point_id);
+      codes_.insert(codes_.end(), im.descriptors.begin() + long(k * dim),
+                    im.descriptors.begin() + long((k + 1) * dim));
+    }
+    ASSERT_GT(query_px_.size(), 60u);
+  }
+
+  // Retrieval and verification, as the localizer runs them.
+  void Verified(RetrievalVotes* votes, std::vector<VerifiedCandidate>* cands) {
+    KdSearcher searcher(map_.index());
+    std::vector<std::vector<Neighbour>> nn;
+    SearchNeighbours(map_, &searcher, codes_.data(), query_px_.size(), 64, &nn);
+    VoteForImages(map_, nn, {}, 10, votes);
+    ASSERT_TRUE(VerifyCandidates(*votes, query_px_, query_angle_, &cache_, cands).ok());
+    ASSERT_FALSE(cands->empty());
+  }
+
+  MapData data_;
+  std::vector<uint8_t> bytes_;
+  MapView map_;
+  KeypointCache cache_{&map_};
+  Pose truth_;
+  std::vector<Eigen::Vector2d> query_px_;
+  std::vector<float> query_angle_;
+  std::vector<uint32_t> query_point_;  // true 3D point of each query keypoint
+  std::vector<int8_t> codes_;
+};
+
+TEST_F(LocalizeStages, KeypointCacheGivesTheMapsKeypointsAndEvicts) {
+  KeypointCache cache(&map_, /*capacity=*/2);
+  for (uint32_t round = 0; round < 2; ++round) {
+    for (uint32_t i = 0; i < kImages; ++i) {
+      const std::vector<DbKeypoint>* kps = nullptr;
+      ASSERT_TRUE(cache.Get(i, &kps).ok());
+      std::vector<DbKeypoint> direct;
+      ASSERT_TRUE(map_.DecodeKeypoints(i, &direct).ok());
+      ASSERT_EQ(kps->size(), direct.size());
+      for (size_t k = 0; k < direct.size(); ++k) EXPECT_EQ((*kps)[k].point_id, direct[k].point_id);
+    }
+  }
+  const std::vector<DbKeypoint>* kps = nullptr;
+  EXPECT_FALSE(cache.Get(kImages, &kps).ok());  // out of range: a status, not a throw
+}
+
+TEST_F(LocalizeStages, RetrievalRanksTheImageBesideTheQueryFirst) {
+  KdSearcher searcher(map_.index());
+  std::vector<std::vector<Neighbour>> nn;
+  SearchNeighbours(map_, &searcher, codes_.data(), query_px_.size(), 64, &nn);
+  RetrievalVotes votes;
+  VoteForImages(map_, nn, {}, 3, &votes);
+  ASSERT_FALSE(votes.ranked.empty());
+  EXPECT_LE(votes.ranked.size(), 3u);
+  EXPECT_EQ(votes.ranked[0].second, kTarget);
+  EXPECT_GE(votes.ranked[0].first, uint32_t(0.9 * query_px_.size()));
+  // Excluded (as calibration holds an image out), it is not a candidate.
+  std::vector<char> excluded(kImages, 0);
+  excluded[kTarget] = 1;
+  VoteForImages(map_, nn, excluded, 3, &votes);
+  for (const auto& r : votes.ranked) EXPECT_NE(r.second, kTarget);
+}
+
+TEST_F(LocalizeStages, VerificationKeepsTheTrueMatches) {
+  RetrievalVotes votes;
+  std::vector<VerifiedCandidate> cands;
+  Verified(&votes, &cands);
+  const VerifiedCandidate& best = cands[0];
+  EXPECT_EQ(best.report.image, kTarget);
+  EXPECT_GE(best.report.verified, uint32_t(0.9 * query_px_.size()));
+  const std::vector<DbKeypoint>& db = data_.images[kTarget].keypoints;
+  for (const Match& m : best.matches) EXPECT_EQ(db[m.db_local].point_id, query_point_[m.query]);
+  for (size_t i = 1; i < cands.size(); ++i) {
+    EXPECT_LE(cands[i].report.verified, cands[i - 1].report.verified);  // re-ranked
+  }
+}
+
+TEST_F(LocalizeStages, OrientationTestDropsMatchesThatTurnTheOtherWay) {
+  const std::vector<DbKeypoint>& db = data_.images[kTarget].keypoints;
+  std::vector<Match> m;
+  std::vector<float> angle;
+  for (uint32_t i = 0; i < 40; ++i) {
+    m.push_back({i, i});
+    // 30 turn by 30 degrees; 10 by 90 degrees, outside the 0.2 rad tolerance.
+    angle.push_back(db[i].angle_deg + (i < 30 ? 30.f : 90.f));
+  }
+  const std::vector<Match> kept = OrientationConsistent(m, angle, db, kOrientationTolerance);
+  ASSERT_EQ(kept.size(), 30u);
+  for (const Match& k : kept) EXPECT_LT(k.query, 30u);
+}
+
+TEST_F(LocalizeStages, CorrespondencesGiveTheTrue3DPoints) {
+  RetrievalVotes votes;
+  std::vector<VerifiedCandidate> cands;
+  Verified(&votes, &cands);
+  Correspondences c;
+  ASSERT_TRUE(BuildCorrespondences(map_, cands[0], query_px_, &cache_, &c).ok());
+  ASSERT_EQ(c.size(), cands[0].matches.size());
+  for (size_t k = 0; k < c.size(); ++k) {
+    EXPECT_EQ(c.p3[k], data_.points[query_point_[c.query[k]]].cast<double>());
+    EXPECT_EQ(c.p2[k], query_px_[c.query[k]]);
+    EXPECT_EQ(c.db_image[k], kTarget);
+  }
+}
+
+TEST_F(LocalizeStages, DepthIsLentByTheNearestKeypointWithDepth) {
+  // Image kTarget with one keypoint's point removed: it borrows the depth of
+  // the nearest keypoint that has one, back-projected through its own pixel.
+  MapData d = data_;
+  MapImageData& im = d.images[kTarget];
+  // The keypoint with the closest neighbour, so that one lies within the radius.
+  size_t k0 = 0;
+  double closest = 1e300;
+  for (size_t i = 0; i < im.keypoints.size(); ++i) {
+    for (size_t j = 0; j < im.keypoints.size(); ++j) {
+      const DbKeypoint &a = im.keypoints[i], &b = im.keypoints[j];
+      if (i == j || a.point_id == kNoPoint || b.point_id == kNoPoint) continue;
+      const double d2 = (a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y);
+      if (d2 < closest) { closest = d2; k0 = i; }
+    }
+  }
+  ASSERT_LT(closest, 8.0 * 8.0);
+  im.keypoints[k0].point_id = kNoPoint;
+  im.keypoints[k0].depth = 0;
+  const std::vector<uint8_t> bytes = SerializeMap(d);
+  MapView map;
+  ASSERT_TRUE(MapView::Open(bytes.data(), bytes.size(), &map).ok());
+  KeypointCache cache(&map);
+  const std::vector<DbKeypoint>* kps = nullptr;
+  ASSERT_TRUE(cache.Get(kTarget, &kps).ok());
+  const DbKeypoint& k = (*kps)[k0];
+  const DbKeypoint* lender = nullptr;
+  double best = 1e300;
+  for (const DbKeypoint& o : *kps) {
+    if (!o.has_depth()) continue;
+    const double d2 = (o.x - k.x) * (o.x - k.x) + (o.y - k.y) * (o.y - k.y);
+    if (d2 < best) { best = d2; lender = &o; }
+  }
+  ASSERT_NE(lender, nullptr);
+  const double radius = kBorrowRadiusFrac * std::hypot(640.0, 480.0);
+  VerifiedCandidate v;
+  v.report.image = kTarget;
+  v.matches.push_back({0, uint32_t(k0)});
+  Correspondences c;
+  ASSERT_TRUE(BuildCorrespondences(map, v, {Eigen::Vector2d(1, 2)}, &cache, &c).ok());
+  ASSERT_LT(best, radius * radius);
+  ASSERT_EQ(c.size(), 1u);
+  EXPECT_EQ(c.db_depth[0], double(lender->depth));
+  const Eigen::Vector3d xc = map.image_pose(kTarget).Transform(c.p3[0]);
+  EXPECT_NEAR(xc.z(), lender->depth, 1e-9);
+  EXPECT_NEAR(kK.Project(xc).x(), k.x, 1e-6);
+}
+
+TEST_F(LocalizeStages, PoseRecoversTheTruePoseAndRefinementKeepsIt) {
+  RetrievalVotes votes;
+  std::vector<VerifiedCandidate> cands;
+  Verified(&votes, &cands);
+  Correspondences c;
+  ASSERT_TRUE(BuildCorrespondences(map_, cands[0], query_px_, &cache_, &c).ok());
+  for (Solver s : {Solver::kPnp, Solver::kUpright}) {
+    PoseProblem p;
+    p.K = kK;
+    p.requested = s;
+    p.first_choice = s;
+    p.can_use_gravity = true;
+    p.ransac.gravity_cam = truth_.R * data_.gravity_world;
+    p.ransac.gravity_world = data_.gravity_world;
+    const CandidatePose cp = EstimateCandidatePose(map_, p, c, cands[0].report.image);
+    ASSERT_TRUE(cp.solved);
+    EXPECT_EQ(cp.solver, s);
+    EXPECT_LT(RotationErrorDeg(cp.pose, truth_), 0.05);
+    EXPECT_LT(PositionError(cp.pose, truth_), 0.005);
+    EXPECT_GE(cp.stats.num_inliers, uint32_t(0.95 * c.size()));
+
+    RefinedPose rp{cp.pose, cp.stats, uint32_t(c.size() / 2)};
+    const RefinedPose out = RescoreAndRefine(rp, c, kK, 4.0);
+    EXPECT_LT(PositionError(out.pose, truth_), 0.005);
+    EXPECT_GE(out.stats.num_inliers, cp.stats.num_inliers);
+  }
+}
+
+TEST_F(LocalizeStages, AutoFallsBackToP3PWhenGravityMisleadsAndSaysSo) {
+  RetrievalVotes votes;
+  std::vector<VerifiedCandidate> cands;
+  Verified(&votes, &cands);
+  Correspondences c;
+  ASSERT_TRUE(BuildCorrespondences(map_, cands[0], query_px_, &cache_, &c).ok());
+  PoseProblem p;
+  p.K = kK;
+  p.requested = Solver::kAuto;
+  p.first_choice = Solver::kUpright;  // what AUTO picks when gravity is known
+  p.can_use_gravity = true;
+  p.min_inliers = 20;
+  // Gravity pointing the wrong way (sideways in the camera, as from a phone
+  // swung hard): no upright hypothesis explains the matches.
+  p.ransac.gravity_cam = (truth_.R * data_.gravity_world).cross(Eigen::Vector3d::UnitZ()).normalized();
+  p.ransac.gravity_world = data_.gravity_world;
+  const CandidatePose cp = EstimateCandidatePose(map_, p, c, cands[0].report.image);
+  ASSERT_TRUE(cp.solved);
+  EXPECT_EQ(cp.solver, Solver::kPnp);
+  EXPECT_FALSE(SolverUsesGravity(cp.solver));  // LocalizeResult::used_gravity
+  EXPECT_LT(PositionError(cp.pose, truth_), 0.005);
+  // With the true gravity AUTO keeps the upright solver, which does use it.
+  p.ransac.gravity_cam = truth_.R * data_.gravity_world;
+  const CandidatePose up = EstimateCandidatePose(map_, p, c, cands[0].report.image);
+  EXPECT_EQ(up.solver, Solver::kUpright);
+  EXPECT_TRUE(SolverUsesGravity(up.solver));
+}
+
+TEST_F(LocalizeStages, ConfidenceFeaturesAreNamedAndInTheModelsOrder) {
+  RetrievalVotes votes;
+  std::vector<VerifiedCandidate> cands;
+  Verified(&votes, &cands);
+  const RetrievalFeatures rf = ComputeRetrievalFeatures(map_, cands, votes.total_votes, 1.0);
+  const CandidateReport& a = cands[0].report;
+  EXPECT_EQ(rf.log_votes, std::log1p(double(a.votes)));
+  EXPECT_EQ(rf.log_verified, std::log1p(double(a.verified)));
+  EXPECT_EQ(rf.vote_share, double(a.votes) / double(votes.total_votes));
+  EXPECT_EQ(rf.Values()[0], rf.log_votes);
+  EXPECT_EQ(rf.Values()[5], rf.log_runner_up_distance);
+
+  Correspondences c;
+  ASSERT_TRUE(BuildCorrespondences(map_, cands[0], query_px_, &cache_, &c).ok());
+  RefinedPose best{truth_, {}, uint32_t(c.size())};
+  best.stats.num_inliers = uint32_t(c.size());
+  PoseEvidence e;
+  e.pose = &best;
+  e.pool = &c;
+  e.K = kK;
+  e.threshold_px = 4.0;
+  e.image_width = 640;
+  e.image_height = 480;
+  e.gravity = true;
+  e.gravity_cam = truth_.R * data_.gravity_world;
+  e.gravity_world = data_.gravity_world;
+  const PoseFeatures pf = ComputePoseFeatures(e);
+  EXPECT_EQ(pf.inlier_ratio, 1.0);
+  EXPECT_NEAR(pf.gravity_disagreement_deg, 0.0, 1e-5);
+  EXPECT_EQ(pf.has_gravity, 1.0);
+  EXPECT_GT(pf.inlier_coverage, 0.25);
+  EXPECT_EQ(pf.Values()[7], pf.inlier_coverage);
+}
+
+}  // namespace
+}  // namespace vloc
