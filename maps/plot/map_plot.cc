@@ -1,4 +1,5 @@
 #include "plot/map_plot.h"
+#include "vloc/vloc.h"  // vloc_status codes
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>

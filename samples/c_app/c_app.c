@@ -81,9 +81,9 @@ int main(int argc, char** argv) {
     goto done;
   }
   vloc_localizer_options_default(&options);
-  status = vloc_localizer_create(map, &options, &localizer);
+  status = vloc_localizer_create(map, &options, &localizer, message, sizeof(message));
   if (status != VLOC_OK) {
-    fprintf(stderr, "c_app: cannot create a localizer: %s\n", vloc_status_str(status));
+    fprintf(stderr, "c_app: cannot create a localizer: %s (%s)\n", message, vloc_status_str(status));
     goto done;
   }
 

@@ -81,12 +81,14 @@ void SendError(httplib::Response& res, int code, const std::string& message) {
   SendJson(res, code, Json{{"error", message}, {"code", code}});
 }
 
-// The one call to vloc_localizer_create, so that a change to its signature is
-// a change here only.
+// The one call to vloc_localizer_create: its message says which option is wrong.
 vloc_status CreateLocalizer(const vloc_map* map, const vloc_localizer_options& options,
                             vloc_localizer** out, std::string* error) {
-  const vloc_status st = vloc_localizer_create(map, &options, out);
-  if (st != VLOC_OK) *error = std::string("cannot create a localizer: ") + vloc_status_str(st);
+  char message[256] = "";
+  const vloc_status st = vloc_localizer_create(map, &options, out, message, sizeof(message));
+  if (st != VLOC_OK) {
+    *error = std::string("cannot create a localizer: ") + message + " (" + vloc_status_str(st) + ")";
+  }
   return st;
 }
 

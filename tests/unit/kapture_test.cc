@@ -1,6 +1,7 @@
 // Tests of the kapture / COLMAP text readers (mapping/kapture.h).
 #include "mapping/kapture.h"
 #include "support/test_util.h"
+#include "vloc/vloc.h"
 
 #include <gtest/gtest.h>
 

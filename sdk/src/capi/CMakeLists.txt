@@ -5,7 +5,7 @@ set(_all_objects)
 foreach(m IN LISTS VLOC_MODULES)
   list(APPEND _all_objects $<TARGET_OBJECTS:${m}>)
 endforeach()
-vloc_add_module(vloc_capi SOURCES vloc.cc PUBLIC vloc_localize vloc_map)
+vloc_add_module(vloc_capi SOURCES vloc.cc translate.cc PUBLIC vloc_localize vloc_map)
 target_compile_definitions(vloc_capi PRIVATE VLOC_SHARED_BUILD)
 
 add_library(vloc_core STATIC ${_all_objects} $<TARGET_OBJECTS:vloc_capi>)

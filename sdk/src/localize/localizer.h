@@ -1,40 +1,34 @@
-// The per-query pipeline (seed 000 section III, seed 001 section 2):
-//   SIFT at the working resolution -> codes in the map's descriptor space ->
-//   kd-forest k-NN -> votes per database image -> top-K -> per candidate: the
-//   orientation-consistency test (0.2 rad) and fundamental-matrix RANSAC ->
-//   re-rank by verified matches -> 2D-3D from the sparse depth -> P3P (or
-//   upright P2P with gravity) in LO-RANSAC, refined -> the best-supported pose
-//   over the best few candidates, pooled with the others' matches and refined.
+// The per-query pipeline, one stage per file (after Liang et al., IPIN 2013,
+// section III, and InLoc, Taira et al., CVPR 2018, as the SPRING D2.1 report
+// applies it):
+//   query_features   SIFT at the working resolution, codes in the map's space
+//   retrieval        kd-forest k-NN, votes per database image, top-K
+//   verification     orientation consistency (0.2 rad), fundamental-matrix RANSAC,
+//                    re-rank by verified matches
+//   correspondences  2D-3D from the sparse depth (lent by the nearest keypoint)
+//   pose_estimation  P3P / upright P2P / vanishing-point yaw in LO-RANSAC, AUTO's
+//                    fallbacks; the best-supported pose over the best few candidates
+//   refinement       re-scored on every candidate's matches, pooled, and refined
+//   confidence_features  the evidence the calibrated confidence model reads
 // When nothing verifies the answer is NOT_LOCALISED, never a fallback pose.
 #ifndef VLOC_LOCALIZE_LOCALIZER_H_
 #define VLOC_LOCALIZE_LOCALIZER_H_
 
-#include <opencv2/core.hpp>
-
+#include <Eigen/Core>
 #include <cstdint>
-#include <list>
-#include <string>
-#include <unordered_map>
 #include <vector>
 
 #include "common/pose.h"
+#include "common/status.h"
 #include "confidence/confidence.h"
 #include "geometry/vanishing.h"
-#include "common/status.h"
 #include "index/kd_forest.h"
+#include "localize/keypoint_cache.h"
+#include "localize/types.h"
+#include "localize/verification.h"
 #include "map/map_reader.h"
-#include "vloc/vloc.h"
 
 namespace vloc {
-
-struct CandidateReport {
-  uint32_t image = 0;
-  uint32_t votes = 0;
-  uint32_t matches = 0;       // tentative matches to this image
-  uint32_t orientation_ok = 0;// after the orientation-consistency test
-  uint32_t verified = 0;      // fundamental-matrix inliers
-  uint32_t pose_inliers = 0;  // 0 when no pose was tried
-};
 
 struct InlierMatch {
   Eigen::Vector2f query_px;  // original query image pixels (as passed, distorted)
@@ -56,15 +50,18 @@ struct LocalizeDetails {
 class Localizer {
  public:
   // `map` must outlive the localizer. Options must already be validated.
-  Localizer(const MapView* map, const vloc_localizer_options& options);
+  Localizer(const MapView* map, const LocalizerOptions& options);
 
-  // Validates the inputs (errors: VLOC_ERROR_INVALID_ARGUMENT with the reason in
-  // *error) and localises. Returns VLOC_OK or VLOC_NOT_LOCALISED on success.
-  vloc_status Localize(const vloc_image& image, const vloc_camera& camera,
-                       const vloc_gravity* gravity, vloc_result* result, std::string* error,
-                       LocalizeDetails* details = nullptr);
+  // Validates the inputs and localises. Errors (kInvalidArgument with the
+  // reason; kMapCorrupt when a keypoint block does not decode) are returned;
+  // otherwise the status is ok and result->status says kOk or kNotLocalised.
+  // `image` and `gravity` (nullptr: none) are borrowed for the call.
+  Status Localize(const ImageView& image, const QueryIntrinsics& camera,
+                  const GravityReading* gravity, LocalizeResult* result,
+                  LocalizeDetails* details = nullptr);
 
-  static Status ValidateOptions(const vloc_localizer_options& options);
+  // The message names the option that is wrong.
+  static Status ValidateOptions(const LocalizerOptions& options);
 
   // Calibration (vloc-map calibrate): database images that must not be
   // candidates, e.g. the held-out image itself. Empty: none.
@@ -73,18 +70,18 @@ class Localizer {
   void SetConfidenceModel(const ConfidenceModel& m) { model_ = m; }
   const ConfidenceModel& confidence_model() const { return model_; }
 
-  // What VLOC_SOLVER_AUTO becomes for a query (bench_solvers measured it).
-  static vloc_solver AutoSolver(bool can_use_gravity);
+  // What Solver::kAuto becomes for a query (bench_solvers measured it).
+  static Solver AutoSolver(bool can_use_gravity);
 
  private:
-  const std::vector<DbKeypoint>& Keypoints(uint32_t image);
+  // The inputs checked; the gravity direction, camera frame (zero when none).
+  Status CheckInputs(const QueryIntrinsics& camera, const GravityReading* gravity,
+                     Eigen::Vector3d* gravity_cam) const;
 
   const MapView* map_;
-  vloc_localizer_options opt_;
+  LocalizerOptions opt_;
   KdSearcher searcher_;
-  // Decoded keypoint blocks, least recently used first out; bounded.
-  std::list<std::pair<uint32_t, std::vector<DbKeypoint>>> cache_;
-  std::unordered_map<uint32_t, decltype(cache_)::iterator> cache_index_;
+  KeypointCache keypoints_;
   std::vector<char> excluded_;
   ConfidenceModel model_;          // empty when the map is not calibrated
   double camera_spacing_ = 1.0;    // median nearest-neighbour distance of database cameras
