@@ -15,10 +15,6 @@ add_test(NAME find_package_test
 set_tests_properties(find_package_test PROPERTIES
   FIXTURES_REQUIRED vloc_data_maps SKIP_RETURN_CODE 77 TIMEOUT 600)
 
-# The README's C example must compile as strict C99.
-add_test(NAME readme_c_example
-  COMMAND sh -c "sed -n '/^```c$/,/^```$/p' '${PROJECT_SOURCE_DIR}/README.md' | sed '1d;$d' > '${CMAKE_CURRENT_BINARY_DIR}/readme_example.c' && ${CMAKE_C_COMPILER} -std=c99 -Wall -Wextra -Werror -pedantic -Wno-unused-function -I'${PROJECT_SOURCE_DIR}/sdk/include' -c '${CMAKE_CURRENT_BINARY_DIR}/readme_example.c' -o '${CMAKE_CURRENT_BINARY_DIR}/readme_example.o'")
-
 # A dataset query as a binary PGM, for the API tests below (no codec in C).
 set(VLOC_C_API_QUERY_JPG
   ${VLOC_DATASETS_DIR}/virtual-gallery/query/sensors/records_data/testing/gallery_light1_occlusion1/frames/rgb/camera_0/rgb_00267.jpg)
@@ -50,3 +46,20 @@ target_compile_definitions(cpp_wrapper_test PRIVATE
   VLOC_TEST_QUERY_PGM="${CMAKE_CURRENT_BINARY_DIR}/query.pgm")
 gtest_discover_tests(cpp_wrapper_test DISCOVERY_TIMEOUT 60
   PROPERTIES FIXTURES_REQUIRED "vloc_data_maps;vloc_c_api_query")
+
+# The README's C example, extracted at build time, compiled as strict C99 and
+# run on the query above with the accelerometer and without (NULL).
+set(_readme_c ${CMAKE_CURRENT_BINARY_DIR}/readme_example.c)
+add_custom_command(OUTPUT ${_readme_c}
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/extract_readme_c.sh ${PROJECT_SOURCE_DIR}/README.md ${_readme_c}
+  DEPENDS ${PROJECT_SOURCE_DIR}/README.md ${CMAKE_CURRENT_SOURCE_DIR}/extract_readme_c.sh
+  COMMENT "README.md: the C example")
+add_executable(readme_c_example readme_example_main.c ${_readme_c})
+set_target_properties(readme_c_example PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+target_compile_options(readme_c_example PRIVATE -Wall -Wextra -Werror -pedantic)
+target_link_libraries(readme_c_example PRIVATE vloc::vloc)
+add_test(NAME readme_c_example
+  COMMAND readme_c_example ${PROJECT_BINARY_DIR}/test_maps/virtual-gallery.vloc
+          ${CMAKE_CURRENT_BINARY_DIR}/query.pgm ${VLOC_C_API_QUERY_ARGS})
+set_tests_properties(readme_c_example PROPERTIES
+  FIXTURES_REQUIRED "vloc_data_maps;vloc_c_api_query" SKIP_RETURN_CODE 77)
