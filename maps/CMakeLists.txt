@@ -3,12 +3,14 @@
 #             the writer, confidence training (calibrate), kapture-to-API glue
 #   plot/     top-down map plots and match overlays
 #   sim/      the synthetic mall and vloc-sim
+#   util/     atomic file writes, progress lines, parallel loops (offline only)
 #   tool/     the vloc-map program
 #   schema/   the FlatBuffers schema of the map file (added from the top level,
 #             since libvloc's reader needs its generated header)
 vloc_add_offline_library(vloc_maps
   SOURCES mapping/api_glue.cc mapping/calibrate.cc mapping/kapture.cc mapping/map_builder.cc
-          mapping/map_writer.cc mapping/kd_forest_builder.cc ${PROJECT_SOURCE_DIR}/platform/kapture_text.cc mapping/triangulation.cc plot/map_plot.cc plot/match_overlay.cc
+          mapping/map_writer.cc mapping/kd_forest_builder.cc util/atomic_file.cc util/progress.cc
+          ${PROJECT_SOURCE_DIR}/platform/kapture_text.cc mapping/triangulation.cc plot/map_plot.cc plot/match_overlay.cc
   PUBLIC vloc_core opencv_core opencv_imgproc opencv_imgcodecs opencv_features2d opencv_calib3d
   PRIVATE ${VLOC_ZSTD_TARGET})
 # kapture_text.cc: the one reader of kapture's text conventions, shared with

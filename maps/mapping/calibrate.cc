@@ -10,8 +10,8 @@
 #include <random>
 #include <unordered_map>
 
-#include "common/parallel.h"
-#include "common/progress.h"
+#include "util/parallel.h"
+#include "util/progress.h"
 #include "capi/translate.h"
 #include "localize/localizer.h"
 #include "map/map_format.h"
@@ -101,9 +101,9 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
   const size_t want = std::min<size_t>(opt.max_holdout, n);
   for (size_t k = 0; k < want; ++k) held.push_back(k * n / want);
   for (size_t h : held) {
-    if (!mapping.images[h].has_pose) return {VLOC_ERROR_INVALID_ARGUMENT, "calibration images need poses"};
+    if (!mapping.images[h].has_pose) return {StatusCode::kInvalidArgument, "calibration images need poses"};
     if (!index_of.count(mapping.images[h].name)) {
-      return {VLOC_ERROR_INVALID_ARGUMENT, "image '" + mapping.images[h].name +
+      return {StatusCode::kInvalidArgument, "image '" + mapping.images[h].name +
                                                "' is not in the map: calibrate with the map's own "
                                                "mapping folder"};
     }
@@ -127,7 +127,7 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
     excluded[index_of.at(im.name)] = 1;
     loc.SetExcludedImages(excluded);
     cv::Mat bgr = cv::imread(im.path, cv::IMREAD_COLOR);
-    if (bgr.empty()) throw Error(VLOC_ERROR_IO, "cannot read " + im.path);
+    if (bgr.empty()) throw Error(StatusCode::kIo, "cannot read " + im.path);
     cv::Mat mirrored, shuffled, cropped;
     cv::flip(bgr, mirrored, 1);
     shuffled = ShuffleTiles(bgr, 1000 + k);
@@ -170,7 +170,7 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
       std::string error;
       LocalizeDetails d;
       const vloc_status s = capi::Localize(loc, vi, cam, gp, &r, &error, &d);
-      if (s != VLOC_OK && s != VLOC_NOT_LOCALISED) throw Error(s, im.name + ": " + error);
+      if (s != VLOC_OK && s != VLOC_NOT_LOCALISED) throw Error(StatusCode(s), im.name + ": " + error);
       CalibrationSample& c = out[k][size_t(v)];
       c.image = im.name;
       c.kind = kinds[v];

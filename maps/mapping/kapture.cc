@@ -54,9 +54,9 @@ std::string Quote(const std::string& s) {
   return out + "'";
 }
 
-Status MakeError(vloc_status code, const std::string& message) {
+Status MakeError(StatusCode code, const std::string& message) {
   Status s;
-  s.code = StatusCode(code);
+  s.code = code;
   s.message = message;
   // One line, whatever went into it.
   std::replace(s.message.begin(), s.message.end(), '\n', ' ');
@@ -87,7 +87,7 @@ using Line = kapture::TextLine;  // 1-based line number and text
 Status ReadLines(const std::string& path, bool skip_blank_and_comments, std::vector<Line>* lines) {
   std::string error;
   const vloc_status code = kapture::ReadTextLines(path, skip_blank_and_comments, lines, &error);
-  return code == VLOC_OK ? Status::Ok() : MakeError(code, error);
+  return code == VLOC_OK ? Status::Ok() : MakeError(StatusCode(code), error);
 }
 
 std::vector<std::string> SplitCommas(const std::string& text) { return kapture::SplitFields(text); }
@@ -202,15 +202,15 @@ Status ReadSensors(const std::string& path, std::map<std::string, SensorInfo>* s
     const std::string at = Where(path, line.number);
     const std::vector<std::string> f = SplitCommas(line.text);
     if (f.size() < 3) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT,
+      return MakeError(StatusCode::kInvalidArgument,
                        at + "expected 'sensor_id, name, sensor_type, [params]+', got " +
                            std::to_string(f.size()) + " field(s); fix the line");
     }
     if (f[0].empty()) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT, at + "empty sensor_id; give the sensor an id");
+      return MakeError(StatusCode::kInvalidArgument, at + "empty sensor_id; give the sensor an id");
     }
     if (sensors->count(f[0])) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT,
+      return MakeError(StatusCode::kInvalidArgument,
                        at + "sensor " + Quote(f[0]) + " already defined on line " +
                            std::to_string((*sensors)[f[0]].line) + "; sensor ids must be unique");
     }
@@ -219,7 +219,7 @@ Status ReadSensors(const std::string& path, std::map<std::string, SensorInfo>* s
     info.line = line.number;
     if (info.type == "camera") {
       if (f.size() < 6) {
-        return MakeError(VLOC_ERROR_INVALID_ARGUMENT,
+        return MakeError(StatusCode::kInvalidArgument,
                          at + "camera " + Quote(f[0]) +
                              " needs 'MODEL, width, height, params...' after the sensor type; "
                              "fix the line");
@@ -227,16 +227,16 @@ Status ReadSensors(const std::string& path, std::map<std::string, SensorInfo>* s
       std::string error;
       uint32_t width = 0, height = 0;
       if (!ParseDimension(f[4], &width, &error) || !ParseDimension(f[5], &height, &error)) {
-        return MakeError(VLOC_ERROR_INVALID_ARGUMENT,
+        return MakeError(StatusCode::kInvalidArgument,
                          at + "camera " + Quote(f[0]) + ": " + error + "; fix width and height");
       }
       std::vector<double> params;
       if (!ParseDoubles(f, 6, f.size() - 6, &params, &error)) {
-        return MakeError(VLOC_ERROR_INVALID_ARGUMENT,
+        return MakeError(StatusCode::kInvalidArgument,
                          at + "camera " + Quote(f[0]) + ": " + error + "; fix the parameter");
       }
       if (!ParseCameraModel(f[3], params, width, height, &info.camera, &error)) {
-        return MakeError(VLOC_ERROR_INVALID_ARGUMENT, at + "camera " + Quote(f[0]) + ": " + error);
+        return MakeError(StatusCode::kInvalidArgument, at + "camera " + Quote(f[0]) + ": " + error);
       }
     }
     (*sensors)[f[0]] = info;
@@ -254,28 +254,28 @@ Status ReadRigs(const std::string& path, std::map<std::string, std::map<std::str
     const std::string at = Where(path, line.number);
     const std::vector<std::string> f = SplitCommas(line.text);
     if (f.size() != 9) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT,
+      return MakeError(StatusCode::kInvalidArgument,
                        at + "expected 9 fields 'rig_id, sensor_id, qw, qx, qy, qz, tx, ty, tz', got " +
                            std::to_string(f.size()) + "; fix the line");
     }
     if (f[0].empty() || f[1].empty()) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT,
+      return MakeError(StatusCode::kInvalidArgument,
                        at + "empty rig_id or sensor_id; give both ids");
     }
     std::vector<double> v;
     std::string error;
     if (!ParseDoubles(f, 2, 7, &v, &error)) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT, at + error + "; fix the rig transform");
+      return MakeError(StatusCode::kInvalidArgument, at + error + "; fix the rig transform");
     }
     Pose pose;
     if (!MakePose(v, &pose, &error)) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT,
+      return MakeError(StatusCode::kInvalidArgument,
                        at + error + "; give a valid rotation for sensor " + Quote(f[1]));
     }
     if (!rigs->count(f[0])) rig_order->push_back(f[0]);
     auto& members = (*rigs)[f[0]];
     if (members.count(f[1])) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT,
+      return MakeError(StatusCode::kInvalidArgument,
                        at + "sensor " + Quote(f[1]) + " appears twice in rig " + Quote(f[0]) +
                            "; keep one line");
     }
@@ -293,29 +293,28 @@ Status ReadTrajectories(const std::string& path, std::map<PoseKey, Pose>* poses)
     const std::string at = Where(path, line.number);
     const std::vector<std::string> f = SplitCommas(line.text);
     if (f.size() != 9) {
-      return MakeError(
-          VLOC_ERROR_INVALID_ARGUMENT,
+      return MakeError(StatusCode::kInvalidArgument,
           at + "expected 9 fields 'timestamp, device_id, qw, qx, qy, qz, tx, ty, tz', got " +
               std::to_string(f.size()) + "; fix the line");
     }
     int64_t ts = 0;
     std::string error;
     if (!ParseInt64(f[0], &ts, &error)) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT, at + "timestamp: " + error + "; fix the timestamp");
+      return MakeError(StatusCode::kInvalidArgument, at + "timestamp: " + error + "; fix the timestamp");
     }
     if (f[1].empty()) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT, at + "empty device_id; name the sensor or rig");
+      return MakeError(StatusCode::kInvalidArgument, at + "empty device_id; name the sensor or rig");
     }
     std::vector<double> v;
     if (!ParseDoubles(f, 2, 7, &v, &error)) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT, at + error + "; fix the pose");
+      return MakeError(StatusCode::kInvalidArgument, at + error + "; fix the pose");
     }
     Pose pose;
     if (!MakePose(v, &pose, &error)) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT, at + error + "; give a valid rotation");
+      return MakeError(StatusCode::kInvalidArgument, at + error + "; give a valid rotation");
     }
     if (!poses->emplace(PoseKey(ts, f[1]), pose).second) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT,
+      return MakeError(StatusCode::kInvalidArgument,
                        at + "second pose for timestamp " + f[0] + " and device " + Quote(f[1]) +
                            "; keep one line per (timestamp, device)");
     }
@@ -331,18 +330,18 @@ Status ReadAccelerometer(const std::string& path, const std::map<std::string, Se
   std::vector<kapture::AccelerometerRecord> records;
   std::string error;
   const vloc_status code = kapture::ReadRecordsAccelerometer(path, &records, &error);
-  if (code != VLOC_OK) return MakeError(code, error);
+  if (code != VLOC_OK) return MakeError(StatusCode(code), error);
   std::map<int64_t, int> seen;  // timestamp -> line
   for (const kapture::AccelerometerRecord& r : records) {
     const std::string at = Where(path, r.line);
     if (!sensors.count(r.device_id)) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT,
+      return MakeError(StatusCode::kInvalidArgument,
                        at + "device " + Quote(r.device_id) + " is not in " + sensors_path +
                            "; add a line '" + r.device_id + ", , accelerometer' there");
     }
     auto it = seen.find(r.timestamp);
     if (it != seen.end()) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT,
+      return MakeError(StatusCode::kInvalidArgument,
                        at + "second accelerometer sample for timestamp " + std::to_string(r.timestamp) +
                            " (first on line " + std::to_string(it->second) +
                            "); keep one sample per timestamp");
@@ -362,7 +361,7 @@ Status ReadKaptureImpl(const std::string& dir, bool require_poses, ImageDataset*
   } else if (FileExists(Join(dir, "sensors.txt"))) {
     sensors_dir = dir;
   } else {
-    return MakeError(VLOC_ERROR_IO, Join(Join(dir, "sensors"), "sensors.txt") +
+    return MakeError(StatusCode::kIo, Join(Join(dir, "sensors"), "sensors.txt") +
                                         ": file not found (nor " + Join(dir, "sensors.txt") +
                                         "); pass a kapture split folder (e.g. mapping/) that "
                                         "holds sensors/sensors.txt");
@@ -380,7 +379,7 @@ Status ReadKaptureImpl(const std::string& dir, bool require_poses, ImageDataset*
   if (!st.ok()) return st;
 
   if (!FileExists(records_path)) {
-    return MakeError(VLOC_ERROR_IO, records_path +
+    return MakeError(StatusCode::kIo, records_path +
                                         ": file not found; a kapture split needs "
                                         "sensors/records_camera.txt listing its images");
   }
@@ -395,7 +394,7 @@ Status ReadKaptureImpl(const std::string& dir, bool require_poses, ImageDataset*
   std::map<PoseKey, Pose> poses;
   bool have_trajectories = FileExists(traj_path);
   if (!trajectories_override.empty() && !have_trajectories) {
-    return MakeError(VLOC_ERROR_IO, traj_path +
+    return MakeError(StatusCode::kIo, traj_path +
                                         ": trajectories file not found; check the path given "
                                         "to replace sensors/trajectories.txt");
   }
@@ -412,36 +411,36 @@ Status ReadKaptureImpl(const std::string& dir, bool require_poses, ImageDataset*
     const std::string at = Where(records_path, line.number);
     const std::vector<std::string> f = SplitCommas(line.text);
     if (f.size() != 3) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT,
+      return MakeError(StatusCode::kInvalidArgument,
                        at + "expected 3 fields 'timestamp, device_id, image_path', got " +
                            std::to_string(f.size()) + "; fix the line");
     }
     PosedImage image;
     std::string error;
     if (!ParseInt64(f[0], &image.timestamp, &error)) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT, at + "timestamp: " + error + "; fix the timestamp");
+      return MakeError(StatusCode::kInvalidArgument, at + "timestamp: " + error + "; fix the timestamp");
     }
     image.sensor_id = f[1];
     image.name = f[2];
     auto sensor = sensors.find(f[1]);
     if (sensor == sensors.end()) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT,
+      return MakeError(StatusCode::kInvalidArgument,
                        at + "sensor " + Quote(f[1]) + " is not defined in " + sensors_path +
                            "; add it there as a camera or fix the device_id");
     }
     if (sensor->second.type != "camera") {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT,
+      return MakeError(StatusCode::kInvalidArgument,
                        at + "sensor " + Quote(f[1]) + " is a " + Quote(sensor->second.type) +
                            ", not a camera, in " + sensors_path + " line " +
                            std::to_string(sensor->second.line) + "; fix the device_id");
     }
     if (image.name.empty()) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT, at + "empty image_path; give the image file");
+      return MakeError(StatusCode::kInvalidArgument, at + "empty image_path; give the image file");
     }
     image.camera = sensor->second.camera;
     image.path = Join(Join(sensors_dir, "records_data"), image.name);
     if (!FileExists(image.path)) {
-      return MakeError(VLOC_ERROR_IO, at + "image file " + image.path +
+      return MakeError(StatusCode::kIo, at + "image file " + image.path +
                                           " not found; put the image under sensors/records_data/ "
                                           "or fix image_path");
     }
@@ -468,8 +467,7 @@ Status ReadKaptureImpl(const std::string& dir, bool require_poses, ImageDataset*
       for (const std::string& rig_id : rig_order) {
         if (rigs[rig_id].count(image.sensor_id)) rig_ids += (rig_ids.empty() ? "" : " or ") + Quote(rig_id);
       }
-      return MakeError(
-          VLOC_ERROR_INVALID_ARGUMENT,
+      return MakeError(StatusCode::kInvalidArgument,
           at + "no pose for image " + image.name + ": " + traj_path +
               (have_trajectories ? "" : " (file not found)") + " has no line for timestamp " + f[0] +
               " and device " + Quote(image.sensor_id) +
@@ -501,7 +499,7 @@ Status ReadColmapImpl(const std::string& model_dir, const std::string& images_di
         hint = "; only a binary model is there: convert it with 'colmap model_converter "
                "--input_path M --output_path M --output_type TXT'";
       }
-      return MakeError(VLOC_ERROR_IO, p + ": file not found" + hint);
+      return MakeError(StatusCode::kIo, p + ": file not found" + hint);
     }
   }
 
@@ -514,30 +512,30 @@ Status ReadColmapImpl(const std::string& model_dir, const std::string& images_di
     const std::string at = Where(cameras_path, line.number);
     const std::vector<std::string> f = SplitSpaces(line.text);
     if (f.size() < 5) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT,
+      return MakeError(StatusCode::kInvalidArgument,
                        at + "expected 'CAMERA_ID MODEL WIDTH HEIGHT PARAMS...', got " +
                            std::to_string(f.size()) + " field(s); fix the line");
     }
     std::string error;
     int64_t id = 0;
     if (!ParseInt64(f[0], &id, &error)) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT, at + "CAMERA_ID: " + error + "; fix the id");
+      return MakeError(StatusCode::kInvalidArgument, at + "CAMERA_ID: " + error + "; fix the id");
     }
     uint32_t width = 0, height = 0;
     if (!ParseDimension(f[2], &width, &error) || !ParseDimension(f[3], &height, &error)) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT, at + error + "; fix WIDTH and HEIGHT");
+      return MakeError(StatusCode::kInvalidArgument, at + error + "; fix WIDTH and HEIGHT");
     }
     std::vector<double> params;
     if (!ParseDoubles(f, 4, f.size() - 4, &params, &error)) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT, at + error + "; fix the parameter");
+      return MakeError(StatusCode::kInvalidArgument, at + error + "; fix the parameter");
     }
     CameraIntrinsics camera;
     if (!ParseCameraModel(f[1], params, width, height, &camera, &error)) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT, at + "camera " + f[0] + ": " + error);
+      return MakeError(StatusCode::kInvalidArgument, at + "camera " + f[0] + ": " + error);
     }
     const std::string key = std::to_string(id);
     if (cameras.count(key)) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT,
+      return MakeError(StatusCode::kInvalidArgument,
                        at + "CAMERA_ID " + key + " defined twice; camera ids must be unique");
     }
     cameras[key] = camera;
@@ -556,7 +554,7 @@ Status ReadColmapImpl(const std::string& model_dir, const std::string& images_di
     const std::string at = Where(images_path, lines[i].number);
     std::vector<std::string> f = SplitSpaces(text);
     if (f.size() < 10) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT,
+      return MakeError(StatusCode::kInvalidArgument,
                        at + "expected 'IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME', got " +
                            std::to_string(f.size()) +
                            " field(s); each image takes two lines (the second, POINTS2D, may be "
@@ -565,30 +563,30 @@ Status ReadColmapImpl(const std::string& model_dir, const std::string& images_di
     std::string error;
     PosedImage image;
     if (!ParseInt64(f[0], &image.timestamp, &error)) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT,
+      return MakeError(StatusCode::kInvalidArgument,
                        at + "IMAGE_ID: " + error +
                            "; fix the id (or a POINTS2D line is missing before this line)");
     }
     if (!image_ids.insert(image.timestamp).second) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT,
+      return MakeError(StatusCode::kInvalidArgument,
                        at + "IMAGE_ID " + f[0] + " appears twice; image ids must be unique");
     }
     std::vector<double> v;
     if (!ParseDoubles(f, 1, 7, &v, &error)) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT, at + error + "; fix the pose");
+      return MakeError(StatusCode::kInvalidArgument, at + error + "; fix the pose");
     }
     if (!MakePose(v, &image.pose, &error)) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT, at + error + "; give a valid rotation");
+      return MakeError(StatusCode::kInvalidArgument, at + error + "; give a valid rotation");
     }
     image.has_pose = true;
     int64_t camera_id = 0;
     if (!ParseInt64(f[8], &camera_id, &error)) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT, at + "CAMERA_ID: " + error + "; fix the id");
+      return MakeError(StatusCode::kInvalidArgument, at + "CAMERA_ID: " + error + "; fix the id");
     }
     image.sensor_id = std::to_string(camera_id);
     auto camera = cameras.find(image.sensor_id);
     if (camera == cameras.end()) {
-      return MakeError(VLOC_ERROR_INVALID_ARGUMENT,
+      return MakeError(StatusCode::kInvalidArgument,
                        at + "CAMERA_ID " + f[8] + " is not in " + cameras_path +
                            "; add the camera or fix the id");
     }
@@ -604,7 +602,7 @@ Status ReadColmapImpl(const std::string& model_dir, const std::string& images_di
     }
     image.path = Join(images_dir, image.name);
     if (!FileExists(image.path)) {
-      return MakeError(VLOC_ERROR_IO, at + "image file " + image.path +
+      return MakeError(StatusCode::kIo, at + "image file " + image.path +
                                           " not found; check images_dir or the NAME field");
     }
     // The POINTS2D line: X Y POINT3D_ID triples (ignored), possibly empty.
@@ -612,7 +610,7 @@ Status ReadColmapImpl(const std::string& model_dir, const std::string& images_di
       ++i;
       const std::vector<std::string> points = SplitSpaces(lines[i].text);
       if (points.size() % 3 != 0) {
-        return MakeError(VLOC_ERROR_INVALID_ARGUMENT,
+        return MakeError(StatusCode::kInvalidArgument,
                          Where(images_path, lines[i].number) +
                              "POINTS2D line must hold 'X Y POINT3D_ID' triples, got " +
                              std::to_string(points.size()) +
@@ -631,12 +629,12 @@ Status Guarded(const char* what, F&& f) {
   try {
     return f();
   } catch (const std::bad_alloc&) {
-    return MakeError(VLOC_ERROR_OUT_OF_MEMORY, std::string(what) + ": out of memory");
+    return MakeError(StatusCode::kOutOfMemory, std::string(what) + ": out of memory");
   } catch (const std::exception& e) {
-    return MakeError(VLOC_ERROR_INTERNAL, std::string(what) + ": unexpected error (" + e.what() +
+    return MakeError(StatusCode::kInternal, std::string(what) + ": unexpected error (" + e.what() +
                                               "); please report it");
   } catch (...) {
-    return MakeError(VLOC_ERROR_INTERNAL, std::string(what) + ": unexpected error; please report it");
+    return MakeError(StatusCode::kInternal, std::string(what) + ": unexpected error; please report it");
   }
 }
 
@@ -812,7 +810,7 @@ bool ParseCameraModel(const std::string& name, const std::vector<double>& params
 
 Status ReadKapture(const std::string& dir, bool require_poses, ImageDataset* out,
                    const std::string& trajectories_override) {
-  if (!out) return MakeError(VLOC_ERROR_INVALID_ARGUMENT, "ReadKapture: out is NULL");
+  if (!out) return MakeError(StatusCode::kInvalidArgument, "ReadKapture: out is NULL");
   return Guarded("ReadKapture", [&] {
     return ReadKaptureImpl(dir, require_poses, out, trajectories_override);
   });
@@ -820,7 +818,7 @@ Status ReadKapture(const std::string& dir, bool require_poses, ImageDataset* out
 
 Status ReadColmapText(const std::string& model_dir, const std::string& images_dir,
                       ImageDataset* out) {
-  if (!out) return MakeError(VLOC_ERROR_INVALID_ARGUMENT, "ReadColmapText: out is NULL");
+  if (!out) return MakeError(StatusCode::kInvalidArgument, "ReadColmapText: out is NULL");
   return Guarded("ReadColmapText", [&] { return ReadColmapImpl(model_dir, images_dir, out); });
 }
 

@@ -11,8 +11,8 @@
 #include <numeric>
 #include <unordered_map>
 
-#include "common/parallel.h"
-#include "common/progress.h"
+#include "util/parallel.h"
+#include "util/progress.h"
 #include "common/timer.h"
 #include "features/descriptor_codec.h"
 #include "features/sift.h"
@@ -171,14 +171,14 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
   MapBuildReport rep;
   Timer total, stage;
   const size_t N = ds.images.size();
-  if (N < 2) return {VLOC_ERROR_INVALID_ARGUMENT, "need at least 2 posed images to build a map"};
+  if (N < 2) return {StatusCode::kInvalidArgument, "need at least 2 posed images to build a map"};
   if (opt.max_image_size < 64 || opt.max_image_size > 4000) {
-    return {VLOC_ERROR_INVALID_ARGUMENT, "--max-image-size must be between 64 and 4000"};
+    return {StatusCode::kInvalidArgument, "--max-image-size must be between 64 and 4000"};
   }
-  if (opt.max_features < 16) return {VLOC_ERROR_INVALID_ARGUMENT, "--max-features must be >= 16"};
+  if (opt.max_features < 16) return {StatusCode::kInvalidArgument, "--max-features must be >= 16"};
   for (const PosedImage& im : ds.images) {
     if (!im.has_pose) {
-      return {VLOC_ERROR_INVALID_ARGUMENT,
+      return {StatusCode::kInvalidArgument,
               "image '" + im.name + "' has no pose: every mapping image needs one in "
                                     "trajectories.txt"};
     }
@@ -202,10 +202,10 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
       const PosedImage& im = ds.images[i];
       cv::Mat gray = cv::imread(im.path, cv::IMREAD_GRAYSCALE);
       if (gray.empty()) {
-        throw Error(VLOC_ERROR_IO, "cannot read image '" + im.path + "' (missing or not an image)");
+        throw Error(StatusCode::kIo, "cannot read image '" + im.path + "' (missing or not an image)");
       }
       if (uint32_t(gray.cols) != im.camera.width || uint32_t(gray.rows) != im.camera.height) {
-        throw Error(VLOC_ERROR_INVALID_ARGUMENT,
+        throw Error(StatusCode::kInvalidArgument,
                     "image '" + im.path + "' is " + std::to_string(gray.cols) + "x" +
                         std::to_string(gray.rows) + " but its camera '" + im.sensor_id +
                         "' says " + std::to_string(im.camera.width) + "x" +
@@ -276,7 +276,7 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
   // 3. Matching with the ratio test, then the epipolar filter with the exact F.
   std::vector<uint64_t> offsets(N + 1, 0);
   for (size_t i = 0; i < N; ++i) offsets[i + 1] = offsets[i] + feats[i].n();
-  if (offsets[N] >= kNoPoint) return {VLOC_ERROR_INVALID_ARGUMENT, "too many keypoints"};
+  if (offsets[N] >= kNoPoint) return {StatusCode::kInvalidArgument, "too many keypoints"};
   UnionFind uf(offsets[N]);
   {
     std::mutex mu;

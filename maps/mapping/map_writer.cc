@@ -3,7 +3,7 @@
 #include <ctime>
 #include <cstring>
 
-#include "common/atomic_file.h"
+#include "util/atomic_file.h"
 #include "common/hash.h"
 #include "map/map_format.h"
 #include "map/sections.h"

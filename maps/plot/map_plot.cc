@@ -112,9 +112,9 @@ Status PlotMapTopDown(const MapView& map, const std::vector<PlotQuery>& queries,
   cv::putText(img, label, cv::Point(b1.x + 10, H - 20), cv::FONT_HERSHEY_SIMPLEX, 0.5,
               cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   try {
-    if (!cv::imwrite(png_path, img)) return {VLOC_ERROR_IO, "cannot write '" + png_path + "'"};
+    if (!cv::imwrite(png_path, img)) return {StatusCode::kIo, "cannot write '" + png_path + "'"};
   } catch (const cv::Exception& e) {
-    return {VLOC_ERROR_IO, "cannot write '" + png_path + "': " + e.what()};
+    return {StatusCode::kIo, "cannot write '" + png_path + "': " + e.what()};
   }
   return Status::Ok();
 }

@@ -9,7 +9,7 @@ namespace vloc {
 Status DrawMatchOverlay(const cv::Mat& query_bgr, const cv::Mat& db_bgr,
                         const std::vector<OverlayMatch>& matches, const std::string& caption,
                         const std::string& png_path) {
-  if (query_bgr.empty() || db_bgr.empty()) return {VLOC_ERROR_INVALID_ARGUMENT, "empty image"};
+  if (query_bgr.empty() || db_bgr.empty()) return {StatusCode::kInvalidArgument, "empty image"};
   const int H = 600;
   const double sq = double(H) / query_bgr.rows, sd = double(H) / db_bgr.rows;
   cv::Mat q, d;
@@ -30,9 +30,9 @@ Status DrawMatchOverlay(const cv::Mat& query_bgr, const cv::Mat& db_bgr,
   cv::putText(canvas, caption, cv::Point(10, H + 27), cv::FONT_HERSHEY_SIMPLEX, 0.6,
               cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   try {
-    if (!cv::imwrite(png_path, canvas)) return {VLOC_ERROR_IO, "cannot write '" + png_path + "'"};
+    if (!cv::imwrite(png_path, canvas)) return {StatusCode::kIo, "cannot write '" + png_path + "'"};
   } catch (const cv::Exception& e) {
-    return {VLOC_ERROR_IO, "cannot write '" + png_path + "': " + e.what()};
+    return {StatusCode::kIo, "cannot write '" + png_path + "': " + e.what()};
   }
   return Status::Ok();
 }

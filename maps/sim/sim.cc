@@ -23,8 +23,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "common/parallel.h"
-#include "common/progress.h"
+#include "util/parallel.h"
+#include "util/progress.h"
 #include "common/timer.h"
 
 namespace vloc {

@@ -200,7 +200,7 @@ int Build(const BuildArgs& args) {
   } catch (const Error& e) {
     st = {e.code(), e.what()};
   } catch (const std::exception& e) {
-    st = {VLOC_ERROR_INTERNAL, e.what()};
+    st = {StatusCode::kInternal, e.what()};
   }
   if (!st.ok()) return Fail(st.message + " (no map written)");
   map.source = source;

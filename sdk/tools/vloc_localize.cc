@@ -12,8 +12,8 @@
 #include <thread>
 #include <vector>
 
-#include "common/parallel.h"
-#include "common/progress.h"
+#include "util/parallel.h"
+#include "util/progress.h"
 #include "common/mapped_file.h"
 #include "capi/translate.h"
 #include "common/timer.h"
@@ -52,7 +52,7 @@ Status WriteOverlay(const std::string& map_path, const PosedImage& query,
     db_dir = std::string(info && info->source() ? info->source()->str() : ".") + "/sensors/records_data";
   }
   cv::Mat bgr = cv::imread(query.path, cv::IMREAD_COLOR);
-  if (bgr.empty()) return {VLOC_ERROR_IO, "cannot read " + query.path};
+  if (bgr.empty()) return {StatusCode::kIo, "cannot read " + query.path};
   const vloc_image vi = ToVlocImage(bgr);
   const vloc_camera cam = ToVlocCamera(query.camera, bgr.cols, bgr.rows);
   LocalizerOptions lo;
@@ -64,12 +64,12 @@ Status WriteOverlay(const std::string& map_path, const PosedImage& query,
   std::string error;
   LocalizeDetails details;
   if (capi::Localize(loc, vi, cam, nullptr, &r, &error, &details) != VLOC_OK) {
-    return {VLOC_ERROR_INTERNAL, "the overlay query did not localise again: " + error};
+    return {StatusCode::kInternal, "the overlay query did not localise again: " + error};
   }
   const std::string db_name(view.image_name(r.db_image_index));
   const std::string db_path = db_dir + "/" + db_name;
   cv::Mat db = cv::imread(db_path, cv::IMREAD_COLOR);
-  if (db.empty()) return {VLOC_ERROR_IO, "cannot read database image " + db_path + " (use --db-images DIR)"};
+  if (db.empty()) return {StatusCode::kIo, "cannot read database image " + db_path + " (use --db-images DIR)"};
   const double s = double(view.image_camera(r.db_image_index).width) / db.cols;
   std::vector<OverlayMatch> m;
   for (const InlierMatch& x : details.inliers) {

@@ -12,6 +12,7 @@ target_link_options(fuzz_map_open PRIVATE -fsanitize=fuzzer,address,undefined)
 
 add_executable(make_seed_map make_seed_map.cc ${PROJECT_SOURCE_DIR}/tests/support/synthetic_map.cc
   ${PROJECT_SOURCE_DIR}/maps/mapping/map_writer.cc ${PROJECT_SOURCE_DIR}/maps/mapping/kd_forest_builder.cc
+  ${PROJECT_SOURCE_DIR}/maps/util/atomic_file.cc
   ${_objs})
 target_include_directories(make_seed_map PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/maps
   ${XXHASH_INCLUDE_DIR})

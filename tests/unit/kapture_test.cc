@@ -211,7 +211,7 @@ TEST(KaptureTest, WrongParameterCountInSensorsTxtNamesFileAndLine) {
             std::string(kHeader) + "cam, , camera, OPENCV, 640, 480, 500, 510, 320, 240, 0.1\n");
   ImageDataset ds;
   const Status st = vloc::ReadKapture(dir.str(), true, &ds);
-  EXPECT_EQ(st.code, VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(st.code, vloc::StatusCode::kInvalidArgument);
   EXPECT_TRUE(Contains(st.message, "sensors.txt:2:")) << st.message;
   EXPECT_TRUE(Contains(st.message, "OPENCV takes 8")) << st.message;
   EXPECT_FALSE(Contains(st.message, "\n"));
@@ -285,7 +285,7 @@ TEST(KaptureTest, MissingImageFileIsAnErrorNamingIt) {
             std::string(kHeader) + "5, cam, images/a.png\n6, cam, images/missing.png\n");
   ImageDataset ds;
   const Status st = vloc::ReadKapture(dir.str(), false, &ds);
-  EXPECT_EQ(st.code, VLOC_ERROR_IO);
+  EXPECT_EQ(st.code, vloc::StatusCode::kIo);
   EXPECT_TRUE(Contains(st.message, "images/missing.png")) << st.message;
   EXPECT_TRUE(Contains(st.message, "records_camera.txt:3:")) << st.message;
   EXPECT_TRUE(Contains(st.message, "records_data")) << st.message;
@@ -298,7 +298,7 @@ TEST(KaptureTest, MissingPoseIsAnErrorOnlyWhenRequired) {
             std::string(kHeader) + "5, cam, images/a.png\n7, cam, images/a.png\n");
   ImageDataset ds;
   Status st = vloc::ReadKapture(dir.str(), true, &ds);
-  EXPECT_EQ(st.code, VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(st.code, vloc::StatusCode::kInvalidArgument);
   EXPECT_TRUE(Contains(st.message, "records_camera.txt:3:")) << st.message;
   EXPECT_TRUE(Contains(st.message, "no pose")) << st.message;
   EXPECT_TRUE(Contains(st.message, "images/a.png")) << st.message;
@@ -316,7 +316,7 @@ TEST(KaptureTest, MissingPoseIsAnErrorOnlyWhenRequired) {
   ASSERT_TRUE(st.ok()) << st.message;
   EXPECT_FALSE(ds.images[0].has_pose);
   st = vloc::ReadKapture(dir.str(), true, &ds);
-  EXPECT_EQ(st.code, VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(st.code, vloc::StatusCode::kInvalidArgument);
   EXPECT_TRUE(Contains(st.message, "trajectories.txt")) << st.message;
 }
 
@@ -329,7 +329,7 @@ TEST(KaptureTest, TrajectoriesOverride) {
   ASSERT_TRUE(st.ok()) << st.message;
   EXPECT_TRUE(ds.images[0].pose.t.isApprox(Eigen::Vector3d(7, 8, 9)));
   st = vloc::ReadKapture(dir.str(), true, &ds, dir / "nope.txt");
-  EXPECT_EQ(st.code, VLOC_ERROR_IO);
+  EXPECT_EQ(st.code, vloc::StatusCode::kIo);
   EXPECT_TRUE(Contains(st.message, "nope.txt")) << st.message;
 }
 
@@ -379,12 +379,12 @@ TEST(KaptureTest, ReadsAccelerometerByTimestamp) {
   // Unknown device, bad number.
   WriteFile(dir / "sensors/records_accelerometer.txt", "5, gyro, 0, 0, 0\n");
   st = vloc::ReadKapture(dir.str(), true, &ds);
-  EXPECT_EQ(st.code, VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(st.code, vloc::StatusCode::kInvalidArgument);
   EXPECT_TRUE(Contains(st.message, "records_accelerometer.txt:1:")) << st.message;
   EXPECT_TRUE(Contains(st.message, "gyro")) << st.message;
   WriteFile(dir / "sensors/records_accelerometer.txt", "5, accel, 0, 9.8x, 0\n");
   st = vloc::ReadKapture(dir.str(), true, &ds);
-  EXPECT_EQ(st.code, VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(st.code, vloc::StatusCode::kInvalidArgument);
   EXPECT_TRUE(Contains(st.message, "'9.8x'")) << st.message;
 }
 
@@ -438,7 +438,7 @@ TEST(KaptureTest, BadInputGivesClearErrors) {
     if (c.content) WriteFile(path, c.content); else fs::remove(path);
     ImageDataset ds;
     const Status st = vloc::ReadKapture(dir.str(), true, &ds);
-    EXPECT_EQ(st.code, c.code) << st.message;
+    EXPECT_EQ(uint32_t(st.code), uint32_t(c.code)) << st.message;
     for (const std::string& e : c.expect) EXPECT_TRUE(Contains(st.message, e)) << st.message;
     EXPECT_FALSE(Contains(st.message, "\n")) << st.message;
     EXPECT_TRUE(ds.images.empty());
@@ -464,13 +464,13 @@ TEST(KaptureTest, GarbageNeverCrashes) {
       if (!st.ok()) {
         EXPECT_FALSE(st.message.empty());
         EXPECT_FALSE(Contains(st.message, "\n"));
-        EXPECT_NE(st.code, VLOC_ERROR_INTERNAL) << st.message;
+        EXPECT_NE(st.code, vloc::StatusCode::kInternal) << st.message;
       }
     }
   }
   ImageDataset ds;
-  EXPECT_EQ(vloc::ReadKapture("/nonexistent/kapture", true, &ds).code, VLOC_ERROR_IO);
-  EXPECT_EQ(vloc::ReadKapture("/tmp", true, nullptr).code, VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(vloc::ReadKapture("/nonexistent/kapture", true, &ds).code, vloc::StatusCode::kIo);
+  EXPECT_EQ(vloc::ReadKapture("/tmp", true, nullptr).code, vloc::StatusCode::kInvalidArgument);
 }
 
 TEST(ColmapTextTest, MatchesEquivalentKaptureIncludingEmptyPointsLine) {
@@ -544,20 +544,20 @@ TEST(ColmapTextTest, MatchesEquivalentKaptureIncludingEmptyPointsLine) {
             "2 1 0 0 0 1 2 3 1 images/0002.jpg\n"
             "\n");
   st = vloc::ReadColmapText(dir / "model", dir / "images_dir", &colmap);
-  EXPECT_EQ(st.code, VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(st.code, vloc::StatusCode::kInvalidArgument);
   EXPECT_TRUE(Contains(st.message, "images.txt:2:")) << st.message;
 
   // Unknown camera, missing image, missing files.
   WriteFile(dir / "model/images.txt", "1 1 0 0 0 1 2 3 9 images/0001.jpg\n\n");
   st = vloc::ReadColmapText(dir / "model", dir / "images_dir", &colmap);
-  EXPECT_EQ(st.code, VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(st.code, vloc::StatusCode::kInvalidArgument);
   EXPECT_TRUE(Contains(st.message, "images.txt:1:")) << st.message;
   WriteFile(dir / "model/images.txt", "1 1 0 0 0 1 2 3 1 images/nope.jpg\n\n");
   st = vloc::ReadColmapText(dir / "model", dir / "images_dir", &colmap);
-  EXPECT_EQ(st.code, VLOC_ERROR_IO);
+  EXPECT_EQ(st.code, vloc::StatusCode::kIo);
   EXPECT_TRUE(Contains(st.message, "images/nope.jpg")) << st.message;
   st = vloc::ReadColmapText(dir / "nomodel", dir / "images_dir", &colmap);
-  EXPECT_EQ(st.code, VLOC_ERROR_IO);
+  EXPECT_EQ(st.code, vloc::StatusCode::kIo);
   EXPECT_TRUE(Contains(st.message, "cameras.txt")) << st.message;
 }
 

@@ -124,7 +124,7 @@ TEST_F(MapFileTest, TruncationAtAnyLengthIsReported) {
   for (size_t n = 0; n < bytes_.size(); n += (n < 64 ? 1 : 97)) {
     std::vector<uint8_t> cut(bytes_.begin(), bytes_.begin() + long(n));
     const Status st = OpenBytes(cut);
-    EXPECT_EQ(st.code, VLOC_ERROR_MAP_TRUNCATED) << "length " << n << ": " << st.message;
+    EXPECT_EQ(st.code, vloc::StatusCode::kMapTruncated) << "length " << n << ": " << st.message;
   }
 }
 
@@ -132,11 +132,11 @@ TEST_F(MapFileTest, WrongIdentifier) {
   std::vector<uint8_t> b = bytes_;
   b[3] ^= 0x20;
   const Status st = OpenBytes(b);
-  EXPECT_EQ(st.code, VLOC_ERROR_MAP_BAD_IDENTIFIER);
+  EXPECT_EQ(st.code, vloc::StatusCode::kMapBadIdentifier);
   EXPECT_NE(st.message.find("vloc-map build"), std::string::npos);
   std::vector<uint8_t> png = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
   png.resize(4096, 0);
-  EXPECT_EQ(OpenBytes(png).code, VLOC_ERROR_MAP_BAD_IDENTIFIER);
+  EXPECT_EQ(OpenBytes(png).code, vloc::StatusCode::kMapBadIdentifier);
 }
 
 TEST_F(MapFileTest, FutureAndPastSchemaVersions) {
@@ -144,7 +144,7 @@ TEST_F(MapFileTest, FutureAndPastSchemaVersions) {
     std::vector<uint8_t> b = bytes_;
     std::memcpy(b.data() + offsetof(MapHeader, schema_version), &version, 4);
     const Status st = OpenBytes(b);
-    EXPECT_EQ(st.code, VLOC_ERROR_MAP_UNSUPPORTED_VERSION) << version;
+    EXPECT_EQ(st.code, vloc::StatusCode::kMapUnsupportedVersion) << version;
     EXPECT_NE(st.message.find(version > kSchemaVersion ? "upgrade" : "rebuild"), std::string::npos)
         << st.message;
   }
@@ -162,7 +162,7 @@ TEST_F(MapFileTest, BitFlipInEachSectionNamesTheSection) {
     b[offset] ^= 0x10;
     const Status st = OpenBytes(b);
     const std::string name = SectionName(s.section);
-    EXPECT_EQ(st.code, VLOC_ERROR_MAP_CHECKSUM) << name << ": " << st.message;
+    EXPECT_EQ(st.code, vloc::StatusCode::kMapChecksum) << name << ": " << st.message;
     EXPECT_NE(st.message.find("'" + name + "'"), std::string::npos) << st.message;
   }
 }
@@ -275,7 +275,7 @@ TEST(MapWriter, AtomicWriteLeavesNoTemporaryAndRefusesBadDirectories) {
   EXPECT_EQ(vloc_map_open(path.c_str(), &map, msg, sizeof(msg)), VLOC_OK) << msg;
   vloc_map_close(map);
   const Status st = WriteMap(m, (dir / "missing" / "b.vloc").string());
-  EXPECT_EQ(st.code, VLOC_ERROR_IO);
+  EXPECT_EQ(st.code, vloc::StatusCode::kIo);
   EXPECT_FALSE(fs::exists(dir / "missing"));
   fs::remove_all(dir);
 }

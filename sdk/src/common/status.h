@@ -8,7 +8,6 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
-#include <type_traits>
 #include <utility>
 
 namespace vloc {
@@ -30,37 +29,15 @@ enum class StatusCode : uint32_t {
   kInternal = 11,
 };
 
-namespace status_internal {
-// Another enum whose values mirror StatusCode (vloc_status).
-template <typename E>
-constexpr bool kMirrorsStatusCode = std::is_enum_v<E> && !std::is_same_v<E, StatusCode>;
-}  // namespace status_internal
-
 struct Status {
   StatusCode code = StatusCode::kOk;
   std::string message;
 
   Status() = default;
   Status(StatusCode c, std::string m) : code(c), message(std::move(m)) {}
-  // Transitional: code outside the core that still speaks vloc_status
-  // (platform/, the programs and their tests) builds unchanged until it moves
-  // to StatusCode or to its own status type. Same values, see StatusCode.
-  template <typename E, std::enable_if_t<status_internal::kMirrorsStatusCode<E>, int> = 0>
-  Status(E c, std::string m) : code(static_cast<StatusCode>(c)), message(std::move(m)) {}
-
   bool ok() const { return code == StatusCode::kOk; }
   static Status Ok() { return {}; }
 };
-
-// Transitional, as above: `st.code == VLOC_ERROR_IO` outside the core.
-template <typename E, std::enable_if_t<status_internal::kMirrorsStatusCode<E>, int> = 0>
-constexpr bool operator==(StatusCode a, E b) { return uint32_t(a) == uint32_t(b); }
-template <typename E, std::enable_if_t<status_internal::kMirrorsStatusCode<E>, int> = 0>
-constexpr bool operator==(E a, StatusCode b) { return uint32_t(a) == uint32_t(b); }
-template <typename E, std::enable_if_t<status_internal::kMirrorsStatusCode<E>, int> = 0>
-constexpr bool operator!=(StatusCode a, E b) { return !(a == b); }
-template <typename E, std::enable_if_t<status_internal::kMirrorsStatusCode<E>, int> = 0>
-constexpr bool operator!=(E a, StatusCode b) { return !(a == b); }
 
 // For programs only (vloc-map, calibration's worker threads): an exception that
 // carries a Status to the program's boundary, where main() reports it. Library
@@ -68,9 +45,6 @@ constexpr bool operator!=(E a, StatusCode b) { return !(a == b); }
 class Error : public std::runtime_error {
  public:
   Error(StatusCode code, const std::string& message) : std::runtime_error(message), code_(code) {}
-  template <typename E, std::enable_if_t<status_internal::kMirrorsStatusCode<E>, int> = 0>
-  Error(E code, const std::string& message)
-      : std::runtime_error(message), code_(static_cast<StatusCode>(code)) {}
   StatusCode code() const { return code_; }
 
  private:

@@ -1,8 +1,8 @@
 // ParallelFor: runs fn(i) for i in [0, n) on `threads` threads (0 = all cores),
 // dynamically scheduled. The first exception thrown by fn is rethrown after all
 // threads stop taking work.
-#ifndef VLOC_COMMON_PARALLEL_H_
-#define VLOC_COMMON_PARALLEL_H_
+#ifndef VLOC_UTIL_PARALLEL_H_
+#define VLOC_UTIL_PARALLEL_H_
 
 #include <atomic>
 #include <cstddef>
@@ -60,4 +60,4 @@ void ParallelFor(size_t n, unsigned threads, Fn&& fn) {
 
 }  // namespace vloc
 
-#endif  // VLOC_COMMON_PARALLEL_H_
+#endif  // VLOC_UTIL_PARALLEL_H_

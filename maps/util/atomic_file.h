@@ -1,8 +1,8 @@
 // Atomic file replacement: write a temporary file beside the target, fsync it,
 // rename it over the target, fsync the directory. A crash leaves either the old
 // file or the new one, never half of one.
-#ifndef VLOC_COMMON_ATOMIC_FILE_H_
-#define VLOC_COMMON_ATOMIC_FILE_H_
+#ifndef VLOC_UTIL_ATOMIC_FILE_H_
+#define VLOC_UTIL_ATOMIC_FILE_H_
 
 #include <cstddef>
 #include <cstdint>
@@ -21,4 +21,4 @@ Status WriteFileAtomic(const std::string& path, const ByteSpan* parts, size_t nu
 
 }  // namespace vloc
 
-#endif  // VLOC_COMMON_ATOMIC_FILE_H_
+#endif  // VLOC_UTIL_ATOMIC_FILE_H_

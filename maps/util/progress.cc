@@ -1,4 +1,4 @@
-#include "common/progress.h"
+#include "util/progress.h"
 
 #include <unistd.h>
 

@@ -1,6 +1,6 @@
 // Progress on a terminal for long jobs: "label  done/total  ETA". Thread-safe.
-#ifndef VLOC_COMMON_PROGRESS_H_
-#define VLOC_COMMON_PROGRESS_H_
+#ifndef VLOC_UTIL_PROGRESS_H_
+#define VLOC_UTIL_PROGRESS_H_
 
 #include <cstddef>
 #include <mutex>
@@ -33,4 +33,4 @@ class Progress {
 
 }  // namespace vloc
 
-#endif  // VLOC_COMMON_PROGRESS_H_
+#endif  // VLOC_UTIL_PROGRESS_H_
