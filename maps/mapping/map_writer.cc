@@ -46,7 +46,8 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
       }
     }
     const uint64_t block_begin = blocks.size();
-    EncodeKeypointBlock(im.keypoints.data(), n, kZstdLevel, &blocks);
+    const Status encoded = EncodeKeypointBlock(im.keypoints.data(), n, kZstdLevel, &blocks);
+    if (!encoded.ok()) throw Error(encoded.code, "map: image " + im.name + ": " + encoded.message);
     const Eigen::Quaterniond q = im.pose.Quaternion();
     const fb::Pose pose(q.w(), q.x(), q.y(), q.z(), im.pose.t.x(), im.pose.t.y(), im.pose.t.z());
     const fb::PinholeCamera cam(im.camera.width, im.camera.height, im.camera.fx, im.camera.fy,

@@ -60,19 +60,19 @@ DbKeypoint QuantiseKeypoint(const DbKeypoint& k) {
   return q;
 }
 
-void EncodeKeypointBlock(const DbKeypoint* kp, size_t n, int zstd_level,
-                         std::vector<uint8_t>* out) {
+Status EncodeKeypointBlock(const DbKeypoint* kp, size_t n, int zstd_level,
+                           std::vector<uint8_t>* out) {
   std::vector<uint8_t> raw(n * kKeypointRawBytes);
   const size_t ox = 0, oy = 2 * n, os = 4 * n, oa = 5 * n, od = 6 * n, op = 8 * n;
   for (size_t i = 0; i < n; ++i) {
     const DbKeypoint& k = kp[i];
     if (!(std::fabs(k.x) < kKeypointCoordLimit && std::fabs(k.y) < kKeypointCoordLimit)) {
-      throw Error(StatusCode::kInvalidArgument,
-                  "keypoint position out of the encodable range (|x|,|y| < 4095 px)");
+      return {StatusCode::kInvalidArgument,
+              "keypoint position out of the encodable range (|x|,|y| < 4095 px)"};
     }
     const uint16_t depth = EncodeDepth(k.depth);
     if (k.depth > 0 && !std::isfinite(DecodeDepth(depth))) {
-      throw Error(StatusCode::kInvalidArgument, "depth too large for a half float (> 65504)");
+      return {StatusCode::kInvalidArgument, "depth too large for a half float (> 65504)"};
     }
     Put<int16_t>(&raw, ox + 2 * i, EncodeCoord(k.x));
     Put<int16_t>(&raw, oy + 2 * i, EncodeCoord(k.y));
@@ -86,9 +86,11 @@ void EncodeKeypointBlock(const DbKeypoint* kp, size_t n, int zstd_level,
   out->resize(start + bound);
   const size_t written = ZSTD_compress(out->data() + start, bound, raw.data(), raw.size(), zstd_level);
   if (ZSTD_isError(written)) {
-    throw Error(StatusCode::kInternal, std::string("zstd: ") + ZSTD_getErrorName(written));
+    out->resize(start);
+    return {StatusCode::kInternal, std::string("zstd: ") + ZSTD_getErrorName(written)};
   }
   out->resize(start + written);
+  return Status::Ok();
 }
 
 Status DecodeKeypointBlock(const uint8_t* frame, size_t frame_size, size_t n, uint32_t num_points,

@@ -31,10 +31,10 @@ constexpr size_t kKeypointRawBytes = 12;
 // Quantises as stored, so a writer and a reader agree exactly.
 DbKeypoint QuantiseKeypoint(const DbKeypoint& k);
 
-// Encodes `n` keypoints into a zstd frame appended to `out`. Throws vloc::Error
-// on a keypoint out of the encodable range.
-void EncodeKeypointBlock(const DbKeypoint* keypoints, size_t n, int zstd_level,
-                         std::vector<uint8_t>* out);
+// Encodes `n` keypoints into a zstd frame appended to `out`. A keypoint out of
+// the encodable range is StatusCode::kInvalidArgument, and `out` is unchanged.
+Status EncodeKeypointBlock(const DbKeypoint* keypoints, size_t n, int zstd_level,
+                           std::vector<uint8_t>* out);
 
 // Decodes a frame that must hold exactly `n` keypoints. Corrupt input gives
 // StatusCode::kMapCorrupt; point ids >= num_points are corrupt too.
