@@ -16,6 +16,28 @@ constexpr int kZstdLevel = 19;
 
 fb::Vec3d ToFb(const Eigen::Vector3d& v) { return fb::Vec3d(v.x(), v.y(), v.z()); }
 
+// The model in floats, as the schema stores it; written as given (the reader
+// refuses a malformed one), so the tests can write malformed ones too.
+template <typename Table>
+flatbuffers::Offset<Table> CreateLinear(flatbuffers::FlatBufferBuilder& fbb, const LinearModel& m) {
+  std::vector<float> w(m.weights.begin(), m.weights.end());
+  const auto v = fbb.CreateVector(w);
+  typename Table::Builder b(fbb);
+  b.add_bias(float(m.bias));
+  b.add_weights(v);
+  return b.Finish();
+}
+
+flatbuffers::Offset<fb::ConfidenceModel> CreateConfidence(flatbuffers::FlatBufferBuilder& fbb,
+                                                          const ConfidenceModel& m) {
+  const auto retrieval = CreateLinear<fb::LogisticModel>(fbb, m.retrieval);
+  const auto pose = CreateLinear<fb::LogisticModel>(fbb, m.pose);
+  const auto log_error = CreateLinear<fb::LinearModel>(fbb, m.log_error);
+  return fb::CreateConfidenceModel(fbb, m.feature_set, retrieval, pose, log_error,
+                                   fb::ConfidenceCombination(uint8_t(m.combination)),
+                                   float(m.threshold));
+}
+
 }  // namespace
 
 std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
@@ -99,9 +121,9 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
                      map.index.permutation.size() * 4 + map.index.tree_node_begin.size() * 4;
   }
   flatbuffers::Offset<fb::ConfidenceModel> confidence;
-  if (!map.confidence_retrieval.empty() || !map.confidence_pose.empty()) {
-    confidence = fb::CreateConfidenceModel(fbb, fbb.CreateVector(map.confidence_retrieval),
-                                           fbb.CreateVector(map.confidence_pose));
+  const ConfidenceModel& cm = map.confidence;
+  if (!cm.retrieval.empty() || !cm.pose.empty() || !cm.log_error.empty()) {
+    confidence = CreateConfidence(fbb, cm);
   }
   const fb::Vec3d g = ToFb(map.gravity_world), blo = ToFb(lo), bhi = ToFb(hi);
   const int64_t created = map.created_unix_s ? map.created_unix_s : int64_t(std::time(nullptr));
@@ -124,7 +146,7 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
   }
   // Checksums are patched in after Finish, once every section's bytes are final:
   // one slot per section present, plus Meta.
-  const size_t num_sections = 7 + (index.IsNull() ? 0 : 3) + (confidence.IsNull() ? 0 : 2);
+  const size_t num_sections = 7 + (index.IsNull() ? 0 : 3);
   std::vector<fb::SectionChecksum> sums(num_sections + 1, fb::SectionChecksum(0, 0));
   const auto v_sums = fbb.CreateVectorOfStructs(sums);
 
@@ -138,11 +160,11 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
   mb.add_points(v_points);
   mb.add_codec(codec);
   if (!index.IsNull()) mb.add_index(index);
-  if (!confidence.IsNull()) mb.add_confidence(confidence);
   mb.add_checksums(v_sums);
   mb.add_num_keypoints(kp_total);
   mb.add_num_keypoints_with_depth(with_depth_total);
   if (!building.IsNull()) mb.add_building_directions(building);
+  if (!confidence.IsNull()) mb.add_confidence_model(confidence);
   fb::FinishMapBuffer(fbb, mb.Finish());
 
   std::vector<uint8_t> file(kMapHeaderSize + fbb.GetSize());

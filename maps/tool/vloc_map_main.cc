@@ -31,8 +31,7 @@ int CalibrateInto(MapData* map, const ImageDataset& mapping, CalibrationOptions 
                   unsigned threads, bool quiet) {
   std::vector<uint8_t> bytes;
   try {
-    map->confidence_retrieval.clear();
-    map->confidence_pose.clear();
+    map->confidence = ConfidenceModel();  // calibration runs uncalibrated
     bytes = SerializeMap(*map);
   } catch (const Error& e) {
     return Fail(e.what());
@@ -77,8 +76,7 @@ int CalibrateInto(MapData* map, const ImageDataset& mapping, CalibrationOptions 
   for (size_t i = 0; i < kPoseFeatures; ++i) {
     std::printf(" %s %.3g%s", PoseFeatureName(i), model.pose.weights[i], i + 1 < kPoseFeatures ? "," : "\n");
   }
-  map->confidence_retrieval = model.RetrievalBlob();
-  map->confidence_pose = model.PoseBlob();
+  map->confidence = model;
   return 0;
 }
 

@@ -1,4 +1,5 @@
-// Writes small valid maps as the fuzzer's seed corpus: make_seed_map DIR
+// Writes small valid maps as the fuzzer's seed corpus: make_seed_map DIR. The
+// maps with an index also carry a calibrated confidence model.
 #include <cstdio>
 #include <string>
 
@@ -13,7 +14,18 @@ int main(int argc, char** argv) {
   int k = 0;
   for (uint32_t images : {2u, 4u}) {
     for (bool index : {false, true}) {
-      const vloc::MapData m = vloc::MakeSyntheticMap(images, 12, 8, index, 100 + k);
+      vloc::MapData m = vloc::MakeSyntheticMap(images, 12, 8, index, 100 + k);
+      if (index) {  // a calibrated model, so the fuzzer reaches its table and checks
+        vloc::ConfidenceModel& c = m.confidence;
+        c.retrieval.bias = -2;
+        c.retrieval.weights.assign(vloc::kRetrievalFeatures, 0.5);
+        c.pose.bias = -3;
+        c.pose.weights.assign(vloc::kPoseFeatures, 0.25);
+        c.log_error.bias = 1;
+        c.log_error.weights.assign(vloc::kPoseFeatures, -0.125);
+        c.combination = vloc::Combination::kPose;
+        c.threshold = 0.6;
+      }
       const std::string path = std::string(argv[1]) + "/seed" + std::to_string(k++) + ".vloc";
       const vloc::Status st = vloc::WriteMap(m, path);
       if (!st.ok()) {

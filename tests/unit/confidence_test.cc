@@ -1,11 +1,19 @@
-// The confidence models: fitting recovers known models, serialisation round
-// trips, malformed blobs are refused.
+// The confidence models: fitting recovers known models; the map's typed
+// ConfidenceModel table round trips in floats, and a malformed one makes the
+// map corrupt.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <random>
+#include <string>
 
 #include "confidence/confidence.h"
+#include "map/map_reader.h"
+#include "map/vloc_map_generated.h"
+#include "mapping/map_writer.h"
+#include "support/synthetic_map.h"
 
 namespace vloc {
 namespace {
@@ -55,43 +63,157 @@ TEST(Linear, RecoversAKnownLine) {
   EXPECT_NEAR(m.weights[1], -0.2, 1e-3);
 }
 
-TEST(ConfidenceModel, BlobsRoundTripAndMalformedOnesAreRefused) {
+// A model whose values are not all floats, so the test sees the rounding.
+ConfidenceModel SomeModel() {
   ConfidenceModel m;
   m.retrieval.bias = 0.5;
-  m.retrieval.weights.assign(kRetrievalFeatures, 0.25);
-  m.pose.bias = -1;
-  m.pose.weights.assign(kPoseFeatures, 0.125);
+  for (size_t i = 0; i < kRetrievalFeatures; ++i) m.retrieval.weights.push_back(0.25 + 0.1 * i);
+  m.pose.bias = -1.0 / 3;
+  for (size_t i = 0; i < kPoseFeatures; ++i) m.pose.weights.push_back(0.125 - 0.01 * i);
   m.log_error.bias = 2;
   m.log_error.weights.assign(kPoseFeatures, -0.5);
   m.threshold = 0.6;
   m.combination = Combination::kMean;
-  const std::vector<float> r = m.RetrievalBlob(), p = m.PoseBlob();
-  ConfidenceModel back;
-  ASSERT_TRUE(ConfidenceModel::Parse(r.data(), r.size(), p.data(), p.size(), &back));
-  EXPECT_EQ(back.retrieval.weights, m.retrieval.weights);
-  EXPECT_FLOAT_EQ(float(back.threshold), 0.6f);
+  return m;
+}
+
+// Opens a serialised map from 8-byte aligned storage, as mmap gives it.
+struct OpenedMap {
+  std::vector<uint64_t> storage;
+  MapView view;
+  Status status;
+  explicit OpenedMap(const MapData& m) {
+    const std::vector<uint8_t> bytes = SerializeMap(m);
+    storage.resize(bytes.size() / 8 + 1);
+    std::memcpy(storage.data(), bytes.data(), bytes.size());
+    status = MapView::Open(reinterpret_cast<const uint8_t*>(storage.data()), bytes.size(), &view);
+  }
+};
+
+std::vector<double> Floats(const std::vector<double>& v) {
+  std::vector<double> out;
+  for (double x : v) out.push_back(double(float(x)));
+  return out;
+}
+
+TEST(ConfidenceModel, TableRoundTripsInFloats) {
+  MapData data = MakeSyntheticMap(3, 20, 16, false, 4);
+  {
+    const OpenedMap plain(data);
+    ASSERT_TRUE(plain.status.ok()) << plain.status.message;
+    EXPECT_FALSE(plain.view.calibrated());
+    EXPECT_TRUE(plain.view.confidence_model().empty());
+  }
+  const ConfidenceModel m = SomeModel();
+  data.confidence = m;
+  const OpenedMap opened(data);
+  ASSERT_TRUE(opened.status.ok()) << opened.status.message;
+  ASSERT_TRUE(opened.view.calibrated());
+  const ConfidenceModel back = opened.view.confidence_model();
+  EXPECT_EQ(back.feature_set, kConfidenceFeatureSet);
+  EXPECT_EQ(back.retrieval.bias, double(float(m.retrieval.bias)));
+  EXPECT_EQ(back.retrieval.weights, Floats(m.retrieval.weights));
+  EXPECT_EQ(back.pose.bias, double(float(m.pose.bias)));
+  EXPECT_EQ(back.pose.weights, Floats(m.pose.weights));
+  EXPECT_EQ(back.log_error.bias, 2.0);
+  EXPECT_EQ(back.log_error.weights, Floats(m.log_error.weights));
+  EXPECT_EQ(back.threshold, double(0.6f));
   EXPECT_EQ(back.combination, Combination::kMean);
+  EXPECT_TRUE(back.Problem().empty()) << back.Problem();
+
+  // What the localizer computes from it: the logistic and linear models by hand.
   RetrievalFeatures rf{};
   PoseFeatures pf{};
   rf = {1, 1, 1, 1, 1, 1};
   pf = {1, 1, 1, 1, 1, 1, 1, 1};
+  double zr = double(0.5f), zp = double(float(-1.0 / 3));
+  for (size_t i = 0; i < kRetrievalFeatures; ++i) zr += double(float(0.25 + 0.1 * i));
+  for (size_t i = 0; i < kPoseFeatures; ++i) zp += double(float(0.125 - 0.01 * i));
   const ConfidenceOutput o = Evaluate(back, rf, pf);
-  EXPECT_NEAR(o.retrieval, 1 / (1 + std::exp(-(0.5 + 0.25 * kRetrievalFeatures))), 1e-6);
+  EXPECT_NEAR(o.retrieval, 1 / (1 + std::exp(-zr)), 1e-12);
+  EXPECT_NEAR(o.pose, 1 / (1 + std::exp(-zp)), 1e-12);
   EXPECT_NEAR(o.overall, 0.5 * (o.retrieval + o.pose), 1e-12);
-  EXPECT_NEAR(o.predicted_error, std::exp(2 - 0.5 * kPoseFeatures), 1e-5);
-  // Truncated, wrong counts, NaN weights, bad threshold: refused.
-  EXPECT_FALSE(ConfidenceModel::Parse(r.data(), r.size() - 1, p.data(), p.size(), &back));
-  EXPECT_FALSE(ConfidenceModel::Parse(r.data(), r.size(), p.data(), p.size() - 1, &back));
-  std::vector<float> bad = r;
-  bad[0] = 3;
-  EXPECT_FALSE(ConfidenceModel::Parse(bad.data(), bad.size(), p.data(), p.size(), &back));
-  bad = r;
-  bad[3] = std::nanf("");
-  EXPECT_FALSE(ConfidenceModel::Parse(bad.data(), bad.size(), p.data(), p.size(), &back));
-  std::vector<float> badp = p;
-  badp[badp.size() - 2] = 1.5f;
-  EXPECT_FALSE(ConfidenceModel::Parse(r.data(), r.size(), badp.data(), badp.size(), &back));
-  EXPECT_FALSE(ConfidenceModel::Parse(nullptr, 0, p.data(), p.size(), &back));
+  EXPECT_NEAR(o.predicted_error, std::exp(2 - 0.5 * kPoseFeatures), 1e-12);
+
+  // A map rewritten from its contents (vloc-map calibrate does) keeps the model bit for bit.
+  MapData loaded;
+  ASSERT_TRUE(LoadMapData(opened.view, &loaded).ok());
+  const OpenedMap again(loaded);
+  ASSERT_TRUE(again.status.ok()) << again.status.message;
+  const ConfidenceModel twice = again.view.confidence_model();
+  EXPECT_EQ(twice.retrieval.weights, back.retrieval.weights);
+  EXPECT_EQ(twice.pose.weights, back.pose.weights);
+  EXPECT_EQ(twice.log_error.weights, back.log_error.weights);
+  EXPECT_EQ(twice.threshold, back.threshold);
+  EXPECT_EQ(twice.combination, back.combination);
+}
+
+TEST(ConfidenceModel, MalformedTablesMakeTheMapCorrupt) {
+  const MapData base = MakeSyntheticMap(3, 20, 16, false, 4);
+  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  struct Case {
+    const char* what;  // in the message
+    void (*spoil)(ConfidenceModel*);
+  };
+  const Case cases[] = {
+      {"retrieval model has 5 weights, expected 6", [](ConfidenceModel* m) { m->retrieval.weights.pop_back(); }},
+      {"pose model has 9 weights", [](ConfidenceModel* m) { m->pose.weights.push_back(1); }},
+      {"pose model has 0 weights", [](ConfidenceModel* m) { m->pose.weights.clear(); }},
+      {"error model has 7 weights", [](ConfidenceModel* m) { m->log_error.weights.pop_back(); }},
+      {"retrieval model weight 3 is not finite", [](ConfidenceModel* m) { m->retrieval.weights[3] = nan; }},
+      {"pose model bias is not finite", [](ConfidenceModel* m) { m->pose.bias = inf; }},
+      {"error model weight 0 is not finite", [](ConfidenceModel* m) { m->log_error.weights[0] = -inf; }},
+      {"threshold is not in (0, 1)", [](ConfidenceModel* m) { m->threshold = 1.0; }},
+      {"threshold is not in (0, 1)", [](ConfidenceModel* m) { m->threshold = 0.0; }},
+      {"threshold is not in (0, 1)", [](ConfidenceModel* m) { m->threshold = nan; }},
+      {"unknown combination 3", [](ConfidenceModel* m) { m->combination = Combination(3); }},
+      {"feature set 2 is not this library's (1)", [](ConfidenceModel* m) { m->feature_set = 2; }},
+      {"feature set 0", [](ConfidenceModel* m) { m->feature_set = 0; }},
+  };
+  for (const Case& c : cases) {
+    MapData data = base;
+    data.confidence = SomeModel();
+    c.spoil(&data.confidence);
+    const OpenedMap opened(data);
+    EXPECT_EQ(opened.status.code, StatusCode::kMapCorrupt) << c.what;
+    EXPECT_NE(opened.status.message.find("confidence model: "), std::string::npos)
+        << opened.status.message;
+    EXPECT_NE(opened.status.message.find(c.what), std::string::npos) << opened.status.message;
+  }
+}
+
+TEST(ConfidenceModel, TablesWithoutASubModelAreRefused) {
+  // Hand-built tables: the writer always writes all three models.
+  for (int missing = 0; missing < 3; ++missing) {
+    flatbuffers::FlatBufferBuilder fbb;
+    const std::vector<float> wr(kRetrievalFeatures, 0.5f), wp(kPoseFeatures, 0.5f);
+    const auto r = fb::CreateLogisticModel(fbb, 0.f, fbb.CreateVector(wr));
+    const auto p = fb::CreateLogisticModel(fbb, 0.f, fbb.CreateVector(wp));
+    const auto e = fb::CreateLinearModel(fbb, 0.f, fbb.CreateVector(wp));
+    fbb.Finish(fb::CreateConfidenceModel(
+        fbb, kConfidenceFeatureSet, missing == 0 ? 0 : r, missing == 1 ? 0 : p, missing == 2 ? 0 : e,
+        fb::ConfidenceCombination::Pose, 0.5f));
+    const auto* table = flatbuffers::GetRoot<fb::ConfidenceModel>(fbb.GetBufferPointer());
+    ConfidenceModel out;
+    const Status st = ReadConfidenceModel(*table, &out);
+    EXPECT_EQ(st.code, StatusCode::kMapCorrupt) << missing;
+    const char* name[3] = {"no retrieval model", "no pose model", "no error model"};
+    EXPECT_NE(st.message.find(name[missing]), std::string::npos) << st.message;
+  }
+  // ... and with all three it reads.
+  flatbuffers::FlatBufferBuilder fbb;
+  const std::vector<float> wr(kRetrievalFeatures, 0.5f), wp(kPoseFeatures, 0.25f);
+  const auto r = fb::CreateLogisticModel(fbb, 1.f, fbb.CreateVector(wr));
+  const auto p = fb::CreateLogisticModel(fbb, 2.f, fbb.CreateVector(wp));
+  const auto e = fb::CreateLinearModel(fbb, 3.f, fbb.CreateVector(wp));
+  fbb.Finish(fb::CreateConfidenceModel(fbb, kConfidenceFeatureSet, r, p, e,
+                                       fb::ConfidenceCombination::Pose, 0.5f));
+  ConfidenceModel out;
+  ASSERT_TRUE(ReadConfidenceModel(*flatbuffers::GetRoot<fb::ConfidenceModel>(fbb.GetBufferPointer()), &out).ok());
+  EXPECT_EQ(out.combination, Combination::kPose);
+  EXPECT_EQ(out.log_error.bias, 3.0);
+  EXPECT_EQ(out.pose.weights, std::vector<double>(kPoseFeatures, 0.25));
 }
 
 }  // namespace

@@ -208,6 +208,32 @@ TEST_F(MapFileTest, EverySingleBitFlipAnywhereIsCaught) {
               by_code[VLOC_ERROR_MAP_TRUNCATED]);
 }
 
+TEST(MapFile, EveryBitFlipInACalibratedMapIsCaught) {
+  // The confidence model's tables are covered by the Meta checksum (or fail
+  // their consistency checks first).
+  MapData m = MakeSyntheticMap(2, 10, 8, false, 9);
+  m.confidence.retrieval.weights.assign(kRetrievalFeatures, 0.5);
+  m.confidence.pose.weights.assign(kPoseFeatures, -0.25);
+  m.confidence.log_error.weights.assign(kPoseFeatures, 0.125);
+  m.confidence.threshold = 0.7;
+  const std::vector<uint8_t> bytes = SerializeMap(m);
+  {
+    AlignedBytes a(bytes);
+    MapView v;
+    ASSERT_TRUE(MapView::Open(a.data(), a.size, &v).ok());
+    ASSERT_TRUE(v.calibrated());
+    EXPECT_EQ(v.SectionSizes().back().first, "confidence");
+    EXPECT_EQ(v.SectionSizes().back().second, 4u * (kRetrievalFeatures + 2 * kPoseFeatures));
+  }
+  std::mt19937 rng(5);
+  for (size_t i = 0; i < bytes.size(); ++i) {
+    std::vector<uint8_t> b = bytes;
+    b[i] ^= uint8_t(1u << (rng() % 8));
+    const Status st = OpenBytes(b);
+    ASSERT_FALSE(st.ok()) << "a flip at byte " << i << " went unnoticed";
+  }
+}
+
 TEST(MapOpenBuffer, RandomBytesNeverCrash) {
   std::mt19937_64 rng(11);
   const std::vector<uint8_t> valid = SerializeMap(MakeSyntheticMap(3, 20, 16, true, 1));

@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 namespace vloc {
 
@@ -32,27 +33,6 @@ double LinearModel::Probability(const double* x, size_t n) const {
 }
 
 namespace {
-
-void Append(const LinearModel& m, std::vector<float>* out) {
-  out->push_back(float(m.weights.size()));
-  out->push_back(float(m.bias));
-  for (double w : m.weights) out->push_back(float(w));
-}
-
-// Reads [n, bias, w_1..w_n] at *pos; false if malformed or not `expect` long.
-bool Take(const float* v, size_t size, size_t* pos, size_t expect, LinearModel* m) {
-  if (*pos + 2 > size) return false;
-  const float n = v[*pos];
-  if (!(n == float(expect)) || *pos + 2 + expect > size) return false;
-  m->bias = v[*pos + 1];
-  m->weights.assign(v + *pos + 2, v + *pos + 2 + expect);
-  *pos += 2 + expect;
-  if (!std::isfinite(m->bias)) return false;
-  for (double w : m->weights) {
-    if (!std::isfinite(w)) return false;
-  }
-  return true;
-}
 
 struct Standardiser {
   Eigen::VectorXd mean, scale;
@@ -88,37 +68,37 @@ struct Standardiser {
   }
 };
 
+std::string LinearProblem(const LinearModel& m, size_t expect, const char* name) {
+  if (m.weights.size() != expect) {
+    return std::string(name) + " model has " + std::to_string(m.weights.size()) +
+           " weights, expected " + std::to_string(expect);
+  }
+  if (!std::isfinite(m.bias)) return std::string(name) + " model bias is not finite";
+  for (size_t i = 0; i < m.weights.size(); ++i) {
+    if (!std::isfinite(m.weights[i])) {
+      return std::string(name) + " model weight " + std::to_string(i) + " is not finite";
+    }
+  }
+  return {};
+}
+
 }  // namespace
 
-std::vector<float> ConfidenceModel::RetrievalBlob() const {
-  std::vector<float> out;
-  Append(retrieval, &out);
-  return out;
-}
-
-std::vector<float> ConfidenceModel::PoseBlob() const {
-  std::vector<float> out;
-  Append(pose, &out);
-  Append(log_error, &out);
-  out.push_back(float(threshold));
-  out.push_back(float(int(combination)));
-  return out;
-}
-
-bool ConfidenceModel::Parse(const float* r, size_t nr, const float* p, size_t np,
-                            ConfidenceModel* out) {
-  ConfidenceModel m;
-  size_t pos = 0;
-  if (!r || !Take(r, nr, &pos, kRetrievalFeatures, &m.retrieval) || pos != nr) return false;
-  pos = 0;
-  if (!p || !Take(p, np, &pos, kPoseFeatures, &m.pose)) return false;
-  if (!Take(p, np, &pos, kPoseFeatures, &m.log_error)) return false;
-  if (pos + 2 != np || !(p[pos] > 0 && p[pos] < 1)) return false;
-  m.threshold = p[pos];
-  if (p[pos + 1] != 0.0f && p[pos + 1] != 1.0f && p[pos + 1] != 2.0f) return false;
-  m.combination = Combination(int(p[pos + 1]));
-  *out = m;
-  return true;
+std::string ConfidenceModel::Problem() const {
+  if (feature_set != kConfidenceFeatureSet) {
+    return "feature set " + std::to_string(feature_set) + " is not this library's (" +
+           std::to_string(kConfidenceFeatureSet) + "); calibrate the map again";
+  }
+  std::string p = LinearProblem(retrieval, kRetrievalFeatures, "retrieval");
+  if (p.empty()) p = LinearProblem(pose, kPoseFeatures, "pose");
+  if (p.empty()) p = LinearProblem(log_error, kPoseFeatures, "error");
+  if (!p.empty()) return p;
+  if (combination != Combination::kMean && combination != Combination::kProduct &&
+      combination != Combination::kPose) {
+    return "unknown combination " + std::to_string(int(combination));
+  }
+  if (!(threshold > 0 && threshold < 1)) return "threshold is not in (0, 1)";
+  return {};
 }
 
 ConfidenceOutput Evaluate(const ConfidenceModel& m, const RetrievalFeatures& r,
@@ -129,7 +109,7 @@ ConfidenceOutput Evaluate(const ConfidenceModel& m, const RetrievalFeatures& r,
   o.retrieval = m.retrieval.Probability(rv.data(), rv.size());
   o.pose = m.pose.Probability(pv.data(), pv.size());
   switch (m.combination) {
-    case Combination::kMean: o.overall = 0.5 * (o.retrieval + o.pose); break;  // the seed's
+    case Combination::kMean: o.overall = 0.5 * (o.retrieval + o.pose); break;  // the paper's
     case Combination::kProduct: o.overall = o.retrieval * o.pose; break;
     case Combination::kPose: o.overall = o.pose; break;
   }

@@ -1,8 +1,9 @@
-// Confidence that means what it says (seed 000 section IV): two logistic
-// regressions, one on retrieval evidence and one on pose evidence, trained per
-// map by `vloc-map calibrate`, and a linear regression of the log position
-// error (the seed uses an SVR). The features are the seed's lists (a)-(e) plus a
-// few that measured useful, all computed on the query path at no extra cost.
+// Confidence that means what it says (Liang et al., IPIN 2013, section IV): two
+// logistic regressions, one on retrieval evidence and one on pose evidence,
+// trained per map by `vloc-map calibrate`, and a linear regression of the log
+// position error (the paper uses an SVR). The features are the paper's lists
+// (a)-(e) plus a few that measured useful, all computed on the query path at no
+// extra cost.
 #ifndef VLOC_CONFIDENCE_CONFIDENCE_H_
 #define VLOC_CONFIDENCE_CONFIDENCE_H_
 
@@ -59,6 +60,11 @@ struct PoseFeatures {
 const char* RetrievalFeatureName(size_t i);
 const char* PoseFeatureName(size_t i);
 
+// Which features, in which order: the map's confidence model names the set it
+// was trained on, and a library reads only a model of its own set. Bump it when
+// a feature is added, removed, reordered or computed differently.
+constexpr uint32_t kConfidenceFeatureSet = 1;
+
 // A logistic model on standardised features, folded into plain weights:
 // p = sigmoid(bias + sum w_i x_i).
 struct LinearModel {
@@ -75,7 +81,10 @@ struct LinearModel {
 // cross-validated Brier score against "the pose is right".
 enum class Combination : int { kMean = 0, kProduct = 1, kPose = 2 };
 
+// Stored in the map as its ConfidenceModel table (maps/schema/vloc_map.fbs), in
+// floats: a model read from a map holds float-rounded values.
 struct ConfidenceModel {
+  uint32_t feature_set = kConfidenceFeatureSet;
   LinearModel retrieval;   // P(best database image overlaps the query)
   LinearModel pose;        // P(pose within the calibration threshold)
   LinearModel log_error;   // log(position error), map units
@@ -83,11 +92,10 @@ struct ConfidenceModel {
   Combination combination = Combination::kProduct;
   bool empty() const { return retrieval.empty() || pose.empty(); }
 
-  // Serialised as floats for the map's ConfidenceModel table: [n, bias, w...].
-  static bool Parse(const float* retrieval, size_t nr, const float* pose, size_t np,
-                    ConfidenceModel* out);
-  std::vector<float> RetrievalBlob() const;
-  std::vector<float> PoseBlob() const;  // pose model, error model, threshold, combination
+  // Empty when the model is one this library can use: its feature set, weight
+  // counts equal to the feature counts, finite values, a known combination and
+  // a threshold in (0, 1). Otherwise what is wrong, in words.
+  std::string Problem() const;
 };
 
 struct ConfidenceOutput {

@@ -43,10 +43,7 @@ Localizer::Localizer(const MapView* map, const LocalizerOptions& options)
       has_building_ = true;
     }
   }
-  size_t nr = 0, np = 0;
-  const float* r = map->confidence_retrieval(&nr);
-  const float* p = map->confidence_pose(&np);
-  if (nr && np) ConfidenceModel::Parse(r, nr, p, np, &model_);  // malformed: stay uncalibrated
+  model_ = map->confidence_model();  // checked at open; empty when uncalibrated
   // Median nearest-neighbour spacing of the database cameras (a sample of at
   // most 256 images), the unit of the retrieval-proximity feature.
   const uint32_t n = map->num_images();

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "common/pose.h"
+#include "confidence/confidence.h"
 #include "features/descriptor_codec.h"
 #include "index/kd_forest.h"
 #include "map/keypoint_block.h"
@@ -46,7 +47,7 @@ struct MapData {
   std::vector<Eigen::Vector3d> building_directions;
   std::vector<double> building_weights;
   bool building_manhattan = false;
-  std::vector<float> confidence_retrieval, confidence_pose;  // empty until calibrated
+  ConfidenceModel confidence;  // empty until calibrated; written as floats
 };
 
 }  // namespace vloc

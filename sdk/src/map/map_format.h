@@ -20,7 +20,9 @@ namespace vloc {
 constexpr char kMapMagic[8] = {'V', 'L', 'O', 'C', 'M', 'A', 'P', '\0'};
 // 2: section checksums span whole vectors of structs (1 covered only their first
 // 8 bytes per element on 64-bit hosts, so 1's maps did not open on 32-bit ones).
-constexpr uint32_t kSchemaVersion = 2;
+// 3: the confidence model is a typed table (Map.confidence_model), checked at
+// open, instead of two float blobs.
+constexpr uint32_t kSchemaVersion = 3;
 constexpr uint32_t kMapHeaderSize = 32;
 
 struct MapHeader {

@@ -24,7 +24,30 @@ uint64_t Bytes(const flatbuffers::Vector<T>* v) {
 
 bool Finite(double v) { return std::isfinite(v); }
 
+template <typename Table>
+bool ReadLinear(const Table* t, LinearModel* m) {
+  if (!t) return false;
+  m->bias = t->bias();
+  m->weights.clear();
+  if (t->weights()) m->weights.assign(t->weights()->begin(), t->weights()->end());
+  return true;
+}
+
 }  // namespace
+
+Status ReadConfidenceModel(const fb::ConfidenceModel& t, ConfidenceModel* out) {
+  ConfidenceModel m;
+  m.feature_set = t.feature_set();
+  if (!ReadLinear(t.retrieval(), &m.retrieval)) return Corrupt("confidence model: no retrieval model");
+  if (!ReadLinear(t.pose(), &m.pose)) return Corrupt("confidence model: no pose model");
+  if (!ReadLinear(t.log_error(), &m.log_error)) return Corrupt("confidence model: no error model");
+  m.combination = Combination(int(t.combination()));
+  m.threshold = t.threshold();
+  const std::string problem = m.Problem();
+  if (!problem.empty()) return Corrupt("confidence model: " + problem);
+  *out = std::move(m);
+  return Status::Ok();
+}
 
 const char* SectionName(uint8_t s) {
   switch (fb::Section(s)) {
@@ -154,6 +177,11 @@ Status MapView::Open(const uint8_t* data, size_t size, MapView* out) {
       }
     }
   }
+  if (const fb::ConfidenceModel* c = root->confidence_model()) {
+    ConfidenceModel model;
+    const Status st = ReadConfidenceModel(*c, &model);
+    if (!st.ok()) return st;
+  }
   const fb::KdForest* index = root->index();
   if (index) {
     if (!index->nodes() || !index->tree_node_begin() || !index->permutation() ||
@@ -264,16 +292,12 @@ Eigen::Vector3f MapView::point(uint32_t i) const {
   return {p->x(), p->y(), p->z()};
 }
 
-const float* MapView::confidence_retrieval(size_t* n) const {
-  const fb::ConfidenceModel* c = root_->confidence();
-  *n = c && c->retrieval_weights() ? c->retrieval_weights()->size() : 0;
-  return *n ? c->retrieval_weights()->data() : nullptr;
-}
+bool MapView::calibrated() const { return root_->confidence_model() != nullptr; }
 
-const float* MapView::confidence_pose(size_t* n) const {
-  const fb::ConfidenceModel* c = root_->confidence();
-  *n = c && c->pose_weights() ? c->pose_weights()->size() : 0;
-  return *n ? c->pose_weights()->data() : nullptr;
+ConfidenceModel MapView::confidence_model() const {
+  ConfidenceModel m;
+  if (const fb::ConfidenceModel* c = root_->confidence_model()) ReadConfidenceModel(*c, &m);
+  return m;
 }
 
 bool MapView::building_directions(std::vector<Eigen::Vector3d>* directions,
@@ -319,8 +343,12 @@ std::vector<std::pair<std::string, uint64_t>> MapView::SectionSizes() const {
     s.push_back({"index_nodes", Bytes(ix->nodes()) + Bytes(ix->tree_node_begin())});
     s.push_back({"index_permutation", Bytes(ix->permutation())});
   }
-  if (const fb::ConfidenceModel* c = root_->confidence()) {
-    s.push_back({"confidence", Bytes(c->retrieval_weights()) + Bytes(c->pose_weights())});
+  if (const fb::ConfidenceModel* c = root_->confidence_model()) {
+    uint64_t bytes = 0;
+    if (c->retrieval()) bytes += Bytes(c->retrieval()->weights());
+    if (c->pose()) bytes += Bytes(c->pose()->weights());
+    if (c->log_error()) bytes += Bytes(c->log_error()->weights());
+    s.push_back({"confidence", bytes});
   }
   return s;
 }
@@ -369,11 +397,7 @@ Status LoadMapData(const MapView& v, MapData* out) {
     m.index.permutation.assign(ix.permutation, ix.permutation + ix.permutation_size);
   }
   v.building_directions(&m.building_directions, &m.building_weights, &m.building_manhattan);
-  size_t nr = 0, np = 0;
-  const float* r = v.confidence_retrieval(&nr);
-  const float* p = v.confidence_pose(&np);
-  if (r) m.confidence_retrieval.assign(r, r + nr);
-  if (p) m.confidence_pose.assign(p, p + np);
+  m.confidence = v.confidence_model();
   *out = std::move(m);
   return Status::Ok();
 }

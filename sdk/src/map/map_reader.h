@@ -20,6 +20,7 @@ namespace vloc {
 namespace fb {
 struct Map;
 struct ImageRecord;
+struct ConfidenceModel;
 }  // namespace fb
 
 class MapView {
@@ -58,10 +59,10 @@ class MapView {
   bool has_index() const { return !index_.empty(); }
   const KdForestView& index() const { return index_; }
 
-  // The confidence model's float blobs (see confidence/confidence.h); sizes 0
-  // when the map is not calibrated.
-  const float* confidence_retrieval(size_t* n) const;
-  const float* confidence_pose(size_t* n) const;
+  // The calibrated confidence model (checked at Open); empty when the map is
+  // not calibrated.
+  bool calibrated() const;
+  ConfidenceModel confidence_model() const;
 
   // The building's dominant horizontal directions (see the schema); false when
   // the map has none.
@@ -91,6 +92,10 @@ class MapView {
 // Everything in `map` as an owning MapData (decodes every keypoint block), for
 // tools that rewrite a map, e.g. to add a calibrated confidence model.
 Status LoadMapData(const MapView& map, MapData* out);
+
+// The map's ConfidenceModel table as a model, or kMapCorrupt saying what is
+// wrong: a sub-model missing, or ConfidenceModel::Problem(). Open runs it.
+Status ReadConfidenceModel(const fb::ConfidenceModel& table, ConfidenceModel* out);
 
 // Section names as messages and inspect print them.
 const char* SectionName(uint8_t section);

@@ -37,10 +37,7 @@ std::vector<SectionRange> EnumerateSections(const fb::Map* root) {
     Add(&out, fb::Section::IndexTreeBegin, ix->tree_node_begin());
     Add(&out, fb::Section::IndexPermutation, ix->permutation());
   }
-  if (const fb::ConfidenceModel* c = root->confidence()) {
-    Add(&out, fb::Section::ConfidenceRetrieval, c->retrieval_weights());
-    Add(&out, fb::Section::ConfidencePose, c->pose_weights());
-  }
+  // The confidence model's tables are a few dozen floats: Meta covers them.
   return out;
 }
 
