@@ -25,7 +25,7 @@ struct CalibrationOptions {
   double pose_threshold_deg = 10.0; // ...and this: (1 m, 10 deg), the looser of the benchmark thresholds
   unsigned threads = 0;
   bool quiet = false;
-  vloc_localizer_options localizer;  // as the app will run it
+  vloc_localizer_options localizer{};  // as the app will run it
 };
 
 struct CalibrationSample {

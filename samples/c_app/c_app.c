@@ -80,6 +80,7 @@ int main(int argc, char** argv) {
     fprintf(stderr, "c_app: cannot open the map: %s (%s)\n", message, vloc_status_str(status));
     goto done;
   }
+  options.struct_size = 0; /* this header's struct: the defaults fill all of it */
   vloc_localizer_options_default(&options);
   status = vloc_localizer_create(map, &options, &localizer, message, sizeof(message));
   if (status != VLOC_OK) {

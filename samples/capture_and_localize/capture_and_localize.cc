@@ -228,7 +228,7 @@ int Run(const Args& a) {
   }
   if (a.list) return List(imu_options);
 
-  vloc_localizer_options opt;
+  vloc_localizer_options opt{};
   vloc_localizer_options_default(&opt);
   if (a.max_image_size) opt.max_image_size = a.max_image_size;
   if (a.max_features) opt.max_features = a.max_features;

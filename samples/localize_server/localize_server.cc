@@ -386,7 +386,7 @@ int Run(const Args& a) {
   cfg.max_body = size_t(a.max_body_mb) << 20;
   cfg.max_side = a.max_side;
   const unsigned long max_seconds = a.max_seconds;
-  vloc_localizer_options opt;
+  vloc_localizer_options opt{};
   vloc_localizer_options_default(&opt);
   if (a.max_image_size) opt.max_image_size = a.max_image_size;
   if (a.max_features) opt.max_features = a.max_features;

@@ -123,7 +123,7 @@ void AddOptions(CLI::App* app, LocalizeArgs* a, const vloc_localizer_options& de
 }
 
 int Run(const LocalizeArgs& args) {
-  vloc_localizer_options opt;
+  vloc_localizer_options opt{};
   vloc_localizer_options_default(&opt);
   opt.max_image_size = args.max_image_size;
   opt.max_features = args.max_features;
@@ -273,7 +273,7 @@ int main(int argc, char** argv) {
                "C API, and writes the visual-localisation benchmark's pose format.",
                "vloc-localize");
   vloc::tools::ConfigureApp(&app);
-  vloc_localizer_options defaults;
+  vloc_localizer_options defaults{};
   vloc_localizer_options_default(&defaults);
   vloc::LocalizeArgs args;
   vloc::AddOptions(&app, &args, defaults);

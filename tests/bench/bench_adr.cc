@@ -102,7 +102,7 @@ int Run(const std::string& map_path, const std::string& sim) {
     std::fprintf(stderr, "%s\n", st.message.c_str());
     return 1;
   }
-  vloc_localizer_options o;
+  vloc_localizer_options o{};
   vloc_localizer_options_default(&o);
   LocalizerOptions lo;
   if (!capi::ToLocalizerOptions(o, &lo).ok()) return 1;

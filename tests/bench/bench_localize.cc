@@ -74,7 +74,7 @@ int Run(const BenchArgs& args) {
   }
   const unsigned repeats = args.repeats;
   const std::vector<unsigned>& sizes = args.sizes;
-  vloc_localizer_options base;
+  vloc_localizer_options base{};
   vloc_localizer_options_default(&base);
   if (args.checks) base.kd_max_checks = args.checks;
   if (args.features) base.max_features = args.features;

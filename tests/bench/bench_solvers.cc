@@ -94,7 +94,7 @@ int Run(const std::vector<std::string>& maps, const std::vector<std::string>& qu
         const bool needs_gravity = solvers[si] != VLOC_SOLVER_PNP && solvers[si] != VLOC_SOLVER_AUTO;
         if (needs_gravity && (c.kind == 0 || !d.has_gravity_map)) continue;
         if (c.kind == 1 && d.ds.accelerometer.empty()) continue;
-        vloc_localizer_options o;
+        vloc_localizer_options o{};
         vloc_localizer_options_default(&o);
         o.solver = solvers[si];
         vloc_localizer* loc = nullptr;

@@ -61,6 +61,35 @@ static int untouched(const unsigned char* p, size_t n) {
   return 1;
 }
 
+/* vloc_localizer_options_default writes struct_size bytes when the caller sets
+ * a known size, this header's sizeof when it is 0 or not a size; never past it.
+ * (The first release's size is still sizeof: no size lies strictly between.) */
+static void check_options_default(void) {
+  const uint32_t first_release =
+      (uint32_t)(offsetof(vloc_localizer_options, random_seed) + sizeof(uint64_t));
+  const uint32_t sizes[] = {0, first_release, (uint32_t)sizeof(vloc_localizer_options),
+                            (uint32_t)sizeof(options_next), 3, 0xFFFFFFFFu};
+  vloc_localizer_options plain;
+  options_next o;
+  size_t i;
+  memset(&plain, 0, sizeof(plain));
+  vloc_localizer_options_default(&plain);
+  CHECK(plain.struct_size == sizeof(plain));
+  CHECK(plain.min_inliers >= 4 && plain.max_features > 0 && plain.reprojection_error_px > 0);
+  for (i = 0; i < sizeof(sizes) / sizeof(sizes[0]); ++i) {
+    const uint32_t expect = sizes[i] >= first_release && sizes[i] <= sizeof(vloc_localizer_options)
+                                ? sizes[i]
+                                : (uint32_t)sizeof(vloc_localizer_options);
+    memset(&o, CANARY, sizeof(o));
+    o.s.struct_size = sizes[i];
+    vloc_localizer_options_default(&o.s);
+    CHECK(o.s.struct_size == expect);
+    CHECK(untouched((const unsigned char*)&o + expect, sizeof(o) - expect));
+    CHECK(memcmp((const unsigned char*)&o + sizeof(uint32_t),
+                 (const unsigned char*)&plain + sizeof(uint32_t), expect - sizeof(uint32_t)) == 0);
+  }
+}
+
 /* A binary PGM (P5, maxval 255, no comments), as make_query_pgm writes it. */
 static uint8_t* read_pgm(const char* path, uint32_t* w, uint32_t* h) {
   FILE* f = fopen(path, "rb");
@@ -113,6 +142,7 @@ int main(int argc, char** argv) {
     fprintf(stderr, "usage: %s MAP.vloc QUERY.pgm fx fy cx cy ax ay az\n", argv[0]);
     return 2;
   }
+  check_options_default();
   probe = fopen(argv[1], "rb");
   if (probe == NULL) {
     printf("SKIP: %s does not exist\n", argv[1]);
@@ -152,8 +182,9 @@ int main(int argc, char** argv) {
   CHECK(vloc_map_get_info(map, &info_old) == VLOC_ERROR_INVALID_ARGUMENT);
 
   /* The 0.1 caller: the structs it knew, at their 0.1 sizes. */
-  vloc_localizer_options_default(&opt_old);
   opt_old.struct_size = sizeof(vloc_localizer_options); /* unchanged since 0.1 */
+  vloc_localizer_options_default(&opt_old);
+  CHECK(opt_old.struct_size == sizeof(vloc_localizer_options));
   s = vloc_localizer_create(map, &opt_old, &old_loc, message, sizeof(message));
   CHECK(s == VLOC_OK);
   memset(&im_old, 0, sizeof(im_old));

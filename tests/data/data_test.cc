@@ -525,7 +525,7 @@ TEST(Localize, BadInputGetsAStatusAndAMessage) {
   EXPECT_EQ(r.status, VLOC_NOT_LOCALISED);
   vloc_localizer_destroy(loc);
   // Options and constructor arguments.
-  vloc_localizer_options o;
+  vloc_localizer_options o{};
   vloc_localizer_options_default(&o);
   o.max_image_size = 10;
   EXPECT_EQ(vloc_localizer_create(map.map, &o, &loc, nullptr, 0), VLOC_ERROR_INVALID_ARGUMENT);

@@ -200,7 +200,12 @@ typedef struct vloc_localizer_options {
   uint64_t random_seed;        /* RANSAC is deterministic for a given seed */
 } vloc_localizer_options;
 
-/* Fills `options` with the defaults; sets struct_size. */
+/* Fills `options` with the defaults and sets struct_size to the number of bytes
+ * written. Set options->struct_size before the call: 0 for this header's struct
+ * (`vloc_localizer_options o = {0};`), or the sizeof of the caller's struct when
+ * it is an older, shorter one; then no byte past it is written. A struct_size
+ * below the first release's size or above this library's sizeof is taken as 0:
+ * the whole struct this library knows is written. */
 VLOC_API void vloc_localizer_options_default(vloc_localizer_options* options);
 
 typedef struct vloc_localizer vloc_localizer;

@@ -54,7 +54,7 @@ struct Result {
 };
 
 inline vloc_localizer_options DefaultOptions() {
-  vloc_localizer_options o;
+  vloc_localizer_options o{};  // struct_size 0: this header's struct
   vloc_localizer_options_default(&o);
   return o;
 }

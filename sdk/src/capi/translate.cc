@@ -76,7 +76,7 @@ Status ReadStruct(const T& in, size_t first_release_size, const char* name, T* o
 StatusCode FromCStatus(vloc_status c) { return static_cast<StatusCode>(c); }
 
 Status ToLocalizerOptions(const vloc_localizer_options& c, LocalizerOptions* out) {
-  vloc_localizer_options o;
+  vloc_localizer_options o{};
   vloc_localizer_options_default(&o);
   Status st = ReadStruct(c, kFirstReleaseSize_vloc_localizer_options, "vloc_localizer_options", &o);
   if (!st.ok()) return st;

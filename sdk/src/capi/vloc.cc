@@ -157,19 +157,27 @@ const char* vloc_map_image_name(const vloc_map* map, uint32_t index) {
 
 void vloc_localizer_options_default(vloc_localizer_options* o) {
   if (o == nullptr) return;
-  std::memset(static_cast<void*>(o), 0, sizeof(*o));
-  o->struct_size = sizeof(*o);
+  // An older caller's struct is shorter than this one: write only its bytes.
+  // 0, or anything that is not a known size, means this library's struct.
+  size_t size = o->struct_size;
+  if (size < vloc::capi::kFirstReleaseSize_vloc_localizer_options || size > sizeof(*o)) {
+    size = sizeof(*o);
+  }
+  vloc_localizer_options c;
+  std::memset(static_cast<void*>(&c), 0, sizeof(c));
+  c.struct_size = uint32_t(size);
   const vloc::LocalizerOptions d;  // the defaults are defined there, once
-  o->max_image_size = d.max_image_size;
-  o->max_features = d.max_features;
-  o->num_candidates = d.num_candidates;
-  o->num_pose_candidates = d.num_pose_candidates;
-  o->kd_max_checks = d.kd_max_checks;
-  o->min_inliers = d.min_inliers;
-  o->reprojection_error_px = d.reprojection_error_px;
-  o->solver = static_cast<vloc_solver>(d.solver);
-  o->ransac_max_iterations = d.ransac_max_iterations;
-  o->random_seed = d.random_seed;
+  c.max_image_size = d.max_image_size;
+  c.max_features = d.max_features;
+  c.num_candidates = d.num_candidates;
+  c.num_pose_candidates = d.num_pose_candidates;
+  c.kd_max_checks = d.kd_max_checks;
+  c.min_inliers = d.min_inliers;
+  c.reprojection_error_px = d.reprojection_error_px;
+  c.solver = static_cast<vloc_solver>(d.solver);
+  c.ransac_max_iterations = d.ransac_max_iterations;
+  c.random_seed = d.random_seed;
+  std::memcpy(static_cast<void*>(o), &c, size);
 }
 
 vloc_status vloc_localizer_create(const vloc_map* map, const vloc_localizer_options* options,
