@@ -178,9 +178,10 @@ typedef enum vloc_solver {
   VLOC_SOLVER_AUTO = 0,    /* per query, from the evidence (see the README's ablation) */
   VLOC_SOLVER_PNP = 1,     /* P3P in LO-RANSAC; gravity ignored for hypotheses */
   VLOC_SOLVER_UPRIGHT = 2, /* gravity-aligned 2-point solver; needs gravity */
-  /* Seed 000: pitch/roll from gravity, yaw from vanishing points aligned to the
-   * map's building directions, then translation by the constrained homography
-   * with scale from the sparse depth. Needs gravity and a map built with it. */
+  /* Liang et al., IPIN 2013: pitch/roll from gravity, yaw from vanishing points
+   * aligned to the map's building directions, then translation by the
+   * constrained homography with scale from the sparse depth. Needs gravity and
+   * a map built with it. */
   VLOC_SOLVER_VP_HOMOGRAPHY = 3,
   /* The same rotation, translation directly from 2D-3D matches (2-point). */
   VLOC_SOLVER_VP_TRANSLATION = 4
@@ -257,9 +258,10 @@ typedef struct vloc_result {
    * VP_* solver); 0 when AUTO fell back to P3P, and when there is no pose. */
   uint32_t used_gravity;
   vloc_stage_times times;
-  /* Appended in 0.1: the two halves of the calibrated confidence (seed 000
-   * section IV) and the predicted position error (map units); all three are 0
-   * when the map has no calibrated model (has_calibrated_confidence == 0). */
+  /* Appended in 0.1: the two halves of the calibrated confidence (Liang et al.,
+   * IPIN 2013, section IV) and the predicted position error (map units); all
+   * three are 0 when the map has no calibrated model (has_calibrated_confidence
+   * == 0). */
   double retrieval_confidence;
   double pose_confidence;
   double predicted_position_error;

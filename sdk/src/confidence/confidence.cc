@@ -109,7 +109,7 @@ ConfidenceOutput Evaluate(const ConfidenceModel& m, const RetrievalFeatures& r,
   o.retrieval = m.retrieval.Probability(rv.data(), rv.size());
   o.pose = m.pose.Probability(pv.data(), pv.size());
   switch (m.combination) {
-    case Combination::kMean: o.overall = 0.5 * (o.retrieval + o.pose); break;  // the paper's
+    case Combination::kMean: o.overall = 0.5 * (o.retrieval + o.pose); break;  // Liang et al.'s
     case Combination::kProduct: o.overall = o.retrieval * o.pose; break;
     case Combination::kPose: o.overall = o.pose; break;
   }

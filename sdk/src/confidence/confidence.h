@@ -75,7 +75,7 @@ struct LinearModel {
   double Probability(const double* x, size_t n) const;  // sigmoid(Linear)
 };
 
-// How the two probabilities make the overall confidence: the seed's mean,
+// How the two probabilities make the overall confidence: Liang et al.'s mean,
 // their product (both must hold), or the pose probability alone (a right pose
 // implies a right retrieval). Calibration keeps the one with the lowest
 // cross-validated Brier score against "the pose is right".
