@@ -258,6 +258,81 @@ TEST_F(LocalizeStages, AutoFallsBackToP3PWhenGravityMisleadsAndSaysSo) {
   EXPECT_TRUE(SolverUsesGravity(up.solver));
 }
 
+TEST(CorrespondencePool, HoldsEachQueryKeypointOnceFromTheFirstCandidateThatHasIt) {
+  Correspondences a, b, pool;
+  for (uint32_t q : {0u, 2u, 4u}) a.Add(Eigen::Vector2d(q, 0), Eigen::Vector3d(q, 0, 1), q, 7, 0, 0, 1);
+  for (uint32_t q : {2u, 3u, 4u, 5u}) b.Add(Eigen::Vector2d(q, 1), Eigen::Vector3d(q, 1, 1), q, 9, 0, 0, 2);
+  std::vector<char> in_pool(6, 0);
+  AddToPool(a, &in_pool, &pool);
+  AddToPool(b, &in_pool, &pool);
+  EXPECT_EQ(pool.query, (std::vector<uint32_t>{0, 2, 4, 3, 5}));
+  EXPECT_EQ(pool.db_image, (std::vector<uint32_t>{7, 7, 7, 9, 9}));
+  EXPECT_EQ(pool.p3[1], Eigen::Vector3d(2, 0, 1));  // a's, not b's
+  EXPECT_EQ(pool.db_depth[3], 2.0);
+  EXPECT_EQ(in_pool, (std::vector<char>{1, 0, 1, 1, 1, 1}));
+}
+
+TEST_F(LocalizeStages, PoseOverCandidatesKeepsTheBestAndPoolsEveryVerifiedCandidate) {
+  RetrievalVotes votes;
+  std::vector<VerifiedCandidate> verified;
+  Verified(&votes, &verified);
+  // Candidates cut from the true one, so each has an exact pose to find: A
+  // holds 40% of its matches, B all of them (more inliers, ranked after A), C
+  // too few to try a pose, which ends the walk before D.
+  const VerifiedCandidate& full = verified[0];
+  auto cut = [&](size_t n) {
+    VerifiedCandidate v = full;
+    v.matches.resize(n);
+    v.report.verified = uint32_t(n);
+    return v;
+  };
+  const std::vector<VerifiedCandidate> ranked = {cut(full.matches.size() * 2 / 5),
+                                                 cut(full.matches.size()), cut(kMinVerified - 1),
+                                                 cut(full.matches.size())};
+  std::vector<Correspondences> own(2);
+  Correspondences expect_pool;
+  std::vector<char> in_pool(query_px_.size(), 0);
+  for (size_t i = 0; i < 2; ++i) {
+    ASSERT_TRUE(BuildCorrespondences(map_, ranked[i], query_px_, &cache_, &own[i]).ok());
+    AddToPool(own[i], &in_pool, &expect_pool);
+  }
+  ASSERT_GE(own[0].size(), 30u);  // enough for a pose on its own
+  PoseProblem p;
+  p.K = kK;
+  p.requested = Solver::kPnp;
+  p.first_choice = Solver::kPnp;
+  for (uint32_t max_tried : {1u, 3u}) {
+    std::vector<VerifiedCandidate> cands = ranked;
+    CandidatesPose out;
+    ASSERT_TRUE(EstimatePoseOverCandidates(map_, p, query_px_, max_tried, &cache_, &cands, &out).ok());
+    ASSERT_TRUE(out.solved);
+    EXPECT_EQ(out.solver, Solver::kPnp);
+    EXPECT_LT(RotationErrorDeg(out.best.pose, truth_), 0.05);
+    EXPECT_LT(PositionError(out.best.pose, truth_), 0.005);
+    // A and B pooled, tried or not, one entry per query keypoint; not D.
+    EXPECT_EQ(out.pool.query, expect_pool.query);
+    EXPECT_EQ(out.pool.p3, expect_pool.p3);
+    EXPECT_EQ(out.pool.size(), own[1].size());
+    // Tried candidates report their inliers; the kept pose is the one with
+    // the most, scored on its own candidate's correspondences.
+    const size_t kept = max_tried == 1 ? 0 : 1;
+    EXPECT_GT(cands[0].report.pose_inliers, 0u);
+    EXPECT_EQ(cands[1].report.pose_inliers > 0, max_tried > 1);
+    EXPECT_EQ(cands[2].report.pose_inliers, 0u);
+    EXPECT_EQ(cands[3].report.pose_inliers, 0u);
+    EXPECT_EQ(out.best.stats.num_inliers, cands[kept].report.pose_inliers);
+    EXPECT_EQ(out.best.num_matches, own[kept].size());
+    if (max_tried > 1) EXPECT_GT(cands[1].report.pose_inliers, cands[0].report.pose_inliers);
+  }
+  // No candidate with enough verified matches: nothing walked, no pose.
+  std::vector<VerifiedCandidate> weak = {cut(kMinVerified - 1), cut(full.matches.size())};
+  CandidatesPose none;
+  ASSERT_TRUE(EstimatePoseOverCandidates(map_, p, query_px_, 3, &cache_, &weak, &none).ok());
+  EXPECT_FALSE(none.solved);
+  EXPECT_EQ(none.pool.size(), 0u);
+  EXPECT_EQ(none.best.num_matches, 0u);
+}
+
 TEST_F(LocalizeStages, ConfidenceFeaturesAreNamedAndInTheModelsOrder) {
   RetrievalVotes votes;
   std::vector<VerifiedCandidate> cands;

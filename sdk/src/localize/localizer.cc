@@ -122,6 +122,103 @@ Status Localizer::CheckInputs(const QueryIntrinsics& camera, const GravityReadin
   return Status::Ok();
 }
 
+PoseProblem Localizer::MakePoseProblem(const PinholeK& K, bool can_use_gravity,
+                                       const Eigen::Vector3d& g_cam,
+                                       LazyYawCandidates* yaws) const {
+  PoseProblem problem;
+  problem.ransac.max_reprojection_error_px = opt_.reprojection_error_px;
+  problem.ransac.max_iterations = opt_.ransac_max_iterations;
+  problem.ransac.seed = opt_.random_seed;
+  if (can_use_gravity) {
+    problem.ransac.gravity_cam = g_cam;
+    problem.ransac.gravity_world = map_->gravity_world();
+  }
+  problem.K = K;
+  problem.requested = opt_.solver;
+  problem.first_choice = opt_.solver == Solver::kAuto ? AutoSolver(can_use_gravity) : opt_.solver;
+  problem.can_use_gravity = can_use_gravity;
+  problem.has_building = has_building_;
+  problem.min_inliers = opt_.min_inliers;
+  problem.yaws = yaws;
+  return problem;
+}
+
+PoseFeatures Localizer::PoseEvidenceOf(const CandidatesPose& poses, const QueryFeatures& q,
+                                       const cv::Mat& gray, bool can_use_gravity,
+                                       const Eigen::Vector3d& g_cam) const {
+  if (!poses.solved) return PoseFeatures();
+  PoseEvidence e;
+  e.pose = &poses.best;
+  e.pool = &poses.pool;
+  e.K = q.K;
+  e.threshold_px = opt_.reprojection_error_px;
+  e.image_width = gray.cols * q.scale;
+  e.image_height = gray.rows * q.scale;
+  e.gravity = can_use_gravity;
+  e.gravity_cam = g_cam;
+  e.gravity_world = map_->gravity_world();
+  return ComputePoseFeatures(e);
+}
+
+void Localizer::FillDetails(const std::vector<VerifiedCandidate>& cands, uint32_t total_votes,
+                            const QueryFeatures& q, const CandidatesPose& poses,
+                            const RetrievalFeatures& rf, const PoseFeatures& pf,
+                            LocalizeDetails* details) const {
+  details->candidates.clear();
+  for (const VerifiedCandidate& v : cands) details->candidates.push_back(v.report);
+  details->total_votes = total_votes;
+  // The final inliers, in original query pixels, for match overlays.
+  const double thr2 = opt_.reprojection_error_px * opt_.reprojection_error_px;
+  const Correspondences& pool = poses.pool;
+  details->inliers.clear();
+  for (size_t i = 0; poses.solved && i < pool.size(); ++i) {
+    if (!IsInlier(poses.best.pose, q.K, pool, i, thr2)) continue;
+    const cv::Point2f& qo = q.original_px[pool.query[i]];
+    details->inliers.push_back({Eigen::Vector2f(qo.x, qo.y), pool.db_image[i], pool.db_px[i],
+                                pool.p3[i].cast<float>()});
+  }
+  details->retrieval_features = rf;
+  details->pose_features = pf;
+  details->have_pose = poses.solved;
+  details->pose = poses.best.pose;
+}
+
+void Localizer::FillResult(const CandidatesPose& poses, const RetrievalFeatures& rf,
+                           const PoseFeatures& pf, LocalizeResult* result) const {
+  const RefinedPose& best = poses.best;
+  const bool have_pose = poses.solved;
+  result->num_matches = best.num_matches;
+  result->ransac_iterations = best.stats.iterations;
+  result->num_inliers = have_pose ? best.stats.num_inliers : 0;
+  // The solver that produced the pose: AUTO's P3P fallback uses no gravity.
+  result->solver = have_pose ? poses.solver : Solver::kAuto;
+  result->used_gravity = have_pose && SolverUsesGravity(poses.solver);
+  bool localised = have_pose && best.stats.num_inliers >= opt_.min_inliers;
+  ConfidenceOutput conf;
+  const bool calibrated = !model_.empty();
+  if (localised && calibrated) {
+    conf = Evaluate(model_, rf, pf);
+    localised = conf.overall >= model_.threshold;
+  } else if (localised) {
+    // Uncalibrated map: monotone in the inlier count, 0.5 at twice the minimum.
+    const double x = (double(best.stats.num_inliers) - 2.0 * opt_.min_inliers) / (0.5 * opt_.min_inliers);
+    conf.overall = 1.0 / (1.0 + std::exp(-x));
+  }
+  if (localised) {
+    result->pose = best.pose;
+    result->mean_reprojection_error_px = best.stats.mean_reprojection_error_px;
+    result->confidence = conf.overall;
+    if (calibrated) {
+      result->retrieval_confidence = conf.retrieval;
+      result->pose_confidence = conf.pose;
+      result->predicted_position_error = conf.predicted_error;
+      result->has_calibrated_confidence = true;
+    }
+  }
+  result->status = localised ? StatusCode::kOk : StatusCode::kNotLocalised;
+}
+
+// The stages in order (localizer.h), each timed.
 Status Localizer::Localize(const ImageView& image, const QueryIntrinsics& camera,
                            const GravityReading* gravity, LocalizeResult* result,
                            LocalizeDetails* details) {
@@ -158,124 +255,21 @@ Status Localizer::Localize(const ImageView& image, const QueryIntrinsics& camera
 
   const bool can_use_gravity = map_->gravity_known() && gravity != nullptr;
   LazyYawCandidates yaws(gray, camera, g_cam, building_, map_->gravity_world());
-  PoseProblem problem;
-  problem.ransac.max_reprojection_error_px = opt_.reprojection_error_px;
-  problem.ransac.max_iterations = opt_.ransac_max_iterations;
-  problem.ransac.seed = opt_.random_seed;
-  if (can_use_gravity) {
-    problem.ransac.gravity_cam = g_cam;
-    problem.ransac.gravity_world = map_->gravity_world();
+  const PoseProblem problem = MakePoseProblem(q.K, can_use_gravity, g_cam, &yaws);
+  CandidatesPose poses;
+  st = EstimatePoseOverCandidates(*map_, problem, q.work_px, opt_.num_pose_candidates,
+                                  &keypoints_, &cands, &poses);
+  if (!st.ok()) return st;
+  if (poses.solved) {
+    poses.best = RescoreAndRefine(poses.best, poses.pool, q.K, opt_.reprojection_error_px);
   }
-  problem.K = q.K;
-  problem.requested = opt_.solver;
-  problem.first_choice = opt_.solver == Solver::kAuto ? AutoSolver(can_use_gravity) : opt_.solver;
-  problem.can_use_gravity = can_use_gravity;
-  problem.has_building = has_building_;
-  problem.min_inliers = opt_.min_inliers;
-  problem.yaws = &yaws;
-  // The best-supported pose over the first num_pose_candidates candidates with
-  // enough verified matches. The pool holds one correspondence per query
-  // keypoint, from the best-ranked candidate that has it, so that no inlier
-  // is counted twice when the pose is re-scored on all of them.
-  RefinedPose best;
-  Solver best_solver = Solver::kAuto;
-  bool have_pose = false;
-  uint32_t tried = 0;
-  Correspondences pool;
-  std::vector<char> in_pool(q.size(), 0);
-  for (VerifiedCandidate& v : cands) {
-    if (v.report.verified < kMinVerified) break;
-    Correspondences c;
-    st = BuildCorrespondences(*map_, v, q.work_px, &keypoints_, &c);
-    if (!st.ok()) return st;
-    for (size_t k = 0; k < c.size(); ++k) {
-      if (in_pool[c.query[k]]) continue;
-      in_pool[c.query[k]] = 1;
-      pool.AddFrom(c, k);
-    }
-    if (tried >= opt_.num_pose_candidates) continue;  // still pooled
-    ++tried;
-    const CandidatePose cp = EstimateCandidatePose(*map_, problem, c, v.report.image);
-    if (!cp.solved) continue;
-    v.report.pose_inliers = cp.stats.num_inliers;
-    if (!have_pose || cp.stats.num_inliers > best.stats.num_inliers) {
-      best.pose = cp.pose;
-      best.stats = cp.stats;
-      best.num_matches = uint32_t(c.size());
-      best_solver = cp.solver;
-      have_pose = true;
-    }
-  }
-  if (have_pose) best = RescoreAndRefine(best, pool, q.K, opt_.reprojection_error_px);
-  result->num_matches = best.num_matches;
   result->times.pose_ms = lap.LapMs();
-
-  const double thr2 = opt_.reprojection_error_px * opt_.reprojection_error_px;
-  if (details) {
-    details->candidates.clear();
-    for (const VerifiedCandidate& v : cands) details->candidates.push_back(v.report);
-    details->total_votes = votes.total_votes;
-    // The final inliers, in original query pixels, for match overlays.
-    details->inliers.clear();
-    for (size_t i = 0; have_pose && i < pool.size(); ++i) {
-      if (!IsInlier(best.pose, q.K, pool, i, thr2)) continue;
-      const cv::Point2f& qo = q.original_px[pool.query[i]];
-      details->inliers.push_back({Eigen::Vector2f(qo.x, qo.y), pool.db_image[i], pool.db_px[i],
-                                  pool.p3[i].cast<float>()});
-    }
-  }
 
   const RetrievalFeatures rf =
       ComputeRetrievalFeatures(*map_, cands, votes.total_votes, camera_spacing_);
-  PoseFeatures pf;
-  if (have_pose) {
-    PoseEvidence e;
-    e.pose = &best;
-    e.pool = &pool;
-    e.K = q.K;
-    e.threshold_px = opt_.reprojection_error_px;
-    e.image_width = gray.cols * q.scale;
-    e.image_height = gray.rows * q.scale;
-    e.gravity = can_use_gravity;
-    e.gravity_cam = g_cam;
-    e.gravity_world = map_->gravity_world();
-    pf = ComputePoseFeatures(e);
-  }
-  if (details) {
-    details->retrieval_features = rf;
-    details->pose_features = pf;
-    details->have_pose = have_pose;
-    details->pose = best.pose;
-  }
-
-  result->ransac_iterations = best.stats.iterations;
-  result->num_inliers = have_pose ? best.stats.num_inliers : 0;
-  // The solver that produced the pose: AUTO's P3P fallback uses no gravity.
-  result->solver = have_pose ? best_solver : Solver::kAuto;
-  result->used_gravity = have_pose && SolverUsesGravity(best_solver);
-  bool localised = have_pose && best.stats.num_inliers >= opt_.min_inliers;
-  ConfidenceOutput conf;
-  const bool calibrated = !model_.empty();
-  if (localised && calibrated) {
-    conf = Evaluate(model_, rf, pf);
-    localised = conf.overall >= model_.threshold;
-  } else if (localised) {
-    // Uncalibrated map: monotone in the inlier count, 0.5 at twice the minimum.
-    const double x = (double(best.stats.num_inliers) - 2.0 * opt_.min_inliers) / (0.5 * opt_.min_inliers);
-    conf.overall = 1.0 / (1.0 + std::exp(-x));
-  }
-  if (localised) {
-    result->pose = best.pose;
-    result->mean_reprojection_error_px = best.stats.mean_reprojection_error_px;
-    result->confidence = conf.overall;
-    if (calibrated) {
-      result->retrieval_confidence = conf.retrieval;
-      result->pose_confidence = conf.pose;
-      result->predicted_position_error = conf.predicted_error;
-      result->has_calibrated_confidence = true;
-    }
-  }
-  result->status = localised ? StatusCode::kOk : StatusCode::kNotLocalised;
+  const PoseFeatures pf = PoseEvidenceOf(poses, q, gray, can_use_gravity, g_cam);
+  if (details) FillDetails(cands, votes.total_votes, q, poses, rf, pf, details);
+  FillResult(poses, rf, pf, result);
   result->times.total_ms = total.ElapsedMs();
   return Status::Ok();
 }

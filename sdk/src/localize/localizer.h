@@ -24,6 +24,8 @@
 #include "geometry/vanishing.h"
 #include "index/kd_forest.h"
 #include "localize/keypoint_cache.h"
+#include "localize/pose_estimation.h"
+#include "localize/query_features.h"
 #include "localize/types.h"
 #include "localize/verification.h"
 #include "map/map_reader.h"
@@ -77,6 +79,21 @@ class Localizer {
   // The inputs checked; the gravity direction, camera frame (zero when none).
   Status CheckInputs(const QueryIntrinsics& camera, const GravityReading* gravity,
                      Eigen::Vector3d* gravity_cam) const;
+  // The pose stage's inputs for one query (options, gravity when usable).
+  PoseProblem MakePoseProblem(const PinholeK& K, bool can_use_gravity,
+                              const Eigen::Vector3d& gravity_cam, LazyYawCandidates* yaws) const;
+  // The confidence model's pose evidence (all zero without a pose).
+  PoseFeatures PoseEvidenceOf(const CandidatesPose& poses, const QueryFeatures& q,
+                              const cv::Mat& gray, bool can_use_gravity,
+                              const Eigen::Vector3d& gravity_cam) const;
+  void FillDetails(const std::vector<VerifiedCandidate>& candidates, uint32_t total_votes,
+                   const QueryFeatures& q, const CandidatesPose& poses,
+                   const RetrievalFeatures& rf, const PoseFeatures& pf,
+                   LocalizeDetails* details) const;
+  // The answer: counts, solver, and the localised decision with its confidence
+  // (the calibrated model's, or monotone in the inliers on an uncalibrated map).
+  void FillResult(const CandidatesPose& poses, const RetrievalFeatures& rf, const PoseFeatures& pf,
+                  LocalizeResult* result) const;
 
   const MapView* map_;
   LocalizerOptions opt_;

@@ -83,4 +83,33 @@ CandidatePose EstimateCandidatePose(const MapView& map, const PoseProblem& pp,
   return best;
 }
 
+Status EstimatePoseOverCandidates(const MapView& map, const PoseProblem& problem,
+                                  const std::vector<Eigen::Vector2d>& query_px, uint32_t max_tried,
+                                  KeypointCache* keypoints,
+                                  std::vector<VerifiedCandidate>* candidates, CandidatesPose* out) {
+  *out = CandidatesPose();
+  uint32_t tried = 0;
+  std::vector<char> in_pool(query_px.size(), 0);
+  for (VerifiedCandidate& v : *candidates) {
+    if (v.report.verified < kMinVerified) break;
+    Correspondences c;
+    const Status st = BuildCorrespondences(map, v, query_px, keypoints, &c);
+    if (!st.ok()) return st;
+    AddToPool(c, &in_pool, &out->pool);
+    if (tried >= max_tried) continue;  // still pooled
+    ++tried;
+    const CandidatePose cp = EstimateCandidatePose(map, problem, c, v.report.image);
+    if (!cp.solved) continue;
+    v.report.pose_inliers = cp.stats.num_inliers;
+    if (!out->solved || cp.stats.num_inliers > out->best.stats.num_inliers) {
+      out->best.pose = cp.pose;
+      out->best.stats = cp.stats;
+      out->best.num_matches = uint32_t(c.size());
+      out->solver = cp.solver;
+      out->solved = true;
+    }
+  }
+  return Status::Ok();
+}
+
 }  // namespace vloc

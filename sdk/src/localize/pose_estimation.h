@@ -15,11 +15,15 @@
 #include <vector>
 
 #include "common/pose.h"
+#include "common/status.h"
 #include "geometry/absolute_pose.h"
 #include "geometry/vanishing.h"
 #include "geometry/yaw_from_vp.h"
 #include "localize/correspondences.h"
+#include "localize/keypoint_cache.h"
+#include "localize/refinement.h"
 #include "localize/types.h"
+#include "localize/verification.h"
 #include "map/map_reader.h"
 
 namespace vloc {
@@ -67,6 +71,25 @@ struct CandidatePose {
 // Pose of the query from `c`, which came from database image `db_image`.
 CandidatePose EstimateCandidatePose(const MapView& map, const PoseProblem& problem,
                                     const Correspondences& c, uint32_t db_image);
+
+// The best-supported pose over the verified candidates, and the pool of
+// correspondences it is re-scored on (refinement.h).
+struct CandidatesPose {
+  bool solved = false;
+  RefinedPose best;               // num_matches: correspondences of its own candidate
+  Solver solver = Solver::kAuto;  // the one that produced `best`
+  Correspondences pool;           // every candidate walked, see AddToPool
+};
+
+// Walks `candidates` in rank order while they have kMinVerified verified
+// matches: builds each one's correspondences and pools them; the first
+// `max_tried` are tried for a pose, the pose with the most inliers kept (the
+// better-ranked on a tie), and each tried candidate that gives a pose gets
+// its pose_inliers in its report. Errors: a keypoint block that does not decode.
+Status EstimatePoseOverCandidates(const MapView& map, const PoseProblem& problem,
+                                  const std::vector<Eigen::Vector2d>& query_px, uint32_t max_tried,
+                                  KeypointCache* keypoints,
+                                  std::vector<VerifiedCandidate>* candidates, CandidatesPose* out);
 
 }  // namespace vloc
 

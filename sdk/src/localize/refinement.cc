@@ -4,6 +4,14 @@
 
 namespace vloc {
 
+void AddToPool(const Correspondences& c, std::vector<char>* in_pool, Correspondences* pool) {
+  for (size_t k = 0; k < c.size(); ++k) {
+    if ((*in_pool)[c.query[k]]) continue;
+    (*in_pool)[c.query[k]] = 1;
+    pool->AddFrom(c, k);
+  }
+}
+
 RefinedPose RescoreAndRefine(const RefinedPose& in, const Correspondences& pool, const PinholeK& Kq,
                              double threshold_px) {
   RefinedPose out = in;
