@@ -30,12 +30,12 @@ struct ImageFeatures {
   std::vector<Eigen::Vector2d> px;  // undistorted pinhole pixels, working resolution
   std::vector<float> size, angle;
   std::vector<uint8_t> sift;        // n x 128 raw SIFT, rounded to bytes (lossless for SIFT)
-  PinholeCamera camera;             // working resolution, undistorted
+  Camera camera;             // working resolution, undistorted
   Pose pose;
   size_t n() const { return px.size(); }
 };
 
-Eigen::Matrix3d Intrinsics(const PinholeCamera& c) {
+Eigen::Matrix3d Intrinsics(const Camera& c) {
   Eigen::Matrix3d K;
   K << c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1;
   return K;
@@ -212,16 +212,16 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
                         std::to_string(im.camera.height));
       }
       if (opt.gravity_known) {
-        const PinholeK K{im.camera.fx(), im.camera.fy(), im.camera.cx(), im.camera.cy()};
+        const Camera K{im.camera.fx(), im.camera.fy(), im.camera.cx(), im.camera.cy()};
         world_dirs[i] = DetectWorldHorizontalDirections(gray, K, im.pose.R, opt.gravity_world.normalized());
       }
       SiftFeatures sf;
       ExtractSift(gray, opt.max_image_size, opt.max_features, &sf);
       ImageFeatures& f = feats[i];
       const double s = sf.scale;
-      f.camera = {uint32_t(std::lround(gray.cols * s)), uint32_t(std::lround(gray.rows * s)),
-                  im.camera.fx() * s, im.camera.fy() * s, (im.camera.cx() + 0.5) * s - 0.5,
-                  (im.camera.cy() + 0.5) * s - 0.5};
+      f.camera = MakeCamera(uint32_t(std::lround(gray.cols * s)), uint32_t(std::lround(gray.rows * s)),
+                            im.camera.fx() * s, im.camera.fy() * s, (im.camera.cx() + 0.5) * s - 0.5,
+                            (im.camera.cy() + 0.5) * s - 0.5);
       f.pose = im.pose;
       for (size_t k = 0; k < sf.keypoints.size(); ++k) {
         const cv::KeyPoint& kp = sf.keypoints[k];

@@ -70,7 +70,7 @@ TEST_P(MapOfDataset, EveryPointReprojectsIntoItsImagesWithinTwoPixels) {
     const PosedImage& gt = ds.images[i];
     ASSERT_EQ(std::string(map.image_name(i)), gt.name);
     ASSERT_TRUE(map.DecodeKeypoints(i, &kps).ok());
-    const PinholeCamera c = map.image_camera(i);
+    const Camera c = map.image_camera(i);
     const double s = double(c.width) / gt.camera.width;  // working / original
     for (const DbKeypoint& k : kps) {
       if (k.point_id == kNoPoint) continue;

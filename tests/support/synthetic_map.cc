@@ -40,7 +40,7 @@ MapData MakeSyntheticMap(uint32_t num_images, uint32_t points_per_image, uint32_
     im.pose.R.row(1) = y.transpose();
     im.pose.R.row(2) = z.transpose();
     im.pose.t = -im.pose.R * centre;
-    im.camera = {640, 480, 500, 500, 319.5, 239.5};
+    im.camera = MakeCamera(640, 480, 500, 500, 319.5, 239.5);
     for (uint32_t p = 0; p < num_points && im.keypoints.size() < points_per_image; ++p) {
       const Eigen::Vector3d xc = im.pose.Transform(m.points[p].cast<double>());
       if (xc.z() < 0.5) continue;

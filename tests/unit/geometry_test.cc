@@ -301,7 +301,7 @@ TEST(UprightP2P, DefaultConventionYawOnly) {
 // Robust absolute pose.
 
 struct Scene {
-  vloc::PinholeK camera;
+  vloc::Camera camera;
   Pose gt;
   std::vector<Eigen::Vector2d> points2d;
   std::vector<Eigen::Vector3d> points3d;

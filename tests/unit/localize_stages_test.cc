@@ -26,7 +26,7 @@ namespace {
 
 constexpr uint32_t kImages = 8;
 constexpr uint32_t kTarget = 3;  // the database image the query is taken beside
-const PinholeK kK{500, 500, 319.5, 239.5};
+const Camera kK{500, 500, 319.5, 239.5};
 
 class LocalizeStages : public ::testing::Test {
  protected:

@@ -109,7 +109,7 @@ TEST_F(MapFileTest, EveryStoredPointReprojectsToItsKeypoints) {
   for (uint32_t i = 0; i < v.num_images(); ++i) {
     ASSERT_TRUE(v.DecodeKeypoints(i, &kps).ok());
     const Pose pose = v.image_pose(i);
-    const PinholeCamera c = v.image_camera(i);
+    const Camera c = v.image_camera(i);
     for (const DbKeypoint& k : kps) {
       if (k.point_id == kNoPoint) continue;
       const Eigen::Vector3d xc = pose.Transform(v.point(k.point_id).cast<double>());

@@ -33,7 +33,7 @@ namespace {
 using vloc::testing_util::RandomRotation;
 using vloc::testing_util::RandomUnit;
 
-using vloc::PinholeK;
+using vloc::Camera;
 using vloc::Pose;
 
 constexpr double kPi = 3.14159265358979323846;
@@ -223,7 +223,7 @@ std::vector<Quad> ManhattanRoom() {
 
 // Renders the quads in order (painter's: surfaces, then what lies on them) with
 // anti-aliased sub-pixel filling, after clipping each against the near plane.
-cv::Mat Render(const std::vector<Quad>& quads, const Pose& pose, const PinholeK& K, int width,
+cv::Mat Render(const std::vector<Quad>& quads, const Pose& pose, const Camera& K, int width,
                int height, uint64_t noise_seed) {
   cv::Mat img(height, width, CV_8UC1, cv::Scalar(128));
   constexpr int kShift = 4;
@@ -287,7 +287,7 @@ Pose CameraPose(const Eigen::Vector3d& centre, double yaw, double pitch, double 
   return p;
 }
 
-const PinholeK kRenderK{500.0, 500.0, 319.5, 239.5};
+const Camera kRenderK{500.0, 500.0, 319.5, 239.5};
 
 // Checks that the two strongest horizontal directions are the room's x and z
 // axes in the camera, within tol_deg.
@@ -386,7 +386,7 @@ TEST(Vanishing, PortraitPhoneRolled90Degrees) {
   // A phone held in portrait: the camera is rolled by about 90 deg, the image
   // is 480 x 640 and gravity points along the camera's -x.
   const std::vector<Quad> room = ManhattanRoom();
-  const PinholeK K{500.0, 500.0, 239.5, 319.5};
+  const Camera K{500.0, 500.0, 239.5, 319.5};
   const double rolls[] = {88.0, -93.0};
   for (double roll : rolls) {
     const Pose pose = CameraPose({-0.5, -0.2, 1.5}, 160 * kDeg, 6 * kDeg, roll * kDeg);
@@ -647,7 +647,7 @@ struct MatchSet {
   std::vector<char> inlier;
 };
 
-MatchSet MakeMatches(std::mt19937_64& rng, const PinholeK& K, int n, double outlier_ratio,
+MatchSet MakeMatches(std::mt19937_64& rng, const Camera& K, int n, double outlier_ratio,
                      double noise_px) {
   MatchSet m;
   m.gt = RandomPose(rng);
@@ -669,7 +669,7 @@ MatchSet MakeMatches(std::mt19937_64& rng, const PinholeK& K, int n, double outl
 }
 
 TEST(TranslationKnownRotation, RansacWith40PercentOutliers) {
-  const PinholeK K{500, 500, 320, 240};
+  const Camera K{500, 500, 320, 240};
   std::mt19937_64 rng(31);
   for (int trial = 0; trial < 30; ++trial) {
     const MatchSet m = MakeMatches(rng, K, 150, 0.4, 0.5);
@@ -701,8 +701,8 @@ TEST(TranslationKnownRotation, RansacWith40PercentOutliers) {
 
 TEST(TranslationKnownRotation, ConstrainedHomographyFromDatabaseDepth) {
   std::mt19937_64 rng(41);
-  const PinholeK Kq{600, 600, 320, 240};   // query (e.g. a phone at 640x480)
-  const PinholeK Kdb{450, 460, 310, 245};  // database camera
+  const Camera Kq{600, 600, 320, 240};   // query (e.g. a phone at 640x480)
+  const Camera Kdb{450, 460, 310, 245};  // database camera
   std::normal_distribution<double> n01(0.0, 1.0);
   std::uniform_real_distribution<double> u01(0.0, 1.0), ux(0, 640), uy(0, 480);
   for (int trial = 0; trial < 20; ++trial) {
@@ -776,7 +776,7 @@ void RunRealDataset(const std::string& name, const Eigen::Vector3d& g_world, int
   vloc::LineDetectionOptions lopts;
   lopts.max_image_side = max_side;
   auto pinhole = [](const vloc::CameraIntrinsics& c) {
-    return PinholeK{c.fx(), c.fy(), c.cx(), c.cy()};
+    return Camera{c.fx(), c.fy(), c.cx(), c.cy()};
   };
   // Map: world directions from every database image with its known pose.
   std::vector<vloc::WeightedDirection> all;
@@ -801,7 +801,7 @@ void RunRealDataset(const std::string& name, const Eigen::Vector3d& g_world, int
     const cv::Mat img = cv::imread(im.path, cv::IMREAD_GRAYSCALE);
     auto acc = query.accelerometer.find(im.timestamp);
     if (img.empty() || acc == query.accelerometer.end()) continue;
-    const PinholeK K = pinhole(im.camera);
+    const Camera K = pinhole(im.camera);
     const Eigen::Vector3d g_cam = vloc::GravityFromAccelerometer(acc->second);
     const Eigen::Vector3d g_true = im.pose.R * g_world;
     const auto t0 = std::chrono::steady_clock::now();

@@ -120,11 +120,11 @@ Status ToImageView(const vloc_image& c, ImageView* out) {
   return Status::Ok();
 }
 
-Status ToQueryIntrinsics(const vloc_camera& c, QueryIntrinsics* out) {
+Status ToCamera(const vloc_camera& c, Camera* out) {
   vloc_camera cam{};
   Status st = ReadStruct(c, kFirstReleaseSize_vloc_camera, "vloc_camera", &cam);
   if (!st.ok()) return st;
-  QueryIntrinsics k;
+  Camera k;
   k.fx = cam.fx;
   k.fy = cam.fy;
   k.cx = cam.cx;
@@ -197,9 +197,9 @@ vloc_status Localize(Localizer& localizer, const vloc_image& image, const vloc_c
                      LocalizeDetails* details) {
   LocalizeResult r;
   ImageView iv;
-  QueryIntrinsics k;
+  Camera k;
   GravityReading g;
-  Status st = ToQueryIntrinsics(camera, &k);
+  Status st = ToCamera(camera, &k);
   if (st.ok()) st = ToImageView(image, &iv);
   if (st.ok() && gravity != nullptr) st = ToGravityReading(*gravity, &g);
   if (st.ok()) st = localizer.Localize(iv, k, gravity != nullptr ? &g : nullptr, &r, details);

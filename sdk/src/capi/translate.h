@@ -41,7 +41,7 @@ StatusCode FromCStatus(vloc_status c);
 // Each fails with kInvalidArgument and a message naming the field.
 Status ToLocalizerOptions(const vloc_localizer_options& c, LocalizerOptions* out);
 Status ToImageView(const vloc_image& c, ImageView* out);
-Status ToQueryIntrinsics(const vloc_camera& c, QueryIntrinsics* out);
+Status ToCamera(const vloc_camera& c, Camera* out);
 Status ToGravityReading(const vloc_gravity& c, GravityReading* out);
 // Writes `r` into `out` up to out->struct_size (which must be at least
 // kFirstReleaseSize_vloc_result); struct_size itself is kept.

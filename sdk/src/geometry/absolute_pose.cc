@@ -45,7 +45,7 @@ struct CostEval {
 };
 CostEval EvaluateCost(const std::vector<Eigen::Vector2d>& points2d,
                       const std::vector<Eigen::Vector3d>& points3d, const std::vector<char>& mask,
-                      const PinholeK& camera, double delta, const Pose& pose) {
+                      const Camera& camera, double delta, const Pose& pose) {
   CostEval out;
   for (size_t i = 0; i < points3d.size(); ++i) {
     if (!mask[i]) continue;
@@ -59,7 +59,7 @@ CostEval EvaluateCost(const std::vector<Eigen::Vector2d>& points2d,
 }
 
 // Squared pixel error of one correspondence, +inf when behind the camera.
-inline double SquaredReprojectionError(const Pose& pose, const PinholeK& camera,
+inline double SquaredReprojectionError(const Pose& pose, const Camera& camera,
                                        const Eigen::Vector3d& X_world, const Eigen::Vector2d& px) {
   const Eigen::Vector3d X = pose.R * X_world + pose.t;
   if (!(X.z() > 0.0)) return std::numeric_limits<double>::infinity();
@@ -80,7 +80,7 @@ class AbsolutePoseEstimator {
 
   AbsolutePoseEstimator(const std::vector<Eigen::Vector2d>& points2d,
                         const std::vector<Eigen::Vector3d>& points3d,
-                        const std::vector<Eigen::Vector3d>& bearings, const PinholeK& camera,
+                        const std::vector<Eigen::Vector3d>& bearings, const Camera& camera,
                         const AbsolutePoseOptions& options, double huber_px)
       : points2d_(points2d),
         points3d_(points3d),
@@ -140,7 +140,7 @@ class AbsolutePoseEstimator {
   const std::vector<Eigen::Vector2d>& points2d_;
   const std::vector<Eigen::Vector3d>& points3d_;
   const std::vector<Eigen::Vector3d>& bearings_;
-  const PinholeK& camera_;
+  const Camera& camera_;
   const AbsolutePoseOptions& options_;
   const double tau2_;
   const double huber_px_;
@@ -150,7 +150,7 @@ class AbsolutePoseEstimator {
 
 template <int kSize>
 bool RunEstimator(const std::vector<Eigen::Vector2d>& points2d,
-                  const std::vector<Eigen::Vector3d>& points3d, const PinholeK& camera,
+                  const std::vector<Eigen::Vector3d>& points3d, const Camera& camera,
                   const AbsolutePoseOptions& options, Pose* pose, AbsolutePoseStats* stats) {
   const size_t n = points3d.size();
   std::vector<Eigen::Vector3d> bearings(n);
@@ -223,7 +223,7 @@ bool RunEstimator(const std::vector<Eigen::Vector2d>& points2d,
 
 bool RefineAbsolutePose(const std::vector<Eigen::Vector2d>& points2d,
                         const std::vector<Eigen::Vector3d>& points3d,
-                        const std::vector<char>& mask, const PinholeK& camera, double huber_px,
+                        const std::vector<char>& mask, const Camera& camera, double huber_px,
                         Pose* pose) {
   if (pose == nullptr || points2d.size() != points3d.size() || mask.size() != points3d.size()) {
     return false;
@@ -312,7 +312,7 @@ bool RefineAbsolutePose(const std::vector<Eigen::Vector2d>& points2d,
 }
 
 bool EstimateAbsolutePose(const std::vector<Eigen::Vector2d>& points2d,
-                          const std::vector<Eigen::Vector3d>& points3d, const PinholeK& camera,
+                          const std::vector<Eigen::Vector3d>& points3d, const Camera& camera,
                           const AbsolutePoseOptions& options, Pose* pose,
                           AbsolutePoseStats* stats) {
   AbsolutePoseStats local_stats;

@@ -11,19 +11,10 @@
 #include <cstdint>
 #include <vector>
 
+#include "common/camera.h"
 #include "common/pose.h"
 
 namespace vloc {
-
-struct PinholeK {
-  double fx = 1, fy = 1, cx = 0, cy = 0;
-  Eigen::Vector3d Bearing(const Eigen::Vector2d& px) const {  // unit ray, camera frame
-    return Eigen::Vector3d((px.x() - cx) / fx, (px.y() - cy) / fy, 1.0).normalized();
-  }
-  Eigen::Vector2d Project(const Eigen::Vector3d& x_cam) const {
-    return Eigen::Vector2d(fx * x_cam.x() / x_cam.z() + cx, fy * x_cam.y() / x_cam.z() + cy);
-  }
-};
 
 struct AbsolutePoseOptions {
   double max_reprojection_error_px = 4.0;  // inlier threshold
@@ -50,7 +41,7 @@ struct AbsolutePoseStats {
 // Returns false when no model has at least the minimal sample's worth of inliers
 // (or fewer correspondences than the solver needs).
 bool EstimateAbsolutePose(const std::vector<Eigen::Vector2d>& points2d,
-                          const std::vector<Eigen::Vector3d>& points3d, const PinholeK& camera,
+                          const std::vector<Eigen::Vector3d>& points3d, const Camera& camera,
                           const AbsolutePoseOptions& options, Pose* pose,
                           AbsolutePoseStats* stats);
 
@@ -59,7 +50,7 @@ bool EstimateAbsolutePose(const std::vector<Eigen::Vector2d>& points2d,
 // Returns false if there are fewer than 3 such points or it diverges.
 bool RefineAbsolutePose(const std::vector<Eigen::Vector2d>& points2d,
                         const std::vector<Eigen::Vector3d>& points3d,
-                        const std::vector<char>& mask, const PinholeK& camera, double huber_px,
+                        const std::vector<char>& mask, const Camera& camera, double huber_px,
                         Pose* pose);
 
 }  // namespace vloc

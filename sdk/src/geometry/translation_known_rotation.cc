@@ -36,7 +36,7 @@ inline void Accumulate(const Eigen::Vector3d& bearing, const Eigen::Vector3d& RX
 }
 
 inline double SquaredError(const Eigen::Vector3d& RX, const Eigen::Vector3d& t,
-                           const PinholeK& camera, const Eigen::Vector2d& px) {
+                           const Camera& camera, const Eigen::Vector2d& px) {
   const Eigen::Vector3d X = RX + t;
   if (!(X.z() > 0.0)) return std::numeric_limits<double>::infinity();
   const double inv_z = 1.0 / X.z();
@@ -57,7 +57,7 @@ struct Cost {
   size_t in_front = 0;
 };
 Cost EvaluateCost(const std::vector<Eigen::Vector3d>& RX, const std::vector<Eigen::Vector2d>& px,
-                  const std::vector<char>& mask, const PinholeK& camera, double delta,
+                  const std::vector<char>& mask, const Camera& camera, double delta,
                   const Eigen::Vector3d& t) {
   Cost c;
   for (size_t i = 0; i < RX.size(); ++i) {
@@ -72,7 +72,7 @@ Cost EvaluateCost(const std::vector<Eigen::Vector3d>& RX, const std::vector<Eige
 
 bool RefineTranslationRotated(const std::vector<Eigen::Vector2d>& px,
                               const std::vector<Eigen::Vector3d>& RX,
-                              const std::vector<char>& mask, const PinholeK& camera,
+                              const std::vector<char>& mask, const Camera& camera,
                               double huber_px, Eigen::Vector3d* t) {
   size_t masked = 0;
   for (char m : mask) masked += (m != 0);
@@ -137,7 +137,7 @@ class TranslationEstimator {
 
   TranslationEstimator(const std::vector<Eigen::Vector2d>& px,
                        const std::vector<Eigen::Vector3d>& RX,
-                       const std::vector<Eigen::Vector3d>& bearings, const PinholeK& camera,
+                       const std::vector<Eigen::Vector3d>& bearings, const Camera& camera,
                        double tau, double huber_px)
       : px_(px),
         RX_(RX),
@@ -202,7 +202,7 @@ class TranslationEstimator {
   const std::vector<Eigen::Vector2d>& px_;
   const std::vector<Eigen::Vector3d>& RX_;
   const std::vector<Eigen::Vector3d>& bearings_;
-  const PinholeK& camera_;
+  const Camera& camera_;
   const double tau2_;
   const double huber_px_;
   std::vector<char> mask_;
@@ -247,7 +247,7 @@ bool TranslationFromPoints(const std::vector<Eigen::Vector3d>& bearings,
 
 bool RefineTranslation(const std::vector<Eigen::Vector2d>& points2d,
                        const std::vector<Eigen::Vector3d>& points3d,
-                       const std::vector<char>& mask, const PinholeK& camera,
+                       const std::vector<char>& mask, const Camera& camera,
                        const Eigen::Matrix3d& R, double huber_px, Eigen::Vector3d* t) {
   if (t == nullptr || points2d.size() != points3d.size() || mask.size() != points3d.size()) {
     return false;
@@ -259,7 +259,7 @@ bool RefineTranslation(const std::vector<Eigen::Vector2d>& points2d,
 
 bool EstimateTranslationKnownRotation(const std::vector<Eigen::Vector2d>& points2d,
                                       const std::vector<Eigen::Vector3d>& points3d,
-                                      const PinholeK& camera, const Eigen::Matrix3d& R,
+                                      const Camera& camera, const Eigen::Matrix3d& R,
                                       const AbsolutePoseOptions& options, Pose* pose,
                                       AbsolutePoseStats* stats) {
   AbsolutePoseStats local_stats;
@@ -334,8 +334,8 @@ bool EstimateTranslationKnownRotation(const std::vector<Eigen::Vector2d>& points
 bool EstimateTranslationConstrainedHomography(const std::vector<Eigen::Vector2d>& query_px,
                                               const std::vector<Eigen::Vector2d>& db_px,
                                               const std::vector<double>& db_depth,
-                                              const PinholeK& query_camera,
-                                              const PinholeK& db_camera,
+                                              const Camera& query_camera,
+                                              const Camera& db_camera,
                                               const Eigen::Matrix3d& R_query,
                                               const Pose& db_pose,
                                               const AbsolutePoseOptions& options,

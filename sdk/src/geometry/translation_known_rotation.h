@@ -109,7 +109,7 @@ bool TranslationFromPoints(const std::vector<Eigen::Vector3d>& bearings,
 // fewer than 2 masked points or on divergence (then *t is unchanged).
 bool RefineTranslation(const std::vector<Eigen::Vector2d>& points2d,
                        const std::vector<Eigen::Vector3d>& points3d,
-                       const std::vector<char>& mask, const PinholeK& camera,
+                       const std::vector<char>& mask, const Camera& camera,
                        const Eigen::Matrix3d& R, double huber_px, Eigen::Vector3d* t);
 
 // Robust t with R fixed (pose->R = R on success). Uses the threshold,
@@ -117,7 +117,7 @@ bool RefineTranslation(const std::vector<Eigen::Vector2d>& points2d,
 // ones). Returns false with fewer than 2 inliers.
 bool EstimateTranslationKnownRotation(const std::vector<Eigen::Vector2d>& points2d,
                                       const std::vector<Eigen::Vector3d>& points3d,
-                                      const PinholeK& camera, const Eigen::Matrix3d& R,
+                                      const Camera& camera, const Eigen::Matrix3d& R,
                                       const AbsolutePoseOptions& options, Pose* pose,
                                       AbsolutePoseStats* stats);
 
@@ -129,8 +129,8 @@ bool EstimateTranslationKnownRotation(const std::vector<Eigen::Vector2d>& points
 bool EstimateTranslationConstrainedHomography(const std::vector<Eigen::Vector2d>& query_px,
                                               const std::vector<Eigen::Vector2d>& db_px,
                                               const std::vector<double>& db_depth,
-                                              const PinholeK& query_camera,
-                                              const PinholeK& db_camera,
+                                              const Camera& query_camera,
+                                              const Camera& db_camera,
                                               const Eigen::Matrix3d& R_query,
                                               const Pose& db_pose,
                                               const AbsolutePoseOptions& options,

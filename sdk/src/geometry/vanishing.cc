@@ -99,12 +99,12 @@ Eigen::Matrix<double, N, 1> SmallestEigenvector(const Eigen::Matrix<double, N, N
   return solver.eigenvectors().col(0);  // eigenvalues ascending
 }
 
-Eigen::Vector3d ProjectK(const PinholeK& K, const Eigen::Vector3d& d) {
+Eigen::Vector3d ProjectK(const Camera& K, const Eigen::Vector3d& d) {
   return Eigen::Vector3d(K.fx * d.x() + K.cx * d.z(), K.fy * d.y() + K.cy * d.z(), d.z());
 }
 
 // Interpretation-plane normal of a segment (zero for a degenerate one).
-Eigen::Vector3d PlaneNormal(const LineSegment& s, const PinholeK& K) {
+Eigen::Vector3d PlaneNormal(const LineSegment& s, const Camera& K) {
   const Eigen::Vector3d r1((s.p1.x() - K.cx) / K.fx, (s.p1.y() - K.cy) / K.fy, 1.0);
   const Eigen::Vector3d r2((s.p2.x() - K.cx) / K.fx, (s.p2.y() - K.cy) / K.fy, 1.0);
   const Eigen::Vector3d n = r1.cross(r2);
@@ -159,7 +159,7 @@ std::vector<LineSegment> DetectLineSegments(const cv::Mat& image,
 }
 
 VanishingPoints EstimateVanishingPoints(const std::vector<LineSegment>& segments,
-                                        const PinholeK& camera, const Eigen::Vector3d& g_cam,
+                                        const Camera& camera, const Eigen::Vector3d& g_cam,
                                         const VanishingOptions& options) {
   VanishingPoints out;
   if (!(g_cam.norm() > 0) || !g_cam.allFinite()) return out;
@@ -304,7 +304,7 @@ VanishingPoints EstimateVanishingPoints(const std::vector<LineSegment>& segments
   return out;
 }
 
-VanishingPoints DetectVanishingPoints(const cv::Mat& image, const PinholeK& camera,
+VanishingPoints DetectVanishingPoints(const cv::Mat& image, const Camera& camera,
                                       const Eigen::Vector3d& g_cam,
                                       const LineDetectionOptions& line_options,
                                       const VanishingOptions& options,
@@ -329,7 +329,7 @@ std::vector<WeightedDirection> WorldHorizontalDirections(const VanishingPoints& 
 }
 
 std::vector<WeightedDirection> DetectWorldHorizontalDirections(
-    const cv::Mat& image, const PinholeK& camera, const Eigen::Matrix3d& R_world_to_cam,
+    const cv::Mat& image, const Camera& camera, const Eigen::Matrix3d& R_world_to_cam,
     const Eigen::Vector3d& g_world, const LineDetectionOptions& line_options,
     const VanishingOptions& options) {
   const Eigen::Vector3d g_cam = (R_world_to_cam * g_world).normalized();

@@ -72,7 +72,7 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
-#include "geometry/absolute_pose.h"  // PinholeK
+#include "geometry/absolute_pose.h"  // Camera
 
 namespace vloc {
 
@@ -150,12 +150,12 @@ struct VanishingPoints {
 // Vanishing points of given segments for camera K and gravity g_cam (unit,
 // down, camera frame).
 VanishingPoints EstimateVanishingPoints(const std::vector<LineSegment>& segments,
-                                        const PinholeK& camera, const Eigen::Vector3d& g_cam,
+                                        const Camera& camera, const Eigen::Vector3d& g_cam,
                                         const VanishingOptions& options = {});
 
 // DetectLineSegments + EstimateVanishingPoints; `segments` (optional) receives
 // the segments the indices refer to.
-VanishingPoints DetectVanishingPoints(const cv::Mat& image, const PinholeK& camera,
+VanishingPoints DetectVanishingPoints(const cv::Mat& image, const Camera& camera,
                                       const Eigen::Vector3d& g_cam,
                                       const LineDetectionOptions& line_options = {},
                                       const VanishingOptions& options = {},
@@ -178,7 +178,7 @@ std::vector<WeightedDirection> WorldHorizontalDirections(const VanishingPoints& 
 // that R^T d is horizontal in the world) and return its world horizontal
 // directions.
 std::vector<WeightedDirection> DetectWorldHorizontalDirections(
-    const cv::Mat& image, const PinholeK& camera, const Eigen::Matrix3d& R_world_to_cam,
+    const cv::Mat& image, const Camera& camera, const Eigen::Matrix3d& R_world_to_cam,
     const Eigen::Vector3d& g_world, const LineDetectionOptions& line_options = {},
     const VanishingOptions& options = {});
 

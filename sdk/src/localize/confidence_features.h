@@ -26,7 +26,7 @@ RetrievalFeatures ComputeRetrievalFeatures(const MapView& map,
 struct PoseEvidence {
   const RefinedPose* pose = nullptr;     // the final pose
   const Correspondences* pool = nullptr; // what it was scored on
-  PinholeK K;                            // working pixels
+  Camera K;                            // working pixels
   double threshold_px = 0;               // RANSAC inlier threshold
   double image_width = 0, image_height = 0;  // working pixels
   bool gravity = false;                  // both the query and the map have gravity

@@ -7,7 +7,7 @@
 namespace vloc {
 namespace {
 
-Eigen::Vector3d DbPointFromDepth(const Pose& pose, const PinholeCamera& cam, double x, double y,
+Eigen::Vector3d DbPointFromDepth(const Pose& pose, const Camera& cam, double x, double y,
                                  double depth) {
   const Eigen::Vector3d xc((x - cam.cx) / cam.fx * depth, (y - cam.cy) / cam.fy * depth, depth);
   return pose.R.transpose() * (xc - pose.t);
@@ -23,7 +23,7 @@ Status BuildCorrespondences(const MapView& map, const VerifiedCandidate& v,
   if (!st.ok()) return st;
   const std::vector<DbKeypoint>& db = *db_keypoints;
   const Pose pose = map.image_pose(v.report.image);
-  const PinholeCamera cam = map.image_camera(v.report.image);
+  const Camera cam = map.image_camera(v.report.image);
   const double radius = kBorrowRadiusFrac * std::hypot(double(cam.width), double(cam.height));
   for (const Match& m : v.matches) {
     const DbKeypoint& k = db[m.db_local];

@@ -84,7 +84,7 @@ Status Localizer::ValidateOptions(const LocalizerOptions& o) {
   return Status::Ok();
 }
 
-Status Localizer::CheckInputs(const QueryIntrinsics& camera, const GravityReading* gravity,
+Status Localizer::CheckInputs(const Camera& camera, const GravityReading* gravity,
                               Eigen::Vector3d* g_cam) const {
   if (!(camera.fx > 0) || !(camera.fy > 0) || !Finite(camera.fx) || !Finite(camera.fy) ||
       !Finite(camera.cx) || !Finite(camera.cy)) {
@@ -122,7 +122,7 @@ Status Localizer::CheckInputs(const QueryIntrinsics& camera, const GravityReadin
   return Status::Ok();
 }
 
-PoseProblem Localizer::MakePoseProblem(const PinholeK& K, bool can_use_gravity,
+PoseProblem Localizer::MakePoseProblem(const Camera& K, bool can_use_gravity,
                                        const Eigen::Vector3d& g_cam,
                                        LazyYawCandidates* yaws) const {
   PoseProblem problem;
@@ -219,7 +219,7 @@ void Localizer::FillResult(const CandidatesPose& poses, const RetrievalFeatures&
 }
 
 // The stages in order (localizer.h), each timed.
-Status Localizer::Localize(const ImageView& image, const QueryIntrinsics& camera,
+Status Localizer::Localize(const ImageView& image, const Camera& camera,
                            const GravityReading* gravity, LocalizeResult* result,
                            LocalizeDetails* details) {
   Timer total, lap;

@@ -58,7 +58,7 @@ class Localizer {
   // reason; kMapCorrupt when a keypoint block does not decode) are returned;
   // otherwise the status is ok and result->status says kOk or kNotLocalised.
   // `image` and `gravity` (nullptr: none) are borrowed for the call.
-  Status Localize(const ImageView& image, const QueryIntrinsics& camera,
+  Status Localize(const ImageView& image, const Camera& camera,
                   const GravityReading* gravity, LocalizeResult* result,
                   LocalizeDetails* details = nullptr);
 
@@ -77,10 +77,10 @@ class Localizer {
 
  private:
   // The inputs checked; the gravity direction, camera frame (zero when none).
-  Status CheckInputs(const QueryIntrinsics& camera, const GravityReading* gravity,
+  Status CheckInputs(const Camera& camera, const GravityReading* gravity,
                      Eigen::Vector3d* gravity_cam) const;
   // The pose stage's inputs for one query (options, gravity when usable).
-  PoseProblem MakePoseProblem(const PinholeK& K, bool can_use_gravity,
+  PoseProblem MakePoseProblem(const Camera& K, bool can_use_gravity,
                               const Eigen::Vector3d& gravity_cam, LazyYawCandidates* yaws) const;
   // The confidence model's pose evidence (all zero without a pose).
   PoseFeatures PoseEvidenceOf(const CandidatesPose& poses, const QueryFeatures& q,

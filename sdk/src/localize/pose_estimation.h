@@ -33,7 +33,7 @@ namespace vloc {
 class LazyYawCandidates {
  public:
   // `gray`, `camera` and `building` are borrowed and must outlive this object.
-  LazyYawCandidates(const cv::Mat& gray, const QueryIntrinsics& camera,
+  LazyYawCandidates(const cv::Mat& gray, const Camera& camera,
                     const Eigen::Vector3d& gravity_cam, const DominantDirections& building,
                     const Eigen::Vector3d& gravity_world)
       : gray_(gray), camera_(camera), gravity_cam_(gravity_cam), building_(building),
@@ -42,7 +42,7 @@ class LazyYawCandidates {
 
  private:
   const cv::Mat& gray_;
-  const QueryIntrinsics& camera_;
+  const Camera& camera_;
   const Eigen::Vector3d gravity_cam_;
   const DominantDirections& building_;
   const Eigen::Vector3d gravity_world_;
@@ -52,7 +52,7 @@ class LazyYawCandidates {
 
 struct PoseProblem {
   AbsolutePoseOptions ransac;  // threshold, iterations, seed, gravity when usable
-  PinholeK K;                  // query intrinsics, working pixels
+  Camera K;                  // query intrinsics, working pixels
   Solver requested = Solver::kAuto;
   Solver first_choice = Solver::kPnp;  // what `requested` is for this query
   bool can_use_gravity = false;        // query gravity and map gravity both known

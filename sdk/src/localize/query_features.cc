@@ -7,7 +7,7 @@
 
 namespace vloc {
 
-void ExtractQueryFeatures(const cv::Mat& gray, const QueryIntrinsics& camera, const MapView& map,
+void ExtractQueryFeatures(const cv::Mat& gray, const Camera& camera, const MapView& map,
                           uint32_t max_image_size, uint32_t max_features, QueryFeatures* out) {
   SiftFeatures sf;
   ExtractSift(gray, max_image_size, max_features, &sf);
@@ -30,7 +30,7 @@ void ExtractQueryFeatures(const cv::Mat& gray, const QueryIntrinsics& camera, co
     out->work_px[i] = (Eigen::Vector2d(q_px[i].x, q_px[i].y).array() + 0.5) * s - 0.5;
     out->angle_deg[i] = sf.keypoints[i].angle;
   }
-  out->K = PinholeK{camera.fx * s, camera.fy * s, (camera.cx + 0.5) * s - 0.5,
+  out->K = Camera{camera.fx * s, camera.fy * s, (camera.cx + 0.5) * s - 0.5,
                     (camera.cy + 0.5) * s - 0.5};
   out->codes.assign(nq * map.descriptor_dim(), 0);
   if (nq > 0) EncodeDescriptors(map.codec(), sf.descriptors.ptr<float>(0), nq, out->codes.data());

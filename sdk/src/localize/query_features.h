@@ -21,11 +21,11 @@ struct QueryFeatures {
   std::vector<Eigen::Vector2d> work_px;      // undistorted, working pixels
   std::vector<float> angle_deg;              // SIFT orientation
   std::vector<int8_t> codes;                 // size() x map descriptor_dim
-  PinholeK K;                                // intrinsics in working pixels
+  Camera K;                                // intrinsics in working pixels
   size_t size() const { return work_px.size(); }
 };
 
-void ExtractQueryFeatures(const cv::Mat& gray, const QueryIntrinsics& camera, const MapView& map,
+void ExtractQueryFeatures(const cv::Mat& gray, const Camera& camera, const MapView& map,
                           uint32_t max_image_size, uint32_t max_features, QueryFeatures* out);
 
 }  // namespace vloc

@@ -12,7 +12,7 @@ void AddToPool(const Correspondences& c, std::vector<char>* in_pool, Corresponde
   }
 }
 
-RefinedPose RescoreAndRefine(const RefinedPose& in, const Correspondences& pool, const PinholeK& Kq,
+RefinedPose RescoreAndRefine(const RefinedPose& in, const Correspondences& pool, const Camera& Kq,
                              double threshold_px) {
   RefinedPose out = in;
   const std::vector<Eigen::Vector2d>& pool2 = pool.p2;

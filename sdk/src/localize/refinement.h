@@ -17,7 +17,7 @@ namespace vloc {
 
 // Whether correspondence `i` of `pool` is an inlier of `pose`: not behind the
 // camera nor at or beyond the squared reprojection threshold (working pixels).
-inline bool IsInlier(const Pose& pose, const PinholeK& K, const Correspondences& pool, size_t i,
+inline bool IsInlier(const Pose& pose, const Camera& K, const Correspondences& pool, size_t i,
                      double threshold2) {
   const Eigen::Vector3d xc = pose.Transform(pool.p3[i]);
   return !(xc.z() <= 0 || (K.Project(xc) - pool.p2[i]).squaredNorm() >= threshold2);
@@ -39,7 +39,7 @@ struct RefinedPose {
 // `best` with `num_matches` correspondences on its own candidate; returns it
 // re-scored and refined on `pool` when that gains inliers, else unchanged.
 RefinedPose RescoreAndRefine(const RefinedPose& best, const Correspondences& pool,
-                             const PinholeK& K, double threshold_px);
+                             const Camera& K, double threshold_px);
 
 }  // namespace vloc
 

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 
+#include "common/camera.h"
 #include "common/image.h"
 #include "common/pose.h"
 #include "common/status.h"
@@ -43,14 +44,6 @@ struct LocalizerOptions {
   Solver solver = Solver::kAuto;
   uint32_t ransac_max_iterations = 1000;
   uint64_t random_seed = 1;
-};
-
-// Pinhole intrinsics in pixels of the image passed, with optional OpenCV
-// distortion (k1, k2, p1, p2).
-struct QueryIntrinsics {
-  double fx = 0, fy = 0, cx = 0, cy = 0;
-  bool has_distortion = false;
-  double k1 = 0, k2 = 0, p1 = 0, p2 = 0;
 };
 
 enum class GravityKind : uint32_t {

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "common/camera.h"
 #include "common/pose.h"
 #include "confidence/confidence.h"
 #include "features/descriptor_codec.h"
@@ -15,15 +16,10 @@
 
 namespace vloc {
 
-struct PinholeCamera {
-  uint32_t width = 0, height = 0;
-  double fx = 0, fy = 0, cx = 0, cy = 0;
-};
-
 struct MapImageData {
   std::string name;
   Pose pose;  // world to camera
-  PinholeCamera camera;
+  Camera camera;
   std::vector<DbKeypoint> keypoints;
   std::vector<int8_t> descriptors;  // keypoints.size() x descriptor_dim
 };

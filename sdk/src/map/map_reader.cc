@@ -261,9 +261,9 @@ Pose MapView::image_pose(uint32_t i) const {
                               Eigen::Vector3d(p.tx(), p.ty(), p.tz()));
 }
 
-PinholeCamera MapView::image_camera(uint32_t i) const {
+Camera MapView::image_camera(uint32_t i) const {
   const fb::PinholeCamera& c = images_[i].camera();
-  return {c.width(), c.height(), c.fx(), c.fy(), c.cx(), c.cy()};
+  return MakeCamera(c.width(), c.height(), c.fx(), c.fy(), c.cx(), c.cy());
 }
 
 uint32_t MapView::image_keypoint_begin(uint32_t i) const { return images_[i].keypoint_begin(); }

@@ -37,7 +37,7 @@ class MapView {
   uint32_t num_images() const { return num_images_; }
   std::string_view image_name(uint32_t i) const;
   Pose image_pose(uint32_t i) const;
-  PinholeCamera image_camera(uint32_t i) const;
+  Camera image_camera(uint32_t i) const;
   uint32_t image_keypoint_begin(uint32_t i) const;
   uint32_t image_keypoint_count(uint32_t i) const;
   uint32_t image_num_with_depth(uint32_t i) const;
