@@ -1,4 +1,5 @@
 #include "mapping/calibrate.h"
+#include "mapping/confidence_training.h"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -75,7 +76,7 @@ ConfidenceModel Fit(const std::vector<const CalibrationSample*>& s) {
     const auto pv = c->pose.Values();
     xp.emplace_back(pv.begin(), pv.end());
     yp.push_back(c->pose_label);
-    // Wrong answers count as 100 units off, as the seed does for its negatives.
+    // Wrong answers count as 100 units off, as Liang et al. do for their negatives.
     const bool real_view = c->kind == "held-out" || c->kind == "cropped";
     ye.push_back(std::log(std::clamp(real_view ? c->error_m : 100.0, 1e-3, 100.0)));
   }

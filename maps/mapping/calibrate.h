@@ -2,7 +2,7 @@
 // mapping images, so nothing external is needed: each held-out mapping image is
 // localised with itself excluded from the candidates (a positive when the pose
 // comes out right), and two altered copies that no real camera could have taken
-// are localised as negatives (the seed uses 50 images from elsewhere): the image
+// are localised as negatives (Liang et al., IPIN 2013, use 50 images from elsewhere): the image
 // mirrored left-right, and the image cut into a 4x4 grid of shuffled tiles. A
 // darker central crop of each adds a harder positive.
 #ifndef VLOC_MAPPING_CALIBRATE_H_

@@ -1,4 +1,4 @@
-// Builds a map from posed images, after seed 000 section II: SIFT per image,
+// Builds a map from posed images, after Liang et al., IPIN 2013, section II: SIFT per image,
 // pairs of overlapping images chosen from the known poses, ratio-test matching,
 // epipolar filtering, multi-view midpoint triangulation (eq. 1, extended to every
 // view of a track), and sparse depth per keypoint. Then the descriptor codec and

@@ -5,7 +5,7 @@
 //
 //   x = ( sum_i (I - v_i v_i^T) )^-1 ( sum_i (I - v_i v_i^T) p_i )
 //
-// The same formula holds for any number of rays n >= 2; the seed lists "more
+// The same formula holds for any number of rays n >= 2; Liang et al. list "more
 // images" as future work and this is that extension.
 #ifndef VLOC_MAPPING_TRIANGULATION_H_
 #define VLOC_MAPPING_TRIANGULATION_H_

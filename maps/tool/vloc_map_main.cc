@@ -61,7 +61,7 @@ int CalibrateInto(MapData* map, const ImageDataset& mapping, CalibrationOptions 
               rep.retrieval_samples, rep.pose_samples, pos_r, pos_p);
   std::printf("  2-fold cross-validated: retrieval label accuracy %.1f%%, pose label accuracy %.1f%%\n",
               100 * rep.retrieval_accuracy, 100 * rep.pose_accuracy);
-  const char* names[3] = {"mean (seed)", "product", "pose only"};
+  const char* names[3] = {"mean (Liang)", "product", "pose only"};
   for (int c = 0; c < 3; ++c) {
     std::printf("  overall = %-12s label accuracy %5.1f%%, false 'localised' %5.1f%%, Brier %.4f%s\n",
                 names[c], 100 * rep.overall_accuracy[c], 100 * rep.false_localised_rate[c],

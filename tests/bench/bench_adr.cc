@@ -1,5 +1,5 @@
-// bench_adr: the sparse depth against the generator's true depth, with seed
-// 000's absolute depth ratio (section V): ADR = max(d_sparse, d_true) /
+// bench_adr: the sparse depth against the generator's true depth, with Liang
+// et al. (IPIN 2013)'s absolute depth ratio (section V): ADR = max(d_sparse, d_true) /
 // min(d_sparse, d_true), over every database keypoint with depth and over the
 // pose inliers of the queries. Prints the mean, the median and a histogram
 // like Liang et al., IPIN 2013, Fig. 12(a).

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "confidence/confidence.h"
+#include "mapping/confidence_training.h"
 #include "map/map_reader.h"
 #include "map/vloc_map_generated.h"
 #include "mapping/map_writer.h"

@@ -106,14 +106,6 @@ struct ConfidenceOutput {
 ConfidenceOutput Evaluate(const ConfidenceModel& m, const RetrievalFeatures& r,
                           const PoseFeatures& p);
 
-// L2-regularised logistic regression by Newton's method (IRLS) on standardised
-// features; the returned weights apply to the raw features.
-LinearModel FitLogistic(const std::vector<std::vector<double>>& x, const std::vector<int>& y,
-                        double l2 = 1.0);
-// Ridge regression, same conventions.
-LinearModel FitLinear(const std::vector<std::vector<double>>& x, const std::vector<double>& y,
-                      double l2 = 1.0);
-
 }  // namespace vloc
 
 #endif  // VLOC_CONFIDENCE_CONFIDENCE_H_

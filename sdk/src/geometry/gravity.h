@@ -34,7 +34,7 @@
 //    are undefined; the functions still return a valid R_tilt (roll = 0).
 //
 // This is a camera-axis yaw-pitch-roll split (x_cam = Rz(roll) Rx(pitch)
-// Ry(-yaw) A_w x_world), the split of the seed (Hallquist & Zakhor, WACV 2013,
+// Ry(-yaw) A_w x_world), the split of Liang et al., IPIN 2013 (after Hallquist & Zakhor, WACV 2013,
 // section III): pitch and roll from the phone's accelerometer, yaw from
 // vanishing points. Phone APIs use device axes and their own signs; convert the
 // accelerometer vector into the camera frame first.

@@ -1,6 +1,6 @@
 // Camera translation when the rotation is already known (from gravity plus a
 // vanishing-point yaw, gravity.h / yaw_from_vp.h): closed forms, LO-RANSAC
-// over 2D-3D matches, and the seed's "constrained homography" over 2D-2D
+// over 2D-3D matches, and Liang et al.'s (IPIN 2013) "constrained homography" over 2D-2D
 // matches with sparse database depth (Hallquist & Zakhor, WACV 2013, section
 // III: "SIFT matches are used to solve a constrained homography problem within
 // RANSAC to recover translation between query and database images. The method
@@ -64,7 +64,7 @@
 //     n remain, and t_rel / d fixes the translation DIRECTION (2 dof) and its
 //     size relative to the plane distance; the metric scale then comes from the
 //     depths of the homography's inliers (d, or equivalently the depth of each
-//     inlier on the plane). That is the seed's formulation as we read it: the
+//     inlier on the plane). That is Liang et al.'s formulation as we read it: the
 //     per-plane assumption enters in the model of the inliers (one dominant
 //     plane, e.g. a store sign; matches off that plane are outliers) and in the
 //     scale, which uses only that plane's depths. Using each match's own depth
@@ -75,7 +75,7 @@
 //     coplanar. A planar scene is the special case, not a requirement.
 //
 //     Matches whose depth is not a positive finite number are left out (their
-//     inlier mask is 0); the seed fills such depths from the nearest keypoint
+//     inlier mask is 0); Liang et al. fill such depths from the nearest keypoint
 //     that has one, which the caller can do before calling.
 #ifndef VLOC_GEOMETRY_TRANSLATION_KNOWN_ROTATION_H_
 #define VLOC_GEOMETRY_TRANSLATION_KNOWN_ROTATION_H_

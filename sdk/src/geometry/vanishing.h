@@ -1,7 +1,7 @@
 // Line segments (LSD) and gravity-constrained vanishing points: the vertical
 // vanishing point from gravity, and the dominant HORIZONTAL vanishing
 // directions that give a query's yaw (yaw_from_vp.h), for the pose method of
-// the seed (Hallquist & Zakhor, WACV 2013, section III: pitch and roll from the
+// Liang et al., IPIN 2013, after Hallquist & Zakhor (WACV 2013, section III: pitch and roll from the
 // phone, yaw from vanishing points).
 //
 // Segments. cv::LineSegmentDetector with LSD_REFINE_STD (Grompone von Gioi,

@@ -1,5 +1,5 @@
 // Query yaw hypotheses from horizontal vanishing directions, given gravity:
-// the yaw step of the seed's pose recovery (Hallquist & Zakhor, WACV 2013,
+// the yaw step of Liang et al.'s pose recovery (IPIN 2013, after Hallquist & Zakhor, WACV 2013,
 // section III: "pitch and roll estimates from cell phone sensors are used in
 // vanishing point analysis to compute yaw"; after Zhang & Zakhor's indoor
 // image-based localisation).
