@@ -13,6 +13,8 @@
 #include <random>
 #include <string>
 
+#include "common/pose.h"
+
 namespace vloc {
 namespace testing_util {
 
@@ -26,6 +28,15 @@ inline Eigen::Matrix3d RandomRotation(std::mt19937_64& rng) {
 inline Eigen::Vector3d RandomUnit(std::mt19937_64& rng) {
   std::normal_distribution<double> n01(0.0, 1.0);
   return Eigen::Vector3d(n01(rng), n01(rng), n01(rng)).normalized();
+}
+
+// A pose with a uniform rotation and a translation uniform in [-5, 5]^3.
+inline Pose RandomPose(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(-5.0, 5.0);
+  Pose p;
+  p.R = RandomRotation(rng);
+  p.t = Eigen::Vector3d(u(rng), u(rng), u(rng));
+  return p;
 }
 
 // A fresh directory under the test temp dir, named after the running test and

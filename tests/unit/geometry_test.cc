@@ -20,18 +20,11 @@
 
 namespace {
 
+using vloc::testing_util::RandomPose;
 using vloc::testing_util::RandomRotation;
 using vloc::testing_util::RandomUnit;
 
 using vloc::Pose;
-
-Pose RandomPose(std::mt19937_64& rng) {
-  std::uniform_real_distribution<double> u(-5.0, 5.0);
-  Pose p;
-  p.R = RandomRotation(rng);
-  p.t = Eigen::Vector3d(u(rng), u(rng), u(rng));
-  return p;
-}
 
 // A camera-frame point in the frustum |x/z|, |y/z| <= half_tan, z in [zmin, zmax].
 Eigen::Vector3d RandomPointInView(std::mt19937_64& rng, double half_tan, double zmin,

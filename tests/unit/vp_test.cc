@@ -30,6 +30,7 @@
 
 namespace {
 
+using vloc::testing_util::RandomPose;
 using vloc::testing_util::RandomRotation;
 using vloc::testing_util::RandomUnit;
 
@@ -603,14 +604,6 @@ Eigen::Vector3d RandomPointInView(std::mt19937_64& rng, double half_tan, double 
   std::uniform_real_distribution<double> depth(zmin, zmax);
   const double z = depth(rng);
   return Eigen::Vector3d(uv(rng) * z, uv(rng) * z, z);
-}
-
-Pose RandomPose(std::mt19937_64& rng) {
-  std::uniform_real_distribution<double> u(-5.0, 5.0);
-  Pose p;
-  p.R = RandomRotation(rng);
-  p.t = Eigen::Vector3d(u(rng), u(rng), u(rng));
-  return p;
 }
 
 TEST(TranslationKnownRotation, MinimalSolversAreExact) {

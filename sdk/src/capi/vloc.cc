@@ -43,6 +43,33 @@ vloc_status Report(vloc_status code, const std::string& msg, char* out, size_t s
   return code;
 }
 
+// What vloc_map_open and vloc_map_open_buffer share: the argument checks, the
+// new handle, and the exception boundary. `open` fills the handle's view.
+template <typename OpenFn>
+vloc_status OpenMap(const void* source, const char* source_name, vloc_map** out_map, char* message,
+                    size_t message_size, const OpenFn& open) {
+  if (out_map == nullptr) {
+    return Report(VLOC_ERROR_INVALID_ARGUMENT, "out_map is NULL", message, message_size);
+  }
+  *out_map = nullptr;
+  if (source == nullptr) {
+    return Report(VLOC_ERROR_INVALID_ARGUMENT, std::string(source_name) + " is NULL", message,
+                  message_size);
+  }
+  try {
+    std::unique_ptr<vloc_map> map(new vloc_map);
+    const vloc::Status st = open(map.get());
+    if (!st.ok()) return Report(ToCStatus(st.code), st.message, message, message_size);
+    *out_map = map.release();
+    CopyMessage("", message, message_size);
+    return VLOC_OK;
+  } catch (const std::bad_alloc&) {
+    return Report(VLOC_ERROR_OUT_OF_MEMORY, "out of memory", message, message_size);
+  } catch (const std::exception& e) {
+    return Report(VLOC_ERROR_INTERNAL, e.what(), message, message_size);
+  }
+}
+
 }  // namespace
 
 extern "C" {
@@ -69,53 +96,19 @@ int vloc_version_number(void) { return VLOC_VERSION_NUMBER; }
 
 vloc_status vloc_map_open(const char* path, vloc_map** out_map, char* error_message,
                           size_t error_message_size) {
-  if (out_map == nullptr) {
-    return Report(VLOC_ERROR_INVALID_ARGUMENT, "out_map is NULL", error_message, error_message_size);
-  }
-  *out_map = nullptr;
-  if (path == nullptr) {
-    return Report(VLOC_ERROR_INVALID_ARGUMENT, "path is NULL", error_message, error_message_size);
-  }
-  try {
-    std::unique_ptr<vloc_map> map(new vloc_map);
+  return OpenMap(path, "path", out_map, error_message, error_message_size, [path](vloc_map* map) {
     vloc::Status st = map->file.Open(path);
     if (st.ok()) st = vloc::MapView::Open(map->file.data(), map->file.size(), &map->view);
-    if (!st.ok()) {
-      return Report(ToCStatus(st.code), std::string(path) + ": " + st.message, error_message,
-                    error_message_size);
-    }
-    *out_map = map.release();
-    CopyMessage("", error_message, error_message_size);
-    return VLOC_OK;
-  } catch (const std::bad_alloc&) {
-    return Report(VLOC_ERROR_OUT_OF_MEMORY, "out of memory", error_message, error_message_size);
-  } catch (const std::exception& e) {
-    return Report(VLOC_ERROR_INTERNAL, e.what(), error_message, error_message_size);
-  }
+    if (!st.ok()) st.message = std::string(path) + ": " + st.message;
+    return st;
+  });
 }
 
 vloc_status vloc_map_open_buffer(const void* data, size_t size, vloc_map** out_map,
                                  char* error_message, size_t error_message_size) {
-  if (out_map == nullptr) {
-    return Report(VLOC_ERROR_INVALID_ARGUMENT, "out_map is NULL", error_message, error_message_size);
-  }
-  *out_map = nullptr;
-  if (data == nullptr) {
-    return Report(VLOC_ERROR_INVALID_ARGUMENT, "data is NULL", error_message, error_message_size);
-  }
-  try {
-    std::unique_ptr<vloc_map> map(new vloc_map);
-    const vloc::Status st =
-        vloc::MapView::Open(static_cast<const uint8_t*>(data), size, &map->view);
-    if (!st.ok()) return Report(ToCStatus(st.code), st.message, error_message, error_message_size);
-    *out_map = map.release();
-    CopyMessage("", error_message, error_message_size);
-    return VLOC_OK;
-  } catch (const std::bad_alloc&) {
-    return Report(VLOC_ERROR_OUT_OF_MEMORY, "out of memory", error_message, error_message_size);
-  } catch (const std::exception& e) {
-    return Report(VLOC_ERROR_INTERNAL, e.what(), error_message, error_message_size);
-  }
+  return OpenMap(data, "data", out_map, error_message, error_message_size, [data, size](vloc_map* map) {
+    return vloc::MapView::Open(static_cast<const uint8_t*>(data), size, &map->view);
+  });
 }
 
 void vloc_map_close(vloc_map* map) { delete map; }
