@@ -39,8 +39,9 @@ VLOC_SAME_VALUE_(VLOC_SOLVER_VP_TRANSLATION, Solver::kVpTranslation);
 VLOC_SAME_VALUE_(VLOC_GRAVITY_DIRECTION, GravityKind::kDirection);
 VLOC_SAME_VALUE_(VLOC_GRAVITY_ACCELEROMETER, GravityKind::kAccelerometer);
 #undef VLOC_SAME_VALUE_
-constexpr uint32_t kNumPixelFormats = 6;
-constexpr uint32_t kNumGravityKinds = 2;
+static_assert(kNumPixelFormats == uint32_t(VLOC_PIXEL_YUYV) + 1, "a pixel format without a case");
+static_assert(kNumSolvers == uint32_t(VLOC_SOLVER_VP_TRANSLATION) + 1, "a solver without a case");
+static_assert(kNumGravityKinds == uint32_t(VLOC_GRAVITY_ACCELEROMETER) + 1, "a gravity kind without a case");
 // Enum fields are read as their 32-bit integer (below); C compilers give these
 // enums 4 bytes, as C++ does.
 static_assert(sizeof(vloc_pixel_format) == 4 && sizeof(vloc_solver) == 4 &&
@@ -83,7 +84,8 @@ Status ToLocalizerOptions(const vloc_localizer_options& c, LocalizerOptions* out
   const uint32_t solver = EnumField(o, offsetof(vloc_localizer_options, solver));
   if (solver >= kNumSolvers) {
     return {StatusCode::kInvalidArgument, "options.solver " + std::to_string(solver) +
-                                              " is not a vloc_solver value (0 to 4)"};
+                                              " is not a vloc_solver value (0 to " +
+                                              std::to_string(kNumSolvers - 1) + ")"};
   }
   LocalizerOptions r;
   r.max_image_size = o.max_image_size;

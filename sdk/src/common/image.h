@@ -17,6 +17,7 @@ enum class PixelFormat : uint32_t {
   kNv12 = 4,  // Y plane (stride bytes/row) then the interleaved UV plane
   kYuyv = 5,
 };
+constexpr uint32_t kNumPixelFormats = 6;
 
 // Borrowed for the duration of one call.
 struct ImageView {

@@ -265,9 +265,14 @@ Status Localizer::Localize(const ImageView& image, const Camera& camera,
   }
   result->times.pose_ms = lap.LapMs();
 
-  const RetrievalFeatures rf =
-      ComputeRetrievalFeatures(*map_, cands, votes.total_votes, camera_spacing_);
-  const PoseFeatures pf = PoseEvidenceOf(poses, q, gray, can_use_gravity, g_cam);
+  // The confidence features feed the map's calibrated model and the details;
+  // an uncalibrated map asked for no details needs neither.
+  RetrievalFeatures rf;
+  PoseFeatures pf;
+  if (!model_.empty() || details != nullptr) {
+    rf = ComputeRetrievalFeatures(*map_, cands, votes.total_votes, camera_spacing_);
+    pf = PoseEvidenceOf(poses, q, gray, can_use_gravity, g_cam);
+  }
   if (details) FillDetails(cands, votes.total_votes, q, poses, rf, pf, details);
   FillResult(poses, rf, pf, result);
   result->times.total_ms = total.ElapsedMs();

@@ -25,8 +25,7 @@ void Attempt(const MapView& map, const PoseProblem& pp, const Correspondences& c
   } else {
     // Each yaw candidate fixes the rotation; the feature matches pick one.
     const Pose db_pose = map.image_pose(db_image);
-    const Camera dc = map.image_camera(db_image);
-    const Camera Kdb{dc.fx, dc.fy, dc.cx, dc.cy};
+    const Camera Kdb = map.image_camera(db_image);
     std::vector<Eigen::Vector2d> db2(c.db_px.size());
     for (size_t k = 0; k < db2.size(); ++k) db2[k] = c.db_px[k].cast<double>();
     for (const YawCandidate& y : pp.yaws->Get()) {
@@ -56,8 +55,7 @@ void Attempt(const MapView& map, const PoseProblem& pp, const Correspondences& c
 const std::vector<YawCandidate>& LazyYawCandidates::Get() {
   if (done_) return yaws_;
   done_ = true;
-  const Camera Korig{camera_.fx, camera_.fy, camera_.cx, camera_.cy};
-  const VanishingPoints vps = DetectVanishingPoints(gray_, Korig, gravity_cam_);
+  const VanishingPoints vps = DetectVanishingPoints(gray_, camera_, gravity_cam_);
   const Eigen::Vector3d down = vps.vertical.refined ? vps.down : gravity_cam_;
   YawFromVpOptions yo;
   yo.manhattan = building_.manhattan;

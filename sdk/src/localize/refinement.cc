@@ -22,8 +22,7 @@ RefinedPose RescoreAndRefine(const RefinedPose& in, const Correspondences& pool,
   std::vector<char> mask(pool2.size(), 0);
   uint32_t count = 0;
   for (size_t i = 0; i < pool2.size(); ++i) {
-    const Eigen::Vector3d xc = in.pose.Transform(pool3[i]);
-    if (xc.z() > 0 && (Kq.Project(xc) - pool2[i]).squaredNorm() < thr2) { mask[i] = 1; ++count; }
+    if (IsInlier(in.pose, Kq, pool, i, thr2)) { mask[i] = 1; ++count; }
   }
   Pose refined = in.pose;
   if (count > in.stats.num_inliers &&

@@ -20,7 +20,7 @@ namespace vloc {
 inline bool IsInlier(const Pose& pose, const Camera& K, const Correspondences& pool, size_t i,
                      double threshold2) {
   const Eigen::Vector3d xc = pose.Transform(pool.p3[i]);
-  return !(xc.z() <= 0 || (K.Project(xc) - pool.p2[i]).squaredNorm() >= threshold2);
+  return xc.z() > 0 && (K.Project(xc) - pool.p2[i]).squaredNorm() < threshold2;
 }
 
 // Adds to `pool` each correspondence of `c` whose query keypoint it does not

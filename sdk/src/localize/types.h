@@ -50,6 +50,7 @@ enum class GravityKind : uint32_t {
   kDirection = 0,      // pointing down, camera frame, any non-zero length
   kAccelerometer = 1,  // specific force at rest, camera frame: points up
 };
+constexpr uint32_t kNumGravityKinds = 2;
 
 struct GravityReading {
   GravityKind kind = GravityKind::kDirection;
