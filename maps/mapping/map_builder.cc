@@ -216,7 +216,10 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
         world_dirs[i] = DetectWorldHorizontalDirections(gray, K, im.pose.R, opt.gravity_world.normalized());
       }
       SiftFeatures sf;
-      ExtractSift(gray, opt.max_image_size, opt.max_features, &sf);
+      SiftOptions sift;
+      sift.max_image_size = opt.max_image_size;
+      sift.max_features = opt.max_features;
+      ExtractSift(gray, sift, &sf);
       ImageFeatures& f = feats[i];
       const double s = sf.scale;
       f.camera = MakeCamera(uint32_t(std::lround(gray.cols * s)), uint32_t(std::lround(gray.rows * s)),

@@ -28,21 +28,26 @@ double ResizeToWorking(const cv::Mat& gray, uint32_t max_image_size, cv::Mat* wo
   return double(size.width) / double(gray.cols);
 }
 
-void ExtractSift(const cv::Mat& gray, uint32_t max_image_size, uint32_t max_features,
-                 SiftFeatures* out) {
-  cv::Mat working;
-  out->scale = ResizeToWorking(gray, max_image_size, &working);
+void DetectAndDescribe(const cv::Mat& working, const SiftOptions& opt,
+                       std::vector<cv::KeyPoint>* keypoints, cv::Mat* descriptors) {
+  keypoints->clear();
+  // SiftImpl::kVloc is served by OpenCV until features/vloc_sift lands.
   // One detector per call: cv::SIFT holds no state worth keeping, and a fresh one
   // is thread-safe without locks.
-  cv::Ptr<cv::SIFT> sift = cv::SIFT::create(int(max_features));
-  out->keypoints.clear();
-  sift->detectAndCompute(working, cv::noArray(), out->keypoints, out->descriptors);
-  if (out->descriptors.type() != CV_32F) out->descriptors.convertTo(out->descriptors, CV_32F);
+  cv::Ptr<cv::SIFT> sift = cv::SIFT::create(int(opt.max_features), 3, opt.contrast_threshold);
+  sift->detectAndCompute(working, cv::noArray(), *keypoints, *descriptors);
+  if (descriptors->type() != CV_32F) descriptors->convertTo(*descriptors, CV_32F);
   // OpenCV can return slightly more than nfeatures when responses tie.
-  if (out->keypoints.size() > max_features && max_features > 0) {
-    out->keypoints.resize(max_features);
-    out->descriptors = out->descriptors.rowRange(0, int(max_features)).clone();
+  if (opt.max_features > 0 && keypoints->size() > opt.max_features) {
+    keypoints->resize(opt.max_features);
+    *descriptors = descriptors->rowRange(0, int(opt.max_features)).clone();
   }
+}
+
+void ExtractSift(const cv::Mat& gray, const SiftOptions& opt, SiftFeatures* out) {
+  cv::Mat working;
+  out->scale = ResizeToWorking(gray, opt.max_image_size, &working);
+  DetectAndDescribe(working, opt, &out->keypoints, &out->descriptors);
   for (cv::KeyPoint& k : out->keypoints) {
     k.pt = WorkingToOriginal(k.pt, out->scale);
     k.size = float(k.size / out->scale);

@@ -1,4 +1,5 @@
-// SIFT (OpenCV) at a bounded working resolution.
+// SIFT at a bounded working resolution: vloc's own extractor (no doubled
+// octave, see vloc_sift.h) or OpenCV's, behind one call.
 #ifndef VLOC_FEATURES_SIFT_H_
 #define VLOC_FEATURES_SIFT_H_
 
@@ -8,6 +9,20 @@
 #include <vector>
 
 namespace vloc {
+
+enum class SiftImpl : uint8_t {
+  kVloc = 0,    // pyramid starts at the working image (features/vloc_sift.h)
+  kOpenCv = 1,  // cv::SIFT: doubles the working image first (4x the pixels)
+};
+
+struct SiftOptions {
+  uint32_t max_image_size = 640;  // longer side of the working image; 0: as given
+  uint32_t max_features = 1500;   // strongest by response; 0: all
+  // Lowe's D_min in OpenCV's convention: a DoG extremum is kept when
+  // |D| * layers_per_octave >= contrast_threshold (intensities in [0, 1]).
+  double contrast_threshold = 0.04;
+  SiftImpl impl = SiftImpl::kVloc;
+};
 
 struct SiftFeatures {
   std::vector<cv::KeyPoint> keypoints;  // pixels of the ORIGINAL image (see below)
@@ -25,11 +40,15 @@ inline cv::Point2f WorkingToOriginal(const cv::Point2f& p, double scale) {
   return {float((p.x + 0.5) / scale - 0.5), float((p.y + 0.5) / scale - 0.5)};
 }
 
-// Extracts up to `max_features` SIFT features (the strongest by response) from
-// `gray` at the working resolution; keypoint positions and sizes are returned in
-// ORIGINAL image pixels, so callers never juggle two frames.
-void ExtractSift(const cv::Mat& gray, uint32_t max_image_size, uint32_t max_features,
-                 SiftFeatures* out);
+// Detects and describes on `working` as it is (no resizing): keypoints in its
+// pixels, strongest first, at most opt.max_features of them.
+void DetectAndDescribe(const cv::Mat& working, const SiftOptions& opt,
+                       std::vector<cv::KeyPoint>* keypoints, cv::Mat* descriptors);
+
+// Extracts SIFT features from `gray` at the working resolution; keypoint
+// positions and sizes are returned in ORIGINAL image pixels, so callers never
+// juggle two frames.
+void ExtractSift(const cv::Mat& gray, const SiftOptions& opt, SiftFeatures* out);
 
 }  // namespace vloc
 

@@ -233,7 +233,10 @@ Status Localizer::Localize(const ImageView& image, const Camera& camera,
   result->times.convert_ms = lap.LapMs();
 
   QueryFeatures q;
-  ExtractQueryFeatures(gray, camera, *map_, opt_.max_image_size, opt_.max_features, &q);
+  SiftOptions sift;
+  sift.max_image_size = opt_.max_image_size;
+  sift.max_features = opt_.max_features;
+  ExtractQueryFeatures(gray, camera, *map_, sift, &q);
   result->num_features = uint32_t(q.size());
   result->times.extract_ms = lap.LapMs();
 

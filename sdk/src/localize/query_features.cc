@@ -8,9 +8,9 @@
 namespace vloc {
 
 void ExtractQueryFeatures(const cv::Mat& gray, const Camera& camera, const MapView& map,
-                          uint32_t max_image_size, uint32_t max_features, QueryFeatures* out) {
+                          const SiftOptions& sift, QueryFeatures* out) {
   SiftFeatures sf;
-  ExtractSift(gray, max_image_size, max_features, &sf);
+  ExtractSift(gray, sift, &sf);
   const double s = sf.scale;
   const size_t nq = sf.keypoints.size();
   std::vector<cv::Point2f> q_px(nq);

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "features/sift.h"
 #include "geometry/absolute_pose.h"
 #include "localize/types.h"
 #include "map/map_reader.h"
@@ -26,7 +27,7 @@ struct QueryFeatures {
 };
 
 void ExtractQueryFeatures(const cv::Mat& gray, const Camera& camera, const MapView& map,
-                          uint32_t max_image_size, uint32_t max_features, QueryFeatures* out);
+                          const SiftOptions& sift, QueryFeatures* out);
 
 }  // namespace vloc
 
