@@ -45,6 +45,8 @@ const char* SurfaceName(Surface s) {
       return "person";
     case Surface::kOther:
       return "other";
+    case Surface::kShutter:
+      return "shutter";
   }
   return "other";
 }

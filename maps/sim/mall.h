@@ -44,7 +44,8 @@ enum class Surface : uint8_t {
   kSlab,
   kWall,
   kPerson,
-  kOther
+  kOther,
+  kShutter,  // a closed roller shutter over a shop front (hard frames only)
 };
 const char* SurfaceName(Surface s);
 // Surfaces with the texture that makes images localisable (shop fronts, signs,

@@ -40,6 +40,11 @@ using Eigen::Vector3d;
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = kPi / 180.0;
 constexpr double kGravity = 9.81;
+// A blank hard frame's textureless surface covers at least kBlankMin of the
+// image (issue 10: "at least 70%") and is planned to cover at most kBlankMax:
+// above that too little is left for any localiser, which tests nothing but
+// the refusal to answer.
+constexpr double kBlankMin = 0.7, kBlankMax = 0.8;
 
 // Camera (or rig) to world rotation for a level view along horizontal heading h.
 Matrix3d Base(const Vector2d& h) {
@@ -247,12 +252,44 @@ PinholeCamera QueryCamera(const SimOptions& o, bool portrait) {
 // ---------------------------------------------------------------------------
 // Image development.
 
+namespace {
+
+// A streak `length` pixels long through the kernel's centre at `angle`: the
+// segment sampled every quarter pixel, each sample splatted bilinearly.
+cv::Mat MotionBlurKernel(double length, double angle) {
+  const int half = int(std::ceil(0.5 * length)) + 1;
+  cv::Mat k = cv::Mat::zeros(2 * half + 1, 2 * half + 1, CV_32F);
+  const int samples = std::max(2, int(std::ceil(4 * length)));
+  const double c = std::cos(angle), s = std::sin(angle);
+  for (int i = 0; i < samples; ++i) {
+    const double t = ((i + 0.5) / samples - 0.5) * length;
+    const double x = half + t * c, y = half + t * s;
+    const int x0 = int(std::floor(x)), y0 = int(std::floor(y));
+    const float fx = float(x - x0), fy = float(y - y0);
+    k.at<float>(y0, x0) += (1 - fx) * (1 - fy);
+    k.at<float>(y0, x0 + 1) += fx * (1 - fy);
+    k.at<float>(y0 + 1, x0) += (1 - fx) * fy;
+    k.at<float>(y0 + 1, x0 + 1) += fx * fy;
+  }
+  return k / cv::sum(k)[0];
+}
+
+}  // namespace
+
 cv::Mat Develop(const cv::Mat& colour, const ImageResponse& r) {
   cv::Mat src;
+  cv::Mat streaked;
+  if (r.motion_blur_px > 0) {
+    // The kernel is point-symmetric, so correlation (filter2D) is convolution.
+    cv::filter2D(colour, streaked, -1, MotionBlurKernel(r.motion_blur_px, r.motion_blur_angle),
+                 cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
+  }
+  const cv::Mat& radiance = r.motion_blur_px > 0 ? streaked : colour;
   if (r.blur_sigma > 0) {
-    cv::GaussianBlur(colour, src, cv::Size(0, 0), r.blur_sigma, r.blur_sigma, cv::BORDER_REPLICATE);
+    cv::GaussianBlur(radiance, src, cv::Size(0, 0), r.blur_sigma, r.blur_sigma,
+                     cv::BORDER_REPLICATE);
   } else {
-    src = colour;
+    src = radiance;
   }
   const int W = src.cols, H = src.rows;
   constexpr int kLut = 2048;
@@ -341,11 +378,42 @@ class QueryPlanner {
 
   QueryShot Plan(int index) {
     Rng r(Mix(o_.seed, 0x0E4E5, uint64_t(index)));
+    return PlanFrom(r, index, /*people=*/true);
+  }
+
+  HardShot PlanHard(int index) {
+    HardShot h;
+    h.kind = HardKind(index % kNumHardKinds);
+    Rng r(Mix(o_.seed, 0x4A2DF, uint64_t(index)));
+    if (h.kind == HardKind::kBlur || h.kind == HardKind::kDark) {
+      // A query's view, nobody in it: only the image is hard.
+      h.shot = PlanFrom(r, index, /*people=*/false);
+    } else {
+      h.shot = PlanBlank(r, index, h.kind);
+      h.blank_fraction = h.shot.occluded_fraction;
+    }
+    ImageResponse& resp = h.shot.response;
+    if (h.kind == HardKind::kBlur) {
+      const int longer = std::max(h.shot.camera.width, h.shot.camera.height);
+      resp.motion_blur_px = r.Uniform(0.007, 0.017) * longer;
+      resp.motion_blur_angle = r.Uniform(0, kPi);
+    } else if (h.kind == HardKind::kDark) {
+      resp.gain = r.Uniform(0.1, 0.2);
+      resp.gamma = r.Uniform(0.95, 1.05);
+      resp.noise_sigma = r.Uniform(3.0, 6.0);
+    }
+    resp.seed = Mix(o_.seed, 0x4A2D5, uint64_t(index));
+    return h;
+  }
+
+ private:
+  QueryShot PlanFrom(Rng& r, int index, bool people) {
     QueryShot best;
     double best_score = -1;
     for (int attempt = 0; attempt < 40; ++attempt) {
       QueryShot shot;
       if (!Propose(r, index, &shot)) continue;
+      if (!people) shot.people.clear();
       Score(&shot);
       // Localisable: mostly surfaces the mapping run saw, and enough of them
       // unique (not only identical doors and railings), not hidden by people.
@@ -372,7 +440,168 @@ class QueryPlanner {
     return best;
   }
 
- private:
+  // A view where one textureless surface (people[0]) fills 70% to 80% of the
+  // image and at least half of the rest is shop windows, signs or posters
+  // that two mapping images saw alike (Score), so that the frame is hard but
+  // not hopeless; the best of many tries in the band, never one under 70%.
+  QueryShot PlanBlank(Rng& r, int index, HardKind kind) {
+    QueryShot best;
+    double best_score = -1;
+    for (int attempt = 0; attempt < 400; ++attempt) {
+      QueryShot shot;
+      if (!ProposeBlank(r, index, kind, &shot)) continue;
+      Score(&shot);
+      const double blank = shot.occluded_fraction;
+      if (blank < kBlankMin || blank > kBlankMax) continue;
+      const double rest = 1.0 - blank;
+      const double score = shot.mapped_printed_fraction / rest;
+      if (score > best_score) {
+        best_score = score;
+        best = shot;
+      }
+      if (shot.mapped_printed_fraction >= 0.5 * rest) break;
+    }
+    if (best_score < 0) {  // nothing in the band: a head-on shutter from 0.5 m (all blank)
+      const Store& st = world_.stores.front();
+      const Vector2d c(st.front_centre.x(), st.front_centre.z()), n(st.normal.x(), st.normal.z());
+      best.timestamp = index;
+      best.camera = QueryCamera(o_, false);
+      best.floor = st.floor;
+      best.people = {BlankQuad(HardKind::kShutter, 0, index)};
+      best.pose = RoundTripPose(
+          CameraToWorld(Base(-n), Vector3d(c.x() + 0.5 * n.x(), world_.layout.FloorY(st.floor) - 1.5,
+                                           c.y() + 0.5 * n.y())),
+          nullptr);
+      best.accelerometer = -kGravity * (best.pose.R * Vector3d(0, 1, 0));
+      Score(&best);
+    }
+    return best;
+  }
+
+  // The textureless quad of a wall or shutter frame, over `st`'s front.
+  Quad BlankQuad(HardKind kind, int store, int index) const {
+    const Store& st = world_.stores[size_t(store)];
+    const Vector2d c(st.front_centre.x(), st.front_centre.z());
+    const Vector2d n(st.normal.x(), st.normal.z()), e(st.along.x(), st.along.z());
+    // A shutter runs in front of the windows and door (0 to 2.6 m); a
+    // hoarding stands clear of the sign box, floor to ceiling.
+    const bool shutter = kind == HardKind::kShutter;
+    const double off = shutter ? 0.03 : 0.12;
+    const double top = shutter ? 2.6 : world_.layout.ceiling_height - 0.01;
+    const Vector2d A = c - 0.5 * st.width * e + off * n, B = c + 0.5 * st.width * e + off * n;
+    TextureSpec ts;
+    ts.kind = shutter ? TextureKind::kShutter : TextureKind::kWall;
+    ts.seed = Mix(o_.seed, 0x4A2DB, uint64_t(index));
+    ts.px_per_m = shutter ? 120 : 60;
+    ts.width = std::max(2, int(std::lround(st.width * ts.px_per_m)));
+    ts.height = std::max(2, int(std::lround(top * ts.px_per_m)));
+    ts.style = shutter ? 80 : int(Mix(o_.seed, 0x4A2DC, uint64_t(index)) % 1080);
+    Quad q;
+    q.origin = Vector3d(A.x(), world_.layout.FloorY(st.floor) - top, A.y());
+    q.u = Vector3d(B.x() - A.x(), 0, B.y() - A.y());
+    q.v = Vector3d(0, top, 0);
+    q.texture = MakeTexture(ts);
+    q.surface = shutter ? Surface::kShutter : Surface::kWall;
+    q.floor = st.floor;
+    q.store = store;
+    return q;
+  }
+
+  bool ProposeBlank(Rng& r, int index, HardKind kind, QueryShot* shot) {
+    const RigFrame& fr = frames_[size_t(r.Int(int(frames_.size())))];
+    const int f = fr.floor;
+    const Vector2d p = fr.position, h = fr.heading;
+    const double cam_h = r.Uniform(1.35, 1.7);
+    const bool portrait = r.Chance(0.4);
+    const double roll = r.Uniform(-10, 10) * kDeg;
+    Vector2d cam, dir;
+    double pitch = 0;
+    Quad blank;
+    if (kind == HardKind::kFloor) {
+      const double lat = f >= 1 ? 0.5 : 1.2;
+      cam = p + r.Uniform(-1, 1) * h + r.Uniform(-lat, lat) * RightOf(h);
+      dir = Turn(h, r.Uniform(-180, 180) * kDeg);
+      pitch = -r.Uniform(30, 60) * kDeg;
+      // A plain covering laid 3 mm over the tiles, 10 m square under the view
+      // (what lies beyond the corridor is hidden behind the shop fronts).
+      const Vector2d centre = cam + 2.0 * dir;
+      TextureSpec ts;
+      ts.kind = TextureKind::kWall;
+      ts.seed = Mix(o_.seed, 0x4A2DB, uint64_t(index));
+      ts.px_per_m = 40;
+      ts.width = ts.height = 400;
+      ts.style = int(Mix(o_.seed, 0x4A2DC, uint64_t(index)) % 1080);
+      blank.origin = Vector3d(centre.x() - 5, world_.layout.FloorY(f) - 0.003, centre.y() + 5);
+      blank.u = Vector3d(10, 0, 0);
+      blank.v = Vector3d(0, 0, -10);  // front normal v x u points up (-y)
+      blank.texture = MakeTexture(ts);
+      blank.surface = Surface::kFloor;
+      blank.floor = f;
+    } else {
+      std::vector<int> cands;
+      for (int s = 0; s < int(world_.stores.size()); ++s) {
+        const Store& st = world_.stores[size_t(s)];
+        if (st.floor != f) continue;
+        const Vector2d c(st.front_centre.x(), st.front_centre.z());
+        const Vector2d n(st.normal.x(), st.normal.z()), e(st.along.x(), st.along.z());
+        const double d = (p - c).dot(n), a = (p - c).dot(e);
+        if (d > 1.0 && d < 8.0 && std::fabs(a) < 8.0) cands.push_back(s);
+      }
+      if (cands.empty()) return false;
+      const int si = cands[size_t(r.Int(int(cands.size())))];
+      const Store& st = world_.stores[size_t(si)];
+      const Vector2d c(st.front_centre.x(), st.front_centre.z());
+      const Vector2d n(st.normal.x(), st.normal.z()), e(st.along.x(), st.along.z());
+      const double d = r.Uniform(2.0, 5.0);
+      const Vector2d T = c + r.Uniform(-0.35, 0.35) * st.width * e;
+      const double ang = r.Uniform(-30, 30) * kDeg;
+      cam = T + d * n + d * std::tan(ang) * e;
+      dir = Turn((T - cam).normalized(), r.Uniform(-25, 25) * kDeg);
+      pitch = r.Uniform(-5, 15) * kDeg;
+      blank = BlankQuad(kind, si, index);
+    }
+    if (!world_.IsStandable(f, cam.x(), cam.y(), 0.9)) return false;
+    const Vector3d centre(cam.x(), world_.layout.FloorY(f) - cam_h, cam.y());
+    shot->timestamp = index;
+    shot->portrait = portrait;
+    shot->camera = QueryCamera(o_, portrait);
+    shot->pose =
+        RoundTripPose(CameraToWorld(Base(dir) * Rx(pitch) * Rz(roll), centre), nullptr);
+    shot->floor = f;
+    shot->kind = QueryKind::kFree;
+    shot->store = blank.store;
+    shot->people = {blank};
+    shot->accelerometer = Accelerometer(shot->pose, r);
+    OrdinaryResponse(r, &shot->response);
+    return true;
+  }
+
+  // Specific force (away from the ground) in the camera frame, tilted by 0.5
+  // to 2 degrees about a random axis, plus white noise.
+  static Vector3d Accelerometer(const Pose& pose, Rng& r) {
+    const Vector3d a = -kGravity * (pose.R * Vector3d(0, 1, 0));
+    Vector3d axis;
+    for (int k = 0; k < 3; ++k) axis[k] = r.Normal();
+    axis -= axis.dot(a.normalized()) * a.normalized();
+    if (axis.norm() < 1e-9) axis = a.unitOrthogonal();
+    const double tilt = r.Uniform(0.5, 2.0) * kDeg;
+    Vector3d meas = Eigen::AngleAxisd(tilt, axis.normalized()) * a;
+    for (int k = 0; k < 3; ++k) meas[k] += 0.02 * r.Normal();
+    return meas;
+  }
+
+  // Lighting and camera response unlike the mapping run (the seed is the caller's).
+  static void OrdinaryResponse(Rng& r, ImageResponse* resp) {
+    resp->gain = r.Uniform(0.65, 1.35);
+    resp->gamma = r.Uniform(0.8, 1.25);
+    for (int k = 0; k < 3; ++k) resp->tint[k] = r.Uniform(0.88, 1.12);
+    resp->gradient = r.Uniform(-0.15, 0.15);
+    resp->gradient_angle = r.Uniform(0, 2 * kPi);
+    resp->vignette = r.Uniform(0.1, 0.3);
+    resp->blur_sigma = r.Uniform(0.5, 0.9);
+    resp->noise_sigma = r.Uniform(1.5, 3.0);
+  }
+
   bool Propose(Rng& r, int index, QueryShot* shot) {
     const RigFrame& fr = frames_[size_t(r.Int(int(frames_.size())))];
     const int f = fr.floor;
@@ -472,28 +701,9 @@ class QueryPlanner {
       q.floor = f;
       shot->people.push_back(q);
     }
-    // Accelerometer: specific force (away from the ground) in the camera frame,
-    // tilted by 0.5 to 2 degrees about a random axis, plus white noise.
-    const Vector3d a = -kGravity * (shot->pose.R * Vector3d(0, 1, 0));
-    Vector3d axis;
-    for (int k = 0; k < 3; ++k) axis[k] = r.Normal();
-    axis -= axis.dot(a.normalized()) * a.normalized();
-    if (axis.norm() < 1e-9) axis = a.unitOrthogonal();
-    const double tilt = r.Uniform(0.5, 2.0) * kDeg;
-    Vector3d meas = Eigen::AngleAxisd(tilt, axis.normalized()) * a;
-    for (int k = 0; k < 3; ++k) meas[k] += 0.02 * r.Normal();
-    shot->accelerometer = meas;
-    // Lighting and camera response unlike the mapping run.
-    ImageResponse& resp = shot->response;
-    resp.gain = r.Uniform(0.65, 1.35);
-    resp.gamma = r.Uniform(0.8, 1.25);
-    for (int k = 0; k < 3; ++k) resp.tint[k] = r.Uniform(0.88, 1.12);
-    resp.gradient = r.Uniform(-0.15, 0.15);
-    resp.gradient_angle = r.Uniform(0, 2 * kPi);
-    resp.vignette = r.Uniform(0.1, 0.3);
-    resp.blur_sigma = r.Uniform(0.5, 0.9);
-    resp.noise_sigma = r.Uniform(1.5, 3.0);
-    resp.seed = Mix(o_.seed, 0xDE7, uint64_t(index));
+    shot->accelerometer = Accelerometer(shot->pose, r);
+    OrdinaryResponse(r, &shot->response);
+    shot->response.seed = Mix(o_.seed, 0xDE7, uint64_t(index));
     return true;
   }
 
@@ -527,7 +737,7 @@ class QueryPlanner {
     std::sort(near.begin(), near.end());
     if (near.size() > 24) near.resize(24);
     const size_t world_quads = world_.quads.size();
-    int mapped = 0, facade = 0, distinctive = 0, occluded = 0;
+    int mapped = 0, facade = 0, distinctive = 0, occluded = 0, mapped_printed = 0;
     const int total = low.width * low.height;
     for (int y = 0; y < low.height; ++y) {
       for (int x = 0; x < low.width; ++x) {
@@ -538,13 +748,21 @@ class QueryPlanner {
           continue;
         }
         const Quad& quad = world_.quads[size_t(id)];
+        const bool unique = IsFacade(quad.surface) && !quad.repeated;
+        // What a localiser can hold on to: printed, unique surfaces.
+        const bool rich = unique && (quad.surface == Surface::kWindow ||
+                                     quad.surface == Surface::kSign ||
+                                     quad.surface == Surface::kPoster ||
+                                     quad.surface == Surface::kMural ||
+                                     quad.surface == Surface::kBlade);
         if (IsFacade(quad.surface)) {
           ++facade;
-          distinctive += !quad.repeated;
+          distinctive += unique;
         }
         const double z = rr.depth.at<float>(y, x);
         const Vector3d X = shot->pose.R.transpose() * (z * low.Ray(x, y) - shot->pose.t);
-        int seen = 0;
+        int seen = 0, alike = 0;
+        const Vector3d ray = X - C;
         for (const auto& [d, v] : near) {
           const Vector3d Xc = views_[v].pose.Transform(X);
           if (Xc.z() < 0.1) continue;
@@ -553,16 +771,25 @@ class QueryPlanner {
           if (u < 0 || w < 0 || u >= map_low_.width || w >= map_low_.height) continue;
           const float dm = MapDepth(v).at<float>(w, u);
           if (dm > 0 && std::fabs(dm - Xc.z()) < 0.03 * Xc.z() + 0.02) {
-            if (++seen >= 2) break;
+            ++seen;
+            // Seen alike: from within 40 degrees and at half to twice the
+            // distance, which SIFT matches reliably.
+            const Vector3d map_ray = X - views_[v].centre;
+            const double ratio = ray.norm() / std::max(1e-9, map_ray.norm());
+            alike += ray.dot(map_ray) > std::cos(40 * kDeg) * ray.norm() * map_ray.norm() &&
+                     ratio > 0.5 && ratio < 2.0;
+            if (seen >= 2 && (!rich || alike >= 2)) break;
           }
         }
         if (seen >= 2) ++mapped;
+        if (rich && alike >= 2) ++mapped_printed;
       }
     }
     shot->mapped_fraction = double(mapped) / total;
     shot->facade_fraction = double(facade) / total;
     shot->distinctive_fraction = double(distinctive) / total;
     shot->occluded_fraction = double(occluded) / total;
+    shot->mapped_printed_fraction = double(mapped_printed) / total;
   }
 
   const World& world_;
@@ -583,6 +810,31 @@ std::vector<QueryShot> PlanQueries(const World& world, const std::vector<RigFram
   QueryPlanner planner(world, frames, options, cache);
   for (int q = 0; q < options.queries; ++q) shots.push_back(planner.Plan(q));
   return shots;
+}
+
+std::vector<HardShot> PlanHardFrames(const World& world, const std::vector<RigFrame>& frames,
+                                     const SimOptions& options, TextureCache* cache) {
+  std::vector<HardShot> shots;
+  if (frames.empty() || world.stores.empty()) return shots;
+  QueryPlanner planner(world, frames, options, cache);
+  for (int q = 0; q < options.hard_frames; ++q) shots.push_back(planner.PlanHard(q));
+  return shots;
+}
+
+const char* HardKindName(HardKind kind) {
+  switch (kind) {
+    case HardKind::kBlur:
+      return "blur";
+    case HardKind::kDark:
+      return "dark";
+    case HardKind::kWall:
+      return "wall";
+    case HardKind::kFloor:
+      return "floor";
+    case HardKind::kShutter:
+      return "shutter";
+  }
+  return "blur";
 }
 
 // ---------------------------------------------------------------------------
@@ -636,7 +888,7 @@ Status PrepareOutput(const std::string& out) {
     std::getline(in, first);
     ours = first.rfind("vloc-sim", 0) == 0;
   }
-  for (const char* sub : {"mapping", "query"}) {
+  for (const char* sub : {"mapping", "query", "query_hard"}) {
     const fs::path p = root / sub;
     if (!fs::exists(p, ec)) continue;
     if (!ours && !fs::is_empty(p, ec)) {
@@ -654,6 +906,39 @@ Status PrepareOutput(const std::string& out) {
   return Status::Ok();
 }
 
+// A query split's kapture text files (sensors, trajectories, records,
+// accelerometer) and its query_details.txt.
+Status WriteQueryText(const std::string& qdir, const SimOptions& o,
+                      const std::vector<QueryShot>& shots, const std::string& details) {
+  const PinholeCamera land = QueryCamera(o, false), port = QueryCamera(o, true);
+  std::string sensors = kHeader + std::string("# sensor_id, name, sensor_type, [sensor_params]+\n");
+  sensors += CameraLine("phone_landscape", "phone", land);
+  sensors += CameraLine("phone_portrait", "phone", port);
+  sensors += "accel, phone accelerometer, accelerometer\n";
+  std::string traj = kHeader + std::string("# timestamp, device_id, qw, qx, qy, qz, tx, ty, tz\n");
+  std::string records = kHeader + std::string("# timestamp, device_id, image_path\n");
+  std::string accel = kHeader + std::string("# timestamp, device_id, x_acc, y_acc, z_acc\n");
+  for (const QueryShot& q : shots) {
+    const std::string dev = q.portrait ? "phone_portrait" : "phone_landscape";
+    const std::string name = "phone/" + Frame6(q.timestamp) + ".jpg";
+    std::string text;
+    RoundTripPose(q.pose, &text);
+    traj += std::to_string(q.timestamp) + ", " + dev + ", " + text + "\n";
+    records += std::to_string(q.timestamp) + ", " + dev + ", " + name + "\n";
+    accel += Format("%lld, accel, %.6f, %.6f, %.6f\n", static_cast<long long>(q.timestamp),
+                    q.accelerometer.x(), q.accelerometer.y(), q.accelerometer.z());
+  }
+  for (const auto& [name, text] : {std::make_pair("sensors/sensors.txt", sensors),
+                                   std::make_pair("sensors/trajectories.txt", traj),
+                                   std::make_pair("sensors/records_camera.txt", records),
+                                   std::make_pair("sensors/records_accelerometer.txt", accel),
+                                   std::make_pair("query_details.txt", details)}) {
+    const Status st = WriteText(qdir + "/" + name, text);
+    if (!st.ok()) return st;
+  }
+  return Status::Ok();
+}
+
 std::string Readme(const SimOptions& o, const World& world, const SimReport& rep) {
   std::ostringstream s;
   const MallLayout& L = world.layout;
@@ -661,7 +946,9 @@ std::string Readme(const SimOptions& o, const World& world, const SimReport& rep
     << "==============================================\n\n"
     << "Generated by: vloc-sim --seed " << o.seed << " --mapping-images " << o.mapping_images
     << " --queries " << o.queries << " --floors " << o.floors << " --image-size " << o.map_width
-    << "x" << o.map_height << "\n"
+    << "x" << o.map_height;
+  if (o.hard_frames > 0) s << " --hard-frames " << o.hard_frames;
+  s << "\n"
     << "World: " << world.Describe() << "\n\n"
     << "World frame\n"
     << "  Metres. +y points DOWN: gravity in the world is (0, 1, 0) (build maps with --gravity "
@@ -719,6 +1006,23 @@ std::string Readme(const SimOptions& o, const World& world, const SimReport& rep
     << "  query images:   " << rep.queries << " (" << rep.head_on << " head-on, " << rep.oblique
     << " oblique, " << rep.free_view << " free; " << rep.occluded << " with people in view)\n"
     << "  stores: " << world.stores.size() << ", quads: " << world.quads.size() << "\n";
+  if (rep.hard_frames > 0) {
+    s << "\nHard frames (query_hard/, laid out as query/)\n"
+      << "  " << rep.hard_frames << " phone frames with little to hold on to, cycling through: "
+      << "blur (motion blur 0.7 to 1.7% of\n"
+      << "  the longer side along a random direction), dark (gain 0.1 to 0.2, sensor noise 3 to 6 "
+         "grey levels),\n"
+      << "  wall (a plain hoarding over a shop front), floor (a plain floor covering, camera "
+         "pitched down 30 to 60\n"
+      << "  degrees) and shutter (a closed roller shutter); in the last three one textureless "
+         "surface, absent from\n"
+      << "  the mapping run, fills 70 to 80% of the image. query_details.txt gives each frame's "
+         "kind and numbers.\n"
+      << "  Counts:";
+    for (int k = 0; k < kNumHardKinds; ++k)
+      s << (k ? ", " : " ") << rep.hard_per_kind[k] << " " << HardKindName(HardKind(k));
+    s << "\n";
+  }
   return s.str();
 }
 
@@ -733,6 +1037,8 @@ Status Generate(const SimOptions& o, SimReport* report) {
   }
   if (o.queries < 0)
     return Fail(VLOC_ERROR_INVALID_ARGUMENT, "the number of queries cannot be negative");
+  if (o.hard_frames < 0)
+    return Fail(VLOC_ERROR_INVALID_ARGUMENT, "the number of hard frames cannot be negative");
   if (o.floors < 1 || o.floors > 2)
     return Fail(VLOC_ERROR_INVALID_ARGUMENT, "floors must be 1 or 2");
   if (o.map_width < 16 || o.map_height < 16 || o.map_width > 8192 || o.map_height > 8192 ||
@@ -766,9 +1072,18 @@ Status Generate(const SimOptions& o, SimReport* report) {
     rep.free_view += q.kind == QueryKind::kFree;
     rep.occluded += !q.people.empty();
   }
+  // After the queries, from streams of their own: query/ does not change.
+  const std::vector<HardShot> hard = PlanHardFrames(world, frames, o, &cache);
+  std::vector<QueryShot> hard_shots;
+  for (const HardShot& h : hard) {
+    hard_shots.push_back(h.shot);
+    ++rep.hard_per_kind[int(h.kind)];
+  }
+  rep.hard_frames = int(hard.size());
   rep.plan_s = lap.LapMs() / 1000.0;
 
-  const std::string mdir = o.out_dir + "/mapping", qdir = o.out_dir + "/query";
+  const std::string mdir = o.out_dir + "/mapping", qdir = o.out_dir + "/query",
+                    hdir = o.out_dir + "/query_hard";
   const PinholeCamera mcam = MappingCamera(o);
   // Mapping text files.
   {
@@ -805,42 +1120,35 @@ Status Generate(const SimOptions& o, SimReport* report) {
   }
   // Query text files.
   {
-    const PinholeCamera land = QueryCamera(o, false), port = QueryCamera(o, true);
-    std::string sensors =
-        kHeader + std::string("# sensor_id, name, sensor_type, [sensor_params]+\n");
-    sensors += CameraLine("phone_landscape", "phone", land);
-    sensors += CameraLine("phone_portrait", "phone", port);
-    sensors += "accel, phone accelerometer, accelerometer\n";
-    std::string traj =
-        kHeader + std::string("# timestamp, device_id, qw, qx, qy, qz, tx, ty, tz\n");
-    std::string records = kHeader + std::string("# timestamp, device_id, image_path\n");
-    std::string accel = kHeader + std::string("# timestamp, device_id, x_acc, y_acc, z_acc\n");
     std::string details =
         "# timestamp, image_path, kind, floor, store, people, mapped_fraction, facade_fraction, "
         "distinctive_fraction, occluded_fraction\n";
     for (const QueryShot& q : shots) {
-      const std::string dev = q.portrait ? "phone_portrait" : "phone_landscape";
-      const std::string name = "phone/" + Frame6(q.timestamp) + ".jpg";
-      std::string text;
-      RoundTripPose(q.pose, &text);
-      traj += std::to_string(q.timestamp) + ", " + dev + ", " + text + "\n";
-      records += std::to_string(q.timestamp) + ", " + dev + ", " + name + "\n";
-      accel += Format("%lld, accel, %.6f, %.6f, %.6f\n", static_cast<long long>(q.timestamp),
-                      q.accelerometer.x(), q.accelerometer.y(), q.accelerometer.z());
       details +=
           Format("%lld, %s, %s, %d, %s, %zu, %.3f, %.3f, %.3f, %.3f\n",
-                 static_cast<long long>(q.timestamp), name.c_str(), QueryKindName(q.kind), q.floor,
+                 static_cast<long long>(q.timestamp), ("phone/" + Frame6(q.timestamp) + ".jpg").c_str(),
+                 QueryKindName(q.kind), q.floor,
                  q.store >= 0 ? world.stores[size_t(q.store)].name.c_str() : "-", q.people.size(),
                  q.mapped_fraction, q.facade_fraction, q.distinctive_fraction, q.occluded_fraction);
     }
-    for (const auto& [name, text] : {std::make_pair("sensors/sensors.txt", sensors),
-                                     std::make_pair("sensors/trajectories.txt", traj),
-                                     std::make_pair("sensors/records_camera.txt", records),
-                                     std::make_pair("sensors/records_accelerometer.txt", accel),
-                                     std::make_pair("query_details.txt", details)}) {
-      st = WriteText(qdir + "/" + name, text);
-      if (!st.ok()) return st;
+    st = WriteQueryText(qdir, o, shots, details);
+    if (!st.ok()) return st;
+  }
+  if (!hard.empty()) {
+    std::string details =
+        "# timestamp, image_path, hard_kind, floor, store, blank_fraction, mapped_fraction, "
+        "distinctive_fraction, mapped_printed_fraction, motion_blur_px, gain, noise_sigma\n";
+    for (const HardShot& h : hard) {
+      const QueryShot& q = h.shot;
+      details += Format("%lld, %s, %s, %d, %s, %.3f, %.3f, %.3f, %.3f, %.1f, %.3f, %.2f\n",
+                        static_cast<long long>(q.timestamp),
+                        ("phone/" + Frame6(q.timestamp) + ".jpg").c_str(), HardKindName(h.kind),
+                        q.floor, q.store >= 0 ? world.stores[size_t(q.store)].name.c_str() : "-",
+                        h.blank_fraction, q.mapped_fraction, q.distinctive_fraction,
+                        q.mapped_printed_fraction, q.response.motion_blur_px, q.response.gain, q.response.noise_sigma);
     }
+    st = WriteQueryText(hdir, o, hard_shots, details);
+    if (!st.ok()) return st;
   }
 
   std::mutex err_mu;
@@ -904,19 +1212,20 @@ Status Generate(const SimOptions& o, SimReport* report) {
   rep.mapping_s = lap.LapMs() / 1000.0;
   if (!error.empty()) return Fail(VLOC_ERROR_IO, error);
 
-  // Queries.
-  {
+  // Queries, then the hard frames (whose blank surfaces are their "people").
+  auto render_split = [&](const std::string& dir, const std::vector<QueryShot>& split,
+                          const char* label) {
     render_ms = 0;
-    Progress progress("query images", shots.size(), o.quiet);
-    ParallelFor(shots.size(), o.threads, [&](size_t i) {
-      const QueryShot& q = shots[i];
+    Progress progress(label, split.size(), o.quiet);
+    ParallelFor(split.size(), o.threads, [&](size_t i) {
+      const QueryShot& q = split[i];
       RenderResult rr;
       const double t0 = ThreadCpuMs();
       renderer.Render(q.camera, q.pose, q.people, RenderOptions(), &rr);
       const double ms = ThreadCpuMs() - t0;
       const cv::Mat img = Develop(rr.colour, q.response);
       const std::string rel = "phone/" + Frame6(q.timestamp);
-      save(qdir + "/sensors/records_data/" + rel + ".jpg", qdir + "/depth/" + rel + ".png", img,
+      save(dir + "/sensors/records_data/" + rel + ".jpg", dir + "/depth/" + rel + ".png", img,
            rr.depth);
       {
         std::lock_guard<std::mutex> lock(time_mu);
@@ -925,9 +1234,11 @@ Status Generate(const SimOptions& o, SimReport* report) {
       progress.Advance();
     });
     progress.Finish();
-    rep.queries = int(shots.size());
-    rep.render_ms_query = shots.empty() ? 0 : render_ms / shots.size();
-  }
+    return split.empty() ? 0.0 : render_ms / split.size();
+  };
+  rep.render_ms_query = render_split(qdir, shots, "query images");
+  rep.queries = int(shots.size());
+  if (!hard_shots.empty()) render_split(hdir, hard_shots, "hard frames");
   rep.query_s = lap.LapMs() / 1000.0;
   if (!error.empty()) return Fail(VLOC_ERROR_IO, error);
   rep.textures = cache.generated();

@@ -12,6 +12,8 @@
 //   OUT/query/sensors/records_data/phone/NNNNNN.jpg
 //   OUT/query/depth/phone/NNNNNN.png
 //   OUT/query/query_details.txt                     kind, store, occluders, coverage
+//   OUT/query_hard/...                              with --hard-frames N: the same
+//                                                   layout, frames hard to localise
 // Everything is a function of the options (seed included): the same options
 // give byte-identical files, whatever the thread count.
 #ifndef VLOC_SIM_SIM_H_
@@ -48,6 +50,10 @@ struct SimOptions {
   bool quiet = false;
   unsigned threads = 1;  // images rendered in parallel (output is the same)
   int jpeg_quality = 95;
+  // Frames with little to hold on to, in their own split query_hard/ (see
+  // HardKind). Planned from their own random streams after the queries, so
+  // mapping/ and query/ are the same bytes whatever this is.
+  int hard_frames = 0;
 };
 
 struct SimReport {
@@ -55,6 +61,8 @@ struct SimReport {
   MallLayout layout;
   int mapping_images = 0, rig_frames = 0, queries = 0;
   int head_on = 0, oblique = 0, free_view = 0, occluded = 0;
+  int hard_frames = 0;
+  int hard_per_kind[5] = {0, 0, 0, 0, 0};  // by HardKind
   double walk_m = 0;
   double world_s = 0, plan_s = 0, mapping_s = 0, query_s = 0, total_s = 0;
   // Mean CPU time per image of rendering alone (texture generation included).
@@ -96,6 +104,10 @@ struct ImageResponse {
   double blur_sigma = 0.6;
   double noise_sigma = 1.0;  // grey levels
   uint64_t seed = 0;
+  // Camera shake during the exposure: a straight streak `motion_blur_px`
+  // long (0: none) at `motion_blur_angle` radians from the image x axis,
+  // applied to the scene's radiance before the optics' blur.
+  double motion_blur_px = 0, motion_blur_angle = 0;
 };
 // CV_32FC3 (0..255) -> CV_8UC3.
 cv::Mat Develop(const cv::Mat& colour, const ImageResponse& response);
@@ -118,12 +130,41 @@ struct QueryShot {
   double facade_fraction = 0;       // share of the image on shop fronts, signs, posters
   double distinctive_fraction = 0;  // the part of that whose texture is unique
   double occluded_fraction = 0;
+  // Shop windows, signs, posters, murals (unique, printed) that >= 2 mapping
+  // images saw alike: from within 40 degrees, at half to twice the distance.
+  double mapped_printed_fraction = 0;
 };
 
 // Plans `options.queries` queries near the mapping walk, each checked (on a
 // low-resolution render) to look mostly at surfaces that the mapping images see.
 std::vector<QueryShot> PlanQueries(const World& world, const std::vector<RigFrame>& frames,
                                    const SimOptions& options, TextureCache* cache);
+
+// What makes a hard frame hard. Frames cycle through the kinds in this order.
+enum class HardKind {
+  kBlur,     // motion blur, 0.7 to 1.7% of the longer side, along a random direction
+  kDark,     // under-exposed (gain 0.1 to 0.2) with 3 to 6 grey levels of sensor noise
+  kWall,     // 70-80% of the image one plain painted hoarding over a shop front
+  kFloor,    // 70-80% one plain floor covering, the camera pitched down
+  kShutter,  // 70-80% one closed roller shutter
+};
+constexpr int kNumHardKinds = 5;
+const char* HardKindName(HardKind kind);
+
+struct HardShot {
+  QueryShot shot;  // the blank surface, if any, is shot.people[0]
+  HardKind kind = HardKind::kBlur;
+  double blank_fraction = 0;  // share of the image on the one textureless surface
+};
+
+// `options.hard_frames` hard frames near the mapping walk. Blur and dark
+// frames look at mapped surfaces as queries do; the blank kinds keep their
+// textureless surface between 70% and 80% of the image (on the low-resolution
+// render the planner checks), 2 to 5 m away for a wall or shutter, and at
+// least half of the rest on shop windows, signs or posters that the mapping
+// run saw alike (QueryShot::mapped_printed_fraction).
+std::vector<HardShot> PlanHardFrames(const World& world, const std::vector<RigFrame>& frames,
+                                     const SimOptions& options, TextureCache* cache);
 
 // Writes `text` and parses it back as ReadKapture would, so that what is
 // rendered is exactly what the files say.

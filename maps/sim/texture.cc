@@ -1237,6 +1237,27 @@ cv::Mat GenPerson(const TextureSpec& s, Rng& r) {
   return img;
 }
 
+// Horizontal slats `style` mm high (default 80) with a soft shadow in each
+// groove and a faint brushed grain: the only structure is one-dimensional, so
+// SIFT's edge test rejects nearly all of it.
+cv::Mat GenShutter(const TextureSpec& s, Rng& r) {
+  const int W = s.width, H = s.height;
+  const double slat = std::max(2.0, (s.style > 0 ? s.style : 80) * 1e-3 * s.px_per_m);
+  const double grey = r.Uniform(0.62, 0.78) * 255;
+  cv::Mat img(H, W, CV_8UC3);
+  for (int y = 0; y < H; ++y) {
+    const double f = std::fmod(y + 0.5, slat) / slat;  // 0 at the top of a slat
+    const double shade = 1.0 - 0.06 * std::exp(-f * 12.0) - 0.03 * f;
+    cv::Vec3b* p = img.ptr<cv::Vec3b>(y);
+    for (int x = 0; x < W; ++x)
+      p[x] = cv::Vec3b(cv::saturate_cast<uchar>(grey * shade * 1.02),
+                       cv::saturate_cast<uchar>(grey * shade),
+                       cv::saturate_cast<uchar>(grey * shade * 0.97));
+  }
+  AddNoise(img, Noise(W, H, r, std::max(4.0, 0.3 * s.px_per_m), 2, s.wrap, 0.1), 3);
+  return img;
+}
+
 cv::Mat GenUvDebug(const TextureSpec& s) {
   cv::Mat img(s.height, s.width, CV_8UC3);
   for (int y = 0; y < s.height; ++y)
@@ -1286,6 +1307,8 @@ cv::Mat GenerateTexture(const TextureSpec& spec) {
       return GenPerson(spec, r);
     case TextureKind::kUvDebug:
       return GenUvDebug(spec);
+    case TextureKind::kShutter:
+      return GenShutter(spec, r);
   }
   return cv::Mat(spec.height, spec.width, CV_8UC3, cv::Scalar(128, 128, 128));
 }

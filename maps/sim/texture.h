@@ -71,6 +71,9 @@ enum class TextureKind : uint8_t {
   kWall,      // painted wall (plain colour in `style`), little texture
   kPerson,    // a person's silhouette (alpha), for query occlusions
   kUvDebug,   // tests: B = 255 u, G = 255 v, R = style
+  // Appended (the values above key every texture): a closed roller shutter,
+  // pale metal slats with shallow grooves, almost no texture (hard frames).
+  kShutter,
 };
 
 struct TextureSpec {

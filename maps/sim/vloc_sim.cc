@@ -53,6 +53,10 @@ int Run(int argc, char** argv) {
       ->check(CLI::Range(1, 1000000))
       ->excludes(n);
   app.add_option("--queries", o.queries, "Phone query images")->check(CLI::Range(0, 1000000));
+  app.add_option("--hard-frames", o.hard_frames,
+                 "Also write query_hard/: frames with motion blur, dark and noisy, or mostly one "
+                 "textureless wall, floor or shutter (query/ is unchanged)")
+      ->check(CLI::Range(0, 1000000));
   app.add_option("--floors", o.floors, "A second level with a void and railings: 2")
       ->check(CLI::IsMember({1, 2}));
   app.add_option("--image-size", image_size, "Mapping camera (default 640x480)")->check(kSize);
@@ -85,6 +89,13 @@ int Run(int argc, char** argv) {
       "  query      %d images (%dx%d and %dx%d): %d head-on, %d oblique, %d free, %d with people\n",
       r.queries, qc.width, qc.height, qc.height, qc.width, r.head_on, r.oblique, r.free_view,
       r.occluded);
+  if (r.hard_frames > 0) {
+    std::printf("  hard       %d images in query_hard/:", r.hard_frames);
+    for (int k = 0; k < sim::kNumHardKinds; ++k)
+      std::printf("%s %d %s", k ? "," : "", r.hard_per_kind[k],
+                  sim::HardKindName(sim::HardKind(k)));
+    std::printf("\n");
+  }
   std::printf("  textures   %zu generated\n", r.textures);
   std::printf(
       "  render     %.1f ms per mapping image, %.1f ms per query (CPU time, one core each)\n",

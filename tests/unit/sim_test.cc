@@ -606,4 +606,137 @@ TEST(SimDataset, QueriesLookAtMappedSurfaces) {
   EXPECT_GT(people, 0);
 }
 
+
+TEST(SimDevelop, MotionBlurIsAStreakOfTheGivenLengthAndDirection) {
+  // One bright point on black: the developed image is the blur kernel.
+  cv::Mat colour(81, 81, CV_32FC3, cv::Scalar(0, 0, 0));
+  colour.at<cv::Vec3f>(40, 40) = cv::Vec3f(255 * 40, 255 * 40, 255 * 40);
+  for (double angle_deg : {0.0, 30.0, 90.0, 135.0}) {
+    vloc::sim::ImageResponse r;
+    r.blur_sigma = 0;
+    r.noise_sigma = 0;
+    r.vignette = 0;
+    r.motion_blur_px = 20;
+    r.motion_blur_angle = angle_deg * kPi / 180;
+    const cv::Mat img = vloc::sim::Develop(colour, r);
+    // Second moments of the lit pixels: the principal axis is the streak,
+    // and a uniform segment of length L has variance L^2 / 12 along it.
+    double sw = 0, sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+    for (int y = 0; y < img.rows; ++y)
+      for (int x = 0; x < img.cols; ++x) {
+        const double w = img.at<cv::Vec3b>(y, x)[1];
+        sw += w;
+        sx += w * x;
+        sy += w * y;
+        sxx += w * x * x;
+        syy += w * y * y;
+        sxy += w * x * y;
+      }
+    ASSERT_GT(sw, 0);
+    const double mx = sx / sw, my = sy / sw;
+    EXPECT_NEAR(mx, 40, 0.3);
+    EXPECT_NEAR(my, 40, 0.3);
+    const double cxx = sxx / sw - mx * mx, cyy = syy / sw - my * my, cxy = sxy / sw - mx * my;
+    const double axis = 0.5 * std::atan2(2 * cxy, cxx - cyy) * 180 / kPi;
+    const double diff = std::remainder(axis - angle_deg, 180.0);
+    EXPECT_LT(std::fabs(diff), 2.0) << angle_deg;
+    const double major = 0.5 * (cxx + cyy) + std::sqrt(0.25 * (cxx - cyy) * (cxx - cyy) + cxy * cxy);
+    EXPECT_NEAR(std::sqrt(12 * major), 20.0, 1.5) << angle_deg;
+  }
+}
+
+TEST(SimHardFrames, KindsCycleAndBlankSurfacesCoverSeventyPercentOfTheImage) {
+  SimOptions o;  // the default mall of sim_end_to_end
+  o.seed = 3;
+  o.hard_frames = 15;
+  const World world =
+      vloc::sim::BuildMall(vloc::sim::ChooseLayout(o.mapping_images, 1, o.spacing), o.seed);
+  const auto frames = vloc::sim::MappingWalk(world, (o.mapping_images + 1) / 2, 7);
+  TextureCache cache;
+  const auto hard = vloc::sim::PlanHardFrames(world, frames, o, &cache);
+  ASSERT_EQ(int(hard.size()), o.hard_frames);
+  const Renderer renderer(world, &cache);
+  RenderOptions ro;
+  ro.colour = false;
+  int blank_frames = 0, printed_rest = 0;
+  for (int i = 0; i < o.hard_frames; ++i) {
+    const vloc::sim::HardShot& h = hard[size_t(i)];
+    const vloc::sim::QueryShot& q = h.shot;
+    EXPECT_EQ(int(h.kind), i % vloc::sim::kNumHardKinds);
+    const Eigen::Vector3d c = q.pose.Centre();
+    EXPECT_TRUE(world.IsStandable(q.floor, c.x(), c.z(), 0.8)) << i;
+    switch (h.kind) {
+      case vloc::sim::HardKind::kBlur: {
+        const int longer = std::max(q.camera.width, q.camera.height);
+        EXPECT_GE(q.response.motion_blur_px, 0.007 * longer);
+        EXPECT_LE(q.response.motion_blur_px, 0.017 * longer);
+        EXPECT_TRUE(q.people.empty());
+        break;
+      }
+      case vloc::sim::HardKind::kDark:
+        EXPECT_GE(q.response.gain, 0.1);
+        EXPECT_LE(q.response.gain, 0.2);
+        EXPECT_GE(q.response.noise_sigma, 3.0);
+        EXPECT_LE(q.response.noise_sigma, 6.0);
+        EXPECT_EQ(q.response.motion_blur_px, 0.0);
+        break;
+      default: {
+        // One textureless quad, the only extra; measured again at a quarter
+        // of the resolution (the planner looked at an eighth).
+        ASSERT_EQ(q.people.size(), 1u) << i;
+        const Quad& blank = q.people[0];
+        EXPECT_TRUE(blank.texture->kind == vloc::sim::TextureKind::kWall ||
+                    blank.texture->kind == vloc::sim::TextureKind::kShutter);
+        RenderResult rr;
+        renderer.Render(q.camera.Scaled(0.25), q.pose, q.people, ro, &rr);
+        const int id = int(world.quads.size());
+        const double share = double(cv::countNonZero(rr.ids == id)) / double(rr.ids.total());
+        EXPECT_GE(share, 0.7) << "frame " << i << " (" << vloc::sim::HardKindName(h.kind) << ")";
+        EXPECT_LE(share, 0.85) << i;
+        EXPECT_NEAR(share, h.blank_fraction, 0.03) << i;
+        EXPECT_GE(h.blank_fraction, 0.7) << i;
+        EXPECT_LE(h.blank_fraction, 0.8) << i;
+        // What is left is mostly printed facade the mapping run saw alike
+        // (the planner's aim; it takes the best of its tries).
+        ++blank_frames;
+        printed_rest += q.mapped_printed_fraction >= 0.5 * (1 - h.blank_fraction) - 1e-9;
+      }
+    }
+  }
+  EXPECT_EQ(blank_frames, 9);
+  EXPECT_GE(printed_rest, blank_frames - 2);
+}
+
+TEST(SimDataset, HardFramesAreASplitOfTheirOwnAndChangeNothingElse) {
+  TempDir a, b;
+  SimOptions oa = SmallOptions(a.str(), 11);
+  SimOptions ob = SmallOptions(b.str(), 11);
+  ob.hard_frames = 5;
+  ASSERT_TRUE(vloc::sim::Generate(oa, nullptr).ok());
+  vloc::sim::SimReport rep;
+  ASSERT_TRUE(vloc::sim::Generate(ob, &rep).ok());
+  EXPECT_EQ(rep.hard_frames, 5);
+  for (int k = 0; k < vloc::sim::kNumHardKinds; ++k) EXPECT_EQ(rep.hard_per_kind[k], 1);
+  const auto fa = Snapshot(a.str()), fb = Snapshot(b.str());
+  size_t hard_images = 0;
+  for (const auto& [name, bytes] : fb) {
+    if (name.rfind("query_hard/", 0) == 0) {
+      hard_images += name.find("records_data/") != std::string::npos;
+      continue;
+    }
+    if (name == "README.txt") continue;  // it lists the hard frames
+    ASSERT_TRUE(fa.count(name)) << name;
+    EXPECT_TRUE(bytes == fa.at(name)) << name << " changed with --hard-frames";
+  }
+  EXPECT_EQ(hard_images, 5u);
+  EXPECT_EQ(fa.size() + 5 /*images*/ + 5 /*depth*/ + 5 /*text files*/, fb.size());
+  ImageDataset ds;
+  ASSERT_TRUE(vloc::ReadKapture(b.str() + "/query_hard", true, &ds).ok());
+  EXPECT_EQ(ds.images.size(), 5u);
+  EXPECT_EQ(ds.accelerometer.size(), 5u);
+  const std::string details = ReadAll(fs::path(b.str()) / "query_hard/query_details.txt");
+  for (const char* kind : {"blur", "dark", "wall", "floor", "shutter"})
+    EXPECT_NE(details.find(std::string(", ") + kind + ","), std::string::npos) << kind;
+}
+
 }  // namespace
