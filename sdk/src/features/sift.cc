@@ -1,5 +1,7 @@
 #include "features/sift.h"
 
+#include "features/vloc_sift.h"
+
 #include <opencv2/imgproc.hpp>
 #include <algorithm>
 
@@ -31,7 +33,14 @@ double ResizeToWorking(const cv::Mat& gray, uint32_t max_image_size, cv::Mat* wo
 void DetectAndDescribe(const cv::Mat& working, const SiftOptions& opt,
                        std::vector<cv::KeyPoint>* keypoints, cv::Mat* descriptors) {
   keypoints->clear();
-  // SiftImpl::kVloc is served by OpenCV until features/vloc_sift lands.
+  if (opt.impl == SiftImpl::kVloc) {
+    VlocSiftParams p;
+    p.max_features = opt.max_features;
+    p.contrast_threshold = opt.contrast_threshold;
+    p.threads = opt.threads;
+    VlocSift(working, p, opt.scratch, keypoints, descriptors);
+    return;
+  }
   // One detector per call: cv::SIFT holds no state worth keeping, and a fresh one
   // is thread-safe without locks.
   cv::Ptr<cv::SIFT> sift = cv::SIFT::create(int(opt.max_features), 3, opt.contrast_threshold);

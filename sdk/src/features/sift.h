@@ -10,6 +10,8 @@
 
 namespace vloc {
 
+struct SiftScratch;
+
 enum class SiftImpl : uint8_t {
   kVloc = 0,    // pyramid starts at the working image (features/vloc_sift.h)
   kOpenCv = 1,  // cv::SIFT: doubles the working image first (4x the pixels)
@@ -22,6 +24,10 @@ struct SiftOptions {
   // |D| * layers_per_octave >= contrast_threshold (intensities in [0, 1]).
   double contrast_threshold = 0.04;
   SiftImpl impl = SiftImpl::kVloc;
+  uint32_t threads = 1;  // vloc's only: descriptors on this many threads
+  // vloc's only: buffers reused between calls (features/vloc_sift.h); null: a
+  // temporary one. One scratch per thread.
+  SiftScratch* scratch = nullptr;
 };
 
 struct SiftFeatures {

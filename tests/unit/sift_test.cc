@@ -1,0 +1,201 @@
+// vloc's SIFT (features/vloc_sift): scale and position of known blobs, Lowe's
+// descriptor against OpenCV's on the same keypoints, rotation invariance,
+// determinism, the feature cap, threads and tiny inputs.
+#include "features/sift.h"
+#include "features/vloc_sift.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <random>
+
+namespace vloc {
+namespace {
+
+// Dark Gaussian blobs of radius-like sigma `s` on a light textured ground.
+cv::Mat Blobs(int w, int h, const std::vector<cv::Point3f>& blobs) {
+  cv::Mat f(h, w, CV_32F, cv::Scalar(200));
+  for (const cv::Point3f& b : blobs) {
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        const float d2 = (x - b.x) * (x - b.x) + (y - b.y) * (y - b.y);
+        f.at<float>(y, x) -= 150.f * std::exp(-d2 / (2 * b.z * b.z));
+      }
+    }
+  }
+  cv::Mat u;
+  f.convertTo(u, CV_8U);
+  return u;
+}
+
+// A reproducible, textured test image: smoothed noise plus a few shapes.
+cv::Mat Texture(int w, int h, uint32_t seed) {
+  std::mt19937 rng(seed);
+  cv::Mat noise(h / 4, w / 4, CV_8U);
+  std::uniform_int_distribution<int> u(0, 255);
+  for (int y = 0; y < noise.rows; ++y) {
+    for (int x = 0; x < noise.cols; ++x) noise.at<uint8_t>(y, x) = uint8_t(u(rng));
+  }
+  cv::Mat img;
+  cv::resize(noise, img, cv::Size(w, h), 0, 0, cv::INTER_CUBIC);
+  for (int i = 0; i < 12; ++i) {
+    cv::circle(img, cv::Point(u(rng) * w / 256, u(rng) * h / 256), 4 + u(rng) % 20,
+               cv::Scalar(u(rng)), cv::FILLED);
+  }
+  cv::GaussianBlur(img, img, cv::Size(), 1.0);
+  return img;
+}
+
+TEST(VlocSift, FindsBlobsAtTheirPositionAndScale) {
+  const std::vector<cv::Point3f> blobs = {{60, 60, 3}, {180, 70, 6}, {100, 170, 10}};
+  const cv::Mat img = Blobs(256, 256, blobs);
+  std::vector<cv::KeyPoint> kps;
+  cv::Mat desc;
+  VlocSift(img, VlocSiftParams(), nullptr, &kps, &desc);
+  for (const cv::Point3f& b : blobs) {
+    const cv::KeyPoint* best = nullptr;
+    for (const cv::KeyPoint& k : kps) {
+      if (!best || cv::norm(k.pt - cv::Point2f(b.x, b.y)) < cv::norm(best->pt - cv::Point2f(b.x, b.y))) {
+        best = &k;
+      }
+    }
+    ASSERT_NE(best, nullptr);
+    EXPECT_LT(cv::norm(best->pt - cv::Point2f(b.x, b.y)), 0.5) << "blob sigma " << b.z;
+    // A Gaussian blob of sigma s peaks in the scale-normalised DoG at about
+    // sigma = s; the keypoint size is the diameter 2 sigma.
+    EXPECT_NEAR(best->size / 2, b.z, 0.25 * b.z) << "blob sigma " << b.z;
+  }
+}
+
+TEST(VlocSift, DescriptorEqualsOpenCvsOnTheSameKeypoints) {
+  // With keypoints of octave >= 0, cv::SIFT::compute builds no doubled octave,
+  // so its descriptors are Lowe's on the same pyramid as ours.
+  const cv::Mat img = Texture(480, 360, 7);
+  std::vector<cv::KeyPoint> kps;
+  cv::Mat ours;
+  VlocSift(img, VlocSiftParams(), nullptr, &kps, &ours);
+  ASSERT_GT(kps.size(), 50u);
+  std::vector<cv::KeyPoint> theirs_kps = kps;
+  cv::Mat theirs;
+  cv::SIFT::create()->compute(img, theirs_kps, theirs);
+  ASSERT_EQ(theirs_kps.size(), kps.size());
+  double diff = 0, norm = 0;
+  for (int i = 0; i < ours.rows; ++i) {
+    diff += cv::norm(ours.row(i), theirs.row(i));
+    norm += cv::norm(theirs.row(i));
+  }
+  EXPECT_LT(diff / norm, 0.01);
+  EXPECT_NEAR(norm / ours.rows, 512, 5);
+}
+
+TEST(VlocSift, RotationByNinetyDegreesKeepsKeypointsAndDescriptors) {
+  const cv::Mat img = Texture(400, 400, 11);
+  cv::Mat rot;
+  cv::rotate(img, rot, cv::ROTATE_90_CLOCKWISE);  // (x, y) -> (H - 1 - y, x)
+  std::vector<cv::KeyPoint> a, b;
+  cv::Mat da, db;
+  VlocSift(img, VlocSiftParams(), nullptr, &a, &da);
+  VlocSift(rot, VlocSiftParams(), nullptr, &b, &db);
+  ASSERT_GT(a.size(), 50u);
+  int repeated = 0, matched = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    const cv::Point2f expect(float(img.rows - 1) - a[i].pt.y, a[i].pt.x);
+    int near = -1;
+    double best = 1e9;
+    for (size_t j = 0; j < b.size(); ++j) {
+      const double d = cv::norm(b[j].pt - expect);
+      if (d < 1.5 && std::fabs(b[j].size - a[i].size) < 0.3 * a[i].size && d < best) {
+        best = d;
+        near = int(j);
+      }
+    }
+    if (near < 0) continue;
+    ++repeated;
+    int nn = -1;
+    double nd = 1e18;
+    for (int j = 0; j < db.rows; ++j) {
+      const double d = cv::norm(da.row(int(i)), db.row(j));
+      if (d < nd) {
+        nd = d;
+        nn = j;
+      }
+    }
+    // Several keypoints share a position with different orientations: any of
+    // them at the expected place counts.
+    if (nn >= 0 && cv::norm(b[size_t(nn)].pt - expect) < 1.5) ++matched;
+  }
+  EXPECT_GT(repeated, int(0.7 * double(a.size())));
+  EXPECT_GT(matched, int(0.8 * repeated));
+}
+
+TEST(VlocSift, DeterministicCappedStrongestFirstAndThreadSafe) {
+  const cv::Mat img = Texture(640, 480, 3);
+  VlocSiftParams p;
+  p.max_features = 0;
+  std::vector<cv::KeyPoint> all;
+  cv::Mat dall;
+  VlocSift(img, p, nullptr, &all, &dall);
+  ASSERT_GT(all.size(), 200u);
+  for (size_t i = 1; i < all.size(); ++i) ASSERT_GE(all[i - 1].response, all[i].response);
+
+  p.max_features = 100;
+  SiftScratchPtr scratch = MakeSiftScratch();
+  std::vector<cv::KeyPoint> top;
+  cv::Mat dtop;
+  // A smaller image first: the scratch must adapt to the size of each call.
+  VlocSift(Texture(200, 150, 5), p, scratch.get(), &top, &dtop);
+  VlocSift(img, p, scratch.get(), &top, &dtop);
+  ASSERT_EQ(top.size(), 100u);
+  for (size_t i = 0; i < top.size(); ++i) {
+    EXPECT_EQ(top[i].pt, all[i].pt);
+    EXPECT_EQ(top[i].angle, all[i].angle);
+    EXPECT_EQ(cv::norm(dtop.row(int(i)), dall.row(int(i))), 0);
+  }
+  p.max_features = 0;
+  p.threads = 3;
+  std::vector<cv::KeyPoint> threaded;
+  cv::Mat dthr;
+  VlocSift(img, p, scratch.get(), &threaded, &dthr);
+  ASSERT_EQ(threaded.size(), all.size());
+  EXPECT_EQ(cv::norm(dthr, dall, cv::NORM_INF), 0);
+}
+
+TEST(VlocSift, TinyAndFlatImagesGiveNoFeatures) {
+  for (const cv::Size& s : {cv::Size(1, 1), cv::Size(8, 8), cv::Size(1000, 3), cv::Size(3, 1000),
+                            cv::Size(16, 16)}) {
+    std::vector<cv::KeyPoint> kps;
+    cv::Mat desc;
+    VlocSift(Texture(std::max(s.width, 4), std::max(s.height, 4), 1)(cv::Rect(0, 0, s.width, s.height)),
+             VlocSiftParams(), nullptr, &kps, &desc);
+    EXPECT_EQ(desc.rows, int(kps.size()));
+    EXPECT_EQ(desc.cols, 128);
+  }
+  std::vector<cv::KeyPoint> kps;
+  cv::Mat desc;
+  VlocSift(cv::Mat(240, 320, CV_8U, cv::Scalar(90)), VlocSiftParams(), nullptr, &kps, &desc);
+  EXPECT_TRUE(kps.empty());
+}
+
+TEST(ExtractSift, ReportsOriginalPixelsForBothImplementations) {
+  const cv::Mat img = Texture(1280, 960, 9);
+  for (SiftImpl impl : {SiftImpl::kVloc, SiftImpl::kOpenCv}) {
+    SiftOptions o;
+    o.max_image_size = 640;
+    o.impl = impl;
+    SiftFeatures f;
+    ExtractSift(img, o, &f);
+    EXPECT_DOUBLE_EQ(f.scale, 0.5);
+    ASSERT_GT(f.keypoints.size(), 20u);
+    EXPECT_LE(f.keypoints.size(), 1500u);
+    EXPECT_EQ(f.descriptors.rows, int(f.keypoints.size()));
+    for (const cv::KeyPoint& k : f.keypoints) {
+      ASSERT_GE(k.pt.x, -0.5f);
+      ASSERT_LT(k.pt.x, 1280.f);
+      ASSERT_LT(k.pt.y, 960.f);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace vloc
