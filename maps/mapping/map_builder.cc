@@ -219,6 +219,7 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
       SiftOptions sift;
       sift.max_image_size = opt.max_image_size;
       sift.max_features = opt.max_features;
+      sift.impl = opt.sift;
       ExtractSift(gray, sift, &sf);
       ImageFeatures& f = feats[i];
       const double s = sf.scale;
@@ -383,6 +384,7 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
   m = MapData();
   m.max_image_size = opt.max_image_size;
   m.max_features = opt.max_features;
+  m.feature_extractor = uint8_t(opt.sift);
   m.gravity_known = opt.gravity_known;
   m.gravity_world = opt.gravity_world.normalized();
   m.descriptor_dim = opt.descriptor_dim;

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "common/status.h"
+#include "features/sift.h"
 #include "index/kd_forest.h"
 #include "map/map_data.h"
 #include "mapping/kapture.h"
@@ -19,6 +20,7 @@ namespace vloc {
 struct MapBuildOptions {
   uint32_t max_image_size = 1600;  // longer side of the working image (COLMAP's default)
   uint32_t max_features = 2000;
+  SiftImpl sift = SiftImpl::kVloc;  // recorded in the map; its queries use the same
   uint32_t threads = 0;            // 0: all cores
   bool quiet = false;
   uint32_t descriptor_dim = 32;

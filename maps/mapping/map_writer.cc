@@ -131,7 +131,7 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
   const auto info = fb::CreateCreationInfo(
       fbb, fbb.CreateString(map.tool), created, fbb.CreateString(map.source),
       fbb.CreateString(map.units), map.gravity_known, &g, &blo, &bhi, map.max_image_size,
-      map.max_features);
+      map.max_features, map.feature_extractor);
 
   flatbuffers::Offset<fb::BuildingDirections> building;
   if (!map.building_directions.empty()) {

@@ -236,6 +236,8 @@ Status Localizer::Localize(const ImageView& image, const Camera& camera,
   SiftOptions sift;
   sift.max_image_size = opt_.max_image_size;
   sift.max_features = opt_.max_features;
+  sift.scratch = sift_scratch_.get();
+  sift.impl = SiftImpl(map_->feature_extractor());  // queries as the map was built
   ExtractQueryFeatures(gray, camera, *map_, sift, &q);
   result->num_features = uint32_t(q.size());
   result->times.extract_ms = lap.LapMs();

@@ -21,6 +21,7 @@
 #include "common/pose.h"
 #include "common/status.h"
 #include "confidence/confidence.h"
+#include "features/vloc_sift.h"
 #include "geometry/vanishing.h"
 #include "index/kd_forest.h"
 #include "localize/keypoint_cache.h"
@@ -99,6 +100,7 @@ class Localizer {
   LocalizerOptions opt_;
   KdSearcher searcher_;
   KeypointCache keypoints_;
+  SiftScratchPtr sift_scratch_ = MakeSiftScratch();  // the query pyramid, kept between frames
   std::vector<char> excluded_;
   ConfidenceModel model_;          // empty when the map is not calibrated
   double camera_spacing_ = 1.0;    // median nearest-neighbour distance of database cameras

@@ -34,7 +34,7 @@ inline bool SolverUsesGravity(Solver s) {
 }
 
 struct LocalizerOptions {
-  uint32_t max_image_size = 640;  // bench_localize: ~50 ms median on one core, 100% recall
+  uint32_t max_image_size = 960;  // chosen by the issue-10 sweep (README, "Working size")
   uint32_t max_features = 1500;
   uint32_t num_candidates = 10;
   uint32_t num_pose_candidates = 3;

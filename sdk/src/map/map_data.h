@@ -33,6 +33,7 @@ struct MapData {
   Eigen::Vector3d gravity_world = Eigen::Vector3d(0, 1, 0);  // unit, pointing down
   uint32_t max_image_size = 0;
   uint32_t max_features = 0;
+  uint8_t feature_extractor = 0;  // SiftImpl (features/sift.h)
 
   uint32_t descriptor_dim = 0;
   DescriptorCodecData codec;

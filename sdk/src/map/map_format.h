@@ -22,8 +22,13 @@ constexpr char kMapMagic[8] = {'V', 'L', 'O', 'C', 'M', 'A', 'P', '\0'};
 // 8 bytes per element on 64-bit hosts, so 1's maps did not open on 32-bit ones).
 // 3: the confidence model is a typed table (Map.confidence_model), checked at
 // open, instead of two float blobs.
-constexpr uint32_t kSchemaVersion = 3;
+// 4: descriptors from vloc's own SIFT, whose pyramid starts at the working
+// image (OpenCV's doubles it first), and CreationInfo.feature_extractor says
+// which SIFT a map was built with. Schema 3's OpenCV descriptors would not
+// match vloc's queries, so those maps get "rebuild".
+constexpr uint32_t kSchemaVersion = 4;
 constexpr uint32_t kMapHeaderSize = 32;
+constexpr uint8_t kMaxFeatureExtractor = 1;  // SiftImpl::kOpenCv
 
 struct MapHeader {
   char magic[8];

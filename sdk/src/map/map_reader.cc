@@ -123,6 +123,9 @@ Status MapView::Open(const uint8_t* data, size_t size, MapView* out) {
       !root->checksums() || !root->info()) {
     return Corrupt("a required section is missing");
   }
+  if (root->info()->feature_extractor() > kMaxFeatureExtractor) {
+    return Corrupt("unknown feature extractor " + std::to_string(root->info()->feature_extractor()));
+  }
   const uint32_t dim = root->descriptor_dim();
   const uint32_t nkp = root->num_keypoints();
   if (dim == 0 || dim > 1024) return Corrupt("descriptor dimension " + std::to_string(dim));
@@ -317,6 +320,7 @@ bool MapView::building_directions(std::vector<Eigen::Vector3d>* directions,
 }
 
 bool MapView::gravity_known() const { return root_->info()->gravity_known(); }
+uint8_t MapView::feature_extractor() const { return root_->info()->feature_extractor(); }
 Eigen::Vector3d MapView::gravity_world() const {
   const fb::Vec3d* g = root_->info()->gravity_world();
   return g ? Eigen::Vector3d(g->x(), g->y(), g->z()) : Eigen::Vector3d(0, 1, 0);
@@ -368,6 +372,7 @@ Status LoadMapData(const MapView& v, MapData* out) {
   m.gravity_world = v.gravity_world();
   m.max_image_size = info->max_image_size();
   m.max_features = info->max_features();
+  m.feature_extractor = info->feature_extractor();
   m.descriptor_dim = v.descriptor_dim();
   const DescriptorCodecView c = v.codec();
   m.codec.input_dim = c.input_dim;

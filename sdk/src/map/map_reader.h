@@ -70,6 +70,8 @@ class MapView {
                            bool* manhattan) const;
 
   bool gravity_known() const;
+  // The SIFT that built the map (SiftImpl in features/sift.h), checked at open.
+  uint8_t feature_extractor() const;
   Eigen::Vector3d gravity_world() const;
   Eigen::Vector3d bounds_min() const;
   Eigen::Vector3d bounds_max() const;
