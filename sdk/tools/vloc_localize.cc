@@ -83,6 +83,22 @@ Status WriteOverlay(const std::string& map_path, const PosedImage& query,
   return DrawMatchOverlay(bgr, db, m, caption, png);
 }
 
+// The --solver spelling of a result's solver; "none" when there is no pose.
+const char* SolverName(uint32_t solver) {
+  switch (solver) {
+    case VLOC_SOLVER_PNP:
+      return "pnp";
+    case VLOC_SOLVER_UPRIGHT:
+      return "upright";
+    case VLOC_SOLVER_VP_HOMOGRAPHY:
+      return "vp-homography";
+    case VLOC_SOLVER_VP_TRANSLATION:
+      return "vp-translation";
+    default:
+      return "none";
+  }
+}
+
 struct LocalizeArgs {
   std::string map, kapture, out, jsonl, overlay, db_images;
   vloc_solver solver = VLOC_SOLVER_AUTO;
@@ -219,10 +235,13 @@ int Run(const LocalizeArgs& args) {
           {"predicted_error", round(r.predicted_position_error, 1e4)},
           {"calibrated", r.has_calibrated_confidence != 0},
           {"features", r.num_features},
+          {"contrast_threshold", round(r.contrast_threshold, 1e6)},
+          {"extractions", r.extractions},
           {"verified", r.num_verified},
           {"matches", r.num_matches},
           {"inliers", r.num_inliers},
           {"reprojection_px", round(r.mean_reprojection_error_px, 1e3)},
+          {"solver", SolverName(r.solver)},
           {"used_gravity", r.used_gravity != 0},
           {"db_image", db ? nlohmann::ordered_json(db) : nlohmann::ordered_json(nullptr)},
           {"times_ms",

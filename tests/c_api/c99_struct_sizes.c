@@ -242,9 +242,25 @@ int main(int argc, char** argv) {
   CHECK(r_new.s.struct_size == sizeof(r_new));
   CHECK(untouched(r_new.tail, PAD));
   CHECK(r_new.s.solver != VLOC_SOLVER_AUTO);
+  /* How the features were extracted (appended after solver): at least one
+   * run, at a threshold no higher than the default. */
+  CHECK(r_new.s.extractions >= 1);
+  CHECK(r_new.s.contrast_threshold > 0 && r_new.s.contrast_threshold <= 0.04);
   CHECK(r_new.s.used_gravity == (r_new.s.solver == VLOC_SOLVER_UPRIGHT ||
                                  r_new.s.solver == VLOC_SOLVER_VP_HOMOGRAPHY ||
                                  r_new.s.solver == VLOC_SOLVER_VP_TRANSLATION));
+
+  /* A caller whose vloc_result ends at `solver` (before `extractions` was
+   * appended): served, and nothing written past its size. */
+  {
+    const size_t mid = offsetof(vloc_result, extractions);
+    result_next r_mid;
+    memset(&r_mid, CANARY, sizeof(r_mid));
+    r_mid.s.struct_size = (uint32_t)mid;
+    CHECK(vloc_localize(new_loc, &im_new.s, &cam_new.s, &g_new.s, &r_mid.s) == VLOC_OK);
+    CHECK(r_mid.s.solver == r_new.s.solver && r_mid.s.tx == r_new.s.tx);
+    CHECK(untouched((const unsigned char*)&r_mid + mid, sizeof(r_mid) - mid));
+  }
 
   /* The same pose, bit for bit: the same computation whatever the sizes. */
   CHECK(r_old.s.qw == r_new.s.qw && r_old.s.qx == r_new.s.qx && r_old.s.qy == r_new.s.qy &&

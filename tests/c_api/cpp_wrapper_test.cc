@@ -83,6 +83,9 @@ TEST_F(CppWrapper, LocalisesAQueryNearItsTruePose) {
   EXPECT_LT(std::hypot(r.c.tx - t_true[0], r.c.ty - t_true[1], r.c.tz - t_true[2]), 0.1);
   EXPECT_GT(r.c.num_inliers, 20u);
   EXPECT_NE(r.c.solver, uint32_t(VLOC_SOLVER_AUTO));
+  // A gallery frame is rich in features: one extraction at the default threshold.
+  EXPECT_EQ(r.c.extractions, 1u);
+  EXPECT_EQ(r.c.contrast_threshold, 0.04);
 
   // Moved-from handles are empty; moving keeps the localizer working.
   vloc::api::Localizer moved = std::move(loc);

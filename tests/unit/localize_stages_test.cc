@@ -4,6 +4,8 @@
 // for them, so every stage has a ground truth to meet.
 #include <gtest/gtest.h>
 
+#include <opencv2/imgproc.hpp>
+
 #include <Eigen/Geometry>
 #include <cmath>
 #include <vector>
@@ -12,7 +14,9 @@
 #include "localize/confidence_features.h"
 #include "localize/correspondences.h"
 #include "localize/keypoint_cache.h"
+#include "features/sift.h"
 #include "localize/pose_estimation.h"
+#include "localize/query_features.h"
 #include "localize/refinement.h"
 #include "localize/retrieval.h"
 #include "localize/verification.h"
@@ -365,6 +369,59 @@ TEST_F(LocalizeStages, ConfidenceFeaturesAreNamedAndInTheModelsOrder) {
   EXPECT_EQ(pf.has_gravity, 1.0);
   EXPECT_GT(pf.inlier_coverage, 0.25);
   EXPECT_EQ(pf.Values()[7], pf.inlier_coverage);
+}
+
+
+// A textured frame at `contrast` times the full swing: smooth random blobs
+// (fixed seed), 640 x 480.
+cv::Mat BlobImage(double contrast) {
+  cv::RNG rng(7);
+  cv::Mat noise(480, 640, CV_32F);
+  rng.fill(noise, cv::RNG::NORMAL, 0, 1);
+  cv::GaussianBlur(noise, noise, cv::Size(0, 0), 3.0);
+  cv::normalize(noise, noise, -1, 1, cv::NORM_MINMAX);
+  cv::Mat grey;
+  noise.convertTo(grey, CV_8U, 127 * contrast, 128);
+  return grey;
+}
+
+TEST_F(LocalizeStages, ExtractionLowersTheContrastThresholdOnlyOnFramesPoorInFeatures) {
+  SiftOptions sift;  // 0.04, 1500 features
+  const AdaptiveContrast adapt;
+  const double enough = adapt.trigger_ratio * sift.max_features;
+  // Full contrast: enough features at once, one extraction at the default.
+  QueryFeatures rich;
+  ExtractQueryFeatures(BlobImage(1.0), kK, map_, sift, &adapt, &rich);
+  ASSERT_GE(double(rich.size()), enough);
+  EXPECT_EQ(rich.extractions, 1u);
+  EXPECT_EQ(rich.contrast_threshold, 0.04);
+  // A dark frame (a tenth of the swing): the default leaves too few, so the
+  // threshold steps down, at most max_redetections times, never below the floor.
+  const cv::Mat dark = BlobImage(0.1);
+  QueryFeatures fixed, adapted;
+  ExtractQueryFeatures(dark, kK, map_, sift, nullptr, &fixed);
+  EXPECT_EQ(fixed.extractions, 1u);
+  EXPECT_EQ(fixed.contrast_threshold, 0.04);
+  ASSERT_LT(double(fixed.size()), enough);
+  ExtractQueryFeatures(dark, kK, map_, sift, &adapt, &adapted);
+  EXPECT_GT(adapted.extractions, 1u);
+  EXPECT_LE(adapted.extractions, 1 + adapt.max_redetections);
+  EXPECT_LT(adapted.contrast_threshold, 0.04);
+  EXPECT_GE(adapted.contrast_threshold, adapt.floor);
+  EXPECT_NEAR(adapted.contrast_threshold,
+              std::max(adapt.floor, 0.04 * std::pow(adapt.step, adapted.extractions - 1)), 1e-12);
+  EXPECT_GT(adapted.size(), 2 * fixed.size());
+  // It stopped at the first threshold that gave enough, or at the last try.
+  EXPECT_TRUE(double(adapted.size()) >= enough || adapted.extractions == 1 + adapt.max_redetections ||
+              adapted.contrast_threshold == adapt.floor);
+  // What is kept is exactly one extraction at the threshold reported.
+  SiftOptions at = sift;
+  at.contrast_threshold = adapted.contrast_threshold;
+  QueryFeatures direct;
+  ExtractQueryFeatures(dark, kK, map_, at, nullptr, &direct);
+  ASSERT_EQ(direct.size(), adapted.size());
+  for (size_t i = 0; i < direct.size(); ++i) EXPECT_EQ(direct.work_px[i], adapted.work_px[i]);
+  EXPECT_EQ(direct.codes, adapted.codes);
 }
 
 }  // namespace

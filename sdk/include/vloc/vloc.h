@@ -34,6 +34,8 @@
  *        (a source-incompatible change, allowed before 1.0). vloc_result gains
  *        `solver`, and `used_gravity` now describes the solver that produced the
  *        pose (it said 1 when AUTO's upright attempt fell back to P3P).
+ *        vloc_result gains `extractions` and `contrast_threshold` (adaptive
+ *        extraction on frames poor in features).
  */
 #ifndef VLOC_VLOC_H_
 #define VLOC_VLOC_H_
@@ -269,6 +271,14 @@ typedef struct vloc_result {
   /* Appended in 0.2: the vloc_solver value of the solver that produced the pose
    * (never VLOC_SOLVER_AUTO then); VLOC_SOLVER_AUTO when no pose was estimated. */
   uint32_t solver;
+  /* Appended in 0.2, after solver: how the features were extracted. A frame
+   * poor in features (blurred, dark, mostly a blank wall) is extracted again
+   * at lower SIFT contrast thresholds, down to a floor; `extractions` is the
+   * number of SIFT runs (1 when the first was enough) and
+   * `contrast_threshold` the threshold of the run used (0.04, OpenCV's
+   * convention, unless it was lowered). Both 0 when the inputs were refused. */
+  uint32_t extractions;
+  double contrast_threshold;
 } vloc_result;
 
 /* Localise one frame.

@@ -191,6 +191,8 @@ void WriteResult(const LocalizeResult& r, vloc_result* out) {
     c.has_calibrated_confidence = 1;
   }
   c.solver = uint32_t(r.solver);
+  c.extractions = r.extractions;
+  c.contrast_threshold = r.contrast_threshold;
   std::memcpy(static_cast<void*>(out), &c, std::min<size_t>(size, sizeof(c)));
 }
 

@@ -19,6 +19,7 @@ namespace {
 
 bool Finite(double v) { return std::isfinite(v); }
 
+
 Status Invalid(const std::string& why) { return {StatusCode::kInvalidArgument, why}; }
 
 Status OutOfRange(const char* name, uint64_t value, const char* range) {
@@ -238,8 +239,11 @@ Status Localizer::Localize(const ImageView& image, const Camera& camera,
   sift.max_features = opt_.max_features;
   sift.scratch = sift_scratch_.get();
   sift.impl = SiftImpl(map_->feature_extractor());  // queries as the map was built
-  ExtractQueryFeatures(gray, camera, *map_, sift, &q);
+  const AdaptiveContrast adapt;  // frames poor in features are extracted again, lower
+  ExtractQueryFeatures(gray, camera, *map_, sift, &adapt, &q);
   result->num_features = uint32_t(q.size());
+  result->contrast_threshold = q.contrast_threshold;
+  result->extractions = q.extractions;
   result->times.extract_ms = lap.LapMs();
 
   std::vector<std::vector<Neighbour>> neighbours;

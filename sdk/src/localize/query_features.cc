@@ -2,15 +2,30 @@
 
 #include <opencv2/calib3d.hpp>
 
+#include <algorithm>
+
 #include "features/descriptor_codec.h"
 #include "features/sift.h"
 
 namespace vloc {
 
 void ExtractQueryFeatures(const cv::Mat& gray, const Camera& camera, const MapView& map,
-                          const SiftOptions& sift, QueryFeatures* out) {
+                          const SiftOptions& sift, const AdaptiveContrast* adapt,
+                          QueryFeatures* out) {
   SiftFeatures sf;
-  ExtractSift(gray, sift, &sf);
+  SiftOptions opt = sift;
+  ExtractSift(gray, opt, &sf);
+  out->extractions = 1;
+  if (adapt != nullptr) {
+    const double enough = adapt->trigger_ratio * double(opt.max_features);
+    while (double(sf.keypoints.size()) < enough && out->extractions <= adapt->max_redetections &&
+           opt.contrast_threshold > adapt->floor) {
+      opt.contrast_threshold = std::max(adapt->floor, opt.contrast_threshold * adapt->step);
+      ExtractSift(gray, opt, &sf);
+      ++out->extractions;
+    }
+  }
+  out->contrast_threshold = opt.contrast_threshold;
   const double s = sf.scale;
   const size_t nq = sf.keypoints.size();
   std::vector<cv::Point2f> q_px(nq);

@@ -16,6 +16,30 @@
 
 namespace vloc {
 
+// Extraction that adapts to frames with little to hold on to (blurred, dark,
+// mostly a blank wall): when the default contrast threshold leaves fewer than
+// trigger_ratio * max_features features, SIFT runs again at the threshold
+// times `step`, and again, at most `max_redetections` times and never below
+// `floor`; the last run, which has the most features, is kept. Each run is
+// one SiftOptions call, so the cost of a poor frame is bounded by
+// 1 + max_redetections extractions and a normal frame pays nothing.
+//
+// The defaults were measured (issue 10, section 3) with vloc's SIFT at the
+// 960 px working size: the shared datasets' queries give 303 features and
+// more at 0.04 (fox, 1500 asked for), the sim mall's 686 and more, so a
+// trigger at 0.15 x 1500 = 225 leaves them alone with a third to spare; the
+// dark hard frames give 0 to 60 and the mostly-blank ones 100 to 450. On
+// vloc-sim's hard frames (seeds 3, 5, 7) trigger ratios 0.1, 0.15 and 0.2,
+// steps 0.35 and 0.5 and floors 0.005 and 0.01 localised 73 to 76 of 120
+// within (0.25 m, 2 deg); 0.04 -> 0.02 -> 0.01 is among the best and costs
+// at most two more extractions.
+struct AdaptiveContrast {
+  double trigger_ratio = 0.15;
+  double step = 0.5;
+  double floor = 0.01;
+  uint32_t max_redetections = 2;
+};
+
 struct QueryFeatures {
   double scale = 1;                          // working pixels per original pixel
   std::vector<cv::Point2f> original_px;      // as passed (distorted), for overlays
@@ -23,11 +47,16 @@ struct QueryFeatures {
   std::vector<float> angle_deg;              // SIFT orientation
   std::vector<int8_t> codes;                 // size() x map descriptor_dim
   Camera K;                                // intrinsics in working pixels
+  double contrast_threshold = 0;           // of the run kept (SiftOptions convention)
+  uint32_t extractions = 0;                // SIFT runs: 1, or more when it adapted
   size_t size() const { return work_px.size(); }
 };
 
+// `sift.contrast_threshold` is where extraction starts; `adapt` (nullptr:
+// never) says when and how far it may go lower.
 void ExtractQueryFeatures(const cv::Mat& gray, const Camera& camera, const MapView& map,
-                          const SiftOptions& sift, QueryFeatures* out);
+                          const SiftOptions& sift, const AdaptiveContrast* adapt,
+                          QueryFeatures* out);
 
 }  // namespace vloc
 

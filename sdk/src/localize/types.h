@@ -68,6 +68,12 @@ struct LocalizeResult {
   Pose pose;                                      // world to camera; valid when kOk
   uint32_t db_image_index = UINT32_MAX;           // a hint even when not localised
   uint32_t num_features = 0;
+  // The SIFT contrast threshold the features were extracted at (lower than
+  // the default 0.04 when the frame was poor in features, see
+  // AdaptiveContrast) and the extractions that took; 0 and 0 when the
+  // inputs were refused before extraction.
+  double contrast_threshold = 0;
+  uint32_t extractions = 0;
   uint32_t num_matches = 0;
   uint32_t num_verified = 0;
   uint32_t num_inliers = 0;
