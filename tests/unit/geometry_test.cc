@@ -473,6 +473,54 @@ TEST(AbsolutePose, RefineIgnoresMaskedOutliers) {
   EXPECT_LT((pose.t - s.gt.t).norm(), 1e-8);
 }
 
+// Points on one 3D line leave the camera free to turn about that line (its
+// centre moving on a circle round it): every such pose projects them alike.
+// Started on a pose 5 degrees round, plain refinement has nothing to correct;
+// with the true rotation as a prior it comes back to the truth.
+TEST(AbsolutePose, RotationPriorPinsWhatCollinearPointsLeaveFree) {
+  const vloc::Camera K{500, 500, 319.5, 239.5};
+  Pose truth;  // at the origin, looking down +z
+  const Eigen::Vector3d c(0.3, 0, 5);  // the line x = 0.3, z = 5, along y
+  std::vector<Eigen::Vector3d> p3;
+  std::vector<Eigen::Vector2d> p2;
+  for (int k = 0; k < 30; ++k) {
+    p3.emplace_back(c.x(), -1.0 + 2.0 * k / 29, c.z());
+    p2.push_back(K.Project(truth.Transform(p3.back())));
+  }
+  const std::vector<char> mask(p3.size(), 1);
+  const Eigen::Matrix3d turn =
+      Eigen::AngleAxisd(-5 * M_PI / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  Pose round;  // the camera moved 5 degrees about the line
+  round.R = turn;
+  round.t = c - turn * c;
+  for (size_t k = 0; k < p3.size(); ++k) {
+    ASSERT_LT((K.Project(round.Transform(p3[k])) - p2[k]).norm(), 1e-9);
+  }
+  Pose plain = round;
+  ASSERT_TRUE(vloc::RefineAbsolutePose(p2, p3, mask, K, 2.0, &plain));
+  EXPECT_NEAR(vloc::RotationErrorDeg(plain, truth), 5.0, 0.01);
+  Pose with_prior = round;
+  ASSERT_TRUE(vloc::RefineAbsolutePoseWithRotationPrior(p2, p3, mask, K, 2.0, truth.R,
+                                                        1.0 * M_PI / 180, &with_prior));
+  EXPECT_LT(vloc::RotationErrorDeg(with_prior, truth), 0.01);
+  EXPECT_LT(vloc::PositionError(with_prior, truth), 0.002);
+  // A sigma that is not positive is refused.
+  Pose p = round;
+  EXPECT_FALSE(vloc::RefineAbsolutePoseWithRotationPrior(p2, p3, mask, K, 2.0, truth.R, 0, &p));
+}
+
+// Where the points pin the rotation, a wrong prior moves it little.
+TEST(AbsolutePose, WellSpreadPointsOverruleAWrongRotationPrior) {
+  const Scene s = MakeScene(77, 100, 0.0, 0.5);
+  const Eigen::Matrix3d off =
+      Eigen::AngleAxisd(3 * M_PI / 180, Eigen::Vector3d::UnitY()).toRotationMatrix() * s.gt.R;
+  Pose pose = s.gt;
+  ASSERT_TRUE(vloc::RefineAbsolutePoseWithRotationPrior(
+      s.points2d, s.points3d, std::vector<char>(s.points3d.size(), 1), s.camera, 2.0, off,
+      1.0 * M_PI / 180, &pose));
+  EXPECT_LT(vloc::RotationErrorDeg(pose, s.gt), 0.1);
+}
+
 TEST(Ransac, SamplerIsUniformAndDistinct) {
   vloc::UniformSampler sampler(3);
   std::vector<int> counts(7, 0);

@@ -424,5 +424,91 @@ TEST_F(LocalizeStages, ExtractionLowersTheContrastThresholdOnlyOnFramesPoorInFea
   EXPECT_EQ(direct.codes, adapted.codes);
 }
 
+// The vanishing-point check of a weak pose, with the rotation it would get
+// from the vanishing points given (LazyYawCandidates' preset form).
+class VpCheckTest : public LocalizeStages {
+ protected:
+  void SetUp() override {
+    LocalizeStages::SetUp();
+    RetrievalVotes votes;
+    std::vector<VerifiedCandidate> cands;
+    Verified(&votes, &cands);
+    ASSERT_TRUE(BuildCorrespondences(map_, cands[0], query_px_, &cache_, &poses_.pool).ok());
+    problem_.K = kK;
+    problem_.requested = Solver::kAuto;
+    problem_.can_use_gravity = true;
+    problem_.has_building = true;
+    problem_.min_inliers = 20;
+    problem_.ransac.max_reprojection_error_px = 4.0;
+    problem_.ransac.gravity_cam = truth_.R * data_.gravity_world;
+    problem_.ransac.gravity_world = data_.gravity_world;
+    poses_.solved = true;
+    poses_.solver = Solver::kUpright;
+  }
+  // `pose` as the refined pose, supported by `inliers` of the pool.
+  void Give(const Pose& pose, uint32_t inliers) {
+    poses_.best.pose = pose;
+    poses_.best.stats.num_inliers = inliers;
+  }
+  static YawCandidate Yaw(const Eigen::Matrix3d& R) {
+    YawCandidate y;
+    y.R = R;
+    y.support = 1;
+    return y;
+  }
+  // The truth turned by `deg` about the vertical, about its own centre.
+  Pose Turned(double deg) const {
+    Pose p;
+    p.R = Eigen::AngleAxisd(deg * M_PI / 180, Eigen::Vector3d::UnitY()).toRotationMatrix() * truth_.R;
+    p.t = -p.R * truth_.Centre();
+    return p;
+  }
+  PoseProblem problem_;
+  CandidatesPose poses_;
+};
+
+TEST_F(VpCheckTest, APoseThatAgreesWithTheVanishingPointsStays) {
+  LazyYawCandidates yaws({Yaw(Turned(0.5).R), Yaw(Turned(90.5).R)});
+  problem_.yaws = &yaws;
+  Give(truth_, uint32_t(poses_.pool.size()));
+  double off = -1;
+  EXPECT_EQ(CheckPoseWithVanishingPoints(map_, problem_, VpCheck(), &poses_, &off),
+            VpCheckOutcome::kAgrees);
+  EXPECT_NEAR(off, 0.5, 1e-6);
+  EXPECT_EQ(poses_.solver, Solver::kUpright);
+  EXPECT_LT(PositionError(poses_.best.pose, truth_), 1e-12);
+}
+
+TEST_F(VpCheckTest, ATurnedPoseIsReplacedByTheVanishingPointPose) {
+  // Turned 5 degrees (a strip of inliers lets that happen) while the
+  // vanishing points give the true rotation, among a Manhattan family.
+  LazyYawCandidates yaws({Yaw(Turned(90).R), Yaw(truth_.R), Yaw(Turned(-90).R)});
+  problem_.yaws = &yaws;
+  Give(Turned(5), uint32_t(poses_.pool.size() / 3));
+  EXPECT_EQ(CheckPoseWithVanishingPoints(map_, problem_, VpCheck(), &poses_),
+            VpCheckOutcome::kReplaced);
+  EXPECT_EQ(poses_.solver, Solver::kVpTranslation);
+  EXPECT_LT(RotationErrorDeg(poses_.best.pose, truth_), 0.05);
+  EXPECT_LT(PositionError(poses_.best.pose, truth_), 0.005);
+  EXPECT_GE(poses_.best.stats.num_inliers, uint32_t(0.95 * poses_.pool.size()));
+  EXPECT_EQ(poses_.best.num_matches, uint32_t(poses_.pool.size()));
+}
+
+TEST_F(VpCheckTest, WrongVanishingPointsDoNotReplaceAWellSupportedPose) {
+  // Vanishing points 30 degrees off: their pose explains few matches.
+  LazyYawCandidates yaws({Yaw(Turned(30).R)});
+  problem_.yaws = &yaws;
+  Give(truth_, uint32_t(poses_.pool.size()));
+  EXPECT_EQ(CheckPoseWithVanishingPoints(map_, problem_, VpCheck(), &poses_),
+            VpCheckOutcome::kKept);
+  EXPECT_EQ(poses_.solver, Solver::kUpright);
+  EXPECT_LT(PositionError(poses_.best.pose, truth_), 1e-12);
+  // None at all: nothing to check against.
+  LazyYawCandidates none(std::vector<YawCandidate>{});
+  problem_.yaws = &none;
+  EXPECT_EQ(CheckPoseWithVanishingPoints(map_, problem_, VpCheck(), &poses_),
+            VpCheckOutcome::kNoVanishingPoints);
+}
+
 }  // namespace
 }  // namespace vloc

@@ -221,10 +221,19 @@ bool RunEstimator(const std::vector<Eigen::Vector2d>& points2d,
 
 }  // namespace
 
-bool RefineAbsolutePose(const std::vector<Eigen::Vector2d>& points2d,
-                        const std::vector<Eigen::Vector3d>& points3d,
-                        const std::vector<char>& mask, const Camera& camera, double huber_px,
-                        Pose* pose) {
+namespace {
+
+// log of a rotation: the axis times the angle, in radians.
+Eigen::Vector3d LogSO3(const Eigen::Matrix3d& R) {
+  const Eigen::AngleAxisd aa(R);
+  return aa.angle() * aa.axis();
+}
+
+// RefineAbsolutePose, and with `R_prior` its prior term (see the header).
+bool Refine(const std::vector<Eigen::Vector2d>& points2d,
+            const std::vector<Eigen::Vector3d>& points3d, const std::vector<char>& mask,
+            const Camera& camera, double huber_px, const Eigen::Matrix3d* R_prior,
+            double prior_weight, Pose* pose) {
   if (pose == nullptr || points2d.size() != points3d.size() || mask.size() != points3d.size()) {
     return false;
   }
@@ -242,9 +251,17 @@ bool RefineAbsolutePose(const std::vector<Eigen::Vector2d>& points2d,
   // The Huber loss enters as IRLS weights; steps are accepted only when they
   // lower the robust cost without losing points in front of the camera.
   constexpr int kMaxIterations = 20;
+  // The prior's cost, 0.5 * weight * |log(R R_prior^T)|^2; under the left
+  // perturbation R <- exp(w) R its residual is log(R R_prior^T) + w to first
+  // order, so it adds weight * I to the rotation block and weight * residual
+  // to the gradient.
+  auto prior_cost = [&](const Pose& p) {
+    return R_prior ? 0.5 * prior_weight * LogSO3(p.R * R_prior->transpose()).squaredNorm() : 0.0;
+  };
   Pose current = *pose;
   CostEval current_cost = EvaluateCost(points2d, points3d, mask, camera, delta, current);
   if (current_cost.in_front < 3) return false;
+  current_cost.cost += prior_cost(current);
   double lm_lambda = 1e-4;
 
   for (int iter = 0; iter < kMaxIterations; ++iter) {
@@ -271,6 +288,10 @@ bool RefineAbsolutePose(const std::vector<Eigen::Vector2d>& points2d,
       H.noalias() += w * J.transpose() * J;
       g.noalias() += w * J.transpose() * r;
     }
+    if (R_prior) {
+      H.topLeftCorner<3, 3>().diagonal().array() += prior_weight;
+      g.head<3>() += prior_weight * LogSO3(current.R * R_prior->transpose());
+    }
 
     bool accepted = false;
     bool converged = false;
@@ -287,7 +308,8 @@ bool RefineAbsolutePose(const std::vector<Eigen::Vector2d>& points2d,
       Pose candidate;
       candidate.R = dR * current.R;
       candidate.t = dR * current.t + step.tail<3>();
-      const CostEval cost = EvaluateCost(points2d, points3d, mask, camera, delta, candidate);
+      CostEval cost = EvaluateCost(points2d, points3d, mask, camera, delta, candidate);
+      cost.cost += prior_cost(candidate);
       // Relative update size: rotation in radians, translation against the
       // scene depth scale |t|.
       converged = w.norm() < 1e-10 && step.tail<3>().norm() < 1e-10 * (1.0 + current.t.norm());
@@ -309,6 +331,25 @@ bool RefineAbsolutePose(const std::vector<Eigen::Vector2d>& points2d,
   current.R = Eigen::Quaterniond(current.R).normalized().toRotationMatrix();
   *pose = current;
   return true;
+}
+
+}  // namespace
+
+bool RefineAbsolutePose(const std::vector<Eigen::Vector2d>& points2d,
+                        const std::vector<Eigen::Vector3d>& points3d,
+                        const std::vector<char>& mask, const Camera& camera, double huber_px,
+                        Pose* pose) {
+  return Refine(points2d, points3d, mask, camera, huber_px, nullptr, 0.0, pose);
+}
+
+bool RefineAbsolutePoseWithRotationPrior(const std::vector<Eigen::Vector2d>& points2d,
+                                         const std::vector<Eigen::Vector3d>& points3d,
+                                         const std::vector<char>& mask, const Camera& camera,
+                                         double huber_px, const Eigen::Matrix3d& R_prior,
+                                         double prior_sigma_rad, Pose* pose) {
+  if (!(prior_sigma_rad > 0) || !R_prior.allFinite()) return false;
+  return Refine(points2d, points3d, mask, camera, huber_px, &R_prior,
+                1.0 / (prior_sigma_rad * prior_sigma_rad), pose);
 }
 
 bool EstimateAbsolutePose(const std::vector<Eigen::Vector2d>& points2d,

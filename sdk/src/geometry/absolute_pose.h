@@ -53,6 +53,20 @@ bool RefineAbsolutePose(const std::vector<Eigen::Vector2d>& points2d,
                         const std::vector<char>& mask, const Camera& camera, double huber_px,
                         Pose* pose);
 
+// The same with a Gaussian prior on the rotation, the maximum a posteriori
+// pose when the pixels have unit noise: the cost gains
+//   0.5 |log(R R_prior^T)|^2 / prior_sigma_rad^2,
+// so a rotation prior_sigma_rad away from R_prior costs as much as one pixel
+// of error on one point. Where the correspondences pin the rotation (many,
+// spread over the image) they win; where they hardly constrain it (a strip
+// of the image) the prior does. Used with a rotation from gravity and
+// vanishing points (yaw_from_vp.h). False also for a sigma that is not > 0.
+bool RefineAbsolutePoseWithRotationPrior(const std::vector<Eigen::Vector2d>& points2d,
+                                         const std::vector<Eigen::Vector3d>& points3d,
+                                         const std::vector<char>& mask, const Camera& camera,
+                                         double huber_px, const Eigen::Matrix3d& R_prior,
+                                         double prior_sigma_rad, Pose* pose);
+
 }  // namespace vloc
 
 #endif  // VLOC_GEOMETRY_ABSOLUTE_POSE_H_

@@ -19,6 +19,11 @@ namespace {
 
 bool Finite(double v) { return std::isfinite(v); }
 
+// A pose with fewer inliers than this many times min_inliers is weakly
+// supported: AUTO checks it against the vanishing points. The shared
+// datasets' poses have 84 and more (min_inliers 20), the sim mall's 85 and
+// more; the hard frames that went wrong without the check, 25 to 57.
+constexpr double kWeakSupport = 3.0;
 
 Status Invalid(const std::string& why) { return {StatusCode::kInvalidArgument, why}; }
 
@@ -272,6 +277,18 @@ Status Localizer::Localize(const ImageView& image, const Camera& camera,
   if (poses.solved) {
     poses.best = RescoreAndRefine(poses.best, poses.pool, q.K, opt_.reprojection_error_px);
   }
+  // A frame with little to hold on to (its extraction adapted, or its pose
+  // weakly supported): AUTO checks the rotation against the vanishing points
+  // (pose_estimation.h). Normal frames never get here (kWeakSupport).
+  const bool weak = q.extractions > 1 ||
+                    poses.best.stats.num_inliers < kWeakSupport * opt_.min_inliers;
+  bool vp_checked = false;
+  VpCheckOutcome vp_outcome = VpCheckOutcome::kNoVanishingPoints;
+  if (poses.solved && weak && opt_.solver == Solver::kAuto && can_use_gravity && has_building_ &&
+      !SolverUsesVanishingPoints(poses.solver)) {
+    vp_outcome = CheckPoseWithVanishingPoints(*map_, problem, VpCheck(), &poses);
+    vp_checked = true;
+  }
   result->times.pose_ms = lap.LapMs();
 
   // The confidence features feed the map's calibrated model and the details;
@@ -282,7 +299,11 @@ Status Localizer::Localize(const ImageView& image, const Camera& camera,
     rf = ComputeRetrievalFeatures(*map_, cands, votes.total_votes, camera_spacing_);
     pf = PoseEvidenceOf(poses, q, gray, can_use_gravity, g_cam);
   }
-  if (details) FillDetails(cands, votes.total_votes, q, poses, rf, pf, details);
+  if (details) {
+    FillDetails(cands, votes.total_votes, q, poses, rf, pf, details);
+    details->vp_checked = vp_checked;
+    details->vp_check = vp_outcome;
+  }
   FillResult(poses, rf, pf, result);
   result->times.total_ms = total.ElapsedMs();
   return Status::Ok();

@@ -1,14 +1,16 @@
 // The per-query pipeline, one stage per file (after Liang et al., IPIN 2013,
 // section III, and InLoc, Taira et al., CVPR 2018, as the SPRING D2.1 report
 // applies it):
-//   query_features   SIFT at the working resolution, codes in the map's space
+//   query_features   SIFT at the working resolution, codes in the map's space;
+//                    again at lower contrast on a frame poor in features
 //   retrieval        kd-forest k-NN, votes per database image, top-K
 //   verification     orientation consistency (0.2 rad), fundamental-matrix RANSAC,
 //                    re-rank by verified matches
 //   correspondences  2D-3D from the sparse depth (lent by the nearest keypoint)
 //   pose_estimation  P3P / upright P2P / vanishing-point yaw in LO-RANSAC, AUTO's
 //                    fallbacks; the best-supported pose over the best few candidates
-//   refinement       re-scored on every candidate's matches, pooled, and refined
+//   refinement       re-scored on every candidate's matches, pooled, and refined;
+//                    a weak pose checked against the vanishing points (AUTO)
 //   confidence_features  the evidence the calibrated confidence model reads
 // When nothing verifies the answer is NOT_LOCALISED, never a fallback pose.
 #ifndef VLOC_LOCALIZE_LOCALIZER_H_
@@ -48,6 +50,10 @@ struct LocalizeDetails {
   PoseFeatures pose_features{};
   bool have_pose = false;  // a pose was estimated (it may still be NOT_LOCALISED)
   Pose pose;               // that pose, for calibration
+  // Whether AUTO checked a weak pose against the vanishing points, and how
+  // that came out (CheckPoseWithVanishingPoints).
+  bool vp_checked = false;
+  VpCheckOutcome vp_check = VpCheckOutcome::kNoVanishingPoints;
 };
 
 class Localizer {

@@ -2,6 +2,9 @@
 
 #include "geometry/translation_known_rotation.h"
 
+#include <algorithm>
+#include <cmath>
+
 namespace vloc {
 namespace {
 
@@ -55,11 +58,11 @@ void Attempt(const MapView& map, const PoseProblem& pp, const Correspondences& c
 const std::vector<YawCandidate>& LazyYawCandidates::Get() {
   if (done_) return yaws_;
   done_ = true;
-  const VanishingPoints vps = DetectVanishingPoints(gray_, camera_, gravity_cam_);
+  const VanishingPoints vps = DetectVanishingPoints(*gray_, *camera_, gravity_cam_);
   const Eigen::Vector3d down = vps.vertical.refined ? vps.down : gravity_cam_;
   YawFromVpOptions yo;
-  yo.manhattan = building_.manhattan;
-  yaws_ = YawCandidatesFromVanishingPoints(down, vps, building_, gravity_world_, yo);
+  yo.manhattan = building_->manhattan;
+  yaws_ = YawCandidatesFromVanishingPoints(down, vps, *building_, gravity_world_, yo);
   if (yaws_.size() > kMaxYawCandidates) yaws_.resize(kMaxYawCandidates);
   return yaws_;
 }
@@ -79,6 +82,59 @@ CandidatePose EstimateCandidatePose(const MapView& map, const PoseProblem& pp,
     }
   }
   return best;
+}
+
+VpCheckOutcome CheckPoseWithVanishingPoints(const MapView& map, const PoseProblem& pp,
+                                            const VpCheck& check, CandidatesPose* poses,
+                                            double* disagreement_deg) {
+  const std::vector<YawCandidate>& yaws = pp.yaws->Get();
+  if (yaws.empty()) return VpCheckOutcome::kNoVanishingPoints;
+  double nearest = 180;
+  for (const YawCandidate& y : yaws) {
+    Pose p;
+    p.R = y.R;
+    nearest = std::min(nearest, RotationErrorDeg(p, poses->best.pose));
+  }
+  if (disagreement_deg) *disagreement_deg = nearest;
+  if (nearest <= check.agree_deg) return VpCheckOutcome::kAgrees;
+  CandidatePose vp;
+  Attempt(map, pp, poses->pool, poses->pool.db_image.empty() ? 0 : poses->pool.db_image[0],
+          Solver::kVpTranslation, &vp);
+  const uint32_t have = poses->best.stats.num_inliers;
+  if (!vp.solved || vp.stats.num_inliers < pp.min_inliers ||
+      double(vp.stats.num_inliers) < check.min_share * double(have)) {
+    return VpCheckOutcome::kKept;
+  }
+  // The vanishing-point rotation carries the accelerometer's tilt error and
+  // the yaw's (1 to 3 degrees on few lines), the matches a bias of their
+  // own: the pose is refined on the vanishing-point pose's inliers with that
+  // rotation as a prior, and kept if it loses no inlier.
+  const Correspondences& pool = poses->pool;
+  const double thr = pp.ransac.max_reprojection_error_px, thr2 = thr * thr;
+  std::vector<char> mask(pool.size(), 0);
+  for (size_t i = 0; i < pool.size(); ++i) mask[i] = IsInlier(vp.pose, pp.K, pool, i, thr2);
+  Pose refined = vp.pose;
+  if (check.prior_sigma_deg > 0 &&
+      RefineAbsolutePoseWithRotationPrior(pool.p2, pool.p3, mask, pp.K, thr, vp.pose.R,
+                                          check.prior_sigma_deg * M_PI / 180.0, &refined)) {
+    uint32_t n = 0;
+    double err = 0;
+    for (size_t i = 0; i < pool.size(); ++i) {
+      if (!IsInlier(refined, pp.K, pool, i, thr2)) continue;
+      ++n;
+      err += (pp.K.Project(refined.Transform(pool.p3[i])) - pool.p2[i]).norm();
+    }
+    if (n >= vp.stats.num_inliers) {
+      vp.pose = refined;
+      vp.stats.num_inliers = n;
+      vp.stats.mean_reprojection_error_px = n ? err / n : 0;
+    }
+  }
+  poses->best.pose = vp.pose;
+  poses->best.stats = vp.stats;
+  poses->best.num_matches = uint32_t(pool.size());
+  poses->solver = Solver::kVpTranslation;
+  return VpCheckOutcome::kReplaced;
 }
 
 Status EstimatePoseOverCandidates(const MapView& map, const PoseProblem& problem,

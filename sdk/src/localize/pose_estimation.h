@@ -4,7 +4,9 @@
 // gravity, yaw candidates from vanishing points aligned with the map's
 // building directions); each runs in LO-RANSAC and is refined. AUTO starts
 // with upright when gravity is known and falls back to P3P, then to
-// vanishing-point yaw, when the first choice finds too little support.
+// vanishing-point yaw, when the first choice finds too little support; after
+// refinement it checks a weakly supported pose against the vanishing points
+// (CheckPoseWithVanishingPoints).
 #ifndef VLOC_LOCALIZE_POSE_ESTIMATION_H_
 #define VLOC_LOCALIZE_POSE_ESTIMATION_H_
 
@@ -12,6 +14,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "common/pose.h"
@@ -36,16 +39,19 @@ class LazyYawCandidates {
   LazyYawCandidates(const cv::Mat& gray, const Camera& camera,
                     const Eigen::Vector3d& gravity_cam, const DominantDirections& building,
                     const Eigen::Vector3d& gravity_world)
-      : gray_(gray), camera_(camera), gravity_cam_(gravity_cam), building_(building),
+      : gray_(&gray), camera_(&camera), gravity_cam_(gravity_cam), building_(&building),
         gravity_world_(gravity_world) {}
+  // Candidates known already (tests; a caller with vanishing points of its own).
+  explicit LazyYawCandidates(std::vector<YawCandidate> yaws)
+      : done_(true), yaws_(std::move(yaws)) {}
   const std::vector<YawCandidate>& Get();
 
  private:
-  const cv::Mat& gray_;
-  const Camera& camera_;
-  const Eigen::Vector3d gravity_cam_;
-  const DominantDirections& building_;
-  const Eigen::Vector3d gravity_world_;
+  const cv::Mat* gray_ = nullptr;
+  const Camera* camera_ = nullptr;
+  const Eigen::Vector3d gravity_cam_ = Eigen::Vector3d::Zero();
+  const DominantDirections* building_ = nullptr;
+  const Eigen::Vector3d gravity_world_ = Eigen::Vector3d::Zero();
   bool done_ = false;
   std::vector<YawCandidate> yaws_;
 };
@@ -90,6 +96,47 @@ Status EstimatePoseOverCandidates(const MapView& map, const PoseProblem& problem
                                   const std::vector<Eigen::Vector2d>& query_px, uint32_t max_tried,
                                   KeypointCache* keypoints,
                                   std::vector<VerifiedCandidate>* candidates, CandidatesPose* out);
+
+// AUTO's check of a weakly supported pose against the rotation that gravity
+// and the vanishing points give, for frames with little to hold on to. On a
+// blurred frame, or one that is mostly a blank wall, the inliers crowd into a
+// strip of the image and the 2D-3D matches hardly constrain the rotation: the
+// refined pose can turn several degrees, its translation following, and
+// still explain as many matches (or more, when lent depths are off). The
+// vanishing points fix the rotation independently of the matches; the
+// translation with that rotation (translation_known_rotation.h) is then
+// well posed even on a strip.
+//
+// The defaults, measured on vloc-sim's hard frames (seeds 3, 5, 7): the best
+// vanishing-point rotation is usually within 0.1 to 0.6 degrees of the truth,
+// at times 2 to 4 (the accelerometer's tilt error is up to 2); agree_deg
+// 1.0 to 2.5, min_share 0.3 or 0.5 and a prior of 0.5 to 2 degrees all gave
+// no pose more than 1 m off, 1 degree the most within (0.25 m, 2 deg).
+struct VpCheck {
+  // A pose within this of the nearest vanishing-point rotation is kept as it is.
+  double agree_deg = 1.5;
+  // Otherwise the vanishing-point pose replaces it when it has at least
+  // min_inliers inliers and this share of the pose's.
+  double min_share = 0.5;
+  // The replacement is then refined with the vanishing-point rotation as a
+  // prior of this standard deviation (RefineAbsolutePoseWithRotationPrior;
+  // 0: not refined).
+  double prior_sigma_deg = 1.0;
+};
+
+enum class VpCheckOutcome : uint8_t {
+  kNoVanishingPoints,  // no yaw candidate: the pose stays
+  kAgrees,             // the pose stays
+  kReplaced,           // the vanishing-point pose replaced it
+  kKept,               // they disagree and the vanishing-point pose has too little support
+};
+
+// `poses` holds the refined pose and its pool (refinement.h); on kReplaced
+// its best pose, stats and solver (kVpTranslation) are the vanishing-point
+// pose's, scored on the pool.
+VpCheckOutcome CheckPoseWithVanishingPoints(const MapView& map, const PoseProblem& problem,
+                                            const VpCheck& check, CandidatesPose* poses,
+                                            double* disagreement_deg = nullptr);
 
 }  // namespace vloc
 

@@ -32,6 +32,9 @@ constexpr uint32_t kNumSolvers = 5;
 inline bool SolverUsesGravity(Solver s) {
   return s == Solver::kUpright || s == Solver::kVpHomography || s == Solver::kVpTranslation;
 }
+inline bool SolverUsesVanishingPoints(Solver s) {
+  return s == Solver::kVpHomography || s == Solver::kVpTranslation;
+}
 
 struct LocalizerOptions {
   uint32_t max_image_size = 960;  // chosen by the issue-10 sweep (README, "Working size")
