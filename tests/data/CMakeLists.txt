@@ -21,6 +21,13 @@ add_test(NAME sim_end_to_end
           ${PROJECT_BINARY_DIR}/sim_end_to_end ${CMAKE_CURRENT_SOURCE_DIR}/golden/mall-seed3.txt)
 set_tests_properties(sim_end_to_end PROPERTIES TIMEOUT 900)
 
+# vloc-sim's hard frames (blur, dark, mostly one textureless surface), end to
+# end against ground truth: no pose more than 1 m off, and a recall floor.
+add_test(NAME sim_hard_frames
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sim_hard_frames.sh ${PROJECT_BINARY_DIR}/bin
+          ${PROJECT_BINARY_DIR}/sim_hard_frames)
+set_tests_properties(sim_hard_frames PROPERTIES TIMEOUT 900)
+
 # Localisation results are pinned: the default pipeline gives the poses in
 # golden/ on every shared dataset (poses_unchanged.sh says when to regenerate).
 add_test(NAME poses_unchanged

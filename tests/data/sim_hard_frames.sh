@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Frames with little to hold on to (issue 10, section 3), end to end on the
+# default mall of sim_end_to_end (seed 3): vloc-sim --hard-frames 40 (8 each
+# of motion blur, dark and noisy, and 70-80% plain hoarding, floor covering or
+# shutter) -> vloc-map build -> vloc-localize on query_hard/ with the default
+# options -> hard_frames_report.py against the ground truth.
+#
+# Two bars, from measurement; they must not be loosened to pass:
+#   - no localised pose more than 1 m off (issue 10). The code before adaptive
+#     extraction and the vanishing-point check gave one (15/40 within
+#     (0.25 m, 2 deg)).
+#   - at least 55% within (0.25 m, 2 deg): the code of this test gave 23/40
+#     (57.5%) when it was written, so one frame may be lost to noise, no more.
+# Issue 10's goal, 95% within (0.25 m, 2 deg), is printed, met or not; it is
+# not met (see the report line "goal 95%").
+# Usage: sim_hard_frames.sh BIN_DIR WORK_DIR
+set -euo pipefail
+bin=$1 work=$2
+here=$(cd "$(dirname "$0")" && pwd)
+rm -rf "$work"
+mkdir -p "$work"
+"$bin/vloc-sim" --out "$work/mall" --seed 3 --hard-frames 40 --quiet > /dev/null
+"$bin/vloc-map" build --kapture "$work/mall/mapping" --out "$work/mall.vloc" --gravity 0,1,0 --quiet > /dev/null
+"$bin/vloc-localize" --map "$work/mall.vloc" --kapture "$work/mall/query_hard" \
+  --out "$work/poses.txt" --jsonl "$work/details.jsonl" --quiet
+python3 "$here/hard_frames_report.py" "$work/mall/query_hard" "$work/poses.txt" \
+  --jsonl "$work/details.jsonl" --min-recall 0.55 --goal 0.95
