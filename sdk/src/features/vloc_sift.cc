@@ -32,10 +32,13 @@ constexpr float kDescScale = 512.f;
 // Intensities stay in [0, 255]; derivatives are scaled to [0, 1] units.
 constexpr float kImgScale = 1.f / 255.f;
 
+// What an octave keeps: its DoG layers while it is scanned (views on buffers
+// shared by all octaves) and, for orientations and descriptors, the gradients
+// of its Gaussian layers 1..kLayers. The Gaussian layers themselves live in
+// three rotating buffers only while the octave is built.
 struct Octave {
-  cv::Mat gauss[kGaussPerOctave];  // CV_32F
   cv::Mat dog[kDogPerOctave];
-  cv::Mat mag[kLayers + 1], ang[kLayers + 1];  // gradients of gauss[1..kLayers]
+  cv::Mat mag[kLayers + 1], ang[kLayers + 1];  // [1..kLayers]
 };
 
 // A refined extremum, before orientation.
@@ -58,12 +61,18 @@ void LayerSigmas(double sigma, double* inc) {
   }
 }
 
-// gauss[0] and the dog headers are set; fills the rest.
-void BuildOctave(const double* inc, Octave* o) {
+void ComputeGradients(const cv::Mat& img, cv::Mat* mag, cv::Mat* ang, std::vector<float>* tmp);
+
+// Builds an octave from its first Gaussian layer *g[0]; g[1..5] are views on
+// buffers of the same size, g[i] and g[i + 3] sharing one (a layer is dead
+// three blurs later, and layer kLayers = 3 stays in g[0]'s buffer for the next
+// octave). The dog headers are set; fills them and the gradients.
+void BuildOctave(const double* inc, cv::Mat* const* g, Octave* o, std::vector<float>* tmp) {
   for (int i = 1; i < kGaussPerOctave; ++i) {
-    cv::GaussianBlur(o->gauss[i - 1], o->gauss[i], cv::Size(), inc[i], inc[i], cv::BORDER_REFLECT_101);
+    cv::GaussianBlur(*g[i - 1], *g[i], cv::Size(), inc[i], inc[i], cv::BORDER_REFLECT_101);
+    cv::subtract(*g[i], *g[i - 1], o->dog[i - 1]);
+    if (i <= kLayers) ComputeGradients(*g[i], &o->mag[i], &o->ang[i], tmp);
   }
-  for (int i = 0; i < kDogPerOctave; ++i) cv::subtract(o->gauss[i + 1], o->gauss[i], o->dog[i]);
 }
 
 // Whether the 3x3 determinant system H x = b solves; x = 0 when H is singular
@@ -494,9 +503,12 @@ void ForRange(size_t n, uint32_t threads, Fn fn) {
 }  // namespace
 
 struct SiftScratch {
-  cv::Mat f, base, half;
   std::vector<Octave> pyr;
-  cv::Mat dog_store[kDogPerOctave];  // octave 0's size; smaller octaves use its front
+  // Octave 0's size; every octave's layers are views on their front, so a
+  // stream of same-sized frames never reallocates.
+  cv::Mat dog_store[kDogPerOctave];
+  cv::Mat gauss_store[3];
+  cv::Mat half_store;  // the next octave's first layer
   std::vector<Candidate> cands;
   std::vector<float> scan, buf;
   std::vector<uint32_t> order;
@@ -526,37 +538,43 @@ void VlocSift(const cv::Mat& working, const VlocSiftParams& p, SiftScratch* scra
   LayerSigmas(p.sigma, inc);
   std::vector<Octave>& pyr = S.pyr;
   pyr.resize(size_t(num_octaves));
-  for (int i = 0; i < kDogPerOctave; ++i) S.dog_store[i].create(working.rows, working.cols, CV_32F);
-  // Octave o's DoG layers are views on the front of the stored ones.
-  auto bind_dog = [&](Octave* oc, int rows, int cols) {
-    for (int i = 0; i < kDogPerOctave; ++i) oc->dog[i] = cv::Mat(rows, cols, CV_32F, S.dog_store[i].data);
-  };
-  {
-    working.convertTo(S.f, CV_32F);
-    const double s0 = std::sqrt(std::max(p.sigma * p.sigma - double(kInitSigma * kInitSigma), 0.01));
-    cv::GaussianBlur(S.f, pyr[0].gauss[0], cv::Size(), s0, s0, cv::BORDER_REFLECT_101);
-    bind_dog(&pyr[0], working.rows, working.cols);
-    BuildOctave(inc, &pyr[0]);
-  }
+  for (cv::Mat& m : S.dog_store) m.create(working.rows, working.cols, CV_32F);
+  for (cv::Mat& m : S.gauss_store) m.create(working.rows, working.cols, CV_32F);
+  S.half_store.create((working.rows + 1) / 2, (working.cols + 1) / 2, CV_32F);
+  auto view = [](const cv::Mat& store, int rows, int cols) { return cv::Mat(rows, cols, CV_32F, store.data); };
   // Lowe's pre-threshold, half the final one, on [0, 255] intensities.
   const float pre = float(std::floor(0.5 * p.contrast_threshold / kLayers * 255.0));
   std::vector<Candidate>& cands = S.cands;
   cands.clear();
+  cv::Mat g[kGaussPerOctave];
+  cv::Mat* gp[kGaussPerOctave];
+  for (int i = 0; i < kGaussPerOctave; ++i) gp[i] = &g[i];
+  int rows = working.rows, cols = working.cols;
   for (int o = 0; o < num_octaves; ++o) {
     Octave& oc = pyr[size_t(o)];
-    if (o > 0) {
-      const cv::Mat& src = pyr[size_t(o - 1)].gauss[kLayers];
-      if (src.cols < 2 || src.rows < 2) break;
-      cv::resize(src, oc.gauss[0], cv::Size(src.cols / 2, src.rows / 2), 0, 0, cv::INTER_NEAREST);
-      bind_dog(&oc, oc.gauss[0].rows, oc.gauss[0].cols);
-      BuildOctave(inc, &oc);
+    if (o == 0) {
+      // The working image, taken from its assumed blur to sigma.
+      g[0] = view(S.gauss_store[0], rows, cols);
+      cv::Mat f = view(S.gauss_store[1], rows, cols);
+      working.convertTo(f, CV_32F);
+      const double s0 = std::sqrt(std::max(p.sigma * p.sigma - double(kInitSigma * kInitSigma), 0.01));
+      cv::GaussianBlur(f, g[0], cv::Size(), s0, s0, cv::BORDER_REFLECT_101);
+    } else {
+      // Every second pixel of the previous octave's layer kLayers (sigma 2x).
+      if (cols < 4 || rows < 4) {
+        pyr.resize(size_t(o));
+        break;
+      }
+      const cv::Mat prev = view(S.gauss_store[0], rows, cols);
+      rows /= 2;
+      cols /= 2;
+      g[0] = view(S.half_store, rows, cols);
+      cv::resize(prev, g[0], cv::Size(cols, rows), 0, 0, cv::INTER_NEAREST);
     }
-    for (int layer = 1; layer <= kLayers; ++layer) {
-      FindExtrema(oc, o, layer, pre, p, &S.scan, &cands);
-    }
-    for (int layer = 1; layer <= kLayers; ++layer) {
-      ComputeGradients(oc.gauss[layer], &oc.mag[layer], &oc.ang[layer], &S.buf);
-    }
+    for (int i = 1; i < kGaussPerOctave; ++i) g[i] = view(S.gauss_store[i % 3], rows, cols);
+    for (int i = 0; i < kDogPerOctave; ++i) oc.dog[i] = view(S.dog_store[i], rows, cols);
+    BuildOctave(inc, gp, &oc, &S.buf);
+    for (int layer = 1; layer <= kLayers; ++layer) FindExtrema(oc, o, layer, pre, p, &S.scan, &cands);
   }
 
   // Strongest first; ties by position so the order never depends on the scan.
