@@ -8,3 +8,8 @@ add_executable(bench_solvers bench_solvers.cc)
 target_link_libraries(bench_solvers PRIVATE vloc_maps vloc_tool_main opencv_imgcodecs)
 add_executable(bench_adr bench_adr.cc)
 target_link_libraries(bench_adr PRIVATE vloc_maps vloc_tool_main opencv_imgcodecs)
+# heap_counter.cc interposes malloc: it belongs to this executable only.
+add_executable(bench_memory bench_memory.cc heap_counter.cc)
+target_link_libraries(bench_memory PRIVATE vloc_maps vloc_tool_main opencv_imgcodecs)
+add_executable(bench_first_query bench_first_query.cc)
+target_link_libraries(bench_first_query PRIVATE vloc_maps vloc_tool_main opencv_imgcodecs)

@@ -231,6 +231,7 @@ Status Localizer::Localize(const ImageView& image, const Camera& camera,
   st = ImageToGray(image, &gray);
   if (!st.ok()) return Invalid(st.message);
   result->times.convert_ms = lap.LapMs();
+  StageDone("convert");
 
   QueryFeatures q;
   SiftOptions sift;
@@ -239,15 +240,18 @@ Status Localizer::Localize(const ImageView& image, const Camera& camera,
   ExtractQueryFeatures(gray, camera, *map_, sift, &q);
   result->num_features = uint32_t(q.size());
   result->times.extract_ms = lap.LapMs();
+  StageDone("extract");
 
   std::vector<std::vector<Neighbour>> neighbours;
   SearchNeighbours(*map_, &searcher_, q.codes.data(), q.size(), opt_.kd_max_checks, &neighbours);
   result->times.search_ms = lap.LapMs();
+  StageDone("search");
 
   RetrievalVotes votes;
   VoteForImages(*map_, neighbours, excluded_, opt_.num_candidates, &votes);
   if (!votes.ranked.empty()) result->db_image_index = votes.ranked[0].second;
   result->times.vote_ms = lap.LapMs();
+  StageDone("vote");
 
   std::vector<VerifiedCandidate> cands;
   st = VerifyCandidates(votes, q.work_px, q.angle_deg, &keypoints_, &cands);
@@ -255,6 +259,7 @@ Status Localizer::Localize(const ImageView& image, const Camera& camera,
   if (!cands.empty() && cands[0].report.verified > 0) result->db_image_index = cands[0].report.image;
   result->num_verified = cands.empty() ? 0 : cands[0].report.verified;
   result->times.verify_ms = lap.LapMs();
+  StageDone("verify");
 
   const bool can_use_gravity = map_->gravity_known() && gravity != nullptr;
   LazyYawCandidates yaws(gray, camera, g_cam, building_, map_->gravity_world());
@@ -267,6 +272,7 @@ Status Localizer::Localize(const ImageView& image, const Camera& camera,
     poses.best = RescoreAndRefine(poses.best, poses.pool, q.K, opt_.reprojection_error_px);
   }
   result->times.pose_ms = lap.LapMs();
+  StageDone("pose");
 
   // The confidence features feed the map's calibrated model and the details;
   // an uncalibrated map asked for no details needs neither.
@@ -278,6 +284,7 @@ Status Localizer::Localize(const ImageView& image, const Camera& camera,
   }
   if (details) FillDetails(cands, votes.total_votes, q, poses, rf, pf, details);
   FillResult(poses, rf, pf, result);
+  StageDone("confidence");
   result->times.total_ms = total.ElapsedMs();
   return Status::Ok();
 }

@@ -75,6 +75,16 @@ class Localizer {
   // What Solver::kAuto becomes for a query (bench_solvers measured it).
   static Solver AutoSolver(bool can_use_gravity);
 
+  // Diagnostics (bench_memory attributes heap peaks to stages with it): as
+  // each stage of Localize ends, `fn(user, stage)` is called with the stage's
+  // name: "convert", "extract", "search", "vote", "verify", "pose",
+  // "confidence". nullptr (the default): none.
+  using StageObserver = void (*)(void* user, const char* stage);
+  void SetStageObserver(StageObserver fn, void* user) {
+    observer_ = fn;
+    observer_user_ = user;
+  }
+
  private:
   // The inputs checked; the gravity direction, camera frame (zero when none).
   Status CheckInputs(const Camera& camera, const GravityReading* gravity,
@@ -94,6 +104,9 @@ class Localizer {
   // (the calibrated model's, or monotone in the inliers on an uncalibrated map).
   void FillResult(const CandidatesPose& poses, const RetrievalFeatures& rf, const PoseFeatures& pf,
                   LocalizeResult* result) const;
+  void StageDone(const char* stage) const {
+    if (observer_ != nullptr) observer_(observer_user_, stage);
+  }
 
   const MapView* map_;
   LocalizerOptions opt_;
@@ -104,6 +117,8 @@ class Localizer {
   double camera_spacing_ = 1.0;    // median nearest-neighbour distance of database cameras
   DominantDirections building_;    // the map's building directions, for vanishing-point yaw
   bool has_building_ = false;
+  StageObserver observer_ = nullptr;
+  void* observer_user_ = nullptr;
 };
 
 }  // namespace vloc
