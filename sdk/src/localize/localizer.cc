@@ -144,7 +144,7 @@ PoseProblem Localizer::MakePoseProblem(const Camera& K, bool can_use_gravity,
 }
 
 PoseFeatures Localizer::PoseEvidenceOf(const CandidatesPose& poses, const QueryFeatures& q,
-                                       const cv::Mat& gray, bool can_use_gravity,
+                                       const ImageView& image, bool can_use_gravity,
                                        const Eigen::Vector3d& g_cam) const {
   if (!poses.solved) return PoseFeatures();
   PoseEvidence e;
@@ -152,8 +152,8 @@ PoseFeatures Localizer::PoseEvidenceOf(const CandidatesPose& poses, const QueryF
   e.pool = &poses.pool;
   e.K = q.K;
   e.threshold_px = opt_.reprojection_error_px;
-  e.image_width = gray.cols * q.scale;
-  e.image_height = gray.rows * q.scale;
+  e.image_width = double(image.width) * q.scale;
+  e.image_height = double(image.height) * q.scale;
   e.gravity = can_use_gravity;
   e.gravity_cam = g_cam;
   e.gravity_world = map_->gravity_world();
@@ -237,7 +237,7 @@ Status Localizer::Localize(const ImageView& image, const Camera& camera,
   SiftOptions sift;
   sift.max_image_size = opt_.max_image_size;
   sift.max_features = opt_.max_features;
-  ExtractQueryFeatures(gray, camera, *map_, sift, &q);
+  ExtractQueryFeatures(&gray, camera, *map_, sift, &q);  // releases gray
   result->num_features = uint32_t(q.size());
   result->times.extract_ms = lap.LapMs();
   StageDone("extract");
@@ -262,7 +262,7 @@ Status Localizer::Localize(const ImageView& image, const Camera& camera,
   StageDone("verify");
 
   const bool can_use_gravity = map_->gravity_known() && gravity != nullptr;
-  LazyYawCandidates yaws(gray, camera, g_cam, building_, map_->gravity_world());
+  LazyYawCandidates yaws(image, camera, g_cam, building_, map_->gravity_world());
   const PoseProblem problem = MakePoseProblem(q.K, can_use_gravity, g_cam, &yaws);
   CandidatesPose poses;
   st = EstimatePoseOverCandidates(*map_, problem, q.work_px, opt_.num_pose_candidates,
@@ -280,7 +280,7 @@ Status Localizer::Localize(const ImageView& image, const Camera& camera,
   PoseFeatures pf;
   if (!model_.empty() || details != nullptr) {
     rf = ComputeRetrievalFeatures(*map_, cands, votes.total_votes, camera_spacing_);
-    pf = PoseEvidenceOf(poses, q, gray, can_use_gravity, g_cam);
+    pf = PoseEvidenceOf(poses, q, image, can_use_gravity, g_cam);
   }
   if (details) FillDetails(cands, votes.total_votes, q, poses, rf, pf, details);
   FillResult(poses, rf, pf, result);

@@ -94,7 +94,7 @@ class Localizer {
                               const Eigen::Vector3d& gravity_cam, LazyYawCandidates* yaws) const;
   // The confidence model's pose evidence (all zero without a pose).
   PoseFeatures PoseEvidenceOf(const CandidatesPose& poses, const QueryFeatures& q,
-                              const cv::Mat& gray, bool can_use_gravity,
+                              const ImageView& image, bool can_use_gravity,
                               const Eigen::Vector3d& gravity_cam) const;
   void FillDetails(const std::vector<VerifiedCandidate>& candidates, uint32_t total_votes,
                    const QueryFeatures& q, const CandidatesPose& poses,

@@ -1,5 +1,6 @@
 #include "localize/pose_estimation.h"
 
+#include "features/image_convert.h"
 #include "geometry/translation_known_rotation.h"
 
 namespace vloc {
@@ -55,7 +56,9 @@ void Attempt(const MapView& map, const PoseProblem& pp, const Correspondences& c
 const std::vector<YawCandidate>& LazyYawCandidates::Get() {
   if (done_) return yaws_;
   done_ = true;
-  const VanishingPoints vps = DetectVanishingPoints(gray_, camera_, gravity_cam_);
+  cv::Mat gray;
+  if (!ImageToGray(image_, &gray).ok()) return yaws_;  // checked before; none then
+  const VanishingPoints vps = DetectVanishingPoints(gray, camera_, gravity_cam_);
   const Eigen::Vector3d down = vps.vertical.refined ? vps.down : gravity_cam_;
   YawFromVpOptions yo;
   yo.manhattan = building_.manhattan;

@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "common/image.h"
 #include "common/pose.h"
 #include "common/status.h"
 #include "geometry/absolute_pose.h"
@@ -29,19 +30,22 @@
 namespace vloc {
 
 // Rotation hypotheses from gravity and vanishing points, computed on first
-// use: line detection costs 10-30 ms, and most queries never need them.
+// use: line detection costs 10-30 ms, and most queries never need them. The
+// grey image is made from the query image only then too, so the query does not
+// hold a full-size grey copy through extraction, its memory peak.
 class LazyYawCandidates {
  public:
-  // `gray`, `camera` and `building` are borrowed and must outlive this object.
-  LazyYawCandidates(const cv::Mat& gray, const Camera& camera,
+  // `image` (already checked by ImageToGray), `camera` and `building` are
+  // borrowed and must outlive this object.
+  LazyYawCandidates(const ImageView& image, const Camera& camera,
                     const Eigen::Vector3d& gravity_cam, const DominantDirections& building,
                     const Eigen::Vector3d& gravity_world)
-      : gray_(gray), camera_(camera), gravity_cam_(gravity_cam), building_(building),
+      : image_(image), camera_(camera), gravity_cam_(gravity_cam), building_(building),
         gravity_world_(gravity_world) {}
   const std::vector<YawCandidate>& Get();
 
  private:
-  const cv::Mat& gray_;
+  const ImageView& image_;
   const Camera& camera_;
   const Eigen::Vector3d gravity_cam_;
   const DominantDirections& building_;

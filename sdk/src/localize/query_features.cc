@@ -7,14 +7,23 @@
 
 namespace vloc {
 
-void ExtractQueryFeatures(const cv::Mat& gray, const Camera& camera, const MapView& map,
+void ExtractQueryFeatures(cv::Mat* gray, const Camera& camera, const MapView& map,
                           const SiftOptions& sift, QueryFeatures* out) {
+  // ExtractSift(*gray, sift) in two steps, so the grey image can go in
+  // between: on the working image with no further resizing, keypoints come
+  // back in its pixels exactly (WorkingToOriginal at scale 1 is exact in
+  // floating point), and are then mapped to the original image as it would.
+  cv::Mat working;
+  const double s = ResizeToWorking(*gray, sift.max_image_size, &working);
+  gray->release();
+  SiftOptions as_given = sift;
+  as_given.max_image_size = 0;
   SiftFeatures sf;
-  ExtractSift(gray, sift, &sf);
-  const double s = sf.scale;
+  ExtractSift(working, as_given, &sf);
+  working.release();
   const size_t nq = sf.keypoints.size();
   std::vector<cv::Point2f> q_px(nq);
-  for (size_t i = 0; i < nq; ++i) q_px[i] = sf.keypoints[i].pt;
+  for (size_t i = 0; i < nq; ++i) q_px[i] = WorkingToOriginal(sf.keypoints[i].pt, s);
   out->original_px = q_px;
   if (camera.has_distortion && nq > 0) {
     const cv::Matx33d K(camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1);

@@ -26,7 +26,11 @@ struct QueryFeatures {
   size_t size() const { return work_px.size(); }
 };
 
-void ExtractQueryFeatures(const cv::Mat& gray, const Camera& camera, const MapView& map,
+// Extracts from the grey query image `*gray`, which it releases as soon as the
+// working image is made: the full-size grey frame (2 MB at 1080p when it was
+// converted from colour) is not alive while the SIFT pyramid is, the query's
+// memory peak (bench_memory). The features equal ExtractSift's on `*gray`.
+void ExtractQueryFeatures(cv::Mat* gray, const Camera& camera, const MapView& map,
                           const SiftOptions& sift, QueryFeatures* out);
 
 }  // namespace vloc
