@@ -13,12 +13,14 @@
 // gets frames from its camera), then times vloc_map_open,
 // vloc_localizer_create and --queries calls of vloc_localize (the queries in
 // turn), wall clock around each call. Prints one row per run and the medians
-// over runs: first query, median query (of the others), their ratio, and the
-// per-stage times of the first query next to the median's.
+// over runs: first query, median query (of the others), their ratio, the page
+// faults of creation, of the first and of the median query (getrusage, minor
+// and major), and the per-stage times of the first query next to the median's.
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include <fcntl.h>
+#include <sys/resource.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -47,6 +49,12 @@ double Median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
+long PageFaults() {
+  rusage u;
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_minflt + u.ru_majflt;
+}
+
 double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -61,6 +69,7 @@ struct Args {
 // What one run measured; the child prints it as one line of numbers.
 struct RunResult {
   double open_ms = 0, create_ms = 0, first_ms = 0, median_ms = 0;
+  double create_faults = 0, first_faults = 0, median_faults = 0;  // page faults (getrusage)
   double first_stage[6] = {}, median_stage[6] = {};  // extract search vote verify pose other
   int localised = 0, queries = 0;
 };
@@ -106,39 +115,46 @@ int RunChild(const Args& args) {
   vloc_localizer_options_default(&o);
   if (args.size) o.max_image_size = args.size;
   vloc_localizer* loc = nullptr;
+  long faults0 = PageFaults();
   t0 = std::chrono::steady_clock::now();
   if (vloc_localizer_create(map, &o, &loc, msg, sizeof(msg)) != VLOC_OK) return tools::Fail(msg);
   r.create_ms = MsSince(t0);
+  r.create_faults = double(PageFaults() - faults0);
 
-  std::vector<double> rest;
+  std::vector<double> rest, rest_faults;
   std::vector<std::vector<double>> rest_stage(6);
   for (unsigned q = 0; q < args.queries; ++q) {
     const size_t i = q % images.size();
     const vloc_image vi = ToVlocImage(images[i]);
     vloc_result res{};
     res.struct_size = sizeof(res);
+    faults0 = PageFaults();
     t0 = std::chrono::steady_clock::now();
     const vloc_status s =
         vloc_localize(loc, &vi, &cameras[i], has_gravity[i] ? &gravity[i] : nullptr, &res);
     const double ms = MsSince(t0);
+    const double faults = double(PageFaults() - faults0);
     r.localised += s == VLOC_OK;
     ++r.queries;
     double stages[6];
     StagesOf(res.times, stages);
     if (q == 0) {
       r.first_ms = ms;
+      r.first_faults = faults;
       std::copy(stages, stages + 6, r.first_stage);
     } else {
       rest.push_back(ms);
+      rest_faults.push_back(faults);
       for (int k = 0; k < 6; ++k) rest_stage[k].push_back(stages[k]);
     }
   }
   r.median_ms = Median(rest);
+  r.median_faults = Median(rest_faults);
   for (int k = 0; k < 6; ++k) r.median_stage[k] = Median(rest_stage[k]);
   vloc_localizer_destroy(loc);
   vloc_map_close(map);
-  std::printf("%.4f %.4f %.4f %.4f %d %d", r.open_ms, r.create_ms, r.first_ms, r.median_ms,
-              r.localised, r.queries);
+  std::printf("%.4f %.4f %.4f %.4f %d %d %.0f %.0f %.0f", r.open_ms, r.create_ms, r.first_ms,
+              r.median_ms, r.localised, r.queries, r.create_faults, r.first_faults, r.median_faults);
   for (int k = 0; k < 6; ++k) std::printf(" %.4f %.4f", r.first_stage[k], r.median_stage[k]);
   std::printf("\n");
   return 0;
@@ -188,8 +204,9 @@ bool SpawnChild(const Args& args, RunResult* r) {
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) return false;
   const char* p = out.c_str();
   int used = 0;
-  if (std::sscanf(p, "%lf %lf %lf %lf %d %d%n", &r->open_ms, &r->create_ms, &r->first_ms,
-                  &r->median_ms, &r->localised, &r->queries, &used) != 6) {
+  if (std::sscanf(p, "%lf %lf %lf %lf %d %d %lf %lf %lf%n", &r->open_ms, &r->create_ms,
+                  &r->first_ms, &r->median_ms, &r->localised, &r->queries, &r->create_faults,
+                  &r->first_faults, &r->median_faults, &used) != 9) {
     return false;
   }
   p += used;
@@ -209,15 +226,17 @@ int Run(const Args& args) {
               args.threads > 0 ? std::to_string(args.threads).c_str() : "OpenCV's default",
               args.evict_map ? "evicted from the page cache before each process"
                              : "in the page cache (libraries and images always are)");
-  std::printf("%4s %9s %10s %10s %10s %7s %10s\n", "run", "open ms", "create ms", "first ms",
-              "median ms", "ratio", "localised");
+  std::printf("%4s %9s %10s %10s %10s %7s %10s | %13s %12s %13s\n", "run", "open ms",
+              "create ms", "first ms", "median ms", "ratio", "localised", "create faults",
+              "first faults", "median faults");
   std::vector<RunResult> runs;
   for (unsigned p = 0; p < args.processes; ++p) {
     if (args.evict_map && !EvictFile(args.map)) return tools::Fail("cannot evict " + args.map);
     RunResult r;
     if (!SpawnChild(args, &r)) return tools::Fail("run " + std::to_string(p) + " failed");
-    std::printf("%4u %9.2f %10.2f %10.1f %10.1f %7.2f %6d/%d\n", p, r.open_ms, r.create_ms,
-                r.first_ms, r.median_ms, r.first_ms / r.median_ms, r.localised, r.queries);
+    std::printf("%4u %9.2f %10.2f %10.1f %10.1f %7.2f %7d/%-2d | %13.0f %12.0f %13.0f\n", p,
+                r.open_ms, r.create_ms, r.first_ms, r.median_ms, r.first_ms / r.median_ms,
+                r.localised, r.queries, r.create_faults, r.first_faults, r.median_faults);
     std::fflush(stdout);
     runs.push_back(r);
   }
@@ -228,11 +247,15 @@ int Run(const Args& args) {
   };
   std::vector<double> ratios;
   for (const RunResult& r : runs) ratios.push_back(r.first_ms / r.median_ms);
-  std::printf("%4s %9.2f %10.2f %10.1f %10.1f %7.2f   (medians over runs)\n", "all",
-              med([](const RunResult& r) { return r.open_ms; }),
+  std::printf("%4s %9.2f %10.2f %10.1f %10.1f %7.2f %10s | %13.0f %12.0f %13.0f   (medians over "
+              "runs)\n",
+              "all", med([](const RunResult& r) { return r.open_ms; }),
               med([](const RunResult& r) { return r.create_ms; }),
               med([](const RunResult& r) { return r.first_ms; }),
-              med([](const RunResult& r) { return r.median_ms; }), Median(ratios));
+              med([](const RunResult& r) { return r.median_ms; }), Median(ratios), "",
+              med([](const RunResult& r) { return r.create_faults; }),
+              med([](const RunResult& r) { return r.first_faults; }),
+              med([](const RunResult& r) { return r.median_faults; }));
   std::printf("\n%-10s %10s %10s   (per stage, vloc_result.times; medians over runs)\n", "stage",
               "first ms", "median ms");
   for (int k = 0; k < 6; ++k) {

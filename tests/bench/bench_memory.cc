@@ -3,6 +3,7 @@
 //
 //   bench_memory --map FILE --kapture QUERY_DIR [--frame 1920x1080] [--size 640]
 //                [--features 1500] [--threads 1] [--format bgr|gray] [--queries N]
+//                [--max-peak-mb MB]
 //
 // Each query image is centre-cropped to the frame's aspect and resized to it
 // (the intrinsics follow), so any dataset gives 1080p frames; virtual-gallery's
@@ -16,7 +17,10 @@
 //     when the stage ends and its peak within the stage;
 //  3. extraction alone on the first query's grey image: the working-size
 //     resize and each SIFT implementation's peak (OpenCV's image pyramid).
-// "MB" is 10^6 bytes throughout.
+// "MB" is 10^6 bytes throughout. With --max-peak-mb it exits 1 when a query's
+// peak (table 1) is above it: the byte counts are deterministic for a given
+// build and data set, so a ctest can hold the 40 MB with it once
+// vloc's own SIFT is the default.
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -108,6 +112,7 @@ struct Args {
   std::string map, kapture, frame = "1920x1080", format = "bgr";
   unsigned size = 0, features = 0, queries = 0;
   int threads = 1;
+  double max_peak_mb = 0;
 };
 
 struct StageMark {
@@ -173,10 +178,13 @@ int Run(const Args& args) {
   if (vloc_map_open(args.map.c_str(), &map, msg, sizeof(msg)) != VLOC_OK) return tools::Fail(msg);
   vloc_localizer* loc = nullptr;
   int64_t live0 = HeapLive();
+  ResetHeapPeak();
   if (vloc_localizer_create(map, &options, &loc, msg, sizeof(msg)) != VLOC_OK) {
     return tools::Fail(msg);
   }
-  std::printf("vloc_localizer_create keeps %.2f MB of heap\n\n", Mb(HeapLive() - live0));
+  std::printf("vloc_localizer_create: peak %.2f MB (its warm-up), keeps %.2f MB; VmHWM %.1f MB\n\n",
+              Mb(HeapPeak() - live0), Mb(HeapLive() - live0),
+              double(ProcStatusKb("VmHWM")) / 1e3 * 1.024);
   std::printf("%-34s %-14s %9s %12s %12s %11s\n", "vloc_localize, query", "status",
               "peak MB", "retained MB", "allocations", "VmHWM MB");
   int64_t worst = 0;
@@ -290,6 +298,11 @@ int Run(const Args& args) {
     }
     std::printf("(result: what is still allocated when the step returns: its output)\n");
   }
+  if (args.max_peak_mb > 0 && Mb(worst) > args.max_peak_mb) {
+    std::printf("\nFAIL: peak heap of vloc_localize %.2f MB is above --max-peak-mb %.2f\n",
+                Mb(worst), args.max_peak_mb);
+    return 1;
+  }
   return 0;
 }
 
@@ -310,5 +323,6 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 256));
   app.add_option("--format", a.format, "Pixel format passed: bgr or gray");
   app.add_option("--queries", a.queries, "At most this many queries (0: all)");
+  app.add_option("--max-peak-mb", a.max_peak_mb, "Exit 1 when a query's peak heap is above this");
   return vloc::tools::RunMain(&app, argc, argv, [&] { return vloc::Run(a); });
 }
