@@ -17,8 +17,10 @@
 #include <thread>
 #include <vector>
 
+#include "capi/translate.h"
 #include "common/mapped_file.h"
 #include "common/pose.h"
+#include "localize/localizer.h"
 #include "map/map_format.h"
 #include "map/map_reader.h"
 #include "mapping/kapture.h"
@@ -382,6 +384,42 @@ TEST(Localize, FourThreadsGiveTheSameResultsAsOne) {
       EXPECT_EQ(a.tx, b.tx); EXPECT_EQ(a.ty, b.ty); EXPECT_EQ(a.tz, b.tz);
       EXPECT_EQ(a.num_inliers, b.num_inliers);
       EXPECT_EQ(a.db_image_index, b.db_image_index);
+    }
+  }
+}
+
+// vloc_localizer_create warms the query path up (Localizer::WarmUp: a
+// synthetic query, USAC, a keypoint block); the results must not depend on it.
+TEST(Localize, WarmUpChangesNoResult) {
+  for (const char* d : {"virtual-gallery", "strecha-entry-P10"}) {
+    if (!Exists(DatasetDir(d))) GTEST_SKIP() << DatasetDir(d) << " is absent";
+    MappedFile file;
+    MapView view;
+    ASSERT_TRUE(file.Open(MapPath(d)).ok());
+    ASSERT_TRUE(MapView::Open(file.data(), file.size(), &view).ok());
+    const Queries q = LoadQueries(d);
+    Localizer cold(&view, LocalizerOptions());
+    Localizer warm(&view, LocalizerOptions());
+    warm.WarmUp();
+    for (size_t i = 0; i < q.images.size(); ++i) {
+      const vloc_image img = ImageOf(q.images[i]);
+      const vloc_camera cam = CameraOf(q.ds.images[i]);
+      vloc_gravity g{};
+      const auto it = q.ds.accelerometer.find(q.ds.images[i].timestamp);
+      if (it != q.ds.accelerometer.end()) g = ToVlocGravity(it->second);
+      const vloc_gravity* gp = it != q.ds.accelerometer.end() ? &g : nullptr;
+      vloc_result a{}, b{};
+      a.struct_size = b.struct_size = sizeof(a);
+      std::string error;
+      ASSERT_EQ(capi::Localize(cold, img, cam, gp, &a, &error), capi::Localize(warm, img, cam, gp, &b, &error));
+      ASSERT_EQ(a.status, b.status) << d << " query " << i;
+      EXPECT_EQ(a.qw, b.qw); EXPECT_EQ(a.qx, b.qx); EXPECT_EQ(a.qy, b.qy); EXPECT_EQ(a.qz, b.qz);
+      EXPECT_EQ(a.tx, b.tx); EXPECT_EQ(a.ty, b.ty); EXPECT_EQ(a.tz, b.tz);
+      EXPECT_EQ(a.num_features, b.num_features);
+      EXPECT_EQ(a.num_inliers, b.num_inliers);
+      EXPECT_EQ(a.ransac_iterations, b.ransac_iterations);
+      EXPECT_EQ(a.db_image_index, b.db_image_index);
+      EXPECT_EQ(a.confidence, b.confidence);
     }
   }
 }

@@ -197,6 +197,7 @@ vloc_status vloc_localizer_create(const vloc_map* map, const vloc_localizer_opti
     std::unique_ptr<vloc_localizer> loc(new vloc_localizer);
     loc->map = map;
     loc->impl.reset(new vloc::Localizer(&map->view, opt));
+    loc->impl->WarmUp();  // the first query's lazy costs, paid here (warm_up.h)
     *out = loc.release();
     CopyMessage("", error_message, error_message_size);
     return VLOC_OK;

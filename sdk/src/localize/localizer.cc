@@ -13,6 +13,7 @@
 #include "localize/query_features.h"
 #include "localize/refinement.h"
 #include "localize/retrieval.h"
+#include "localize/warm_up.h"
 
 namespace vloc {
 namespace {
@@ -61,6 +62,33 @@ Localizer::Localizer(const MapView* map, const LocalizerOptions& options)
     std::nth_element(nn.begin(), nn.begin() + long(nn.size() / 2), nn.end());
     camera_spacing_ = nn[nn.size() / 2];
   }
+}
+
+void Localizer::WarmUp() {
+  // A synthetic query at the working size, twice (warm_up.h says why), with
+  // gravity where the map has it (so that every solver option passes the
+  // input checks): its extraction grows the heap to the pyramid's size and
+  // initialises OpenCV's filters and thread pool; its search, votes and
+  // whatever it verifies warm the rest. The largest working size warmed is
+  // 1024 px: above that, the first query grows the heap for the rest itself.
+  const cv::Mat frame = WarmUpFrame(std::min<uint32_t>(opt_.max_image_size, 1024));
+  ImageView image;
+  image.format = PixelFormat::kGray8;
+  image.width = uint32_t(frame.cols);
+  image.height = uint32_t(frame.rows);
+  image.stride = uint32_t(frame.step[0]);
+  image.data = frame.data;
+  const Camera camera = MakeCamera(image.width, image.height, frame.cols, frame.cols,
+                                   0.5 * (frame.cols - 1), 0.5 * (frame.rows - 1));
+  GravityReading down;  // camera y is down: an upright camera
+  down.v[1] = 1.0;
+  LocalizeResult result;
+  for (int i = 0; i < 2; ++i) {
+    (void)Localize(image, camera, map_->gravity_known() ? &down : nullptr, &result);
+  }
+  // What a synthetic query rarely reaches.
+  WarmUpVerification();
+  WarmUpKeypointDecoding(*map_);
 }
 
 Status Localizer::ValidateOptions(const LocalizerOptions& o) {

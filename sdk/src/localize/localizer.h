@@ -65,6 +65,11 @@ class Localizer {
   // The message names the option that is wrong.
   static Status ValidateOptions(const LocalizerOptions& options);
 
+  // Runs the query path once on synthetic input (localize/warm_up.h), so the
+  // first real query costs what the others do: vloc_localizer_create calls it.
+  // It changes no result. Failures are left to the queries to report.
+  void WarmUp();
+
   // Calibration (vloc-map calibrate): database images that must not be
   // candidates, e.g. the held-out image itself. Empty: none.
   void SetExcludedImages(std::vector<char> excluded) { excluded_ = std::move(excluded); }

@@ -1,0 +1,44 @@
+// Warm-up at localizer creation (issue 10, section 4). The first query of a
+// process cost about 5 times the median one (bench_first_query on
+// virtual-gallery, one thread): its SIFT call page-faulted the whole image
+// pyramid into a heap that had never held it (14,800 faults for OpenCV's
+// 54 MB), and OpenCV's filters, USAC and zstd initialised on first use.
+// Localizer::WarmUp runs a synthetic query twice, and the stages a synthetic
+// query may not reach once, so those costs fall on vloc_localizer_create.
+// Twice, because glibc serves a process's first large blocks with mmap and
+// returns them at free; only the second run leaves the whole pyramid's worth
+// in the heap (one run left the first query 1,000 faults, 4 MB, to make).
+//
+// Nothing here changes a result: a query's stages keep no state across calls
+// (RANSAC seeds come from the options), and the keypoint cache only saves
+// decoding. What stays is what a first query would have left: the allocator's
+// grown heap (glibc keeps it), OpenCV's thread pool, initialised code.
+#ifndef VLOC_LOCALIZE_WARM_UP_H_
+#define VLOC_LOCALIZE_WARM_UP_H_
+
+#include <opencv2/core.hpp>
+
+#include <cstdint>
+
+#include "map/map_reader.h"
+
+namespace vloc {
+
+// A grey 16:9 frame whose longer side is `longer_side`: smoothed noise (fixed
+// seed), so SIFT finds keypoints at every octave and describes them. 16:9,
+// the aspect of video and of the issue's 1080p frames (and, turned, of
+// portrait ones): a 4:3 frame's first query still grows the heap by a third.
+// 4:3 would cover both but keep a third more heap for 16:9 streams.
+cv::Mat WarmUpFrame(uint32_t longer_side);
+
+// The fundamental-matrix RANSAC of verification on an exact synthetic two-view
+// set: initialises OpenCV's USAC, which a synthetic query rarely reaches.
+void WarmUpVerification();
+
+// Decodes the first database image's keypoint block into a scratch vector (the
+// localizer's cache is not touched): initialises the decompressor.
+void WarmUpKeypointDecoding(const MapView& map);
+
+}  // namespace vloc
+
+#endif  // VLOC_LOCALIZE_WARM_UP_H_
