@@ -15,9 +15,13 @@
 #  4. runs the unit tests under qemu;
 #  5. localises one virtual-gallery query under qemu with c_app, on a map built
 #     by the host's vloc-map (build/; scripts/setup.sh first where it is
-#     missing), and checks the position against the ground truth (0.25 m);
+#     missing), and checks the position against the ground truth (0.25 m) and
+#     against the host's c_app pose (the same to 1e-6 m: a map and a query give
+#     one answer on every architecture);
 #  6. measures the deployment footprint: stripped libvloc.so, its NEEDED
-#     libraries and their closure (OpenCV's share), peak memory while localising.
+#     libraries and their closure (OpenCV's share), peak memory while localising,
+#     and the extraction time under qemu as a ratio to the host's (one OpenCV
+#     thread each; qemu timings say nothing about a phone's).
 # Prints a summary; exits non-zero when anything failed. Reuses the sysroot and
 # the build folder, so a second run takes a minute or two.
 #
@@ -237,10 +241,13 @@ elif [ -x "$HOST_BUILD/bin/vloc-map" ]; then
   fi
 fi
 
-# localise LABEL LOGPREFIX CMD...: runs c_app under GNU time, checks the pose.
+# localise LABEL LOGPREFIX CMD...: runs c_app under GNU time, checks the pose
+# against the ground truth and, when SAME_AS names another c_app output, against
+# that pose (1e-6 m).
 localise() {
-  local label=$1 log=$2 rc=0
+  local label=$1 log=$2 rc=0 same=()
   shift 2
+  [ -n "${SAME_AS:-}" ] && same=(--same-as "$SAME_AS" --same-m 1e-6)
   /usr/bin/time -v -o "$log.time" "$@" "$MAP" "$QUERY_PPM" $QUERY_K $QUERY_ACC > "$log.txt" 2> "$log.err" || rc=$?
   if [ $rc -ne 0 ]; then
     cat "$log.txt" "$log.err"
@@ -249,7 +256,7 @@ localise() {
   fi
   local check
   if check=$(python3 tests/cross/check_pose.py --query "$VG/query" --timestamp "$QUERY_TS" \
-               --output "$log.txt" --max-m 0.25); then
+               --output "$log.txt" --max-m 0.25 "${same[@]}"); then
     record ok "$label: query $QUERY_TS localised, ${check#check_pose: ok: }; $(sed -n 's/^time: //p' "$log.txt") inside vloc_localize, peak RSS $(max_rss_kb "$log.time") KB"
   else
     cat "$log.txt"
@@ -259,8 +266,9 @@ localise() {
 }
 
 # memory_probe LABEL FOOTPRINT_FILE BINARY CC SYSROOT LIBDIR [EMULATOR...]: builds
-# tests/cross/memory_probe.c against LIBDIR/libvloc.so, runs it on the query,
-# appends its per-step VmRSS/VmHWM to FOOTPRINT_FILE.
+# tests/cross/memory_probe.c against LIBDIR/libvloc.so, runs it on the query
+# with one OpenCV thread, appends its per-step VmRSS/VmHWM to FOOTPRINT_FILE and
+# sets EXTRACT_MS to its median extraction time.
 memory_probe() {
   local label=$1 file=$2 bin=$3 cc=$4 sysroot=$5 libdir=$6 flags=()
   shift 6
@@ -274,9 +282,11 @@ memory_probe() {
     record FAIL "$label: cannot build tests/cross/memory_probe.c"
     return 1
   fi
-  if "$@" "$bin" "$MAP" "$QUERY_PPM" $QUERY_K $QUERY_ACC > "$bin.txt" 2>&1; then
+  EXTRACT_MS=""
+  if OPENCV_FOR_THREADS_NUM=1 "$@" "$bin" "$MAP" "$QUERY_PPM" $QUERY_K $QUERY_ACC > "$bin.txt" 2>&1; then
     { echo "  memory_probe (${*:-native}), VmRSS/VmHWM after each step:"
       sed -n 's/^memory_probe: /    /p' "$bin.txt"; } >> "$file"
+    EXTRACT_MS=$(sed -n 's/^memory_probe: times.*: extraction \([0-9.]*\) ms.*/\1/p' "$bin.txt")
     record ok "$label: memory_probe: peak $(grep 'localised (1st' "$bin.txt" | awk '{print $(NF-1)}') KB after one vloc_localize"
   else
     cat "$bin.txt"
@@ -286,6 +296,8 @@ memory_probe() {
 }
 
 FOOTPRINTS=()
+HOST_EXTRACT_MS=""
+RATIOS=()
 if [ -f "$HOST_BUILD/lib/libvloc.so" ]; then
   footprint "x86-64 (host build $HOST_BUILD/)" "" x86_64-linux-gnu \
     "$(readlink -f "$HOST_BUILD/lib/libvloc.so")" strip > "$OUT/footprint-x86_64.txt"
@@ -298,7 +310,7 @@ if [ -n "$QUERY_PPM" ] && [ -x "$HOST_BUILD/bin/c_app" ] && [ -f "$MAP" ]; then
        "c_app that only loads its libraries and exits: $(max_rss_kb "$OUT/x86_64-c_app-idle.time") KB" \
        >> "$OUT/footprint-x86_64.txt"
   memory_probe "x86-64 host" "$OUT/footprint-x86_64.txt" "$OUT/memory_probe-x86_64" gcc "" \
-    "$HOST_BUILD/lib" || true
+    "$HOST_BUILD/lib" && HOST_EXTRACT_MS=$EXTRACT_MS || true
 fi
 
 # ---------------------------------------------------------------------------
@@ -371,14 +383,21 @@ run_arch() {
   if [ ! -x "$build/bin/c_app" ]; then
     record FAIL "$arch: no c_app (samples/c_app): no localisation under qemu"
   elif [ -n "$QUERY_PPM" ] && [ -f "$MAP" ]; then
-    if localise "$arch under $QEMU" "$dir/c_app" "${q[@]}" "$build/bin/c_app"; then
+    local host_pose=""
+    grep -q '^pose ' "$OUT/x86_64-c_app.txt" 2>/dev/null && host_pose=$OUT/x86_64-c_app.txt
+    [ -z "$host_pose" ] && record FAIL "$arch: no host pose to compare with ($OUT/x86_64-c_app.txt)"
+    if SAME_AS=$host_pose localise "$arch under $QEMU" "$dir/c_app" "${q[@]}" "$build/bin/c_app"; then
       /usr/bin/time -v -o "$dir/c_app-idle.time" "${q[@]}" "$build/bin/c_app" > /dev/null 2>&1 || true
       echo "  peak RSS localising query $QUERY_TS under $QEMU (qemu's own memory included):" \
            "$(max_rss_kb "$dir/c_app.time") KB; c_app that only loads its libraries and exits:" \
            "$(max_rss_kb "$dir/c_app-idle.time") KB" >> "$OUT/footprint-$arch.txt"
     fi
-    memory_probe "$arch under $QEMU" "$OUT/footprint-$arch.txt" "$build/bin/memory_probe" \
-      "$TRIPLE-gcc" "$sysroot" "$build/lib" "${q[@]}" || true
+    if memory_probe "$arch under $QEMU" "$OUT/footprint-$arch.txt" "$build/bin/memory_probe" \
+         "$TRIPLE-gcc" "$sysroot" "$build/lib" "${q[@]}" && [ -n "$EXTRACT_MS" ] &&
+       [ -n "$HOST_EXTRACT_MS" ]; then
+      RATIOS+=("$(awk -v a="$EXTRACT_MS" -v h="$HOST_EXTRACT_MS" -v l="$arch under $QEMU" \
+                 'BEGIN { printf "%s: extraction takes %.1f times the host'"'"'s", l, a / h }')")
+    fi
   fi
 }
 
@@ -391,5 +410,11 @@ echo "================ cross-test summary ================"
 printf '%s\n' "${RESULTS[@]}"
 echo
 for f in "${FOOTPRINTS[@]}"; do cat "$f"; echo; done
+if [ ${#RATIOS[@]} -gt 0 ]; then
+  echo "extraction time, median of 5 calls, one OpenCV thread, as a ratio to the x86-64 host's"
+  echo "(an emulator's timing, not a phone's):"
+  printf '  %s\n' "${RATIOS[@]}"
+  echo
+fi
 echo "cross-test: $PASSED passed, $FAILED failed"
 [ "$FAILED" -eq 0 ]

@@ -6,8 +6,11 @@
  * /proc/self/status after each step: start (libraries loaded), map opened,
  * localizer created, image read, first and second vloc_localize. Under
  * qemu-user these are the emulator's numbers (its own memory included), so
- * compare steps, not absolute values, with the host's. Exit status: 0 when both
- * calls localised, 3 when not localised, 1 on an error, 2 on a bad command line.
+ * compare steps, not absolute values, with the host's. Then it localises the
+ * image kTimedCalls more times and prints the median extraction and total
+ * times of calls 2 to kTimedCalls + 1 (vloc_result.times), for comparing an
+ * emulated build with the host's as a ratio. Exit status: 0 when every call
+ * localised, 3 when one did not, 1 on an error, 2 on a bad command line.
  * Plain C99; scripts/cross-test.sh builds it with the cross compiler against
  * the cross-built libvloc.so. */
 #include <stdio.h>
@@ -30,6 +33,19 @@ static long status_kb(const char* key) {
   }
   fclose(f);
   return kb;
+}
+
+enum { kTimedCalls = 5 };
+
+/* The median of n values (n odd), reordering them. */
+static double median(double* v, int n) {
+  int i, j;
+  for (i = 1; i < n; ++i) {
+    double x = v[i];
+    for (j = i; j > 0 && v[j - 1] > x; --j) v[j] = v[j - 1];
+    v[j] = x;
+  }
+  return v[n / 2];
 }
 
 static void report(const char* step) {
@@ -97,6 +113,7 @@ int main(int argc, char** argv) {
   unsigned w = 0, h = 0, channels = 0;
   unsigned char* pixels;
   int i, rc = 0;
+  double extract_ms[kTimedCalls], total_ms[kTimedCalls];
 
   if (argc != 7 && argc != 10) {
     fprintf(stderr, "usage: %s MAP.vloc IMAGE.pgm|IMAGE.ppm fx fy cx cy [ax ay az]\n", argv[0]);
@@ -143,10 +160,18 @@ int main(int argc, char** argv) {
     for (i = 0; i < 3; ++i) gravity.v[i] = atof(argv[7 + i]);
   }
 
-  for (i = 0; i < 2; ++i) {
+  for (i = 0; i < 1 + kTimedCalls; ++i) {
     memset(&result, 0, sizeof result);
     result.struct_size = sizeof result;
     status = vloc_localize(localizer, &image, &camera, argc == 10 ? &gravity : NULL, &result);
+    if (i > 0) {
+      extract_ms[i - 1] = result.times.extract_ms;
+      total_ms[i - 1] = result.times.total_ms;
+    }
+    if (i >= 2) {
+      if (status != VLOC_OK) rc = status == VLOC_NOT_LOCALISED ? 3 : 1;
+      continue;
+    }
     report(i == 0 ? "localised (1st call)" : "localised (2nd call)");
     if (status == VLOC_OK) {
       printf("memory_probe: position %.3f %.3f %.3f, %u inliers, %.1f ms\n", result.position[0],
@@ -160,6 +185,8 @@ int main(int argc, char** argv) {
       rc = 1;
     }
   }
+  printf("memory_probe: times, median of calls 2 to %d: extraction %.2f ms, total %.2f ms\n",
+         1 + kTimedCalls, median(extract_ms, kTimedCalls), median(total_ms, kTimedCalls));
   free(pixels);
   vloc_localizer_destroy(localizer);
   vloc_map_close(map);
