@@ -26,6 +26,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -65,6 +66,23 @@ long ProcStatusKb(const char* key) {
     }
   }
   return -1;
+}
+
+// OpenCV 4.6's SIFT pyramid on a w x h working image, as sift.dispatch.cpp
+// builds it: the image doubled, round(log2(shorter side) - 2) + 1 octaves,
+// each halving the last (integer division), with layers + 3 Gaussian and
+// layers + 2 difference-of-Gaussian float images.
+void OpenCvPyramidBytes(int w, int h, int layers, int64_t* gaussian, int64_t* dog, int* octaves) {
+  int cw = 2 * w, ch = 2 * h;
+  *octaves = int(std::lround(std::log2(double(std::min(cw, ch))) - 2)) + 1;
+  *gaussian = *dog = 0;
+  for (int o = 0; o < *octaves; ++o) {
+    const int64_t bytes = int64_t(cw) * ch * int64_t(sizeof(float));
+    *gaussian += (layers + 3) * bytes;
+    *dog += (layers + 2) * bytes;
+    cw /= 2;
+    ch /= 2;
+  }
 }
 
 struct Frame {
@@ -296,6 +314,16 @@ int Run(const Args& args) {
                       .c_str(),
                   Mb(HeapPeak() - live0), Mb(HeapLive() - live0));
     }
+    int64_t gaussian = 0, dog = 0;
+    int octaves = 0;
+    OpenCvPyramidBytes(working.cols, working.rows, 3, &gaussian, &dog, &octaves);
+    std::printf("%-52s %9.2f\n",
+                ("  OpenCV's pyramid, computed: " + std::to_string(octaves) + " octaves from " +
+                 std::to_string(2 * working.cols) + "x" + std::to_string(2 * working.rows))
+                    .c_str(),
+                Mb(gaussian + dog));
+    std::printf("%-52s %9.2f\n", "    6 Gaussian images per octave", Mb(gaussian));
+    std::printf("%-52s %9.2f\n", "    5 difference-of-Gaussian images per octave", Mb(dog));
     std::printf("(result: what is still allocated when the step returns: its output)\n");
   }
   if (args.max_peak_mb > 0 && Mb(worst) > args.max_peak_mb) {
