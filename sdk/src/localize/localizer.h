@@ -66,6 +66,11 @@ class Localizer {
   // The message names the option that is wrong.
   static Status ValidateOptions(const LocalizerOptions& options);
 
+  // Runs the query path once on synthetic input (localize/warm_up.h), so the
+  // first real query costs what the others do: vloc_localizer_create calls it.
+  // It changes no result. Failures are left to the queries to report.
+  void WarmUp();
+
   // Calibration (vloc-map calibrate): database images that must not be
   // candidates, e.g. the held-out image itself. Empty: none.
   void SetExcludedImages(std::vector<char> excluded) { excluded_ = std::move(excluded); }
@@ -76,6 +81,16 @@ class Localizer {
   // What Solver::kAuto becomes for a query (bench_solvers measured it).
   static Solver AutoSolver(bool can_use_gravity);
 
+  // Diagnostics (bench_memory attributes heap peaks to stages with it): as
+  // each stage of Localize ends, `fn(user, stage)` is called with the stage's
+  // name: "convert", "extract", "search", "vote", "verify", "pose",
+  // "confidence". nullptr (the default): none.
+  using StageObserver = void (*)(void* user, const char* stage);
+  void SetStageObserver(StageObserver fn, void* user) {
+    observer_ = fn;
+    observer_user_ = user;
+  }
+
  private:
   // The inputs checked; the gravity direction, camera frame (zero when none).
   Status CheckInputs(const Camera& camera, const GravityReading* gravity,
@@ -85,7 +100,7 @@ class Localizer {
                               const Eigen::Vector3d& gravity_cam, LazyYawCandidates* yaws) const;
   // The confidence model's pose evidence (all zero without a pose).
   PoseFeatures PoseEvidenceOf(const CandidatesPose& poses, const QueryFeatures& q,
-                              const cv::Mat& gray, bool can_use_gravity,
+                              const ImageView& image, bool can_use_gravity,
                               const Eigen::Vector3d& gravity_cam) const;
   void FillDetails(const std::vector<VerifiedCandidate>& candidates, uint32_t total_votes,
                    const QueryFeatures& q, const CandidatesPose& poses,
@@ -95,6 +110,9 @@ class Localizer {
   // (the calibrated model's, or monotone in the inliers on an uncalibrated map).
   void FillResult(const CandidatesPose& poses, const RetrievalFeatures& rf, const PoseFeatures& pf,
                   LocalizeResult* result) const;
+  void StageDone(const char* stage) const {
+    if (observer_ != nullptr) observer_(observer_user_, stage);
+  }
 
   const MapView* map_;
   LocalizerOptions opt_;
@@ -106,6 +124,8 @@ class Localizer {
   double camera_spacing_ = 1.0;    // median nearest-neighbour distance of database cameras
   DominantDirections building_;    // the map's building directions, for vanishing-point yaw
   bool has_building_ = false;
+  StageObserver observer_ = nullptr;
+  void* observer_user_ = nullptr;
 };
 
 }  // namespace vloc
