@@ -219,6 +219,7 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
       SiftOptions sift;
       sift.max_image_size = opt.max_image_size;
       sift.max_features = opt.max_features;
+      sift.impl = opt.sift_impl;
       ExtractSift(gray, sift, &sf);
       ImageFeatures& f = feats[i];
       const double s = sf.scale;

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "common/status.h"
+#include "features/sift.h"
 #include "index/kd_forest.h"
 #include "map/map_data.h"
 #include "mapping/kapture.h"
@@ -19,6 +20,9 @@ namespace vloc {
 struct MapBuildOptions {
   uint32_t max_image_size = 1600;  // longer side of the working image (COLMAP's default)
   uint32_t max_features = 2000;
+  // Query and map descriptors must come from the same extractor (vloc-map --sift,
+  // bench_localize --sift).
+  SiftImpl sift_impl = SiftImpl::kVloc;
   uint32_t threads = 0;            // 0: all cores
   bool quiet = false;
   uint32_t descriptor_dim = 32;

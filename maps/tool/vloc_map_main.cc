@@ -148,6 +148,7 @@ CLI::App* AddBuild(CLI::App* app, BuildArgs* a) {
       ->check(CLI::Range(64u, 16384u));
   c->add_option("--max-features", a->map.max_features, "SIFT features per image")
       ->check(CLI::Range(16u, 65536u));
+  tools::AddSiftImplOption(c, &a->map.sift_impl, "SIFT of the map's images (queries must use the same)");
   c->add_option("--threads", a->map.threads, "Worker threads (0: all cores)")->check(CLI::Range(0u, 1024u));
   c->add_option("--descriptor-dim", a->map.descriptor_dim,
                 "Stored descriptor dimension, PCA of RootSIFT")
@@ -213,6 +214,8 @@ int Build(const BuildArgs& args) {
   const double n = rep.images;
   std::printf("map %s\n", out.c_str());
   std::printf("  images               %u\n", rep.images);
+  std::printf("  sift                 %s, %u px, %u features\n", tools::SiftImplName(opt.sift_impl),
+              opt.max_image_size, opt.max_features);
   std::printf("  keypoints            %llu (%.0f per image)\n", (unsigned long long)rep.keypoints,
               rep.keypoints / n);
   std::printf("  pairs matched        %u\n", rep.pairs);

@@ -1,8 +1,10 @@
 #include "tool_main.h"
 
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <map>
 
 #include "vloc/vloc.h"
 
@@ -85,6 +87,23 @@ const CLI::Validator kVec3(
       return ParseVec3(value, v) ? std::string() : "takes x,y,z (three finite numbers), not '" + value + "'";
     },
     "X,Y,Z");
+
+CLI::Option* AddSiftImplOption(CLI::App* app, SiftImpl* impl, const std::string& what) {
+  // A string option: SiftImpl's uint8_t would print as a character in CLI11's messages.
+  return app
+      ->add_option_function<std::string>(
+          "--sift",
+          [impl](const std::string& v) {
+            std::string lower = v;
+            for (char& c : lower) c = char(std::tolower(static_cast<unsigned char>(c)));
+            *impl = lower == "opencv" ? SiftImpl::kOpenCv : SiftImpl::kVloc;
+          },
+          what + ": vloc (features/vloc_sift) or opencv (cv::SIFT)")
+      ->check(CLI::IsMember({"vloc", "opencv"}, CLI::ignore_case))
+      ->default_str(SiftImplName(*impl));
+}
+
+const char* SiftImplName(SiftImpl impl) { return impl == SiftImpl::kOpenCv ? "opencv" : "vloc"; }
 
 }  // namespace tools
 }  // namespace vloc

@@ -14,6 +14,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "features/sift.h"
+
 namespace vloc {
 namespace tools {
 
@@ -44,6 +46,11 @@ int Fail(const std::string& message);
 // CLI11 validators for the vloc options: "x,y,z" with finite numbers.
 bool ParseVec3(const std::string& text, double out[3]);
 extern const CLI::Validator kVec3;
+
+// --sift opencv|vloc (features/sift.h's SiftImpl); the default stays what `impl`
+// holds. The name of an implementation, for tables.
+CLI::Option* AddSiftImplOption(CLI::App* app, SiftImpl* impl, const std::string& what);
+const char* SiftImplName(SiftImpl impl);
 
 }  // namespace tools
 }  // namespace vloc

@@ -236,6 +236,7 @@ Status Localizer::Localize(const ImageView& image, const Camera& camera,
   SiftOptions sift;
   sift.max_image_size = opt_.max_image_size;
   sift.max_features = opt_.max_features;
+  sift.impl = opt_.sift_impl;
   ExtractQueryFeatures(gray, camera, *map_, sift, &q);
   result->num_features = uint32_t(q.size());
   result->times.extract_ms = lap.LapMs();

@@ -12,6 +12,7 @@
 #include "common/image.h"
 #include "common/pose.h"
 #include "common/status.h"
+#include "features/sift.h"
 
 namespace vloc {
 
@@ -44,6 +45,9 @@ struct LocalizerOptions {
   Solver solver = Solver::kAuto;
   uint32_t ransac_max_iterations = 1000;
   uint64_t random_seed = 1;
+  // Which SIFT serves the query. Not in the C API: a measuring knob for
+  // bench_localize (the map must be built with the same one, vloc-map --sift).
+  SiftImpl sift_impl = SiftImpl::kVloc;
 };
 
 enum class GravityKind : uint32_t {
