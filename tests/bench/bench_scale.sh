@@ -20,12 +20,11 @@ for n in "$@"; do
   build_s=$(echo "$t1 - $t0" | bc)
   mb=$(stat -c %s "$d.vloc" | awk '{printf "%.1f", $1/1e6}')
   open=$("$bin/bench_map_open" "$d.vloc" --repeats 5 | awk 'NR==2 {printf "%s / %s", $3, $4}')
-  "$bin/bench_localize" --map "$d.vloc" --kapture "$d/query" --sizes 640 --repeats 1 > "$d.bench.txt"
-  row=$(awk '$1 == "640" {print $2, $(NF-1), $NF}' "$d.bench.txt")
-  rss=$(sed -n 's/peak resident memory \([0-9]*\) kB.*/\1/p' "$d.bench.txt" | awk '{printf "%.0f", $1/1024}')
-  set -- $row
-  rows+=("$(printf '%8s %10.1f %8s %16s %9s %10s %10s %8s' "$n" "$build_s" "$mb" "$open" "$rss" "$2" "$3" "$1")")
-  set -- "${@:4}" 2>/dev/null || true
+  "$bin/bench_localize" --map "$d.vloc" --kapture "$d/query" --sizes 640 --repeats 1 --json > "$d.bench.json"
+  read -r recall median p90 rss < <(jq -r '[(.["recall_0.25m_2deg"] * 100 | round | tostring) + "%",
+      (.total_ms * 10 | round / 10), (.total_p90_ms * 10 | round / 10),
+      (.peak_rss_kb / 1024 | round)] | @tsv' "$d.bench.json")
+  rows+=("$(printf '%8s %10.1f %8s %16s %9s %10s %10s %8s' "$n" "$build_s" "$mb" "$open" "$rss" "$median" "$p90" "$recall")")
 done
 printf '%8s %10s %8s %16s %9s %10s %10s %8s\n' images "build s" MB "open ms c/w" "RSS MB" "median ms" "p90 ms" recall
 for r in "${rows[@]}"; do echo "$r"; done
