@@ -13,7 +13,12 @@
 // the rows, OpenCV's SIFT alone at 640 px on the same queries (the working
 // image, resize excluded, --baseline-features) is timed: the last column is the
 // median total over that median, so issue 10's "end to end at most 0.6x OpenCV
-// SIFT at 640 px" reads off the table. Then the process's peak resident memory.
+// SIFT at 640 px" reads off the table; the same in thread CPU time, which other
+// load on a shared machine does not inflate; and the median minor page faults
+// per query (an extractor that reallocates its pyramid per query pays them
+// whenever glibc has handed the memory back: at 1024 px that tripled the
+// extraction time here; MALLOC_TRIM_THRESHOLD_=2147483647 separates the two).
+// Then the process's peak resident memory.
 //
 // The localizer is the C++ one behind the C API (capi::Localize, the same
 // translation of the C structs), so the SIFT implementation can be chosen; the
@@ -30,6 +35,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <sys/resource.h>
 #include <time.h>
 #include <vector>
 
@@ -116,6 +122,13 @@ double ThreadCpuMs() {
   return double(ts.tv_sec) * 1e3 + double(ts.tv_nsec) * 1e-6;
 }
 
+// Minor page faults of the calling thread so far (see bench_sift.cc).
+double ThreadMinorFaults() {
+  rusage u{};
+  getrusage(RUSAGE_THREAD, &u);
+  return double(u.ru_minflt);
+}
+
 // OpenCV's SIFT alone on each query's working image at `size` (grey, resized
 // outside the timer), `repeats` times; the wall and CPU times are appended.
 void TimeOpenCvSift(const std::vector<cv::Mat>& gray, unsigned size, unsigned features,
@@ -191,17 +204,17 @@ int Run(const BenchArgs& args) {
     if (colmap_m > 0) {
       std::printf("COLMAP median position error %.4f m (%s)\n", colmap_m, ref_path.c_str());
     }
-    std::printf("\n%5s %5s | %-17s %9s %8s %7s | %7s | %7s %7s %7s %7s %7s %7s %7s | %7s %7s %7s\n",
+    std::printf("\n%5s %5s | %-17s %9s %8s %7s | %7s | %7s %7s %7s %7s %7s %7s %7s | %7s %7s %7s | %7s\n",
                 "size", "feat", "recall", "med m", "med deg", "/COLMAP", "inliers", "extract",
-                "search", "vote", "verify", "pose", "total", "p90", "/OCV640", "cpu", "/cpu");
-    std::printf("%5s %5s | %-17s %9s %8s %7s | %7s | %-55s | %-23s\n", "", "", ".25/2  .5/5  5/10",
-                "", "", "", "median", "wall ms per stage, median (p90 of the total)",
-                "total CPU ms and /OCV640");
+                "search", "vote", "verify", "pose", "total", "p90", "/OCV640", "cpu", "/cpu", "faults");
+    std::printf("%5s %5s | %-17s %9s %8s %7s | %7s | %-55s | %-23s | %7s\n", "", "",
+                ".25/2  .5/5  5/10", "", "", "", "median", "wall ms per stage, median (p90 of the total)",
+                "total CPU ms and /OCV640", "minor");
   }
   struct Row {
     unsigned size, features;
     double r1, r2, r3, med_m, med_deg, inliers, mean_inliers;
-    double ext, search, vote, verify, pose, other, total, total_p90, total_cpu;
+    double ext, search, vote, verify, pose, other, total, total_p90, total_cpu, faults;
   };
   std::vector<Row> rows;
   for (unsigned size : args.sizes) {
@@ -212,7 +225,8 @@ int Run(const BenchArgs& args) {
       st = Localizer::ValidateOptions(o);
       if (!st.ok()) return tools::Fail(st.message);
       Localizer loc(&view, o);
-      std::vector<double> t_ext, t_search, t_vote, t_verify, t_pose, t_other, t_total, t_cpu, em, ed, inl;
+      std::vector<double> t_ext, t_search, t_vote, t_verify, t_pose, t_other, t_total, t_cpu, faults,
+          em, ed, inl;
       size_t n1 = 0, n2 = 0, n3 = 0;
       std::ofstream poses;
       if (!args.poses_dir.empty()) {
@@ -235,9 +249,10 @@ int Run(const BenchArgs& args) {
           vloc_result res{};
           res.struct_size = sizeof(res);
           std::string error;
-          const double c0 = ThreadCpuMs();
+          const double f0 = ThreadMinorFaults(), c0 = ThreadCpuMs();
           const vloc_status s = capi::Localize(loc, vi, cam, gp, &res, &error);
           t_cpu.push_back(ThreadCpuMs() - c0);
+          faults.push_back(ThreadMinorFaults() - f0);
           if (s != VLOC_OK && s != VLOC_NOT_LOCALISED) return tools::Fail(im.name + ": " + error);
           const vloc_stage_times& t = res.times;
           t_ext.push_back(t.extract_ms);
@@ -277,17 +292,17 @@ int Run(const BenchArgs& args) {
                       Median(inl), mean_inl, Median(t_ext), Median(t_search),
                       Median(t_vote), Median(t_verify), Median(t_pose),
                       Median(t_other), Median(t_total), Quantile(t_total, 0.9),
-                      Median(t_cpu)});
+                      Median(t_cpu), Median(faults)});
       if (!args.json) {
         const Row& w = rows.back();
         char vs[16] = "-";
         if (colmap_m > 0) std::snprintf(vs, sizeof(vs), "%.2fx", w.med_m / colmap_m);
         std::printf("%5u %5u | %4.0f%% %4.0f%% %4.0f%% %9.4f %8.3f %7s | %7.0f | %7.1f %7.1f %7.1f "
-                    "%7.1f %7.1f %7.1f %7.1f | %6.2fx %7.1f %6.2fx\n",
+                    "%7.1f %7.1f %7.1f %7.1f | %6.2fx %7.1f %6.2fx | %7.0f\n",
                     w.size, w.features, 100 * w.r1, 100 * w.r2, 100 * w.r3, w.med_m, w.med_deg, vs,
                     w.inliers, w.ext, w.search, w.vote, w.verify, w.pose, w.total, w.total_p90,
                     w.total / std::max(1e-9, Median(baseline)), w.total_cpu,
-                    w.total_cpu / std::max(1e-9, Median(baseline_cpu)));
+                    w.total_cpu / std::max(1e-9, Median(baseline_cpu)), w.faults);
         std::fflush(stdout);
       }
     }
@@ -325,6 +340,7 @@ int Run(const BenchArgs& args) {
                        {"opencv_sift_640_ms", base_ms},
                        {"total_over_opencv_sift_640", w.total / std::max(1e-9, base_ms)},
                        {"total_cpu_ms", w.total_cpu},
+                       {"minor_faults", w.faults},
                        {"opencv_sift_640_cpu_ms", base_cpu_ms},
                        {"total_over_opencv_sift_640_cpu", w.total_cpu / std::max(1e-9, base_cpu_ms)}};
       j["colmap_median_m"] = colmap_m > 0 ? nlohmann::json(colmap_m) : nlohmann::json(nullptr);

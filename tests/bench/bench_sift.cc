@@ -12,7 +12,11 @@
 // the median wall times (the figure of record), the median over back-to-back
 // pairs, and of the median thread CPU times (what a loaded, shared machine does
 // not inflate). With identical extractors all three read about 1.00x; the spread
-// around that is the noise floor of the run.
+// around that is the noise floor of the run. "page faults" is the median of the
+// minor page faults per call: allocation churn that the kernel charges as time
+// (glibc hands large freed blocks back; MALLOC_TRIM_THRESHOLD_=2147483647 and
+// MALLOC_MMAP_THRESHOLD_=33554432 in the environment keep them, to separate
+// compute from that cost).
 //
 // Quality, at each working size, over pairs of posed images A, B:
 //   - repeatability: of A's keypoints whose position in B the ground truth
@@ -58,6 +62,7 @@
 #include <cstdio>
 #include <cstring>
 #include <dirent.h>
+#include <sys/resource.h>
 #include <time.h>
 #include <fstream>
 #include <map>
@@ -488,8 +493,17 @@ double ThreadCpuMs() {
   return double(ts.tv_sec) * 1e3 + double(ts.tv_nsec) * 1e-6;
 }
 
+// Minor page faults of the calling thread so far. An extractor that allocates
+// its pyramid per call pays them again whenever the allocator has handed the
+// memory back to the kernel (glibc does, between calls that free large blocks).
+double ThreadMinorFaults() {
+  rusage u{};
+  getrusage(RUSAGE_THREAD, &u);
+  return double(u.ru_minflt);
+}
+
 struct ImageRun {
-  std::vector<double> opencv_ms, vloc_ms, opencv_cpu_ms, vloc_cpu_ms;
+  std::vector<double> opencv_ms, vloc_ms, opencv_cpu_ms, vloc_cpu_ms, opencv_faults, vloc_faults;
   std::vector<double> paired_ratio;  // opencv / vloc, per repeat, run back to back
   double resize_ms = 0, scale = 1;
   Keypoints opencv, vloc;
@@ -613,12 +627,12 @@ int Run(const Args& args) {
     } else {
       std::printf("no ground-truth poses: time and keypoints only\n");
     }
-    std::printf("\n%5s %7s | %-15s %-15s | %-20s | %-11s | %-13s %-13s %-13s %-11s\n", "size",
-                "resize", "opencv ms", "vloc ms", "speed ratio", "keypoints", "repeatability",
-                "match score", "epipolar MS", "checked");
-    std::printf("%5s %7s | %-15s %-15s | %-20s | %-11s | %-13s %-13s %-13s %-11s\n", "", "ms",
-                " median     p90", " median     p90", "median paired   cpu", "opencv vloc",
-                "opencv  vloc", "opencv  vloc", "opencv  vloc", "opencv vloc");
+    std::printf("\n%5s %7s | %-15s %-15s | %-20s | %-13s | %-11s | %-13s %-13s %-13s %-11s\n",
+                "size", "resize", "opencv ms", "vloc ms", "speed ratio", "page faults",
+                "keypoints", "repeatability", "match score", "epipolar MS", "checked");
+    std::printf("%5s %7s | %-15s %-15s | %-20s | %-13s | %-11s | %-13s %-13s %-13s %-11s\n", "",
+                "ms", " median     p90", " median     p90", "median paired   cpu", "opencv   vloc",
+                "opencv vloc", "opencv  vloc", "opencv  vloc", "opencv  vloc", "opencv vloc");
   }
   for (unsigned size : args.sizes) {
     std::vector<ImageRun> runs(N);
@@ -648,10 +662,11 @@ int Run(const Args& args) {
           o.impl = impls[m];
           std::vector<cv::KeyPoint> kps;
           cv::Mat d;
-          const double c0 = ThreadCpuMs();
+          const double f0 = ThreadMinorFaults(), c0 = ThreadCpuMs();
           Timer t;
           DetectAndDescribe(working, o, &kps, &d);
           wall[m] = t.ElapsedMs();
+          (m == 0 ? run.opencv_faults : run.vloc_faults).push_back(ThreadMinorFaults() - f0);
           (m == 0 ? run.opencv_ms : run.vloc_ms).push_back(wall[m]);
           (m == 0 ? run.opencv_cpu_ms : run.vloc_cpu_ms).push_back(ThreadCpuMs() - c0);
           if (r == 0) {
@@ -667,7 +682,7 @@ int Run(const Args& args) {
       run.opencv = ToGeometryFrame(kp[0], desc[0], run.scale, ds.images[i].camera);
       run.vloc = ToGeometryFrame(kp[1], desc[1], run.scale, ds.images[i].camera);
     }
-    std::vector<double> t_ocv, t_vloc, t_resize, c_ocv, c_vloc, paired;
+    std::vector<double> t_ocv, t_vloc, t_resize, c_ocv, c_vloc, paired, f_ocv, f_vloc;
     double n_ocv = 0, n_vloc = 0;
     bool deterministic = true;
     for (const ImageRun& r : runs) {
@@ -676,6 +691,8 @@ int Run(const Args& args) {
       c_ocv.insert(c_ocv.end(), r.opencv_cpu_ms.begin(), r.opencv_cpu_ms.end());
       c_vloc.insert(c_vloc.end(), r.vloc_cpu_ms.begin(), r.vloc_cpu_ms.end());
       paired.insert(paired.end(), r.paired_ratio.begin(), r.paired_ratio.end());
+      f_ocv.insert(f_ocv.end(), r.opencv_faults.begin(), r.opencv_faults.end());
+      f_vloc.insert(f_vloc.end(), r.vloc_faults.begin(), r.vloc_faults.end());
       t_resize.push_back(r.resize_ms);
       n_ocv += double(r.opencv.px.size()) / double(N);
       n_vloc += double(r.vloc.px.size()) / double(N);
@@ -712,6 +729,8 @@ int Run(const Args& args) {
                        {"opencv_cpu_ms", cm_ocv},
                        {"vloc_cpu_ms", cm_vloc},
                        {"speed_ratio_cpu", cpu_ratio},
+                       {"opencv_minor_faults", Quantile(f_ocv, 0.5)},
+                       {"vloc_minor_faults", Quantile(f_vloc, 0.5)},
                        {"opencv_keypoints", n_ocv},
                        {"vloc_keypoints", n_vloc},
                        {"deterministic", deterministic}};
@@ -740,9 +759,10 @@ int Run(const Args& args) {
     } else {
       std::snprintf(qual, sizeof(qual), "%-13s %-13s %-13s %-11s", "-", "-", "-", "-");
     }
-    std::printf("%5u %7.2f | %7.1f %7.1f %7.1f %7.1f | %5.2fx %5.2fx %5.2fx | %6.0f %4.0f | %s%s\n",
+    std::printf("%5u %7.2f | %7.1f %7.1f %7.1f %7.1f | %5.2fx %5.2fx %5.2fx | %6.0f %6.0f | %6.0f %4.0f | %s%s\n",
                 size, Quantile(t_resize, 0.5), m_ocv, Quantile(t_ocv, 0.9), m_vloc,
-                Quantile(t_vloc, 0.9), ratio, paired_ratio, cpu_ratio, n_ocv, n_vloc, qual,
+                Quantile(t_vloc, 0.9), ratio, paired_ratio, cpu_ratio, Quantile(f_ocv, 0.5),
+                Quantile(f_vloc, 0.5), n_ocv, n_vloc, qual,
                 deterministic ? "" : "  (keypoint counts differ between repeats)");
     std::fflush(stdout);
   }
