@@ -40,8 +40,9 @@
 // its nearest reference points in A (inverse depth is affine in the pixel on a
 // plane: 1/z = a u + b v + c, fitted by least squares to the 8 nearest within 4%
 // of the image's longer side, dropping the worst while any of them transfers to
-// B more than half of --px off); no fit, no depth, and the keypoint is not
-// counted. The point so lifted is projected into B; it counts only if it lands
+// B more than half of --px off; the neighbours must span two dimensions and
+// surround p, within 2.5 standard deviations); no fit, no depth, and the
+// keypoint is not counted. The point so lifted is projected into B; it counts only if it lands
 // inside B and B's own plane fit there agrees with its depth to 5% (else it is
 // occluded or unknown in B). The share of keypoints that could be checked is
 // printed as "checked". This holds for any scene that is piecewise smooth at the
@@ -259,6 +260,16 @@ bool PlaneInverseDepth(const GeoImage& g, const Eigen::Vector2d& p, double tol, 
   std::vector<uint32_t> nb;
   g.grid.Nearest(p, g.Radius(), 8, &nb);
   while (nb.size() >= 5) {
+    // Interpolation only: the neighbours must span two dimensions (collinear
+    // ones leave the plane's tilt free) and p must lie among them.
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    for (uint32_t i : nb) mean += g.ref_px[i] / double(nb.size());
+    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+    for (uint32_t i : nb) cov += (g.ref_px[i] - mean) * (g.ref_px[i] - mean).transpose() / double(nb.size());
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
+    const Eigen::Vector2d ev = eig.eigenvalues();  // ascending
+    if (!(ev(0) > 0.15 * 0.15 * ev(1))) return false;
+    if ((p - mean).dot(cov.inverse() * (p - mean)) > 2.5 * 2.5) return false;
     Eigen::MatrixXd A(nb.size(), 3);
     Eigen::VectorXd b(nb.size());
     for (size_t i = 0; i < nb.size(); ++i) {
