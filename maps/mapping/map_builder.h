@@ -20,7 +20,9 @@ namespace vloc {
 struct MapBuildOptions {
   uint32_t max_image_size = 1600;  // longer side of the working image (COLMAP's default)
   uint32_t max_features = 2000;
-  SiftImpl sift = SiftImpl::kVloc;  // recorded in the map; its queries use the same
+  // Query and map descriptors must come from the same extractor: the map
+  // records it and the localiser follows (vloc-map build --sift).
+  SiftImpl sift_impl = SiftImpl::kVloc;
   uint32_t threads = 0;            // 0: all cores
   bool quiet = false;
   uint32_t descriptor_dim = 32;
