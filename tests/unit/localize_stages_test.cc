@@ -391,7 +391,9 @@ TEST_F(LocalizeStages, ExtractionLowersTheContrastThresholdOnlyOnFramesPoorInFea
   const double enough = adapt.trigger_ratio * sift.max_features;
   // Full contrast: enough features at once, one extraction at the default.
   QueryFeatures rich;
-  ExtractQueryFeatures(BlobImage(1.0), kK, map_, sift, &adapt, &rich);
+  cv::Mat full = BlobImage(1.0);
+  ExtractQueryFeatures(&full, kK, map_, sift, &adapt, &rich);
+  EXPECT_TRUE(full.empty());  // released, as the localizer needs
   ASSERT_GE(double(rich.size()), enough);
   EXPECT_EQ(rich.extractions, 1u);
   EXPECT_EQ(rich.contrast_threshold, 0.04);
@@ -399,11 +401,13 @@ TEST_F(LocalizeStages, ExtractionLowersTheContrastThresholdOnlyOnFramesPoorInFea
   // threshold steps down, at most max_redetections times, never below the floor.
   const cv::Mat dark = BlobImage(0.1);
   QueryFeatures fixed, adapted;
-  ExtractQueryFeatures(dark, kK, map_, sift, nullptr, &fixed);
+  cv::Mat frame = dark.clone();
+  ExtractQueryFeatures(&frame, kK, map_, sift, nullptr, &fixed);
   EXPECT_EQ(fixed.extractions, 1u);
   EXPECT_EQ(fixed.contrast_threshold, 0.04);
   ASSERT_LT(double(fixed.size()), enough);
-  ExtractQueryFeatures(dark, kK, map_, sift, &adapt, &adapted);
+  frame = dark.clone();
+  ExtractQueryFeatures(&frame, kK, map_, sift, &adapt, &adapted);
   EXPECT_GT(adapted.extractions, 1u);
   EXPECT_LE(adapted.extractions, 1 + adapt.max_redetections);
   EXPECT_LT(adapted.contrast_threshold, 0.04);
@@ -418,7 +422,8 @@ TEST_F(LocalizeStages, ExtractionLowersTheContrastThresholdOnlyOnFramesPoorInFea
   SiftOptions at = sift;
   at.contrast_threshold = adapted.contrast_threshold;
   QueryFeatures direct;
-  ExtractQueryFeatures(dark, kK, map_, at, nullptr, &direct);
+  frame = dark.clone();
+  ExtractQueryFeatures(&frame, kK, map_, at, nullptr, &direct);
   ASSERT_EQ(direct.size(), adapted.size());
   for (size_t i = 0; i < direct.size(); ++i) EXPECT_EQ(direct.work_px[i], adapted.work_px[i]);
   EXPECT_EQ(direct.codes, adapted.codes);

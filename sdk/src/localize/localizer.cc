@@ -13,6 +13,7 @@
 #include "localize/query_features.h"
 #include "localize/refinement.h"
 #include "localize/retrieval.h"
+#include "localize/warm_up.h"
 
 namespace vloc {
 namespace {
@@ -67,6 +68,33 @@ Localizer::Localizer(const MapView* map, const LocalizerOptions& options)
     std::nth_element(nn.begin(), nn.begin() + long(nn.size() / 2), nn.end());
     camera_spacing_ = nn[nn.size() / 2];
   }
+}
+
+void Localizer::WarmUp() {
+  // A synthetic query at the working size, twice (warm_up.h says why), with
+  // gravity where the map has it (so that every solver option passes the
+  // input checks): its extraction grows the heap to the pyramid's size and
+  // initialises OpenCV's filters and thread pool; its search, votes and
+  // whatever it verifies warm the rest. The largest working size warmed is
+  // 1024 px: above that, the first query grows the heap for the rest itself.
+  const cv::Mat frame = WarmUpFrame(std::min<uint32_t>(opt_.max_image_size, 1024));
+  ImageView image;
+  image.format = PixelFormat::kGray8;
+  image.width = uint32_t(frame.cols);
+  image.height = uint32_t(frame.rows);
+  image.stride = uint32_t(frame.step[0]);
+  image.data = frame.data;
+  const Camera camera = MakeCamera(image.width, image.height, frame.cols, frame.cols,
+                                   0.5 * (frame.cols - 1), 0.5 * (frame.rows - 1));
+  GravityReading down;  // camera y is down: an upright camera
+  down.v[1] = 1.0;
+  LocalizeResult result;
+  for (int i = 0; i < 2; ++i) {
+    (void)Localize(image, camera, map_->gravity_known() ? &down : nullptr, &result);
+  }
+  // What a synthetic query rarely reaches.
+  WarmUpVerification();
+  WarmUpKeypointDecoding(*map_);
 }
 
 Status Localizer::ValidateOptions(const LocalizerOptions& o) {
@@ -150,7 +178,7 @@ PoseProblem Localizer::MakePoseProblem(const Camera& K, bool can_use_gravity,
 }
 
 PoseFeatures Localizer::PoseEvidenceOf(const CandidatesPose& poses, const QueryFeatures& q,
-                                       const cv::Mat& gray, bool can_use_gravity,
+                                       const ImageView& image, bool can_use_gravity,
                                        const Eigen::Vector3d& g_cam) const {
   if (!poses.solved) return PoseFeatures();
   PoseEvidence e;
@@ -158,8 +186,8 @@ PoseFeatures Localizer::PoseEvidenceOf(const CandidatesPose& poses, const QueryF
   e.pool = &poses.pool;
   e.K = q.K;
   e.threshold_px = opt_.reprojection_error_px;
-  e.image_width = gray.cols * q.scale;
-  e.image_height = gray.rows * q.scale;
+  e.image_width = double(image.width) * q.scale;
+  e.image_height = double(image.height) * q.scale;
   e.gravity = can_use_gravity;
   e.gravity_cam = g_cam;
   e.gravity_world = map_->gravity_world();
@@ -237,6 +265,7 @@ Status Localizer::Localize(const ImageView& image, const Camera& camera,
   st = ImageToGray(image, &gray);
   if (!st.ok()) return Invalid(st.message);
   result->times.convert_ms = lap.LapMs();
+  StageDone("convert");
 
   QueryFeatures q;
   SiftOptions sift;
@@ -245,20 +274,23 @@ Status Localizer::Localize(const ImageView& image, const Camera& camera,
   sift.scratch = sift_scratch_.get();
   sift.impl = SiftImpl(map_->feature_extractor());  // queries as the map was built
   const AdaptiveContrast adapt;  // frames poor in features are extracted again, lower
-  ExtractQueryFeatures(gray, camera, *map_, sift, &adapt, &q);
+  ExtractQueryFeatures(&gray, camera, *map_, sift, &adapt, &q);  // releases gray
   result->num_features = uint32_t(q.size());
   result->contrast_threshold = q.contrast_threshold;
   result->extractions = q.extractions;
   result->times.extract_ms = lap.LapMs();
+  StageDone("extract");
 
   std::vector<std::vector<Neighbour>> neighbours;
   SearchNeighbours(*map_, &searcher_, q.codes.data(), q.size(), opt_.kd_max_checks, &neighbours);
   result->times.search_ms = lap.LapMs();
+  StageDone("search");
 
   RetrievalVotes votes;
   VoteForImages(*map_, neighbours, excluded_, opt_.num_candidates, &votes);
   if (!votes.ranked.empty()) result->db_image_index = votes.ranked[0].second;
   result->times.vote_ms = lap.LapMs();
+  StageDone("vote");
 
   std::vector<VerifiedCandidate> cands;
   st = VerifyCandidates(votes, q.work_px, q.angle_deg, &keypoints_, &cands);
@@ -266,9 +298,10 @@ Status Localizer::Localize(const ImageView& image, const Camera& camera,
   if (!cands.empty() && cands[0].report.verified > 0) result->db_image_index = cands[0].report.image;
   result->num_verified = cands.empty() ? 0 : cands[0].report.verified;
   result->times.verify_ms = lap.LapMs();
+  StageDone("verify");
 
   const bool can_use_gravity = map_->gravity_known() && gravity != nullptr;
-  LazyYawCandidates yaws(gray, camera, g_cam, building_, map_->gravity_world());
+  LazyYawCandidates yaws(image, camera, g_cam, building_, map_->gravity_world());
   const PoseProblem problem = MakePoseProblem(q.K, can_use_gravity, g_cam, &yaws);
   CandidatesPose poses;
   st = EstimatePoseOverCandidates(*map_, problem, q.work_px, opt_.num_pose_candidates,
@@ -290,6 +323,7 @@ Status Localizer::Localize(const ImageView& image, const Camera& camera,
     vp_checked = true;
   }
   result->times.pose_ms = lap.LapMs();
+  StageDone("pose");
 
   // The confidence features feed the map's calibrated model and the details;
   // an uncalibrated map asked for no details needs neither.
@@ -297,7 +331,7 @@ Status Localizer::Localize(const ImageView& image, const Camera& camera,
   PoseFeatures pf;
   if (!model_.empty() || details != nullptr) {
     rf = ComputeRetrievalFeatures(*map_, cands, votes.total_votes, camera_spacing_);
-    pf = PoseEvidenceOf(poses, q, gray, can_use_gravity, g_cam);
+    pf = PoseEvidenceOf(poses, q, image, can_use_gravity, g_cam);
   }
   if (details) {
     FillDetails(cands, votes.total_votes, q, poses, rf, pf, details);
@@ -305,6 +339,7 @@ Status Localizer::Localize(const ImageView& image, const Camera& camera,
     details->vp_check = vp_outcome;
   }
   FillResult(poses, rf, pf, result);
+  StageDone("confidence");
   result->times.total_ms = total.ElapsedMs();
   return Status::Ok();
 }

@@ -17,6 +17,7 @@
 #include <utility>
 #include <vector>
 
+#include "common/image.h"
 #include "common/pose.h"
 #include "common/status.h"
 #include "geometry/absolute_pose.h"
@@ -32,14 +33,17 @@
 namespace vloc {
 
 // Rotation hypotheses from gravity and vanishing points, computed on first
-// use: line detection costs 10-30 ms, and most queries never need them.
+// use: line detection costs 10-30 ms, and most queries never need them. The
+// grey image is made from the query image only then too, so the query does not
+// hold a full-size grey copy through extraction, its memory peak.
 class LazyYawCandidates {
  public:
-  // `gray`, `camera` and `building` are borrowed and must outlive this object.
-  LazyYawCandidates(const cv::Mat& gray, const Camera& camera,
+  // `image` (already checked by ImageToGray), `camera` and `building` are
+  // borrowed and must outlive this object.
+  LazyYawCandidates(const ImageView& image, const Camera& camera,
                     const Eigen::Vector3d& gravity_cam, const DominantDirections& building,
                     const Eigen::Vector3d& gravity_world)
-      : gray_(&gray), camera_(&camera), gravity_cam_(gravity_cam), building_(&building),
+      : image_(&image), camera_(&camera), gravity_cam_(gravity_cam), building_(&building),
         gravity_world_(gravity_world) {}
   // Candidates known already (tests; a caller with vanishing points of its own).
   explicit LazyYawCandidates(std::vector<YawCandidate> yaws)
@@ -47,7 +51,7 @@ class LazyYawCandidates {
   const std::vector<YawCandidate>& Get();
 
  private:
-  const cv::Mat* gray_ = nullptr;
+  const ImageView* image_ = nullptr;
   const Camera* camera_ = nullptr;
   const Eigen::Vector3d gravity_cam_ = Eigen::Vector3d::Zero();
   const DominantDirections* building_ = nullptr;

@@ -12,6 +12,7 @@
 #include "common/image.h"
 #include "common/pose.h"
 #include "common/status.h"
+#include "features/sift.h"
 
 namespace vloc {
 
