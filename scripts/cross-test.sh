@@ -46,7 +46,7 @@ SUITE=bookworm
 # packages libvloc links: Debian's OpenCVConfig.cmake is in libopencv-dev and
 # checks that every module's library exists.
 SYSROOT_PKGS=libopencv-dev,libzstd-dev,libxxhash-dev,libgtest-dev,libeigen3-dev,libflatbuffers-dev
-read -r -a UNIT_TESTS <<< "${VLOC_CROSS_TESTS:-map_test geometry_test kd_forest_test kapture_test confidence_test vp_test sim_test}"
+read -r -a UNIT_TESTS <<< "${VLOC_CROSS_TESTS:-map_test geometry_test kd_forest_test kapture_test confidence_test vp_test sim_test sift_test}"
 OUT=$ROOT/build-cross        # map, query image, logs, footprint tables
 mkdir -p "$OUT"
 SUDO=""
