@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <utility>
 #include <opencv2/imgproc.hpp>
 
 #include "geometry/gravity.h"
@@ -115,8 +116,7 @@ Eigen::Vector3d PlaneNormal(const LineSegment& s, const Camera& K) {
 
 }  // namespace
 
-std::vector<LineSegment> DetectLineSegments(const cv::Mat& image,
-                                            const LineDetectionOptions& options) {
+std::vector<LineSegment> DetectLineSegments(cv::Mat image, const LineDetectionOptions& options) {
   std::vector<LineSegment> out;
   if (image.empty() || image.depth() != CV_8U) return out;
   cv::Mat grey;
@@ -141,6 +141,12 @@ std::vector<LineSegment> DetectLineSegments(const cv::Mat& image,
   // The exact per-axis factors after rounding the size.
   const double sx = static_cast<double>(work.cols) / grey.cols;
   const double sy = static_cast<double>(work.rows) / grey.rows;
+  // Only the working copy is needed from here: drop this function's
+  // references to the full-size image (freed if the caller moved it in).
+  if (work.data != image.data) {
+    grey.release();
+    image.release();
+  }
 
   cv::Ptr<cv::LineSegmentDetector> lsd = cv::createLineSegmentDetector(cv::LSD_REFINE_STD);
   std::vector<cv::Vec4f> lines;
@@ -304,14 +310,14 @@ VanishingPoints EstimateVanishingPoints(const std::vector<LineSegment>& segments
   return out;
 }
 
-VanishingPoints DetectVanishingPoints(const cv::Mat& image, const Camera& camera,
+VanishingPoints DetectVanishingPoints(cv::Mat image, const Camera& camera,
                                       const Eigen::Vector3d& g_cam,
                                       const LineDetectionOptions& line_options,
                                       const VanishingOptions& options,
                                       std::vector<LineSegment>* segments) {
   std::vector<LineSegment> local;
   std::vector<LineSegment>& segs = segments != nullptr ? *segments : local;
-  segs = DetectLineSegments(image, line_options);
+  segs = DetectLineSegments(std::move(image), line_options);
   return EstimateVanishingPoints(segs, camera, g_cam, options);
 }
 

@@ -92,7 +92,10 @@ struct LineDetectionOptions {
 
 // LSD segments of `image` (CV_8UC1, CV_8UC3 BGR or CV_8UC4 BGRA), endpoints in
 // its own pixel coordinates. Empty for an empty or unsupported image.
-std::vector<LineSegment> DetectLineSegments(const cv::Mat& image,
+// `image` is taken by value so that a caller can move its last reference in:
+// the full-size image is then freed as soon as the downscaled working copy
+// exists, before LSD allocates its own buffers (a 1080p grey frame is 2 MB).
+std::vector<LineSegment> DetectLineSegments(cv::Mat image,
                                             const LineDetectionOptions& options = {});
 
 struct VanishingOptions {
@@ -154,8 +157,8 @@ VanishingPoints EstimateVanishingPoints(const std::vector<LineSegment>& segments
                                         const VanishingOptions& options = {});
 
 // DetectLineSegments + EstimateVanishingPoints; `segments` (optional) receives
-// the segments the indices refer to.
-VanishingPoints DetectVanishingPoints(const cv::Mat& image, const Camera& camera,
+// the segments the indices refer to. `image` by value, as DetectLineSegments.
+VanishingPoints DetectVanishingPoints(cv::Mat image, const Camera& camera,
                                       const Eigen::Vector3d& g_cam,
                                       const LineDetectionOptions& line_options = {},
                                       const VanishingOptions& options = {},

@@ -1,5 +1,7 @@
 #include "localize/pose_estimation.h"
 
+#include <utility>
+
 #include "features/image_convert.h"
 #include "geometry/translation_known_rotation.h"
 
@@ -58,7 +60,8 @@ const std::vector<YawCandidate>& LazyYawCandidates::Get() {
   done_ = true;
   cv::Mat gray;
   if (!ImageToGray(image_, &gray).ok()) return yaws_;  // checked before; none then
-  const VanishingPoints vps = DetectVanishingPoints(gray, camera_, gravity_cam_);
+  // Moved in: the grey frame is freed once line detection has its copy.
+  const VanishingPoints vps = DetectVanishingPoints(std::move(gray), camera_, gravity_cam_);
   const Eigen::Vector3d down = vps.vertical.refined ? vps.down : gravity_cam_;
   YawFromVpOptions yo;
   yo.manhattan = building_.manhattan;
