@@ -215,10 +215,11 @@ typedef struct vloc_localizer vloc_localizer;
  * On failure *out_localizer is NULL; if `error_message` is not NULL it receives up
  * to `error_message_size` bytes of a NUL-terminated message saying which option
  * is wrong.
- * Creation warms the query path up (a synthetic query at the working size, run
- * twice), so the first vloc_localize costs what later ones do: creation costs
- * about two queries' extraction, and the memory a query needs is allocated from
- * then on rather than from the first query on. Results do not depend on it. */
+ * Creation warms the query path up (a synthetic query at the working size), so
+ * the first vloc_localize costs about what later ones do: creation costs about
+ * one query, most of it allocating the memory queries reuse, which is then held
+ * from creation on rather than from the first query on. Results do not depend
+ * on it. */
 VLOC_API vloc_status vloc_localizer_create(const vloc_map* map,
                                            const vloc_localizer_options* options,
                                            vloc_localizer** out_localizer, char* error_message,

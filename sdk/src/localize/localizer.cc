@@ -65,8 +65,8 @@ Localizer::Localizer(const MapView* map, const LocalizerOptions& options)
 }
 
 void Localizer::WarmUp() {
-  // A synthetic query at the working size, twice (warm_up.h says why), with
-  // gravity where the map has it (so that every solver option passes the
+  // A synthetic query at the working size (twice on a map of OpenCV's
+  // extractor, warm_up.h says why), with gravity where the map has it (so that every solver option passes the
   // input checks): its extraction grows the heap to the pyramid's size and
   // initialises OpenCV's filters and thread pool; its search, votes and
   // whatever it verifies warm the rest. The largest working size warmed is
@@ -83,7 +83,8 @@ void Localizer::WarmUp() {
   GravityReading down;  // camera y is down: an upright camera
   down.v[1] = 1.0;
   LocalizeResult result;
-  for (int i = 0; i < 2; ++i) {
+  const int runs = SiftImpl(map_->feature_extractor()) == SiftImpl::kOpenCv ? 2 : 1;
+  for (int i = 0; i < runs; ++i) {
     (void)Localize(image, camera, map_->gravity_known() ? &down : nullptr, &result);
   }
   // What a synthetic query rarely reaches.

@@ -1,13 +1,19 @@
 // Warm-up at localizer creation (issue 10, section 4). The first query of a
-// process cost about 5 times the median one (bench_first_query on
-// virtual-gallery, one thread): its SIFT call page-faulted the whole image
-// pyramid into a heap that had never held it (14,800 faults for OpenCV's
-// 54 MB), and OpenCV's filters, USAC and zstd initialised on first use.
-// Localizer::WarmUp runs a synthetic query twice, and the stages a synthetic
-// query may not reach once, so those costs fall on vloc_localizer_create.
-// Twice, because glibc serves a process's first large blocks with mmap and
-// returns them at free; only the second run leaves the whole pyramid's worth
-// in the heap (one run left the first query 1,000 faults, 4 MB, to make).
+// process cost about 5 to 6 times the median one (bench_first_query on
+// virtual-gallery, one thread): its SIFT call page-faulted the pyramid into
+// memory that had never held it (9,100 faults for vloc's 34 MB of buffers at
+// 960 px; 14,800 for OpenCV's 54 MB at 640 px), and OpenCV's filters, USAC and
+// zstd initialised on first use. What the first query still faults in (about
+// 600 pages at 1080p) is the full-size grey frame and the resize copies: the
+// warm-up cannot know the frame size.
+// Localizer::WarmUp runs a synthetic query, and the stages a synthetic query
+// may not reach, so those costs fall on vloc_localizer_create. vloc's SIFT
+// keeps its pyramid in the localizer's scratch, so one run sizes and faults
+// it for good. OpenCV's SIFT (maps built with it) allocates its pyramid anew
+// each call, and glibc serves a process's first large blocks with mmap and
+// returns them at free: only a second run leaves the whole pyramid's worth in
+// the heap (one run left the first query 1,000 faults, 4 MB, to make), so
+// such maps get two.
 //
 // Nothing here changes a result: a query's stages keep no state across calls
 // (RANSAC seeds come from the options), and the keypoint cache only saves
