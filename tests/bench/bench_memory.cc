@@ -3,7 +3,7 @@
 //
 //   bench_memory --map FILE --kapture QUERY_DIR [--frame 1920x1080] [--size 640]
 //                [--features 1500] [--threads 1] [--format bgr|gray] [--queries N]
-//                [--max-peak-mb MB]
+//                [--max-query-mb MB]
 //
 // Each query image is centre-cropped to the frame's aspect and resized to it
 // (the intrinsics follow), so any dataset gives 1080p frames; virtual-gallery's
@@ -12,15 +12,20 @@
 // on timing. Prints three tables:
 //  1. per query, through the C API with one localizer: the peak heap during
 //     vloc_localize above what was live before the call, and what the call
-//     left allocated (the keypoint cache, mostly);
-//  2. per stage of the first query, with a fresh C++ Localizer: the heap live
-//     when the stage ends and its peak within the stage;
+//     left allocated (the keypoint cache, mostly); then the heap a query
+//     needs: the highest the heap rose above where it was before
+//     vloc_localizer_create, which counts what the localizer keeps between
+//     calls (vloc's SIFT keeps its pyramid buffers, the keypoint cache) and
+//     what a call allocates on top;
+//  2. per stage of the query with the largest peak, with a C++ Localizer warmed up as
+//     vloc_localizer_create leaves it: the heap live when the stage ends and
+//     its peak within the stage;
 //  3. extraction alone on the first query's grey image: the working-size
 //     resize and each SIFT implementation's peak (OpenCV's image pyramid).
-// "MB" is 10^6 bytes throughout. With --max-peak-mb it exits 1 when a query's
-// peak (table 1) is above it: the byte counts are deterministic for a given
-// build and data set, so a ctest can hold the 40 MB with it once
-// vloc's own SIFT is the default.
+// "MB" is 10^6 bytes throughout. With --max-query-mb it exits 1 when the heap
+// a query needs (table 1) is above it: the byte counts are deterministic for a
+// given build and data set, so the ctest memory_1080p holds the 40 MB
+// with it (tests/data/memory_bound.sh).
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -130,7 +135,7 @@ struct Args {
   std::string map, kapture, frame = "1920x1080", format = "bgr";
   unsigned size = 0, features = 0, queries = 0;
   int threads = 1;
-  double max_peak_mb = 0;
+  double max_query_mb = 0;
 };
 
 struct StageMark {
@@ -195,17 +200,19 @@ int Run(const Args& args) {
   char msg[512];
   if (vloc_map_open(args.map.c_str(), &map, msg, sizeof(msg)) != VLOC_OK) return tools::Fail(msg);
   vloc_localizer* loc = nullptr;
-  int64_t live0 = HeapLive();
+  const int64_t before_create = HeapLive();
+  int64_t live0 = before_create;
   ResetHeapPeak();
   if (vloc_localizer_create(map, &options, &loc, msg, sizeof(msg)) != VLOC_OK) {
     return tools::Fail(msg);
   }
+  const int64_t kept = HeapLive() - before_create;
   std::printf("vloc_localizer_create: peak %.2f MB (its warm-up), keeps %.2f MB; VmHWM %.1f MB\n\n",
-              Mb(HeapPeak() - live0), Mb(HeapLive() - live0),
-              double(ProcStatusKb("VmHWM")) / 1e3 * 1.024);
+              Mb(HeapPeak() - live0), Mb(kept), double(ProcStatusKb("VmHWM")) / 1e3 * 1.024);
   std::printf("%-34s %-14s %9s %12s %12s %11s\n", "vloc_localize, query", "status",
               "peak MB", "retained MB", "allocations", "VmHWM MB");
-  int64_t worst = 0;
+  int64_t worst = 0, needed = 0;
+  size_t worst_query = 0;
   for (size_t i = 0; i < frames.size(); ++i) {
     const Frame& f = frames[i];
     const vloc_image vi = ToVlocImage(f.pixels);
@@ -217,21 +224,26 @@ int Run(const Args& args) {
     const vloc_status s =
         vloc_localize(loc, &vi, &f.camera, f.has_gravity ? &f.gravity : nullptr, &res);
     const int64_t peak = HeapPeak() - live0;
+    if (peak > worst) worst_query = i;
     worst = std::max(worst, peak);
+    needed = std::max(needed, HeapPeak() - before_create);
     std::printf("%-34s %-14s %9.2f %12.2f %12llu %11.1f\n", f.name.substr(0, 34).c_str(),
                 vloc_status_str(s), Mb(peak), Mb(HeapLive() - live0),
                 static_cast<unsigned long long>(bench::HeapAllocations() - calls0),
                 double(ProcStatusKb("VmHWM")) / 1e3 * 1.024);
   }
   std::printf("%-34s %-14s %9.2f\n", "largest", "", Mb(worst));
+  std::printf("heap a query needs: %.2f MB (the most above the heap before vloc_localizer_create; "
+              "%.2f MB of it kept by the localizer after creation)\n",
+              Mb(needed), Mb(kept));
   std::printf("(VmHWM: the process's peak resident set, %.1f MB when the map was opened; it "
               "includes the decoded frames, the libraries and the mapped map)\n\n",
               double(rss_start_kb) / 1e3 * 1.024);
   vloc_localizer_destroy(loc);
   vloc_map_close(map);
 
-  // 2. By stage, the first query, a fresh localizer (the keypoint cache empty
-  // again), through the C++ core to observe the stages.
+  // 2. By stage, the query with the largest peak, a new localizer warmed up
+  // as the C API does it, through the C++ core to observe the stages.
   MappedFile file;
   MapView view;
   Status ost = file.Open(args.map);
@@ -241,11 +253,14 @@ int Run(const Args& args) {
   lo.max_image_size = options.max_image_size;
   lo.max_features = options.max_features;
   {
+    live0 = HeapLive();
     Localizer localizer(&view, lo);
+    localizer.WarmUp();
+    const int64_t held = HeapLive() - live0;
     std::vector<StageMark> marks;
     marks.reserve(16);
     localizer.SetStageObserver(&OnStage, &marks);
-    const Frame& f = frames[0];
+    const Frame& f = frames[worst_query];
     // The C API's own translation, so the core sees what vloc_localize passes.
     ImageView image;
     Camera cam;
@@ -260,9 +275,10 @@ int Run(const Args& args) {
     const Status ls = localizer.Localize(image, cam, f.has_gravity ? &g : nullptr, &result);
     if (!ls.ok()) return tools::Fail(ls.message);
     const int64_t live_end = HeapLive();
-    std::printf("%-12s %16s %14s %15s   (Localizer::Localize on %s, fresh localizer; "
-                "relative to the call's start)\n",
-                "stage", "live at start MB", "peak in it MB", "live at end MB", f.name.c_str());
+    std::printf("%-12s %16s %14s %15s   (Localizer::Localize on %s, a new localizer after "
+                "WarmUp, which holds %.2f MB; relative to the call's start)\n",
+                "stage", "live at start MB", "peak in it MB", "live at end MB", f.name.c_str(),
+                Mb(held));
     int64_t before = live0, peak_all = 0;
     for (const StageMark& m : marks) {
       std::printf("%-12s %16.2f %14.2f %15.2f\n", m.stage, Mb(before - live0), Mb(m.peak - live0),
@@ -326,10 +342,11 @@ int Run(const Args& args) {
     std::printf("%-52s %9.2f\n", "    5 difference-of-Gaussian images per octave", Mb(dog));
     std::printf("(result: what is still allocated when the step returns: its output)\n");
   }
-  if (args.max_peak_mb > 0 && Mb(worst) > args.max_peak_mb) {
-    std::printf("\nFAIL: peak heap of vloc_localize %.2f MB is above --max-peak-mb %.2f\n",
-                Mb(worst), args.max_peak_mb);
-    return 1;
+  if (args.max_query_mb > 0) {
+    const bool ok = Mb(needed) <= args.max_query_mb;
+    std::printf("\n%s: the heap a query needs, %.2f MB, is %s --max-query-mb %.2f\n",
+                ok ? "ok" : "FAIL", Mb(needed), ok ? "within" : "above", args.max_query_mb);
+    if (!ok) return 1;
   }
   return 0;
 }
@@ -351,6 +368,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 256));
   app.add_option("--format", a.format, "Pixel format passed: bgr or gray");
   app.add_option("--queries", a.queries, "At most this many queries (0: all)");
-  app.add_option("--max-peak-mb", a.max_peak_mb, "Exit 1 when a query's peak heap is above this");
+  app.add_option("--max-query-mb", a.max_query_mb,
+                 "Exit 1 when the heap a query needs (localizer and call) is above this");
   return vloc::tools::RunMain(&app, argc, argv, [&] { return vloc::Run(a); });
 }

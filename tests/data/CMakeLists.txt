@@ -29,3 +29,13 @@ add_test(NAME poses_unchanged
           ${PROJECT_BINARY_DIR}/poses_unchanged)
 set_tests_properties(poses_unchanged PROPERTIES
   FIXTURES_REQUIRED vloc_data_maps SKIP_RETURN_CODE 77 TIMEOUT 900)
+
+# The heap a 1080p query needs stays within the issue-10 target (40 MB), counted
+# byte by byte by bench_memory (built with the benchmarks).
+if(TARGET bench_memory)
+  add_test(NAME memory_1080p
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/memory_bound.sh $<TARGET_FILE:bench_memory>
+            ${VLOC_DATASETS_DIR} ${VLOC_TEST_MAPS_DIR})
+  set_tests_properties(memory_1080p PROPERTIES
+    FIXTURES_REQUIRED vloc_data_maps SKIP_RETURN_CODE 77 TIMEOUT 600)
+endif()
