@@ -161,6 +161,40 @@ TEST(VlocSift, DeterministicCappedStrongestFirstAndThreadSafe) {
   EXPECT_EQ(cv::norm(dthr, dall, cv::NORM_INF), 0);
 }
 
+TEST(VlocSift, ReselectAtALowerThresholdEqualsAFreshExtraction) {
+  // A low-contrast image, so the threshold decides how many features there are.
+  cv::Mat img = Texture(480, 360, 21);
+  img.convertTo(img, CV_8U, 0.15, 100);
+  SiftScratchPtr scratch = MakeSiftScratch();
+  std::vector<cv::KeyPoint> kps;
+  cv::Mat desc;
+  VlocSiftParams p;
+  p.max_features = 400;
+  EXPECT_FALSE(VlocSiftReselect(p, scratch.get(), &kps, &desc));  // no call yet
+  p.scan_contrast_threshold = 0.01;
+  VlocSift(img, p, scratch.get(), &kps, &desc);
+  const size_t at_default = kps.size();
+  for (double t : {0.02, 0.01, 0.03}) {
+    VlocSiftParams q = p;
+    q.contrast_threshold = t;
+    ASSERT_TRUE(VlocSiftReselect(q, scratch.get(), &kps, &desc)) << t;
+    std::vector<cv::KeyPoint> fresh;
+    cv::Mat fresh_desc;
+    q.scan_contrast_threshold = 0;
+    VlocSift(img, q, nullptr, &fresh, &fresh_desc);
+    ASSERT_EQ(kps.size(), fresh.size()) << t;
+    for (size_t i = 0; i < kps.size(); ++i) {
+      ASSERT_EQ(kps[i].pt, fresh[i].pt) << t;
+      ASSERT_EQ(kps[i].angle, fresh[i].angle) << t;
+    }
+    EXPECT_EQ(cv::norm(desc, fresh_desc, cv::NORM_INF), 0) << t;
+    if (t == 0.01) EXPECT_GT(kps.size(), at_default);
+  }
+  VlocSiftParams below = p;
+  below.contrast_threshold = 0.005;  // under the scan threshold: refused
+  EXPECT_FALSE(VlocSiftReselect(below, scratch.get(), &kps, &desc));
+}
+
 TEST(VlocSift, TinyAndFlatImagesGiveNoFeatures) {
   for (const cv::Size& s : {cv::Size(1, 1), cv::Size(8, 8), cv::Size(1000, 3), cv::Size(3, 1000),
                             cv::Size(16, 16)}) {

@@ -30,15 +30,32 @@ double ResizeToWorking(const cv::Mat& gray, uint32_t max_image_size, cv::Mat* wo
   return double(size.width) / double(gray.cols);
 }
 
+namespace {
+
+VlocSiftParams ParamsOf(const SiftOptions& opt) {
+  VlocSiftParams p;
+  p.max_features = opt.max_features;
+  p.contrast_threshold = opt.contrast_threshold;
+  p.scan_contrast_threshold = opt.scan_contrast_threshold;
+  p.threads = opt.threads;
+  return p;
+}
+
+// Keypoints of the working image to the original's pixels.
+void ToOriginal(SiftFeatures* out) {
+  for (cv::KeyPoint& k : out->keypoints) {
+    k.pt = WorkingToOriginal(k.pt, out->scale);
+    k.size = float(k.size / out->scale);
+  }
+}
+
+}  // namespace
+
 void DetectAndDescribe(const cv::Mat& working, const SiftOptions& opt,
                        std::vector<cv::KeyPoint>* keypoints, cv::Mat* descriptors) {
   keypoints->clear();
   if (opt.impl == SiftImpl::kVloc) {
-    VlocSiftParams p;
-    p.max_features = opt.max_features;
-    p.contrast_threshold = opt.contrast_threshold;
-    p.threads = opt.threads;
-    VlocSift(working, p, opt.scratch, keypoints, descriptors);
+    VlocSift(working, ParamsOf(opt), opt.scratch, keypoints, descriptors);
     return;
   }
   // One detector per call: cv::SIFT holds no state worth keeping, and a fresh one
@@ -57,10 +74,18 @@ void ExtractSift(const cv::Mat& gray, const SiftOptions& opt, SiftFeatures* out)
   cv::Mat working;
   out->scale = ResizeToWorking(gray, opt.max_image_size, &working);
   DetectAndDescribe(working, opt, &out->keypoints, &out->descriptors);
-  for (cv::KeyPoint& k : out->keypoints) {
-    k.pt = WorkingToOriginal(k.pt, out->scale);
-    k.size = float(k.size / out->scale);
-  }
+  ToOriginal(out);
+}
+
+bool ReselectSift(const SiftOptions& opt, SiftFeatures* out) {
+  if (opt.impl != SiftImpl::kVloc) return false;
+  std::vector<cv::KeyPoint> keypoints;
+  cv::Mat descriptors;
+  if (!VlocSiftReselect(ParamsOf(opt), opt.scratch, &keypoints, &descriptors)) return false;
+  out->keypoints = std::move(keypoints);
+  out->descriptors = descriptors;
+  ToOriginal(out);
+  return true;
 }
 
 }  // namespace vloc

@@ -23,6 +23,9 @@ struct SiftOptions {
   // Lowe's D_min in OpenCV's convention: a DoG extremum is kept when
   // |D| * layers_per_octave >= contrast_threshold (intensities in [0, 1]).
   double contrast_threshold = 0.04;
+  // vloc's only: keep candidates down to this threshold (0: contrast_threshold)
+  // so that ReselectSift can lower the threshold without a new pyramid.
+  double scan_contrast_threshold = 0;
   SiftImpl impl = SiftImpl::kVloc;
   uint32_t threads = 1;  // vloc's only: descriptors on this many threads
   // vloc's only: buffers reused between calls (features/vloc_sift.h); null: a
@@ -55,6 +58,13 @@ void DetectAndDescribe(const cv::Mat& working, const SiftOptions& opt,
 // positions and sizes are returned in ORIGINAL image pixels, so callers never
 // juggle two frames.
 void ExtractSift(const cv::Mat& gray, const SiftOptions& opt, SiftFeatures* out);
+
+// `out` holds the last ExtractSift result made with opt.scratch; replaces it
+// with the features of the same image at opt.contrast_threshold, from the
+// pyramid and candidates that call kept (vloc's SIFT, a scratch, and a
+// threshold at or above that call's scan_contrast_threshold). Returns false,
+// with `out` unchanged, when it cannot: then call ExtractSift again.
+bool ReselectSift(const SiftOptions& opt, SiftFeatures* out);
 
 }  // namespace vloc
 

@@ -49,6 +49,7 @@ struct Candidate {
   float sub_layer;   // in [-0.5, 0.5]
   float size;        // diameter in working pixels
   float response;    // |contrast|
+  float seed;        // |DoG| at the sample the scan started from (the pre-threshold's test)
 };
 
 // Per-octave Gaussian blur increments: layer i has total blur sigma * k^i.
@@ -95,8 +96,9 @@ void Solve3(const float H[3][3], const float b[3], float x[3]) {
 
 // Sub-pixel, sub-scale refinement of a DoG extremum (Brown & Lowe), then the
 // contrast and edge tests. Fills `out` and returns true when the point stays.
-bool Refine(const Octave& oc, int octave, int layer, int r, int c, const VlocSiftParams& p,
-            Candidate* out) {
+bool Refine(const Octave& oc, int octave, int layer, int r, int c, double contrast_threshold,
+            const VlocSiftParams& p, Candidate* out) {
+  const float seed = std::fabs(oc.dog[layer].ptr<float>(r)[c]);
   const float ds = kImgScale * 0.5f, s2 = kImgScale, cs = kImgScale * 0.25f;
   const int rows = oc.dog[0].rows, cols = oc.dog[0].cols;
   float xi = 0, xr = 0, xc = 0, dD[3] = {0, 0, 0};
@@ -146,7 +148,7 @@ bool Refine(const Octave& oc, int octave, int layer, int r, int c, const VlocSif
   const float* m2 = img.ptr<float>(r + 1);
   const float t = dD[0] * xc + dD[1] * xr + dD[2] * xi;
   const float contrast = m1[c] * kImgScale + t * 0.5f;
-  if (std::fabs(contrast) * kLayers < float(p.contrast_threshold)) return false;
+  if (std::fabs(contrast) * kLayers < float(contrast_threshold)) return false;
 
   // Lowe's edge test on the 2x2 Hessian: tr^2 / det < (r + 1)^2 / r.
   const float v2 = m1[c] * 2;
@@ -167,7 +169,14 @@ bool Refine(const Octave& oc, int octave, int layer, int r, int c, const VlocSif
   out->sub_layer = xi;
   out->size = float(p.sigma) * std::pow(2.f, (float(layer) + xi) / kLayers) * unit * 2.f;
   out->response = std::fabs(contrast);
+  out->seed = seed;
   return true;
+}
+
+// Lowe's pre-threshold on a DoG sample, half the final one, on [0, 255]
+// intensities.
+float PreThreshold(double contrast_threshold) {
+  return float(std::floor(0.5 * contrast_threshold / kLayers * 255.0));
 }
 
 inline float Max(float a, float b) { return a > b ? a : b; }
@@ -196,9 +205,10 @@ void ColumnExtremes(const cv::Mat* const* L, int r, int c0, int c1, float* __res
 // are the maximum (or minimum) of their 3x3x3 neighbourhood, refines them and
 // appends the survivors. The neighbourhood extremes are computed a row at a
 // time with branch-free loops the compiler vectorises.
-void FindExtrema(const Octave& oc, int octave, int layer, float pre_threshold,
+void FindExtrema(const Octave& oc, int octave, int layer, double contrast_threshold,
                  const VlocSiftParams& p, std::vector<float>* scratch,
                  std::vector<Candidate>* out) {
+  const float pre_threshold = PreThreshold(contrast_threshold);
   const cv::Mat& img = oc.dog[layer];
   const int rows = img.rows, cols = img.cols;
   if (rows <= 2 * kBorder || cols <= 2 * kBorder) return;
@@ -227,7 +237,7 @@ void FindExtrema(const Octave& oc, int octave, int layer, float pre_threshold,
     for (int c = kBorder; c < cols - kBorder; ++c) {
       if (!flag[c]) continue;
       Candidate cand;
-      if (Refine(oc, octave, layer, r, c, p, &cand)) out->push_back(cand);
+      if (Refine(oc, octave, layer, r, c, contrast_threshold, p, &cand)) out->push_back(cand);
     }
   }
 }
@@ -512,7 +522,14 @@ struct SiftScratch {
   std::vector<Candidate> cands;
   std::vector<float> scan, buf;
   std::vector<uint32_t> order;
+  double scan_threshold = 0;   // candidates are kept down to it
+  bool pyramid_valid = false;  // pyr and cands hold the last call's image
 };
+
+namespace {
+void Select(const VlocSiftParams& p, SiftScratch* scratch, std::vector<cv::KeyPoint>* keypoints,
+            cv::Mat* descriptors);
+}  // namespace
 
 void SiftScratchDeleter::operator()(SiftScratch* s) const { delete s; }
 
@@ -527,6 +544,7 @@ void VlocSift(const cv::Mat& working, const VlocSiftParams& p, SiftScratch* scra
     scratch = own.get();
   }
   SiftScratch& S = *scratch;
+  S.pyramid_valid = false;
   keypoints->clear();
   *descriptors = cv::Mat(0, kDescDim, CV_32F);
   const int min_side = std::min(working.cols, working.rows);
@@ -542,8 +560,12 @@ void VlocSift(const cv::Mat& working, const VlocSiftParams& p, SiftScratch* scra
   for (cv::Mat& m : S.gauss_store) m.create(working.rows, working.cols, CV_32F);
   S.half_store.create((working.rows + 1) / 2, (working.cols + 1) / 2, CV_32F);
   auto view = [](const cv::Mat& store, int rows, int cols) { return cv::Mat(rows, cols, CV_32F, store.data); };
-  // Lowe's pre-threshold, half the final one, on [0, 255] intensities.
-  const float pre = float(std::floor(0.5 * p.contrast_threshold / kLayers * 255.0));
+  // Candidates are kept down to the scan threshold; Select takes those that
+  // pass p.contrast_threshold, and VlocSiftReselect others without a rescan.
+  const double scan_threshold = p.scan_contrast_threshold > 0
+                                    ? std::min(p.scan_contrast_threshold, p.contrast_threshold)
+                                    : p.contrast_threshold;
+  S.scan_threshold = scan_threshold;
   std::vector<Candidate>& cands = S.cands;
   cands.clear();
   cv::Mat g[kGaussPerOctave];
@@ -574,7 +596,7 @@ void VlocSift(const cv::Mat& working, const VlocSiftParams& p, SiftScratch* scra
     for (int i = 1; i < kGaussPerOctave; ++i) g[i] = view(S.gauss_store[i % 3], rows, cols);
     for (int i = 0; i < kDogPerOctave; ++i) oc.dog[i] = view(S.dog_store[i], rows, cols);
     BuildOctave(inc, gp, &oc, &S.buf);
-    for (int layer = 1; layer <= kLayers; ++layer) FindExtrema(oc, o, layer, pre, p, &S.scan, &cands);
+    for (int layer = 1; layer <= kLayers; ++layer) FindExtrema(oc, o, layer, scan_threshold, p, &S.scan, &cands);
   }
 
   // Strongest first; ties by position so the order never depends on the scan.
@@ -585,15 +607,40 @@ void VlocSift(const cv::Mat& working, const VlocSiftParams& p, SiftScratch* scra
     if (a.r != b.r) return a.r < b.r;
     return a.c < b.c;
   });
+  S.pyramid_valid = true;
+  Select(p, &S, keypoints, descriptors);
+}
+
+bool VlocSiftReselect(const VlocSiftParams& p, SiftScratch* scratch, std::vector<cv::KeyPoint>* keypoints,
+                      cv::Mat* descriptors) {
+  if (scratch == nullptr || !scratch->pyramid_valid || p.contrast_threshold < scratch->scan_threshold) {
+    return false;
+  }
+  Select(p, scratch, keypoints, descriptors);
+  return true;
+}
+
+namespace {
+
+// The keypoints at p.contrast_threshold from the scan's candidates (sorted,
+// strongest first): the same set a scan at that threshold finds, since a
+// candidate's refinement does not depend on the threshold, only its two tests.
+void Select(const VlocSiftParams& p, SiftScratch* scratch, std::vector<cv::KeyPoint>* keypoints,
+            cv::Mat* descriptors) {
+  SiftScratch& S = *scratch;
+  const std::vector<Octave>& pyr = S.pyr;
+  const float pre = PreThreshold(p.contrast_threshold);
+  keypoints->clear();
   // Orientations of the strongest candidates only: each gives one or more
   // keypoints of its response, so the first that reach max_features are the
   // max_features strongest keypoints.
   const size_t cap = p.max_features > 0 ? p.max_features : SIZE_MAX;
-  keypoints->reserve(std::min(cap, cands.size() * 2));
+  keypoints->reserve(std::min(cap, S.cands.size() * 2));
   {
     float angles[kOriBins];
-    for (const Candidate& k : cands) {
+    for (const Candidate& k : S.cands) {
       if (keypoints->size() >= cap) break;
+      if (!(k.seed > pre) || k.response * kLayers < float(p.contrast_threshold)) continue;
       const Octave& oc = pyr[size_t(k.octave)];
       const int n = Orientations(oc.mag[k.layer], oc.ang[k.layer], k, &S.buf, angles);
       const float unit = float(1 << k.octave);
@@ -630,4 +677,5 @@ void VlocSift(const cv::Mat& working, const VlocSiftParams& p, SiftScratch* scra
   });
 }
 
+}  // namespace
 }  // namespace vloc

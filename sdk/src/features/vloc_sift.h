@@ -35,6 +35,10 @@ namespace vloc {
 struct VlocSiftParams {
   uint32_t max_features = 1500;    // 0: all
   double contrast_threshold = 0.04;
+  // Candidates are kept down to this threshold (0: contrast_threshold), so
+  // VlocSiftReselect can give the keypoints of any threshold between the two
+  // without building the pyramid again.
+  double scan_contrast_threshold = 0;
   double edge_threshold = 10;
   double sigma = 1.6;
   uint32_t threads = 1;            // orientation and descriptors; 1: the caller's thread only
@@ -56,6 +60,13 @@ SiftScratchPtr MakeSiftScratch();
 // temporary one is used).
 void VlocSift(const cv::Mat& working, const VlocSiftParams& params, SiftScratch* scratch,
               std::vector<cv::KeyPoint>* keypoints, cv::Mat* descriptors);
+
+// The keypoints of the last VlocSift call on `scratch` at params.contrast_threshold,
+// from its pyramid and candidates: identical to a new VlocSift call at that
+// threshold. False (nothing done) when there is no such call or the threshold
+// is below its scan threshold.
+bool VlocSiftReselect(const VlocSiftParams& params, SiftScratch* scratch,
+                      std::vector<cv::KeyPoint>* keypoints, cv::Mat* descriptors);
 
 }  // namespace vloc
 

@@ -21,17 +21,20 @@ void ExtractQueryFeatures(cv::Mat* gray, const Camera& camera, const MapView& ma
   gray->release();
   SiftOptions as_given = sift;
   as_given.max_image_size = 0;
+  // vloc's SIFT keeps its candidates down to the floor, so a lower threshold
+  // reselects from the same pyramid instead of building it again.
+  if (adapt != nullptr) as_given.scan_contrast_threshold = adapt->floor;
   SiftFeatures sf;
   ExtractSift(working, as_given, &sf);
   out->extractions = 1;
-  // A frame poor in features: again on the same working image, lower.
+  // A frame poor in features: the same working image, at a lower threshold.
   if (adapt != nullptr) {
     const double enough = adapt->trigger_ratio * double(as_given.max_features);
     while (double(sf.keypoints.size()) < enough && out->extractions <= adapt->max_redetections &&
            as_given.contrast_threshold > adapt->floor) {
       as_given.contrast_threshold =
           std::max(adapt->floor, as_given.contrast_threshold * adapt->step);
-      ExtractSift(working, as_given, &sf);
+      if (!ReselectSift(as_given, &sf)) ExtractSift(working, as_given, &sf);
       ++out->extractions;
     }
   }
