@@ -48,6 +48,7 @@
 #include "map/map_reader.h"
 #include "mapping/api_glue.h"
 #include "mapping/kapture.h"
+#include "thread_usage.h"
 #include "tool_main.h"
 #include "vloc/vloc.h"
 
@@ -114,20 +115,8 @@ double ColmapMedian(const std::string& path, const std::string& dataset) {
   return j[dataset]["median_m"].get<double>();
 }
 
-// CPU time of the calling thread, ms: unlike wall time, not inflated by other
-// processes on a shared machine (the library's stage times are wall times).
-double ThreadCpuMs() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return double(ts.tv_sec) * 1e3 + double(ts.tv_nsec) * 1e-6;
-}
-
-// Minor page faults of the calling thread so far (see bench_sift.cc).
-double ThreadMinorFaults() {
-  rusage u{};
-  getrusage(RUSAGE_THREAD, &u);
-  return double(u.ru_minflt);
-}
+using bench::ThreadCpuMs;
+using bench::ThreadMinorFaults;
 
 // OpenCV's SIFT alone on each query's working image at `size` (grey, resized
 // outside the timer), `repeats` times; the wall and CPU times are appended.

@@ -79,6 +79,7 @@
 #include "mapping/api_glue.h"
 #include "mapping/kapture.h"
 #include "mapping/map_builder.h"
+#include "thread_usage.h"
 #include "tool_main.h"
 
 namespace vloc {
@@ -497,22 +498,8 @@ bool LoadReference(const std::string& path, const std::string& key,
   return true;
 }
 
-// CPU time of the calling thread, ms: what another process on a shared machine
-// does not inflate (wall time is the figure of record; this is its check).
-double ThreadCpuMs() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return double(ts.tv_sec) * 1e3 + double(ts.tv_nsec) * 1e-6;
-}
-
-// Minor page faults of the calling thread so far. An extractor that allocates
-// its pyramid per call pays them again whenever the allocator has handed the
-// memory back to the kernel (glibc does, between calls that free large blocks).
-double ThreadMinorFaults() {
-  rusage u{};
-  getrusage(RUSAGE_THREAD, &u);
-  return double(u.ru_minflt);
-}
+using bench::ThreadCpuMs;
+using bench::ThreadMinorFaults;
 
 struct ImageRun {
   std::vector<double> opencv_ms, vloc_ms, opencv_cpu_ms, vloc_cpu_ms, opencv_faults, vloc_faults;

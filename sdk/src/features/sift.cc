@@ -22,7 +22,11 @@ double ResizeToWorking(const cv::Mat& gray, uint32_t max_image_size, cv::Mat* wo
   if (factor >= 2) {
     cv::Mat coarse;
     cv::resize(gray, coarse, cv::Size(gray.cols / factor, gray.rows / factor), 0, 0, cv::INTER_AREA);
-    cv::resize(coarse, *working, size, 0, 0, cv::INTER_AREA);
+    if (coarse.size() == size) {
+      *working = coarse;  // an exact factor (1920 -> 960): no second pass, no copy
+    } else {
+      cv::resize(coarse, *working, size, 0, 0, cv::INTER_AREA);
+    }
   } else {
     cv::resize(gray, *working, size, 0, 0, cv::INTER_AREA);
   }
