@@ -503,6 +503,325 @@ TEST(Localize, EveryPixelFormatAndStrideGivesThePose) {
   vloc_localizer_destroy(loc);
 }
 
+// ------------------------------------------------------- the prior path
+
+vloc_pose_prior PriorAt(const Pose& p, double position_sigma, double rotation_sigma_deg) {
+  const Eigen::Quaterniond q = p.Quaternion();
+  vloc_pose_prior prior{};
+  prior.struct_size = sizeof(prior);
+  prior.qw = q.w();
+  prior.qx = q.x();
+  prior.qy = q.y();
+  prior.qz = q.z();
+  prior.tx = p.t.x();
+  prior.ty = p.t.y();
+  prior.tz = p.t.z();
+  prior.position_sigma = position_sigma;
+  prior.rotation_sigma_deg = rotation_sigma_deg;
+  return prior;
+}
+
+// `truth` moved by `offset` (world, map units) and turned by `deg` about the
+// camera's y axis.
+Pose Perturbed(const Pose& truth, const Eigen::Vector3d& offset, double deg) {
+  Pose p;
+  p.R = Eigen::AngleAxisd(deg * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix() * truth.R;
+  p.t = -p.R * (truth.Centre() + offset);
+  return p;
+}
+
+// The spread of the mapping cameras (bounding-box diagonal), the unit of the
+// perturbations: fox's scale is arbitrary.
+double CameraSpread(const std::string& d) {
+  ImageDataset mapping;
+  EXPECT_TRUE(ReadKapture(DatasetDir(d) + "/mapping", true, &mapping).ok());
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+  for (const PosedImage& im : mapping.images) {
+    lo = lo.cwiseMin(im.pose.Centre());
+    hi = hi.cwiseMax(im.pose.Centre());
+  }
+  return (hi - lo).norm();
+}
+
+class PriorPath : public ::testing::TestWithParam<const char*> {};
+
+// A prior near the truth (2% of the camera spread and 2 degrees off, sigmas a
+// little larger) is used: no global retrieval, and the pose as good as the
+// cold query's. A prior far off (the spread itself away) is not: the
+// localizer falls back to global retrieval by itself and still finds the pose.
+TEST_P(PriorPath, NearPriorIsUsedAndFarPriorFallsBackToGlobal) {
+  const std::string d = GetParam();
+  REQUIRE_DATASET(d);
+  MapHandle map(MapPath(d));
+  ASSERT_NE(map.map, nullptr);
+  vloc_localizer* loc = nullptr;
+  ASSERT_EQ(vloc_localizer_create(map.map, nullptr, &loc, nullptr, 0), VLOC_OK);
+  const Queries q = LoadQueries(d);
+  const double spread = CameraSpread(d);
+  const double bar_m = d == "fox" ? spread / 50 : 0.25;  // as the cold tests' bars
+  std::vector<double> cold_ms, prior_ms;
+  size_t cold_good = 0, prior_good = 0, on_prior = 0, fell_back = 0, far_good = 0;
+  for (size_t i = 0; i < q.images.size(); ++i) {
+    const PosedImage& im = q.ds.images[i];
+    const vloc_image img = ImageOf(q.images[i]);
+    const vloc_camera cam = CameraOf(im);
+    vloc_gravity g{};
+    const vloc_gravity* gp = nullptr;
+    auto it = q.ds.accelerometer.find(im.timestamp);
+    if (it != q.ds.accelerometer.end()) {
+      g = ToVlocGravity(it->second);
+      gp = &g;
+    }
+    vloc_result cold{};
+    cold.struct_size = sizeof(cold);
+    ASSERT_LE(vloc_localize(loc, &img, &cam, gp, &cold), VLOC_NOT_LOCALISED);
+    EXPECT_EQ(cold.path, uint32_t(VLOC_PATH_GLOBAL));
+    const auto good = [&](const vloc_result& r) {
+      return r.status == VLOC_OK && PositionError(PoseOf(r), im.pose) <= bar_m &&
+             RotationErrorDeg(PoseOf(r), im.pose) <= 2.0;
+    };
+    cold_good += good(cold);
+    cold_ms.push_back(cold.times.total_ms);
+
+    const Pose near = Perturbed(im.pose, spread * 0.02 * Eigen::Vector3d(0.6, 0.0, 0.8), 2.0);
+    const vloc_pose_prior prior = PriorAt(near, spread * 0.03, 3.0);
+    vloc_result r{};
+    r.struct_size = sizeof(r);
+    ASSERT_LE(vloc_localize_with_prior(loc, &img, &cam, gp, &prior, &r), VLOC_NOT_LOCALISED)
+        << vloc_localizer_last_error(loc);
+    on_prior += r.path == VLOC_PATH_PRIOR;
+    prior_good += good(r);
+    prior_ms.push_back(r.times.total_ms);
+    std::printf("  %s: cold %s %.4f m %.2f deg %u inliers %.1f ms | prior path %u %s %.4f m %.2f "
+                "deg %u inliers %.1f ms\n",
+                im.name.c_str(), vloc_status_str(cold.status), PositionError(PoseOf(cold), im.pose),
+                RotationErrorDeg(PoseOf(cold), im.pose), cold.num_inliers, cold.times.total_ms,
+                r.path, vloc_status_str(r.status), PositionError(PoseOf(r), im.pose),
+                RotationErrorDeg(PoseOf(r), im.pose), r.num_inliers, r.times.total_ms);
+
+    const Pose far = Perturbed(im.pose, spread * Eigen::Vector3d(0.0, 0.0, 1.0), 90.0);
+    const vloc_pose_prior wrong = PriorAt(far, spread * 0.03, 3.0);
+    vloc_result f{};
+    f.struct_size = sizeof(f);
+    ASSERT_LE(vloc_localize_with_prior(loc, &img, &cam, gp, &wrong, &f), VLOC_NOT_LOCALISED);
+    EXPECT_EQ(f.path, uint32_t(VLOC_PATH_PRIOR_THEN_GLOBAL)) << im.name;
+    fell_back += f.path == VLOC_PATH_PRIOR_THEN_GLOBAL;
+    far_good += good(f);
+  }
+  const size_t n = q.images.size();
+  std::printf("%s: cold %zu/%zu good, median %.1f ms; near prior: %zu/%zu on the prior path, %zu "
+              "good, median %.1f ms (%.2fx the cold query); far prior: %zu fell back, %zu good\n",
+              d.c_str(), cold_good, n, Median(cold_ms), on_prior, n, prior_good, Median(prior_ms),
+              Median(prior_ms) / Median(cold_ms), fell_back, far_good);
+  EXPECT_GE(on_prior, n - n / 5);        // at least 80% answered on the prior path
+  EXPECT_GE(prior_good, cold_good - n / 5);
+  EXPECT_EQ(fell_back, n);
+  EXPECT_EQ(far_good, cold_good);
+  vloc_localizer_destroy(loc);
+}
+
+INSTANTIATE_TEST_SUITE_P(Datasets, PriorPath, ::testing::ValuesIn(kDatasets),
+                         [](const auto& info) {
+                           std::string n = info.param;
+                           std::replace(n.begin(), n.end(), '-', '_');
+                           return n;
+                         });
+
+// A prior that is not one gets an error status and a message, and the
+// localizer stays usable.
+TEST(PriorPath, BadPriorGetsInvalidArgument) {
+  REQUIRE_DATASET("virtual-gallery");
+  MapHandle map(MapPath("virtual-gallery"));
+  vloc_localizer* loc = nullptr;
+  ASSERT_EQ(vloc_localizer_create(map.map, nullptr, &loc, nullptr, 0), VLOC_OK);
+  const Queries q = LoadQueries("virtual-gallery");
+  const vloc_image img = ImageOf(q.images[0]);
+  const vloc_camera cam = CameraOf(q.ds.images[0]);
+  const vloc_pose_prior good = PriorAt(q.ds.images[0].pose, 0.1, 2.0);
+  struct Case {
+    const char* what;
+    vloc_pose_prior prior;
+    const char* message;
+  };
+  std::vector<Case> cases;
+  cases.push_back({"NaN translation", good, "finite"});
+  cases.back().prior.tx = std::nan("");
+  cases.push_back({"infinite quaternion", good, "finite"});
+  cases.back().prior.qy = INFINITY;
+  cases.push_back({"quaternion of norm 2", good, "unit length"});
+  cases.back().prior.qw *= 2;
+  cases.back().prior.qx *= 2;
+  cases.back().prior.qy *= 2;
+  cases.back().prior.qz *= 2;
+  cases.push_back({"zero quaternion", good, "unit length"});
+  cases.back().prior.qw = cases.back().prior.qx = cases.back().prior.qy = cases.back().prior.qz = 0;
+  cases.push_back({"negative position sigma", good, ">= 0"});
+  cases.back().prior.position_sigma = -0.1;
+  cases.push_back({"NaN rotation sigma", good, ">= 0"});
+  cases.back().prior.rotation_sigma_deg = std::nan("");
+  cases.push_back({"struct_size 0", good, "struct_size"});
+  cases.back().prior.struct_size = 0;
+  for (const Case& c : cases) {
+    vloc_result r{};
+    r.struct_size = sizeof(r);
+    EXPECT_EQ(vloc_localize_with_prior(loc, &img, &cam, nullptr, &c.prior, &r),
+              VLOC_ERROR_INVALID_ARGUMENT)
+        << c.what;
+    EXPECT_NE(std::string(vloc_localizer_last_error(loc)).find(c.message), std::string::npos)
+        << c.what << ": " << vloc_localizer_last_error(loc);
+    EXPECT_EQ(r.path, uint32_t(VLOC_PATH_NONE)) << c.what;
+  }
+  vloc_result r{};
+  r.struct_size = sizeof(r);
+  EXPECT_EQ(vloc_localize_with_prior(loc, &img, &cam, nullptr, &good, &r), VLOC_OK);
+  EXPECT_EQ(r.path, uint32_t(VLOC_PATH_PRIOR));
+  vloc_localizer_destroy(loc);
+}
+
+// ------------------------------------------------------------ the tracker
+
+struct TrackerHandle {
+  vloc_tracker* tracker = nullptr;
+  TrackerHandle(const vloc_map* map, const vloc_tracker_options* options = nullptr) {
+    char msg[512];
+    EXPECT_EQ(vloc_tracker_create(map, nullptr, options, &tracker, msg, sizeof(msg)), VLOC_OK)
+        << msg;
+  }
+  ~TrackerHandle() { vloc_tracker_destroy(tracker); }
+};
+
+Pose PoseOf(const vloc_track_result& r) {
+  return Pose::FromQuaternion(r.qw, r.qx, r.qy, r.qz, Eigen::Vector3d(r.tx, r.ty, r.tz));
+}
+
+// A camera held still: the first frame is relocalised (global), the next ones
+// tracked on the prior path, each within (0.25 m, 2 deg). Then the camera
+// "jumps" to another query's view: that frame is not reported as tracking,
+// and the track recovers at the new place within 3 frames.
+TEST(Tracker, StillCameraIsTrackedAndAJumpIsRecovered) {
+  REQUIRE_DATASET("virtual-gallery");
+  MapHandle map(MapPath("virtual-gallery"));
+  TrackerHandle t(map.map);
+  ASSERT_NE(t.tracker, nullptr);
+  const Queries q = LoadQueries("virtual-gallery");
+  ASSERT_GE(q.images.size(), 2u);
+  // The two queries farthest apart.
+  size_t a = 0, b = 1;
+  for (size_t i = 0; i < q.images.size(); ++i)
+    for (size_t j = 0; j < q.images.size(); ++j)
+      if (PositionError(q.ds.images[i].pose, q.ds.images[j].pose) >
+          PositionError(q.ds.images[a].pose, q.ds.images[b].pose)) {
+        a = i;
+        b = j;
+      }
+  ASSERT_GT(PositionError(q.ds.images[a].pose, q.ds.images[b].pose), 0.5);
+  double ts = 100.0;
+  const auto push = [&](size_t i, vloc_track_result* r) {
+    const vloc_image img = ImageOf(q.images[i]);
+    const vloc_camera cam = CameraOf(q.ds.images[i]);
+    *r = vloc_track_result{};
+    r->struct_size = sizeof(*r);
+    ts += 1.0 / 30;
+    return vloc_tracker_push(t.tracker, ts, &img, &cam, nullptr, nullptr, r, nullptr);
+  };
+  vloc_track_result r;
+  for (int k = 0; k < 6; ++k) {
+    ASSERT_EQ(push(a, &r), VLOC_OK) << vloc_tracker_last_error(t.tracker);
+    EXPECT_EQ(r.state, uint32_t(k == 0 ? VLOC_TRACK_RELOCALISED : VLOC_TRACK_TRACKING)) << k;
+    EXPECT_EQ(r.path, uint32_t(k == 0 ? VLOC_PATH_GLOBAL : VLOC_PATH_PRIOR)) << k;
+    EXPECT_LE(PositionError(PoseOf(r), q.ds.images[a].pose), 0.25) << k;
+    EXPECT_LE(RotationErrorDeg(PoseOf(r), q.ds.images[a].pose), 2.0) << k;
+    EXPECT_GT(r.confidence, 0.5);
+  }
+  int recovered_after = -1;
+  for (int k = 0; k < 4 && recovered_after < 0; ++k) {
+    ASSERT_EQ(push(b, &r), VLOC_OK);
+    if (r.state != VLOC_TRACK_LOST) {
+      // Never "tracking" on the old place's pose.
+      EXPECT_LE(PositionError(PoseOf(r), q.ds.images[b].pose), 0.25) << k << " state " << r.state;
+    }
+    if (r.state == VLOC_TRACK_TRACKING || r.state == VLOC_TRACK_RELOCALISED) {
+      if (PositionError(PoseOf(r), q.ds.images[b].pose) <= 0.25) recovered_after = k;
+    }
+  }
+  EXPECT_GE(recovered_after, 0);
+  EXPECT_LE(recovered_after, 3);
+  std::printf("jump of %.2f m recovered after %d frame(s)\n",
+              PositionError(q.ds.images[a].pose, q.ds.images[b].pose), recovered_after);
+}
+
+// Bad input gets a status and a message, and leaves the track as it was.
+TEST(Tracker, BadInputGetsAStatusAndAMessage) {
+  REQUIRE_DATASET("virtual-gallery");
+  MapHandle map(MapPath("virtual-gallery"));
+  vloc_tracker_options o{};
+  vloc_tracker_options_default(&o);
+  EXPECT_EQ(o.struct_size, sizeof(o));
+  EXPECT_GT(o.relocalise_interval_s, 0);
+  {
+    vloc_tracker_options bad = o;
+    bad.gate_sigmas = -1;
+    vloc_tracker* tr = nullptr;
+    char msg[256];
+    EXPECT_EQ(vloc_tracker_create(map.map, nullptr, &bad, &tr, msg, sizeof(msg)),
+              VLOC_ERROR_INVALID_ARGUMENT);
+    EXPECT_EQ(tr, nullptr);
+    EXPECT_NE(std::string(msg).find("gate_sigmas"), std::string::npos) << msg;
+    bad = o;
+    bad.acceleration_sigma = std::nan("");
+    EXPECT_EQ(vloc_tracker_create(map.map, nullptr, &bad, &tr, msg, sizeof(msg)),
+              VLOC_ERROR_INVALID_ARGUMENT);
+    EXPECT_EQ(vloc_tracker_create(nullptr, nullptr, nullptr, &tr, msg, sizeof(msg)),
+              VLOC_ERROR_INVALID_ARGUMENT);
+    EXPECT_EQ(vloc_tracker_create(map.map, nullptr, nullptr, nullptr, msg, sizeof(msg)),
+              VLOC_ERROR_INVALID_ARGUMENT);
+  }
+  TrackerHandle t(map.map, &o);
+  const Queries q = LoadQueries("virtual-gallery");
+  const vloc_image img = ImageOf(q.images[0]);
+  const vloc_camera cam = CameraOf(q.ds.images[0]);
+  vloc_track_result r{};
+  r.struct_size = sizeof(r);
+  ASSERT_EQ(vloc_tracker_push(t.tracker, 1.0, &img, &cam, nullptr, nullptr, &r, nullptr), VLOC_OK);
+  ASSERT_EQ(r.state, uint32_t(VLOC_TRACK_RELOCALISED));
+  const auto expect_error = [&](double ts, const vloc_image* im, const vloc_camera* c,
+                                const vloc_motion* m, vloc_track_result* res, const char* what,
+                                const char* message) {
+    EXPECT_EQ(vloc_tracker_push(t.tracker, ts, im, c, nullptr, m, res, nullptr),
+              VLOC_ERROR_INVALID_ARGUMENT)
+        << what;
+    EXPECT_NE(std::string(vloc_tracker_last_error(t.tracker)).find(message), std::string::npos)
+        << what << ": " << vloc_tracker_last_error(t.tracker);
+  };
+  expect_error(1.0, &img, &cam, nullptr, &r, "the same timestamp", "increase");
+  expect_error(0.5, &img, &cam, nullptr, &r, "an earlier timestamp", "increase");
+  expect_error(std::nan(""), &img, &cam, nullptr, &r, "a NaN timestamp", "finite");
+  expect_error(2.0, nullptr, &cam, nullptr, &r, "no image", "image is NULL");
+  expect_error(2.0, &img, nullptr, nullptr, &r, "no camera", "camera is NULL");
+  expect_error(2.0, &img, &cam, nullptr, nullptr, "no result", "result is NULL");
+  vloc_motion m{sizeof(vloc_motion), 2.0, 0, 0, 0, 0, 0, 0};
+  expect_error(2.0, &img, &cam, &m, &r, "a quaternion of norm 2", "unit length");
+  m = {sizeof(vloc_motion), 1.0, 0, 0, 0, std::nan(""), 0, 0};
+  expect_error(2.0, &img, &cam, &m, &r, "a NaN translation", "finite");
+  vloc_track_result small{};
+  small.struct_size = 4;
+  expect_error(2.0, &img, &cam, nullptr, &small, "a result struct_size of 4", "struct_size");
+  EXPECT_EQ(vloc_tracker_push(nullptr, 2.0, &img, &cam, nullptr, nullptr, &r, nullptr),
+            VLOC_ERROR_INVALID_ARGUMENT);
+  // The track is as it was: the next good frame is tracked on the prior path.
+  m = {sizeof(vloc_motion), 1.0, 0, 0, 0, 0, 0, 0};
+  ASSERT_EQ(vloc_tracker_push(t.tracker, 1.0 + 1.0 / 30, &img, &cam, nullptr, &m, &r, nullptr),
+            VLOC_OK);
+  EXPECT_EQ(r.state, uint32_t(VLOC_TRACK_TRACKING));
+  EXPECT_EQ(r.path, uint32_t(VLOC_PATH_PRIOR));
+  EXPECT_STREQ(vloc_tracker_last_error(t.tracker), "");
+  vloc_tracker_reset(t.tracker);
+  vloc_tracker_reset(nullptr);
+  vloc_tracker_destroy(nullptr);
+  ASSERT_EQ(vloc_tracker_push(t.tracker, 0.1, &img, &cam, nullptr, nullptr, &r, nullptr), VLOC_OK);
+  EXPECT_EQ(r.state, uint32_t(VLOC_TRACK_RELOCALISED)) << "reset forgets the track and the time";
+}
+
 TEST(Localize, BadInputGetsAStatusAndAMessage) {
   REQUIRE_DATASET("virtual-gallery");
   MapHandle map(MapPath("virtual-gallery"));

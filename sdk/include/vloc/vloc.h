@@ -36,6 +36,8 @@
  *        pose (it said 1 when AUTO's upright attempt fell back to P3P).
  *        vloc_result gains `extractions` and `contrast_threshold` (adaptive
  *        extraction on frames poor in features).
+ *   0.3: vloc_localize_with_prior (a pose prior skips global retrieval) and
+ *        vloc_result's `path`; the tracker (vloc_tracker_*) for sequences.
  */
 #ifndef VLOC_VLOC_H_
 #define VLOC_VLOC_H_
@@ -49,7 +51,7 @@ extern "C" {
 
 /* The one place the version is defined; CMake reads these three lines. */
 #define VLOC_VERSION_MAJOR 0
-#define VLOC_VERSION_MINOR 2
+#define VLOC_VERSION_MINOR 3
 #define VLOC_VERSION_PATCH 0
 #define VLOC_VERSION_NUMBER \
   (VLOC_VERSION_MAJOR * 10000 + VLOC_VERSION_MINOR * 100 + VLOC_VERSION_PATCH)
@@ -201,6 +203,11 @@ typedef struct vloc_localizer_options {
   vloc_solver solver;
   uint32_t ransac_max_iterations;
   uint64_t random_seed;        /* RANSAC is deterministic for a given seed */
+  /* Appended in 0.3: the working size and features of a query with a prior
+   * (vloc_localize_with_prior, the tracker); a fallback to global retrieval
+   * extracts again at max_image_size and max_features. */
+  uint32_t prior_max_image_size;
+  uint32_t prior_max_features;
 } vloc_localizer_options;
 
 /* Fills `options` with the defaults and sets struct_size to the number of bytes
@@ -284,7 +291,19 @@ typedef struct vloc_result {
    * convention, unless it was lowered). Both 0 when the inputs were refused. */
   uint32_t extractions;
   double contrast_threshold;
+  /* Appended in 0.3: the vloc_path that produced the answer. */
+  uint32_t path;
 } vloc_result;
+
+/* Which localisation path ran (vloc_result.path). */
+typedef enum vloc_path {
+  VLOC_PATH_NONE = 0,   /* the inputs were refused */
+  VLOC_PATH_GLOBAL = 1, /* global retrieval: no prior was given */
+  VLOC_PATH_PRIOR = 2,  /* guided by the prior: no global retrieval */
+  /* The prior path found no pose within the prior's uncertainty (a wrong
+   * prior, or too few matches there): global retrieval ran. */
+  VLOC_PATH_PRIOR_THEN_GLOBAL = 3
+} vloc_path;
 
 /* Localise one frame.
  *   image:   borrowed for the call.
@@ -301,6 +320,125 @@ VLOC_API vloc_status vloc_localize(vloc_localizer* localizer, const vloc_image* 
 /* The message of the last error on this localizer ("" if none). Owned by the
  * localizer; valid until the next call on it. */
 VLOC_API const char* vloc_localizer_last_error(const vloc_localizer* localizer);
+
+/* Where the camera is believed to be: the previous fix, the app's own
+ * visual-inertial odometry (ARCore, ARKit) or wheel odometry carried into the
+ * map frame, or the tracker's prediction. */
+typedef struct vloc_pose_prior {
+  uint32_t struct_size;
+  double qw, qx, qy, qz; /* world to camera; a unit quaternion (within 1e-3) */
+  double tx, ty, tz;
+  double position_sigma;     /* one standard deviation of the position, map units, >= 0 */
+  double rotation_sigma_deg; /* one standard deviation of the rotation, degrees, >= 0 */
+} vloc_pose_prior;
+
+/* vloc_localize with a prior (NULL: the same as vloc_localize). With a prior,
+ * global retrieval is skipped: the database images whose view overlaps the
+ * predicted view are matched by projecting their 3D points into the
+ * predicted image and searching a window the uncertainty sizes. When that
+ * finds no pose within about 4 sigmas of the prior, the localizer falls back to
+ * global retrieval by itself; result->path says which path answered. On the
+ * prior path the confidence is the uncalibrated one (monotone in the inliers)
+ * and has_calibrated_confidence is 0; num_verified counts the guided matches.
+ * A prior with NaN or infinite values, a quaternion that is not unit length,
+ * or a negative sigma is VLOC_ERROR_INVALID_ARGUMENT. */
+VLOC_API vloc_status vloc_localize_with_prior(vloc_localizer* localizer, const vloc_image* image,
+                                              const vloc_camera* camera,
+                                              const vloc_gravity* gravity,
+                                              const vloc_pose_prior* prior, vloc_result* result);
+
+/* -------------------------------------------------------------- tracking */
+
+/* A pose for every frame of a sequence. Per frame the tracker predicts the
+ * pose (from the app's relative motion when it passes one, else with constant
+ * velocity), localises with the prediction as the prior, relocalises globally
+ * when lost and now and then to catch a drift, and fuses the fixes in a light
+ * filter that smooths jitter and rejects a fix that contradicts the motion.
+ * Thread safety: reentrant, not thread-safe (one thread at a time per
+ * tracker); any number of trackers may share one map. */
+typedef struct vloc_tracker vloc_tracker;
+
+typedef struct vloc_tracker_options {
+  uint32_t struct_size;
+  double relocalise_interval_s; /* a global localisation this often while tracking; 0: never */
+  double max_prediction_s;      /* frames without a fix are predicted at most this long */
+  double acceleration_sigma;    /* the filter's process noise, map units / s^2 */
+  double angular_acceleration_sigma_deg; /* degrees / s^2 */
+  double fix_position_sigma;    /* a fix's position noise at 100 inliers, map units */
+  double fix_rotation_sigma_deg;
+  double motion_position_sigma; /* noise of the app's relative motion, per frame */
+  double motion_rotation_sigma_deg;
+  double gate_sigmas; /* a fix farther from the prediction contradicts the motion */
+} vloc_tracker_options;
+
+/* Fills `options` with the defaults; struct_size as vloc_localizer_options_default. */
+VLOC_API void vloc_tracker_options_default(vloc_tracker_options* options);
+
+/* `localizer_options` and `tracker_options` are borrowed; NULL means defaults.
+ * `map` must outlive the tracker. On failure *out_tracker is NULL and
+ * `error_message` (if not NULL) says which option is wrong. */
+VLOC_API vloc_status vloc_tracker_create(const vloc_map* map,
+                                         const vloc_localizer_options* localizer_options,
+                                         const vloc_tracker_options* tracker_options,
+                                         vloc_tracker** out_tracker, char* error_message,
+                                         size_t error_message_size);
+
+/* Accepts NULL. */
+VLOC_API void vloc_tracker_destroy(vloc_tracker* tracker);
+
+/* Forgets the track: the next frame is localised globally. Accepts NULL. */
+VLOC_API void vloc_tracker_reset(vloc_tracker* tracker);
+
+/* The camera's motion since the previous pushed frame, as the app's odometry
+ * measured it: the previous camera frame to this one, x_now = R x_prev + t
+ * (with ARKit or ARCore world-to-camera poses T_prev and T_now in their own
+ * frame: T_now * T_prev^-1). */
+typedef struct vloc_motion {
+  uint32_t struct_size;
+  double qw, qx, qy, qz; /* a unit quaternion (within 1e-3) */
+  double tx, ty, tz;
+} vloc_motion;
+
+typedef enum vloc_track_state {
+  VLOC_TRACK_LOST = 0,        /* no pose; also while a jump awaits a second fix */
+  VLOC_TRACK_TRACKING = 1,    /* this frame's fix agreed with the motion and was fused */
+  VLOC_TRACK_RELOCALISED = 2, /* a global fix, not yet confirmed by the motion */
+  VLOC_TRACK_PREDICTED = 3    /* no usable fix this frame: the motion prediction */
+} vloc_track_state;
+
+typedef enum vloc_fix_use {
+  VLOC_FIX_NONE = 0,     /* the frame gave no pose */
+  VLOC_FIX_FUSED = 1,
+  VLOC_FIX_REJECTED = 2  /* the fix contradicted the motion */
+} vloc_fix_use;
+
+typedef struct vloc_track_result {
+  uint32_t struct_size; /* set by the caller to sizeof(vloc_track_result) */
+  uint32_t state;       /* vloc_track_state */
+  /* Pose, world to camera; valid unless state is VLOC_TRACK_LOST. */
+  double qw, qx, qy, qz;
+  double tx, ty, tz;
+  double position[3];
+  double confidence;         /* the fix's; decays while predicted; 0 when lost */
+  double position_sigma;     /* the filter's uncertainty after this frame */
+  double rotation_sigma_deg;
+  uint32_t path; /* vloc_path of this frame's localisation */
+  uint32_t fix;  /* vloc_fix_use */
+  double total_ms;
+} vloc_track_result;
+
+/* One frame. `timestamp_s` (seconds, any origin) must increase from frame to
+ * frame. `gravity` and `motion` are optional (NULL). `fix` (optional, its
+ * struct_size set) receives the localizer's own answer for the frame.
+ * Returns VLOC_OK (the state says whether there is a pose) or an error, with a
+ * message from vloc_tracker_last_error; an error leaves the track as it was. */
+VLOC_API vloc_status vloc_tracker_push(vloc_tracker* tracker, double timestamp_s,
+                                       const vloc_image* image, const vloc_camera* camera,
+                                       const vloc_gravity* gravity, const vloc_motion* motion,
+                                       vloc_track_result* result, vloc_result* fix);
+
+/* The message of the last error on this tracker ("" if none). */
+VLOC_API const char* vloc_tracker_last_error(const vloc_tracker* tracker);
 
 #ifdef __cplusplus
 } /* extern "C" */

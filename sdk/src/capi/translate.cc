@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <cstring>
 #include <new>
+#include <cmath>
 #include <type_traits>
 
 #include "common/pose.h"
@@ -38,6 +39,17 @@ VLOC_SAME_VALUE_(VLOC_SOLVER_VP_HOMOGRAPHY, Solver::kVpHomography);
 VLOC_SAME_VALUE_(VLOC_SOLVER_VP_TRANSLATION, Solver::kVpTranslation);
 VLOC_SAME_VALUE_(VLOC_GRAVITY_DIRECTION, GravityKind::kDirection);
 VLOC_SAME_VALUE_(VLOC_GRAVITY_ACCELEROMETER, GravityKind::kAccelerometer);
+VLOC_SAME_VALUE_(VLOC_PATH_NONE, LocalizePath::kNone);
+VLOC_SAME_VALUE_(VLOC_PATH_GLOBAL, LocalizePath::kGlobal);
+VLOC_SAME_VALUE_(VLOC_PATH_PRIOR, LocalizePath::kPrior);
+VLOC_SAME_VALUE_(VLOC_PATH_PRIOR_THEN_GLOBAL, LocalizePath::kPriorThenGlobal);
+VLOC_SAME_VALUE_(VLOC_TRACK_LOST, TrackState::kLost);
+VLOC_SAME_VALUE_(VLOC_TRACK_TRACKING, TrackState::kTracking);
+VLOC_SAME_VALUE_(VLOC_TRACK_RELOCALISED, TrackState::kRelocalised);
+VLOC_SAME_VALUE_(VLOC_TRACK_PREDICTED, TrackState::kPredicted);
+VLOC_SAME_VALUE_(VLOC_FIX_NONE, FixUse::kNone);
+VLOC_SAME_VALUE_(VLOC_FIX_FUSED, FixUse::kFused);
+VLOC_SAME_VALUE_(VLOC_FIX_REJECTED, FixUse::kRejected);
 #undef VLOC_SAME_VALUE_
 static_assert(kNumPixelFormats == uint32_t(VLOC_PIXEL_YUYV) + 1, "a pixel format without a case");
 static_assert(kNumSolvers == uint32_t(VLOC_SOLVER_VP_TRANSLATION) + 1, "a solver without a case");
@@ -98,6 +110,8 @@ Status ToLocalizerOptions(const vloc_localizer_options& c, LocalizerOptions* out
   r.solver = static_cast<Solver>(solver);
   r.ransac_max_iterations = o.ransac_max_iterations;
   r.random_seed = o.random_seed;
+  r.prior_max_image_size = o.prior_max_image_size;
+  r.prior_max_features = o.prior_max_features;
   *out = r;
   return Status::Ok();
 }
@@ -155,6 +169,113 @@ Status ToGravityReading(const vloc_gravity& c, GravityReading* out) {
   return Status::Ok();
 }
 
+namespace {
+
+// A unit quaternion (w, x, y, z) within 1e-3 and a translation, all finite.
+Status ToRigid(const char* name, double qw, double qx, double qy, double qz, double tx, double ty,
+               double tz, Pose* out) {
+  const double v[7] = {qw, qx, qy, qz, tx, ty, tz};
+  for (double x : v) {
+    if (!std::isfinite(x)) {
+      return {StatusCode::kInvalidArgument, std::string(name) + ": every value must be finite"};
+    }
+  }
+  const double norm = std::sqrt(qw * qw + qx * qx + qy * qy + qz * qz);
+  if (std::fabs(norm - 1.0) > 1e-3) {
+    return {StatusCode::kInvalidArgument,
+            std::string(name) + ": the quaternion must be unit length (its norm is " +
+                std::to_string(norm) + ")"};
+  }
+  *out = Pose::FromQuaternion(qw, qx, qy, qz, Eigen::Vector3d(tx, ty, tz));
+  return Status::Ok();
+}
+
+// Writes `c` (built whole) over `out` up to out->struct_size.
+template <typename T>
+void WriteUpTo(const T& c, T* out) {
+  std::memcpy(static_cast<void*>(out), &c, std::min<size_t>(out->struct_size, sizeof(T)));
+}
+
+}  // namespace
+
+Status ToPosePrior(const vloc_pose_prior& c, PosePrior* out) {
+  vloc_pose_prior p{};
+  Status st = ReadStruct(c, kFirstReleaseSize_vloc_pose_prior, "vloc_pose_prior", &p);
+  if (!st.ok()) return st;
+  PosePrior r;
+  st = ToRigid("prior", p.qw, p.qx, p.qy, p.qz, p.tx, p.ty, p.tz, &r.pose);
+  if (!st.ok()) return st;
+  if (!std::isfinite(p.position_sigma) || !std::isfinite(p.rotation_sigma_deg) ||
+      p.position_sigma < 0 || p.rotation_sigma_deg < 0) {
+    return {StatusCode::kInvalidArgument,
+            "prior: position_sigma and rotation_sigma_deg must be finite and >= 0"};
+  }
+  r.position_sigma = p.position_sigma;
+  r.rotation_sigma_deg = p.rotation_sigma_deg;
+  *out = r;
+  return Status::Ok();
+}
+
+Status ToMotion(const vloc_motion& c, Pose* out) {
+  vloc_motion m{};
+  Status st = ReadStruct(c, kFirstReleaseSize_vloc_motion, "vloc_motion", &m);
+  if (!st.ok()) return st;
+  return ToRigid("motion", m.qw, m.qx, m.qy, m.qz, m.tx, m.ty, m.tz, out);
+}
+
+void TrackerOptionsDefault(vloc_tracker_options* o) {
+  const TrackerOptions d;  // the defaults are defined there, once
+  o->relocalise_interval_s = d.relocalise_interval_s;
+  o->max_prediction_s = d.max_prediction_s;
+  o->acceleration_sigma = d.acceleration_sigma;
+  o->angular_acceleration_sigma_deg = d.angular_acceleration_sigma_deg;
+  o->fix_position_sigma = d.fix_position_sigma;
+  o->fix_rotation_sigma_deg = d.fix_rotation_sigma_deg;
+  o->motion_position_sigma = d.motion_position_sigma;
+  o->motion_rotation_sigma_deg = d.motion_rotation_sigma_deg;
+  o->gate_sigmas = d.gate_sigmas;
+}
+
+Status ToTrackerOptions(const vloc_tracker_options& c, TrackerOptions* out) {
+  vloc_tracker_options o{};
+  TrackerOptionsDefault(&o);
+  Status st = ReadStruct(c, kFirstReleaseSize_vloc_tracker_options, "vloc_tracker_options", &o);
+  if (!st.ok()) return st;
+  TrackerOptions r;
+  r.relocalise_interval_s = o.relocalise_interval_s;
+  r.max_prediction_s = o.max_prediction_s;
+  r.acceleration_sigma = o.acceleration_sigma;
+  r.angular_acceleration_sigma_deg = o.angular_acceleration_sigma_deg;
+  r.fix_position_sigma = o.fix_position_sigma;
+  r.fix_rotation_sigma_deg = o.fix_rotation_sigma_deg;
+  r.motion_position_sigma = o.motion_position_sigma;
+  r.motion_rotation_sigma_deg = o.motion_rotation_sigma_deg;
+  r.gate_sigmas = o.gate_sigmas;
+  *out = r;
+  return Status::Ok();
+}
+
+void WriteTrackResult(const TrackResult& r, vloc_track_result* out) {
+  vloc_track_result c;
+  std::memset(static_cast<void*>(&c), 0, sizeof(c));
+  c.struct_size = out->struct_size;
+  c.state = uint32_t(r.state);
+  if (r.state != TrackState::kLost) {
+    const Eigen::Quaterniond q = r.pose.Quaternion();
+    c.qw = q.w(); c.qx = q.x(); c.qy = q.y(); c.qz = q.z();
+    c.tx = r.pose.t.x(); c.ty = r.pose.t.y(); c.tz = r.pose.t.z();
+    const Eigen::Vector3d centre = r.pose.Centre();
+    c.position[0] = centre.x(); c.position[1] = centre.y(); c.position[2] = centre.z();
+    c.confidence = r.confidence;
+    c.position_sigma = r.position_sigma;
+    c.rotation_sigma_deg = r.rotation_sigma_deg;
+  }
+  c.path = uint32_t(r.path);
+  c.fix = uint32_t(r.fix);
+  c.total_ms = r.total_ms;
+  WriteUpTo(c, out);
+}
+
 void WriteResult(const LocalizeResult& r, vloc_result* out) {
   vloc_result c;
   std::memset(static_cast<void*>(&c), 0, sizeof(c));
@@ -193,20 +314,26 @@ void WriteResult(const LocalizeResult& r, vloc_result* out) {
   c.solver = uint32_t(r.solver);
   c.extractions = r.extractions;
   c.contrast_threshold = r.contrast_threshold;
+  c.path = uint32_t(r.path);
   std::memcpy(static_cast<void*>(out), &c, std::min<size_t>(size, sizeof(c)));
 }
 
 vloc_status Localize(Localizer& localizer, const vloc_image& image, const vloc_camera& camera,
                      const vloc_gravity* gravity, vloc_result* result, std::string* error,
-                     LocalizeDetails* details) {
+                     LocalizeDetails* details, const vloc_pose_prior* prior) {
   LocalizeResult r;
   ImageView iv;
   Camera k;
   GravityReading g;
+  PosePrior p;
   Status st = ToCamera(camera, &k);
   if (st.ok()) st = ToImageView(image, &iv);
   if (st.ok() && gravity != nullptr) st = ToGravityReading(*gravity, &g);
-  if (st.ok()) st = localizer.Localize(iv, k, gravity != nullptr ? &g : nullptr, &r, details);
+  if (st.ok() && prior != nullptr) st = ToPosePrior(*prior, &p);
+  if (st.ok()) {
+    st = localizer.Localize(iv, k, gravity != nullptr ? &g : nullptr, prior != nullptr ? &p : nullptr,
+                            &r, details);
+  }
   if (!st.ok()) {
     *error = st.message;
     r.status = st.code;

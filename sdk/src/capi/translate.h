@@ -15,6 +15,7 @@
 
 #include "common/status.h"
 #include "localize/localizer.h"
+#include "localize/tracker.h"
 #include "localize/types.h"
 #include "vloc/vloc.h"
 
@@ -33,6 +34,13 @@ constexpr size_t kFirstReleaseSize_vloc_localizer_options =
 // vloc_result's first layout ended with `times`; retrieval_confidence and the
 // rest were appended during 0.1, `solver` in 0.2.
 constexpr size_t kFirstReleaseSize_vloc_result = offsetof(vloc_result, retrieval_confidence);
+// First released in 0.3.
+constexpr size_t kFirstReleaseSize_vloc_pose_prior =
+    VLOC_END_OF_(vloc_pose_prior, rotation_sigma_deg);
+constexpr size_t kFirstReleaseSize_vloc_motion = VLOC_END_OF_(vloc_motion, tz);
+constexpr size_t kFirstReleaseSize_vloc_tracker_options =
+    VLOC_END_OF_(vloc_tracker_options, gate_sigmas);
+constexpr size_t kFirstReleaseSize_vloc_track_result = VLOC_END_OF_(vloc_track_result, total_ms);
 #undef VLOC_END_OF_
 
 inline vloc_status ToCStatus(StatusCode c) { return static_cast<vloc_status>(c); }
@@ -43,6 +51,14 @@ Status ToLocalizerOptions(const vloc_localizer_options& c, LocalizerOptions* out
 Status ToImageView(const vloc_image& c, ImageView* out);
 Status ToCamera(const vloc_camera& c, Camera* out);
 Status ToGravityReading(const vloc_gravity& c, GravityReading* out);
+// A unit quaternion (within 1e-3), finite values, sigmas >= 0.
+Status ToPosePrior(const vloc_pose_prior& c, PosePrior* out);
+Status ToMotion(const vloc_motion& c, Pose* out);
+// The defaults (TrackerOptions') into the fields of `o` (struct_size untouched).
+void TrackerOptionsDefault(vloc_tracker_options* o);
+Status ToTrackerOptions(const vloc_tracker_options& c, TrackerOptions* out);
+// Writes up to out->struct_size (at least kFirstReleaseSize_vloc_track_result).
+void WriteTrackResult(const TrackResult& r, vloc_track_result* out);
 // Writes `r` into `out` up to out->struct_size (which must be at least
 // kFirstReleaseSize_vloc_result); struct_size itself is kept.
 void WriteResult(const LocalizeResult& r, vloc_result* out);
@@ -52,7 +68,7 @@ void WriteResult(const LocalizeResult& r, vloc_result* out);
 // error goes to *error.
 vloc_status Localize(Localizer& localizer, const vloc_image& image, const vloc_camera& camera,
                      const vloc_gravity* gravity, vloc_result* result, std::string* error,
-                     LocalizeDetails* details = nullptr);
+                     LocalizeDetails* details = nullptr, const vloc_pose_prior* prior = nullptr);
 
 }  // namespace vloc::capi
 

@@ -14,6 +14,7 @@
 #include "capi/translate.h"
 #include "common/status.h"
 #include "localize/localizer.h"
+#include "localize/tracker.h"
 #include "map/map_reader.h"
 
 struct vloc_map {
@@ -24,6 +25,11 @@ struct vloc_map {
 struct vloc_localizer {
   const vloc_map* map = nullptr;
   std::unique_ptr<vloc::Localizer> impl;
+  std::string last_error;
+};
+
+struct vloc_tracker {
+  std::unique_ptr<vloc::Tracker> impl;
   std::string last_error;
 };
 
@@ -68,6 +74,27 @@ vloc_status OpenMap(const void* source, const char* source_name, vloc_map** out_
   } catch (const std::exception& e) {
     return Report(VLOC_ERROR_INTERNAL, e.what(), message, message_size);
   }
+}
+
+// Runs `fn` (which returns a vloc_status) with the exception boundary of a
+// per-call function: the message goes to *error and the status to *status.
+template <typename Fn>
+vloc_status Guarded(std::string* error, vloc_status* status, const Fn& fn) {
+  vloc_status code;
+  try {
+    return fn();
+  } catch (const std::bad_alloc&) {
+    *error = "out of memory";
+    code = VLOC_ERROR_OUT_OF_MEMORY;
+  } catch (const std::exception& e) {
+    *error = std::string("internal error: ") + e.what();
+    code = VLOC_ERROR_INTERNAL;
+  } catch (...) {
+    *error = "internal error";
+    code = VLOC_ERROR_INTERNAL;
+  }
+  if (status != nullptr) *status = code;
+  return code;
 }
 
 }  // namespace
@@ -170,6 +197,8 @@ void vloc_localizer_options_default(vloc_localizer_options* o) {
   c.solver = static_cast<vloc_solver>(d.solver);
   c.ransac_max_iterations = d.ransac_max_iterations;
   c.random_seed = d.random_seed;
+  c.prior_max_image_size = d.prior_max_image_size;
+  c.prior_max_features = d.prior_max_features;
   std::memcpy(static_cast<void*>(o), &c, size);
 }
 
@@ -215,6 +244,12 @@ void vloc_localizer_destroy(vloc_localizer* localizer) { delete localizer; }
 
 vloc_status vloc_localize(vloc_localizer* loc, const vloc_image* image, const vloc_camera* camera,
                           const vloc_gravity* gravity, vloc_result* result) {
+  return vloc_localize_with_prior(loc, image, camera, gravity, nullptr, result);
+}
+
+vloc_status vloc_localize_with_prior(vloc_localizer* loc, const vloc_image* image,
+                                     const vloc_camera* camera, const vloc_gravity* gravity,
+                                     const vloc_pose_prior* prior, vloc_result* result) {
   if (loc == nullptr) return VLOC_ERROR_INVALID_ARGUMENT;
   loc->last_error.clear();
   if (image == nullptr || camera == nullptr || result == nullptr) {
@@ -227,25 +262,124 @@ vloc_status vloc_localize(vloc_localizer* loc, const vloc_image* image, const vl
     loc->last_error = "result->struct_size must be set to sizeof(vloc_result)";
     return VLOC_ERROR_INVALID_ARGUMENT;
   }
-  try {
-    return vloc::capi::Localize(*loc->impl, *image, *camera, gravity, result, &loc->last_error);
-  } catch (const std::bad_alloc&) {
-    loc->last_error = "out of memory";
-    result->status = VLOC_ERROR_OUT_OF_MEMORY;
-    return VLOC_ERROR_OUT_OF_MEMORY;
-  } catch (const std::exception& e) {
-    loc->last_error = std::string("internal error: ") + e.what();
-    result->status = VLOC_ERROR_INTERNAL;
-    return VLOC_ERROR_INTERNAL;
-  } catch (...) {
-    loc->last_error = "internal error";
-    result->status = VLOC_ERROR_INTERNAL;
-    return VLOC_ERROR_INTERNAL;
-  }
+  return Guarded(&loc->last_error, &result->status, [&] {
+    return vloc::capi::Localize(*loc->impl, *image, *camera, gravity, result, &loc->last_error,
+                                nullptr, prior);
+  });
 }
 
 const char* vloc_localizer_last_error(const vloc_localizer* loc) {
   return loc == nullptr ? "localizer is NULL" : loc->last_error.c_str();
+}
+
+void vloc_tracker_options_default(vloc_tracker_options* o) {
+  if (o == nullptr) return;
+  size_t size = o->struct_size;
+  if (size < vloc::capi::kFirstReleaseSize_vloc_tracker_options || size > sizeof(*o)) {
+    size = sizeof(*o);
+  }
+  vloc_tracker_options c;
+  std::memset(static_cast<void*>(&c), 0, sizeof(c));
+  c.struct_size = uint32_t(size);
+  vloc::capi::TrackerOptionsDefault(&c);
+  std::memcpy(static_cast<void*>(o), &c, size);
+}
+
+vloc_status vloc_tracker_create(const vloc_map* map, const vloc_localizer_options* lopt,
+                                const vloc_tracker_options* topt, vloc_tracker** out,
+                                char* error_message, size_t error_message_size) {
+  if (out == nullptr) {
+    return Report(VLOC_ERROR_INVALID_ARGUMENT, "out_tracker is NULL", error_message,
+                  error_message_size);
+  }
+  *out = nullptr;
+  if (map == nullptr) {
+    return Report(VLOC_ERROR_INVALID_ARGUMENT, "map is NULL", error_message, error_message_size);
+  }
+  std::string error;
+  const vloc_status code = Guarded(&error, nullptr, [&]() -> vloc_status {
+    vloc::LocalizerOptions lo;
+    vloc::TrackerOptions to;
+    vloc::Status st;
+    if (lopt != nullptr) {
+      st = vloc::capi::ToLocalizerOptions(*lopt, &lo);
+      if (st.ok()) st = vloc::Localizer::ValidateOptions(lo);
+      if (!st.ok()) return Report(ToCStatus(st.code), "localizer options: " + st.message,
+                                  error_message, error_message_size);
+    }
+    if (topt != nullptr) {
+      st = vloc::capi::ToTrackerOptions(*topt, &to);
+      if (st.ok()) st = vloc::Tracker::ValidateOptions(to);
+      if (!st.ok()) return Report(ToCStatus(st.code), "tracker options: " + st.message,
+                                  error_message, error_message_size);
+    }
+    std::unique_ptr<vloc_tracker> t(new vloc_tracker);
+    t->impl.reset(new vloc::Tracker(&map->view, lo, to));
+    t->impl->localizer().WarmUp();
+    *out = t.release();
+    CopyMessage("", error_message, error_message_size);
+    return VLOC_OK;
+  });
+  if (code != VLOC_OK && *out == nullptr && !error.empty()) {
+    return Report(code, error, error_message, error_message_size);
+  }
+  return code;
+}
+
+void vloc_tracker_destroy(vloc_tracker* tracker) { delete tracker; }
+
+void vloc_tracker_reset(vloc_tracker* tracker) {
+  if (tracker != nullptr) tracker->impl->Reset();
+}
+
+vloc_status vloc_tracker_push(vloc_tracker* tracker, double timestamp_s, const vloc_image* image,
+                              const vloc_camera* camera, const vloc_gravity* gravity,
+                              const vloc_motion* motion, vloc_track_result* result,
+                              vloc_result* fix) {
+  if (tracker == nullptr) return VLOC_ERROR_INVALID_ARGUMENT;
+  std::string& error = tracker->last_error;
+  error.clear();
+  if (image == nullptr || camera == nullptr || result == nullptr) {
+    error = std::string(image == nullptr ? "image" : camera == nullptr ? "camera" : "result") +
+            " is NULL";
+    return VLOC_ERROR_INVALID_ARGUMENT;
+  }
+  if (result->struct_size < vloc::capi::kFirstReleaseSize_vloc_track_result) {
+    error = "result->struct_size must be set to sizeof(vloc_track_result)";
+    return VLOC_ERROR_INVALID_ARGUMENT;
+  }
+  if (fix != nullptr && fix->struct_size < vloc::capi::kFirstReleaseSize_vloc_result) {
+    error = "fix->struct_size must be set to sizeof(vloc_result)";
+    return VLOC_ERROR_INVALID_ARGUMENT;
+  }
+  vloc_status ignored;
+  return Guarded(&error, &ignored, [&]() -> vloc_status {
+    vloc::ImageView iv;
+    vloc::Camera k;
+    vloc::GravityReading g;
+    vloc::Pose m;
+    vloc::Status st = vloc::capi::ToCamera(*camera, &k);
+    if (st.ok()) st = vloc::capi::ToImageView(*image, &iv);
+    if (st.ok() && gravity != nullptr) st = vloc::capi::ToGravityReading(*gravity, &g);
+    if (st.ok() && motion != nullptr) st = vloc::capi::ToMotion(*motion, &m);
+    vloc::TrackResult tr;
+    vloc::LocalizeResult lr;
+    if (st.ok()) {
+      st = tracker->impl->Push(timestamp_s, iv, k, gravity != nullptr ? &g : nullptr,
+                               motion != nullptr ? &m : nullptr, &tr, &lr);
+    }
+    if (!st.ok()) {
+      error = st.message;
+      lr.status = st.code;
+    }
+    vloc::capi::WriteTrackResult(tr, result);
+    if (fix != nullptr) vloc::capi::WriteResult(lr, fix);
+    return st.ok() ? VLOC_OK : ToCStatus(st.code);
+  });
+}
+
+const char* vloc_tracker_last_error(const vloc_tracker* tracker) {
+  return tracker == nullptr ? "tracker is NULL" : tracker->last_error.c_str();
 }
 
 }  // extern "C"

@@ -105,6 +105,12 @@ Status Localizer::ValidateOptions(const LocalizerOptions& o) {
   if (o.max_features < 16 || o.max_features > 65536) {
     return OutOfRange("max_features", o.max_features, "16 to 65536");
   }
+  if (o.prior_max_image_size < 64 || o.prior_max_image_size > 8192) {
+    return OutOfRange("prior_max_image_size", o.prior_max_image_size, "64 to 8192");
+  }
+  if (o.prior_max_features < 16 || o.prior_max_features > 65536) {
+    return OutOfRange("prior_max_features", o.prior_max_features, "16 to 65536");
+  }
   if (o.num_candidates < 1 || o.num_candidates > 1000) {
     return OutOfRange("num_candidates", o.num_candidates, "1 to 1000");
   }
@@ -219,7 +225,7 @@ void Localizer::FillDetails(const std::vector<VerifiedCandidate>& cands, uint32_
 }
 
 void Localizer::FillResult(const CandidatesPose& poses, const RetrievalFeatures& rf,
-                           const PoseFeatures& pf, LocalizeResult* result) const {
+                           const PoseFeatures& pf, bool use_model, LocalizeResult* result) const {
   const RefinedPose& best = poses.best;
   const bool have_pose = poses.solved;
   result->num_matches = best.num_matches;
@@ -230,7 +236,7 @@ void Localizer::FillResult(const CandidatesPose& poses, const RetrievalFeatures&
   result->used_gravity = have_pose && SolverUsesGravity(poses.solver);
   bool localised = have_pose && best.stats.num_inliers >= opt_.min_inliers;
   ConfidenceOutput conf;
-  const bool calibrated = !model_.empty();
+  const bool calibrated = use_model;
   if (localised && calibrated) {
     conf = Evaluate(model_, rf, pf);
     localised = conf.overall >= model_.threshold;
@@ -253,64 +259,168 @@ void Localizer::FillResult(const CandidatesPose& poses, const RetrievalFeatures&
   result->status = localised ? StatusCode::kOk : StatusCode::kNotLocalised;
 }
 
-// The stages in order (localizer.h), each timed.
-Status Localizer::Localize(const ImageView& image, const Camera& camera,
-                           const GravityReading* gravity, LocalizeResult* result,
-                           LocalizeDetails* details) {
-  Timer total, lap;
-  *result = LocalizeResult();
-  Eigen::Vector3d g_cam;
-  Status st = CheckInputs(camera, gravity, &g_cam);
+Status Localizer::PriorPath(const PosePrior& prior, const QueryFeatures& q, double width,
+                            double height, const PoseProblem& problem, LocalizeResult* result,
+                            CandidatesPose* poses, bool* accepted) {
+  Timer lap;
+  *accepted = false;
+  *poses = CandidatesPose();
+  const std::vector<uint32_t> images =
+      SelectPriorCandidates(*map_, prior, camera_spacing_, guided_, excluded_);
+  result->times.vote_ms += lap.LapMs();
+  StageDone("vote");
+  GuidedQuery gq;
+  gq.work_px = &q.work_px;
+  gq.codes = q.codes.data();
+  gq.K = q.K;
+  gq.width = width;
+  gq.height = height;
+  Correspondences& c = poses->pool;
+  Status st = GuidedMatch(*map_, images, prior, gq, guided_, &keypoints_, &c);
   if (!st.ok()) return st;
-  cv::Mat gray;
-  st = ImageToGray(image, &gray);
-  if (!st.ok()) return Invalid(st.message);
-  result->times.convert_ms = lap.LapMs();
-  StageDone("convert");
+  result->num_verified = uint32_t(c.size());
+  if (!images.empty()) result->db_image_index = images[0];
+  result->times.search_ms += lap.LapMs();
+  StageDone("search");
+  if (c.size() >= opt_.min_inliers) {
+    const CandidatePose cp = EstimateCandidatePose(*map_, problem, c, images[0]);
+    if (cp.solved) {
+      poses->solved = true;
+      poses->best.pose = cp.pose;
+      poses->best.stats = cp.stats;
+      poses->best.num_matches = uint32_t(c.size());
+      poses->solver = cp.solver;
+      // The image most inliers came from is the hint.
+      std::vector<uint32_t> count(images.size(), 0);
+      for (size_t i = 0; i < c.size(); ++i) {
+        if (i >= cp.stats.inlier_mask.size() || !cp.stats.inlier_mask[i]) continue;
+        for (size_t k = 0; k < images.size(); ++k) count[k] += c.db_image[i] == images[k];
+      }
+      result->db_image_index =
+          images[size_t(std::max_element(count.begin(), count.end()) - count.begin())];
+      *accepted = cp.stats.num_inliers >= opt_.min_inliers &&
+                  WithinPriorGate(cp.pose, prior, guided_);
+    }
+  }
+  result->times.pose_ms += lap.LapMs();
+  return Status::Ok();
+}
 
-  QueryFeatures q;
-  SiftOptions sift;
-  sift.max_image_size = opt_.max_image_size;
-  sift.max_features = opt_.max_features;
-  sift.scratch = sift_scratch_.get();
-  sift.impl = SiftImpl(map_->feature_extractor());  // queries as the map was built
-  const AdaptiveContrast adapt;  // frames poor in features are extracted again, lower
-  ExtractQueryFeatures(&gray, camera, *map_, sift, &adapt, &q);  // releases gray
-  result->num_features = uint32_t(q.size());
-  result->contrast_threshold = q.contrast_threshold;
-  result->extractions = q.extractions;
-  result->times.extract_ms = lap.LapMs();
-  StageDone("extract");
-
+Status Localizer::GlobalPath(const QueryFeatures& q, const PoseProblem& problem,
+                             LocalizeResult* result, std::vector<VerifiedCandidate>* cands,
+                             uint32_t* total_votes, CandidatesPose* poses) {
+  Timer lap;
   std::vector<std::vector<Neighbour>> neighbours;
   SearchNeighbours(*map_, &searcher_, q.codes.data(), q.size(), opt_.kd_max_checks, &neighbours);
-  result->times.search_ms = lap.LapMs();
+  result->times.search_ms += lap.LapMs();
   StageDone("search");
 
   RetrievalVotes votes;
   VoteForImages(*map_, neighbours, excluded_, opt_.num_candidates, &votes);
-  if (!votes.ranked.empty()) result->db_image_index = votes.ranked[0].second;
-  result->times.vote_ms = lap.LapMs();
+  result->db_image_index = votes.ranked.empty() ? UINT32_MAX : votes.ranked[0].second;
+  *total_votes = votes.total_votes;
+  result->times.vote_ms += lap.LapMs();
   StageDone("vote");
 
-  std::vector<VerifiedCandidate> cands;
-  st = VerifyCandidates(votes, q.work_px, q.angle_deg, &keypoints_, &cands);
+  Status st = VerifyCandidates(votes, q.work_px, q.angle_deg, &keypoints_, cands);
   if (!st.ok()) return st;
-  if (!cands.empty() && cands[0].report.verified > 0) result->db_image_index = cands[0].report.image;
-  result->num_verified = cands.empty() ? 0 : cands[0].report.verified;
-  result->times.verify_ms = lap.LapMs();
+  if (!cands->empty() && (*cands)[0].report.verified > 0) {
+    result->db_image_index = (*cands)[0].report.image;
+  }
+  result->num_verified = cands->empty() ? 0 : (*cands)[0].report.verified;
+  result->times.verify_ms += lap.LapMs();
   StageDone("verify");
+
+  st = EstimatePoseOverCandidates(*map_, problem, q.work_px, opt_.num_pose_candidates,
+                                  &keypoints_, cands, poses);
+  if (!st.ok()) return st;
+  if (poses->solved) {
+    poses->best = RescoreAndRefine(poses->best, poses->pool, q.K, opt_.reprojection_error_px);
+  }
+  result->times.pose_ms += lap.LapMs();
+  return Status::Ok();
+}
+
+static Status CheckPrior(const PosePrior& p) {
+  if (!p.pose.R.allFinite() || !p.pose.t.allFinite()) {
+    return Invalid("prior: the pose must be finite");
+  }
+  const double orthogonality = (p.pose.R * p.pose.R.transpose() - Eigen::Matrix3d::Identity()).norm();
+  if (orthogonality > 1e-6 || p.pose.R.determinant() < 0) {
+    return Invalid("prior: the rotation is not a rotation");
+  }
+  if (!Finite(p.position_sigma) || !Finite(p.rotation_sigma_deg) || p.position_sigma < 0 ||
+      p.rotation_sigma_deg < 0) {
+    return Invalid("prior: position_sigma and rotation_sigma_deg must be finite and >= 0");
+  }
+  return Status::Ok();
+}
+
+// The stages in order (localizer.h), each timed.
+Status Localizer::Localize(const ImageView& image, const Camera& camera,
+                           const GravityReading* gravity, const PosePrior* prior,
+                           LocalizeResult* result, LocalizeDetails* details) {
+  Timer total, lap;
+  *result = LocalizeResult();
+  Eigen::Vector3d g_cam;
+  Status st = CheckInputs(camera, gravity, &g_cam);
+  if (st.ok() && prior != nullptr) st = CheckPrior(*prior);
+  if (!st.ok()) return st;
+  // With a prior, the features are extracted at the prior path's sizes first;
+  // a fallback to global retrieval extracts again at the full ones.
+  QueryFeatures q;
+  const auto extract = [&](bool for_prior) -> Status {
+    Timer t;
+    cv::Mat gray;
+    const Status cs = ImageToGray(image, &gray);
+    if (!cs.ok()) return Invalid(cs.message);
+    result->times.convert_ms += t.LapMs();
+    StageDone("convert");
+    SiftOptions sift;
+    sift.max_image_size = for_prior ? opt_.prior_max_image_size : opt_.max_image_size;
+    sift.max_features = for_prior ? opt_.prior_max_features : opt_.max_features;
+    sift.scratch = sift_scratch_.get();
+    sift.impl = SiftImpl(map_->feature_extractor());  // queries as the map was built
+    const AdaptiveContrast adapt;  // frames poor in features are extracted again, lower
+    q = QueryFeatures();
+    ExtractQueryFeatures(&gray, camera, *map_, sift, &adapt, &q);  // releases gray
+    result->num_features = uint32_t(q.size());
+    result->contrast_threshold = q.contrast_threshold;
+    result->extractions += q.extractions;
+    result->times.extract_ms += t.LapMs();
+    StageDone("extract");
+    return Status::Ok();
+  };
+  st = extract(prior != nullptr);
+  if (!st.ok()) return st;
 
   const bool can_use_gravity = map_->gravity_known() && gravity != nullptr;
   LazyYawCandidates yaws(image, camera, g_cam, building_, map_->gravity_world());
-  const PoseProblem problem = MakePoseProblem(q.K, can_use_gravity, g_cam, &yaws);
+  PoseProblem problem = MakePoseProblem(q.K, can_use_gravity, g_cam, &yaws);
   CandidatesPose poses;
-  st = EstimatePoseOverCandidates(*map_, problem, q.work_px, opt_.num_pose_candidates,
-                                  &keypoints_, &cands, &poses);
-  if (!st.ok()) return st;
-  if (poses.solved) {
-    poses.best = RescoreAndRefine(poses.best, poses.pool, q.K, opt_.reprojection_error_px);
+  std::vector<VerifiedCandidate> cands;
+  uint32_t total_votes = 0;
+  bool on_prior = false;
+  if (prior != nullptr) {
+    st = PriorPath(*prior, q, double(image.width) * q.scale, double(image.height) * q.scale,
+                   problem, result, &poses, &on_prior);
+    if (!st.ok()) return st;
   }
+  if (on_prior) {
+    result->path = LocalizePath::kPrior;
+  } else {
+    result->path = prior != nullptr ? LocalizePath::kPriorThenGlobal : LocalizePath::kGlobal;
+    poses = CandidatesPose();
+    if (prior != nullptr) {
+      st = extract(false);
+      if (!st.ok()) return st;
+      problem.K = q.K;
+    }
+    st = GlobalPath(q, problem, result, &cands, &total_votes, &poses);
+    if (!st.ok()) return st;
+  }
+  lap.LapMs();
+
   // A frame with little to hold on to (its extraction adapted, or its pose
   // weakly supported): AUTO checks the rotation against the vanishing points
   // (pose_estimation.h). Normal frames never get here (kWeakSupport).
@@ -323,23 +433,25 @@ Status Localizer::Localize(const ImageView& image, const Camera& camera,
     vp_outcome = CheckPoseWithVanishingPoints(*map_, problem, VpCheck(), &poses);
     vp_checked = true;
   }
-  result->times.pose_ms = lap.LapMs();
+  result->times.pose_ms += lap.LapMs();
   StageDone("pose");
 
   // The confidence features feed the map's calibrated model and the details;
-  // an uncalibrated map asked for no details needs neither.
+  // an uncalibrated map asked for no details needs neither. The model was
+  // trained on the global path's evidence, so the prior path does not use it.
   RetrievalFeatures rf;
   PoseFeatures pf;
-  if (!model_.empty() || details != nullptr) {
-    rf = ComputeRetrievalFeatures(*map_, cands, votes.total_votes, camera_spacing_);
+  const bool use_model = !model_.empty() && !on_prior;
+  if (use_model || details != nullptr) {
+    rf = ComputeRetrievalFeatures(*map_, cands, total_votes, camera_spacing_);
     pf = PoseEvidenceOf(poses, q, image, can_use_gravity, g_cam);
   }
   if (details) {
-    FillDetails(cands, votes.total_votes, q, poses, rf, pf, details);
+    FillDetails(cands, total_votes, q, poses, rf, pf, details);
     details->vp_checked = vp_checked;
     details->vp_check = vp_outcome;
   }
-  FillResult(poses, rf, pf, result);
+  FillResult(poses, rf, pf, use_model, result);
   StageDone("confidence");
   result->times.total_ms = total.ElapsedMs();
   return Status::Ok();

@@ -26,6 +26,7 @@
 #include "features/vloc_sift.h"
 #include "geometry/vanishing.h"
 #include "index/kd_forest.h"
+#include "localize/guided.h"
 #include "localize/keypoint_cache.h"
 #include "localize/pose_estimation.h"
 #include "localize/query_features.h"
@@ -67,7 +68,19 @@ class Localizer {
   // `image` and `gravity` (nullptr: none) are borrowed for the call.
   Status Localize(const ImageView& image, const Camera& camera,
                   const GravityReading* gravity, LocalizeResult* result,
+                  LocalizeDetails* details = nullptr) {
+    return Localize(image, camera, gravity, nullptr, result, details);
+  }
+  // The same with a pose prior (nullptr: none). With one, the database images
+  // around the predicted view are matched by projection (localize/guided.h)
+  // and global retrieval runs only when that finds no pose within the prior's
+  // gate; result->path says which. A prior with a non-finite value or a
+  // negative sigma is kInvalidArgument.
+  Status Localize(const ImageView& image, const Camera& camera, const GravityReading* gravity,
+                  const PosePrior* prior, LocalizeResult* result,
                   LocalizeDetails* details = nullptr);
+  // The prior path's settings (tests and benches change them).
+  GuidedOptions& guided_options() { return guided_; }
 
   // The message names the option that is wrong.
   static Status ValidateOptions(const LocalizerOptions& options);
@@ -114,8 +127,19 @@ class Localizer {
                    LocalizeDetails* details) const;
   // The answer: counts, solver, and the localised decision with its confidence
   // (the calibrated model's, or monotone in the inliers on an uncalibrated map).
+  // `use_model`: the calibrated model applies (it was trained on the global
+  // path's evidence; the prior path's confidence is the inlier count's).
   void FillResult(const CandidatesPose& poses, const RetrievalFeatures& rf, const PoseFeatures& pf,
-                  LocalizeResult* result) const;
+                  bool use_model, LocalizeResult* result) const;
+  // The prior path: candidates, guided matches, pose. *accepted when the pose
+  // has min_inliers and lies within the prior's gate.
+  Status PriorPath(const PosePrior& prior, const QueryFeatures& q, double width, double height,
+                   const PoseProblem& problem, LocalizeResult* result, CandidatesPose* poses,
+                   bool* accepted);
+  // Global retrieval: search, votes, verification, pose over the candidates.
+  Status GlobalPath(const QueryFeatures& q, const PoseProblem& problem, LocalizeResult* result,
+                    std::vector<VerifiedCandidate>* cands, uint32_t* total_votes,
+                    CandidatesPose* poses);
   void StageDone(const char* stage) const {
     if (observer_ != nullptr) observer_(observer_user_, stage);
   }
@@ -130,6 +154,7 @@ class Localizer {
   double camera_spacing_ = 1.0;    // median nearest-neighbour distance of database cameras
   DominantDirections building_;    // the map's building directions, for vanishing-point yaw
   bool has_building_ = false;
+  GuidedOptions guided_;
   StageObserver observer_ = nullptr;
   void* observer_user_ = nullptr;
 };

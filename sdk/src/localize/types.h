@@ -48,6 +48,11 @@ struct LocalizerOptions {
   Solver solver = Solver::kAuto;
   uint32_t ransac_max_iterations = 1000;
   uint64_t random_seed = 1;
+  // The prior path's extraction (issue 11): with a prior the guided matches
+  // need fewer, coarser features, and extraction is most of a query's cost.
+  // A fallback to global retrieval extracts again at the sizes above.
+  uint32_t prior_max_image_size = 640;
+  uint32_t prior_max_features = 1000;
 };
 
 enum class GravityKind : uint32_t {
@@ -61,7 +66,27 @@ struct GravityReading {
   double v[3] = {0, 0, 0};
 };
 
-// Milliseconds per stage of one Localize call.
+// Where the camera is believed to be (issue 11): from the previous fix, the
+// app's own visual-inertial odometry, or the tracker's prediction. With a
+// prior the localizer matches against the map around the predicted view
+// instead of retrieving globally (localize/guided.h).
+struct PosePrior {
+  Pose pose;                      // world to camera
+  double position_sigma = 0.1;    // one standard deviation, map units, >= 0
+  double rotation_sigma_deg = 2;  // one standard deviation, degrees, >= 0
+};
+
+// Which path produced a result. Values mirror vloc_path.
+enum class LocalizePath : uint32_t {
+  kNone = 0,            // the inputs were refused
+  kGlobal = 1,          // global retrieval (no prior given)
+  kPrior = 2,           // guided by the prior
+  kPriorThenGlobal = 3, // the prior path found no pose within the prior; global retrieval ran
+};
+constexpr uint32_t kNumLocalizePaths = 4;
+
+// Milliseconds per stage of one Localize call. On the prior path, vote_ms is
+// the candidate selection and search_ms the guided matching.
 struct StageTimes {
   double convert_ms = 0, extract_ms = 0, search_ms = 0, vote_ms = 0, verify_ms = 0, pose_ms = 0,
          total_ms = 0;
@@ -89,6 +114,7 @@ struct LocalizeResult {
   Solver solver = Solver::kAuto;
   bool used_gravity = false;
   StageTimes times;
+  LocalizePath path = LocalizePath::kNone;
   bool has_calibrated_confidence = false;  // when kOk and the map is calibrated
   double retrieval_confidence = 0, pose_confidence = 0, predicted_position_error = 0;
 };

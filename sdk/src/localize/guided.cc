@@ -1,0 +1,187 @@
+#include "localize/guided.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <utility>
+
+#include "index/kd_forest.h"
+#include "map/map_format.h"
+
+namespace vloc {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+double AxisAngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::acos(std::clamp(a.dot(b), -1.0, 1.0)) / kDeg;
+}
+
+// The query features bucketed in square cells, compressed-row layout: the
+// features of cell c are index[begin[c] .. begin[c + 1]).
+class FeatureGrid {
+ public:
+  FeatureGrid(const std::vector<Eigen::Vector2d>& px, double width, double height, double cell)
+      : cell_(cell),
+        cols_(std::max(1, int(std::ceil(width / cell)))),
+        rows_(std::max(1, int(std::ceil(height / cell)))) {
+    begin_.assign(size_t(cols_ * rows_) + 1, 0);
+    std::vector<int> cell_of(px.size());
+    for (size_t i = 0; i < px.size(); ++i) {
+      cell_of[i] = CellOf(px[i]);
+      ++begin_[size_t(cell_of[i]) + 1];
+    }
+    for (size_t c = 1; c < begin_.size(); ++c) begin_[c] += begin_[c - 1];
+    index_.resize(px.size());
+    std::vector<uint32_t> fill(begin_.begin(), begin_.end() - 1);
+    for (size_t i = 0; i < px.size(); ++i) index_[fill[size_t(cell_of[i])]++] = uint32_t(i);
+  }
+
+  // Calls fn(feature) for every feature in the cells the square
+  // [x - r, x + r] x [y - r, y + r] touches.
+  template <typename Fn>
+  void ForEachNear(const Eigen::Vector2d& p, double r, const Fn& fn) const {
+    const int c0 = Clamp(int(std::floor((p.x() - r) / cell_)), cols_);
+    const int c1 = Clamp(int(std::floor((p.x() + r) / cell_)), cols_);
+    const int r0 = Clamp(int(std::floor((p.y() - r) / cell_)), rows_);
+    const int r1 = Clamp(int(std::floor((p.y() + r) / cell_)), rows_);
+    for (int row = r0; row <= r1; ++row) {
+      for (int col = c0; col <= c1; ++col) {
+        const size_t c = size_t(row * cols_ + col);
+        for (uint32_t k = begin_[c]; k < begin_[c + 1]; ++k) fn(index_[k]);
+      }
+    }
+  }
+
+ private:
+  static int Clamp(int v, int n) { return std::min(std::max(v, 0), n - 1); }
+  int CellOf(const Eigen::Vector2d& p) const {
+    return Clamp(int(std::floor(p.y() / cell_)), rows_) * cols_ +
+           Clamp(int(std::floor(p.x() / cell_)), cols_);
+  }
+  double cell_;
+  int cols_, rows_;
+  std::vector<uint32_t> begin_, index_;
+};
+
+}  // namespace
+
+std::vector<uint32_t> SelectPriorCandidates(const MapView& map, const PosePrior& prior,
+                                            double camera_spacing, const GuidedOptions& o,
+                                            const std::vector<char>& excluded) {
+  const Eigen::Vector3d centre = prior.pose.Centre();
+  const Eigen::Vector3d axis = prior.pose.R.row(2).transpose();
+  const double max_angle = o.max_axis_angle_deg + o.sigmas * prior.rotation_sigma_deg;
+  const double spacing = camera_spacing > 0 ? camera_spacing : 1.0;
+  std::vector<std::pair<double, uint32_t>> scored;
+  for (uint32_t i = 0; i < map.num_images(); ++i) {
+    if (i < excluded.size() && excluded[i]) continue;
+    if (map.image_num_with_depth(i) == 0) continue;  // nothing to project
+    const Pose p = map.image_pose(i);
+    const double angle = AxisAngleDeg(p.R.row(2).transpose(), axis);
+    if (angle > max_angle) continue;
+    scored.emplace_back((p.Centre() - centre).norm() / spacing + angle / 10.0, i);
+  }
+  const size_t n = std::min<size_t>(o.max_candidates, scored.size());
+  std::partial_sort(scored.begin(), scored.begin() + long(n), scored.end());
+  std::vector<uint32_t> out(n);
+  for (size_t k = 0; k < n; ++k) out[k] = scored[k].second;
+  return out;
+}
+
+Status GuidedMatch(const MapView& map, const std::vector<uint32_t>& candidates,
+                   const PosePrior& prior, const GuidedQuery& q, const GuidedOptions& o,
+                   KeypointCache* keypoints, Correspondences* out, GuidedStats* stats) {
+  GuidedStats local;
+  GuidedStats& s = stats ? *stats : local;
+  s = GuidedStats();
+  const std::vector<Eigen::Vector2d>& qpx = *q.work_px;
+  const uint32_t dim = map.descriptor_dim();
+  const double f = 0.5 * (q.K.fx + q.K.fy);
+  const double max_window = o.max_window_frac * std::max(q.width, q.height);
+  // Window radius at depth z: the rotation's and the position's uncertainty
+  // in pixels, plus the keypoints' own noise.
+  const double rot_px = o.sigmas * prior.rotation_sigma_deg * kDeg * f;
+  const double pos_px = o.sigmas * prior.position_sigma * f;
+  const auto window = [&](double z) {
+    return std::clamp(rot_px + pos_px / z + o.base_px, o.min_window_px, max_window);
+  };
+  const FeatureGrid grid(qpx, q.width, q.height, std::clamp(window(1e9), 16.0, 64.0));
+
+  // Per query feature: the best match so far (squared descriptor distance).
+  struct Best {
+    int32_t d2 = std::numeric_limits<int32_t>::max();
+    uint32_t image = 0;
+    uint32_t local = 0;
+    Eigen::Vector3d X = Eigen::Vector3d::Zero();
+    float x = 0, y = 0;
+    double depth = 0;
+  };
+  std::vector<Best> best(qpx.size());
+  const double ratio2 = o.ratio * o.ratio;
+
+  for (uint32_t img : candidates) {
+    const std::vector<DbKeypoint>* kps = nullptr;
+    const Status st = keypoints->Get(img, &kps);
+    if (!st.ok()) return st;
+    const Pose db_pose = map.image_pose(img);
+    const Camera db_cam = map.image_camera(img);
+    const Pose db_to_world = db_pose.Inverse();
+    const int8_t* db_codes = map.descriptors() + size_t(map.image_keypoint_begin(img)) * dim;
+    for (size_t k = 0; k < kps->size(); ++k) {
+      const DbKeypoint& kp = (*kps)[k];
+      if (!kp.has_depth()) continue;
+      Eigen::Vector3d X;
+      if (kp.point_id != kNoPoint) {
+        X = map.point(kp.point_id).cast<double>();
+      } else {
+        const Eigen::Vector3d xc((kp.x - db_cam.cx) / db_cam.fx * kp.depth,
+                                 (kp.y - db_cam.cy) / db_cam.fy * kp.depth, kp.depth);
+        X = db_to_world.Transform(xc);
+      }
+      const Eigen::Vector3d xq = prior.pose.Transform(X);
+      if (xq.z() <= 1e-6) continue;
+      const Eigen::Vector2d p = q.K.Project(xq);
+      const double r = window(xq.z());
+      if (p.x() < -r || p.y() < -r || p.x() > q.width + r || p.y() > q.height + r) continue;
+      ++s.projected;
+      const int8_t* dc = db_codes + k * dim;
+      int32_t d1 = std::numeric_limits<int32_t>::max(), d2 = d1;
+      uint32_t arg = UINT32_MAX;
+      const double r2 = r * r;
+      grid.ForEachNear(p, r, [&](uint32_t i) {
+        if ((qpx[i] - p).squaredNorm() > r2) return;
+        const int32_t d = Distance2(dc, q.codes + size_t(i) * dim, dim);
+        if (d < d1) {
+          d2 = d1;
+          d1 = d;
+          arg = i;
+        } else if (d < d2) {
+          d2 = d;
+        }
+      });
+      if (arg == UINT32_MAX) continue;
+      // With one feature in the window there is no second to compare with:
+      // the ratio test needs two.
+      if (d2 == std::numeric_limits<int32_t>::max() || double(d1) >= ratio2 * double(d2)) continue;
+      ++s.matched;
+      Best& b = best[arg];
+      if (d1 < b.d2) b = {d1, img, uint32_t(k), X, kp.x, kp.y, double(kp.depth)};
+    }
+  }
+  for (size_t i = 0; i < best.size(); ++i) {
+    const Best& b = best[i];
+    if (b.d2 == std::numeric_limits<int32_t>::max()) continue;
+    out->Add(qpx[i], b.X, uint32_t(i), b.image, b.x, b.y, b.depth);
+  }
+  return Status::Ok();
+}
+
+bool WithinPriorGate(const Pose& pose, const PosePrior& prior, const GuidedOptions& o) {
+  const double dp = PositionError(pose, prior.pose);
+  const double dr = RotationErrorDeg(pose, prior.pose);
+  return dp <= o.gate_sigmas * prior.position_sigma + o.gate_floor_position &&
+         dr <= o.gate_sigmas * prior.rotation_sigma_deg + o.gate_floor_rotation_deg;
+}
+
+}  // namespace vloc
