@@ -99,12 +99,82 @@ const char* SolverName(uint32_t solver) {
   }
 }
 
+const char* PathName(uint32_t path) {
+  switch (path) {
+    case VLOC_PATH_GLOBAL:
+      return "global";
+    case VLOC_PATH_PRIOR:
+      return "prior";
+    case VLOC_PATH_PRIOR_THEN_GLOBAL:
+      return "prior+global";
+    default:
+      return "none";
+  }
+}
+
+const char* StateName(uint32_t state) {
+  switch (state) {
+    case VLOC_TRACK_TRACKING:
+      return "tracking";
+    case VLOC_TRACK_RELOCALISED:
+      return "relocalised";
+    case VLOC_TRACK_PREDICTED:
+      return "predicted";
+    default:
+      return "lost";
+  }
+}
+
+const char* FixName(uint32_t fix) {
+  return fix == VLOC_FIX_FUSED ? "fused" : fix == VLOC_FIX_REJECTED ? "rejected" : "none";
+}
+
+// One --jsonl line's fields for a localizer answer.
+nlohmann::ordered_json ResultJson(const std::string& name, vloc_status status, const vloc_result& r,
+                                  double decode_ms, const vloc_map* map) {
+  const char* db = r.db_image_index != UINT32_MAX ? vloc_map_image_name(map, r.db_image_index) : nullptr;
+  // Numbers rounded as before (4 decimals, 3 for pixels, 2 for ms) to keep the lines short.
+  auto round = [](double v, double scale) { return std::round(v * scale) / scale; };
+  nlohmann::ordered_json line = {
+      {"image", name},
+      {"status", vloc_status_str(status)},
+      {"confidence", round(r.confidence, 1e4)},
+      {"retrieval_confidence", round(r.retrieval_confidence, 1e4)},
+      {"pose_confidence", round(r.pose_confidence, 1e4)},
+      {"predicted_error", round(r.predicted_position_error, 1e4)},
+      {"calibrated", r.has_calibrated_confidence != 0},
+      {"features", r.num_features},
+      {"contrast_threshold", round(r.contrast_threshold, 1e6)},
+      {"extractions", r.extractions},
+      {"verified", r.num_verified},
+      {"matches", r.num_matches},
+      {"inliers", r.num_inliers},
+      {"reprojection_px", round(r.mean_reprojection_error_px, 1e3)},
+      {"solver", SolverName(r.solver)},
+      {"used_gravity", r.used_gravity != 0},
+      {"path", PathName(r.path)},
+      {"db_image", db ? nlohmann::ordered_json(db) : nlohmann::ordered_json(nullptr)},
+      {"times_ms",
+       {{"decode", round(decode_ms, 1e2)},
+        {"convert", round(r.times.convert_ms, 1e2)},
+        {"extract", round(r.times.extract_ms, 1e2)},
+        {"search", round(r.times.search_ms, 1e2)},
+        {"vote", round(r.times.vote_ms, 1e2)},
+        {"verify", round(r.times.verify_ms, 1e2)},
+        {"pose", round(r.times.pose_ms, 1e2)},
+        {"total", round(r.times.total_ms, 1e2)}}}};
+  return line;
+}
+
 struct LocalizeArgs {
   std::string map, kapture, out, jsonl, overlay, db_images;
   vloc_solver solver = VLOC_SOLVER_AUTO;
   uint32_t max_image_size = 0, max_features = 0;
   unsigned threads = 1;
   bool no_gravity = false, quiet = false;
+  bool sequence = false;
+  std::string odometry;
+  double timestamp_scale = 1e-6;
 };
 
 void AddOptions(CLI::App* app, LocalizeArgs* a, const vloc_localizer_options& defaults) {
@@ -135,7 +205,181 @@ void AddOptions(CLI::App* app, LocalizeArgs* a, const vloc_localizer_options& de
                   "Where the database images are (default: the map's source folder's "
                   "sensors/records_data)");
   app->add_flag("--no-gravity", a->no_gravity, "Ignore records_accelerometer.txt");
+  app->add_flag("--sequence", a->sequence,
+                "Run the frames through the tracker in timestamp order (one thread): a pose per "
+                "frame from the prediction when a frame has no fix; --jsonl gains timestamp, "
+                "state, path and fix");
+  app->add_option("--odometry", a->odometry,
+                  "With --sequence: the app's odometry, kapture trajectory lines 'timestamp, "
+                  "device, qw, qx, qy, qz, tx, ty, tz' (world to camera in the odometry's own "
+                  "frame, e.g. sensors/odometry.txt of vloc-sim's query_seq/); the tracker gets "
+                  "the relative motion between consecutive frames");
+  app->add_option("--timestamp-scale", a->timestamp_scale,
+                  "Seconds per kapture timestamp unit, for --sequence (default 1e-6: microseconds)")
+      ->check(CLI::PositiveNumber);
   app->add_flag("--quiet", a->quiet, "No progress or summary");
+}
+
+// Odometry poses by timestamp: kapture trajectory lines, world to camera in
+// the odometry's own frame.
+Status ReadOdometry(const std::string& path, std::map<int64_t, Pose>* out) {
+  FILE* f = std::fopen(path.c_str(), "r");
+  if (!f) return {StatusCode::kIo, "cannot read --odometry " + path};
+  char line[1024];
+  int lineno = 0;
+  Status st;
+  while (std::fgets(line, sizeof(line), f)) {
+    ++lineno;
+    const char* p = line;
+    while (*p == ' ' || *p == '\t') ++p;
+    if (*p == '#' || *p == '\n' || *p == '\0') continue;
+    char* end = nullptr;
+    const long long ts = std::strtoll(p, &end, 10);
+    p = end;
+    while (*p == ',' || *p == ' ') ++p;
+    while (*p && *p != ',') ++p;  // the device id
+    double v[7];
+    int k = 0;
+    for (; k < 7; ++k) {
+      while (*p == ',' || *p == ' ') ++p;
+      v[k] = std::strtod(p, &end);
+      if (end == p || !std::isfinite(v[k])) break;
+      p = end;
+    }
+    if (k < 7) {
+      st = {StatusCode::kInvalidArgument,
+            path + ":" + std::to_string(lineno) +
+                ": expected 'timestamp, device, qw, qx, qy, qz, tx, ty, tz'"};
+      break;
+    }
+    (*out)[ts] = Pose::FromQuaternion(v[0], v[1], v[2], v[3], Eigen::Vector3d(v[4], v[5], v[6]));
+  }
+  std::fclose(f);
+  return st;
+}
+
+// --sequence: the frames in timestamp order through one tracker.
+int RunSequence(const LocalizeArgs& args, const vloc_localizer_options& opt,
+                const ImageDataset& ds, vloc_map* map, double open_ms) {
+  std::map<int64_t, Pose> odometry;
+  if (!args.odometry.empty()) {
+    const Status st = ReadOdometry(args.odometry, &odometry);
+    if (!st.ok()) return Fail(st.message);
+  }
+  const size_t n = ds.images.size();
+  std::vector<size_t> order(n);
+  for (size_t i = 0; i < n; ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    return ds.images[a].timestamp < ds.images[b].timestamp;
+  });
+  for (size_t k = 1; k < n; ++k) {
+    if (ds.images[order[k]].timestamp == ds.images[order[k - 1]].timestamp) {
+      return Fail("--sequence: frames " + ds.images[order[k - 1]].name + " and " +
+                  ds.images[order[k]].name + " have the same timestamp");
+    }
+  }
+  // Opened before any frame runs, so that an unwritable path fails first.
+  FILE* f = std::fopen(args.out.c_str(), "w");
+  if (!f) return Fail("cannot write " + args.out);
+  FILE* j = nullptr;
+  if (!args.jsonl.empty()) {
+    j = std::fopen(args.jsonl.c_str(), "w");
+    if (!j) {
+      std::fclose(f);
+      return Fail("cannot write " + args.jsonl);
+    }
+  }
+  vloc_tracker* tracker = nullptr;
+  char msg[512];
+  vloc_status s = vloc_tracker_create(map, &opt, nullptr, &tracker, msg, sizeof(msg));
+  if (s != VLOC_OK) return Fail(std::string("cannot create a tracker: ") + msg);
+  Progress progress("tracking", n, args.quiet);
+  size_t with_pose = 0, errors = 0;
+  size_t per_state[4] = {0, 0, 0, 0};
+  std::vector<double> totals;
+  const Pose* previous_odometry = nullptr;
+  for (size_t k = 0; k < n; ++k) {
+    const PosedImage& im = ds.images[order[k]];
+    Timer dt;
+    cv::Mat bgr = cv::imread(im.path, cv::IMREAD_COLOR);
+    const double decode_ms = dt.ElapsedMs();
+    vloc_track_result tr{};
+    tr.struct_size = sizeof(tr);
+    vloc_result fix{};
+    fix.struct_size = sizeof(fix);
+    std::string error;
+    // The odometry's relative motion from the previous frame to this one.
+    auto odo = odometry.find(im.timestamp);
+    const Pose* this_odometry = odo != odometry.end() ? &odo->second : nullptr;
+    vloc_motion motion{};
+    const vloc_motion* mp = nullptr;
+    if (this_odometry && previous_odometry) {
+      const Pose m = (*this_odometry) * previous_odometry->Inverse();
+      const Eigen::Quaterniond q = m.Quaternion();
+      motion = {sizeof(motion), q.w(), q.x(), q.y(), q.z(), m.t.x(), m.t.y(), m.t.z()};
+      mp = &motion;
+    }
+    previous_odometry = this_odometry;
+    if (bgr.empty()) {
+      s = VLOC_ERROR_IO;
+      error = "cannot read " + im.path;
+    } else {
+      const vloc_image vi = ToVlocImage(bgr);
+      const vloc_camera cam = ToVlocCamera(im.camera, bgr.cols, bgr.rows);
+      vloc_gravity g{};
+      const vloc_gravity* gp = nullptr;
+      auto acc = ds.accelerometer.find(im.timestamp);
+      if (!args.no_gravity && acc != ds.accelerometer.end()) {
+        g = ToVlocGravity(acc->second);
+        gp = &g;
+      }
+      s = vloc_tracker_push(tracker, double(im.timestamp) * args.timestamp_scale, &vi, &cam, gp,
+                            mp, &tr, &fix);
+      if (s != VLOC_OK) error = vloc_tracker_last_error(tracker);
+    }
+    if (s != VLOC_OK) {
+      ++errors;
+      std::fprintf(stderr, "vloc-localize: %s: %s (%s)\n", im.name.c_str(), error.c_str(),
+                   vloc_status_str(s));
+    } else {
+      ++per_state[std::min<uint32_t>(tr.state, 3)];
+      totals.push_back(tr.total_ms);
+      if (tr.state != VLOC_TRACK_LOST) {
+        ++with_pose;
+        std::fprintf(f, "%s %.10f %.10f %.10f %.10f %.10f %.10f %.10f\n", im.name.c_str(), tr.qw,
+                     tr.qx, tr.qy, tr.qz, tr.tx, tr.ty, tr.tz);
+      }
+    }
+    if (j) {
+      const vloc_status fs = s == VLOC_OK ? fix.status : s;
+      nlohmann::ordered_json line = ResultJson(im.name, fs, fix, decode_ms, map);
+      line["timestamp"] = im.timestamp;
+      line["state"] = s == VLOC_OK ? StateName(tr.state) : "lost";
+      line["path"] = PathName(fix.path);
+      line["fix"] = FixName(tr.fix);
+      line["track_confidence"] = std::round(tr.confidence * 1e4) / 1e4;
+      line["times_ms"]["localize"] = line["times_ms"]["total"];
+      line["times_ms"]["total"] = std::round(tr.total_ms * 1e2) / 1e2;
+      if (!error.empty()) line["error"] = error;
+      std::fprintf(j, "%s\n",
+                   line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
+    }
+    progress.Advance();
+  }
+  progress.Finish();
+  std::fclose(f);
+  if (j) std::fclose(j);
+  vloc_tracker_destroy(tracker);
+  std::sort(totals.begin(), totals.end());
+  if (!args.quiet) {
+    std::printf("tracked %zu frames: %zu with a pose (%zu tracking, %zu relocalised, %zu predicted, "
+                "%zu lost), %zu errors; map opened in %.1f ms; median %.1f ms per frame\n",
+                n, with_pose, per_state[VLOC_TRACK_TRACKING], per_state[VLOC_TRACK_RELOCALISED],
+                per_state[VLOC_TRACK_PREDICTED], per_state[VLOC_TRACK_LOST], errors, open_ms,
+                totals.empty() ? 0.0 : totals[totals.size() / 2]);
+  }
+  vloc_map_close(map);
+  return errors ? 1 : 0;
 }
 
 int Run(const LocalizeArgs& args) {
@@ -161,6 +405,13 @@ int Run(const LocalizeArgs& args) {
   vloc_map_info info;
   info.struct_size = sizeof(info);
   vloc_map_get_info(map, &info);
+  if (args.sequence) {
+    if (threads > 1) {
+      vloc_map_close(map);
+      return Fail("--sequence runs one tracker on one thread: leave --threads out");
+    }
+    return RunSequence(args, opt, ds, map, open_ms);
+  }
 
   const size_t n = ds.images.size();
   std::vector<Outcome> out(n);
@@ -223,36 +474,7 @@ int Run(const LocalizeArgs& args) {
     }
     if (o.status == VLOC_OK || o.status == VLOC_NOT_LOCALISED) totals.push_back(r.times.total_ms);
     if (j) {
-      const char* db = r.db_image_index != UINT32_MAX ? vloc_map_image_name(map, r.db_image_index) : nullptr;
-      // Numbers rounded as before (4 decimals, 3 for pixels, 2 for ms) to keep the lines short.
-      auto round = [](double v, double scale) { return std::round(v * scale) / scale; };
-      nlohmann::ordered_json line = {
-          {"image", ds.images[i].name},
-          {"status", vloc_status_str(o.status)},
-          {"confidence", round(r.confidence, 1e4)},
-          {"retrieval_confidence", round(r.retrieval_confidence, 1e4)},
-          {"pose_confidence", round(r.pose_confidence, 1e4)},
-          {"predicted_error", round(r.predicted_position_error, 1e4)},
-          {"calibrated", r.has_calibrated_confidence != 0},
-          {"features", r.num_features},
-          {"contrast_threshold", round(r.contrast_threshold, 1e6)},
-          {"extractions", r.extractions},
-          {"verified", r.num_verified},
-          {"matches", r.num_matches},
-          {"inliers", r.num_inliers},
-          {"reprojection_px", round(r.mean_reprojection_error_px, 1e3)},
-          {"solver", SolverName(r.solver)},
-          {"used_gravity", r.used_gravity != 0},
-          {"db_image", db ? nlohmann::ordered_json(db) : nlohmann::ordered_json(nullptr)},
-          {"times_ms",
-           {{"decode", round(o.decode_ms, 1e2)},
-            {"convert", round(r.times.convert_ms, 1e2)},
-            {"extract", round(r.times.extract_ms, 1e2)},
-            {"search", round(r.times.search_ms, 1e2)},
-            {"vote", round(r.times.vote_ms, 1e2)},
-            {"verify", round(r.times.verify_ms, 1e2)},
-            {"pose", round(r.times.pose_ms, 1e2)},
-            {"total", round(r.times.total_ms, 1e2)}}}};
+      nlohmann::ordered_json line = ResultJson(ds.images[i].name, o.status, r, o.decode_ms, map);
       if (!o.error.empty()) line["error"] = o.error;
       std::fprintf(j, "%s\n", line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
     }
