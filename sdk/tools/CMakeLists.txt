@@ -9,7 +9,7 @@ vloc_add_offline_library(vloc_tool_main SOURCES tool_main.cc
 if(VLOC_BUILD_TOOLS)
   add_executable(vloc-localize vloc_localize.cc)
   target_link_libraries(vloc-localize PRIVATE vloc_maps vloc_tool_main)
-  add_executable(vloc-eval vloc_eval.cc)
+  add_executable(vloc-eval vloc_eval.cc eval_sequence.cc)
   target_link_libraries(vloc-eval PRIVATE vloc_maps vloc_tool_main)
   if(VLOC_INSTALL)
     install(TARGETS vloc-localize vloc-eval RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -17,6 +17,7 @@
 #include "map/map_reader.h"
 #include "mapping/kapture.h"
 #include "plot/map_plot.h"
+#include "eval_sequence.h"
 #include "mapping/api_glue.h"
 #include "tool_main.h"
 
@@ -95,8 +96,8 @@ int ConfidenceReport(const std::string& path, const ImageDataset& ds,
 }
 
 struct EvalArgs {
-  std::string gt, query, est, plot, map, details;
-  bool json = false;
+  std::string gt, query, est, plot, map, details, jsonl;
+  bool json = false, sequence = false;
 };
 
 int Run(const EvalArgs& args) {
@@ -112,6 +113,12 @@ int Run(const EvalArgs& args) {
   if (!st.ok()) return Fail(st.message);
 
   std::map<std::string, Pose> est;
+  if (args.sequence && IsDirectory(args.est)) {
+    return Fail("--est " + args.est + " is a folder; give the pose file vloc-localize --out wrote");
+  }
+  if (args.sequence && !IsRegularFile(args.est)) {
+    return Fail("--est " + args.est + " does not exist; give the pose file vloc-localize --out wrote");
+  }
   std::ifstream in(args.est);
   if (!in) return Fail("cannot read " + args.est);
   std::string line;
@@ -133,6 +140,11 @@ int Run(const EvalArgs& args) {
       return Fail(args.est + ":" + std::to_string(lineno) + ": zero quaternion");
     }
     est[name] = Pose::FromQuaternion(v[0], v[1], v[2], v[3], Eigen::Vector3d(v[4], v[5], v[6]));
+  }
+
+  if (args.sequence && est.empty()) {
+    return Fail("--est " + args.est + " has no pose lines ('image_path qw qx qy qz tx ty tz'); "
+                "check it is vloc-localize's --out file of this run");
   }
 
   std::vector<Err> errs;
@@ -183,6 +195,14 @@ int Run(const EvalArgs& args) {
     const int rc = ConfidenceReport(args.details, ds, errs_by_name);
     if (rc) return rc;
   }
+  nlohmann::ordered_json sequence;
+  if (args.sequence) {
+    try {
+      sequence = EvaluateSequence(qdir, ds, est, args.jsonl);
+    } catch (const tools::ToolError& e) {
+      return Fail(e.what());
+    }
+  }
   if (args.json) {
     auto round = [](double v, double scale) { return std::round(v * scale) / scale; };
     nlohmann::ordered_json j;
@@ -192,6 +212,7 @@ int Run(const EvalArgs& args) {
     j["missing"] = missing;
     j["median_m"] = std::isfinite(med_m) ? nlohmann::ordered_json(round(med_m, 1e6)) : nlohmann::ordered_json(nullptr);
     j["median_deg"] = round(med_deg, 1e6);
+    if (args.sequence) j["sequence"] = sequence;
     std::printf("%s\n", j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
     return 0;
   }
@@ -205,6 +226,7 @@ int Run(const EvalArgs& args) {
   if (std::isfinite(med_m)) std::printf("median position    %.4f m\n", med_m);
   else std::printf("median position    inf (most queries have no pose)\n");
   std::printf("median rotation    %.3f deg\n", med_deg);
+  if (args.sequence) PrintSequenceReport(sequence);
   return 0;
 }
 
@@ -230,6 +252,16 @@ int main(int argc, char** argv) {
   app.add_option("--details", a.details,
                  "vloc-localize's --jsonl lines: adds the confidence evaluation (label accuracy, "
                  "a reliability table, the rate of false 'localised' answers)");
+  CLI::Option* seq = app.add_flag(
+      "--sequence", a.sequence,
+      "Score a tracked sequence (vloc-localize --sequence) in timestamp order: the share of all "
+      "frames within (0.25 m, 2 deg), (0.5 m, 5 deg), (5 m, 10 deg), median errors of the posed "
+      "frames, frame-to-frame jitter, the worst error per tracker state, the frames to recover "
+      "from each kidnap, and per sequence_details.txt kind; JSON: the \"sequence\" object");
+  app.add_option("--jsonl", a.jsonl,
+                 "vloc-localize --jsonl lines of the run: the tracker state of each frame and its "
+                 "time (frame-by-frame lines: status ok = \"localised\", else \"lost\")")
+      ->needs(seq);
   app.add_flag("--json", a.json, "One JSON object instead of text");
   return vloc::tools::RunMain(&app, argc, argv, [&] { return vloc::Run(a); });
 }
