@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <fstream>
 #include <limits>
@@ -166,21 +167,53 @@ void ReadJsonl(const std::string& path, const NameIndex& index, std::vector<Fram
   if (used == 0) throw ToolError("--jsonl " + path + " has no frame lines (\"image\": ...)");
 }
 
-// sequence_details.txt, in the split folder beside sensors/ (as vloc-sim's
-// query_details.txt): "timestamp, image_path, kind[, ...]" per frame.
+// sequence_details.txt, in the split folder beside sensors/, in one of two
+// layouts: vloc-sim's, a header line naming whitespace-separated columns
+// ("index timestamp kind people mapped_fraction"; frames matched by
+// timestamp), or query_details.txt's "timestamp, image_path, kind[, ...]"
+// (frames matched by image path).
 bool ReadDetails(const std::string& path, const NameIndex& index, std::vector<Frame>* frames) {
   std::ifstream in(path);
   if (!in) return false;
+  std::map<int64_t, size_t> by_timestamp;
+  for (size_t i = 0; i < frames->size(); ++i) by_timestamp[(*frames)[i].gt->timestamp] = i;
   std::string line;
   int lineno = 0;
+  long ts_col = -1, kind_col = -1;  // set by a header line
   while (std::getline(in, line)) {
     ++lineno;
     line = Trim(line);
     if (line.empty() || line[0] == '#') continue;
+    const std::string where = path + ":" + std::to_string(lineno) + ": ";
     std::vector<std::string> fields;
+    if (line.find(',') == std::string::npos) {
+      std::stringstream ss(line);
+      for (std::string x; ss >> x;) fields.push_back(x);
+      if (ts_col < 0) {  // the header
+        for (size_t k = 0; k < fields.size(); ++k) {
+          if (fields[k] == "timestamp") ts_col = long(k);
+          if (fields[k] == "kind") kind_col = long(k);
+        }
+        if (ts_col < 0 || kind_col < 0) {
+          throw ToolError(where + "expected a header naming the 'timestamp' and 'kind' columns");
+        }
+        continue;
+      }
+      if (long(fields.size()) <= std::max(ts_col, kind_col)) {
+        throw ToolError(where + "fewer columns than the header names");
+      }
+      char* end = nullptr;
+      const long long ts = std::strtoll(fields[size_t(ts_col)].c_str(), &end, 10);
+      auto it = by_timestamp.find(ts);
+      if (*end != '\0' || it == by_timestamp.end()) {
+        throw ToolError(where + "timestamp '" + fields[size_t(ts_col)] +
+                        "' is not in the ground truth");
+      }
+      (*frames)[it->second].kind = fields[size_t(kind_col)];
+      continue;
+    }
     std::stringstream ss(line);
     for (std::string x; std::getline(ss, x, ',');) fields.push_back(Trim(x));
-    const std::string where = path + ":" + std::to_string(lineno) + ": ";
     if (fields.size() < 3 || fields[2].empty()) {
       throw ToolError(where + "expected 'timestamp, image_path, kind'");
     }
