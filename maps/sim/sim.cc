@@ -200,6 +200,7 @@ std::vector<RigFrame> MappingWalk(const World& world, int frames, uint64_t seed)
       fr.world_to_rig = RoundTripPose(CameraToWorld(R_cw, centre), nullptr);
       fr.position = pos;
       fr.heading = h;
+      fr.route_s = s;
       out.push_back(fr);
     }
   }
@@ -228,9 +229,16 @@ PinholeCamera MappingCamera(const SimOptions& o) {
 }
 
 PinholeCamera QueryCamera(const SimOptions& o, bool portrait) {
-  const int w = std::max(o.query_width, o.query_height),
-            h = std::min(o.query_width, o.query_height);
-  const double f = o.query_focal > 0 ? o.query_focal : 0.8 * w;
+  return PhoneCamera(o.query_width, o.query_height, o.query_focal, portrait);
+}
+
+PinholeCamera SequenceCamera(const SimOptions& o) {
+  return PhoneCamera(o.sequence_width, o.sequence_height, 0, o.sequence_portrait);
+}
+
+PinholeCamera PhoneCamera(int width, int height, double focal, bool portrait) {
+  const int w = std::max(width, height), h = std::min(width, height);
+  const double f = focal > 0 ? focal : 0.8 * w;
   // A phone: square pixels, principal point a little off centre.
   const double ox = 0.0027 * w, oy = -0.0021 * w;
   PinholeCamera c;
@@ -364,6 +372,31 @@ std::vector<MapView> MapViews(const std::vector<RigFrame>& frames, int images) {
   return views;
 }
 
+// A person `height` tall standing at `foot` on `floor`, a camera-facing
+// billboard for a camera looking along `dir`; `texture_seed` picks the clothes.
+Quad PersonQuad(const World& world, const Vector2d& foot, const Vector2d& dir, double height,
+                int floor, uint64_t texture_seed) {
+  TextureSpec ts;
+  ts.kind = TextureKind::kPerson;
+  ts.seed = texture_seed;
+  ts.px_per_m = 150;
+  ts.width = 90;
+  ts.height = 270;
+  ts.alpha = true;
+  const double width = height / 3.0;
+  Quad q;
+  const Vector2d left = foot - 0.5 * width * RightOf(dir);
+  q.origin = Vector3d(left.x(), world.layout.FloorY(floor) - height, left.y());
+  const Vector2d uu = width * RightOf(dir);
+  q.u = Vector3d(uu.x(), 0, uu.y());
+  q.v = Vector3d(0, height, 0);
+  q.texture = MakeTexture(ts);
+  q.double_sided = true;
+  q.surface = Surface::kPerson;
+  q.floor = floor;
+  return q;
+}
+
 class QueryPlanner {
  public:
   QueryPlanner(const World& world, const std::vector<RigFrame>& frames, const SimOptions& o,
@@ -398,13 +431,34 @@ class QueryPlanner {
       resp.motion_blur_px = r.Uniform(0.007, 0.017) * longer;
       resp.motion_blur_angle = r.Uniform(0, kPi);
     } else if (h.kind == HardKind::kDark) {
-      resp.gain = r.Uniform(0.1, 0.2);
-      resp.gamma = r.Uniform(0.95, 1.05);
-      resp.noise_sigma = r.Uniform(3.0, 6.0);
+      DarkResponse(r, &resp);
     }
     resp.seed = Mix(o_.seed, 0x4A2D5, uint64_t(index));
     return h;
   }
+
+  // Under-exposed, noisy (HardKind::kDark).
+  static void DarkResponse(Rng& r, ImageResponse* resp) {
+    resp->gain = r.Uniform(0.1, 0.2);
+    resp->gamma = r.Uniform(0.95, 1.05);
+    resp->noise_sigma = r.Uniform(3.0, 6.0);
+  }
+
+  // Lighting and camera response unlike the mapping run (the seed is the caller's).
+  static void OrdinaryResponse(Rng& r, ImageResponse* resp) {
+    resp->gain = r.Uniform(0.65, 1.35);
+    resp->gamma = r.Uniform(0.8, 1.25);
+    for (int k = 0; k < 3; ++k) resp->tint[k] = r.Uniform(0.88, 1.12);
+    resp->gradient = r.Uniform(-0.15, 0.15);
+    resp->gradient_angle = r.Uniform(0, 2 * kPi);
+    resp->vignette = r.Uniform(0.1, 0.3);
+    resp->blur_sigma = r.Uniform(0.5, 0.9);
+    resp->noise_sigma = r.Uniform(1.5, 3.0);
+  }
+
+  // Share of the shot seen by at least two mapping images, and the rest of
+  // QueryShot's fractions; on a 1/8 resolution render.
+  void Score(QueryShot* shot) { ScoreShot(shot); }
 
  private:
   QueryShot PlanFrom(Rng& r, int index, bool people) {
@@ -590,18 +644,6 @@ class QueryPlanner {
     return meas;
   }
 
-  // Lighting and camera response unlike the mapping run (the seed is the caller's).
-  static void OrdinaryResponse(Rng& r, ImageResponse* resp) {
-    resp->gain = r.Uniform(0.65, 1.35);
-    resp->gamma = r.Uniform(0.8, 1.25);
-    for (int k = 0; k < 3; ++k) resp->tint[k] = r.Uniform(0.88, 1.12);
-    resp->gradient = r.Uniform(-0.15, 0.15);
-    resp->gradient_angle = r.Uniform(0, 2 * kPi);
-    resp->vignette = r.Uniform(0.1, 0.3);
-    resp->blur_sigma = r.Uniform(0.5, 0.9);
-    resp->noise_sigma = r.Uniform(1.5, 3.0);
-  }
-
   bool Propose(Rng& r, int index, QueryShot* shot) {
     const RigFrame& fr = frames_[size_t(r.Int(int(frames_.size())))];
     const int f = fr.floor;
@@ -679,27 +721,9 @@ class QueryPlanner {
       const double lat = r.Uniform(-1, 1) * dp * std::tan(half_fov) * 0.9;
       const double height = r.Uniform(1.55, 1.9);
       const Vector2d foot = cam + dp * dir + lat * RightOf(dir);
-      TextureSpec ts;
-      ts.kind = TextureKind::kPerson;
-      ts.seed = Mix(o_.seed, 0x9E0F1E, uint64_t(index) * 16 + uint64_t(k));
-      ts.px_per_m = 150;
-      ts.width = 90;
-      ts.height = 270;
-      ts.alpha = true;
-      TextureRef tex = MakeTexture(ts);
       if (!world_.IsStandable(f, foot.x(), foot.y(), 0.35)) continue;
-      const double width = height / 3.0;
-      Quad q;
-      const Vector2d left = foot - 0.5 * width * RightOf(dir);
-      q.origin = Vector3d(left.x(), world_.layout.FloorY(f) - height, left.y());
-      const Vector2d uu = width * RightOf(dir);
-      q.u = Vector3d(uu.x(), 0, uu.y());
-      q.v = Vector3d(0, height, 0);
-      q.texture = tex;
-      q.double_sided = true;
-      q.surface = Surface::kPerson;
-      q.floor = f;
-      shot->people.push_back(q);
+      shot->people.push_back(
+          PersonQuad(world_, foot, dir, height, f, Mix(o_.seed, 0x9E0F1E, uint64_t(index) * 16 + uint64_t(k))));
     }
     shot->accelerometer = Accelerometer(shot->pose, r);
     OrdinaryResponse(r, &shot->response);
@@ -720,7 +744,7 @@ class QueryPlanner {
 
   // Share of the query seen by at least two mapping images (depth-consistent),
   // share on shop fronts, share hidden by people; on a 1/8 resolution render.
-  void Score(QueryShot* shot) {
+  void ScoreShot(QueryShot* shot) {
     const PinholeCamera low = shot->camera.Scaled(0.125);
     RenderOptions ro;
     ro.colour = false;
@@ -838,6 +862,457 @@ const char* HardKindName(HardKind kind) {
 }
 
 // ---------------------------------------------------------------------------
+// The 30 fps sequence (see sim.h's header comment).
+
+const char* SequenceKindName(SequenceKind kind) {
+  switch (kind) {
+    case SequenceKind::kNormal:
+      return "normal";
+    case SequenceKind::kDark:
+      return "dark";
+    case SequenceKind::kBlur:
+      return "blur";
+    case SequenceKind::kKidnap:
+      return "kidnap";
+  }
+  return "normal";
+}
+
+namespace {
+
+// A smooth signal: a sum of sinusoids, amplitudes and periods as given, phases random.
+struct Wave {
+  std::vector<double> amp, freq, phase;
+  Wave() = default;
+  Wave(Rng& r, std::initializer_list<std::pair<double, double>> amp_period) {
+    for (const auto& [a, p] : amp_period) {
+      amp.push_back(a);
+      freq.push_back(1.0 / p);
+      phase.push_back(r.Uniform(0, 2 * kPi));
+    }
+  }
+  // Hand shake: `n` sinusoids of 2 to 8 Hz whose amplitudes add up to `total`.
+  static Wave Shake(Rng& r, int n, double total) {
+    Wave w;
+    double sum = 0;
+    for (int i = 0; i < n; ++i) {
+      w.amp.push_back(r.Uniform(0.3, 1.0));
+      sum += w.amp.back();
+      w.freq.push_back(r.Uniform(2.0, 8.0));
+      w.phase.push_back(r.Uniform(0, 2 * kPi));
+    }
+    for (double& a : w.amp) a *= total / sum;
+    return w;
+  }
+  double operator()(double t) const {
+    double v = 0;
+    for (size_t i = 0; i < amp.size(); ++i) v += amp[i] * std::sin(2 * kPi * freq[i] * t + phase[i]);
+    return v;
+  }
+};
+
+double Clamp(double v, double lo, double hi) { return std::min(hi, std::max(lo, v)); }
+
+// The planned yaw from the walking direction, degrees: dwell on one side, then
+// a cosine pan (peak rate 40 to 70 deg/s) to the other side or elsewhere on the same.
+std::vector<double> PlanPans(Rng& r, int n, double dt) {
+  std::vector<double> yaw(size_t(n), 0.0);
+  double side = r.Chance(0.5) ? 1.0 : -1.0;
+  double cur = side * r.Uniform(30, 55);
+  int k = 0;
+  while (k < n) {
+    const int dwell = int(r.Uniform(1.5, 4.0) / dt);
+    for (int i = 0; i < dwell && k < n; ++i) yaw[size_t(k++)] = cur;
+    if (r.Chance(0.75)) side = -side;
+    const double next = side * r.Uniform(30, 55);
+    const double rate = r.Uniform(40, 70);
+    const double span = std::max(0.6, kPi * std::fabs(next - cur) / (2 * rate));
+    const int steps = std::max(1, int(std::ceil(span / dt)));
+    for (int i = 1; i <= steps && k < n; ++i)
+      yaw[size_t(k++)] = cur + (next - cur) * 0.5 * (1 - std::cos(kPi * i / steps));
+    cur = next;
+  }
+  return yaw;
+}
+
+double AngleBetween(const Matrix3d& a, const Matrix3d& b) {
+  return Eigen::AngleAxisd(a * b.transpose()).angle();
+}
+
+}  // namespace
+
+Status PlanSequence(const World& world, const std::vector<RigFrame>& rig,
+                    const SimOptions& o, TextureCache* cache, Sequence* out) {
+  *out = Sequence();
+  const int n = o.sequence_frames;
+  if (n <= 0) return Status::Ok();
+  if (rig.empty() || world.walk_paths.empty())
+    return Fail(VLOC_ERROR_INVALID_ARGUMENT, "the sequence needs a mapping walk");
+  const uint64_t seed = o.sequence_seed ? o.sequence_seed : o.seed;
+  const double dt = kSequenceFrameUs * 1e-6;
+  Rng rp(Mix(seed, 0x5E91));  // the walk and the hand
+
+  // The level the walk used most, and the stretch of its route that it covered.
+  std::vector<int> per_floor(world.walk_paths.size(), 0);
+  for (const RigFrame& f : rig) ++per_floor[size_t(f.floor)];
+  const int floor = int(std::max_element(per_floor.begin(), per_floor.end()) - per_floor.begin());
+  const auto& path = world.walk_paths[size_t(floor)];
+  double s_max = 0;
+  for (const RigFrame& f : rig)
+    if (f.floor == floor) s_max = std::max(s_max, f.route_s);
+  const double lo = 0.5, hi = s_max - 0.5;
+  out->floor = floor;
+
+  // Distance walked at each frame.
+  const double v_mean = rp.Uniform(1.15, 1.25);
+  const Wave speed(rp, {{0.1, rp.Uniform(6, 12)}, {0.05, rp.Uniform(2.5, 4.5)}});
+  std::vector<double> walked(size_t(n), 0.0);
+  for (int k = 1; k < n; ++k)
+    walked[size_t(k)] =
+        walked[size_t(k) - 1] + Clamp(v_mean + speed((k - 1) * dt), 1.0, 1.4) * dt;
+
+  // The kidnap and where the two stretches lie on the route.
+  Rng rk(Mix(seed, 0x5E96));
+  int kidnap = -1;
+  if (n >= 60) {
+    const int a = int(std::ceil(0.55 * n)), b = int(std::floor(0.70 * n));
+    kidnap = rk.Int(a, std::max(a, b));
+  }
+  const double len_a = kidnap > 0 ? walked[size_t(kidnap) - 1] : walked.back();
+  const double len_b = kidnap > 0 ? walked.back() - walked[size_t(kidnap)] : 0;
+  if (hi - lo < std::max(len_a, len_b)) {
+    return Fail(VLOC_ERROR_INVALID_ARGUMENT,
+                Format("the mapped route is %.1f m long; %d frames at walking speed need %.1f m "
+                       "in one stretch: use more mapping images or fewer sequence frames",
+                       s_max, n, std::max(len_a, len_b)));
+  }
+  double s_a = rk.Uniform(lo, hi - len_a), s_b = 0;
+  if (kidnap > 0) {
+    double best = -1;
+    for (int t = 0; t < 400; ++t) {
+      const double sa = rk.Uniform(lo, hi - len_a), sb = rk.Uniform(lo, hi - len_b);
+      const double d = (PolylinePoint(path, sb) - PolylinePoint(path, sa + len_a)).norm();
+      if (d > best) best = d, s_a = sa, s_b = sb;
+      if (d >= 10.0) break;
+    }
+    if (best < 5.0) {
+      return Fail(VLOC_ERROR_INVALID_ARGUMENT,
+                  Format("the mapped route (%.1f m) leaves no room for a kidnap of 5 m with %d "
+                         "frames: use more mapping images or fewer sequence frames",
+                         s_max, n));
+    }
+  }
+
+  // The hand: lateral offset, height, bob, view angles, shake.
+  const Wave lateral(rp, {{0.22, rp.Uniform(8, 14)}, {0.1, rp.Uniform(3, 5)}});
+  const double lateral0 = rp.Uniform(-0.08, 0.08);
+  const double height0 = rp.Uniform(1.42, 1.48);
+  const Wave height(rp, {{0.015, rp.Uniform(5, 9)}});
+  const double step_len = rp.Uniform(0.65, 0.75), bob_phase = rp.Uniform(0, 2 * kPi);
+  const std::vector<double> pans = PlanPans(rp, n, dt);
+  const Wave yaw_wobble(rp, {{4.0, rp.Uniform(3, 7)}});
+  const double pitch0 = rp.Uniform(-3, 4), roll0 = rp.Uniform(-2, 2);
+  const Wave pitch_wave(rp, {{4.0, rp.Uniform(4, 9)}, {1.5, rp.Uniform(1.5, 3)}});
+  const Wave roll_wave(rp, {{2.0, rp.Uniform(3, 8)}});
+  Wave shake_rot[3], shake_pos[3];
+  for (Wave& w : shake_rot) w = Wave::Shake(rp, 3, rp.Uniform(0.2, 0.6));
+  for (Wave& w : shake_pos) w = Wave::Shake(rp, 2, rp.Uniform(0.001, 0.003));
+
+  struct Plan {
+    Vector3d centre;
+    Vector2d heading;
+    double yaw = 0, pitch = 0, roll = 0;
+    Matrix3d shake;
+  };
+  std::vector<Plan> plan(static_cast<size_t>(n));
+  for (int k = 0; k < n; ++k) {
+    const double t = k * dt;
+    const double s = kidnap < 0 || k < kidnap ? s_a + walked[size_t(k)]
+                                              : s_b + walked[size_t(k)] - walked[size_t(kidnap)];
+    Vector2d h = PolylinePoint(path, s + 1.0) - PolylinePoint(path, s - 1.0);
+    if (h.norm() < 1e-9) h = Vector2d(1, 0);
+    h.normalize();
+    const double d = walked[size_t(k)];
+    const double lat = Clamp(lateral0 + lateral(t), -0.4, 0.4) +
+                       0.005 * std::sin(kPi * d / step_len + bob_phase) + shake_pos[0](t);
+    const double up = height0 + height(t) - 0.006 * std::sin(2 * kPi * d / step_len + bob_phase) +
+                      shake_pos[1](t);
+    const Vector2d pos = PolylinePoint(path, s) + lat * RightOf(h) + shake_pos[2](t) * h;
+    Plan& p = plan[size_t(k)];
+    p.centre = Vector3d(pos.x(), world.layout.FloorY(floor) - up, pos.y());
+    p.heading = h;
+    p.yaw = pans[size_t(k)] + yaw_wobble(t);
+    p.pitch = Clamp(pitch0 + pitch_wave(t), -15, 10);
+    p.roll = roll0 + roll_wave(t);
+    p.shake = Ry(shake_rot[0](t) * kDeg) * Rx(shake_rot[1](t) * kDeg) * Rz(shake_rot[2](t) * kDeg);
+  }
+  // Yaw (degrees from the walking direction, after the correction `delta`) to a pose.
+  auto pose_of = [&](int k, double delta, double* yaw_out) {
+    const Plan& p = plan[size_t(k)];
+    const double yaw = Clamp(p.yaw + delta, -60, 60);
+    if (yaw_out) *yaw_out = yaw;
+    const Matrix3d R_cw =
+        Base(Turn(p.heading, yaw * kDeg)) * Rx(p.pitch * kDeg) * Rz(p.roll * kDeg) * p.shake;
+    return RoundTripPose(CameraToWorld(R_cw, p.centre), nullptr);
+  };
+
+  // People walking along or across the corridor, each through the view of the
+  // frame `kc` it is planned for (then seen for a few seconds around it).
+  struct Walker {
+    Vector2d at;   // foot at frame kc
+    Vector2d vel;  // m/s
+    int kc = 0, first = 0, last = -1;
+    double height = 1.7;
+    uint64_t texture_seed = 0;
+  };
+  std::vector<Walker> walkers;
+  {
+    Rng rw(Mix(seed, 0x5E92));
+    for (int k0 = 0; k0 < n; ++k0) {
+      if (!rw.Chance(0.4 * dt)) continue;  // 0.4 people a second
+      Walker w;
+      w.kc = std::min(n - 1, k0 + int(rw.Uniform(1.0, 2.5) / dt));
+      const Pose pc = pose_of(w.kc, 0, nullptr);
+      const Vector3d axis = pc.R.row(2).transpose();
+      Vector2d dir(axis.x(), axis.z());
+      dir = dir.norm() > 1e-6 ? dir.normalized() : plan[size_t(w.kc)].heading;
+      const Vector2d cam(plan[size_t(w.kc)].centre.x(), plan[size_t(w.kc)].centre.z());
+      w.at = cam + rw.Uniform(2.0, 5.5) * dir;
+      const Vector2d h = plan[size_t(w.kc)].heading;
+      Vector2d u = rw.Chance(0.6) ? h : RightOf(h);
+      if (rw.Chance(0.5)) u = -u;
+      w.vel = rw.Uniform(0.9, 1.4) * u;
+      w.height = rw.Uniform(1.55, 1.9);
+      w.texture_seed = Mix(seed, 0x5E97, walkers.size());
+      // In the corridor and clear of the phone, on one run of frames round kc.
+      auto ok = [&](int k) {
+        const Vector2d foot = w.at + (k - w.kc) * dt * w.vel;
+        const Vector2d c(plan[size_t(k)].centre.x(), plan[size_t(k)].centre.z());
+        const bool same_side = kidnap < 0 || ((k < kidnap) == (w.kc < kidnap));
+        return same_side && world.IsStandable(floor, foot.x(), foot.y(), 0.35) &&
+               (foot - c).norm() > 0.8;
+      };
+      if (!ok(w.kc)) continue;
+      const int span = int(3.0 / dt);
+      w.first = w.last = w.kc;
+      while (w.first > std::max(0, w.kc - span) && ok(w.first - 1)) --w.first;
+      while (w.last < std::min(n - 1, w.kc + span) && ok(w.last + 1)) ++w.last;
+      walkers.push_back(w);
+    }
+  }
+  const PinholeCamera camera = SequenceCamera(o);
+  const double half_fov = std::atan(0.5 * camera.width / camera.fx) + 10 * kDeg;
+  auto people_at = [&](int k, const Pose& pose) {
+    std::vector<Quad> people;
+    const Vector3d C = pose.Centre(), axis = pose.R.row(2).transpose();
+    Vector2d dir(axis.x(), axis.z());
+    dir = dir.norm() > 1e-6 ? dir.normalized() : plan[size_t(k)].heading;
+    for (const Walker& w : walkers) {
+      if (k < w.first || k > w.last) continue;
+      const Vector2d foot = w.at + (k - w.kc) * dt * w.vel;
+      const Vector2d to = foot - Vector2d(C.x(), C.z());
+      if (to.norm() > 15 || to.dot(dir) <= 0 ||
+          std::acos(Clamp(to.normalized().dot(dir), -1, 1)) > half_fov)
+        continue;
+      people.push_back(PersonQuad(world, foot, to.normalized(), w.height, floor, w.texture_seed));
+    }
+    return people;
+  };
+
+  // Every frame scored as a query is; where too little of the view is mapped,
+  // the yaw turns part of the way to the nearer rig camera direction (+-45
+  // deg), the correction spread smoothly over the neighbouring frames (a
+  // Gaussian of 12 frames, normalised so that overlapping ones do not add up).
+  constexpr double kMinMapped = 0.5;
+  constexpr double kSpread = 12;
+  QueryPlanner planner(world, rig, o, cache);
+  std::vector<QueryShot> shots(static_cast<size_t>(n));
+  std::vector<double> delta(size_t(n), 0.0), yaw(size_t(n), 0.0);
+  std::vector<char> dirty(size_t(n), 1);
+  auto shot_of = [&](int k) {
+    QueryShot q;
+    q.timestamp = k;
+    q.portrait = o.sequence_portrait;
+    q.camera = camera;
+    q.pose = pose_of(k, delta[size_t(k)], &yaw[size_t(k)]);
+    q.floor = floor;
+    q.kind = QueryKind::kFree;
+    q.people = people_at(k, q.pose);
+    return q;
+  };
+  {
+    Progress progress("sequence planning", size_t(n), o.quiet);
+    for (int iter = 0; iter < 6; ++iter) {
+      for (int k = 0; k < n; ++k) {
+        if (!dirty[size_t(k)]) continue;
+        shots[size_t(k)] = shot_of(k);
+        planner.Score(&shots[size_t(k)]);
+        dirty[size_t(k)] = 0;
+        if (iter == 0) progress.Advance();
+      }
+      std::vector<double> num(size_t(n), 0.0), den(size_t(n), 0.0);
+      bool any = false;
+      for (int j = 0; j < n; ++j) {
+        if (shots[size_t(j)].mapped_fraction >= kMinMapped) continue;
+        const double y = yaw[size_t(j)];
+        const double step = 0.4 * ((y >= 0 ? 45.0 : -45.0) - y);
+        if (std::fabs(step) < 1.0) continue;  // already there: not the yaw's fault
+        any = true;
+        const int r = int(3 * kSpread);
+        for (int k = std::max(0, j - r); k <= std::min(n - 1, j + r); ++k) {
+          const double w = std::exp(-0.5 * (k - j) * (k - j) / (kSpread * kSpread));
+          num[size_t(k)] += w * step;
+          den[size_t(k)] += w;
+        }
+      }
+      if (!any) break;
+      for (int k = 0; k < n; ++k) {
+        const double add = num[size_t(k)] / std::max(1.0, den[size_t(k)]);
+        if (std::fabs(add) < 0.05) continue;
+        delta[size_t(k)] += add;
+        dirty[size_t(k)] = 1;
+      }
+    }
+    progress.Finish();
+  }
+
+  // Dark and blurred frames at random, never in the first 10 nor at the kidnap.
+  std::vector<SequenceKind> kind(size_t(n), SequenceKind::kNormal);
+  if (kidnap > 0) kind[size_t(kidnap)] = SequenceKind::kKidnap;
+  Rng rh(Mix(seed, 0x5E93));
+  {
+    std::vector<int> pool;
+    for (int k = 10; k < n; ++k)
+      if (k != kidnap) pool.push_back(k);
+    for (size_t i = 0; i + 1 < pool.size(); ++i)
+      std::swap(pool[i], pool[i + size_t(rh.Int(int(pool.size() - i)))]);
+    const int dark = std::min(int(pool.size()), int(std::lround(0.01 * n)));
+    const int blur = std::min(int(pool.size()) - dark, int(std::lround(0.02 * n)));
+    for (int i = 0; i < dark + blur; ++i)
+      kind[size_t(pool[size_t(i)])] = i < dark ? SequenceKind::kDark : SequenceKind::kBlur;
+    out->dark = dark;
+    out->blur = blur;
+  }
+
+  // The camera response: one auto-exposure for the sequence, drifting slowly.
+  ImageResponse base;
+  QueryPlanner::OrdinaryResponse(rp, &base);
+  const Wave gain_wave(rp, {{0.04, rp.Uniform(5, 10)}});
+  // The fused gravity sensor's tilt error: 0.35 to 0.65 deg about a horizontal
+  // axis that turns slowly.
+  const double tilt0 = rp.Uniform(0.45, 0.55), tilt_axis0 = rp.Uniform(0, 2 * kPi);
+  const double tilt_period = rp.Uniform(20, 60);
+  const Wave tilt_wave(rp, {{0.1, rp.Uniform(4, 12)}});
+  Rng ra(Mix(seed, 0x5E95));
+
+  // VIO: its own gravity-aligned frame (a yaw psi0 and a translation t0 from
+  // the map's), its yaw drifting at `yaw_bias` with a random walk, its
+  // position integrating each frame's true displacement with a scale error and
+  // a slowly turning sideways error (together about 1% of the distance).
+  Rng rv(Mix(seed, 0x5E94));
+  const double psi0 = rv.Uniform(-kPi, kPi);
+  const Vector3d t0(rv.Uniform(-20, 20), rv.Uniform(-2, 2), rv.Uniform(-20, 20));
+  const double yaw_bias = (rv.Chance(0.5) ? 1 : -1) * rv.Uniform(0.05, 0.15) * kDeg;  // rad/s
+  const double scale_err = rv.Uniform(-0.006, 0.006);
+  double psi = 0, side_angle = rv.Uniform(0, 2 * kPi);
+  Vector3d c_vio = Vector3d::Zero(), last_step = Vector3d::Zero();
+
+  out->frames.resize(size_t(n));
+  const int64_t start_us = 1000000 + int64_t(rp.Int(1000000));
+  auto world_yaw = [](const Matrix3d& R_cw) {  // of the optical axis, Ry's sign
+    return std::atan2(R_cw(0, 2), R_cw(2, 2));
+  };
+  for (int k = 0; k < n; ++k) {
+    SequenceFrame& fr = out->frames[size_t(k)];
+    fr.shot = shots[size_t(k)];
+    QueryShot& q = fr.shot;
+    q.timestamp = start_us + int64_t(k) * kSequenceFrameUs;
+    fr.kind = kind[size_t(k)];
+    fr.yaw_deg = yaw[size_t(k)];
+    // Angular speed within the frame's own stretch of the walk.
+    const bool first_b = k == kidnap, last_a = kidnap > 0 && k == kidnap - 1;
+    const int ka = k == 0 || first_b ? k : k - 1, kb = k == n - 1 || last_a ? k : k + 1;
+    fr.angular_speed_dps =
+        kb > ka ? AngleBetween(shots[size_t(kb)].pose.R, shots[size_t(ka)].pose.R) / kDeg /
+                      ((kb - ka) * dt)
+                : 0;
+    // Gravity as the phone's fused sensor gives it.
+    const double t = k * dt;
+    const double ax = tilt_axis0 + 2 * kPi * t / tilt_period;
+    const Vector3d axis(std::cos(ax), 0, std::sin(ax));
+    const Vector3d g_up = Eigen::AngleAxisd((tilt0 + tilt_wave(t)) * kDeg, axis) *
+                          Vector3d(0, -kGravity, 0);
+    q.accelerometer = q.pose.R * g_up;
+    for (int i = 0; i < 3; ++i) q.accelerometer[i] += 0.01 * ra.Normal();
+    // Image.
+    q.response = base;
+    q.response.gain = base.gain * (1 + gain_wave(t));
+    q.response.seed = Mix(seed, 0x5E98, uint64_t(k));
+    if (fr.kind == SequenceKind::kDark) {
+      QueryPlanner::DarkResponse(rh, &q.response);
+    } else if (fr.kind == SequenceKind::kBlur) {
+      // The streak the view sweeps in a 20 to 33 ms exposure, along the image
+      // motion of the centre ray between the neighbouring frames.
+      const double exposure = rh.Uniform(0.020, 0.033);
+      const int longer = std::max(camera.width, camera.height);
+      q.response.motion_blur_px = std::max(
+          0.007 * longer, fr.angular_speed_dps * kDeg * exposure * camera.fx);
+      const Vector3d ray = q.pose.R.transpose() * Vector3d(0, 0, 1);
+      const Vector2d pa = camera.Project(shots[size_t(ka)].pose.R * ray),
+                     pb = camera.Project(shots[size_t(kb)].pose.R * ray);
+      q.response.motion_blur_angle =
+          (pb - pa).norm() > 1e-9 ? std::atan2(pb.y() - pa.y(), pb.x() - pa.x()) : 0.0;
+    }
+    // VIO.
+    const Matrix3d R_cw = q.pose.R.transpose();
+    const Vector3d c = q.pose.Centre();
+    if (k > 0) {
+      psi += yaw_bias * dt + 0.002 * kDeg * rv.Normal();
+      const Pose& prev = shots[size_t(k) - 1].pose;
+      if (first_b) {
+        // The VIO does not see the jump: its yaw turns as it did the frame
+        // before, and it moves as it did the frame before.
+        const Pose& prev2 = shots[size_t(k) - 2].pose;
+        const double wy = world_yaw(R_cw), wy1 = world_yaw(prev.R.transpose()),
+                     wy2 = world_yaw(prev2.R.transpose());
+        psi += (wy1 - wy2) - (wy - wy1);
+        c_vio += last_step;
+      } else {
+        const Vector3d step = c - prev.Centre();
+        side_angle += 0.05 * rv.Normal();
+        const Vector3d side(std::cos(side_angle), 0.1 * std::sin(0.5 * side_angle),
+                            std::sin(side_angle));
+        last_step = Ry(psi) * (step * (1 + scale_err) + 0.008 * step.norm() * side);
+        for (int i = 0; i < 3; ++i) last_step[i] += 0.0001 * rv.Normal();
+        c_vio += last_step;
+      }
+    } else {
+      c_vio = c;
+    }
+    Vector3d noise_rot, noise_pos;
+    for (int i = 0; i < 3; ++i) noise_rot[i] = 0.003 * kDeg * rv.Normal();
+    for (int i = 0; i < 3; ++i) noise_pos[i] = 0.0001 * rv.Normal();
+    const Matrix3d R_vio = Ry(psi0) * Ry(psi) * R_cw *
+                           Eigen::AngleAxisd(noise_rot.norm(), noise_rot.normalized()).matrix();
+    fr.vio = RoundTripPose(CameraToWorld(R_vio, Ry(psi0) * c_vio + t0 + noise_pos), nullptr);
+    if (k > 0 && !first_b) out->path_m += (c - shots[size_t(k) - 1].pose.Centre()).norm();
+  }
+  if (kidnap > 0) {
+    out->kidnap = kidnap;
+    out->jump_m = (shots[size_t(kidnap)].pose.Centre() - shots[size_t(kidnap) - 1].pose.Centre()).norm();
+  }
+  std::vector<double> mapped;
+  for (int k = 0; k < n; ++k) {
+    mapped.push_back(shots[size_t(k)].mapped_fraction);
+    out->adjusted += std::fabs(delta[size_t(k)]) > 0.5;
+  }
+  std::sort(mapped.begin(), mapped.end());
+  out->min_mapped = mapped.front();
+  out->median_mapped = mapped[mapped.size() / 2];
+  return Status::Ok();
+}
+
+// ---------------------------------------------------------------------------
 // Writing.
 
 namespace {
@@ -888,7 +1363,7 @@ Status PrepareOutput(const std::string& out) {
     std::getline(in, first);
     ours = first.rfind("vloc-sim", 0) == 0;
   }
-  for (const char* sub : {"mapping", "query", "query_hard"}) {
+  for (const char* sub : {"mapping", "query", "query_hard", "query_seq"}) {
     const fs::path p = root / sub;
     if (!fs::exists(p, ec)) continue;
     if (!ours && !fs::is_empty(p, ec)) {
@@ -906,37 +1381,92 @@ Status PrepareOutput(const std::string& out) {
   return Status::Ok();
 }
 
+// One image of a query split: its trajectory, records and accelerometer lines.
+struct SplitRecord {
+  int64_t timestamp = 0;
+  std::string device, image;  // sensor id, path under records_data/
+  Pose pose;
+  Vector3d accelerometer;
+};
+
 // A query split's kapture text files (sensors, trajectories, records,
-// accelerometer) and its query_details.txt.
-Status WriteQueryText(const std::string& qdir, const SimOptions& o,
-                      const std::vector<QueryShot>& shots, const std::string& details) {
-  const PinholeCamera land = QueryCamera(o, false), port = QueryCamera(o, true);
+// accelerometer) and `extra` files (path under `qdir`, text).
+Status WriteSplitText(const std::string& qdir, const std::string& camera_lines,
+                      const std::vector<SplitRecord>& rows,
+                      const std::vector<std::pair<std::string, std::string>>& extra) {
   std::string sensors = kHeader + std::string("# sensor_id, name, sensor_type, [sensor_params]+\n");
-  sensors += CameraLine("phone_landscape", "phone", land);
-  sensors += CameraLine("phone_portrait", "phone", port);
+  sensors += camera_lines;
   sensors += "accel, phone accelerometer, accelerometer\n";
   std::string traj = kHeader + std::string("# timestamp, device_id, qw, qx, qy, qz, tx, ty, tz\n");
   std::string records = kHeader + std::string("# timestamp, device_id, image_path\n");
   std::string accel = kHeader + std::string("# timestamp, device_id, x_acc, y_acc, z_acc\n");
-  for (const QueryShot& q : shots) {
-    const std::string dev = q.portrait ? "phone_portrait" : "phone_landscape";
-    const std::string name = "phone/" + Frame6(q.timestamp) + ".jpg";
+  for (const SplitRecord& q : rows) {
     std::string text;
     RoundTripPose(q.pose, &text);
-    traj += std::to_string(q.timestamp) + ", " + dev + ", " + text + "\n";
-    records += std::to_string(q.timestamp) + ", " + dev + ", " + name + "\n";
+    traj += std::to_string(q.timestamp) + ", " + q.device + ", " + text + "\n";
+    records += std::to_string(q.timestamp) + ", " + q.device + ", " + q.image + "\n";
     accel += Format("%lld, accel, %.6f, %.6f, %.6f\n", static_cast<long long>(q.timestamp),
                     q.accelerometer.x(), q.accelerometer.y(), q.accelerometer.z());
   }
-  for (const auto& [name, text] : {std::make_pair("sensors/sensors.txt", sensors),
-                                   std::make_pair("sensors/trajectories.txt", traj),
-                                   std::make_pair("sensors/records_camera.txt", records),
-                                   std::make_pair("sensors/records_accelerometer.txt", accel),
-                                   std::make_pair("query_details.txt", details)}) {
+  std::vector<std::pair<std::string, std::string>> files = {
+      {"sensors/sensors.txt", sensors},
+      {"sensors/trajectories.txt", traj},
+      {"sensors/records_camera.txt", records},
+      {"sensors/records_accelerometer.txt", accel}};
+  files.insert(files.end(), extra.begin(), extra.end());
+  for (const auto& [name, text] : files) {
     const Status st = WriteText(qdir + "/" + name, text);
     if (!st.ok()) return st;
   }
   return Status::Ok();
+}
+
+// query/ and query_hard/: sensors phone_landscape and phone_portrait, images
+// named by their timestamp (a query number), and query_details.txt.
+Status WriteQueryText(const std::string& qdir, const SimOptions& o,
+                      const std::vector<QueryShot>& shots, const std::string& details) {
+  std::vector<SplitRecord> rows;
+  for (const QueryShot& q : shots) {
+    SplitRecord r;
+    r.timestamp = q.timestamp;
+    r.device = q.portrait ? "phone_portrait" : "phone_landscape";
+    r.image = "phone/" + Frame6(q.timestamp) + ".jpg";
+    r.pose = q.pose;
+    r.accelerometer = q.accelerometer;
+    rows.push_back(r);
+  }
+  return WriteSplitText(qdir,
+                        CameraLine("phone_landscape", "phone", QueryCamera(o, false)) +
+                            CameraLine("phone_portrait", "phone", QueryCamera(o, true)),
+                        rows, {{"query_details.txt", details}});
+}
+
+// query_seq/: one sensor 'phone', images named by frame index, the VIO's
+// poses in sensors/odometry.txt and sequence_details.txt.
+Status WriteSequenceText(const std::string& qdir, const SimOptions& o, const Sequence& seq) {
+  std::vector<SplitRecord> rows;
+  std::string odometry = kHeader + std::string(
+                                       "# visual-inertial odometry, world-to-camera in its own "
+                                       "gravity-aligned frame\n"
+                                       "# timestamp, device_id, qw, qx, qy, qz, tx, ty, tz\n");
+  std::string details = "index timestamp kind people mapped_fraction\n";
+  for (size_t k = 0; k < seq.frames.size(); ++k) {
+    const SequenceFrame& f = seq.frames[k];
+    SplitRecord r;
+    r.timestamp = f.shot.timestamp;
+    r.device = "phone";
+    r.image = "phone/" + Frame6(int64_t(k)) + ".jpg";
+    r.pose = f.shot.pose;
+    r.accelerometer = f.shot.accelerometer;
+    rows.push_back(r);
+    std::string text;
+    RoundTripPose(f.vio, &text);
+    odometry += std::to_string(f.shot.timestamp) + ", vio, " + text + "\n";
+    details += Format("%zu %lld %s %zu %.3f\n", k, static_cast<long long>(f.shot.timestamp),
+                      SequenceKindName(f.kind), f.shot.people.size(), f.shot.mapped_fraction);
+  }
+  return WriteSplitText(qdir, CameraLine("phone", "phone", SequenceCamera(o)), rows,
+                        {{"sensors/odometry.txt", odometry}, {"sequence_details.txt", details}});
 }
 
 std::string Readme(const SimOptions& o, const World& world, const SimReport& rep) {
@@ -948,6 +1478,12 @@ std::string Readme(const SimOptions& o, const World& world, const SimReport& rep
     << " --queries " << o.queries << " --floors " << o.floors << " --image-size " << o.map_width
     << "x" << o.map_height;
   if (o.hard_frames > 0) s << " --hard-frames " << o.hard_frames;
+  if (o.sequence_frames > 0) {
+    s << " --sequence-frames " << o.sequence_frames << " --sequence-size " << o.sequence_width
+      << "x" << o.sequence_height;
+    if (o.sequence_portrait) s << " --sequence-portrait";
+    if (o.sequence_seed) s << " --sequence-seed " << o.sequence_seed;
+  }
   s << "\n"
     << "World: " << world.Describe() << "\n\n"
     << "World frame\n"
@@ -1023,6 +1559,61 @@ std::string Readme(const SimOptions& o, const World& world, const SimReport& rep
       s << (k ? ", " : " ") << rep.hard_per_kind[k] << " " << HardKindName(HardKind(k));
     s << "\n";
   }
+  if (rep.sequence_frames > 0) {
+    const PinholeCamera c = SequenceCamera(o);
+    s << "\nSequence (query_seq/, a kapture query split; no depth maps)\n"
+      << "  " << rep.sequence_frames << " frames at 30 fps (" << c.width << "x" << c.height
+      << ", one sensor 'phone'): a phone carried through the mall along the\n"
+      << "  mapping walk's route (on the level the walk used most), walking at 1.0 to 1.4 m/s "
+         "(varying smoothly),\n"
+      << "  up to 0.4 m to either side of the route (varying slowly), held in hand at 1.4 to 1.5 "
+         "m with a step bob.\n"
+      << "  Timestamps are MICROSECONDS: frame k at start + k * 33333. Images are "
+         "phone/NNNNNN.jpg, NNNNNN = k.\n"
+      << "  The phone looks within +-60 deg of yaw from the walking direction, mostly toward the "
+         "rig cameras'\n"
+      << "  -45 / +45 deg, panning slowly from side to side; pitch -15..+10 deg, roll a few "
+         "degrees; hand shake of\n"
+      << "  0.2 to 0.6 deg (2 to 8 Hz) and 1 to 3 mm. People walk along or across the corridor "
+         "through the view,\n"
+      << "  drawn where they are at each frame. About 1% of the frames are dark (gain 0.1 to 0.2, "
+         "noise 3 to 6 grey\n"
+      << "  levels) and 2% motion-blurred (the angular speed at that frame times a 20 to 33 ms "
+         "exposure, at least\n"
+      << "  0.7% of the longer side), never in the first 10 frames. With 60 frames or more, one "
+         "kidnap: at a frame\n"
+      << "  between 55% and 70% of the sequence the camera jumps at least 10 m along the route "
+         "(at least 5 m where\n"
+      << "  the route is short) and walks on. Frames that would see too little mapped surface "
+         "have their yaw turned,\n"
+      << "  smoothly over their neighbours, toward the nearer rig camera direction.\n"
+      << "  sensors/trajectories.txt: ground truth, world-to-camera as in query/.\n"
+      << "  sensors/records_accelerometer.txt: a fused gravity sensor (Android TYPE_GRAVITY, "
+         "ARKit gravity):\n"
+      << "    -9.81 * R * (0, 1, 0) in the camera frame, m/s^2, tilted by 0.35 to 0.65 deg about "
+         "a slowly turning\n"
+      << "    horizontal axis, plus 0.01 m/s^2 of noise; no walking acceleration.\n"
+      << "  sensors/odometry.txt: what ARCore / ARKit VIO reports, world-to-camera in its OWN "
+         "gravity-aligned\n"
+      << "    frame (a yaw and a translation from the map frame), integrated from the true "
+         "frame-to-frame motion\n"
+      << "    with drift: about 1% of the distance in position, 0.05 to 0.15 deg/s of yaw, small "
+         "per-frame noise.\n"
+      << "    At the kidnap the VIO does not see the jump: it reports the motion of the frame "
+         "before. An app passes\n"
+      << "    the relative motions T_k * T_{k-1}^-1 of these poses.\n"
+      << "  sequence_details.txt: index timestamp kind people mapped_fraction, kind normal, dark, "
+         "blur or kidnap\n"
+      << "    (the first frame after the jump); people = occluders drawn in it.\n"
+      << Format("  This one: %.1f s, %.1f m walked, %d dark, %d blur, ", rep.sequence_duration_s,
+                rep.sequence_path_m, rep.sequence_dark, rep.sequence_blur);
+    if (rep.sequence_kidnap >= 0)
+      s << Format("kidnap at frame %d (%.1f m)", rep.sequence_kidnap, rep.sequence_jump_m);
+    else
+      s << "no kidnap";
+    s << Format(", mapped fraction min %.2f, median %.2f, %d frames turned.\n",
+                rep.sequence_min_mapped, rep.sequence_median_mapped, rep.sequence_adjusted);
+  }
   return s.str();
 }
 
@@ -1039,6 +1630,12 @@ Status Generate(const SimOptions& o, SimReport* report) {
     return Fail(VLOC_ERROR_INVALID_ARGUMENT, "the number of queries cannot be negative");
   if (o.hard_frames < 0)
     return Fail(VLOC_ERROR_INVALID_ARGUMENT, "the number of hard frames cannot be negative");
+  if (o.sequence_frames < 0)
+    return Fail(VLOC_ERROR_INVALID_ARGUMENT, "the number of sequence frames cannot be negative");
+  if (o.sequence_width < 16 || o.sequence_height < 16 || o.sequence_width > 8192 ||
+      o.sequence_height > 8192) {
+    return Fail(VLOC_ERROR_INVALID_ARGUMENT, "image sizes must be between 16 and 8192 pixels");
+  }
   if (o.floors < 1 || o.floors > 2)
     return Fail(VLOC_ERROR_INVALID_ARGUMENT, "floors must be 1 or 2");
   if (o.map_width < 16 || o.map_height < 16 || o.map_width > 8192 || o.map_height > 8192 ||
@@ -1081,9 +1678,26 @@ Status Generate(const SimOptions& o, SimReport* report) {
   }
   rep.hard_frames = int(hard.size());
   rep.plan_s = lap.LapMs() / 1000.0;
+  // Last, from its own streams: mapping/, query/ and query_hard/ do not change.
+  Sequence seq;
+  st = PlanSequence(world, frames, o, &cache, &seq);
+  if (!st.ok()) return st;
+  rep.sequence_frames = int(seq.frames.size());
+  if (!seq.frames.empty()) {
+    rep.sequence_dark = seq.dark;
+    rep.sequence_blur = seq.blur;
+    rep.sequence_adjusted = seq.adjusted;
+    rep.sequence_kidnap = seq.kidnap;
+    rep.sequence_jump_m = seq.jump_m;
+    rep.sequence_path_m = seq.path_m;
+    rep.sequence_duration_s = (seq.frames.size() - 1) * kSequenceFrameUs * 1e-6;
+    rep.sequence_min_mapped = seq.min_mapped;
+    rep.sequence_median_mapped = seq.median_mapped;
+  }
+  rep.sequence_plan_s = lap.LapMs() / 1000.0;
 
   const std::string mdir = o.out_dir + "/mapping", qdir = o.out_dir + "/query",
-                    hdir = o.out_dir + "/query_hard";
+                    hdir = o.out_dir + "/query_hard", sdir = o.out_dir + "/query_seq";
   const PinholeCamera mcam = MappingCamera(o);
   // Mapping text files.
   {
@@ -1150,6 +1764,10 @@ Status Generate(const SimOptions& o, SimReport* report) {
     st = WriteQueryText(hdir, o, hard_shots, details);
     if (!st.ok()) return st;
   }
+  if (!seq.frames.empty()) {
+    st = WriteSequenceText(sdir, o, seq);
+    if (!st.ok()) return st;
+  }
 
   std::mutex err_mu;
   std::string error;
@@ -1166,7 +1784,7 @@ Status Generate(const SimOptions& o, SimReport* report) {
     std::error_code ec;
     fs::create_directories(fs::path(image_path).parent_path(), ec);
     if (!cv::imwrite(image_path, img, jpeg)) report_error(image_path + ": cannot write the image");
-    if (o.depth) {
+    if (!depth_path.empty()) {
       fs::create_directories(fs::path(depth_path).parent_path(), ec);
       if (!cv::imwrite(depth_path, DepthMillimetres(depth)))
         report_error(depth_path + ": cannot write the depth map");
@@ -1198,8 +1816,8 @@ Status Generate(const SimOptions& o, SimReport* report) {
       resp.seed = Mix(o.seed, 0x1A6E, i);
       const cv::Mat img = Develop(rr.colour, resp);
       const std::string rel = std::string(RigCameraId(c)) + "/" + Frame6(fr.timestamp);
-      save(mdir + "/sensors/records_data/" + rel + ".jpg", mdir + "/depth/" + rel + ".png", img,
-           rr.depth);
+      save(mdir + "/sensors/records_data/" + rel + ".jpg",
+           o.depth ? mdir + "/depth/" + rel + ".png" : std::string(), img, rr.depth);
       {
         std::lock_guard<std::mutex> lock(time_mu);
         render_ms += ms;
@@ -1212,9 +1830,10 @@ Status Generate(const SimOptions& o, SimReport* report) {
   rep.mapping_s = lap.LapMs() / 1000.0;
   if (!error.empty()) return Fail(VLOC_ERROR_IO, error);
 
-  // Queries, then the hard frames (whose blank surfaces are their "people").
+  // Queries, the hard frames (whose blank surfaces are their "people"), then
+  // the sequence (frame numbers for names, no depth).
   auto render_split = [&](const std::string& dir, const std::vector<QueryShot>& split,
-                          const char* label) {
+                          const char* label, bool by_index, bool depth) {
     render_ms = 0;
     Progress progress(label, split.size(), o.quiet);
     ParallelFor(split.size(), o.threads, [&](size_t i) {
@@ -1224,9 +1843,9 @@ Status Generate(const SimOptions& o, SimReport* report) {
       renderer.Render(q.camera, q.pose, q.people, RenderOptions(), &rr);
       const double ms = ThreadCpuMs() - t0;
       const cv::Mat img = Develop(rr.colour, q.response);
-      const std::string rel = "phone/" + Frame6(q.timestamp);
-      save(dir + "/sensors/records_data/" + rel + ".jpg", dir + "/depth/" + rel + ".png", img,
-           rr.depth);
+      const std::string rel = "phone/" + Frame6(by_index ? int64_t(i) : q.timestamp);
+      save(dir + "/sensors/records_data/" + rel + ".jpg",
+           depth ? dir + "/depth/" + rel + ".png" : std::string(), img, rr.depth);
       {
         std::lock_guard<std::mutex> lock(time_mu);
         render_ms += ms;
@@ -1236,11 +1855,18 @@ Status Generate(const SimOptions& o, SimReport* report) {
     progress.Finish();
     return split.empty() ? 0.0 : render_ms / split.size();
   };
-  rep.render_ms_query = render_split(qdir, shots, "query images");
+  rep.render_ms_query = render_split(qdir, shots, "query images", false, o.depth);
   rep.queries = int(shots.size());
-  if (!hard_shots.empty()) render_split(hdir, hard_shots, "hard frames");
+  if (!hard_shots.empty()) render_split(hdir, hard_shots, "hard frames", false, o.depth);
   rep.query_s = lap.LapMs() / 1000.0;
   if (!error.empty()) return Fail(VLOC_ERROR_IO, error);
+  if (!seq.frames.empty()) {
+    std::vector<QueryShot> seq_shots;
+    for (const SequenceFrame& f : seq.frames) seq_shots.push_back(f.shot);
+    rep.render_ms_sequence = render_split(sdir, seq_shots, "sequence frames", true, false);
+    rep.sequence_s = lap.LapMs() / 1000.0;
+    if (!error.empty()) return Fail(VLOC_ERROR_IO, error);
+  }
   rep.textures = cache.generated();
   st = WriteText(o.out_dir + "/README.txt", Readme(o, world, rep));
   if (!st.ok()) return st;

@@ -14,6 +14,42 @@
 //   OUT/query/query_details.txt                     kind, store, occluders, coverage
 //   OUT/query_hard/...                              with --hard-frames N: the same
 //                                                   layout, frames hard to localise
+//   OUT/query_seq/sensors/{sensors,trajectories,records_camera,records_accelerometer}.txt
+//   OUT/query_seq/sensors/odometry.txt              the phone's VIO poses (own frame)
+//   OUT/query_seq/sensors/records_data/phone/NNNNNN.jpg
+//   OUT/query_seq/sequence_details.txt              kind, people, mapped_fraction
+//                                                   (with --sequence-frames N; no depth)
+//
+// The sequence (PlanSequence) is a phone carried through the mall at 30 fps
+// along the mapping walk's route on the level the walk used most: a lateral
+// offset of up to 0.4 m that varies slowly, walking at 1.0 to 1.4 m/s (varying
+// smoothly), the camera held in hand at 1.4 to 1.5 m with a step bob of about
+// 6 mm. The phone looks within +-60 deg of yaw of the walking direction, mostly
+// toward the rig cameras' -45 / +45 deg, in slow pans from side to side (at most
+// about 70 deg/s of planned pan plus the corrections below), pitch -15..+10 deg,
+// roll a few degrees, landscape or portrait for the whole sequence. Hand shake:
+// 0.2 to 0.6 deg of rotation per axis from sinusoids of 2 to 8 Hz, and 1 to 3 mm
+// of position. People (PlanQueries' occluder quads) walk along or across the
+// corridor through the view, each in view for a few seconds, drawn at their
+// position in every frame. About 1% of the frames are dark (gain 0.1 to 0.2,
+// 3 to 6 grey levels of noise, as HardKind::kDark) and 2% motion-blurred (a
+// streak of the angular speed at that frame times a 20 to 33 ms exposure, at
+// least 0.7% of the longer side), never in the first 10 frames. With N >= 60
+// exactly one kidnap: at a frame between 55% and 70% of the sequence the
+// camera jumps at least 10 m along the route (or as far as the route allows,
+// at least 5 m) and walks on from there. Every frame is scored as queries are
+// (QueryShot::mapped_fraction); where it sees too little mapped surface its
+// yaw is turned, smoothly over neighbouring frames, toward the nearer rig
+// camera direction. The accelerometer is a fused gravity sensor (no walking
+// acceleration), tilted by 0.35 to 0.65 deg about a slowly turning axis.
+// odometry.txt is what ARCore / ARKit report: world-to-camera poses in a
+// gravity-aligned frame of their own (a yaw and a translation from the map's),
+// integrated from the true frame-to-frame motion with drift (about 1% of the
+// distance in position, 0.05 to 0.15 deg/s of yaw); across the kidnap it
+// reports the small motion of a normal frame. Timestamps are microseconds,
+// frame k at start + k * 33333. The sequence is planned from random streams of
+// its own (--sequence-seed), after the queries and hard frames, so mapping/,
+// query/ and query_hard/ are the same bytes whatever the sequence options.
 // Everything is a function of the options (seed included): the same options
 // give byte-identical files, whatever the thread count.
 #ifndef VLOC_SIM_SIM_H_
@@ -54,6 +90,12 @@ struct SimOptions {
   // HardKind). Planned from their own random streams after the queries, so
   // mapping/ and query/ are the same bytes whatever this is.
   int hard_frames = 0;
+  // A 30 fps phone sequence in query_seq/ (see PlanSequence); 0: none. Its own
+  // random streams: mapping/, query/ and query_hard/ do not depend on these.
+  int sequence_frames = 0;
+  int sequence_width = 1280, sequence_height = 720;  // landscape (focal 0.8 x the longer side)
+  bool sequence_portrait = false;                    // the whole sequence held upright
+  uint64_t sequence_seed = 0;                        // 0: the dataset's seed
 };
 
 struct SimReport {
@@ -65,6 +107,12 @@ struct SimReport {
   int hard_per_kind[5] = {0, 0, 0, 0, 0};  // by HardKind
   double walk_m = 0;
   double world_s = 0, plan_s = 0, mapping_s = 0, query_s = 0, total_s = 0;
+  // The sequence (query_seq/), when asked for.
+  int sequence_frames = 0, sequence_dark = 0, sequence_blur = 0, sequence_adjusted = 0;
+  int sequence_kidnap = -1;  // frame index, or -1
+  double sequence_duration_s = 0, sequence_path_m = 0, sequence_jump_m = 0;
+  double sequence_min_mapped = 0, sequence_median_mapped = 0;
+  double sequence_plan_s = 0, sequence_s = 0, render_ms_sequence = 0;
   // Mean CPU time per image of rendering alone (texture generation included).
   double render_ms_mapping = 0, render_ms_query = 0;
   size_t quads = 0, stores = 0, textures = 0;
@@ -80,6 +128,7 @@ struct RigFrame {
   Pose world_to_rig;
   Eigen::Vector2d position = Eigen::Vector2d::Zero();  // (x, z) on the route
   Eigen::Vector2d heading = Eigen::Vector2d::UnitX();  // walking direction, unit
+  double route_s = 0;  // arc length along walk_paths[floor]
 };
 
 // `frames` rig frames along World::walk_paths, spread over the levels in
@@ -92,7 +141,12 @@ std::vector<RigFrame> MappingWalk(const World& world, int frames, uint64_t seed)
 Pose RigToCamera(int camera);
 const char* RigCameraId(int camera);
 PinholeCamera MappingCamera(const SimOptions& options);
+// A phone camera: focal `focal` (0: 0.8 x the longer side), square pixels, the
+// principal point a little off centre; `width` x `height` is taken as
+// landscape and swapped when `portrait`.
+PinholeCamera PhoneCamera(int width, int height, double focal, bool portrait);
 PinholeCamera QueryCamera(const SimOptions& options, bool portrait);
+PinholeCamera SequenceCamera(const SimOptions& options);
 
 // A synthetic camera's response: exposure, gamma, tint, a light gradient,
 // vignetting, blur and sensor noise.
@@ -165,6 +219,36 @@ struct HardShot {
 // run saw alike (QueryShot::mapped_printed_fraction).
 std::vector<HardShot> PlanHardFrames(const World& world, const std::vector<RigFrame>& frames,
                                      const SimOptions& options, TextureCache* cache);
+
+enum class SequenceKind { kNormal, kDark, kBlur, kKidnap };
+const char* SequenceKindName(SequenceKind kind);
+
+constexpr int64_t kSequenceFrameUs = 33333;  // 30 fps
+
+struct SequenceFrame {
+  QueryShot shot;  // timestamp in microseconds; people where they are at this frame
+  SequenceKind kind = SequenceKind::kNormal;
+  Pose vio;  // world-to-camera in the VIO's own frame (odometry.txt)
+  double yaw_deg = 0;            // from the walking direction, after any correction
+  double angular_speed_dps = 0;  // true, from the neighbouring frames of its segment
+};
+
+struct Sequence {
+  std::vector<SequenceFrame> frames;
+  int floor = 0;
+  int kidnap = -1;      // the first frame after the jump, or -1
+  double jump_m = 0;    // camera centre distance across the kidnap
+  double path_m = 0;    // walked, the jump excluded
+  int dark = 0, blur = 0;
+  int adjusted = 0;     // frames whose yaw was turned toward a rig camera direction
+  double min_mapped = 0, median_mapped = 0;
+};
+
+// `options.sequence_frames` frames of a phone carried along the mapping walk
+// (see the header comment). Errors: VLOC_ERROR_INVALID_ARGUMENT when the mapped
+// route is too short for the sequence (or for a kidnap of at least 5 m).
+Status PlanSequence(const World& world, const std::vector<RigFrame>& frames,
+                    const SimOptions& options, TextureCache* cache, Sequence* out);
 
 // Writes `text` and parses it back as ReadKapture would, so that what is
 // rendered is exactly what the files say.

@@ -57,6 +57,15 @@ int Run(int argc, char** argv) {
                  "Also write query_hard/: frames with motion blur, dark and noisy, or mostly one "
                  "textureless wall, floor or shutter (query/ is unchanged)")
       ->check(CLI::Range(0, 1000000));
+  app.add_option("--sequence-frames", o.sequence_frames,
+                 "Also write query_seq/: a 30 fps phone sequence of N frames along the mapping "
+                 "walk, with VIO odometry and one kidnap (mapping/ and query/ are unchanged)")
+      ->check(CLI::Range(0, 1000000));
+  std::string sequence_size;
+  app.add_option("--sequence-size", sequence_size, "Sequence camera, landscape (default 1280x720)")
+      ->check(kSize);
+  app.add_flag("--sequence-portrait", o.sequence_portrait, "Hold the sequence's phone upright");
+  app.add_option("--sequence-seed", o.sequence_seed, "The sequence's own seed (default: --seed)");
   app.add_option("--floors", o.floors, "A second level with a void and railings: 2")
       ->check(CLI::IsMember({1, 2}));
   app.add_option("--image-size", image_size, "Mapping camera (default 640x480)")->check(kSize);
@@ -76,6 +85,7 @@ int Run(int argc, char** argv) {
   o.depth = !no_depth;
   if (!image_size.empty()) ParseSize(image_size, &o.map_width, &o.map_height);
   if (!query_size.empty()) ParseSize(query_size, &o.query_width, &o.query_height);
+  if (!sequence_size.empty()) ParseSize(sequence_size, &o.sequence_width, &o.sequence_height);
   sim::SimReport r;
   const Status st = sim::Generate(o, &r);
   if (!st.ok()) return Fail(st.message);
@@ -95,6 +105,22 @@ int Run(int argc, char** argv) {
       std::printf("%s %d %s", k ? "," : "", r.hard_per_kind[k],
                   sim::HardKindName(sim::HardKind(k)));
     std::printf("\n");
+  }
+  if (r.sequence_frames > 0) {
+    const sim::PinholeCamera sc = sim::SequenceCamera(o);
+    std::printf("  sequence   %d frames in query_seq/ (%dx%d, 30 fps, %.1f s), %.1f m walked, %d "
+                "dark, %d blur, ",
+                r.sequence_frames, sc.width, sc.height, r.sequence_duration_s, r.sequence_path_m,
+                r.sequence_dark, r.sequence_blur);
+    if (r.sequence_kidnap >= 0)
+      std::printf("kidnap at frame %d (%.1f m jump)", r.sequence_kidnap, r.sequence_jump_m);
+    else
+      std::printf("no kidnap");
+    std::printf(
+        "; mapped fraction min %.2f, median %.2f (%d frames turned); %.1f ms render per frame; "
+        "planning %.2f s, rendering %.2f s\n",
+        r.sequence_min_mapped, r.sequence_median_mapped, r.sequence_adjusted,
+        r.render_ms_sequence, r.sequence_plan_s, r.sequence_s);
   }
   std::printf("  textures   %zu generated\n", r.textures);
   std::printf(
