@@ -28,6 +28,13 @@ add_test(NAME sim_hard_frames
           ${PROJECT_BINARY_DIR}/sim_hard_frames)
 set_tests_properties(sim_hard_frames PROPERTIES TIMEOUT 900)
 
+# vloc-sim's 30 fps sequence against its own ground truth, and mapping/ and
+# query/ unchanged by it.
+add_test(NAME sim_sequence
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sim_sequence.sh ${PROJECT_BINARY_DIR}/bin
+          ${PROJECT_BINARY_DIR}/sim_sequence)
+set_tests_properties(sim_sequence PROPERTIES TIMEOUT 300)
+
 # Localisation results are pinned: the default pipeline gives the poses in
 # golden/ on every shared dataset (poses_unchanged.sh says when to regenerate).
 add_test(NAME poses_unchanged
