@@ -914,7 +914,7 @@ struct Wave {
 double Clamp(double v, double lo, double hi) { return std::min(hi, std::max(lo, v)); }
 
 // The planned yaw from the walking direction, degrees: dwell on one side, then
-// a cosine pan (peak rate 40 to 70 deg/s) to the other side or elsewhere on the same.
+// a cosine pan (peak rate 35 to 60 deg/s) to the other side or elsewhere on the same.
 std::vector<double> PlanPans(Rng& r, int n, double dt) {
   std::vector<double> yaw(size_t(n), 0.0);
   double side = r.Chance(0.5) ? 1.0 : -1.0;
@@ -925,7 +925,7 @@ std::vector<double> PlanPans(Rng& r, int n, double dt) {
     for (int i = 0; i < dwell && k < n; ++i) yaw[size_t(k++)] = cur;
     if (r.Chance(0.75)) side = -side;
     const double next = side * r.Uniform(30, 55);
-    const double rate = r.Uniform(40, 70);
+    const double rate = r.Uniform(35, 60);
     const double span = std::max(0.6, kPi * std::fabs(next - cur) / (2 * rate));
     const int steps = std::max(1, int(std::ceil(span / dt)));
     for (int i = 1; i <= steps && k < n; ++i)
@@ -1029,7 +1029,9 @@ Status PlanSequence(const World& world, const std::vector<RigFrame>& rig,
     const double t = k * dt;
     const double s = kidnap < 0 || k < kidnap ? s_a + walked[size_t(k)]
                                               : s_b + walked[size_t(k)] - walked[size_t(kidnap)];
-    Vector2d h = PolylinePoint(path, s + 1.0) - PolylinePoint(path, s - 1.0);
+    // The walking direction over 4 m of route: round a corner, the heading
+    // turns at most about 40 deg/s.
+    Vector2d h = PolylinePoint(path, s + 2.0) - PolylinePoint(path, s - 2.0);
     if (h.norm() < 1e-9) h = Vector2d(1, 0);
     h.normalize();
     const double d = walked[size_t(k)];
@@ -1122,8 +1124,9 @@ Status PlanSequence(const World& world, const std::vector<RigFrame>& rig,
   // Every frame scored as a query is; where too little of the view is mapped,
   // the yaw turns part of the way to the nearer rig camera direction (+-45
   // deg), the correction spread smoothly over the neighbouring frames (a
-  // Gaussian of 12 frames, normalised so that overlapping ones do not add up).
-  constexpr double kMinMapped = 0.5;
+  // Gaussian of 12 frames, normalised so that overlapping ones do not add up)
+  // and changing by at most 1 deg a frame (30 deg/s on top of the pans).
+  constexpr double kMinMapped = 0.6;  // PlanQueries' bar
   constexpr double kSpread = 12;
   QueryPlanner planner(world, rig, o, cache);
   std::vector<QueryShot> shots(static_cast<size_t>(n));
@@ -1166,10 +1169,15 @@ Status PlanSequence(const World& world, const std::vector<RigFrame>& rig,
         }
       }
       if (!any) break;
+      std::vector<double> next = delta;
+      for (int k = 0; k < n; ++k) next[size_t(k)] += num[size_t(k)] / std::max(1.0, den[size_t(k)]);
+      for (int k = 1; k < n; ++k)
+        next[size_t(k)] = Clamp(next[size_t(k)], next[size_t(k) - 1] - 1.0, next[size_t(k) - 1] + 1.0);
+      for (int k = n - 2; k >= 0; --k)
+        next[size_t(k)] = Clamp(next[size_t(k)], next[size_t(k) + 1] - 1.0, next[size_t(k) + 1] + 1.0);
       for (int k = 0; k < n; ++k) {
-        const double add = num[size_t(k)] / std::max(1.0, den[size_t(k)]);
-        if (std::fabs(add) < 0.05) continue;
-        delta[size_t(k)] += add;
+        if (std::fabs(next[size_t(k)] - delta[size_t(k)]) < 0.05) continue;
+        delta[size_t(k)] = next[size_t(k)];
         dirty[size_t(k)] = 1;
       }
     }

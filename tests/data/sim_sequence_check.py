@@ -118,7 +118,7 @@ def main():
     blur = [k for k, x in enumerate(kinds) if x == "blur"]
     check(set(kinds) <= {"normal", "dark", "blur", "kidnap"}, "unknown kinds")
     check(len(kidnaps) == (1 if n >= 60 else 0), "%d kidnap lines" % len(kidnaps))
-    check(len(dark) == round(0.01 * n) and len(blur) == round(0.02 * n),
+    check(len(dark) == int(0.01 * n + 0.5) and len(blur) == int(0.02 * n + 0.5),
           "%d dark, %d blur frames" % (len(dark), len(blur)))
     check(all(k >= 10 for k in dark + blur), "a hard frame among the first 10")
 
