@@ -987,15 +987,18 @@ Status PlanSequence(const World& world, const std::vector<RigFrame>& rig,
                        s_max, n, std::max(len_a, len_b)));
   }
   double s_a = rk.Uniform(lo, hi - len_a), s_b = 0;
+  // The jump is measured between camera centres, which lie up to 0.4 m (and
+  // a few mm of shake) to either side of the route.
+  constexpr double kSideMargin = 0.85;
   if (kidnap > 0) {
     double best = -1;
     for (int t = 0; t < 400; ++t) {
       const double sa = rk.Uniform(lo, hi - len_a), sb = rk.Uniform(lo, hi - len_b);
       const double d = (PolylinePoint(path, sb) - PolylinePoint(path, sa + len_a)).norm();
       if (d > best) best = d, s_a = sa, s_b = sb;
-      if (d >= 10.0) break;
+      if (d >= 10.0 + kSideMargin) break;
     }
-    if (best < 5.0) {
+    if (best < 5.0 + kSideMargin) {
       return Fail(VLOC_ERROR_INVALID_ARGUMENT,
                   Format("the mapped route (%.1f m) leaves no room for a kidnap of 5 m with %d "
                          "frames: use more mapping images or fewer sequence frames",
