@@ -9,6 +9,7 @@
 #include <cctype>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <exception>
 #include <filesystem>
@@ -820,6 +821,42 @@ Status ReadColmapText(const std::string& model_dir, const std::string& images_di
                       ImageDataset* out) {
   if (!out) return MakeError(StatusCode::kInvalidArgument, "ReadColmapText: out is NULL");
   return Guarded("ReadColmapText", [&] { return ReadColmapImpl(model_dir, images_dir, out); });
+}
+
+Status ReadTrajectoryByTimestamp(const std::string& path, std::map<int64_t, Pose>* out) {
+  FILE* f = std::fopen(path.c_str(), "r");
+  if (!f) return {StatusCode::kIo, "cannot read " + path};
+  char line[1024];
+  int lineno = 0;
+  Status st;
+  while (std::fgets(line, sizeof(line), f)) {
+    ++lineno;
+    const char* p = line;
+    while (*p == ' ' || *p == '\t') ++p;
+    if (*p == '#' || *p == '\n' || *p == '\0') continue;
+    char* end = nullptr;
+    const long long ts = std::strtoll(p, &end, 10);
+    p = end;
+    while (*p == ',' || *p == ' ') ++p;
+    while (*p && *p != ',') ++p;  // the device id
+    double v[7];
+    int k = 0;
+    for (; k < 7; ++k) {
+      while (*p == ',' || *p == ' ') ++p;
+      v[k] = std::strtod(p, &end);
+      if (end == p || !std::isfinite(v[k])) break;
+      p = end;
+    }
+    if (k < 7) {
+      st = {StatusCode::kInvalidArgument,
+            path + ":" + std::to_string(lineno) +
+                ": expected 'timestamp, device, qw, qx, qy, qz, tx, ty, tz'"};
+      break;
+    }
+    (*out)[ts] = Pose::FromQuaternion(v[0], v[1], v[2], v[3], Eigen::Vector3d(v[4], v[5], v[6]));
+  }
+  std::fclose(f);
+  return st;
 }
 
 }  // namespace vloc

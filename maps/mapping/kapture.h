@@ -74,6 +74,12 @@ Status ReadKapture(const std::string& dir, bool require_poses, ImageDataset* out
 Status ReadColmapText(const std::string& model_dir, const std::string& images_dir,
                       ImageDataset* out);
 
+// Poses by timestamp from one kapture trajectory file ("timestamp, device, qw,
+// qx, qy, qz, tx, ty, tz" lines, world to device; the device id is not
+// checked): an app's odometry, for example (vloc-localize --odometry). A
+// malformed line is kInvalidArgument naming the file and line.
+Status ReadTrajectoryByTimestamp(const std::string& path, std::map<int64_t, Pose>* out);
+
 }  // namespace vloc
 
 #endif  // VLOC_MAPPING_KAPTURE_H_

@@ -83,14 +83,18 @@ struct Counters {
 
 class Localiser {
  public:
-  Localiser(const vloc_map* map, vloc_localizer* loc, bool use_gravity)
-      : map_(map), loc_(loc), use_gravity_(use_gravity) {}
+  // With a tracker (not NULL) frames go through it (vloc_tracker_push): a
+  // pose per frame, and far less work per frame once it has a track.
+  Localiser(const vloc_map* map, vloc_localizer* loc, vloc_tracker* tracker, bool use_gravity)
+      : map_(map), loc_(loc), tracker_(tracker), use_gravity_(use_gravity) {}
 
   // Localises one job and prints its JSON line.
   void Run(const Job& job, Counters* counters) {
     const Frame& f = job.frame;
     vloc_result r{};
     r.struct_size = sizeof(r);
+    vloc_track_result tr{};
+    tr.struct_size = sizeof(tr);
     std::string error;
     vloc_status st;
     const auto start = std::chrono::steady_clock::now();
@@ -99,8 +103,22 @@ class Localiser {
       error = "the frame has no intrinsics; give --intrinsics fx,fy,cx,cy";
     } else {
       const vloc_gravity* g = (use_gravity_ && job.has_gravity) ? &job.gravity : nullptr;
-      st = vloc_localize(loc_, &f.image, &f.camera, g, &r);
-      if (st != VLOC_OK && st != VLOC_NOT_LOCALISED) error = vloc_localizer_last_error(loc_);
+      if (tracker_ != nullptr) {
+        st = vloc_tracker_push(tracker_, double(f.timestamp_ns) * 1e-9, &f.image, &f.camera, g,
+                               nullptr, &tr, &r);
+        if (st != VLOC_OK) error = vloc_tracker_last_error(tracker_);
+        // The frame's answer is the tracker's: a pose unless it is lost.
+        if (st == VLOC_OK && tr.state == VLOC_TRACK_LOST) st = VLOC_NOT_LOCALISED;
+        if (st == VLOC_OK) {
+          r.qw = tr.qw, r.qx = tr.qx, r.qy = tr.qy, r.qz = tr.qz;
+          r.tx = tr.tx, r.ty = tr.ty, r.tz = tr.tz;
+          for (int k = 0; k < 3; ++k) r.position[k] = tr.position[k];
+          r.confidence = tr.confidence;
+        }
+      } else {
+        st = vloc_localize(loc_, &f.image, &f.camera, g, &r);
+        if (st != VLOC_OK && st != VLOC_NOT_LOCALISED) error = vloc_localizer_last_error(loc_);
+      }
     }
     const double ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
@@ -139,6 +157,12 @@ class Localiser {
       j["gravity_dt_ms"] = nullptr;
     }
     j["used_gravity"] = ran && r.used_gravity;
+    if (tracker_ != nullptr) {
+      static const char* const kStates[] = {"lost", "tracking", "relocalised", "predicted"};
+      static const char* const kPaths[] = {"none", "global", "prior", "prior+global"};
+      j["state"] = ran && tr.state < 4 ? kStates[tr.state] : "lost";
+      j["path"] = ran && tr.path < 4 ? kPaths[tr.path] : "none";
+    }
     if (!error.empty()) j["error"] = error;
     std::cout << j.dump() << std::endl;  // one line, flushed: a consumer reads it at once
   }
@@ -146,6 +170,7 @@ class Localiser {
  private:
   const vloc_map* map_;
   vloc_localizer* loc_;
+  vloc_tracker* tracker_;
   bool use_gravity_;
 };
 
@@ -215,6 +240,7 @@ struct Args {
   unsigned long max_frames = 0;
   int timeout_ms = 5000;
   bool list = false, realtime = false, skip_busy = false, no_gravity = false;
+  std::string track = "auto";
 };
 
 int Run(const Args& a) {
@@ -279,8 +305,18 @@ int Run(const Args& a) {
   st = source->Start();
   if (!st.ok()) return Fail(st.message);
 
+  // Live cameras are tracked; recordings too with --track (a kapture
+  // sequence), not by default (a folder of unrelated photos).
+  const bool track = a.track == "on" || (a.track == "auto" && source->live());
+  vloc_tracker* tracker = nullptr;
+  if (track) {
+    vs = vloc_tracker_create(map, &opt, nullptr, &tracker, msg, sizeof(msg));
+    if (vs != VLOC_OK) return Fail(std::string("cannot create a tracker: ") + msg);
+  }
+  std::unique_ptr<vloc_tracker, decltype(&vloc_tracker_destroy)> tracker_owner(
+      tracker, vloc_tracker_destroy);
   Counters counters;
-  Localiser localiser(map, loc, !a.no_gravity);
+  Localiser localiser(map, loc, tracker, !a.no_gravity);
   std::mutex mutex;
   std::condition_variable cond;
   bool busy = false, have_job = false, quit = false;
@@ -420,6 +456,10 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   app.add_flag("--realtime", a.realtime, "play files at the pace of their timestamps");
+  app.add_option("--track", a.track,
+                 "frames through the tracker (a pose per frame, cheaper once tracking): auto "
+                 "(live cameras), on (also recordings: a kapture sequence), off")
+      ->check(CLI::IsMember({"auto", "on", "off"}));
   app.add_flag("--skip-busy", a.skip_busy, "localise on a worker thread; drop frames while it is busy");
   app.add_option("--max-frames", a.max_frames, "stop after this many frames localised (0: all)");
   app.add_option("--timeout-ms", a.timeout_ms, "wait at most this long for a camera frame")

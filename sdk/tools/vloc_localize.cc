@@ -220,50 +220,12 @@ void AddOptions(CLI::App* app, LocalizeArgs* a, const vloc_localizer_options& de
   app->add_flag("--quiet", a->quiet, "No progress or summary");
 }
 
-// Odometry poses by timestamp: kapture trajectory lines, world to camera in
-// the odometry's own frame.
-Status ReadOdometry(const std::string& path, std::map<int64_t, Pose>* out) {
-  FILE* f = std::fopen(path.c_str(), "r");
-  if (!f) return {StatusCode::kIo, "cannot read --odometry " + path};
-  char line[1024];
-  int lineno = 0;
-  Status st;
-  while (std::fgets(line, sizeof(line), f)) {
-    ++lineno;
-    const char* p = line;
-    while (*p == ' ' || *p == '\t') ++p;
-    if (*p == '#' || *p == '\n' || *p == '\0') continue;
-    char* end = nullptr;
-    const long long ts = std::strtoll(p, &end, 10);
-    p = end;
-    while (*p == ',' || *p == ' ') ++p;
-    while (*p && *p != ',') ++p;  // the device id
-    double v[7];
-    int k = 0;
-    for (; k < 7; ++k) {
-      while (*p == ',' || *p == ' ') ++p;
-      v[k] = std::strtod(p, &end);
-      if (end == p || !std::isfinite(v[k])) break;
-      p = end;
-    }
-    if (k < 7) {
-      st = {StatusCode::kInvalidArgument,
-            path + ":" + std::to_string(lineno) +
-                ": expected 'timestamp, device, qw, qx, qy, qz, tx, ty, tz'"};
-      break;
-    }
-    (*out)[ts] = Pose::FromQuaternion(v[0], v[1], v[2], v[3], Eigen::Vector3d(v[4], v[5], v[6]));
-  }
-  std::fclose(f);
-  return st;
-}
-
 // --sequence: the frames in timestamp order through one tracker.
 int RunSequence(const LocalizeArgs& args, const vloc_localizer_options& opt,
                 const ImageDataset& ds, vloc_map* map, double open_ms) {
   std::map<int64_t, Pose> odometry;
   if (!args.odometry.empty()) {
-    const Status st = ReadOdometry(args.odometry, &odometry);
+    const Status st = ReadTrajectoryByTimestamp(args.odometry, &odometry);
     if (!st.ok()) return Fail(st.message);
   }
   const size_t n = ds.images.size();

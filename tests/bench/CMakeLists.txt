@@ -15,3 +15,7 @@ add_executable(bench_first_query bench_first_query.cc)
 target_link_libraries(bench_first_query PRIVATE vloc_maps vloc_tool_main opencv_imgcodecs)
 add_executable(bench_sift bench_sift.cc)
 target_link_libraries(bench_sift PRIVATE vloc_maps vloc_tool_main opencv_imgcodecs)
+# The sequence report is vloc-eval's (eval_sequence.cc), so the two agree.
+add_executable(bench_tracker bench_tracker.cc ${PROJECT_SOURCE_DIR}/sdk/tools/eval_sequence.cc)
+target_include_directories(bench_tracker PRIVATE ${PROJECT_SOURCE_DIR}/sdk/tools)
+target_link_libraries(bench_tracker PRIVATE vloc_maps vloc_tool_main opencv_imgcodecs)

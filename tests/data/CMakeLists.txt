@@ -35,6 +35,13 @@ add_test(NAME sim_sequence
           ${PROJECT_BINARY_DIR}/sim_sequence)
 set_tests_properties(sim_sequence PROPERTIES TIMEOUT 300)
 
+# The tracker on a generated sequence against the frame-by-frame localiser:
+# accuracy, no wrong "tracking", the kidnap recovered, jitter halved.
+add_test(NAME sim_tracker
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sim_tracker.sh ${PROJECT_BINARY_DIR}/bin
+          ${PROJECT_BINARY_DIR}/sim_tracker)
+set_tests_properties(sim_tracker PROPERTIES TIMEOUT 900)
+
 # Localisation results are pinned: the default pipeline gives the poses in
 # golden/ on every shared dataset (poses_unchanged.sh says when to regenerate).
 add_test(NAME poses_unchanged

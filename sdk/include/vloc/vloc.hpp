@@ -180,9 +180,76 @@ class Localizer {
     return {s, vloc_localizer_last_error(loc_)};
   }
 
+  // The same with a pose prior (vloc_localize_with_prior); `prior` may be nullptr.
+  Status Localize(const vloc_image& image, const vloc_camera& camera, const vloc_gravity* gravity,
+                  const vloc_pose_prior* prior, Result* result) {
+    const vloc_status s =
+        vloc_localize_with_prior(loc_, &image, &camera, gravity, prior, &result->c);
+    if (s == VLOC_OK || s == VLOC_NOT_LOCALISED) return {s, ""};
+    return {s, vloc_localizer_last_error(loc_)};
+  }
+
  private:
   explicit Localizer(vloc_localizer* l) : loc_(l) {}
   vloc_localizer* loc_ = nullptr;
+};
+
+// A tracker's answer for one frame, struct_size set.
+struct TrackResult {
+  vloc_track_result c;
+  TrackResult() {
+    std::memset(&c, 0, sizeof(c));
+    c.struct_size = sizeof(c);
+  }
+  vloc_track_state state() const { return static_cast<vloc_track_state>(c.state); }
+  bool has_pose() const { return c.state != VLOC_TRACK_LOST; }
+};
+
+// A tracker on a Map (vloc_tracker_*). Movable, not copyable; one thread at a
+// time; any number of trackers may share a map.
+class Tracker {
+ public:
+  Tracker() = default;
+  ~Tracker() { vloc_tracker_destroy(t_); }
+  Tracker(Tracker&& o) noexcept : t_(std::exchange(o.t_, nullptr)) {}
+  Tracker& operator=(Tracker&& o) noexcept {
+    if (this != &o) {
+      vloc_tracker_destroy(t_);
+      t_ = std::exchange(o.t_, nullptr);
+    }
+    return *this;
+  }
+  Tracker(const Tracker&) = delete;
+  Tracker& operator=(const Tracker&) = delete;
+
+  // Either options may be nullptr (the defaults).
+  static Status Create(const Map& map, const vloc_localizer_options* localizer,
+                       const vloc_tracker_options* tracker, Tracker* out) {
+    char msg[512] = {0};
+    vloc_tracker* t = nullptr;
+    const vloc_status s = vloc_tracker_create(map.get(), localizer, tracker, &t, msg, sizeof(msg));
+    if (s != VLOC_OK) return {s, msg};
+    *out = Tracker(t);
+    return {};
+  }
+
+  bool valid() const { return t_ != nullptr; }
+
+  // `gravity`, `motion` and `fix` may be nullptr.
+  Status Push(double timestamp_s, const vloc_image& image, const vloc_camera& camera,
+              const vloc_gravity* gravity, const vloc_motion* motion, TrackResult* result,
+              Result* fix = nullptr) {
+    const vloc_status s = vloc_tracker_push(t_, timestamp_s, &image, &camera, gravity, motion,
+                                            &result->c, fix ? &fix->c : nullptr);
+    if (s == VLOC_OK) return {s, ""};
+    return {s, vloc_tracker_last_error(t_)};
+  }
+
+  void Reset() { vloc_tracker_reset(t_); }
+
+ private:
+  explicit Tracker(vloc_tracker* t) : t_(t) {}
+  vloc_tracker* t_ = nullptr;
 };
 
 }  // namespace api

@@ -41,7 +41,7 @@ struct TrackerOptions {
   // Frames without a fused fix are predicted for at most this long.
   double max_prediction_s = 0.3;
   // Process noise of the constant-velocity model: map units / s^2 and deg / s^2.
-  double acceleration_sigma = 3.0;
+  double acceleration_sigma = 2.0;  // bench_tracker, seed 3: 1 to 3 gave jitter p99 4.7 to 6.4 mm
   double angular_acceleration_sigma_deg = 600.0;
   // A fix's noise at 100 inliers (scaled by sqrt(100 / inliers)).
   double fix_position_sigma = 0.02;
