@@ -126,6 +126,7 @@ int Main(int argc, char** argv) {
   std::string map_path, kapture, odometry_path, out_dir = "/tmp/bench_tracker";
   size_t max_frames = 0;
   bool json = false;
+  std::string blackout;
   LocalizerOptions lo;
   TrackerOptions to;
   app.add_option("--map", map_path, "The .vloc map")->required();
@@ -136,6 +137,9 @@ int Main(int argc, char** argv) {
   app.add_option("--frames", max_frames, "Only the first N frames");
   app.add_option("--out", out_dir, "Where the pose files and JSONL of each run go");
   app.add_flag("--json", json, "The reports as one JSON object");
+  app.add_option("--blackout", blackout,
+                 "START:LEN: frames START to START+LEN-1 are black (a covered lens): no fix, so "
+                 "the trackers predict, with the app's motion or without");
   app.add_option("--prior-size", lo.prior_max_image_size, "Working size with a prior");
   app.add_option("--prior-features", lo.prior_max_features, "Features with a prior");
   app.add_option("--relocalise-interval", to.relocalise_interval_s, "Seconds between global checks");
@@ -168,6 +172,13 @@ int Main(int argc, char** argv) {
     std::stable_sort(order.begin(), order.end(),
                      [](const PosedImage* a, const PosedImage* b) { return a->timestamp < b->timestamp; });
     if (max_frames > 0 && order.size() > max_frames) order.resize(max_frames);
+    size_t black_begin = 0, black_end = 0;
+    if (!blackout.empty()) {
+      const size_t colon = blackout.find(':');
+      if (colon == std::string::npos) return Fail("--blackout takes START:LEN");
+      black_begin = std::stoul(blackout.substr(0, colon));
+      black_end = black_begin + std::stoul(blackout.substr(colon + 1));
+    }
     std::vector<Frame> frames(order.size());
     std::fprintf(stderr, "bench_tracker: decoding %zu frames\n", frames.size());
     for (size_t k = 0; k < frames.size(); ++k) {
@@ -175,6 +186,7 @@ int Main(int argc, char** argv) {
       f.im = order[k];
       f.bgr = cv::imread(f.im->path, cv::IMREAD_COLOR);
       if (f.bgr.empty()) return Fail("cannot read " + f.im->path);
+      if (k >= black_begin && k < black_end) f.bgr.setTo(cv::Scalar::all(0));
       const vloc_camera vc = ToVlocCamera(f.im->camera, f.bgr.cols, f.bgr.rows);
       st = capi::ToCamera(vc, &f.camera);
       if (!st.ok()) return Fail(st.message);

@@ -750,6 +750,40 @@ TEST(Tracker, StillCameraIsTrackedAndAJumpIsRecovered) {
               PositionError(q.ds.images[a].pose, q.ds.images[b].pose), recovered_after);
 }
 
+// Trackers on one map, one per thread, give what each gives alone.
+TEST(Tracker, TrackersOnOneMapInThreadsAgreeWithSerial) {
+  REQUIRE_DATASET("virtual-gallery");
+  MapHandle map(MapPath("virtual-gallery"));
+  const Queries q = LoadQueries("virtual-gallery");
+  const size_t n = std::min<size_t>(q.images.size(), 4);
+  const auto run = [&](size_t i, std::vector<vloc_track_result>* out) {
+    TrackerHandle t(map.map);
+    const vloc_image img = ImageOf(q.images[i]);
+    const vloc_camera cam = CameraOf(q.ds.images[i]);
+    for (int k = 0; k < 4; ++k) {
+      vloc_track_result r{};
+      r.struct_size = sizeof(r);
+      ASSERT_EQ(vloc_tracker_push(t.tracker, k / 30.0, &img, &cam, nullptr, nullptr, &r, nullptr),
+                VLOC_OK);
+      out->push_back(r);
+    }
+  };
+  std::vector<std::vector<vloc_track_result>> serial(n), threaded(n);
+  for (size_t i = 0; i < n; ++i) run(i, &serial[i]);
+  std::vector<std::thread> threads;
+  for (size_t i = 0; i < n; ++i) threads.emplace_back(run, i, &threaded[i]);
+  for (std::thread& th : threads) th.join();
+  for (size_t i = 0; i < n; ++i) {
+    ASSERT_EQ(serial[i].size(), threaded[i].size());
+    for (size_t k = 0; k < serial[i].size(); ++k) {
+      EXPECT_EQ(serial[i][k].state, threaded[i][k].state) << i << " " << k;
+      EXPECT_EQ(serial[i][k].tx, threaded[i][k].tx) << i << " " << k;
+      EXPECT_EQ(serial[i][k].qw, threaded[i][k].qw) << i << " " << k;
+    }
+    EXPECT_EQ(serial[i].back().state, uint32_t(VLOC_TRACK_TRACKING));
+  }
+}
+
 // Bad input gets a status and a message, and leaves the track as it was.
 TEST(Tracker, BadInputGetsAStatusAndAMessage) {
   REQUIRE_DATASET("virtual-gallery");

@@ -361,7 +361,8 @@ typedef struct vloc_tracker vloc_tracker;
 typedef struct vloc_tracker_options {
   uint32_t struct_size;
   double relocalise_interval_s; /* a global localisation this often while tracking; 0: never */
-  double max_prediction_s;      /* frames without a fix are predicted at most this long */
+  double max_prediction_s;      /* frames without a fix are predicted at most this long, */
+  double max_prediction_with_motion_s; /* or this long while the app passes its motion */
   double acceleration_sigma;    /* the filter's process noise, map units / s^2 */
   double angular_acceleration_sigma_deg; /* degrees / s^2 */
   double fix_position_sigma;    /* a fix's position noise at 100 inliers, map units */

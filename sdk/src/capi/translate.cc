@@ -227,6 +227,7 @@ void TrackerOptionsDefault(vloc_tracker_options* o) {
   const TrackerOptions d;  // the defaults are defined there, once
   o->relocalise_interval_s = d.relocalise_interval_s;
   o->max_prediction_s = d.max_prediction_s;
+  o->max_prediction_with_motion_s = d.max_prediction_with_motion_s;
   o->acceleration_sigma = d.acceleration_sigma;
   o->angular_acceleration_sigma_deg = d.angular_acceleration_sigma_deg;
   o->fix_position_sigma = d.fix_position_sigma;
@@ -244,6 +245,7 @@ Status ToTrackerOptions(const vloc_tracker_options& c, TrackerOptions* out) {
   TrackerOptions r;
   r.relocalise_interval_s = o.relocalise_interval_s;
   r.max_prediction_s = o.max_prediction_s;
+  r.max_prediction_with_motion_s = o.max_prediction_with_motion_s;
   r.acceleration_sigma = o.acceleration_sigma;
   r.angular_acceleration_sigma_deg = o.angular_acceleration_sigma_deg;
   r.fix_position_sigma = o.fix_position_sigma;

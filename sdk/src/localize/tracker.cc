@@ -89,7 +89,9 @@ Status Tracker::ValidateOptions(const TrackerOptions& o) {
   const auto nonneg = [](double v) { return std::isfinite(v) && v >= 0; };
   const auto pos = [](double v) { return std::isfinite(v) && v > 0; };
   if (!nonneg(o.relocalise_interval_s)) return Invalid("relocalise_interval_s must be >= 0");
-  if (!nonneg(o.max_prediction_s)) return Invalid("max_prediction_s must be >= 0");
+  if (!nonneg(o.max_prediction_s) || !nonneg(o.max_prediction_with_motion_s)) {
+    return Invalid("max_prediction_s and max_prediction_with_motion_s must be >= 0");
+  }
   if (!pos(o.acceleration_sigma) || !pos(o.angular_acceleration_sigma_deg)) {
     return Invalid("acceleration_sigma and angular_acceleration_sigma_deg must be > 0");
   }
@@ -147,6 +149,7 @@ void Tracker::StartAt(const Pose& pose, double t, double conf) {
   filter_.P_rot << sr * sr, 0, 0, std::pow(60.0 * kDeg, 2);
   last_fix_time_ = t;
   last_confidence_ = conf;
+  motion_since_fix_ = true;
 }
 
 bool Tracker::Agrees(const Filter& f, const Pose& pose, double sp, double sr) const {
@@ -216,6 +219,9 @@ Status Tracker::Push(double t, const ImageView& image, const Camera& camera,
   const Status st = localizer_.Localize(image, camera, gravity, pp, &fix);
   if (fix_out) *fix_out = fix;
   if (!st.ok()) return st;  // the track is as it was
+  if (motion == nullptr) motion_since_fix_ = false;
+  const double max_prediction =
+      motion_since_fix_ ? opt_.max_prediction_with_motion_s : opt_.max_prediction_s;
 
   last_time_ = t;
   have_time_ = true;
@@ -237,37 +243,44 @@ Status Tracker::Push(double t, const ImageView& image, const Camera& camera,
     filter_ = pred;
     Fuse(&filter_, fix.pose, sp, sr);
     last_fix_time_ = t;
+    motion_since_fix_ = true;
     last_confidence_ = fix.confidence;
     have_pending_ = false;
     result->state = TrackState::kTracking;
     result->fix = FixUse::kFused;
   } else if (ok) {
-    // The fix contradicts the motion.
+    // The fix contradicts the motion. Around a pending fix's pose, a fix on
+    // the prior path confirms it (it lies within that prior's gate).
     const bool confirms =
-        pending && PositionError(fix.pose, pending_) <=
-                       kPendingPosition + kPendingSpeed * (t - pending_time_) &&
-        RotationErrorDeg(fix.pose, pending_) <=
-            kPendingRotationDeg + kPendingTurnDegPerS * (t - pending_time_);
+        pending && (fix.path == LocalizePath::kPrior ||
+                    (PositionError(fix.pose, pending_) <=
+                         kPendingPosition + kPendingSpeed * (t - pending_time_) &&
+                     RotationErrorDeg(fix.pose, pending_) <=
+                         kPendingRotationDeg + kPendingTurnDegPerS * (t - pending_time_)));
     if (confirms) {
       StartAt(fix.pose, t, fix.confidence);  // two fixes agree: the camera jumped
       result->state = TrackState::kRelocalised;
       result->fix = FixUse::kFused;
     } else {
       filter_ = pred;
-      have_pending_ = true;
-      pending_ = fix.pose;
-      pending_time_ = t;
       result->fix = FixUse::kRejected;
-      // A global check that disagrees with a track whose own prior was not
-      // tried this frame: the track holds, predicted, until the next frame
-      // decides. The prior failed and a global fix says elsewhere: lost.
-      const bool in_time = t - last_fix_time_ <= opt_.max_prediction_s;
-      result->state = fix.path == LocalizePath::kGlobal && in_time ? TrackState::kPredicted
-                                                                   : TrackState::kLost;
+      // A global fix elsewhere waits for a second one to confirm it.
+      if (fix.path != LocalizePath::kPrior) {
+        have_pending_ = true;
+        pending_ = fix.pose;
+        pending_time_ = t;
+      }
+      // The track holds, predicted, when the fix came from around the
+      // prediction (the prior path: a blurred frame's biased pose) or from a
+      // global check that did not try the prior; when the prior failed and a
+      // global fix says elsewhere, the frame is lost.
+      const bool in_time = t - last_fix_time_ <= max_prediction;
+      result->state = fix.path != LocalizePath::kPriorThenGlobal && in_time ? TrackState::kPredicted
+                                                                            : TrackState::kLost;
     }
   } else {
     filter_ = pred;
-    if (t - last_fix_time_ <= opt_.max_prediction_s) {
+    if (t - last_fix_time_ <= max_prediction) {
       result->state = TrackState::kPredicted;
     } else {
       have_track_ = false;
@@ -285,7 +298,7 @@ Status Tracker::Push(double t, const ImageView& image, const Camera& camera,
       result->pose = filter_.WorldToCamera();
       result->confidence =
           last_confidence_ *
-          std::exp(-(t - last_fix_time_) / std::max(opt_.max_prediction_s, 1e-3));
+          std::exp(-(t - last_fix_time_) / std::max(max_prediction, 1e-3));
       break;
     case TrackState::kLost:
       break;

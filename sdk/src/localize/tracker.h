@@ -13,9 +13,10 @@
 //   tracking     the frame's fix agreed with the motion and was fused
 //   relocalised  the pose comes from a global fix, not (yet) confirmed by the
 //                motion: after a start, a loss, or a jump two fixes agreed on
-//   predicted    no usable fix this frame (dark, blurred, or a contradicting
-//                fix while the track holds): the motion prediction, for at
-//                most max_prediction_s after the last fused fix
+//   predicted    no usable fix this frame (dark, blurred, or a fix that
+//                contradicts the motion while the track holds): the motion
+//                prediction, for at most max_prediction_s after the last
+//                fused fix (max_prediction_with_motion_s with the app's motion)
 //   lost         no pose: also when a confident global fix contradicts the
 //                track (a kidnap, until a second fix confirms it)
 // "tracking" is never reported on a pose that no fix of this frame supports.
@@ -38,17 +39,22 @@ namespace vloc {
 struct TrackerOptions {
   // A global localisation this often while tracking (seconds; 0: never).
   double relocalise_interval_s = 2.0;
-  // Frames without a fused fix are predicted for at most this long.
+  // Frames without a fused fix are predicted for at most this long: without
+  // the app's motion (constant velocity drifts fast), and with it (odometry
+  // holds for seconds).
   double max_prediction_s = 0.3;
+  double max_prediction_with_motion_s = 2.0;
   // Process noise of the constant-velocity model: map units / s^2 and deg / s^2.
   double acceleration_sigma = 2.0;  // bench_tracker, seed 3: 1 to 3 gave jitter p99 4.7 to 6.4 mm
   double angular_acceleration_sigma_deg = 600.0;
   // A fix's noise at 100 inliers (scaled by sqrt(100 / inliers)).
   double fix_position_sigma = 0.02;
   double fix_rotation_sigma_deg = 0.3;
-  // Noise of the app's relative motion, per frame, when it passes one.
-  double motion_position_sigma = 0.01;
-  double motion_rotation_sigma_deg = 0.3;
+  // Noise of the app's relative motion, per frame, when it passes one: a few
+  // times what a phone's visual-inertial odometry drifts in a frame (about 1%
+  // of the distance, 0.4 mm at walking speed and 30 fps).
+  double motion_position_sigma = 0.003;
+  double motion_rotation_sigma_deg = 0.1;
   // A fix farther than this many standard deviations from the prediction
   // contradicts the motion. Floors keep a settled filter from rejecting
   // everything.
@@ -117,6 +123,7 @@ class Tracker {
   double last_time_ = 0;
   bool have_time_ = false;
   double last_fix_time_ = 0;
+  bool motion_since_fix_ = true;  // every frame since the last fix came with the app's motion
   double last_global_time_ = 0;
   double last_confidence_ = 0;
   // A confident global fix that contradicted the track, waiting for a second.

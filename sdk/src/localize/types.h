@@ -51,7 +51,7 @@ struct LocalizerOptions {
   // The prior path's extraction (issue 11): with a prior the guided matches
   // need fewer, coarser features, and extraction is most of a query's cost.
   // A fallback to global retrieval extracts again at the sizes above.
-  uint32_t prior_max_image_size = 640;
+  uint32_t prior_max_image_size = 576;  // bench_tracker, seed 3: 640 px 0.39x, 576 px 0.34x the cold time
   uint32_t prior_max_features = 1000;
 };
 
