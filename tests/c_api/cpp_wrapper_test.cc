@@ -103,4 +103,43 @@ TEST_F(CppWrapper, LocalisesAQueryNearItsTruePose) {
   EXPECT_NE(st.message.find("fx"), std::string::npos) << st.message;
 }
 
+// The tracker through the wrapper: the first frame relocalised globally, the
+// next tracked on the prior path near the truth; a prior through the
+// Localizer's overload answers on the prior path; errors carry the message.
+TEST_F(CppWrapper, TrackerAndPriorThroughTheWrapper) {
+  const vloc_image image = vloc::api::GrayImage(pixels_.data(), w_, h_);
+  const vloc_camera camera = vloc::api::Pinhole(kFx, kFx, kCx, kCy);
+  const vloc_gravity g = vloc::api::Accelerometer(kAcc[0], kAcc[1], kAcc[2]);
+  vloc::api::Tracker t;
+  vloc::api::Status st = vloc::api::Tracker::Create(map_, nullptr, nullptr, &t);
+  ASSERT_TRUE(st.ok()) << st.message;
+  vloc::api::TrackResult r;
+  vloc::api::Result fix;
+  ASSERT_TRUE(t.Push(0.0, image, camera, &g, nullptr, &r, &fix).ok());
+  EXPECT_EQ(r.state(), VLOC_TRACK_RELOCALISED);
+  EXPECT_EQ(fix.c.path, uint32_t(VLOC_PATH_GLOBAL));
+  ASSERT_TRUE(t.Push(1.0 / 30, image, camera, &g, nullptr, &r, &fix).ok());
+  EXPECT_EQ(r.state(), VLOC_TRACK_TRACKING);
+  EXPECT_EQ(r.c.path, uint32_t(VLOC_PATH_PRIOR));
+  const double t_true[3] = {-0.9806765, 0.975211, 1.882934};
+  EXPECT_LT(std::hypot(r.c.tx - t_true[0], r.c.ty - t_true[1], r.c.tz - t_true[2]), 0.1);
+  const vloc_track_result tracked = r.c;
+  st = t.Push(1.0 / 30, image, camera, &g, nullptr, &r, nullptr);
+  EXPECT_EQ(st.code, VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(st.message.find("increase"), std::string::npos) << st.message;
+
+  vloc::api::Localizer loc;
+  ASSERT_TRUE(vloc::api::Localizer::Create(map_, vloc::api::DefaultOptions(), &loc).ok());
+  vloc_pose_prior prior{};
+  prior.struct_size = sizeof(prior);
+  prior.qw = tracked.qw, prior.qx = tracked.qx, prior.qy = tracked.qy, prior.qz = tracked.qz;
+  prior.tx = tracked.tx, prior.ty = tracked.ty, prior.tz = tracked.tz;
+  prior.position_sigma = 0.1;
+  prior.rotation_sigma_deg = 2;
+  vloc::api::Result pr;
+  ASSERT_TRUE(loc.Localize(image, camera, &g, &prior, &pr).ok());
+  EXPECT_TRUE(pr.localised());
+  EXPECT_EQ(pr.c.path, uint32_t(VLOC_PATH_PRIOR));
+}
+
 }  // namespace

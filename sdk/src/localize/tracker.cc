@@ -24,6 +24,8 @@ constexpr double kMaxPriorPosition = 1.0, kMaxPriorRotationDeg = 20.0;
 constexpr double kPendingPosition = 0.3, kPendingSpeed = 2.0;
 constexpr double kPendingRotationDeg = 10.0, kPendingTurnDegPerS = 120.0;
 constexpr double kPendingLifeS = 1.0;
+// A global check's noise, in units of a prior-path fix's (see Push).
+constexpr double kCheckNoiseScale = 3.0;
 // The prior around a pending fix, for the frame that may confirm it.
 constexpr double kPendingPriorPosition = 0.3, kPendingPriorRotationDeg = 5.0;
 
@@ -228,7 +230,11 @@ Status Tracker::Push(double t, const ImageView& image, const Camera& camera,
   if (fix.path != LocalizePath::kPrior) last_global_time_ = t;
   result->path = fix.path;
   const bool ok = fix.status == StatusCode::kOk;
-  const double scale = FixScale(fix.num_inliers);
+  // A global check while tracking is extracted at the full working size, not
+  // the prior path's: its bias differs from the track's fixes, so it counts
+  // for less (its job is to catch a drift or a look-alike, not to refine).
+  const double check_weight = track && fix.path == LocalizePath::kGlobal ? kCheckNoiseScale : 1.0;
+  const double scale = FixScale(fix.num_inliers) * check_weight;
   const double sp = opt_.fix_position_sigma * scale, sr = opt_.fix_rotation_sigma_deg * kDeg * scale;
 
   if (!track) {
@@ -257,7 +263,10 @@ Status Tracker::Push(double t, const ImageView& image, const Camera& camera,
                          kPendingPosition + kPendingSpeed * (t - pending_time_) &&
                      RotationErrorDeg(fix.pose, pending_) <=
                          kPendingRotationDeg + kPendingTurnDegPerS * (t - pending_time_)));
-    if (confirms) {
+    // A track with no fused fix for longer than the prediction holds is no
+    // evidence against a fix: it is replaced, as when lost.
+    const bool stale = t - last_fix_time_ > max_prediction;
+    if (confirms || stale) {
       StartAt(fix.pose, t, fix.confidence);  // two fixes agree: the camera jumped
       result->state = TrackState::kRelocalised;
       result->fix = FixUse::kFused;
@@ -274,9 +283,8 @@ Status Tracker::Push(double t, const ImageView& image, const Camera& camera,
       // prediction (the prior path: a blurred frame's biased pose) or from a
       // global check that did not try the prior; when the prior failed and a
       // global fix says elsewhere, the frame is lost.
-      const bool in_time = t - last_fix_time_ <= max_prediction;
-      result->state = fix.path != LocalizePath::kPriorThenGlobal && in_time ? TrackState::kPredicted
-                                                                            : TrackState::kLost;
+      result->state = fix.path != LocalizePath::kPriorThenGlobal ? TrackState::kPredicted
+                                                                 : TrackState::kLost;
     }
   } else {
     filter_ = pred;

@@ -45,7 +45,9 @@ struct TrackerOptions {
   double max_prediction_s = 0.3;
   double max_prediction_with_motion_s = 2.0;
   // Process noise of the constant-velocity model: map units / s^2 and deg / s^2.
-  double acceleration_sigma = 2.0;  // bench_tracker, seed 3: 1 to 3 gave jitter p99 4.7 to 6.4 mm
+  // bench_tracker, seed 3 at 576 px: 1 and 2 gave jitter p99 5.1 and 5.8 mm,
+  // median error 5.4 and 4.6 mm (frame by frame: 12.6 and 3.3 mm).
+  double acceleration_sigma = 1.0;
   double angular_acceleration_sigma_deg = 600.0;
   // A fix's noise at 100 inliers (scaled by sqrt(100 / inliers)).
   double fix_position_sigma = 0.02;
