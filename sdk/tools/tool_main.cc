@@ -105,5 +105,35 @@ CLI::Option* AddSiftImplOption(CLI::App* app, SiftImpl* impl, const std::string&
 
 const char* SiftImplName(SiftImpl impl) { return impl == SiftImpl::kOpenCv ? "opencv" : "vloc"; }
 
+const char* PathName(uint32_t path) {
+  switch (path) {
+    case VLOC_PATH_GLOBAL:
+      return "global";
+    case VLOC_PATH_PRIOR:
+      return "prior";
+    case VLOC_PATH_PRIOR_THEN_GLOBAL:
+      return "prior+global";
+    default:
+      return "none";
+  }
+}
+
+const char* TrackStateName(uint32_t state) {
+  switch (state) {
+    case VLOC_TRACK_TRACKING:
+      return "tracking";
+    case VLOC_TRACK_RELOCALISED:
+      return "relocalised";
+    case VLOC_TRACK_PREDICTED:
+      return "predicted";
+    default:
+      return "lost";
+  }
+}
+
+const char* FixUseName(uint32_t fix) {
+  return fix == VLOC_FIX_FUSED ? "fused" : fix == VLOC_FIX_REJECTED ? "rejected" : "none";
+}
+
 }  // namespace tools
 }  // namespace vloc

@@ -52,6 +52,12 @@ extern const CLI::Validator kVec3;
 CLI::Option* AddSiftImplOption(CLI::App* app, SiftImpl* impl, const std::string& what);
 const char* SiftImplName(SiftImpl impl);
 
+// The --jsonl spellings of vloc_path, vloc_track_state and vloc_fix_use values
+// ("none", "lost", "none" for a value out of range).
+const char* PathName(uint32_t path);
+const char* TrackStateName(uint32_t state);
+const char* FixUseName(uint32_t fix);
+
 }  // namespace tools
 }  // namespace vloc
 

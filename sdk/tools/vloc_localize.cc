@@ -99,36 +99,6 @@ const char* SolverName(uint32_t solver) {
   }
 }
 
-const char* PathName(uint32_t path) {
-  switch (path) {
-    case VLOC_PATH_GLOBAL:
-      return "global";
-    case VLOC_PATH_PRIOR:
-      return "prior";
-    case VLOC_PATH_PRIOR_THEN_GLOBAL:
-      return "prior+global";
-    default:
-      return "none";
-  }
-}
-
-const char* StateName(uint32_t state) {
-  switch (state) {
-    case VLOC_TRACK_TRACKING:
-      return "tracking";
-    case VLOC_TRACK_RELOCALISED:
-      return "relocalised";
-    case VLOC_TRACK_PREDICTED:
-      return "predicted";
-    default:
-      return "lost";
-  }
-}
-
-const char* FixName(uint32_t fix) {
-  return fix == VLOC_FIX_FUSED ? "fused" : fix == VLOC_FIX_REJECTED ? "rejected" : "none";
-}
-
 // One --jsonl line's fields for a localizer answer.
 nlohmann::ordered_json ResultJson(const std::string& name, vloc_status status, const vloc_result& r,
                                   double decode_ms, const vloc_map* map) {
@@ -152,7 +122,7 @@ nlohmann::ordered_json ResultJson(const std::string& name, vloc_status status, c
       {"reprojection_px", round(r.mean_reprojection_error_px, 1e3)},
       {"solver", SolverName(r.solver)},
       {"used_gravity", r.used_gravity != 0},
-      {"path", PathName(r.path)},
+      {"path", tools::PathName(r.path)},
       {"db_image", db ? nlohmann::ordered_json(db) : nlohmann::ordered_json(nullptr)},
       {"times_ms",
        {{"decode", round(decode_ms, 1e2)},
@@ -316,9 +286,9 @@ int RunSequence(const LocalizeArgs& args, const vloc_localizer_options& opt,
       const vloc_status fs = s == VLOC_OK ? fix.status : s;
       nlohmann::ordered_json line = ResultJson(im.name, fs, fix, decode_ms, map);
       line["timestamp"] = im.timestamp;
-      line["state"] = s == VLOC_OK ? StateName(tr.state) : "lost";
-      line["path"] = PathName(fix.path);
-      line["fix"] = FixName(tr.fix);
+      line["state"] = s == VLOC_OK ? tools::TrackStateName(tr.state) : "lost";
+      line["path"] = tools::PathName(fix.path);
+      line["fix"] = tools::FixUseName(tr.fix);
       line["track_confidence"] = std::round(tr.confidence * 1e4) / 1e4;
       line["times_ms"]["localize"] = line["times_ms"]["total"];
       line["times_ms"]["total"] = std::round(tr.total_ms * 1e2) / 1e2;

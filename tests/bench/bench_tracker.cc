@@ -61,34 +61,6 @@ double Median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-const char* StateName(TrackState s) {
-  switch (s) {
-    case TrackState::kTracking:
-      return "tracking";
-    case TrackState::kRelocalised:
-      return "relocalised";
-    case TrackState::kPredicted:
-      return "predicted";
-    default:
-      return "lost";
-  }
-}
-const char* PathName(LocalizePath p) {
-  switch (p) {
-    case LocalizePath::kGlobal:
-      return "global";
-    case LocalizePath::kPrior:
-      return "prior";
-    case LocalizePath::kPriorThenGlobal:
-      return "prior+global";
-    default:
-      return "none";
-  }
-}
-const char* FixName(FixUse f) {
-  return f == FixUse::kFused ? "fused" : f == FixUse::kRejected ? "rejected" : "none";
-}
-
 // One run's outputs: a pose file and --jsonl lines, as vloc-localize writes.
 struct Run {
   std::string name;
@@ -232,9 +204,9 @@ int Main(int argc, char** argv) {
       }
       run.Write(f, tr.state != TrackState::kLost, tr.pose,
                 {{"status", fix.status == StatusCode::kOk ? "ok" : "not localised"},
-                 {"state", StateName(tr.state)},
-                 {"path", PathName(tr.path)},
-                 {"fix", FixName(tr.fix)},
+                 {"state", tools::TrackStateName(uint32_t(tr.state))},
+                 {"path", tools::PathName(uint32_t(tr.path))},
+                 {"fix", tools::FixUseName(uint32_t(tr.fix))},
                  {"inliers", fix.num_inliers},
                  {"times_ms", {{"total", tr.total_ms}}}});
       return Status::Ok();
