@@ -190,6 +190,16 @@ void AddOptions(CLI::App* app, LocalizeArgs* a, const vloc_localizer_options& de
   app->add_flag("--quiet", a->quiet, "No progress or summary");
 }
 
+// The gravity of `im` from records_accelerometer.txt, in *storage; nullptr
+// when there is none or --no-gravity.
+const vloc_gravity* GravityOf(const ImageDataset& ds, const PosedImage& im,
+                              const LocalizeArgs& args, vloc_gravity* storage) {
+  auto acc = ds.accelerometer.find(im.timestamp);
+  if (args.no_gravity || acc == ds.accelerometer.end()) return nullptr;
+  *storage = ToVlocGravity(acc->second);
+  return storage;
+}
+
 // --sequence: the frames in timestamp order through one tracker.
 int RunSequence(const LocalizeArgs& args, const vloc_localizer_options& opt,
                 const ImageDataset& ds, vloc_map* map, double open_ms) {
@@ -258,13 +268,8 @@ int RunSequence(const LocalizeArgs& args, const vloc_localizer_options& opt,
     } else {
       const vloc_image vi = ToVlocImage(bgr);
       const vloc_camera cam = ToVlocCamera(im.camera, bgr.cols, bgr.rows);
-      vloc_gravity g{};
-      const vloc_gravity* gp = nullptr;
-      auto acc = ds.accelerometer.find(im.timestamp);
-      if (!args.no_gravity && acc != ds.accelerometer.end()) {
-        g = ToVlocGravity(acc->second);
-        gp = &g;
-      }
+      vloc_gravity g;
+      const vloc_gravity* gp = GravityOf(ds, im, args, &g);
       s = vloc_tracker_push(tracker, double(im.timestamp) * args.timestamp_scale, &vi, &cam, gp,
                             mp, &tr, &fix);
       if (s != VLOC_OK) error = vloc_tracker_last_error(tracker);
@@ -369,13 +374,8 @@ int Run(const LocalizeArgs& args) {
     const vloc_image vi = ToVlocImage(bgr);
     // Intrinsics are given for the sensor's size; scaled if the file differs.
     const vloc_camera cam = ToVlocCamera(im.camera, bgr.cols, bgr.rows);
-    vloc_gravity g{};
-    const vloc_gravity* gp = nullptr;
-    auto acc = ds.accelerometer.find(im.timestamp);
-    if (!args.no_gravity && acc != ds.accelerometer.end()) {
-      g = ToVlocGravity(acc->second);
-      gp = &g;
-    }
+    vloc_gravity g;
+    const vloc_gravity* gp = GravityOf(ds, im, args, &g);
     o.result.struct_size = sizeof(o.result);
     o.status = vloc_localize(loc, &vi, &cam, gp, &o.result);
     if (o.status != VLOC_OK && o.status != VLOC_NOT_LOCALISED) o.error = vloc_localizer_last_error(loc);

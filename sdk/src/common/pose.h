@@ -42,6 +42,14 @@ struct Pose {
   }
 };
 
+// Finite, with R a rotation (orthonormal to 1e-6, determinant +1): what the
+// C API's unit quaternions give, checked again for C++ callers.
+inline bool IsRigid(const Pose& p) {
+  return p.R.allFinite() && p.t.allFinite() &&
+         (p.R * p.R.transpose() - Eigen::Matrix3d::Identity()).norm() <= 1e-6 &&
+         p.R.determinant() > 0;
+}
+
 // Angle of R_a * R_b^T in degrees, and the distance between camera centres.
 double RotationErrorDeg(const Pose& a, const Pose& b);
 double PositionError(const Pose& a, const Pose& b);

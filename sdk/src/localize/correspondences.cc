@@ -5,15 +5,12 @@
 #include "map/map_format.h"
 
 namespace vloc {
-namespace {
 
 Eigen::Vector3d DbPointFromDepth(const Pose& pose, const Camera& cam, double x, double y,
                                  double depth) {
   const Eigen::Vector3d xc((x - cam.cx) / cam.fx * depth, (y - cam.cy) / cam.fy * depth, depth);
   return pose.R.transpose() * (xc - pose.t);
 }
-
-}  // namespace
 
 Status BuildCorrespondences(const MapView& map, const VerifiedCandidate& v,
                             const std::vector<Eigen::Vector2d>& q_work, KeypointCache* keypoints,

@@ -42,6 +42,11 @@ struct Correspondences {
 
 constexpr double kBorrowRadiusFrac = 0.02;  // of the database image diagonal
 
+// The world point at working pixel (x, y) of a database image with pose
+// `pose` (world to camera) and camera `cam`, `depth` along its optical axis.
+Eigen::Vector3d DbPointFromDepth(const Pose& pose, const Camera& cam, double x, double y,
+                                 double depth);
+
 // Appends the correspondences of `candidate`'s matches to `out`. Errors: a
 // keypoint block that does not decode.
 Status BuildCorrespondences(const MapView& map, const VerifiedCandidate& candidate,

@@ -66,21 +66,33 @@ class FeatureGrid {
 
 }  // namespace
 
-std::vector<uint32_t> SelectPriorCandidates(const MapView& map, const PosePrior& prior,
-                                            double camera_spacing, const GuidedOptions& o,
+std::vector<DatabaseView> DatabaseViews(const MapView& map) {
+  std::vector<DatabaseView> views(map.num_images());
+  for (uint32_t i = 0; i < map.num_images(); ++i) {
+    const Pose p = map.image_pose(i);
+    views[i].centre = p.Centre();
+    views[i].axis = p.R.row(2).transpose();
+    views[i].has_depth = map.image_num_with_depth(i) > 0;
+  }
+  return views;
+}
+
+std::vector<uint32_t> SelectPriorCandidates(const std::vector<DatabaseView>& views,
+                                            const PosePrior& prior, double camera_spacing,
+                                            const GuidedOptions& o,
                                             const std::vector<char>& excluded) {
   const Eigen::Vector3d centre = prior.pose.Centre();
   const Eigen::Vector3d axis = prior.pose.R.row(2).transpose();
   const double max_angle = o.max_axis_angle_deg + o.sigmas * prior.rotation_sigma_deg;
   const double spacing = camera_spacing > 0 ? camera_spacing : 1.0;
   std::vector<std::pair<double, uint32_t>> scored;
-  for (uint32_t i = 0; i < map.num_images(); ++i) {
+  for (uint32_t i = 0; i < uint32_t(views.size()); ++i) {
     if (i < excluded.size() && excluded[i]) continue;
-    if (map.image_num_with_depth(i) == 0) continue;  // nothing to project
-    const Pose p = map.image_pose(i);
-    const double angle = AxisAngleDeg(p.R.row(2).transpose(), axis);
+    const DatabaseView& v = views[i];
+    if (!v.has_depth) continue;  // nothing to project
+    const double angle = AxisAngleDeg(v.axis, axis);
     if (angle > max_angle) continue;
-    scored.emplace_back((p.Centre() - centre).norm() / spacing + angle / 10.0, i);
+    scored.emplace_back((v.centre - centre).norm() / spacing + angle / 10.0, i);
   }
   const size_t n = std::min<size_t>(o.max_candidates, scored.size());
   std::partial_sort(scored.begin(), scored.begin() + long(n), scored.end());
@@ -126,19 +138,13 @@ Status GuidedMatch(const MapView& map, const std::vector<uint32_t>& candidates,
     if (!st.ok()) return st;
     const Pose db_pose = map.image_pose(img);
     const Camera db_cam = map.image_camera(img);
-    const Pose db_to_world = db_pose.Inverse();
     const int8_t* db_codes = map.descriptors() + size_t(map.image_keypoint_begin(img)) * dim;
     for (size_t k = 0; k < kps->size(); ++k) {
       const DbKeypoint& kp = (*kps)[k];
       if (!kp.has_depth()) continue;
-      Eigen::Vector3d X;
-      if (kp.point_id != kNoPoint) {
-        X = map.point(kp.point_id).cast<double>();
-      } else {
-        const Eigen::Vector3d xc((kp.x - db_cam.cx) / db_cam.fx * kp.depth,
-                                 (kp.y - db_cam.cy) / db_cam.fy * kp.depth, kp.depth);
-        X = db_to_world.Transform(xc);
-      }
+      const Eigen::Vector3d X = kp.point_id != kNoPoint
+                                    ? map.point(kp.point_id).cast<double>()
+                                    : DbPointFromDepth(db_pose, db_cam, kp.x, kp.y, kp.depth);
       const Eigen::Vector3d xq = prior.pose.Transform(X);
       if (xq.z() <= 1e-6) continue;
       const Eigen::Vector2d p = q.K.Project(xq);

@@ -51,12 +51,24 @@ struct GuidedOptions {
   double gate_floor_rotation_deg = 2.0;
 };
 
-// Up to `o.max_candidates` database images, best overlap first: those whose
-// optical axis is within the angle limit of the predicted one, ranked by
-// centre distance (in units of the map's camera spacing) plus the axis angle
-// (10 degrees weigh as one spacing). Excluded images are skipped.
-std::vector<uint32_t> SelectPriorCandidates(const MapView& map, const PosePrior& prior,
-                                            double camera_spacing, const GuidedOptions& o,
+// Where each database image is and looks, read from the map once (a
+// localizer keeps them from its first prior on), so that choosing candidates
+// costs no pose decoding per frame.
+struct DatabaseView {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  // optical axis, world frame
+  bool has_depth = false;                           // any keypoint to project
+};
+std::vector<DatabaseView> DatabaseViews(const MapView& map);
+
+// Up to `o.max_candidates` database images (indices into `views`), best
+// overlap first: those whose optical axis is within the angle limit of the
+// predicted one, ranked by centre distance (in units of the map's camera
+// spacing) plus the axis angle (10 degrees weigh as one spacing). Excluded
+// images and images without depth are skipped.
+std::vector<uint32_t> SelectPriorCandidates(const std::vector<DatabaseView>& views,
+                                            const PosePrior& prior, double camera_spacing,
+                                            const GuidedOptions& o,
                                             const std::vector<char>& excluded);
 
 // Query features, their working pixels and codes (size x descriptor_dim).

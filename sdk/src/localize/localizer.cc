@@ -225,7 +225,7 @@ void Localizer::FillDetails(const std::vector<VerifiedCandidate>& cands, uint32_
 }
 
 void Localizer::FillResult(const CandidatesPose& poses, const RetrievalFeatures& rf,
-                           const PoseFeatures& pf, bool use_model, LocalizeResult* result) const {
+                           const PoseFeatures& pf, bool calibrated, LocalizeResult* result) const {
   const RefinedPose& best = poses.best;
   const bool have_pose = poses.solved;
   result->num_matches = best.num_matches;
@@ -236,7 +236,6 @@ void Localizer::FillResult(const CandidatesPose& poses, const RetrievalFeatures&
   result->used_gravity = have_pose && SolverUsesGravity(poses.solver);
   bool localised = have_pose && best.stats.num_inliers >= opt_.min_inliers;
   ConfidenceOutput conf;
-  const bool calibrated = use_model;
   if (localised && calibrated) {
     conf = Evaluate(model_, rf, pf);
     localised = conf.overall >= model_.threshold;
@@ -265,8 +264,9 @@ Status Localizer::PriorPath(const PosePrior& prior, const QueryFeatures& q, doub
   Timer lap;
   *accepted = false;
   *poses = CandidatesPose();
+  if (views_.empty()) views_ = DatabaseViews(*map_);
   const std::vector<uint32_t> images =
-      SelectPriorCandidates(*map_, prior, camera_spacing_, guided_, excluded_);
+      SelectPriorCandidates(views_, prior, camera_spacing_, guided_, excluded_);
   result->times.vote_ms += lap.LapMs();
   StageDone("vote");
   GuidedQuery gq;
@@ -342,13 +342,7 @@ Status Localizer::GlobalPath(const QueryFeatures& q, const PoseProblem& problem,
 }
 
 static Status CheckPrior(const PosePrior& p) {
-  if (!p.pose.R.allFinite() || !p.pose.t.allFinite()) {
-    return Invalid("prior: the pose must be finite");
-  }
-  const double orthogonality = (p.pose.R * p.pose.R.transpose() - Eigen::Matrix3d::Identity()).norm();
-  if (orthogonality > 1e-6 || p.pose.R.determinant() < 0) {
-    return Invalid("prior: the rotation is not a rotation");
-  }
+  if (!IsRigid(p.pose)) return Invalid("prior: the pose must be finite, its rotation a rotation");
   if (!Finite(p.position_sigma) || !Finite(p.rotation_sigma_deg) || p.position_sigma < 0 ||
       p.rotation_sigma_deg < 0) {
     return Invalid("prior: position_sigma and rotation_sigma_deg must be finite and >= 0");

@@ -127,10 +127,10 @@ class Localizer {
                    LocalizeDetails* details) const;
   // The answer: counts, solver, and the localised decision with its confidence
   // (the calibrated model's, or monotone in the inliers on an uncalibrated map).
-  // `use_model`: the calibrated model applies (it was trained on the global
+  // `calibrated`: the map's model applies (it was trained on the global
   // path's evidence; the prior path's confidence is the inlier count's).
   void FillResult(const CandidatesPose& poses, const RetrievalFeatures& rf, const PoseFeatures& pf,
-                  bool use_model, LocalizeResult* result) const;
+                  bool calibrated, LocalizeResult* result) const;
   // The prior path: candidates, guided matches, pose. *accepted when the pose
   // has min_inliers and lies within the prior's gate.
   Status PriorPath(const PosePrior& prior, const QueryFeatures& q, double width, double height,
@@ -155,6 +155,7 @@ class Localizer {
   DominantDirections building_;    // the map's building directions, for vanishing-point yaw
   bool has_building_ = false;
   GuidedOptions guided_;
+  std::vector<DatabaseView> views_;  // read on the first prior (DatabaseViews)
   StageObserver observer_ = nullptr;
   void* observer_user_ = nullptr;
 };

@@ -72,8 +72,6 @@ double FixScale(uint32_t inliers) {
   return std::sqrt(100.0 / std::clamp<double>(inliers, 20.0, 2000.0));
 }
 
-bool FinitePose(const Pose& p) { return p.R.allFinite() && p.t.allFinite(); }
-
 }  // namespace
 
 Pose Tracker::Filter::WorldToCamera() const {
@@ -183,12 +181,8 @@ Status Tracker::Push(double t, const ImageView& image, const Camera& camera,
     return Invalid("timestamps must increase (got " + std::to_string(t) + " after " +
                    std::to_string(last_time_) + ")");
   }
-  if (motion != nullptr) {
-    const double orthogonality =
-        (motion->R * motion->R.transpose() - Eigen::Matrix3d::Identity()).norm();
-    if (!FinitePose(*motion) || orthogonality > 1e-6 || motion->R.determinant() < 0) {
-      return Invalid("motion: must be a finite rigid motion (a unit quaternion and a translation)");
-    }
+  if (motion != nullptr && !IsRigid(*motion)) {
+    return Invalid("motion: must be a finite rigid motion (a unit quaternion and a translation)");
   }
   const double dt = have_time_ ? t - last_time_ : 0;
   bool track = have_track_;
