@@ -23,20 +23,9 @@ import os
 import sys
 
 
-def rows(path):
-    with open(path) as f:
-        for line in f:
-            line = line.strip()
-            if line and not line.startswith("#"):
-                yield [v.strip() for v in line.split(",")]
-
-
-def quat_to_r(w, x, y, z):
-    n = math.sqrt(w * w + x * x + y * y + z * z)
-    w, x, y, z = w / n, x / n, y / n, z / n
-    return [[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]]
+# The kapture reader and quaternion conversion hard_frames_report.py already has.
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from hard_frames_report import kapture_rows as rows, quat_to_r  # noqa: E402
 
 
 def mat_mul(a, b):
