@@ -32,21 +32,18 @@ bool ParseNumberList(const std::string& text, const char* separators, std::vecto
   }
 }
 
-}  // namespace
-
-const char* PixelFormatName(vloc_pixel_format format) {
-  switch (format) {
-    case VLOC_PIXEL_GRAY8: return "GRAY8";
-    case VLOC_PIXEL_RGB8: return "RGB8";
-    case VLOC_PIXEL_BGR8: return "BGR8";
-    case VLOC_PIXEL_RGBA8: return "RGBA8";
-    case VLOC_PIXEL_NV12: return "NV12";
-    case VLOC_PIXEL_YUYV: return "YUYV";
-  }
-  return "unknown";
+// The integer in a C enum, copied rather than loaded: a C caller may have
+// stored any int there, and loading an out-of-range value as the enum is
+// undefined behaviour in C++.
+template <typename Enum>
+uint32_t EnumValue(const Enum& e) {
+  static_assert(sizeof(Enum) == sizeof(uint32_t));
+  uint32_t v;
+  std::memcpy(&v, &e, sizeof(v));
+  return v;
 }
 
-uint32_t BytesPerPixel(vloc_pixel_format format) {
+uint32_t BytesPerPixelOf(uint32_t format) {
   switch (format) {
     case VLOC_PIXEL_GRAY8: return 1;
     case VLOC_PIXEL_NV12: return 1;
@@ -54,8 +51,26 @@ uint32_t BytesPerPixel(vloc_pixel_format format) {
     case VLOC_PIXEL_RGB8:
     case VLOC_PIXEL_BGR8: return 3;
     case VLOC_PIXEL_RGBA8: return 4;
+    default: return 0;
   }
-  return 0;
+}
+
+}  // namespace
+
+const char* PixelFormatName(vloc_pixel_format format) {
+  switch (EnumValue(format)) {
+    case VLOC_PIXEL_GRAY8: return "GRAY8";
+    case VLOC_PIXEL_RGB8: return "RGB8";
+    case VLOC_PIXEL_BGR8: return "BGR8";
+    case VLOC_PIXEL_RGBA8: return "RGBA8";
+    case VLOC_PIXEL_NV12: return "NV12";
+    case VLOC_PIXEL_YUYV: return "YUYV";
+    default: return "unknown";
+  }
+}
+
+uint32_t BytesPerPixel(vloc_pixel_format format) {
+  return BytesPerPixelOf(EnumValue(format));
 }
 
 vloc_camera MakeCamera(double fx, double fy, double cx, double cy) {
@@ -102,9 +117,10 @@ Status ParseIntrinsics(const std::string& text, vloc_camera* camera) {
 }
 
 Status ImageBuffer::CopyFrom(const vloc_image& im) {
-  const uint32_t bpp = BytesPerPixel(im.format);
+  const uint32_t format = EnumValue(im.format);
+  const uint32_t bpp = BytesPerPixelOf(format);
   if (bpp == 0) {
-    return {VLOC_ERROR_INVALID_ARGUMENT, "unknown pixel format " + std::to_string(int(im.format))};
+    return {VLOC_ERROR_INVALID_ARGUMENT, "unknown pixel format " + std::to_string(format)};
   }
   if (im.data == nullptr || im.width == 0 || im.height == 0) {
     return {VLOC_ERROR_INVALID_ARGUMENT, "empty image"};
@@ -114,7 +130,7 @@ Status ImageBuffer::CopyFrom(const vloc_image& im) {
   if (stride < row) return {VLOC_ERROR_INVALID_ARGUMENT, "image stride is smaller than a row"};
   const size_t y_bytes = row * im.height;
   // NV12: the interleaved UV plane has ceil(height / 2) rows of `width` bytes.
-  const size_t uv_rows = im.format == VLOC_PIXEL_NV12 ? (size_t(im.height) + 1) / 2 : 0;
+  const size_t uv_rows = format == VLOC_PIXEL_NV12 ? (size_t(im.height) + 1) / 2 : 0;
   bytes_.resize(y_bytes + uv_rows * row);
   for (uint32_t y = 0; y < im.height; ++y) {
     std::memcpy(bytes_.data() + y * row, im.data + y * stride, row);

@@ -38,6 +38,17 @@ add_test(NAME c99_struct_sizes
 set_tests_properties(c99_struct_sizes PROPERTIES
   FIXTURES_REQUIRED "vloc_data_maps;vloc_c_api_query" SKIP_RETURN_CODE 77)
 
+# Every C API function against every class of bad input (the README's table).
+add_executable(bad_input_table bad_input_table.c)
+set_target_properties(bad_input_table PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+target_compile_options(bad_input_table PRIVATE -Wall -Wextra -Werror -pedantic)
+target_link_libraries(bad_input_table PRIVATE vloc::vloc m)
+add_test(NAME bad_input_table
+  COMMAND bad_input_table ${PROJECT_BINARY_DIR}/test_maps/virtual-gallery.vloc
+          ${CMAKE_CURRENT_BINARY_DIR}/query.pgm ${VLOC_C_API_QUERY_ARGS} ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(bad_input_table PROPERTIES
+  FIXTURES_REQUIRED "vloc_data_maps;vloc_c_api_query" SKIP_RETURN_CODE 77)
+
 # vloc.hpp alone (and the standard library) against the shared library.
 add_executable(cpp_wrapper_test cpp_wrapper_test.cc)
 target_link_libraries(cpp_wrapper_test PRIVATE vloc::vloc GTest::gtest GTest::gtest_main)

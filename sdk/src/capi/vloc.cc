@@ -102,7 +102,12 @@ vloc_status Guarded(std::string* error, vloc_status* status, const Fn& fn) {
 extern "C" {
 
 const char* vloc_status_str(vloc_status status) {
-  switch (status) {
+  // Read as the integer: a C caller may pass any int, and loading an
+  // out-of-range value as the C++ enum would be undefined behaviour.
+  uint32_t code;
+  static_assert(sizeof(code) == sizeof(status));
+  std::memcpy(&code, &status, sizeof(code));
+  switch (code) {
     case VLOC_OK: return "ok";
     case VLOC_NOT_LOCALISED: return "not localised";
     case VLOC_ERROR_INVALID_ARGUMENT: return "invalid argument";
@@ -115,8 +120,8 @@ const char* vloc_status_str(vloc_status status) {
     case VLOC_ERROR_MAP_CHECKSUM: return "map checksum mismatch";
     case VLOC_ERROR_UNSUPPORTED: return "unsupported";
     case VLOC_ERROR_INTERNAL: return "internal error";
+    default: return "unknown status";
   }
-  return "unknown status";
 }
 
 int vloc_version_number(void) { return VLOC_VERSION_NUMBER; }

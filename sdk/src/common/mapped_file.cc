@@ -9,13 +9,28 @@
 #include <cstring>
 
 namespace vloc {
+namespace {
+
+const char* FileKind(mode_t mode) {
+  if (S_ISDIR(mode)) return "a directory";
+  if (S_ISFIFO(mode)) return "a FIFO";
+  if (S_ISCHR(mode)) return "a character device";
+  if (S_ISBLK(mode)) return "a block device";
+  if (S_ISSOCK(mode)) return "a socket";
+  return "not a plain file";
+}
+
+}  // namespace
 
 MappedFile::~MappedFile() {
   if (data_ != nullptr && size_ > 0) munmap(const_cast<uint8_t*>(data_), size_);
 }
 
 Status MappedFile::Open(const std::string& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  // O_NONBLOCK: opening a FIFO (or a device that waits for a peer) must not
+  // block before the regular-file check below refuses it. It changes nothing
+  // for a regular file, and the descriptor is closed once the file is mapped.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK | O_NOCTTY);
   if (fd < 0) {
     return {StatusCode::kIo, "cannot open '" + path + "': " + std::strerror(errno)};
   }
@@ -27,7 +42,8 @@ Status MappedFile::Open(const std::string& path) {
   }
   if (!S_ISREG(st.st_mode)) {
     ::close(fd);
-    return {StatusCode::kIo, "'" + path + "' is not a regular file"};
+    return {StatusCode::kIo, "'" + path + "' is not a regular file (" + FileKind(st.st_mode) +
+                                 "): give the path of a .vloc map file"};
   }
   size_ = static_cast<size_t>(st.st_size);
   if (size_ == 0) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 
@@ -125,15 +126,53 @@ Status Localizer::ValidateOptions(const LocalizerOptions& o) {
   return Status::Ok();
 }
 
-Status Localizer::CheckInputs(const Camera& camera, const GravityReading* gravity,
-                              Eigen::Vector3d* g_cam) const {
+namespace {
+
+// OpenCV's radial model r_d = r (1 + k1 r^2 + k2 r^4) must grow with r out to
+// the image's corners, or distinct rays land on one pixel and undistortion has
+// no answer (k1 = 1e30 gave uninitialised values inside cv::undistortPoints).
+// Nor may it scale a radius by more than 5 or less than 0.2 there (k1 = 1e30,
+// which grows monotonically, broke the same solver). Real lenses, barrel or
+// pincushion, pass easily; |p1|, |p2| <= 1 likewise.
+Status CheckDistortion(const Camera& k, uint32_t width, uint32_t height) {
+  const auto describe = [&] {
+    char buf[160];
+    std::snprintf(buf, sizeof(buf), "k1=%g k2=%g p1=%g p2=%g", k.k1, k.k2, k.p1, k.p2);
+    return std::string(buf);
+  };
+  if (!(Finite(k.k1) && Finite(k.k2) && Finite(k.p1) && Finite(k.p2))) {
+    return Invalid("camera distortion coefficients must be finite (" + describe() + ")");
+  }
+  const double dx = std::max(k.cx + 0.5, double(width) - 0.5 - k.cx) / k.fx;
+  const double dy = std::max(k.cy + 0.5, double(height) - 0.5 - k.cy) / k.fy;
+  const double r_max = std::sqrt(dx * dx + dy * dy);
+  bool plausible = std::abs(k.p1) <= 1 && std::abs(k.p2) <= 1;
+  for (int i = 1; i <= 32 && plausible; ++i) {
+    const double r2 = std::pow(r_max * i / 32, 2);
+    const double factor = 1 + k.k1 * r2 + k.k2 * r2 * r2;  // r_d / r
+    plausible = 1 + 3 * k.k1 * r2 + 5 * k.k2 * r2 * r2 > 0 &&  // d r_d / d r
+                factor >= 0.2 && factor <= 5;
+  }
+  if (!plausible) {
+    return Invalid("camera distortion (" + describe() +
+                   ") folds or stretches the image more than a lens can within its corners: "
+                   "check the coefficients (OpenCV's model, normalised coordinates) or pass "
+                   "the camera without them");
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+Status Localizer::CheckInputs(const Camera& camera, uint32_t width, uint32_t height,
+                              const GravityReading* gravity, Eigen::Vector3d* g_cam) const {
   if (!(camera.fx > 0) || !(camera.fy > 0) || !Finite(camera.fx) || !Finite(camera.fy) ||
       !Finite(camera.cx) || !Finite(camera.cy)) {
     return Invalid("camera intrinsics must be finite with fx, fy > 0 (pixels of the image passed)");
   }
-  if (camera.has_distortion &&
-      !(Finite(camera.k1) && Finite(camera.k2) && Finite(camera.p1) && Finite(camera.p2))) {
-    return Invalid("camera distortion coefficients must be finite");
+  if (camera.has_distortion) {
+    const Status st = CheckDistortion(camera, width, height);
+    if (!st.ok()) return st;
   }
   *g_cam = Eigen::Vector3d::Zero();
   const bool have_gravity = gravity != nullptr;
@@ -357,7 +396,7 @@ Status Localizer::Localize(const ImageView& image, const Camera& camera,
   Timer total, lap;
   *result = LocalizeResult();
   Eigen::Vector3d g_cam;
-  Status st = CheckInputs(camera, gravity, &g_cam);
+  Status st = CheckInputs(camera, image.width, image.height, gravity, &g_cam);
   if (st.ok() && prior != nullptr) st = CheckPrior(*prior);
   if (!st.ok()) return st;
   // With a prior, the features are extracted at the prior path's sizes first;

@@ -112,7 +112,8 @@ class Localizer {
 
  private:
   // The inputs checked; the gravity direction, camera frame (zero when none).
-  Status CheckInputs(const Camera& camera, const GravityReading* gravity,
+  Status CheckInputs(const Camera& camera, uint32_t width, uint32_t height,
+                     const GravityReading* gravity,
                      Eigen::Vector3d* gravity_cam) const;
   // The pose stage's inputs for one query (options, gravity when usable).
   PoseProblem MakePoseProblem(const Camera& K, bool can_use_gravity,
