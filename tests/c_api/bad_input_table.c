@@ -165,6 +165,25 @@ static void map_cases(const char* map_path, const char* tmp) {
   }
   st = vloc_map_open("/dev/zero", &m, msg, sizeof(msg));
   record("vloc_map_open", C_ENUM, "a character device", st, BIT(VLOC_ERROR_IO), msg);
+  st = vloc_map_open_with_flags(map_path, 0x80000000u, &m, msg, sizeof(msg));
+  record("vloc_map_open_with_flags", C_ENUM, "flags 0x80000000", st,
+         BIT(VLOC_ERROR_INVALID_ARGUMENT), msg);
+  CHECK(m == NULL, "a refused open leaves *out_map NULL");
+  st = vloc_map_open_with_flags(NULL, VLOC_MAP_OPEN_COPY, &m, msg, sizeof(msg));
+  record("vloc_map_open_with_flags", C_NULL, "path NULL, COPY", st,
+         BIT(VLOC_ERROR_INVALID_ARGUMENT), msg);
+  st = vloc_map_open_with_flags(tmp, VLOC_MAP_OPEN_COPY, &m, msg, sizeof(msg));
+  record("vloc_map_open_with_flags", C_ENUM, "a directory, COPY", st, BIT(VLOC_ERROR_IO), msg);
+  st = vloc_map_open_with_flags("/dev/zero", VLOC_MAP_OPEN_COPY, &m, msg, sizeof(msg));
+  record("vloc_map_open_with_flags", C_ENUM, "a character device, COPY", st, BIT(VLOC_ERROR_IO),
+         msg);
+  snprintf(path, sizeof(path), "%s/empty.vloc", tmp);
+  st = vloc_map_open_with_flags(path, VLOC_MAP_OPEN_COPY, &m, msg, sizeof(msg));
+  record("vloc_map_open_with_flags", C_ZERO, "an empty file, COPY", st,
+         BIT(VLOC_ERROR_MAP_TRUNCATED), msg);
+  st = vloc_map_open_with_flags(map_path, VLOC_MAP_OPEN_COPY, &m, msg, sizeof(msg));
+  CHECK(st == VLOC_OK, "the intact map opens with VLOC_MAP_OPEN_COPY");
+  vloc_map_close(m);
 
   if (bytes == NULL) {
     fprintf(stderr, "FAIL cannot read %s\n", map_path);
@@ -194,7 +213,7 @@ static void map_cases(const char* map_path, const char* tmp) {
          BIT(VLOC_ERROR_MAP_CHECKSUM) | BIT(VLOC_ERROR_MAP_CORRUPT), msg);
   bytes[size / 3] ^= 0x10;
   st = vloc_map_open_buffer(bytes, size, &m, msg, sizeof(msg));
-  record("vloc_map_open_buffer", C_LONG, "the intact map (control)", st, BIT(VLOC_OK), msg);
+  CHECK(st == VLOC_OK, "the intact map opens from a buffer");
   vloc_map_close(m);
   free(bytes);
   vloc_map_close(NULL);

@@ -5,6 +5,9 @@
 #include <opencv2/imgproc.hpp>
 
 #include <sys/stat.h>
+#include <sys/wait.h>
+
+#include <csignal>
 
 #include <unistd.h>
 
@@ -854,6 +857,94 @@ TEST(Tracker, BadInputGetsAStatusAndAMessage) {
   vloc_tracker_destroy(nullptr);
   ASSERT_EQ(vloc_tracker_push(t.tracker, 0.1, &img, &cam, nullptr, nullptr, &r, nullptr), VLOC_OK);
   EXPECT_EQ(r.state, uint32_t(VLOC_TRACK_RELOCALISED)) << "reset forgets the track and the time";
+}
+
+// What vloc_map_open_with_flags promises about the file under an open map.
+// Replacing it by rename (what vloc-map build does) leaves running localizers
+// on the old file, and a copied map survives the file being truncated and
+// overwritten in place. The forked child shows what the promise is about: a
+// mapped map whose file is truncated in place dies of SIGBUS.
+TEST(MapFile, ReplacedByRenameOrCopiedTheLocalizerIsUnharmed) {
+  REQUIRE_DATASET("virtual-gallery");
+  REQUIRE_DATASET("fox");
+  const std::string dir = std::string(VLOC_TEST_MAPS_DIR) + "/replace_" + std::to_string(::getpid());
+  ASSERT_EQ(std::system(("mkdir -p '" + dir + "' && cp '" + MapPath("virtual-gallery") + "' '" +
+                         dir + "/live.vloc' && cp '" + MapPath("virtual-gallery") + "' '" + dir +
+                         "/copied.vloc'").c_str()),
+            0);
+  const std::string live = dir + "/live.vloc", copied = dir + "/copied.vloc";
+  const Queries q = LoadQueries("virtual-gallery");
+  ASSERT_FALSE(q.images.empty());
+  const auto first = [&](vloc_map* map) {
+    vloc_localizer* loc = nullptr;
+    EXPECT_EQ(vloc_localizer_create(map, nullptr, &loc, nullptr, 0), VLOC_OK);
+    const Outcome o = LocalizeOne(loc, q, 0, true);
+    vloc_localizer_destroy(loc);
+    return o;
+  };
+  vloc_map* mapped = nullptr;
+  vloc_map* copy = nullptr;
+  char msg[512];
+  ASSERT_EQ(vloc_map_open_with_flags(live.c_str(), 0, &mapped, msg, sizeof(msg)), VLOC_OK) << msg;
+  ASSERT_EQ(vloc_map_open_with_flags(copied.c_str(), VLOC_MAP_OPEN_COPY, &copy, msg, sizeof(msg)),
+            VLOC_OK)
+      << msg;
+  const Outcome before = first(mapped);
+  ASSERT_EQ(before.status, VLOC_OK);
+  EXPECT_EQ(first(copy).result.tx, before.result.tx);
+
+  // A different map (fox) renamed over the live file, as vloc-map build does.
+  ASSERT_EQ(std::system(("cp '" + MapPath("fox") + "' '" + dir + "/next.vloc' && mv '" + dir +
+                         "/next.vloc' '" + live + "'").c_str()),
+            0);
+  // The copied map's file truncated and filled with garbage in place.
+  ASSERT_EQ(std::system(("truncate -s 0 '" + copied + "' && head -c 100000 /dev/urandom > '" +
+                         copied + "'").c_str()),
+            0);
+  const Outcome after_rename = first(mapped), after_truncate = first(copy);
+  EXPECT_EQ(after_rename.status, VLOC_OK);
+  EXPECT_EQ(after_rename.result.tx, before.result.tx) << "the open map still reads the old file";
+  EXPECT_EQ(after_rename.result.ty, before.result.ty);
+  EXPECT_EQ(after_truncate.status, VLOC_OK);
+  EXPECT_EQ(after_truncate.result.tz, before.result.tz) << "the copy is independent of its file";
+  // The next open sees the new file.
+  vloc_map* again = nullptr;
+  ASSERT_EQ(vloc_map_open(live.c_str(), &again, msg, sizeof(msg)), VLOC_OK) << msg;
+  vloc_map_info a{}, b{};
+  a.struct_size = b.struct_size = sizeof(a);
+  ASSERT_EQ(vloc_map_get_info(again, &a), VLOC_OK);
+  ASSERT_EQ(vloc_map_get_info(mapped, &b), VLOC_OK);
+  EXPECT_NE(a.num_images, b.num_images) << "the reopened map is fox, the open one the gallery";
+  vloc_map_close(again);
+  EXPECT_EQ(vloc_map_open_with_flags(live.c_str(), 0x6, &again, msg, sizeof(msg)),
+            VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(msg).find("flags"), std::string::npos) << msg;
+  EXPECT_EQ(again, nullptr);
+  vloc_map_close(copy);
+
+  // What the documentation warns of, in a child: truncating the mapped file in
+  // place and then reading the map ends in SIGBUS (not a wrong answer).
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    std::signal(SIGBUS, SIG_DFL);  // a sanitizer's handler would turn it into an exit code
+    const std::string doomed = dir + "/doomed.vloc";
+    vloc_map* m = nullptr;
+    if (std::system(("cp '" + MapPath("virtual-gallery") + "' '" + doomed + "'").c_str()) != 0 ||
+        vloc_map_open(doomed.c_str(), &m, nullptr, 0) != VLOC_OK) {
+      _exit(3);
+    }
+    if (truncate(doomed.c_str(), 0) != 0) _exit(3);
+    vloc_localizer* loc = nullptr;
+    vloc_localizer_create(m, nullptr, &loc, nullptr, 0);
+    _exit(4);
+  }
+  int wstatus = 0;
+  ASSERT_EQ(waitpid(child, &wstatus, 0), child);
+  EXPECT_TRUE(WIFSIGNALED(wstatus) && WTERMSIG(wstatus) == SIGBUS)
+      << "status " << wstatus << ": if this no longer dies, update vloc.h's warning";
+  vloc_map_close(mapped);
+  std::system(("rm -rf '" + dir + "'").c_str());
 }
 
 TEST(Localize, BadInputGetsAStatusAndAMessage) {

@@ -51,7 +51,7 @@ extern "C" {
 
 /* The one place the version is defined; CMake reads these three lines. */
 #define VLOC_VERSION_MAJOR 0
-#define VLOC_VERSION_MINOR 3
+#define VLOC_VERSION_MINOR 4
 #define VLOC_VERSION_PATCH 0
 #define VLOC_VERSION_NUMBER \
   (VLOC_VERSION_MAJOR * 10000 + VLOC_VERSION_MINOR * 100 + VLOC_VERSION_PATCH)
@@ -92,13 +92,38 @@ VLOC_API int vloc_version_number(void);
 
 typedef struct vloc_map vloc_map;
 
-/* Open a map file, memory-mapped read-only and used in place. Checks, in order:
+/* Open a map file, memory-mapped read-only and used in place (see
+ * vloc_map_open_with_flags for what that asks of the file). Checks, in order:
  * identifier, schema version, size, FlatBuffers verifier, section checksums.
  * `path` is borrowed for the call. On failure *out_map is NULL; if `error_message`
  * is not NULL it receives up to `error_message_size` bytes of a NUL-terminated
  * message saying what is wrong. */
 VLOC_API vloc_status vloc_map_open(const char* path, vloc_map** out_map, char* error_message,
                                    size_t error_message_size);
+
+/* How vloc_map_open_with_flags opens a file. */
+typedef enum vloc_map_open_flag {
+  /* Read the whole file into memory, then close it. Costs the file's size in
+   * RAM and a read at open; in exchange the file may then be truncated,
+   * overwritten or deleted in place without harm. Without it the file is
+   * memory-mapped (vloc_map_open). */
+  VLOC_MAP_OPEN_COPY = 1
+} vloc_map_open_flag;
+
+/* Appended in 0.4: vloc_map_open with `flags`, a bitwise OR of
+ * vloc_map_open_flag values (0: the same as vloc_map_open). An unknown bit is
+ * VLOC_ERROR_INVALID_ARGUMENT.
+ *
+ * What a mapped map (flags 0) needs of its file: replace a map file that is in
+ * use by renaming a new file over it (rename(2), `mv`), which is what
+ * `vloc-map build` does. Open maps and their localizers keep reading the old
+ * file until closed; the next open gets the new one. Never truncate or
+ * overwrite an open map file in place (`cp new.vloc map.vloc`, `>`, a
+ * downloader writing into it): the system then answers a read of a vanished
+ * page with SIGBUS, which kills the app. Where that cannot be ruled out, open
+ * with VLOC_MAP_OPEN_COPY or hand the bytes to vloc_map_open_buffer. */
+VLOC_API vloc_status vloc_map_open_with_flags(const char* path, uint32_t flags, vloc_map** out_map,
+                                              char* error_message, size_t error_message_size);
 
 /* Open a map held in memory. `data` is borrowed: it must stay valid and unchanged
  * until vloc_map_close, and be 8-byte aligned. Nothing is copied. */

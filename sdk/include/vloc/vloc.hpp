@@ -113,11 +113,12 @@ class Map {
   Map(const Map&) = delete;
   Map& operator=(const Map&) = delete;
 
-  // On failure *out is left empty.
-  static Status Open(const std::string& path, Map* out) {
+  // On failure *out is left empty. `flags`: vloc_map_open_flag bits, 0 to map
+  // the file (see vloc_map_open_with_flags).
+  static Status Open(const std::string& path, Map* out, uint32_t flags = 0) {
     char msg[512] = {0};
     vloc_map* m = nullptr;
-    const vloc_status s = vloc_map_open(path.c_str(), &m, msg, sizeof(msg));
+    const vloc_status s = vloc_map_open_with_flags(path.c_str(), flags, &m, msg, sizeof(msg));
     if (s != VLOC_OK) return {s, msg};
     *out = Map(m);
     return {};

@@ -5,6 +5,7 @@
 #include "vloc/vloc.h"
 
 #include <cstddef>
+#include <cstdio>
 #include <cstring>
 #include <memory>
 #include <new>
@@ -42,6 +43,12 @@ void CopyMessage(const std::string& msg, char* out, size_t size) {
   const size_t n = std::min(size - 1, msg.size());
   std::memcpy(out, msg.data(), n);
   out[n] = '\0';
+}
+
+std::string ToHex(uint32_t v) {
+  char buf[16];
+  std::snprintf(buf, sizeof(buf), "%x", v);
+  return buf;
 }
 
 vloc_status Report(vloc_status code, const std::string& msg, char* out, size_t size) {
@@ -128,8 +135,21 @@ int vloc_version_number(void) { return VLOC_VERSION_NUMBER; }
 
 vloc_status vloc_map_open(const char* path, vloc_map** out_map, char* error_message,
                           size_t error_message_size) {
-  return OpenMap(path, "path", out_map, error_message, error_message_size, [path](vloc_map* map) {
-    vloc::Status st = map->file.Open(path);
+  return vloc_map_open_with_flags(path, 0, out_map, error_message, error_message_size);
+}
+
+vloc_status vloc_map_open_with_flags(const char* path, uint32_t flags, vloc_map** out_map,
+                                     char* error_message, size_t error_message_size) {
+  if ((flags & ~uint32_t(VLOC_MAP_OPEN_COPY)) != 0) {
+    if (out_map != nullptr) *out_map = nullptr;
+    return Report(VLOC_ERROR_INVALID_ARGUMENT,
+                  "unknown vloc_map_open flags 0x" + ToHex(flags & ~uint32_t(VLOC_MAP_OPEN_COPY)) +
+                      " (the known flag is VLOC_MAP_OPEN_COPY)",
+                  error_message, error_message_size);
+  }
+  const bool copy = (flags & VLOC_MAP_OPEN_COPY) != 0;
+  return OpenMap(path, "path", out_map, error_message, error_message_size, [path, copy](vloc_map* map) {
+    vloc::Status st = map->file.Open(path, copy);
     if (st.ok()) st = vloc::MapView::Open(map->file.data(), map->file.size(), &map->view);
     if (!st.ok()) st.message = std::string(path) + ": " + st.message;
     return st;

@@ -7,6 +7,8 @@
 
 #include <cerrno>
 #include <cstring>
+#include <new>
+#include <string>
 
 namespace vloc {
 namespace {
@@ -23,10 +25,10 @@ const char* FileKind(mode_t mode) {
 }  // namespace
 
 MappedFile::~MappedFile() {
-  if (data_ != nullptr && size_ > 0) munmap(const_cast<uint8_t*>(data_), size_);
+  if (data_ != nullptr && size_ > 0 && copy_ == nullptr) munmap(const_cast<uint8_t*>(data_), size_);
 }
 
-Status MappedFile::Open(const std::string& path) {
+Status MappedFile::Open(const std::string& path, bool copy) {
   // O_NONBLOCK: opening a FIFO (or a device that waits for a peer) must not
   // block before the regular-file check below refuses it. It changes nothing
   // for a regular file, and the descriptor is closed once the file is mapped.
@@ -49,6 +51,36 @@ Status MappedFile::Open(const std::string& path) {
   if (size_ == 0) {
     ::close(fd);
     return {StatusCode::kMapTruncated, "'" + path + "' is empty"};
+  }
+  if (copy) {
+    copy_.reset(new (std::nothrow) uint64_t[(size_ + 7) / 8]);
+    if (copy_ == nullptr) {
+      ::close(fd);
+      size_ = 0;
+      return {StatusCode::kOutOfMemory, "cannot allocate " + std::to_string(st.st_size) +
+                                            " bytes to read '" + path + "' into memory"};
+    }
+    uint8_t* dst = reinterpret_cast<uint8_t*>(copy_.get());
+    size_t done = 0;
+    while (done < size_) {
+      const ssize_t n = ::read(fd, dst + done, size_ - done);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) {
+        const int e = n < 0 ? errno : 0;
+        ::close(fd);
+        copy_.reset();
+        const size_t want = size_;
+        size_ = 0;
+        return {StatusCode::kIo, "cannot read '" + path + "': " +
+                                     (e ? std::strerror(e)
+                                        : "it shrank while read (" + std::to_string(done) + " of " +
+                                              std::to_string(want) + " bytes)")};
+      }
+      done += size_t(n);
+    }
+    ::close(fd);
+    data_ = dst;
+    return Status::Ok();
   }
   void* p = mmap(nullptr, size_, PROT_READ, MAP_SHARED, fd, 0);
   const int e = errno;
