@@ -75,7 +75,7 @@ if(VLOC_SAMPLE_SERVER)
                         "libcli11-dev nlohmann-json3-dev)")
   endif()
   find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs)
-  add_executable(localize_server localize_server/localize_server.cc)
+  add_executable(localize_server localize_server/localize_server.cc localize_server/request.cc)
   target_link_libraries(localize_server PRIVATE vloc::vloc opencv_core opencv_imgcodecs
                         PkgConfig::HTTPLIB CLI11::CLI11 nlohmann_json::nlohmann_json
                         Threads::Threads)

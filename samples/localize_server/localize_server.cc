@@ -12,24 +12,37 @@
 //                      gravity_kind=accelerometer|direction (default accelerometer)
 //   GET /health      the map and the limits.
 //
-// Answers: 200 with {"status": "ok" | "not localised", pose, confidence, ...};
-// 400 bad or missing parameters, an image that is neither JPEG nor PNG or does
-// not decode; 413 a body over --max-body-mb or an image over --max-side pixels
-// a side; 415 a raw image sent as application/x-www-form-urlencoded (curl's
-// default for --data-binary); 404 unknown path; 405 wrong method. Every error body is
-// {"error": "...", "code": N}.
+// Answers: 200 with {"status": "ok" | "not localised", pose, confidence,
+// "confidence_calibrated", ...}; 400 bad or missing parameters, an image that is
+// neither JPEG nor PNG or does not decode; 408 a request whose headers or body
+// did not arrive within --header-timeout / --body-timeout; 413 a body over
+// --max-body-mb (as soon as its Content-Length says so) or an image over
+// --max-side pixels a side; 415 a raw image sent as
+// application/x-www-form-urlencoded (curl's default for --data-binary); 422 an
+// image the SDK refuses (the message says why); 503 every localizer busy for
+// --busy-timeout (with Retry-After), or the server stopping; 500 a fault on the
+// server's side; 404 unknown path; 405 wrong method. Every error body is
+// {"error": "...", "code": N}. Request parsing is request.{h,cc}.
 //
 // It binds 127.0.0.1 by default: there is no authentication or TLS, so any other
-// address needs --allow-remote. Requests run on httplib's connection threads;
-// each localisation takes one of --threads localizers from a mutex-protected
-// pool (a localizer belongs to one thread at a time; the map is shared).
+// address needs --allow-remote. Each open connection holds one of --connections
+// threads; deadlines on headers and bodies bound how long a slow client holds
+// one, and at most half of them wait for a localizer, so GET /health answers
+// while every localizer is busy. Each localisation takes one of --threads
+// localizers from a mutex-protected pool (a localizer belongs to one thread at
+// a time; the map is shared). SIGINT or SIGTERM stops it within seconds, even
+// with requests in flight.
 //
 // Public headers only (vloc/vloc.h), with CLI11 for the arguments and
 // nlohmann-json for every body it writes: this folder builds on its own
 // against an installed vloc (README.md).
 #include <arpa/inet.h>
 #include <httplib.h>
+#include <poll.h>
+#include <pthread.h>
 #include <signal.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -44,6 +57,7 @@
 #include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <mutex>
 #include <optional>
@@ -51,14 +65,12 @@
 #include <thread>
 #include <vector>
 
+#include "request.h"
 #include "vloc/vloc.h"
 
 namespace {
 
 using Json = nlohmann::ordered_json;
-
-std::atomic<bool> g_stop{false};
-void OnSignal(int) { g_stop = true; }
 
 int Fail(const std::string& msg) {
   std::fprintf(stderr, "localize_server: %s\n", msg.c_str());
@@ -74,7 +86,9 @@ double MsSince(std::chrono::steady_clock::time_point start) {
 
 void SendJson(httplib::Response& res, int code, const Json& body) {
   res.status = code;
-  res.set_content(body.dump() + "\n", "application/json");
+  // Invalid UTF-8 (from an image name, say) is replaced, never thrown on.
+  res.set_content(body.dump(-1, ' ', false, Json::error_handler_t::replace) + "\n",
+                  "application/json");
 }
 
 void SendError(httplib::Response& res, int code, const std::string& message) {
@@ -101,60 +115,10 @@ bool IsLoopback(const std::string& host) {
   return false;
 }
 
-// Width and height from a PNG or JPEG header, without decoding, so that a huge
-// image is refused before it is decompressed.
-enum class ImageKind { kUnknown, kJpeg, kPng };
-ImageKind Sniff(const std::string& b) {
-  if (b.size() >= 3 && uint8_t(b[0]) == 0xFF && uint8_t(b[1]) == 0xD8 && uint8_t(b[2]) == 0xFF) {
-    return ImageKind::kJpeg;
-  }
-  static const unsigned char kPng[8] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
-  if (b.size() >= 8 && std::equal(kPng, kPng + 8, reinterpret_cast<const unsigned char*>(b.data()))) {
-    return ImageKind::kPng;
-  }
-  return ImageKind::kUnknown;
-}
-
-uint32_t Be16(const std::string& b, size_t i) { return (uint32_t(uint8_t(b[i])) << 8) | uint8_t(b[i + 1]); }
-uint32_t Be32(const std::string& b, size_t i) { return (Be16(b, i) << 16) | Be16(b, i + 2); }
-
-bool HeaderSize(const std::string& b, ImageKind kind, uint32_t* w, uint32_t* h) {
-  if (kind == ImageKind::kPng) {
-    // Signature, then the IHDR chunk: length (4), "IHDR", width (4), height (4).
-    if (b.size() < 24 || b.compare(12, 4, "IHDR") != 0) return false;
-    *w = Be32(b, 16);
-    *h = Be32(b, 20);
-    return true;
-  }
-  // JPEG: walk the marker segments to the first start-of-frame (SOF0..SOF15,
-  // but not DHT C4, JPG C8, DAC CC): length, precision, height, width.
-  size_t i = 2;
-  while (i + 4 <= b.size()) {
-    if (uint8_t(b[i]) != 0xFF) return false;
-    uint8_t m = uint8_t(b[i + 1]);
-    if (m == 0xFF) {  // fill byte
-      ++i;
-      continue;
-    }
-    if (m == 0xD8 || m == 0x01 || (m >= 0xD0 && m <= 0xD7)) {
-      i += 2;
-      continue;
-    }
-    if (m == 0xD9 || m == 0xDA) return false;  // end of image, or scan data before any SOF
-    const uint32_t len = Be16(b, i + 2);
-    if (len < 2) return false;
-    if (m >= 0xC0 && m <= 0xCF && m != 0xC4 && m != 0xC8 && m != 0xCC) {
-      if (i + 9 > b.size()) return false;
-      *h = Be16(b, i + 5);
-      *w = Be16(b, i + 7);
-      return true;
-    }
-    i += 2 + len;
-  }
-  return false;
-}
-
-// A localizer per worker: taken for a request, given back after.
+// A localizer per worker: taken for a request, given back after. A request
+// waits for one at most `wait`, and only while fewer than `max_waiting` others
+// wait, so that a queue of localisations never takes every connection thread
+// (GET /health must still answer) and never waits without bound.
 class LocalizerPool {
  public:
   ~LocalizerPool() {
@@ -171,9 +135,18 @@ class LocalizerPool {
     }
     return VLOC_OK;
   }
+  void SetLimits(std::chrono::milliseconds wait, size_t max_waiting) {
+    wait_ = wait;
+    max_waiting_ = max_waiting;
+  }
+  // nullptr when busy for longer than the wait, or when the server stops.
   vloc_localizer* Take() {
     std::unique_lock<std::mutex> lock(mutex_);
-    cond_.wait(lock, [&] { return !free_.empty(); });
+    if (free_.empty() && waiting_ >= max_waiting_) return nullptr;
+    ++waiting_;
+    const bool got = cond_.wait_for(lock, wait_, [&] { return closed_ || !free_.empty(); });
+    --waiting_;
+    if (!got || closed_) return nullptr;
     vloc_localizer* l = free_.back();
     free_.pop_back();
     return l;
@@ -185,140 +158,305 @@ class LocalizerPool {
     }
     cond_.notify_one();
   }
+  // Wakes every waiter with nullptr: the server is stopping.
+  void Close() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      closed_ = true;
+    }
+    cond_.notify_all();
+  }
+  bool closed() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return closed_;
+  }
 
  private:
   std::mutex mutex_;
   std::condition_variable cond_;
   std::vector<vloc_localizer*> all_, free_;
+  std::chrono::milliseconds wait_{10000};
+  size_t max_waiting_ = 8, waiting_ = 0;
+  bool closed_ = false;
 };
 
-struct Config {
-  size_t max_body = 20u << 20;
-  uint32_t max_side = 8192;
+// How long a client may take. httplib's own read timeout is per recv(), so a
+// client sending a byte just inside it holds a connection thread for as long
+// as it likes; here a request's headers must all arrive within `headers` of its
+// first byte (of the accept, for a connection's first request), its body within
+// `body` of the end of the headers.
+struct Timeouts {
+  std::chrono::milliseconds read{5000};        // silence between bytes
+  std::chrono::milliseconds headers{10000};    // request line and headers, whole
+  std::chrono::milliseconds body{60000};       // the body, whole
+  std::chrono::milliseconds keep_alive{5000};  // idle between requests
+  std::chrono::milliseconds write{10000};      // a response's silence on a full socket
+  std::chrono::milliseconds drain{5000};       // reading the rest of a refused body
 };
 
-// A parameter from the query string, or else from a multipart form field.
-std::optional<std::string> Param(const httplib::Request& req, const std::string& name) {
-  if (req.has_param(name.c_str())) return req.get_param_value(name.c_str());
-  if (req.is_multipart_form_data() && req.has_file(name.c_str())) {
-    return req.get_file_value(name.c_str()).content;
-  }
-  return std::nullopt;
-}
+using Clock = std::chrono::steady_clock;
 
-// Parses a finite number; on failure fills `error`.
-bool ParseNumber(const std::string& name, const std::string& text, double* v, std::string* error) {
-  const char* s = text.c_str();
-  char* end = nullptr;
-  errno = 0;
-  *v = std::strtod(s, &end);
-  while (end && *end == ' ') ++end;
-  if (end == s || *end != '\0' || !std::isfinite(*v)) {
-    *error = name + " must be a number, not '" + text.substr(0, 40) + "'";
-    return false;
+// One accepted socket as an httplib::Stream, with the deadlines above. Every
+// wait is sliced to 50 ms so that a stopping server is noticed at once.
+class ConnectionStream : public httplib::Stream {
+ public:
+  ConnectionStream(int sock, const Timeouts& t, const std::atomic<bool>& stopping)
+      : sock_(sock), t_(t), stopping_(stopping) {}
+
+  // A request starts: its headers are due by `deadline`.
+  void BeginRequest(Clock::time_point deadline) {
+    deadline_ = deadline;
+    headers_done_ = false;
+    timed_out_ = false;
+    close_after_ = false;
+    drain_bytes_ = 0;
   }
-  return true;
-}
+  // Called from the pre-routing handler: the headers are in, the body is due.
+  void HeadersDone() {
+    headers_done_ = true;
+    deadline_ = Clock::now() + t_.body;
+  }
+  // The response goes out before the body was read: close the connection after
+  // it, reading up to `drain` bytes of the body first so that a client still
+  // sending sees the response rather than a reset.
+  void CloseAfterResponse(uint64_t drain) {
+    close_after_ = true;
+    drain_bytes_ = drain;
+  }
+  bool timed_out() const { return timed_out_; }
+  bool headers_done() const { return headers_done_; }
+  bool close_after() const { return close_after_; }
+  uint64_t drain_bytes() const { return drain_bytes_; }
+  uint64_t bytes_written() const { return bytes_written_; }
+
+  // Waits until a byte is buffered or readable, up to `until`; false on
+  // timeout, stop or error.
+  bool WaitReadable(Clock::time_point until) const {
+    if (begin_ < end_) return true;
+    for (;;) {
+      if (stopping_) return false;
+      const auto now = Clock::now();
+      if (now >= until) return false;
+      const int slice = int(std::min<int64_t>(
+          50, std::chrono::duration_cast<std::chrono::milliseconds>(until - now).count() + 1));
+      pollfd p{sock_, POLLIN, 0};
+      const int n = ::poll(&p, 1, slice);
+      if (n > 0) return true;
+      if (n < 0 && errno != EINTR) return false;
+    }
+  }
+
+  bool is_readable() const override { return WaitReadable(ReadUntil()); }
+  bool is_writable() const override { return WaitWritable(Clock::now() + t_.write); }
+
+  ssize_t read(char* ptr, size_t size) override {
+    if (begin_ == end_) {
+      if (!WaitReadable(ReadUntil())) {
+        if (Clock::now() >= deadline_) timed_out_ = true;
+        return -1;
+      }
+      if (size >= sizeof(buf_)) {  // large reads go straight to the caller
+        const ssize_t n = Recv(ptr, size);
+        return n;
+      }
+      const ssize_t n = Recv(buf_, sizeof(buf_));
+      if (n <= 0) return n;
+      begin_ = 0;
+      end_ = size_t(n);
+    }
+    const size_t n = std::min(size, end_ - begin_);
+    std::memcpy(ptr, buf_ + begin_, n);
+    begin_ += n;
+    return ssize_t(n);
+  }
+
+  ssize_t write(const char* ptr, size_t size) override {
+    size_t done = 0;
+    while (done < size) {
+      if (!WaitWritable(Clock::now() + t_.write)) return done ? ssize_t(done) : -1;
+      const ssize_t n = ::send(sock_, ptr + done, size - done, MSG_NOSIGNAL);
+      if (n < 0) {
+        if (errno == EINTR || errno == EAGAIN) continue;
+        return done ? ssize_t(done) : -1;
+      }
+      done += size_t(n);
+    }
+    bytes_written_ += done;
+    return ssize_t(done);
+  }
+
+  void get_remote_ip_and_port(std::string& ip, int& port) const override {
+    Name(::getpeername, ip, port);
+  }
+  void get_local_ip_and_port(std::string& ip, int& port) const override {
+    Name(::getsockname, ip, port);
+  }
+  socket_t socket() const override { return sock_; }
+
+  // Reads and discards up to `bytes` (what is buffered first), for at most `for_`.
+  void Drain(uint64_t bytes, std::chrono::milliseconds for_) {
+    bytes -= std::min<uint64_t>(bytes, end_ - begin_);
+    begin_ = end_ = 0;
+    const auto until = Clock::now() + for_;
+    char sink[16384];
+    while (bytes > 0 && WaitReadable(until)) {
+      const ssize_t n = Recv(sink, size_t(std::min<uint64_t>(bytes, sizeof(sink))));
+      if (n <= 0) break;
+      bytes -= uint64_t(n);
+    }
+  }
+
+ private:
+  Clock::time_point ReadUntil() const { return std::min(deadline_, Clock::now() + t_.read); }
+  ssize_t Recv(char* ptr, size_t size) {
+    for (;;) {
+      const ssize_t n = ::recv(sock_, ptr, size, 0);
+      if (n < 0 && errno == EINTR) continue;
+      return n;
+    }
+  }
+  bool WaitWritable(Clock::time_point until) const {
+    for (;;) {
+      const auto now = Clock::now();
+      if (now >= until) return false;
+      const int ms = int(std::chrono::duration_cast<std::chrono::milliseconds>(until - now).count() + 1);
+      pollfd p{sock_, POLLOUT, 0};
+      const int n = ::poll(&p, 1, std::min(ms, 50));
+      if (n > 0) return (p.revents & (POLLERR | POLLHUP | POLLNVAL)) == 0;
+      if (n < 0 && errno != EINTR) return false;
+      // A client that reads nothing is given the write timeout even while stopping.
+    }
+  }
+  template <class F>
+  void Name(F f, std::string& ip, int& port) const {
+    sockaddr_storage a{};
+    socklen_t len = sizeof(a);
+    ip.clear();
+    port = 0;
+    if (f(sock_, reinterpret_cast<sockaddr*>(&a), &len) != 0) return;
+    char host[INET6_ADDRSTRLEN] = "";
+    if (a.ss_family == AF_INET) {
+      const auto* v4 = reinterpret_cast<const sockaddr_in*>(&a);
+      inet_ntop(AF_INET, &v4->sin_addr, host, sizeof(host));
+      port = ntohs(v4->sin_port);
+    } else if (a.ss_family == AF_INET6) {
+      const auto* v6 = reinterpret_cast<const sockaddr_in6*>(&a);
+      inet_ntop(AF_INET6, &v6->sin6_addr, host, sizeof(host));
+      port = ntohs(v6->sin6_port);
+    }
+    ip = host;
+  }
+
+  int sock_;
+  const Timeouts& t_;
+  const std::atomic<bool>& stopping_;
+  Clock::time_point deadline_ = Clock::now();
+  bool headers_done_ = false, timed_out_ = false, close_after_ = false;
+  uint64_t drain_bytes_ = 0, bytes_written_ = 0;
+  char buf_[4096];
+  size_t begin_ = 0, end_ = 0;
+};
+
+// The connection being served on this thread: handlers run on it, so the
+// pre-routing and error handlers reach its stream through this.
+thread_local ConnectionStream* t_connection = nullptr;
+
+// httplib::Server with its connection loop replaced by one over
+// ConnectionStream (httplib keeps process_request for exactly this; the
+// private virtual process_and_close_socket may still be overridden).
+class Server : public httplib::Server {
+ public:
+  explicit Server(const Timeouts& t) : timeouts_(t) {}
+  // Async-signal-unsafe; called from the signal thread. Wakes every wait.
+  void Stop() {
+    stopping_ = true;
+    stop();
+  }
+  bool stopping() const { return stopping_; }
+  const Timeouts& timeouts() const { return timeouts_; }
+
+ private:
+  bool process_and_close_socket(socket_t sock) override {
+    ConnectionStream strm(sock, timeouts_, stopping_);
+    t_connection = &strm;
+    bool ret = false;
+    const size_t max_requests = 100;
+    for (size_t n = 0; n < max_requests && !stopping_; ++n) {
+      const auto start = Clock::now();
+      // The first request's headers are due from the accept; later ones wait
+      // for their first byte up to the keep-alive timeout.
+      if (n > 0 && !strm.WaitReadable(start + timeouts_.keep_alive)) break;
+      strm.BeginRequest(Clock::now() + timeouts_.headers);
+      bool connection_closed = false;
+      const uint64_t written_before = strm.bytes_written();
+      ret = process_request(strm, /*close_connection=*/n + 1 == max_requests || stopping_,
+                            connection_closed, nullptr);
+      if (strm.bytes_written() == written_before && strm.timed_out()) {
+        // The request line itself did not arrive in time: httplib writes nothing then.
+        const std::string body = Json{{"error", TimeoutMessage(strm)}, {"code", 408}}.dump() + "\n";
+        const std::string head = "HTTP/1.1 408 Request Timeout\r\nContent-Type: application/json\r\n"
+                                 "Connection: close\r\nContent-Length: " +
+                                 std::to_string(body.size()) + "\r\n\r\n";
+        strm.write(head.data(), head.size());
+        strm.write(body.data(), body.size());
+        break;
+      }
+      if (!ret || connection_closed || strm.close_after() || strm.timed_out()) break;
+    }
+    if (strm.close_after()) {
+      ::shutdown(sock, SHUT_WR);
+      strm.Drain(strm.drain_bytes(), timeouts_.drain);
+    }
+    t_connection = nullptr;
+    ::shutdown(sock, SHUT_RDWR);
+    ::close(sock);
+    return ret;
+  }
+
+ public:
+  static std::string TimeoutMessage(const ConnectionStream& strm) {
+    return strm.headers_done() ? "the request body did not arrive in time; send it at once"
+                               : "the request headers did not arrive in time; send them at once";
+  }
+
+ private:
+  Timeouts timeouts_;
+  std::atomic<bool> stopping_{false};
+};
 
 void HandleLocalize(const httplib::Request& req, httplib::Response& res, const vloc_map* map,
-                    LocalizerPool* pool, const Config& cfg) {
+                    LocalizerPool* pool, const vloc_server::Limits& limits) {
   const auto request_start = std::chrono::steady_clock::now();
-  // The image.
-  const std::string* bytes = nullptr;
-  std::string form_image;
-  if (req.is_multipart_form_data()) {
-    if (!req.has_file("image")) {
-      return SendError(res, 400, "a multipart body needs the image in the field 'image'");
-    }
-    form_image = req.get_file_value("image").content;
-    bytes = &form_image;
-  } else {
-    bytes = &req.body;
+  vloc_server::LocalizeRequest q;
+  vloc_server::RequestError error;
+  if (!vloc_server::ParseLocalizeRequest(req, limits, &q, &error)) {
+    return SendError(res, error.http_status, error.message);
   }
-  if (bytes->empty()) {
-    return SendError(res, 400,
-                     "no image: send a JPEG or PNG as the body, or as the multipart field 'image'");
+  // A localizer first, then the decode: the localizers bound how many decoded
+  // images (up to max_side squared, 3 bytes a pixel) exist at once.
+  vloc_localizer* loc = pool->Take();
+  if (!loc) {
+    if (pool->closed()) return SendError(res, 503, "the server is stopping; retry on another");
+    res.set_header("Retry-After", "1");
+    return SendError(res, 503, "busy: every localizer is in use; retry in a second");
   }
+  struct GiveBack {
+    LocalizerPool* pool;
+    vloc_localizer* loc;
+    ~GiveBack() { pool->Give(loc); }
+  } give_back{pool, loc};
 
-  // Intrinsics, distortion, gravity.
-  vloc_camera cam{};
-  cam.struct_size = sizeof(cam);
-  double* fields[4] = {&cam.fx, &cam.fy, &cam.cx, &cam.cy};
-  const char* names[4] = {"fx", "fy", "cx", "cy"};
-  std::string error;
-  for (int k = 0; k < 4; ++k) {
-    const std::optional<std::string> v = Param(req, names[k]);
-    if (!v) {
-      return SendError(res, 400, std::string("missing ") + names[k] +
-                                     ": give the intrinsics fx, fy, cx, cy (pixels of the image "
-                                     "sent) as query parameters or form fields");
-    }
-    if (!ParseNumber(names[k], *v, fields[k], &error)) return SendError(res, 400, error);
-  }
-  if (!(cam.fx > 0) || !(cam.fy > 0)) return SendError(res, 400, "fx and fy must be positive");
-  double* dist[4] = {&cam.k1, &cam.k2, &cam.p1, &cam.p2};
-  const char* dist_names[4] = {"k1", "k2", "p1", "p2"};
-  for (int k = 0; k < 4; ++k) {
-    const std::optional<std::string> v = Param(req, dist_names[k]);
-    if (!v) continue;
-    if (!ParseNumber(dist_names[k], *v, dist[k], &error)) return SendError(res, 400, error);
-    cam.has_distortion = 1;
-  }
-  vloc_gravity grav{};
-  bool has_gravity = false;
-  if (const std::optional<std::string> g = Param(req, "gravity")) {
-    grav.struct_size = sizeof(grav);
-    grav.kind = VLOC_GRAVITY_ACCELEROMETER;
-    const std::string bad = "gravity must be x,y,z (three numbers, not all zero), not '" +
-                            g->substr(0, 60) + "'";
-    const char* s = g->c_str();
-    for (int k = 0; k < 3; ++k) {
-      char* end = nullptr;
-      grav.v[k] = std::strtod(s, &end);
-      if (end == s || !std::isfinite(grav.v[k])) return SendError(res, 400, bad);
-      s = end;
-      if (k < 2) {
-        if (*s != ',') return SendError(res, 400, bad);
-        ++s;
-      }
-    }
-    if (*s != '\0' || (grav.v[0] == 0 && grav.v[1] == 0 && grav.v[2] == 0)) {
-      return SendError(res, 400, bad);
-    }
-    has_gravity = true;
-    if (const std::optional<std::string> kind = Param(req, "gravity_kind")) {
-      if (*kind == "direction") grav.kind = VLOC_GRAVITY_DIRECTION;
-      else if (*kind != "accelerometer") {
-        return SendError(res, 400, "gravity_kind must be accelerometer or direction");
-      }
-    }
-  }
-
-  // Decode, after checking the size in the header.
-  const ImageKind kind = Sniff(*bytes);
-  if (kind == ImageKind::kUnknown) return SendError(res, 400, "the image is neither JPEG nor PNG");
-  uint32_t w = 0, h = 0;
-  if (!HeaderSize(*bytes, kind, &w, &h) || w == 0 || h == 0) {
-    return SendError(res, 400, std::string("cannot read the image size from its ") +
-                                   (kind == ImageKind::kJpeg ? "JPEG" : "PNG") +
-                                   " header (corrupt or truncated)");
-  }
-  if (w > cfg.max_side || h > cfg.max_side) {
-    return SendError(res, 413, "the image is " + std::to_string(w) + "x" + std::to_string(h) +
-                                   " pixels; the limit is " + std::to_string(cfg.max_side) +
-                                   " a side");
-  }
+  const char* kind_name = q.kind == vloc_server::ImageKind::kJpeg ? "JPEG" : "PNG";
   const auto decode_start = std::chrono::steady_clock::now();
-  const cv::Mat raw(1, int(bytes->size()), CV_8UC1, const_cast<char*>(bytes->data()));
+  const cv::Mat raw(1, int(q.image.size()), CV_8UC1, const_cast<char*>(q.image.data()));
   cv::Mat bgr;
   try {
-    bgr = cv::imdecode(raw, cv::IMREAD_COLOR);
+    bgr = cv::imdecode(raw, cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);
   } catch (const cv::Exception&) {
     bgr.release();
   }
   if (bgr.empty()) {
-    return SendError(res, 400, std::string("cannot decode the ") +
-                                   (kind == ImageKind::kJpeg ? "JPEG" : "PNG") +
+    return SendError(res, 400, std::string("cannot decode the ") + kind_name +
                                    " image (corrupt or truncated)");
   }
   const double decode_ms = MsSince(decode_start);
@@ -332,13 +470,12 @@ void HandleLocalize(const httplib::Request& req, httplib::Response& res, const v
   im.data = bgr.data;
   vloc_result r{};
   r.struct_size = sizeof(r);
-  vloc_localizer* loc = pool->Take();
-  const vloc_status st = vloc_localize(loc, &im, &cam, has_gravity ? &grav : nullptr, &r);
-  const std::string loc_error = (st == VLOC_OK || st == VLOC_NOT_LOCALISED) ? "" : vloc_localizer_last_error(loc);
-  pool->Give(loc);
-  if (st == VLOC_ERROR_INVALID_ARGUMENT) return SendError(res, 400, loc_error);
-  if (st != VLOC_OK && st != VLOC_NOT_LOCALISED) {
-    return SendError(res, 500, std::string(vloc_status_str(st)) + ": " + loc_error);
+  const vloc_status st = vloc_localize(loc, &im, &q.camera, q.has_gravity ? &q.gravity : nullptr, &r);
+  const int http = vloc_server::HttpStatusForVlocStatus(st);
+  if (http != 200) {
+    const char* why = vloc_localizer_last_error(loc);
+    return SendError(res, http, std::string(why && *why ? why : "no message") + " (" +
+                                    vloc_status_str(st) + ")");
   }
   const bool ok = st == VLOC_OK;
   Json j;
@@ -351,6 +488,9 @@ void HandleLocalize(const httplib::Request& req, httplib::Response& res, const v
   j["position"] = ok ? Json::array({r.position[0], r.position[1], r.position[2]}) : Json(nullptr);
   const char* db = r.db_image_index != UINT32_MAX ? vloc_map_image_name(map, r.db_image_index) : nullptr;
   j["confidence"] = std::round(r.confidence * 1e4) / 1e4;
+  // Without a calibrated model the confidence is only monotone in the inliers,
+  // not a probability: "ok" at 0.65 then says little, and the client is told so.
+  j["confidence_calibrated"] = bool(r.has_calibrated_confidence);
   j["inliers"] = r.num_inliers;
   j["matches"] = r.num_matches;
   j["features"] = r.num_features;
@@ -372,19 +512,28 @@ void HandleLocalize(const httplib::Request& req, httplib::Response& res, const v
 
 struct Args {
   std::string map, host = "127.0.0.1", port_file, solver = "auto";
-  unsigned port = 8080, threads = 2, max_body_mb = 20, max_side = 8192;
+  unsigned port = 8080, threads = 2, connections = 64, max_body_mb = 20, max_side = 8192;
+  double busy_timeout = 10, read_timeout = 5, header_timeout = 10, body_timeout = 60;
   unsigned long max_seconds = 0;
   uint32_t max_image_size = 0, max_features = 0;
   bool allow_remote = false, quiet = false;
 };
 
-int Run(const Args& a) {
+std::chrono::milliseconds Ms(double seconds) {
+  return std::chrono::milliseconds(int64_t(std::llround(seconds * 1000)));
+}
+
+// How long in-flight requests may take to finish once a stop is asked for;
+// after that the process exits anyway.
+constexpr int kStopGraceSeconds = 8;
+
+int Run(const Args& a, const sigset_t& stop_signals) {
   const std::string& host = a.host;
   const unsigned long port = a.port;
-  const unsigned threads = std::max(1u, a.threads);
-  Config cfg;
-  cfg.max_body = size_t(a.max_body_mb) << 20;
-  cfg.max_side = a.max_side;
+  const unsigned threads = a.threads;
+  vloc_server::Limits limits;
+  limits.max_body = size_t(a.max_body_mb) << 20;
+  limits.max_side = a.max_side;
   const unsigned long max_seconds = a.max_seconds;
   vloc_localizer_options opt{};
   vloc_localizer_options_default(&opt);
@@ -396,6 +545,10 @@ int Run(const Args& a) {
   if (!IsLoopback(host) && !a.allow_remote) {
     return Fail(host + " is not a loopback address; the server has no authentication or TLS, so "
                 "binding another address needs --allow-remote");
+  }
+  if (a.connections < threads + 2) {
+    return Fail("--connections " + std::to_string(a.connections) + " must be at least --threads + 2 (" +
+                std::to_string(threads + 2) + "), so that GET /health answers while every localizer is busy");
   }
   const bool quiet = a.quiet;
 
@@ -416,18 +569,76 @@ int Run(const Args& a) {
       vloc_map_close(map);
       return Fail(error);
     }
+    // Half the connection threads may wait for a localizer; the rest stay free
+    // for /health, for refusing bad requests, and for reading bodies.
+    const size_t max_waiting = std::max<size_t>(1, (a.connections - threads) / 2);
+    pool.SetLimits(Ms(a.busy_timeout), max_waiting);
 
-    httplib::Server svr;
-    // httplib holds a thread per open connection (keep-alive included), so the
-    // connection threads outnumber the localizers: an idle client must not
-    // stall the others. Localisations wait for a free localizer instead.
-    const size_t connection_threads = 2 * size_t(threads) + 2;
+    Timeouts timeouts;
+    timeouts.read = Ms(a.read_timeout);
+    timeouts.headers = Ms(a.header_timeout);
+    timeouts.body = Ms(a.body_timeout);
+    timeouts.keep_alive = std::min(timeouts.keep_alive, timeouts.headers);
+    Server svr(timeouts);
+    // httplib holds a thread per open connection (keep-alive included), and a
+    // request waiting for a localizer holds its thread too; the deadlines
+    // above bound how long a slow client holds one.
+    const size_t connection_threads = a.connections;
     svr.new_task_queue = [connection_threads] { return new httplib::ThreadPool(connection_threads); };
-    svr.set_payload_max_length(cfg.max_body);
-    svr.set_read_timeout(30, 0);
-    svr.set_write_timeout(30, 0);
+    svr.set_payload_max_length(limits.max_body);
+    svr.set_read_timeout(std::chrono::milliseconds(timeouts.read));
+    svr.set_write_timeout(std::chrono::milliseconds(timeouts.write));
+    svr.set_keep_alive_timeout(std::max<time_t>(1, time_t(timeouts.keep_alive.count() / 1000)));
+    // After the headers, before the body is read: a declared body over the
+    // limit is refused at once (httplib would read and discard it first), and
+    // so is an image sent form-urlencoded (httplib parses at most 8 KB of that).
+    svr.set_pre_routing_handler([&limits](const httplib::Request& req, httplib::Response& res) {
+      if (t_connection) t_connection->HeadersDone();
+      const std::string length_text = req.get_header_value("Content-Length");
+      if (length_text.empty()) return httplib::Server::HandlerResponse::Unhandled;
+      errno = 0;
+      char* end = nullptr;
+      const unsigned long long length = std::strtoull(length_text.c_str(), &end, 10);
+      const bool bad_number = end == length_text.c_str() || *end != '\0' || errno == ERANGE ||
+                              length_text[0] == '-';
+      std::string why;
+      int code = 0;
+      if (bad_number) {
+        code = 400;
+        why = "Content-Length '" + length_text.substr(0, 40) + "' is not a number of bytes";
+      } else if (length > limits.max_body) {
+        code = 413;
+        why = "the request body is larger than " + std::to_string(limits.max_body >> 20) +
+              " MB: send a smaller image (the limit is in GET /health)";
+      } else if (length > CPPHTTPLIB_FORM_URL_ENCODED_PAYLOAD_MAX_LENGTH &&
+                 req.get_header_value("Content-Type").rfind("application/x-www-form-urlencoded", 0) == 0) {
+        // What `curl --data-binary @image.jpg` sends without -H 'Content-Type: ...'.
+        code = 415;
+        why = "an image body needs a Content-Type such as image/jpeg, image/png or "
+              "application/octet-stream, not application/x-www-form-urlencoded";
+      } else {
+        return httplib::Server::HandlerResponse::Unhandled;
+      }
+      // The body is not read: the connection closes after the answer.
+      if (t_connection) t_connection->CloseAfterResponse(bad_number ? 0 : length);
+      res.set_header("Connection", "close");
+      SendError(res, code, why);
+      return httplib::Server::HandlerResponse::Handled;
+    });
+    // A client that asks before sending (Expect: 100-continue, as curl does
+    // for large bodies) is told 413 instead of "continue" when the body is too
+    // large; httplib would otherwise answer 100 before the pre-routing handler.
+    svr.set_expect_100_continue_handler([&limits](const httplib::Request& req, httplib::Response& res) {
+      const std::string length_text = req.get_header_value("Content-Length");
+      if (std::strtoull(length_text.c_str(), nullptr, 10) <= limits.max_body) return 100;
+      if (t_connection) t_connection->CloseAfterResponse(0);
+      res.set_header("Connection", "close");
+      SendError(res, 413, "the request body is larger than " + std::to_string(limits.max_body >> 20) +
+                              " MB: send a smaller image (the limit is in GET /health)");
+      return 413;
+    });
     svr.Post("/localize", [&](const httplib::Request& req, httplib::Response& res) {
-      HandleLocalize(req, res, map, &pool, cfg);
+      HandleLocalize(req, res, map, &pool, limits);
     });
     const std::string version = std::to_string(VLOC_VERSION_MAJOR) + "." +
                                 std::to_string(VLOC_VERSION_MINOR) + "." +
@@ -440,7 +651,13 @@ int Run(const Args& a) {
                            {"points3d", info.num_points3d},
                            {"has_gravity", bool(info.has_gravity)}}},
                          {"threads", threads},
-                         {"limits", {{"max_body_bytes", cfg.max_body}, {"max_side", cfg.max_side}}}};
+                         {"connections", connection_threads},
+                         {"limits",
+                          {{"max_body_bytes", limits.max_body},
+                           {"max_side", limits.max_side},
+                           {"busy_timeout_s", a.busy_timeout},
+                           {"header_timeout_s", a.header_timeout},
+                           {"body_timeout_s", a.body_timeout}}}};
     svr.Get("/health", [&](const httplib::Request&, httplib::Response& res) {
       SendJson(res, 200, health);
     });
@@ -460,20 +677,18 @@ int Run(const Args& a) {
     svr.Delete("/health", method_not_allowed("GET"));
     svr.Patch("/health", method_not_allowed("GET"));
     // Every other error (404 from routing, 413 from the body limit, 400 from a
-    // malformed request) gets a JSON body too, unless a handler wrote one.
-    svr.set_error_handler([&cfg](const httplib::Request& req, httplib::Response& res) {
+    // malformed request, a deadline missed) gets a JSON body too, unless a
+    // handler wrote one.
+    svr.set_error_handler([&limits](const httplib::Request& req, httplib::Response& res) {
       if (!res.body.empty()) return;
-      if (res.status == 404) {
+      if (t_connection && t_connection->timed_out()) {
+        res.set_header("Connection", "close");
+        SendError(res, 408, Server::TimeoutMessage(*t_connection));
+      } else if (res.status == 404) {
         SendError(res, 404, "no such endpoint " + req.path + "; there are POST /localize and GET /health");
-      } else if (res.status == 413 &&
-                 req.get_header_value("Content-Type").rfind("application/x-www-form-urlencoded", 0) == 0 &&
-                 std::strtoull(req.get_header_value("Content-Length").c_str(), nullptr, 10) <= cfg.max_body) {
-        // httplib parses form-urlencoded bodies as parameters, up to 8 KB: what
-        // `curl --data-binary @image.jpg` sends without -H 'Content-Type: ...'.
-        SendError(res, 415, "an image body needs a Content-Type such as image/jpeg, image/png or "
-                            "application/octet-stream, not application/x-www-form-urlencoded");
       } else if (res.status == 413) {
-        SendError(res, 413, "the request body is larger than " + std::to_string(cfg.max_body >> 20) + " MB");
+        // A chunked body (no Content-Length) that grew over the limit.
+        SendError(res, 413, "the request body is larger than " + std::to_string(limits.max_body >> 20) + " MB");
       } else {
         SendError(res, res.status, res.status == 400 ? "malformed HTTP request"
                                                      : "HTTP error " + std::to_string(res.status));
@@ -497,9 +712,6 @@ int Run(const Args& a) {
       });
     }
 
-    // Before the port is announced, so that a stop request is never lost.
-    signal(SIGINT, OnSignal);
-    signal(SIGTERM, OnSignal);
     int bound = int(port);
     if (port == 0) {
       bound = svr.bind_to_any_port(host.c_str());
@@ -516,24 +728,43 @@ int Run(const Args& a) {
       }
     }
     if (rc == 0) {
-      std::printf("localize_server: listening on http://%s:%d (map %s, %u images, %u threads)\n",
-                  host.c_str(), bound, map_path.c_str(), info.num_images, threads);
+      std::printf("localize_server: listening on http://%s:%d (map %s, %u images, %u threads, "
+                  "%zu connections)\n",
+                  host.c_str(), bound, map_path.c_str(), info.num_images, threads, connection_threads);
       std::fflush(stdout);
-      // Stops the server on SIGINT/SIGTERM or after --max-seconds. stop() does
-      // nothing before listening has begun, so it is repeated until listening ends.
+      // SIGINT and SIGTERM are blocked in every thread (main blocks them
+      // first) and taken here by sigtimedwait, so no handler runs and stop()
+      // is called from an ordinary thread. stop() does nothing before
+      // listening has begun, so it is repeated until listening ends; requests
+      // waiting for a localizer are answered 503 at once, those localising
+      // finish, and after kStopGraceSeconds (or a second signal) the process
+      // exits regardless.
       std::atomic<bool> listening_done{false};
       std::thread watcher([&] {
-        const auto start = std::chrono::steady_clock::now();
-        while (!g_stop && !listening_done) {
-          if (max_seconds && std::chrono::steady_clock::now() - start > std::chrono::seconds(max_seconds)) {
+        const auto start = Clock::now();
+        const timespec slice{0, 50 * 1000 * 1000};
+        while (!listening_done) {
+          const int sig = sigtimedwait(&stop_signals, nullptr, &slice);
+          if (sig > 0) {
+            if (!quiet) std::fprintf(stderr, "localize_server: %s, stopping\n", sig == SIGINT ? "SIGINT" : "SIGTERM");
+            break;
+          }
+          if (max_seconds && Clock::now() - start > std::chrono::seconds(max_seconds)) {
             std::fprintf(stderr, "localize_server: --max-seconds %lu reached\n", max_seconds);
             break;
           }
-          std::this_thread::sleep_for(std::chrono::milliseconds(50));
         }
+        pool.Close();
+        const auto stop_start = Clock::now();
         while (!listening_done) {
-          svr.stop();
-          std::this_thread::sleep_for(std::chrono::milliseconds(20));
+          svr.Stop();
+          const int sig = sigtimedwait(&stop_signals, nullptr, &slice);
+          if (sig > 0 || Clock::now() - stop_start > std::chrono::seconds(kStopGraceSeconds)) {
+            std::fprintf(stderr, "localize_server: requests still running %s; exiting now\n",
+                         sig > 0 ? "at a second signal" : ("after " + std::to_string(kStopGraceSeconds) + " s").c_str());
+            std::fflush(stderr);
+            std::_Exit(1);
+          }
         }
       });
       svr.listen_after_bind();
@@ -549,6 +780,15 @@ int Run(const Args& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Before any thread exists, so that every thread inherits the mask and the
+  // signals wait for sigtimedwait in Run.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+
   CLI::App app{"Localise images sent over HTTP (POST /localize) against a vloc map."};
   app.set_version_flag("--version", std::to_string(VLOC_VERSION_MAJOR) + "." +
                                         std::to_string(VLOC_VERSION_MINOR) + "." +
@@ -560,18 +800,47 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(0, 65535));
   app.add_option("--port-file", a.port_file, "write the bound port there once listening");
+  // Ranges checked on the text, before it is converted: 4294967296 must not
+  // wrap to 0 in an unsigned.
   app.add_option("--threads", a.threads, "localisations at once, one localizer each")
-      ->capture_default_str();
-  app.add_option("--max-body-mb", a.max_body_mb, "largest request body")->capture_default_str();
-  app.add_option("--max-side", a.max_side, "largest image side in pixels")->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::Range(1, 256));
+  app.add_option("--connections", a.connections,
+                 "connection threads: open connections served at once (idle keep-alive ones, "
+                 "slow senders and requests waiting for a localizer included)")
+      ->capture_default_str()
+      ->check(CLI::Range(4, 4096));
+  app.add_option("--busy-timeout", a.busy_timeout,
+                 "seconds a request waits for a free localizer before a 503 'busy, retry'")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 600.0));
+  app.add_option("--read-timeout", a.read_timeout, "seconds of silence from a client before it is dropped")
+      ->capture_default_str()
+      ->check(CLI::Range(0.05, 600.0));
+  app.add_option("--header-timeout", a.header_timeout,
+                 "seconds for a request's line and headers to arrive, whole (408 after)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.05, 600.0));
+  app.add_option("--body-timeout", a.body_timeout, "seconds for a request's body to arrive, whole (408 after)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.05, 3600.0));
+  app.add_option("--max-body-mb", a.max_body_mb, "largest request body")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 4096));
+  app.add_option("--max-side", a.max_side, "largest image side in pixels")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 65535));
   app.add_option("--max-seconds", a.max_seconds, "exit after this long (0: run until SIGINT/SIGTERM)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1e9));
   app.add_flag("--allow-remote", a.allow_remote, "allow binding an address other than loopback");
   app.add_option("--solver", a.solver, "pose solver")
       ->capture_default_str()
       ->check(CLI::IsMember({"auto", "pnp", "upright"}));
-  app.add_option("--max-image-size", a.max_image_size, "longest image side the localizer uses");
-  app.add_option("--max-features", a.max_features, "features the localizer extracts");
+  app.add_option("--max-image-size", a.max_image_size, "longest image side the localizer uses")
+      ->check(CLI::Range(0, 65535));
+  app.add_option("--max-features", a.max_features, "features the localizer extracts")
+      ->check(CLI::Range(0, 1000000));
   app.add_flag("--quiet", a.quiet, "no request log on stderr");
   try {
     app.parse(argc, argv);
@@ -580,7 +849,7 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : 2;
   }
   try {
-    return Run(a);
+    return Run(a, stop_signals);
   } catch (const std::exception& e) {
     return Fail(std::string("internal error: ") + e.what());
   }

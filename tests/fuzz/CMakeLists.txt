@@ -19,3 +19,24 @@ target_include_directories(make_seed_map PRIVATE ${PROJECT_SOURCE_DIR}/tests ${P
 target_link_libraries(make_seed_map PRIVATE vloc_capi vloc_map vloc_localize
   opencv_core opencv_imgproc opencv_features2d opencv_calib3d ${VLOC_ZSTD_TARGET})
 target_link_options(make_seed_map PRIVATE -fsanitize=address,undefined)
+
+# fuzz_server_request: localize_server's request parsing (samples/localize_server/
+# request.cc), alone and behind httplib's own parser (Server::process_request
+# over an in-memory stream). Needs cpp-httplib (the samples find it; found here
+# too when the samples are off).
+if(NOT TARGET PkgConfig::HTTPLIB)
+  find_package(PkgConfig QUIET)
+  if(PKG_CONFIG_FOUND)
+    pkg_check_modules(HTTPLIB QUIET IMPORTED_TARGET GLOBAL cpp-httplib)
+  endif()
+endif()
+if(TARGET PkgConfig::HTTPLIB)
+  add_executable(fuzz_server_request fuzz_server_request.cc
+                 ${PROJECT_SOURCE_DIR}/samples/localize_server/request.cc)
+  target_include_directories(fuzz_server_request PRIVATE
+    ${PROJECT_SOURCE_DIR}/samples/localize_server ${PROJECT_SOURCE_DIR}/sdk/include)
+  target_link_libraries(fuzz_server_request PRIVATE PkgConfig::HTTPLIB)
+  target_compile_features(fuzz_server_request PRIVATE cxx_std_17)
+  target_compile_options(fuzz_server_request PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(fuzz_server_request PRIVATE -fsanitize=fuzzer,address,undefined)
+endif()

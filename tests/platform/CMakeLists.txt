@@ -49,6 +49,29 @@ if(TARGET localize_server AND TARGET c_app AND TARGET capture_and_localize)
     PROPERTIES FIXTURES_REQUIRED vloc_data_maps TIMEOUT 600)
 endif()
 
+# localize_server's request parsing without sockets, and the loopback load test
+# (issue 14, part 5) against a real server on the virtual-gallery map; 77 when
+# the dataset is absent.
+if(TARGET localize_server)
+  add_executable(server_request_test server_request_test.cc
+                 ${PROJECT_SOURCE_DIR}/samples/localize_server/request.cc)
+  target_include_directories(server_request_test PRIVATE ${PROJECT_SOURCE_DIR}/samples/localize_server)
+  target_link_libraries(server_request_test PRIVATE vloc::vloc PkgConfig::HTTPLIB
+                        GTest::gtest GTest::gtest_main)
+  target_compile_features(server_request_test PRIVATE cxx_std_17)
+  gtest_discover_tests(server_request_test DISCOVERY_TIMEOUT 60 TEST_PREFIX "samples.")
+  find_package(Python3 COMPONENTS Interpreter)
+  if(Python3_Interpreter_FOUND)
+    add_test(NAME server_load_test
+      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/server_load_test.py
+              --server $<TARGET_FILE:localize_server>
+              --map ${PROJECT_BINARY_DIR}/test_maps/virtual-gallery.vloc
+              --query ${VLOC_DATASETS_DIR}/virtual-gallery/query)
+    set_tests_properties(server_load_test PROPERTIES
+      FIXTURES_REQUIRED vloc_data_maps SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL ON)
+  endif()
+endif()
+
 # capture_and_localize over the virtual-gallery query, checked by a script
 # against the ground truth; 77 when the dataset is absent.
 find_package(Python3 COMPONENTS Interpreter)
