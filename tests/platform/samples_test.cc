@@ -8,11 +8,16 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -85,11 +90,16 @@ bool JsonPosition(const std::string& body, Eigen::Vector3d* p) {
 // port it got to a file), stopped with SIGTERM when the test ends.
 class Server {
  public:
-  bool Start(const std::string& map, std::string* why) {
+  bool Start(const std::string& map, std::string* why, const std::vector<std::string>& extra = {}) {
     dir_ = TempDir("server");
     const std::string port_file = (dir_ / "port").string();
-    if (!proc_.Start({kBin + "/localize_server", "--map", map, "--host", "127.0.0.1", "--port", "0",
-                      "--port-file", port_file, "--threads", "2", "--max-seconds", "900"})) {
+    std::vector<std::string> args = {kBin + "/localize_server", "--map", map, "--host", "127.0.0.1", "--port",
+                                     "0", "--port-file", port_file, "--max-seconds", "900"};
+    if (std::find(extra.begin(), extra.end(), "--threads") == extra.end()) {
+      args.insert(args.end(), {"--threads", "2"});
+    }
+    args.insert(args.end(), extra.begin(), extra.end());
+    if (!proc_.Start(args)) {
       *why = "cannot start " + kBin + "/localize_server";
       return false;
     }
@@ -113,6 +123,7 @@ class Server {
     proc_.Stop(5);
     if (!dir_.empty()) fs::remove_all(dir_);
   }
+  int port() const { return port_; }
   std::unique_ptr<httplib::Client> Client() const {
     auto c = std::make_unique<httplib::Client>("127.0.0.1", port_);
     c->set_connection_timeout(10, 0);
@@ -285,6 +296,211 @@ TEST_F(ServerProtocol, NoiseIsNotLocalisedEvenWithConcurrentClients) {
   }
 }
 
+// A loopback socket to the server, with a receive timeout.
+class RawConnection {
+ public:
+  RawConnection(int port, int timeout_s) {
+    fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
+    timeval tv{timeout_s, 0};
+    setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof(tv));
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(uint16_t(port));
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    connected_ = ::connect(fd_, reinterpret_cast<sockaddr*>(&a), sizeof(a)) == 0;
+  }
+  ~RawConnection() { ::close(fd_); }
+  bool connected() const { return connected_; }
+  bool Send(const std::string& s) { return ::send(fd_, s.data(), s.size(), MSG_NOSIGNAL) == ssize_t(s.size()); }
+  // Everything until the server closes, a whole response is in, or the timeout.
+  std::string Receive() {
+    std::string out;
+    char buf[4096];
+    for (;;) {
+      const ssize_t n = ::recv(fd_, buf, sizeof(buf), 0);
+      if (n <= 0) break;
+      out.append(buf, size_t(n));
+      const size_t h = out.find("\r\n\r\n");
+      const size_t cl = out.find("Content-Length: ");
+      if (h != std::string::npos && cl != std::string::npos && cl < h &&
+          out.size() >= h + 4 + std::strtoul(out.c_str() + cl + 16, nullptr, 10)) {
+        break;
+      }
+    }
+    return out;
+  }
+
+ private:
+  int fd_ = -1;
+  bool connected_ = false;
+};
+
+// The status code of a raw response, and its JSON body.
+int RawStatus(const std::string& response) {
+  return response.rfind("HTTP/1.1 ", 0) == 0 ? std::atoi(response.c_str() + 9) : 0;
+}
+nlohmann::json RawBody(const std::string& response) {
+  const size_t h = response.find("\r\n\r\n");
+  return Parse(h == std::string::npos ? "" : response.substr(h + 4));
+}
+
+double SecondsSince(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+// Issue 14, item 9: connections that send a header byte now and then held
+// every connection thread, so /health stalled; a declared body over the limit
+// was read (30 s) before the 413.
+TEST(ServerHostileClients, SlowHeaderSendersDoNotStallOthersAndGet408) {
+  const fs::path dir = TempDir("server_slow");
+  const std::string map = (dir / "synthetic.vloc").string();
+  ASSERT_TRUE(WriteMap(MakeSyntheticMap(6, 40, 32, /*with_index=*/true, 7), map).ok());
+  Server server;
+  std::string why;
+  ASSERT_TRUE(server.Start(map, &why, {"--header-timeout", "2", "--connections", "16"})) << why;
+  // Twenty slow senders, more than there are connection threads.
+  std::vector<std::unique_ptr<RawConnection>> slow;
+  for (int i = 0; i < 20; ++i) {
+    slow.push_back(std::make_unique<RawConnection>(server.port(), 10));
+    ASSERT_TRUE(slow.back()->connected());
+    ASSERT_TRUE(slow.back()->Send("G"));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  for (auto& c : slow) c->Send("E");
+  // Others are served meanwhile (a client timeout well under the 20 x 2 s the
+  // slow ones would hold in turn).
+  auto client = server.Client();
+  client->set_read_timeout(5, 0);
+  const auto t0 = std::chrono::steady_clock::now();
+  auto r = client->Get("/health");
+  ASSERT_TRUE(r) << httplib::to_string(r.error());
+  EXPECT_EQ(r->status, 200);
+  std::cout << "GET /health with 20 slow senders: " << SecondsSince(t0) << " s\n";
+  // Each slow sender is cut off with a 408 once its headers are 2 s late.
+  for (auto& c : slow) {
+    const std::string resp = c->Receive();
+    EXPECT_EQ(RawStatus(resp), 408) << resp;
+    EXPECT_NE(RawBody(resp).value("error", "").find("headers did not arrive in time"), std::string::npos) << resp;
+  }
+  EXPECT_EQ(server.Stop(), 0);
+  fs::remove_all(dir);
+}
+
+TEST_F(ServerProtocol, ADeclaredOversizeBodyIsRefusedBeforeItIsSent) {
+  for (const std::string expect : {"", "Expect: 100-continue\r\n"}) {
+    RawConnection c(server_.port(), 10);
+    ASSERT_TRUE(c.connected());
+    const auto t0 = std::chrono::steady_clock::now();
+    ASSERT_TRUE(c.Send("POST /localize?fx=1&fy=1&cx=1&cy=1 HTTP/1.1\r\nHost: x\r\nContent-Type: image/jpeg\r\n" +
+                       expect + "Content-Length: 104857600\r\n\r\n"));
+    const std::string resp = c.Receive();
+    std::cout << "413 for a declared 100 MB body" << (expect.empty() ? "" : " with Expect: 100-continue")
+              << ": " << SecondsSince(t0) << " s\n";
+    EXPECT_EQ(RawStatus(resp), 413) << resp;
+    EXPECT_NE(resp.find("Connection: close"), std::string::npos) << resp;
+    EXPECT_NE(RawBody(resp).value("error", "").find("larger than 20 MB"), std::string::npos) << resp;
+  }
+  // A Content-Length that is not a number.
+  RawConnection c(server_.port(), 10);
+  ASSERT_TRUE(c.Send("POST /localize HTTP/1.1\r\nHost: x\r\nContent-Length: 12abc\r\n\r\n"));
+  const std::string resp = c.Receive();
+  EXPECT_EQ(RawStatus(resp), 400) << resp;
+  EXPECT_NE(RawBody(resp).value("error", "").find("not a number of bytes"), std::string::npos) << resp;
+}
+
+// Issue 14, item 4: the SDK refuses a 1920x1 image (VLOC_ERROR_INVALID_ARGUMENT):
+// 422 with its message, not 500.
+TEST_F(ServerProtocol, AnImageTheSdkRefusesIs422) {
+  auto r = client_->Post(kIntrinsics, Png(1920, 1, 5), "image/png");
+  ASSERT_TRUE(r);
+  if (r->status == 500 && r->body.find("(internal error)") != std::string::npos) {
+    GTEST_SKIP() << "this SDK still answers VLOC_ERROR_INTERNAL for a 1920x1 image (issue 14, item 4): "
+                 << r->body;
+  }
+  EXPECT_EQ(r->status, 422) << r->body;
+  const nlohmann::json j = Parse(r->body);
+  EXPECT_EQ(j["code"], 422) << r->body;
+  EXPECT_FALSE(j.value("error", "").empty()) << r->body;
+}
+
+// /health answers while every localizer is busy; a localisation that finds
+// none free within --busy-timeout gets 503 with Retry-After, never a hang.
+TEST(ServerHostileClients, BusyLocalizersGive503AndHealthStillAnswers) {
+  const fs::path dir = TempDir("server_busy");
+  const std::string map = (dir / "synthetic.vloc").string();
+  ASSERT_TRUE(WriteMap(MakeSyntheticMap(6, 40, 32, /*with_index=*/true, 7), map).ok());
+  Server server;
+  std::string why;
+  ASSERT_TRUE(server.Start(map, &why, {"--threads", "1", "--busy-timeout", "0"})) << why;
+  std::vector<std::thread> threads;
+  std::vector<int> codes(6, 0);
+  std::vector<std::string> bodies(6), retry(6);
+  for (int i = 0; i < 6; ++i) {
+    threads.emplace_back([&, i] {
+      auto c = server.Client();
+      auto r = c->Post(kIntrinsics, Png(640, 480, uint64_t(20 + i)), "image/png");
+      if (r) {
+        codes[size_t(i)] = r->status;
+        bodies[size_t(i)] = r->body;
+        retry[size_t(i)] = r->get_header_value("Retry-After");
+      }
+    });
+  }
+  auto client = server.Client();
+  client->set_read_timeout(5, 0);
+  auto h = client->Get("/health");
+  ASSERT_TRUE(h) << httplib::to_string(h.error());
+  EXPECT_EQ(h->status, 200);
+  for (std::thread& t : threads) t.join();
+  int ok = 0, busy = 0;
+  for (int i = 0; i < 6; ++i) {
+    if (codes[size_t(i)] == 200) {
+      ++ok;
+      EXPECT_EQ(JsonString(bodies[size_t(i)], "status"), "not localised") << bodies[size_t(i)];
+    } else {
+      ++busy;
+      EXPECT_EQ(codes[size_t(i)], 503) << bodies[size_t(i)];
+      EXPECT_NE(JsonString(bodies[size_t(i)], "error").find("busy"), std::string::npos) << bodies[size_t(i)];
+      EXPECT_EQ(retry[size_t(i)], "1");
+    }
+  }
+  EXPECT_GE(ok, 1);
+  EXPECT_GE(busy, 1) << "six requests at once on one localizer with no wait: some must be refused";
+  EXPECT_EQ(server.Stop(), 0);
+  fs::remove_all(dir);
+}
+
+// Issue 14, item 3: SIGTERM stops the server within seconds with requests in
+// flight: localising, waiting for a localizer, and half-sent.
+TEST(ServerHostileClients, SigtermStopsWithRequestsInFlight) {
+  const fs::path dir = TempDir("server_term");
+  const std::string map = (dir / "synthetic.vloc").string();
+  ASSERT_TRUE(WriteMap(MakeSyntheticMap(6, 40, 32, /*with_index=*/true, 7), map).ok());
+  Server server;
+  std::string why;
+  ASSERT_TRUE(server.Start(map, &why, {"--threads", "1", "--busy-timeout", "60"})) << why;
+  RawConnection half(server.port(), 20);
+  ASSERT_TRUE(half.Send("POST /localize HTTP/1.1\r\nHost: x\r\nContent-Length: 1000\r\n\r\nabc"));
+  std::vector<std::thread> threads;
+  std::vector<int> codes(4, -1);
+  for (int i = 0; i < 4; ++i) {
+    threads.emplace_back([&, i] {
+      auto c = server.Client();
+      c->set_read_timeout(30, 0);
+      auto r = c->Post(kIntrinsics, Png(1280, 960, uint64_t(30 + i)), "image/png");
+      codes[size_t(i)] = r ? r->status : 0;
+    });
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(server.Stop(), 0) << "no clean exit within 10 s of SIGTERM";
+  std::cout << "exit " << SecondsSince(t0) << " s after SIGTERM\n";
+  for (std::thread& t : threads) t.join();
+  // Answered (200 localised, 503 stopping, 400 body cut off) or closed (0): never left hanging.
+  for (int code : codes) EXPECT_TRUE(code == 200 || code == 503 || code == 400 || code == 0) << code;
+  fs::remove_all(dir);
+}
+
 TEST(ServerCommandLine, RefusesNonLoopbackAddressesWithoutAllowRemote) {
   const test::ProcessResult r =
       test::RunProcess({kBin + "/localize_server", "--map", "/nonexistent.vloc", "--host", "0.0.0.0"}, 60);
@@ -296,6 +512,16 @@ TEST(ServerCommandLine, RefusesNonLoopbackAddressesWithoutAllowRemote) {
   EXPECT_NE(m.err.find("--map is required"), std::string::npos) << m.err;
   const test::ProcessResult bad = test::RunProcess({kBin + "/localize_server", "--map=x", "--port=70000"}, 60);
   EXPECT_EQ(bad.exit_code, 2) << bad.err;
+  // Issue 14, item 3: 4294967296 wrapped to 0 threads, which hung every request.
+  for (const char* threads : {"4294967296", "0", "-1", "257"}) {
+    const test::ProcessResult t =
+        test::RunProcess({kBin + "/localize_server", "--map=x", std::string("--threads=") + threads}, 60);
+    EXPECT_EQ(t.exit_code, 2) << threads << ": " << t.err;
+    EXPECT_NE(t.err.find("--threads"), std::string::npos) << t.err;
+    EXPECT_NE(t.err.find("not in range"), std::string::npos) << t.err;
+  }
+  EXPECT_EQ(test::RunProcess({kBin + "/localize_server", "--map=x", "--max-body-mb=4294967296"}, 60).exit_code, 2);
+  EXPECT_EQ(test::RunProcess({kBin + "/localize_server", "--map=x", "--header-timeout=0"}, 60).exit_code, 2);
   const test::ProcessResult help = test::RunProcess({kBin + "/localize_server", "--help"}, 60);
   EXPECT_EQ(help.exit_code, 0);
   EXPECT_NE(help.out.find("--max-body-mb"), std::string::npos) << help.out;
@@ -384,6 +610,7 @@ TEST(ServerVirtualGallery, LocalisesQueriesSentRawAndAsMultipart) {
     EXPECT_EQ(JsonString(r->body, "status"), "ok") << r->body;
     EXPECT_EQ(Parse(r->body)["used_gravity"], true) << r->body;
     EXPECT_EQ(Parse(r->body)["width"], 1920) << r->body;
+    EXPECT_TRUE(Parse(r->body)["confidence_calibrated"].is_boolean()) << r->body;
     double conf = 0;
     ASSERT_TRUE(JsonNumber(r->body, "confidence", &conf));
     EXPECT_GT(conf, 0.5);
