@@ -28,16 +28,19 @@
 // address needs --allow-remote. Each open connection holds one of --connections
 // threads; deadlines on headers and bodies bound how long a slow client holds
 // one, and at most half of them wait for a localizer, so GET /health answers
-// while every localizer is busy. Each localisation takes one of --threads
-// localizers from a mutex-protected pool (a localizer belongs to one thread at
-// a time; the map is shared). SIGINT or SIGTERM stops it within seconds, even
-// with requests in flight.
+// while every localizer is busy. Each of the --threads localizers has a thread
+// of its own, where a request's image is decoded and localised (a localizer
+// belongs to one thread at a time; the map is shared). SIGINT or SIGTERM stops
+// it within seconds, even with requests in flight.
 //
 // Public headers only (vloc/vloc.h), with CLI11 for the arguments and
 // nlohmann-json for every body it writes: this folder builds on its own
 // against an installed vloc (README.md).
 #include <arpa/inet.h>
 #include <httplib.h>
+#include <malloc.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
 #include <poll.h>
 #include <pthread.h>
 #include <signal.h>
@@ -58,6 +61,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <deque>
+#include <functional>
+#include <memory>
 #include <fstream>
 #include <mutex>
 #include <optional>
@@ -115,56 +121,70 @@ bool IsLoopback(const std::string& host) {
   return false;
 }
 
-// A localizer per worker: taken for a request, given back after. A request
-// waits for one at most `wait`, and only while fewer than `max_waiting` others
-// wait, so that a queue of localisations never takes every connection thread
-// (GET /health must still answer) and never waits without bound.
-class LocalizerPool {
+// The localizers, each on a thread of its own: a request's decode and
+// localisation are handed to a free one, and the connection thread waits for
+// the answer. A request waits to start at most `wait`, and only while fewer
+// than `max_waiting` others wait, so that a queue of localisations never takes
+// every connection thread (GET /health must still answer) and never waits
+// without bound. Keeping the heavy work on these few threads also keeps its
+// memory in their few malloc arenas, whichever connection thread asked.
+class LocalizerWorkers {
  public:
-  ~LocalizerPool() {
-    for (vloc_localizer* l : all_) vloc_localizer_destroy(l);
+  using Work = std::function<void(vloc_localizer*)>;
+  enum class Outcome { kDone, kBusy, kStopping };
+
+  ~LocalizerWorkers() {
+    Close();
+    for (std::thread& t : threads_) t.join();
+    for (vloc_localizer* l : localizers_) vloc_localizer_destroy(l);
   }
   vloc_status Create(const vloc_map* map, const vloc_localizer_options& opt, unsigned n,
-                     std::string* error) {
+                     std::chrono::milliseconds wait, size_t max_waiting, std::string* error) {
+    wait_ = wait;
+    max_waiting_ = max_waiting;
     for (unsigned i = 0; i < n; ++i) {
       vloc_localizer* l = nullptr;
       const vloc_status s = CreateLocalizer(map, opt, &l, error);
       if (s != VLOC_OK) return s;
-      all_.push_back(l);
-      free_.push_back(l);
+      localizers_.push_back(l);
     }
+    for (vloc_localizer* l : localizers_) threads_.emplace_back([this, l] { Serve(l); });
     return VLOC_OK;
   }
-  void SetLimits(std::chrono::milliseconds wait, size_t max_waiting) {
-    wait_ = wait;
-    max_waiting_ = max_waiting;
-  }
-  // nullptr when busy for longer than the wait, or when the server stops.
-  vloc_localizer* Take() {
-    std::unique_lock<std::mutex> lock(mutex_);
-    if (free_.empty() && waiting_ >= max_waiting_) return nullptr;
-    ++waiting_;
-    const bool got = cond_.wait_for(lock, wait_, [&] { return closed_ || !free_.empty(); });
-    --waiting_;
-    if (!got || closed_) return nullptr;
-    vloc_localizer* l = free_.back();
-    free_.pop_back();
-    return l;
-  }
-  void Give(vloc_localizer* l) {
+  // Runs `work` on a localizer's thread and returns once it has run, or
+  // without running it when every localizer stays busy or the server stops.
+  Outcome Run(const Work& work) {
+    auto job = std::make_shared<Job>();
+    job->work = &work;
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      free_.push_back(l);
+      if (closed_) return Outcome::kStopping;
+      if (queue_.size() >= max_waiting_) return Outcome::kBusy;
+      queue_.push_back(job);
     }
     cond_.notify_one();
+    std::unique_lock<std::mutex> lock(job->mutex);
+    if (!job->cond.wait_for(lock, wait_, [&] { return job->started || job->cancelled; })) {
+      job->cancelled = true;  // the worker skips it
+    }
+    if (job->cancelled) return closed() ? Outcome::kStopping : Outcome::kBusy;
+    job->cond.wait(lock, [&] { return job->done; });
+    return Outcome::kDone;
   }
-  // Wakes every waiter with nullptr: the server is stopping.
+  // Refuses new work and cancels what waits; what runs finishes.
   void Close() {
+    std::deque<std::shared_ptr<Job>> waiting;
     {
       std::lock_guard<std::mutex> lock(mutex_);
       closed_ = true;
+      waiting.swap(queue_);
     }
     cond_.notify_all();
+    for (const auto& job : waiting) {
+      std::lock_guard<std::mutex> lock(job->mutex);
+      job->cancelled = true;
+      job->cond.notify_all();
+    }
   }
   bool closed() {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -172,11 +192,55 @@ class LocalizerPool {
   }
 
  private:
+  struct Job {
+    const Work* work = nullptr;
+    std::mutex mutex;
+    std::condition_variable cond;
+    bool started = false, cancelled = false, done = false;
+  };
+  void Serve(vloc_localizer* loc) {
+    for (;;) {
+      std::shared_ptr<Job> job;
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        cond_.wait(lock, [&] { return closed_ || !queue_.empty(); });
+        if (queue_.empty()) return;  // closed
+        job = queue_.front();
+        queue_.pop_front();
+      }
+      {
+        std::lock_guard<std::mutex> lock(job->mutex);
+        if (job->cancelled) continue;
+        job->started = true;
+      }
+      job->cond.notify_all();
+      try {
+        (*job->work)(loc);
+      } catch (...) {
+        // The work writes its own outcome; an exception leaves it unset (500).
+      }
+      {
+        std::lock_guard<std::mutex> lock(job->mutex);
+        job->done = true;
+      }
+      job->cond.notify_all();
+#ifdef __GLIBC__
+      // A localisation allocates and frees tens of megabytes in pieces below
+      // the mmap threshold; glibc keeps the freed pages resident (an arena
+      // shrinks only from its top) unless asked. Done after the answer is
+      // handed over, so the client does not wait for it.
+      malloc_trim(0);
+#endif
+    }
+  }
+
   std::mutex mutex_;
   std::condition_variable cond_;
-  std::vector<vloc_localizer*> all_, free_;
+  std::deque<std::shared_ptr<Job>> queue_;
+  std::vector<vloc_localizer*> localizers_;
+  std::vector<std::thread> threads_;
   std::chrono::milliseconds wait_{10000};
-  size_t max_waiting_ = 8, waiting_ = 0;
+  size_t max_waiting_ = 8;
   bool closed_ = false;
 };
 
@@ -373,10 +437,21 @@ class Server : public httplib::Server {
     stop();
   }
   bool stopping() const { return stopping_; }
+  // httplib listens with a backlog of 5: a burst of connections overflows it
+  // and each one dropped waits a second for its SYN to be resent. listen()
+  // again on the bound socket sets the backlog (Linux, POSIX).
+  void WidenBacklog() {
+    const socket_t sock = svr_sock_;
+    if (sock != INVALID_SOCKET) ::listen(sock, SOMAXCONN);
+  }
   const Timeouts& timeouts() const { return timeouts_; }
 
  private:
   bool process_and_close_socket(socket_t sock) override {
+    // Headers and body go out in separate writes: without this, Nagle and the
+    // client's delayed ACK add 40 ms to every response.
+    const int one = 1;
+    ::setsockopt(sock, IPPROTO_TCP, TCP_NODELAY, &one, sizeof(one));
     ConnectionStream strm(sock, timeouts_, stopping_);
     t_connection = &strm;
     bool ret = false;
@@ -425,58 +500,61 @@ class Server : public httplib::Server {
 };
 
 void HandleLocalize(const httplib::Request& req, httplib::Response& res, const vloc_map* map,
-                    LocalizerPool* pool, const vloc_server::Limits& limits) {
+                    LocalizerWorkers* workers, const vloc_server::Limits& limits) {
   const auto request_start = std::chrono::steady_clock::now();
   vloc_server::LocalizeRequest q;
   vloc_server::RequestError error;
   if (!vloc_server::ParseLocalizeRequest(req, limits, &q, &error)) {
     return SendError(res, error.http_status, error.message);
   }
-  // A localizer first, then the decode: the localizers bound how many decoded
-  // images (up to max_side squared, 3 bytes a pixel) exist at once.
-  vloc_localizer* loc = pool->Take();
-  if (!loc) {
-    if (pool->closed()) return SendError(res, 503, "the server is stopping; retry on another");
+  // The decode runs on the localizer's thread too: the localizers bound how
+  // many decoded images (up to max_side squared, 3 bytes a pixel) exist at once.
+  const char* kind_name = q.kind == vloc_server::ImageKind::kJpeg ? "JPEG" : "PNG";
+  bool decoded = false;
+  double decode_ms = 0;
+  uint32_t width = 0, height = 0;
+  vloc_result r{};
+  r.struct_size = sizeof(r);
+  vloc_status st = VLOC_ERROR_INTERNAL;
+  std::string why = "the localisation did not run";
+  const LocalizerWorkers::Outcome outcome = workers->Run([&](vloc_localizer* loc) {
+    const auto decode_start = std::chrono::steady_clock::now();
+    const cv::Mat raw(1, int(q.image.size()), CV_8UC1, const_cast<char*>(q.image.data()));
+    cv::Mat bgr;
+    try {
+      bgr = cv::imdecode(raw, cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);
+    } catch (const cv::Exception&) {
+      bgr.release();
+    }
+    if (bgr.empty()) return;
+    decoded = true;
+    decode_ms = MsSince(decode_start);
+    vloc_image im{};
+    im.struct_size = sizeof(im);
+    im.format = VLOC_PIXEL_BGR8;
+    im.width = width = uint32_t(bgr.cols);
+    im.height = height = uint32_t(bgr.rows);
+    im.stride = uint32_t(bgr.step[0]);
+    im.data = bgr.data;
+    st = vloc_localize(loc, &im, &q.camera, q.has_gravity ? &q.gravity : nullptr, &r);
+    if (st != VLOC_OK && st != VLOC_NOT_LOCALISED) {
+      const char* m = vloc_localizer_last_error(loc);
+      why = m && *m ? m : "no message";
+    }
+  });
+  if (outcome == LocalizerWorkers::Outcome::kStopping) {
+    return SendError(res, 503, "the server is stopping; retry on another");
+  }
+  if (outcome == LocalizerWorkers::Outcome::kBusy) {
     res.set_header("Retry-After", "1");
     return SendError(res, 503, "busy: every localizer is in use; retry in a second");
   }
-  struct GiveBack {
-    LocalizerPool* pool;
-    vloc_localizer* loc;
-    ~GiveBack() { pool->Give(loc); }
-  } give_back{pool, loc};
-
-  const char* kind_name = q.kind == vloc_server::ImageKind::kJpeg ? "JPEG" : "PNG";
-  const auto decode_start = std::chrono::steady_clock::now();
-  const cv::Mat raw(1, int(q.image.size()), CV_8UC1, const_cast<char*>(q.image.data()));
-  cv::Mat bgr;
-  try {
-    bgr = cv::imdecode(raw, cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);
-  } catch (const cv::Exception&) {
-    bgr.release();
-  }
-  if (bgr.empty()) {
+  if (!decoded) {
     return SendError(res, 400, std::string("cannot decode the ") + kind_name +
                                    " image (corrupt or truncated)");
   }
-  const double decode_ms = MsSince(decode_start);
-
-  vloc_image im{};
-  im.struct_size = sizeof(im);
-  im.format = VLOC_PIXEL_BGR8;
-  im.width = uint32_t(bgr.cols);
-  im.height = uint32_t(bgr.rows);
-  im.stride = uint32_t(bgr.step[0]);
-  im.data = bgr.data;
-  vloc_result r{};
-  r.struct_size = sizeof(r);
-  const vloc_status st = vloc_localize(loc, &im, &q.camera, q.has_gravity ? &q.gravity : nullptr, &r);
   const int http = vloc_server::HttpStatusForVlocStatus(st);
-  if (http != 200) {
-    const char* why = vloc_localizer_last_error(loc);
-    return SendError(res, http, std::string(why && *why ? why : "no message") + " (" +
-                                    vloc_status_str(st) + ")");
-  }
+  if (http != 200) return SendError(res, http, why + " (" + vloc_status_str(st) + ")");
   const bool ok = st == VLOC_OK;
   Json j;
   j["status"] = vloc_status_str(st);
@@ -496,8 +574,8 @@ void HandleLocalize(const httplib::Request& req, httplib::Response& res, const v
   j["features"] = r.num_features;
   j["db_image"] = db ? Json(db) : Json(nullptr);
   j["used_gravity"] = bool(r.used_gravity);
-  j["width"] = im.width;
-  j["height"] = im.height;
+  j["width"] = width;
+  j["height"] = height;
   j["times_ms"] = {{"decode", decode_ms},
                    {"convert", r.times.convert_ms},
                    {"extract", r.times.extract_ms},
@@ -562,17 +640,18 @@ int Run(const Args& a, const sigset_t& stop_signals) {
   vloc_map_get_info(map, &info);
   int rc = 0;
   {
-    LocalizerPool pool;
-    std::string error;
-    s = pool.Create(map, opt, threads, &error);
-    if (s != VLOC_OK) {
-      vloc_map_close(map);
-      return Fail(error);
-    }
     // Half the connection threads may wait for a localizer; the rest stay free
     // for /health, for refusing bad requests, and for reading bodies.
     const size_t max_waiting = std::max<size_t>(1, (a.connections - threads) / 2);
-    pool.SetLimits(Ms(a.busy_timeout), max_waiting);
+    auto workers_owner = std::make_unique<LocalizerWorkers>();
+    LocalizerWorkers& workers = *workers_owner;
+    std::string error;
+    s = workers.Create(map, opt, threads, Ms(a.busy_timeout), max_waiting, &error);
+    if (s != VLOC_OK) {
+      workers_owner.reset();  // the localizers go before their map
+      vloc_map_close(map);
+      return Fail(error);
+    }
 
     Timeouts timeouts;
     timeouts.read = Ms(a.read_timeout);
@@ -638,7 +717,7 @@ int Run(const Args& a, const sigset_t& stop_signals) {
       return 413;
     });
     svr.Post("/localize", [&](const httplib::Request& req, httplib::Response& res) {
-      HandleLocalize(req, res, map, &pool, limits);
+      HandleLocalize(req, res, map, &workers, limits);
     });
     const std::string version = std::to_string(VLOC_VERSION_MAJOR) + "." +
                                 std::to_string(VLOC_VERSION_MINOR) + "." +
@@ -690,8 +769,14 @@ int Run(const Args& a, const sigset_t& stop_signals) {
         // A chunked body (no Content-Length) that grew over the limit.
         SendError(res, 413, "the request body is larger than " + std::to_string(limits.max_body >> 20) + " MB");
       } else {
-        SendError(res, res.status, res.status == 400 ? "malformed HTTP request"
-                                                     : "HTTP error " + std::to_string(res.status));
+        // A request httplib could not parse (bad request line or headers, a URI
+        // over 8 KB): what follows it on the connection cannot be trusted to
+        // start a request, so the connection closes after the answer.
+        if ((res.status == 400 || res.status == 414) && t_connection) t_connection->CloseAfterResponse(0);
+        if (res.status == 400 || res.status == 414) res.set_header("Connection", "close");
+        SendError(res, res.status, res.status == 400   ? "malformed HTTP request"
+                                   : res.status == 414 ? "the request line is longer than 8 KB"
+                                                       : "HTTP error " + std::to_string(res.status));
       }
     });
     svr.set_exception_handler([](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {
@@ -719,6 +804,7 @@ int Run(const Args& a, const sigset_t& stop_signals) {
     } else if (!svr.bind_to_port(host.c_str(), int(port))) {
       rc = Fail("cannot bind " + host + ":" + std::to_string(port) + " (in use?)");
     }
+    if (rc == 0) svr.WidenBacklog();
     if (rc == 0) {
       if (!a.port_file.empty()) {
         // Written whole then renamed, so that a reader never sees half a number.
@@ -754,7 +840,7 @@ int Run(const Args& a, const sigset_t& stop_signals) {
             break;
           }
         }
-        pool.Close();
+        workers.Close();
         const auto stop_start = Clock::now();
         while (!listening_done) {
           svr.Stop();
@@ -788,6 +874,15 @@ int main(int argc, char** argv) {
   sigaddset(&stop_signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
   signal(SIGPIPE, SIG_IGN);
+#ifdef __GLIBC__
+  // Request bodies and decoded images (megabytes each, gone after the request)
+  // always get their own mappings, returned to the system when freed. By
+  // default glibc raises the mmap threshold after the first such free, and
+  // from then on keeps them in its arenas, one per connection thread: the
+  // resident size then grows with the number of threads that ever served a
+  // large request rather than with the work in flight.
+  mallopt(M_MMAP_THRESHOLD, 256 * 1024);
+#endif
 
   CLI::App app{"Localise images sent over HTTP (POST /localize) against a vloc map."};
   app.set_version_flag("--version", std::to_string(VLOC_VERSION_MAJOR) + "." +

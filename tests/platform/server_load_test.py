@@ -33,6 +33,7 @@ CLIENTS = 16
 REQUESTS = 25
 MAX_BODY_MB = 2
 HEADER_TIMEOUT_S = 1.0
+CONNECTIONS = 64
 
 
 def quat_to_r(qw, qx, qy, qz):
@@ -228,7 +229,7 @@ class Client:
     def malformed(self, i):
         variants = [b"GARBAGE\r\n\r\n",
                     b"POST /localize HTTP/1.1\r\nHost: x\r\nContent-Length: abc\r\n\r\n",
-                    b"GET /health HTTP/1.1\r\nNo colon here\r\n\r\n",
+                    b"GET /health HTTP/1.1\r\nX-Long: " + b"a" * 9000 + b"\r\n\r\n",
                     b"\x00\xff\x10 / HTTP/9.9\r\n\r\n"]
         v = variants[(self.index + i) % len(variants)]
         code, body, _ = raw_exchange(self.port, [v])
@@ -325,7 +326,7 @@ def main():
     tmp = tempfile.mkdtemp(prefix="vloc_load_")
     port_file = os.path.join(tmp, "port")
     proc = subprocess.Popen([a.server, "--map", a.map, "--port", "0", "--port-file", port_file,
-                             "--threads", "2", "--connections", "64", "--quiet",
+                             "--threads", "2", "--connections", str(CONNECTIONS), "--quiet",
                              "--max-body-mb", str(MAX_BODY_MB), "--max-image-size", a.max_image_size,
                              "--header-timeout", str(HEADER_TIMEOUT_S), "--read-timeout", "1",
                              "--body-timeout", "5", "--busy-timeout", "120", "--max-seconds", "600"])
@@ -338,14 +339,31 @@ def main():
             time.sleep(0.05)
         port = int(open(port_file).read())
 
-        # Warm-up: every class once from every client, so that every localizer,
-        # connection thread and malloc arena the run uses exists.
-        warm_plan = ["valid", "noise", "health", "bad_params", "malformed", "oversized"]
+        # Warm-up: one round of the same mix (shuffled otherwise), checked like
+        # the run. A shorter one (each class once per client) leaves the
+        # resident size about 28 MB short of where it then stays, round after
+        # round: the 64 connection threads' stacks and buffers are first
+        # touched over a full round.
         t0 = time.monotonic()
-        _, warm_failures = run_clients(port, queries, [warm_plan] * CLIENTS)
+        _, warm_failures = run_clients(port, queries, [plan_for(100 + i, REQUESTS) for i in range(CLIENTS)])
+        # Then a request on every connection thread at once (each holds its
+        # thread while its headers are incomplete), so that each thread's
+        # stack and malloc arena exist before the measurement.
+        held = []
+        for _ in range(CONNECTIONS):
+            s = socket.create_connection(("127.0.0.1", port), timeout=20)
+            s.sendall(b"GET /health HTTP/1.1\r\nHost: x\r\n")
+            held.append(s)
+        time.sleep(0.3)
+        for s in held:
+            s.sendall(b"\r\n")
+        for s in held:
+            if not s.recv(16).startswith(b"HTTP/1.1 200"):
+                warm_failures.append("warm-up: a held /health request failed")
+            s.close()
         rss_warm = rss_kb(proc.pid)
         print("warm-up: %d clients x %d requests in %.1f s, VmRSS %d kB" % (
-            CLIENTS, len(warm_plan), time.monotonic() - t0, rss_warm))
+            CLIENTS, REQUESTS, time.monotonic() - t0, rss_warm))
 
         t0 = time.monotonic()
         stats, failures = run_clients(port, queries, [plan_for(i, REQUESTS) for i in range(CLIENTS)])
