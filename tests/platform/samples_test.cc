@@ -367,8 +367,10 @@ TEST(ServerHostileClients, SlowHeaderSendersDoNotStallOthersAndGet408) {
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   for (auto& c : slow) c->Send("E");
-  // Others are served meanwhile (a client timeout well under the 20 x 2 s the
-  // slow ones would hold in turn).
+  // Others are served meanwhile: at once while there are free connection
+  // threads; here, with more slow senders than threads, within the 2 s header
+  // timeout (the client's 5 s is well under the 20 x 2 s they would otherwise
+  // hold in turn).
   auto client = server.Client();
   client->set_read_timeout(5, 0);
   const auto t0 = std::chrono::steady_clock::now();
