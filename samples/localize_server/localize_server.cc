@@ -315,8 +315,10 @@ class ConnectionStream : public httplib::Stream {
 
   ssize_t read(char* ptr, size_t size) override {
     if (begin_ == end_) {
-      if (!WaitReadable(ReadUntil())) {
-        if (Clock::now() >= deadline_) timed_out_ = true;
+      const Clock::time_point until = ReadUntil();
+      if (!WaitReadable(until)) {
+        // Late (the deadline) or silent (the read timeout): a 408 either way.
+        if (!stopping_ && Clock::now() >= until) timed_out_ = true;
         return -1;
       }
       if (size >= sizeof(buf_)) {  // large reads go straight to the caller
@@ -490,8 +492,9 @@ class Server : public httplib::Server {
 
  public:
   static std::string TimeoutMessage(const ConnectionStream& strm) {
-    return strm.headers_done() ? "the request body did not arrive in time; send it at once"
-                               : "the request headers did not arrive in time; send them at once";
+    return strm.headers_done()
+               ? "the request body did not arrive in time (see body_timeout_s in GET /health); send it at once"
+               : "the request headers did not arrive in time (see header_timeout_s in GET /health); send them at once";
   }
 
  private:
