@@ -460,8 +460,9 @@ class Server : public httplib::Server {
     const size_t max_requests = 100;
     for (size_t n = 0; n < max_requests && !stopping_; ++n) {
       const auto start = Clock::now();
-      // The first request's headers are due from the accept; later ones wait
-      // for their first byte up to the keep-alive timeout.
+      // The first request's headers are due from when a thread takes the
+      // connection; later ones wait for their first byte up to the keep-alive
+      // timeout, then have the same time for their headers.
       if (n > 0 && !strm.WaitReadable(start + timeouts_.keep_alive)) break;
       strm.BeginRequest(Clock::now() + timeouts_.headers);
       bool connection_closed = false;
