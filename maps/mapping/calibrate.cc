@@ -99,6 +99,10 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
   for (uint32_t i = 0; i < map.num_images(); ++i) index_of[std::string(map.image_name(i))] = i;
   std::vector<size_t> held;  // indices into mapping.images
   const size_t n = mapping.images.size();
+  if (n < kMinCalibrationImages) {
+    return {StatusCode::kNotLocalised, std::to_string(n) + " mapping images: calibration needs " +
+                                           std::to_string(kMinCalibrationImages) + " at least"};
+  }
   const size_t want = std::min<size_t>(opt.max_holdout, n);
   for (size_t k = 0; k < want; ++k) held.push_back(k * n / want);
   for (size_t h : held) {
@@ -201,9 +205,25 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
       fold[k % 2].push_back(&c);
     }
   }
+  size_t right_poses = 0, wrong_poses = 0;
   for (const CalibrationSample* c : all) {
     rep.retrieval_samples += 1;
     rep.pose_samples += c->have_pose;
+    right_poses += c->have_pose && c->pose_label;
+    wrong_poses += c->have_pose && !c->pose_label;
+  }
+  // The pose model is fitted on the samples that got a pose; with none, or with
+  // only one kind of label, it would be empty or say the same for every query.
+  if (rep.pose_samples == 0) {
+    return {StatusCode::kNotLocalised,
+            "no calibration sample got a pose (" + std::to_string(held.size()) +
+                " mapping images held out): the confidence cannot be calibrated on this map"};
+  }
+  if (right_poses == 0 || wrong_poses == 0) {
+    return {StatusCode::kNotLocalised,
+            std::to_string(right_poses) + " right and " + std::to_string(wrong_poses) +
+                " wrong poses among " + std::to_string(rep.pose_samples) +
+                " calibration samples: the confidence needs both to be calibrated"};
   }
   size_t nr = 0, np = 0, no = 0, okr = 0, okp = 0;
   size_t oko[3] = {0, 0, 0}, false_loc[3] = {0, 0, 0};  // by combination
@@ -243,6 +263,8 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
   }
   *model = Fit(all);
   model->combination = Combination(best);
+  const std::string problem = model->Problem();
+  if (!problem.empty()) return {StatusCode::kInternal, "the fitted confidence model is unusable: " + problem};
   rep.chosen = model->combination;
   if (report) *report = std::move(rep);
   return Status::Ok();

@@ -52,6 +52,13 @@ struct CalibrationReport {
   size_t retrieval_samples = 0, pose_samples = 0;
 };
 
+// Each held-out image is localised against the others: with fewer mapping
+// images than this there is too little to learn from.
+constexpr size_t kMinCalibrationImages = 4;
+
+// kNotLocalised when the data cannot calibrate a model (fewer than
+// kMinCalibrationImages images, no sample with a pose, or no right or no wrong
+// pose among them): `model` is left as it was. Other codes for other failures.
 Status Calibrate(const MapView& map, const ImageDataset& mapping, const CalibrationOptions& opt,
                  ConfidenceModel* model, CalibrationReport* report);
 
