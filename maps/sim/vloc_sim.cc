@@ -48,19 +48,19 @@ int Run(int argc, char** argv) {
   CLI::Option* n = app.add_option("--mapping-images", o.mapping_images,
                                   "Database images, exact; the mall grows with N (a straight "
                                   "corridor, then a grid: ~10000 images is a 7x7 grid)")
-                       ->check(CLI::Range(1, 1000000));
+                       ->check(tools::IntRange(1, 1000000));
   app.add_option("--size", o.mapping_images, "Same as --mapping-images")
-      ->check(CLI::Range(1, 1000000))
+      ->check(tools::IntRange(1, 1000000))
       ->excludes(n);
-  app.add_option("--queries", o.queries, "Phone query images")->check(CLI::Range(0, 1000000));
+  app.add_option("--queries", o.queries, "Phone query images")->check(tools::IntRange(0, 1000000));
   app.add_option("--hard-frames", o.hard_frames,
                  "Also write query_hard/: frames with motion blur, dark and noisy, or mostly one "
                  "textureless wall, floor or shutter (query/ is unchanged)")
-      ->check(CLI::Range(0, 1000000));
+      ->check(tools::IntRange(0, 1000000));
   app.add_option("--sequence-frames", o.sequence_frames,
                  "Also write query_seq/: a 30 fps phone sequence of N frames along the mapping "
                  "walk, with VIO odometry and one kidnap (mapping/ and query/ are unchanged)")
-      ->check(CLI::Range(0, 1000000));
+      ->check(tools::IntRange(0, 1000000));
   std::string sequence_size;
   app.add_option("--sequence-size", sequence_size, "Sequence camera, landscape (default 1280x720)")
       ->check(kSize);
@@ -78,7 +78,7 @@ int Run(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   app.add_option("--spacing", o.spacing, "Metres between rig frames")->check(CLI::Range(0.1, 0.5));
   app.add_option("--threads", o.threads, "Images rendered in parallel (0: all cores)")
-      ->check(CLI::Range(0u, 1024u));
+      ->check(tools::IntRange(0, 1024));
   app.add_flag("--no-depth", no_depth, "Skip the depth maps");
   app.add_flag("--quiet", o.quiet, "No progress on stderr");
   return tools::RunMain(&app, argc, argv, [&] {

@@ -1,6 +1,7 @@
 #include "tool_main.h"
 
 #include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -87,6 +88,25 @@ const CLI::Validator kVec3(
       return ParseVec3(value, v) ? std::string() : "takes x,y,z (three finite numbers), not '" + value + "'";
     },
     "X,Y,Z");
+
+CLI::Validator IntRange(int64_t lo, int64_t hi) {
+  const std::string range = "[" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+  return CLI::Validator(
+      [lo, hi, range](std::string& value) -> std::string {
+        const char* s = value.c_str();
+        while (*s == ' ') ++s;
+        char* end = nullptr;
+        errno = 0;
+        const long long v = std::strtoll(s, &end, 10);
+        const bool number = end != s && *end == '\0' && errno != ERANGE;
+        if (!number || v < lo || v > hi) {
+          return "value " + value + " not in range " + range + " (a whole number)";
+        }
+        value = std::to_string(v);
+        return std::string();
+      },
+      "INT in " + range);
+}
 
 CLI::Option* AddSiftImplOption(CLI::App* app, SiftImpl* impl, const std::string& what) {
   // A string option: SiftImpl's uint8_t would print as a character in CLI11's messages.

@@ -10,6 +10,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cstdint>
 #include <functional>
 #include <stdexcept>
 #include <string>
@@ -46,6 +47,26 @@ int Fail(const std::string& message);
 // CLI11 validators for the vloc options: "x,y,z" with finite numbers.
 bool ParseVec3(const std::string& text, double out[3]);
 extern const CLI::Validator kVec3;
+
+// A whole number in [lo, hi], parsed as a 64-bit decimal (so 4294967296 or -1
+// is out of range instead of wrapping in an unsigned option); the message gives
+// the allowed range. It rewrites the value in plain decimal, so CLI11's own
+// conversion (which would read 010 as octal) sees the number checked.
+CLI::Validator IntRange(int64_t lo, int64_t hi);
+
+// add_option(name, *value, help)->check(IntRange(lo, hi)) for any integer type.
+template <typename T>
+CLI::Option* AddCountOption(CLI::App* app, const std::string& name, T* value, int64_t lo,
+                            int64_t hi, const std::string& help) {
+  return app->add_option(name, *value, help)->check(IntRange(lo, hi));
+}
+
+// Text for JSON output: nlohmann's dump with invalid UTF-8 (an image name
+// from a Latin-1 file system) replaced by U+FFFD, never an exception or raw bytes.
+template <typename Json>
+std::string JsonText(const Json& j, int indent = -1) {
+  return j.dump(indent, ' ', false, Json::error_handler_t::replace);
+}
 
 // --sift opencv|vloc (features/sift.h's SiftImpl); the default stays what `impl`
 // holds. The name of an implementation, for tables.
