@@ -17,6 +17,7 @@
 #include "mapping/calibrate.h"
 #include "plot/map_plot.h"
 #include "tool_main.h"
+#include "util/atomic_file.h"
 
 namespace vloc {
 namespace {
@@ -26,21 +27,23 @@ using tools::Fail;
 int OpenMap(const std::string& path, MappedFile* file, MapView* view);
 
 // Trains the confidence model on `map` (through an in-memory copy of its file)
-// and stores it in `map`. Prints the calibration report.
-int CalibrateInto(MapData* map, const ImageDataset& mapping, CalibrationOptions copt,
-                  unsigned threads, bool quiet) {
+// and stores it in `map`. Prints the calibration report. On failure `map` is
+// unchanged; kNotLocalised says the data cannot calibrate (calibrate.h).
+Status CalibrateInto(MapData* map, const ImageDataset& mapping, CalibrationOptions copt,
+                     unsigned threads, bool quiet) {
   std::vector<uint8_t> bytes;
   try {
-    map->confidence = ConfidenceModel();  // calibration runs uncalibrated
-    bytes = SerializeMap(*map);
+    MapData uncalibrated = *map;
+    uncalibrated.confidence = ConfidenceModel();  // calibration runs uncalibrated
+    bytes = SerializeMap(uncalibrated);
   } catch (const Error& e) {
-    return Fail(e.what());
+    return {e.code(), e.what()};
   }
   std::vector<uint64_t> aligned(bytes.size() / 8 + 1);
   std::memcpy(aligned.data(), bytes.data(), bytes.size());
   MapView view;
   Status st = MapView::Open(reinterpret_cast<const uint8_t*>(aligned.data()), bytes.size(), &view);
-  if (!st.ok()) return Fail(st.message);
+  if (!st.ok()) return st;
   vloc_localizer_options_default(&copt.localizer);
   copt.threads = threads;
   copt.quiet = quiet;
@@ -50,8 +53,10 @@ int CalibrateInto(MapData* map, const ImageDataset& mapping, CalibrationOptions 
     st = Calibrate(view, mapping, copt, &model, &rep);
   } catch (const Error& e) {
     st = {e.code(), e.what()};
+  } catch (const std::exception& e) {
+    st = {StatusCode::kInternal, e.what()};
   }
-  if (!st.ok()) return Fail(st.message + " (map not changed)");
+  if (!st.ok()) return st;
   size_t pos_r = 0, pos_p = 0;
   for (const CalibrationSample& c : rep.samples) {
     pos_r += c.retrieval_label;
@@ -68,17 +73,36 @@ int CalibrateInto(MapData* map, const ImageDataset& mapping, CalibrationOptions 
                 rep.brier[c], int(rep.chosen) == c ? "  <- chosen" : "");
   }
   std::printf("  retrieval weights:");
-  for (size_t i = 0; i < kRetrievalFeatures; ++i) {
+  for (size_t i = 0; i < kRetrievalFeatures && i < model.retrieval.weights.size(); ++i) {
     std::printf(" %s %.3g%s", RetrievalFeatureName(i), model.retrieval.weights[i],
                 i + 1 < kRetrievalFeatures ? "," : "\n");
   }
   std::printf("  pose weights:");
-  for (size_t i = 0; i < kPoseFeatures; ++i) {
+  for (size_t i = 0; i < kPoseFeatures && i < model.pose.weights.size(); ++i) {
     std::printf(" %s %.3g%s", PoseFeatureName(i), model.pose.weights[i], i + 1 < kPoseFeatures ? "," : "\n");
   }
   map->confidence = model;
-  return 0;
+  return Status::Ok();
 }
+
+// Serialises `map` into `out` (opened before the work began) and commits it.
+Status WriteMapTo(const MapData& map, AtomicFile* out, MapWriteStats* stats) {
+  std::vector<uint8_t> bytes;
+  try {
+    bytes = SerializeMap(map, stats);
+  } catch (const Error& e) {
+    return {e.code(), e.what()};
+  }
+  const Status st = out->Write(bytes.data(), bytes.size());
+  return st.ok() ? out->Commit() : st;
+}
+
+// The --out help of build and calibrate: what happens to links and devices.
+constexpr const char* kOutHelp =
+    "written atomically (a temporary NAME.tmp.XXXXXX beside it, renamed over it; "
+    "temporaries a killed run left are removed by the next write). A symlink is written "
+    "through: the file it points to is replaced and the link stays. A device node, FIFO or "
+    "folder is refused";
 
 struct CalibrateArgs {
   std::string map, kapture, out;
@@ -86,6 +110,12 @@ struct CalibrateArgs {
   unsigned threads = 0;
   bool quiet = false;
 };
+
+// --threads of build and calibrate: parsed as a 64-bit number, so 4294967296
+// is out of range instead of wrapping to 0.
+CLI::Option* AddThreads(CLI::App* c, unsigned* threads) {
+  return tools::AddCountOption(c, "--threads", threads, 0, 1024, "Worker threads (0: all cores)");
+}
 
 CLI::App* AddCalibrate(CLI::App* app, CalibrateArgs* a) {
   CLI::App* c = app->add_subcommand(
@@ -95,15 +125,17 @@ CLI::App* AddCalibrate(CLI::App* app, CalibrateArgs* a) {
       "atomically, unless --out)");
   c->add_option("map", a->map, "The .vloc map")->required();
   c->add_option("--kapture", a->kapture, "The kapture folder the map was built from")->required();
-  c->add_option("--out", a->out, "Write the calibrated map here instead of in place");
-  c->add_option("--holdout", a->calibration.max_holdout, "Mapping images held out at most");
+  c->add_option("--out", a->out,
+                 std::string("Write the calibrated map here instead of in place; ") + kOutHelp);
+  tools::AddCountOption(c, "--holdout", &a->calibration.max_holdout, 1, 1000000,
+                        "Mapping images held out at most");
   c->add_option("--pose-threshold-m", a->calibration.pose_threshold_m,
                 "A right pose is within this position error")
       ->check(CLI::PositiveNumber);
   c->add_option("--pose-threshold-deg", a->calibration.pose_threshold_deg,
                 "... and this rotation error")
       ->check(CLI::PositiveNumber);
-  c->add_option("--threads", a->threads, "Worker threads (0: all cores)")->check(CLI::Range(0u, 1024u));
+  AddThreads(c, &a->threads);
   c->add_flag("--quiet", a->quiet, "No progress");
   return c;
 }
@@ -122,9 +154,13 @@ int CalibrateCommand(const CalibrateArgs& args) {
   ImageDataset ds;
   st = ReadKapture(dir, true, &ds);
   if (!st.ok()) return Fail(st.message);
-  if (int rc = CalibrateInto(&map, ds, copt, threads, args.quiet)) return rc;
   const std::string out = args.out.empty() ? path : args.out;
-  st = WriteMap(map, out);
+  AtomicFile out_file;  // opened first: an unusable --out fails before the work
+  st = out_file.Open(out);
+  if (!st.ok()) return Fail(st.message);
+  st = CalibrateInto(&map, ds, copt, threads, args.quiet);
+  if (!st.ok()) return Fail(st.message + " (map not changed)");
+  st = WriteMapTo(map, &out_file, nullptr);
   if (!st.ok()) return Fail(st.message);
   std::printf("wrote %s\n", out.c_str());
   return 0;
@@ -133,7 +169,7 @@ int CalibrateCommand(const CalibrateArgs& args) {
 struct BuildArgs {
   std::string kapture, colmap, images, out, gravity;
   MapBuildOptions map;
-  bool calibrate = false;
+  bool calibrate = false, no_calibrate = false;
 };
 
 CLI::App* AddBuild(CLI::App* app, BuildArgs* a) {
@@ -143,22 +179,29 @@ CLI::App* AddBuild(CLI::App* app, BuildArgs* a) {
   CLI::Option* m = c->add_option("--colmap", a->colmap, "COLMAP text model folder (cameras.txt, images.txt)");
   c->add_option("--images", a->images, "Image folder of the COLMAP model")->needs(m);
   k->excludes(m);
-  c->add_option("--out", a->out, "The .vloc file to write (atomically)")->required();
-  c->add_option("--max-image-size", a->map.max_image_size, "Longer side of the working image")
-      ->check(CLI::Range(64u, 16384u));
-  c->add_option("--max-features", a->map.max_features, "SIFT features per image")
-      ->check(CLI::Range(16u, 65536u));
+  c->add_option("--out", a->out, std::string("The .vloc file to write, ") + kOutHelp)->required();
+  tools::AddCountOption(c, "--max-image-size", &a->map.max_image_size, 64, 16384,
+                        "Longer side of the working image");
+  tools::AddCountOption(c, "--max-features", &a->map.max_features, 16, 65536,
+                        "SIFT features per image");
   tools::AddSiftImplOption(c, &a->map.sift_impl, "SIFT of the map's images (queries must use the same)");
-  c->add_option("--threads", a->map.threads, "Worker threads (0: all cores)")->check(CLI::Range(0u, 1024u));
-  c->add_option("--descriptor-dim", a->map.descriptor_dim,
-                "Stored descriptor dimension, PCA of RootSIFT")
-      ->check(CLI::Range(8u, 128u));
-  c->add_option("--trees", a->map.index.num_trees, "kd-trees in the retrieval forest")
-      ->check(CLI::Range(1u, 16u));
+  AddThreads(c, &a->map.threads);
+  tools::AddCountOption(c, "--descriptor-dim", &a->map.descriptor_dim, 8, 128,
+                        "Stored descriptor dimension, PCA of RootSIFT");
+  tools::AddCountOption(c, "--trees", &a->map.index.num_trees, 1, 16,
+                        "kd-trees in the retrieval forest");
   c->add_option("--gravity", a->gravity, "The world's down direction, if known (e.g. 0,1,0)")
       ->check(tools::kVec3);
   c->add_flag("--quiet", a->map.quiet, "No progress");
-  c->add_flag("--calibrate", a->calibrate, "Then train the confidence model (as vloc-map calibrate)");
+  CLI::Option* cal = c->add_flag(
+      "--calibrate", a->calibrate,
+      "Require the confidence calibration: fail (no map written) if it cannot be done. Without "
+      "this flag the build calibrates too (as vloc-map calibrate), but a dataset too small or "
+      "too hard to calibrate on gives a warning and an uncalibrated map");
+  c->add_flag("--no-calibrate", a->no_calibrate,
+              "Skip the calibration: an uncalibrated map, whose confidence is a monotone function "
+              "of the inliers rather than a probability")
+      ->excludes(cal);
   return c;
 }
 
@@ -191,6 +234,9 @@ int Build(const BuildArgs& args) {
     return Fail("build needs --kapture DIR or --colmap MODEL_DIR --images DIR (see vloc-map build --help)");
   }
   if (!st.ok()) return Fail(st.message);
+  AtomicFile out_file;  // opened first: an unusable --out fails before the work
+  st = out_file.Open(out);
+  if (!st.ok()) return Fail(st.message);
 
   MapData map;
   MapBuildReport rep;
@@ -203,13 +249,27 @@ int Build(const BuildArgs& args) {
   }
   if (!st.ok()) return Fail(st.message + " (no map written)");
   map.source = source;
-  if (args.calibrate) {
-    const int rc = CalibrateInto(&map, ds, CalibrationOptions{}, opt.threads, opt.quiet);
-    if (rc) return rc;
+  const char* calibration = "no (--no-calibrate)";
+  double calibrate_s = 0;
+  if (!args.no_calibrate) {
+    Timer ct;
+    st = CalibrateInto(&map, ds, CalibrationOptions{}, opt.threads, opt.quiet);
+    calibrate_s = ct.ElapsedMs() / 1000.0;
+    if (!st.ok() && (args.calibrate || st.code != StatusCode::kNotLocalised)) {
+      return Fail(st.message + " (no map written)");
+    }
+    if (!st.ok()) {
+      std::fprintf(stderr, "vloc-map: warning: the map is not calibrated: %s. Its confidence is "
+                           "not a probability (vloc-map calibrate can try again)\n",
+                   st.message.c_str());
+      calibration = "no (too little to calibrate on; see the warning)";
+    } else {
+      calibration = "yes";
+    }
   }
   MapWriteStats ws;
   Timer wt;
-  st = WriteMap(map, out, &ws);
+  st = WriteMapTo(map, &out_file, &ws);
   if (!st.ok()) return Fail(st.message);
   const double n = rep.images;
   std::printf("map %s\n", out.c_str());
@@ -246,6 +306,9 @@ int Build(const BuildArgs& args) {
               "triangulation %.1f s, index %.1f s, write %.2f s)\n",
               rep.total_s, rep.total_s / n, rep.extract_s, rep.match_s, rep.triangulate_s,
               rep.index_s, wt.ElapsedMs() / 1000.0);
+  std::printf("  calibrated           %s", calibration);
+  if (calibrate_s > 0) std::printf(" (%.1f s)", calibrate_s);
+  std::printf("\n");
   return 0;
 }
 
