@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <memory>
+#include <new>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -24,12 +26,90 @@
 #include "mapping/kapture.h"
 #include "mapping/api_glue.h"
 #include "tool_main.h"
+#include "util/atomic_file.h"
 #include "vloc/vloc.h"
 
 namespace vloc {
 namespace {
 
 using tools::Fail;
+
+// Handles that close themselves on every return path.
+struct MapCloser {
+  void operator()(vloc_map* m) const { vloc_map_close(m); }
+};
+struct LocalizerDestroyer {
+  void operator()(vloc_localizer* l) const { vloc_localizer_destroy(l); }
+};
+struct TrackerDestroyer {
+  void operator()(vloc_tracker* t) const { vloc_tracker_destroy(t); }
+};
+using MapHandle = std::unique_ptr<vloc_map, MapCloser>;
+using LocalizerHandle = std::unique_ptr<vloc_localizer, LocalizerDestroyer>;
+using TrackerHandle = std::unique_ptr<vloc_tracker, TrackerDestroyer>;
+
+// --out and --jsonl, opened (and so checked) before any query runs. A regular
+// file (or a new one) is written to a temporary file and renamed over the old
+// one only when everything was written, so a failure never truncates an
+// existing POSES.txt; a device or FIFO (/dev/stdout, /dev/full) is written in
+// place. Every write is checked.
+class Outputs {
+ public:
+  Status Open(const std::string& poses, const std::string& jsonl) {
+    poses_path_ = poses;
+    jsonl_path_ = jsonl;
+    Status st = poses_.Open(poses, SpecialTarget::kWriteDirectly);
+    if (!st.ok()) return {st.code, "--out: " + st.message};
+    if (!jsonl.empty()) {
+      st = jsonl_.Open(jsonl, SpecialTarget::kWriteDirectly);
+      if (!st.ok()) return {st.code, "--jsonl: " + st.message};
+    }
+    return Status::Ok();
+  }
+  bool has_jsonl() const { return !jsonl_path_.empty(); }
+  void Pose(const std::string& name, double qw, double qx, double qy, double qz, double tx,
+            double ty, double tz) {
+    char line[256];
+    std::snprintf(line, sizeof(line), " %.10f %.10f %.10f %.10f %.10f %.10f %.10f\n", qw, qx, qy,
+                  qz, tx, ty, tz);
+    poses_.Write(name);
+    poses_.Write(line, std::strlen(line));
+  }
+  void Json(const nlohmann::ordered_json& line) {
+    if (has_jsonl()) jsonl_.Write(tools::JsonText(line) + "\n");
+  }
+  // Both complete, or (the first error) neither replaced.
+  Status Commit() {
+    Status st = has_jsonl() ? jsonl_.Commit() : Status::Ok();
+    if (!st.ok()) return {st.code, "--jsonl " + jsonl_path_ + ": " + st.message};
+    st = poses_.Commit();
+    if (!st.ok()) return {st.code, "--out " + poses_path_ + ": " + st.message};
+    return st;
+  }
+
+ private:
+  std::string poses_path_, jsonl_path_;
+  AtomicFile poses_, jsonl_;
+};
+
+// Whether the map carries a calibrated confidence model (vloc-map calibrate):
+// read from the file, since vloc_map_info does not say.
+bool MapIsCalibrated(const std::string& path) {
+  MappedFile file;
+  MapView view;
+  Status st = file.Open(path);
+  if (st.ok()) st = MapView::Open(file.data(), file.size(), &view);
+  return st.ok() && !view.confidence_model().empty();
+}
+
+// The stderr line that says an uncalibrated map's confidence means little.
+void WarnIfUncalibrated(bool calibrated) {
+  if (calibrated) return;
+  std::fprintf(stderr, "vloc-localize: the map's confidence is not calibrated (built with "
+                       "--no-calibrate, or too small to calibrate): \"ok\" and confidence "
+                       "come from the inlier count, not from a probability; run vloc-map "
+                       "calibrate\n");
+}
 
 struct Outcome {
   vloc_status status = VLOC_ERROR_INTERNAL;
@@ -153,7 +233,9 @@ void AddOptions(CLI::App* app, LocalizeArgs* a, const vloc_localizer_options& de
   app->add_option("--map", a->map, "The .vloc map")->required();
   app->add_option("--kapture", a->kapture, "kapture query folder (or its query/ split)")->required();
   app->add_option("--out", a->out, "Poses, one line per localised query: image_path qw qx qy qz tx ty tz "
-                                   "(world to camera); not-localised queries are left out")
+                                   "(world to camera); not-localised queries are left out. "
+                                   "Opened before any query runs; a file is replaced only when "
+                                   "the run has written it completely")
       ->required();
   app->add_option("--jsonl", a->jsonl,
                   "Per query: status, confidence, inliers, solver, database image, times");
@@ -163,12 +245,12 @@ void AddOptions(CLI::App* app, LocalizeArgs* a, const vloc_localizer_options& de
   app->add_option("--solver", a->solver, "auto|pnp|upright|vp-homography|vp-translation")
       ->transform(CLI::CheckedTransformer(solvers, CLI::ignore_case))
       ->default_str("auto");
-  app->add_option("--max-image-size", a->max_image_size, "Query working resolution, longer side")
-      ->check(CLI::Range(64u, 8192u));
-  app->add_option("--max-features", a->max_features, "SIFT features per query")
-      ->check(CLI::Range(16u, 65536u));
-  app->add_option("--threads", a->threads, "Queries in parallel, one localizer each")
-      ->check(CLI::Range(1u, 256u));
+  tools::AddCountOption(app, "--max-image-size", &a->max_image_size, 64, 8192,
+                        "Query working resolution, longer side");
+  tools::AddCountOption(app, "--max-features", &a->max_features, 16, 65536,
+                        "SIFT features per query");
+  tools::AddCountOption(app, "--threads", &a->threads, 1, 256,
+                        "Queries in parallel, one localizer each");
   app->add_option("--overlay", a->overlay,
                   "Draw the query with the most inliers beside its database image (PNG)");
   app->add_option("--db-images", a->db_images,
@@ -202,7 +284,7 @@ const vloc_gravity* GravityOf(const ImageDataset& ds, const PosedImage& im,
 
 // --sequence: the frames in timestamp order through one tracker.
 int RunSequence(const LocalizeArgs& args, const vloc_localizer_options& opt,
-                const ImageDataset& ds, vloc_map* map, double open_ms) {
+                const ImageDataset& ds, vloc_map* map, double open_ms, bool calibrated) {
   std::map<int64_t, Pose> odometry;
   if (!args.odometry.empty()) {
     const Status st = ReadTrajectoryByTimestamp(args.odometry, &odometry);
@@ -221,19 +303,14 @@ int RunSequence(const LocalizeArgs& args, const vloc_localizer_options& opt,
     }
   }
   // Opened before any frame runs, so that an unwritable path fails first.
-  FILE* f = std::fopen(args.out.c_str(), "w");
-  if (!f) return Fail("cannot write " + args.out);
-  FILE* j = nullptr;
-  if (!args.jsonl.empty()) {
-    j = std::fopen(args.jsonl.c_str(), "w");
-    if (!j) {
-      std::fclose(f);
-      return Fail("cannot write " + args.jsonl);
-    }
-  }
-  vloc_tracker* tracker = nullptr;
+  Outputs outputs;
+  const Status ost = outputs.Open(args.out, args.jsonl);
+  if (!ost.ok()) return Fail(ost.message);
+  vloc_tracker* raw_tracker = nullptr;
   char msg[512];
-  vloc_status s = vloc_tracker_create(map, &opt, nullptr, &tracker, msg, sizeof(msg));
+  vloc_status s = vloc_tracker_create(map, &opt, nullptr, &raw_tracker, msg, sizeof(msg));
+  const TrackerHandle tracker_handle(raw_tracker);
+  vloc_tracker* tracker = raw_tracker;
   if (s != VLOC_OK) return Fail(std::string("cannot create a tracker: ") + msg);
   Progress progress("tracking", n, args.quiet);
   size_t with_pose = 0, errors = 0;
@@ -243,7 +320,13 @@ int RunSequence(const LocalizeArgs& args, const vloc_localizer_options& opt,
   for (size_t k = 0; k < n; ++k) {
     const PosedImage& im = ds.images[order[k]];
     Timer dt;
-    cv::Mat bgr = cv::imread(im.path, cv::IMREAD_COLOR);
+    cv::Mat bgr;
+    std::string decode_error;
+    try {
+      bgr = cv::imread(im.path, cv::IMREAD_COLOR);
+    } catch (const std::exception& e) {  // e.g. a header claiming 60000x60000
+      decode_error = std::string(": ") + e.what();
+    }
     const double decode_ms = dt.ElapsedMs();
     vloc_track_result tr{};
     tr.struct_size = sizeof(tr);
@@ -264,7 +347,7 @@ int RunSequence(const LocalizeArgs& args, const vloc_localizer_options& opt,
     previous_odometry = this_odometry;
     if (bgr.empty()) {
       s = VLOC_ERROR_IO;
-      error = "cannot read " + im.path;
+      error = "cannot read " + im.path + decode_error;
     } else {
       const vloc_image vi = ToVlocImage(bgr);
       const vloc_camera cam = ToVlocCamera(im.camera, bgr.cols, bgr.rows);
@@ -283,11 +366,10 @@ int RunSequence(const LocalizeArgs& args, const vloc_localizer_options& opt,
       totals.push_back(tr.total_ms);
       if (tr.state != VLOC_TRACK_LOST) {
         ++with_pose;
-        std::fprintf(f, "%s %.10f %.10f %.10f %.10f %.10f %.10f %.10f\n", im.name.c_str(), tr.qw,
-                     tr.qx, tr.qy, tr.qz, tr.tx, tr.ty, tr.tz);
+        outputs.Pose(im.name, tr.qw, tr.qx, tr.qy, tr.qz, tr.tx, tr.ty, tr.tz);
       }
     }
-    if (j) {
+    if (outputs.has_jsonl()) {
       const vloc_status fs = s == VLOC_OK ? fix.status : s;
       nlohmann::ordered_json line = ResultJson(im.name, fs, fix, decode_ms, map);
       line["timestamp"] = im.timestamp;
@@ -297,16 +379,15 @@ int RunSequence(const LocalizeArgs& args, const vloc_localizer_options& opt,
       line["track_confidence"] = std::round(tr.confidence * 1e4) / 1e4;
       line["times_ms"]["localize"] = line["times_ms"]["total"];
       line["times_ms"]["total"] = std::round(tr.total_ms * 1e2) / 1e2;
+      line["confidence_calibrated"] = calibrated;
       if (!error.empty()) line["error"] = error;
-      std::fprintf(j, "%s\n",
-                   line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
+      outputs.Json(line);
     }
     progress.Advance();
   }
   progress.Finish();
-  std::fclose(f);
-  if (j) std::fclose(j);
-  vloc_tracker_destroy(tracker);
+  const Status wst = outputs.Commit();
+  if (!wst.ok()) return Fail(wst.message);
   std::sort(totals.begin(), totals.end());
   if (!args.quiet) {
     std::printf("tracked %zu frames: %zu with a pose (%zu tracking, %zu relocalised, %zu predicted, "
@@ -315,7 +396,7 @@ int RunSequence(const LocalizeArgs& args, const vloc_localizer_options& opt,
                 per_state[VLOC_TRACK_PREDICTED], per_state[VLOC_TRACK_LOST], errors, open_ms,
                 totals.empty() ? 0.0 : totals[totals.size() / 2]);
   }
-  vloc_map_close(map);
+  WarnIfUncalibrated(calibrated);
   return errors ? 1 : 0;
 }
 
@@ -333,33 +414,38 @@ int Run(const LocalizeArgs& args) {
   Status st = ReadKapture(qdir, /*require_poses=*/false, &ds);
   if (!st.ok()) return Fail(st.message);
 
-  vloc_map* map = nullptr;
+  vloc_map* raw_map = nullptr;
   char msg[512];
   Timer open_timer;
-  vloc_status s = vloc_map_open(args.map.c_str(), &map, msg, sizeof(msg));
+  vloc_status s = vloc_map_open(args.map.c_str(), &raw_map, msg, sizeof(msg));
+  const MapHandle map_handle(raw_map);
+  vloc_map* map = raw_map;
   if (s != VLOC_OK) return Fail(std::string(msg) + " (" + vloc_status_str(s) + ")");
   const double open_ms = open_timer.ElapsedMs();
+  const bool calibrated = MapIsCalibrated(args.map);
   vloc_map_info info;
   info.struct_size = sizeof(info);
   vloc_map_get_info(map, &info);
   if (args.sequence) {
-    if (threads > 1) {
-      vloc_map_close(map);
-      return Fail("--sequence runs one tracker on one thread: leave --threads out");
-    }
-    return RunSequence(args, opt, ds, map, open_ms);
+    if (threads > 1) return Fail("--sequence runs one tracker on one thread: leave --threads out");
+    return RunSequence(args, opt, ds, map, open_ms, calibrated);
   }
 
+  Outputs outputs;  // before any query runs, so that an unwritable path fails first
+  st = outputs.Open(args.out, args.jsonl);
+  if (!st.ok()) return Fail(st.message);
   const size_t n = ds.images.size();
   std::vector<Outcome> out(n);
-  std::vector<vloc_localizer*> locs(threads, nullptr);
+  std::vector<LocalizerHandle> locs(threads);
   for (unsigned t = 0; t < threads; ++t) {
-    s = vloc_localizer_create(map, &opt, &locs[t], msg, sizeof(msg));
+    vloc_localizer* l = nullptr;
+    s = vloc_localizer_create(map, &opt, &l, msg, sizeof(msg));
+    locs[t].reset(l);
     if (s != VLOC_OK) return Fail(std::string("cannot create a localizer: ") + msg);
   }
   Progress progress("localising", n, quiet);
-  ParallelForWithWorker(n, threads, [&](size_t i, unsigned worker) {
-    vloc_localizer* loc = locs[worker];  // a localizer belongs to one thread
+  auto localize_one = [&](size_t i, unsigned worker) {
+    vloc_localizer* loc = locs[worker].get();  // a localizer belongs to one thread
     const PosedImage& im = ds.images[i];
     Outcome& o = out[i];
     Timer dt;
@@ -380,16 +466,24 @@ int Run(const LocalizeArgs& args) {
     o.status = vloc_localize(loc, &vi, &cam, gp, &o.result);
     if (o.status != VLOC_OK && o.status != VLOC_NOT_LOCALISED) o.error = vloc_localizer_last_error(loc);
     progress.Advance();
+  };
+  // One image that cannot be decoded (OpenCV throws on a header claiming
+  // 60000x60000) or does not fit in memory is that query's failure, not the run's.
+  ParallelForWithWorker(n, threads, [&](size_t i, unsigned worker) {
+    try {
+      localize_one(i, worker);
+    } catch (const std::bad_alloc&) {
+      out[i].status = VLOC_ERROR_OUT_OF_MEMORY;
+      out[i].error = "out of memory reading or localising " + ds.images[i].path;
+      progress.Advance();
+    } catch (const std::exception& e) {
+      out[i].status = VLOC_ERROR_IO;
+      out[i].error = "cannot read " + ds.images[i].path + ": " + e.what();
+      progress.Advance();
+    }
   });
   progress.Finish();
 
-  FILE* f = std::fopen(args.out.c_str(), "w");
-  if (!f) return Fail("cannot write " + args.out);
-  FILE* j = nullptr;
-  if (!args.jsonl.empty()) {
-    j = std::fopen(args.jsonl.c_str(), "w");
-    if (!j) return Fail("cannot write " + args.jsonl);
-  }
   size_t ok = 0, errors = 0;
   std::vector<double> totals;
   for (size_t i = 0; i < n; ++i) {
@@ -397,22 +491,22 @@ int Run(const LocalizeArgs& args) {
     const vloc_result& r = o.result;
     if (o.status == VLOC_OK) {
       ++ok;
-      std::fprintf(f, "%s %.10f %.10f %.10f %.10f %.10f %.10f %.10f\n", ds.images[i].name.c_str(),
-                   r.qw, r.qx, r.qy, r.qz, r.tx, r.ty, r.tz);
+      outputs.Pose(ds.images[i].name, r.qw, r.qx, r.qy, r.qz, r.tx, r.ty, r.tz);
     } else if (o.status != VLOC_NOT_LOCALISED) {
       ++errors;
       std::fprintf(stderr, "vloc-localize: %s: %s (%s)\n", ds.images[i].name.c_str(),
                    o.error.c_str(), vloc_status_str(o.status));
     }
     if (o.status == VLOC_OK || o.status == VLOC_NOT_LOCALISED) totals.push_back(r.times.total_ms);
-    if (j) {
+    if (outputs.has_jsonl()) {
       nlohmann::ordered_json line = ResultJson(ds.images[i].name, o.status, r, o.decode_ms, map);
+      line["confidence_calibrated"] = calibrated;
       if (!o.error.empty()) line["error"] = o.error;
-      std::fprintf(j, "%s\n", line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
+      outputs.Json(line);
     }
   }
-  std::fclose(f);
-  if (j) std::fclose(j);
+  st = outputs.Commit();
+  if (!st.ok()) return Fail(st.message);
   std::sort(totals.begin(), totals.end());
   const double median = totals.empty() ? 0 : totals[totals.size() / 2];
   if (!quiet) {
@@ -420,8 +514,8 @@ int Run(const LocalizeArgs& args) {
                 "%.1f ms; median %.1f ms per query\n",
                 ok, n, n - ok - errors, errors, open_ms, median);
   }
-  for (vloc_localizer* l : locs) vloc_localizer_destroy(l);
-  vloc_map_close(map);
+  WarnIfUncalibrated(calibrated);  // even with --quiet: it qualifies every answer
+  locs.clear();  // before the map, which must outlive them
   if (!args.overlay.empty()) {
     size_t best = n;
     for (size_t i = 0; i < n; ++i) {
