@@ -41,6 +41,7 @@ int ConfidenceReport(const std::string& path, const ImageDataset& ds,
   if (!in) return Fail("cannot read " + path);
   struct Row { double conf; bool localised, right; };
   std::vector<Row> rows;
+  size_t calibrated_lines = 0;
   std::string line;
   int lineno = 0;
   while (std::getline(in, line)) {
@@ -60,6 +61,10 @@ int ConfidenceReport(const std::string& path, const ImageDataset& ds,
     auto it = errs.find(name);
     const bool right = it != errs.end() && it->second.m <= 1.0 && it->second.deg <= 10.0;
     rows.push_back({conf, status == "ok", right});
+    const auto cal = j.find("confidence_calibrated"), cal_old = j.find("calibrated");
+    calibrated_lines += (cal != j.end() && cal->is_boolean() && cal->get<bool>()) ||
+                        (cal == j.end() && cal_old != j.end() && cal_old->is_boolean() &&
+                         cal_old->get<bool>());
   }
   if (rows.empty()) return Fail(path + " has no vloc-localize lines");
   size_t agree = 0, false_loc = 0, localised = 0, right = 0;
@@ -74,7 +79,16 @@ int ConfidenceReport(const std::string& path, const ImageDataset& ds,
   std::printf("  label accuracy (localised == right)  %.1f%%\n", 100.0 * agree / rows.size());
   std::printf("  false 'localised' answers            %zu (%.1f%% of queries)\n", false_loc,
               100.0 * false_loc / rows.size());
-  std::printf("  reliability: confidence bin | queries | mean confidence | observed right\n");
+  // A reliability table compares confidence with the observed share of right
+  // answers: it says something only when the confidence is meant as a
+  // probability, i.e. the map was calibrated (vloc-map build does by default).
+  if (calibrated_lines == 0) {
+    std::printf("  reliability: none; the map's confidence is not calibrated (vloc-map build "
+                "--no-calibrate, or too small a dataset), so it is not a probability\n");
+    return 0;
+  }
+  std::printf("  reliability: confidence bin | queries | mean confidence | observed right%s\n",
+              calibrated_lines < rows.size() ? " (some lines uncalibrated: prior-path answers)" : "");
   for (int b = 0; b < 5; ++b) {
     const double lo = 0.2 * b, hi = b == 4 ? 1.0001 : 0.2 * (b + 1);
     size_t n = 0, ok = 0;
@@ -113,7 +127,7 @@ int Run(const EvalArgs& args) {
   if (!st.ok()) return Fail(st.message);
 
   std::map<std::string, Pose> est;
-  if (args.sequence && IsDirectory(args.est)) {
+  if (IsDirectory(args.est)) {
     return Fail("--est " + args.est + " is a folder; give the pose file vloc-localize --out wrote");
   }
   if (args.sequence && !IsRegularFile(args.est)) {
@@ -142,7 +156,9 @@ int Run(const EvalArgs& args) {
     est[name] = Pose::FromQuaternion(v[0], v[1], v[2], v[3], Eigen::Vector3d(v[4], v[5], v[6]));
   }
 
-  if (args.sequence && est.empty()) {
+  // An empty or foreign pose file would score 0% and exit 0, which reads as a
+  // result; it is almost always the wrong file.
+  if (est.empty()) {
     return Fail("--est " + args.est + " has no pose lines ('image_path qw qx qy qz tx ty tz'); "
                 "check it is vloc-localize's --out file of this run");
   }
@@ -163,6 +179,11 @@ int Run(const EvalArgs& args) {
   }
   const size_t n = errs.size();
   if (n == 0) return Fail("no query images in " + qdir);
+  if (errs_by_name.empty()) {
+    return Fail("none of the " + std::to_string(est.size()) + " poses in --est " + args.est +
+                " names a query image of " + qdir + " (e.g. '" + est.begin()->first +
+                "'); is it from another query set?");
+  }
   if (!args.plot.empty()) {
     MappedFile file;
     MapView view;
@@ -213,7 +234,7 @@ int Run(const EvalArgs& args) {
     j["median_m"] = std::isfinite(med_m) ? nlohmann::ordered_json(round(med_m, 1e6)) : nlohmann::ordered_json(nullptr);
     j["median_deg"] = round(med_deg, 1e6);
     if (args.sequence) j["sequence"] = sequence;
-    std::printf("%s\n", j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
+    std::printf("%s\n", tools::JsonText(j).c_str());
     return 0;
   }
   std::printf("queries            %zu (%zu with no pose)\n", n, missing);
@@ -251,7 +272,8 @@ int main(int argc, char** argv) {
       ->needs(map);
   app.add_option("--details", a.details,
                  "vloc-localize's --jsonl lines: adds the confidence evaluation (label accuracy, "
-                 "a reliability table, the rate of false 'localised' answers)");
+                 "the rate of false 'localised' answers, and, when the map is calibrated, a "
+                 "reliability table)");
   CLI::Option* seq = app.add_flag(
       "--sequence", a.sequence,
       "Score a tracked sequence (vloc-localize --sequence) in timestamp order: the share of all "
