@@ -340,7 +340,7 @@ int Run(const BenchArgs& args) {
                        {"total_over_opencv_sift_640_cpu", w.total_cpu / std::max(1e-9, base_cpu_ms)}};
       j["colmap_median_m"] = colmap_m > 0 ? nlohmann::json(colmap_m) : nlohmann::json(nullptr);
       j["peak_rss_kb"] = std::atol(ProcStatus("VmHWM:").c_str());
-      std::printf("%s\n", j.dump().c_str());
+      std::printf("%s\n", j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
     }
     return 0;
   }

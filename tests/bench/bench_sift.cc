@@ -748,7 +748,7 @@ int Run(const Args& args) {
         j["opencv_checked"] = q_ocv.Checked();
         j["vloc_checked"] = q_vloc.Checked();
       }
-      std::printf("%s\n", j.dump().c_str());
+      std::printf("%s\n", j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
       std::fflush(stdout);
       continue;
     }

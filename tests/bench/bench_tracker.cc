@@ -87,7 +87,7 @@ struct Run {
     }
     line["image"] = f.im->name;
     line["timestamp"] = f.im->timestamp;
-    std::fprintf(jsonl, "%s\n", line.dump().c_str());
+    std::fprintf(jsonl, "%s\n", line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
   }
 };
 
@@ -267,7 +267,7 @@ int Main(int argc, char** argv) {
     row("verify", c.verify, t.verify);
     row("pose", c.pose, t.pose);
     row("total", c.total, t.total);
-    if (json) std::printf("%s\n", all.dump(2).c_str());
+    if (json) std::printf("%s\n", all.dump(2, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
     return 0;
   });
 }
