@@ -1,4 +1,10 @@
 add_test(NAME cli_errors COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_errors.sh ${PROJECT_BINARY_DIR}/bin)
+set_tests_properties(cli_errors PROPERTIES TIMEOUT 300)
+
+# vloc-map build and calibrate killed with SIGKILL at 20 random moments each:
+# the previous map still verifies, and no temporary file outlives the next run.
+add_test(NAME kill_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/kill_test.sh ${PROJECT_BINARY_DIR}/bin)
+set_tests_properties(kill_test PROPERTIES TIMEOUT 300)
 
 # vloc-eval --sequence against figures worked out by hand (a synthetic walk with
 # a kidnap); runs the built vloc-eval, so building this test builds it too.

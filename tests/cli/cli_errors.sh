@@ -104,5 +104,166 @@ exit_is vloc-localize-opt-equals 1 "$bin/vloc-localize" --map="$tmp/none.vloc" -
 exit_is vloc-eval-missing-file 1 "$bin/vloc-eval" --gt "$tmp/k0" --est "$tmp/none.txt"
 [ "$("$bin/vloc-map" --version)" = "$("$bin/vloc-localize" --version)" ] && echo "ok   version: $("$bin/vloc-map" --version)" || { echo "FAIL version strings differ"; fails=$((fails + 1)); }
 
+# check NAME CONDITION-COMMAND...: a plain assertion.
+check() {
+  local name=$1
+  shift
+  if "$@"; then
+    echo "ok   $name"
+    passes=$((passes + 1))
+  else
+    echo "FAIL $name"
+    fails=$((fails + 1))
+  fi
+}
+quiet() { "$@" > /dev/null 2>&1; }
+not_grep() { ! grep -q "$@"; }
+no_temporaries() { ! find "$@" -name '*.tmp.*' | grep -q .; }
+
+# 9. Numeric options are read as 64-bit numbers and checked against their range:
+# 4294967296 no longer wraps to 0 threads (issue 14, item 3).
+for v in 4294967296 -1 18446744073709551617 2.5; do
+  expect "localize-threads-$v" "threads: value $v not in range \[1, 256\]" \
+    "$bin/vloc-localize" --map "$tmp/none.vloc" --kapture "$tmp/k0" --out "$tmp/p.txt" --threads "$v"
+done
+expect build-threads-huge "threads: value 4294967296 not in range \[0, 1024\]" \
+  "$bin/vloc-map" build --kapture "$tmp/k0" --out "$tmp/m9.vloc" --threads 4294967296
+expect build-max-features-huge "max-features: value 4294967312 not in range" \
+  "$bin/vloc-map" build --kapture "$tmp/k0" --out "$tmp/m9.vloc" --max-features 4294967312
+expect calibrate-threads-huge "threads: value 4294967296 not in range" \
+  "$bin/vloc-map" calibrate "$tmp/m9.vloc" --kapture "$tmp/k0" --threads 4294967296
+expect calibrate-holdout-zero "holdout: value 0 not in range" \
+  "$bin/vloc-map" calibrate "$tmp/m9.vloc" --kapture "$tmp/k0" --holdout 0
+expect localize-max-image-size-huge "max-image-size: value 4294967360 not in range" \
+  "$bin/vloc-localize" --map "$tmp/none.vloc" --kapture "$tmp/k0" --out "$tmp/p.txt" --max-image-size 4294967360
+expect sim-threads-huge "threads: value 4294967296 not in range" "$bin/vloc-sim" --out "$tmp/s9" --threads 4294967296
+expect sim-images-huge "mapping-images: value 4294967297 not in range" "$bin/vloc-sim" --out "$tmp/s9" --mapping-images 4294967297
+exit_is localize-threads-huge-usage 2 "$bin/vloc-localize" --map "$tmp/none.vloc" --kapture "$tmp/k0" --out "$tmp/p.txt" --threads 4294967296
+
+# 10. A small generated mall that localises, a calibrated map (the default) and
+# an uncalibrated one (--no-calibrate).
+"$bin/vloc-sim" --out "$tmp/mall" --mapping-images 12 --queries 4 --image-size 320x240 \
+  --query-size 320x240 --no-depth --seed 3 --quiet > /dev/null
+"$bin/vloc-map" build --kapture "$tmp/mall/mapping" --out "$tmp/mall.vloc" --gravity 0,1,0 \
+  --quiet > "$tmp/build.txt" 2> "$tmp/build.err"
+check build-calibrates-by-default grep -q "calibrated           yes" "$tmp/build.txt"
+"$bin/vloc-map" build --kapture "$tmp/mall/mapping" --out "$tmp/mall_uncal.vloc" --gravity 0,1,0 \
+  --no-calibrate --quiet > "$tmp/build_uncal.txt"
+"$bin/vloc-localize" --map "$tmp/mall_uncal.vloc" --kapture "$tmp/mall/query" --out "$tmp/p10.txt" \
+  --quiet 2> "$tmp/l10.err"
+check localize-quiet-still-says-uncalibrated grep -q "not calibrated" "$tmp/l10.err"
+check build-no-calibrate grep -q "calibrated           no (--no-calibrate)" "$tmp/build_uncal.txt"
+exit_is build-calibrate-and-no-calibrate 2 "$bin/vloc-map" build --kapture "$tmp/mall/mapping" \
+  --out "$tmp/m10.vloc" --calibrate --no-calibrate
+
+# 11. Calibration where no sample gets a pose (the mapping images replaced by
+# noise of the same size): a clear error, not exit 139, and the map unchanged
+# (issue 14, item 2).
+cp -r "$tmp/mall/mapping" "$tmp/noise"
+for f in "$tmp/noise/sensors/records_data"/*/*; do
+  { printf 'P5\n320 240\n255\n'; head -c 76800 /dev/urandom; } > "$f"
+done
+sum_before=$(sha256sum < "$tmp/mall_uncal.vloc")
+expect calibrate-no-pose "no calibration sample got a pose" \
+  "$bin/vloc-map" calibrate "$tmp/mall_uncal.vloc" --kapture "$tmp/noise" --quiet
+check calibrate-no-pose-map-unchanged test "$(sha256sum < "$tmp/mall_uncal.vloc")" = "$sum_before"
+check calibrate-no-pose-no-temporary no_temporaries "$tmp"
+# Too few images: build warns and writes an uncalibrated map; --calibrate fails
+# and leaves the old map.
+"$bin/vloc-map" build --kapture "$tmp/k0" --out "$tmp/m11.vloc" --quiet > "$tmp/b11.txt" 2> "$tmp/b11.err"
+check build-small-warns grep -q "warning: the map is not calibrated: 2 mapping images" "$tmp/b11.err"
+check build-small-writes-map quiet "$bin/vloc-map" verify "$tmp/m11.vloc"
+echo OLD > "$tmp/m11b.vloc"
+expect build-calibrate-small "calibration needs 4 at least" \
+  "$bin/vloc-map" build --kapture "$tmp/k0" --out "$tmp/m11b.vloc" --calibrate --quiet
+check build-calibrate-small-old-map-kept test "$(cat "$tmp/m11b.vloc")" = OLD
+
+# 12. vloc-localize's outputs (issue 14, item 7).
+q=$tmp/mall/query
+echo OLD > "$tmp/p12.txt"
+expect localize-jsonl-unwritable "jsonl" "$bin/vloc-localize" --map "$tmp/mall.vloc" --kapture "$q" \
+  --out "$tmp/p12.txt" --jsonl "$tmp/no/such/dir/d.jsonl" --quiet
+check localize-jsonl-unwritable-poses-kept test "$(cat "$tmp/p12.txt")" = OLD
+expect localize-out-unwritable "out" "$bin/vloc-localize" --map "$tmp/mall.vloc" --kapture "$q" \
+  --out "$tmp/no/such/dir/p.txt" --quiet
+expect localize-out-dev-full "no space left" "$bin/vloc-localize" --map "$tmp/mall.vloc" --kapture "$q" \
+  --out /dev/full --quiet
+expect localize-jsonl-dev-full "no space left" "$bin/vloc-localize" --map "$tmp/mall.vloc" --kapture "$q" \
+  --out "$tmp/p12.txt" --jsonl /dev/full --quiet
+check localize-dev-full-poses-kept test "$(cat "$tmp/p12.txt")" = OLD
+"$bin/vloc-localize" --map "$tmp/mall.vloc" --kapture "$q" --out /dev/stdout --quiet > "$tmp/stdout.txt"
+check localize-out-dev-stdout test -s "$tmp/stdout.txt"
+# One image whose PNG header claims 60000x60000, one whose name is not UTF-8:
+# the first is that query's error line, the others are localised and written,
+# and every --jsonl line is valid UTF-8 JSON.
+cp -r "$q" "$tmp/q12"
+first=$(awk -F', *' '!/^#/ {print $3; exit}' "$tmp/q12/sensors/records_camera.txt")
+python3 - "$tmp/q12/sensors/records_data/$first" <<'PY'
+import struct, sys, zlib
+ihdr = struct.pack(">IIBBBBB", 60000, 60000, 8, 2, 0, 0, 0)
+chunk = lambda t, d: struct.pack(">I", len(d)) + t + d + struct.pack(">I", zlib.crc32(t + d))
+open(sys.argv[1], "wb").write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(b"\0" * 64)))
+PY
+second=$(awk -F', *' '!/^#/ {n++; if (n == 2) {print $3; exit}}' "$tmp/q12/sensors/records_camera.txt")
+bad=$(dirname "$second")/$'caf\xe9\xff'.jpg
+mv "$tmp/q12/sensors/records_data/$second" "$tmp/q12/sensors/records_data/$bad"
+sed -i "s|$second|$bad|" "$tmp/q12/sensors/records_camera.txt"
+"$bin/vloc-localize" --map "$tmp/mall.vloc" --kapture "$tmp/q12" --out "$tmp/p12.txt" \
+  --jsonl "$tmp/d12.jsonl" > "$tmp/l12.txt" 2> "$tmp/l12.err"
+rc=$?
+check localize-huge-image-exit-1 test $rc -eq 1
+check localize-huge-image-reported grep -q "$first: cannot read" "$tmp/l12.err"
+check localize-huge-image-counted grep -q "1 errors" "$tmp/l12.txt"
+check localize-huge-image-others-written test "$(wc -l < "$tmp/p12.txt")" -ge 1
+check localize-jsonl-line-per-query test "$(wc -l < "$tmp/d12.jsonl")" -eq 4
+check localize-jsonl-valid-utf8 python3 -c '
+import json, sys
+lines = [json.loads(l) for l in open(sys.argv[1], encoding="utf-8", errors="strict")]
+assert any("\ufffd" in l["image"] for l in lines)' "$tmp/d12.jsonl"
+check localize-no-temporaries no_temporaries "$tmp"
+
+# 13. The confidence says whether it is calibrated (issue 14, part 2).
+"$bin/vloc-localize" --map "$tmp/mall_uncal.vloc" --kapture "$q" --out "$tmp/p13.txt" \
+  --jsonl "$tmp/d13u.jsonl" > /dev/null 2> "$tmp/l13.err"
+check localize-says-uncalibrated grep -q "confidence is not calibrated" "$tmp/l13.err"
+check localize-jsonl-uncalibrated grep -q '"confidence_calibrated":false' "$tmp/d13u.jsonl"
+"$bin/vloc-localize" --map "$tmp/mall.vloc" --kapture "$q" --out "$tmp/p13c.txt" \
+  --jsonl "$tmp/d13c.jsonl" > /dev/null 2> "$tmp/l13c.err"
+check localize-calibrated-no-warning not_grep "not calibrated" "$tmp/l13c.err"
+check localize-jsonl-calibrated grep -q '"confidence_calibrated":true' "$tmp/d13c.jsonl"
+"$bin/vloc-eval" --gt "$q" --est "$tmp/p13c.txt" --details "$tmp/d13c.jsonl" > "$tmp/e13c.txt"
+check eval-details-reliability-calibrated grep -q "reliability: confidence bin" "$tmp/e13c.txt"
+"$bin/vloc-eval" --gt "$q" --est "$tmp/p13.txt" --details "$tmp/d13u.jsonl" > "$tmp/e13u.txt"
+check eval-details-no-reliability-uncalibrated grep -q "reliability: none; the map's confidence is not calibrated" "$tmp/e13u.txt"
+
+# 14. vloc-map build --out that is not a regular file (issue 14, item 8): a
+# device node, FIFO, folder or dangling link is refused and left as it was; a
+# symlink is written through to its target, atomically, and stays a link.
+expect build-out-device "not a regular file" "$bin/vloc-map" build --kapture "$tmp/k0" --out /dev/null --quiet
+mkfifo "$tmp/fifo"
+expect build-out-fifo "not a regular file" "$bin/vloc-map" build --kapture "$tmp/k0" --out "$tmp/fifo" --quiet
+check build-out-fifo-kept test -p "$tmp/fifo"
+mkdir "$tmp/dir14"
+expect build-out-folder "is a folder" "$bin/vloc-map" build --kapture "$tmp/k0" --out "$tmp/dir14" --quiet
+ln -s "$tmp/nowhere/x.vloc" "$tmp/dangling.vloc"
+expect build-out-dangling-link "symbolic link" "$bin/vloc-map" build --kapture "$tmp/k0" --out "$tmp/dangling.vloc" --quiet
+mkdir "$tmp/real14"
+echo OLD > "$tmp/real14/target.vloc"
+ln -s real14/target.vloc "$tmp/link.vloc"
+"$bin/vloc-map" build --kapture "$tmp/k0" --out "$tmp/link.vloc" --quiet > /dev/null 2>&1
+check build-out-link-stays-link test -L "$tmp/link.vloc"
+check build-out-link-target-written quiet "$bin/vloc-map" verify "$tmp/real14/target.vloc"
+check build-out-link-no-temporaries no_temporaries "$tmp"
+"$bin/vloc-map" calibrate "$tmp/link.vloc" --kapture "$tmp/k0" --quiet > /dev/null 2>&1
+check calibrate-link-stays-link test -L "$tmp/link.vloc"
+
+# 15. vloc-eval on a pose file that cannot be the run's (issue 14, item 10).
+mkdir "$tmp/estdir"
+expect eval-est-folder "is a folder" "$bin/vloc-eval" --gt "$q" --est "$tmp/estdir"
+: > "$tmp/empty.txt"
+expect eval-est-empty "no pose lines" "$bin/vloc-eval" --gt "$q" --est "$tmp/empty.txt"
+printf 'other/x.jpg 1 0 0 0 0 0 0\n' > "$tmp/other.txt"
+expect eval-est-unmatched "names a query image" "$bin/vloc-eval" --gt "$q" --est "$tmp/other.txt"
+
 echo "$passes passed, $fails failed"
 [ $fails -eq 0 ]
