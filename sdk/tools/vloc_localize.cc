@@ -78,7 +78,7 @@ class Outputs {
   void Json(const nlohmann::ordered_json& line) {
     if (has_jsonl()) jsonl_.Write(tools::JsonText(line) + "\n");
   }
-  // Both complete, or (the first error) neither replaced.
+  // --jsonl first: a failure of either leaves an existing POSES.txt as it was.
   Status Commit() {
     Status st = has_jsonl() ? jsonl_.Commit() : Status::Ok();
     if (!st.ok()) return {st.code, "--jsonl " + jsonl_path_ + ": " + st.message};
