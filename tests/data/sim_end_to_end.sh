@@ -11,7 +11,14 @@ bin=$1 work=$2 golden=${3:-}
 rm -rf "$work"
 mkdir -p "$work"
 "$bin/vloc-sim" --out "$work/mall" --seed 3 --quiet > /dev/null
-"$bin/vloc-map" build --kapture "$work/mall/mapping" --out "$work/mall.vloc" --gravity 0,1,0 --quiet > /dev/null
+# --no-calibrate: the golden poses pin the pose pipeline, and which queries an
+# uncalibrated map calls localised. vloc-map calibrates by default; on this
+# mall the calibrated confidence turns one right answer (phone/000007.jpg)
+# into "not localised" (11 of 12 within the bar), which would hide a change in
+# the poses behind a change in the decisions. cli_errors.sh and
+# poses_unchanged.sh (the shared datasets' maps are calibrated) cover that path.
+"$bin/vloc-map" build --kapture "$work/mall/mapping" --out "$work/mall.vloc" --gravity 0,1,0 \
+  --no-calibrate --quiet > /dev/null
 "$bin/vloc-localize" --map "$work/mall.vloc" --kapture "$work/mall/query" --out "$work/poses.txt" --quiet
 json=$("$bin/vloc-eval" --gt "$work/mall/query" --est "$work/poses.txt" --json)
 echo "$json"
