@@ -102,6 +102,14 @@ bool MapIsCalibrated(const std::string& path) {
   return st.ok() && !view.confidence_model().empty();
 }
 
+// An exception's text on one line (OpenCV's end in a newline).
+std::string OneLine(const char* what) {
+  std::string s(what);
+  for (char& c : s) c = c == '\n' || c == '\r' ? ' ' : c;
+  while (!s.empty() && s.back() == ' ') s.pop_back();
+  return s;
+}
+
 // The stderr line that says an uncalibrated map's confidence means little.
 void WarnIfUncalibrated(bool calibrated) {
   if (calibrated) return;
@@ -325,7 +333,7 @@ int RunSequence(const LocalizeArgs& args, const vloc_localizer_options& opt,
     try {
       bgr = cv::imread(im.path, cv::IMREAD_COLOR);
     } catch (const std::exception& e) {  // e.g. a header claiming 60000x60000
-      decode_error = std::string(": ") + e.what();
+      decode_error = ": " + OneLine(e.what());
     }
     const double decode_ms = dt.ElapsedMs();
     vloc_track_result tr{};
@@ -478,7 +486,7 @@ int Run(const LocalizeArgs& args) {
       progress.Advance();
     } catch (const std::exception& e) {
       out[i].status = VLOC_ERROR_IO;
-      out[i].error = "cannot read " + ds.images[i].path + ": " + e.what();
+      out[i].error = "cannot read " + ds.images[i].path + ": " + OneLine(e.what());
       progress.Advance();
     }
   });
