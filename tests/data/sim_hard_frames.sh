@@ -22,8 +22,9 @@ mkdir -p "$work"
 "$bin/vloc-sim" --out "$work/mall" --seed 3 --hard-frames 40 --quiet > /dev/null
 # --no-calibrate: the bars were measured on an uncalibrated map. vloc-map now
 # calibrates by default; calibrated on the mall's clean mapping images, the
-# confidence calls 13 of these 23 right answers "not localised" (10/40 within,
-# still 0 more than 1 m off; measured when the default changed, issue 14).
+# confidence calls many right answers "not localised": 10/40 within, under the
+# 55% bar, and still 0 more than 1 m off (measured when the default changed,
+# issue 14).
 # Until calibration sees hard frames, this test pins the uncalibrated decisions.
 "$bin/vloc-map" build --kapture "$work/mall/mapping" --out "$work/mall.vloc" --gravity 0,1,0 \
   --no-calibrate --quiet > /dev/null
