@@ -179,7 +179,7 @@ int Run(const EvalArgs& args) {
   }
   const size_t n = errs.size();
   if (n == 0) return Fail("no query images in " + qdir);
-  if (errs_by_name.empty()) {
+  if (errs_by_name.empty() && !args.sequence) {  // --sequence names each stray line itself
     return Fail("none of the " + std::to_string(est.size()) + " poses in --est " + args.est +
                 " names a query image of " + qdir + " (e.g. '" + est.begin()->first +
                 "'); is it from another query set?");
