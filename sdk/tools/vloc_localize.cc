@@ -92,14 +92,11 @@ class Outputs {
   AtomicFile poses_, jsonl_;
 };
 
-// Whether the map carries a calibrated confidence model (vloc-map calibrate):
-// read from the file, since vloc_map_info does not say.
-bool MapIsCalibrated(const std::string& path) {
-  MappedFile file;
-  MapView view;
-  Status st = file.Open(path);
-  if (st.ok()) st = MapView::Open(file.data(), file.size(), &view);
-  return st.ok() && !view.confidence_model().empty();
+// Whether the map carries a calibrated confidence model (vloc-map calibrate).
+bool MapIsCalibrated(const vloc_map* map) {
+  vloc_map_info info{};
+  info.struct_size = sizeof(info);
+  return vloc_map_get_info(map, &info) == VLOC_OK && info.has_calibrated_confidence != 0;
 }
 
 // An exception's text on one line (OpenCV's end in a newline).
@@ -430,10 +427,7 @@ int Run(const LocalizeArgs& args) {
   vloc_map* map = raw_map;
   if (s != VLOC_OK) return Fail(std::string(msg) + " (" + vloc_status_str(s) + ")");
   const double open_ms = open_timer.ElapsedMs();
-  const bool calibrated = MapIsCalibrated(args.map);
-  vloc_map_info info;
-  info.struct_size = sizeof(info);
-  vloc_map_get_info(map, &info);
+  const bool calibrated = MapIsCalibrated(map);
   if (args.sequence) {
     if (threads > 1) return Fail("--sequence runs one tracker on one thread: leave --threads out");
     return RunSequence(args, opt, ds, map, open_ms, calibrated);

@@ -147,6 +147,10 @@ typedef struct vloc_map_info {
   double gravity_world[3]; /* unit vector pointing down, world frame, if has_gravity */
   double bounds_min[3];    /* axis-aligned bounds of camera centres and points */
   double bounds_max[3];
+  /* Appended in 0.4: the map carries a calibrated confidence model (vloc-map
+   * build calibrates by default). When 0, a result's confidence is a monotone
+   * function of its inliers, not a probability: say so to the user. */
+  uint32_t has_calibrated_confidence;
 } vloc_map_info;
 
 /* Fills `info` (borrowed). info->struct_size must be set by the caller. */

@@ -183,6 +183,7 @@ vloc_status vloc_map_get_info(const vloc_map* map, vloc_map_info* out) {
   info->descriptor_dim = v.descriptor_dim();
   info->has_index = v.has_index();
   info->has_gravity = v.gravity_known();
+  info->has_calibrated_confidence = v.calibrated() ? 1 : 0;
   const Eigen::Vector3d g = v.gravity_world(), lo = v.bounds_min(), hi = v.bounds_max();
   for (int k = 0; k < 3; ++k) {
     info->gravity_world[k] = v.gravity_known() ? g[k] : 0.0;
