@@ -8,7 +8,8 @@
 #   schema/   the FlatBuffers schema of the map file (added from the top level,
 #             since libvloc's reader needs its generated header)
 vloc_add_offline_library(vloc_maps
-  SOURCES mapping/api_glue.cc mapping/calibrate.cc mapping/kapture.cc mapping/map_builder.cc
+  SOURCES mapping/api_glue.cc mapping/calibrate.cc mapping/kapture.cc mapping/colmap_binary.cc
+          mapping/photo.cc mapping/map_builder.cc
           mapping/map_writer.cc mapping/kd_forest_builder.cc mapping/confidence_training.cc
           util/atomic_file.cc util/progress.cc
           ${PROJECT_SOURCE_DIR}/platform/kapture_text.cc mapping/triangulation.cc plot/map_plot.cc plot/match_overlay.cc
@@ -17,6 +18,10 @@ vloc_add_offline_library(vloc_maps
 # kapture_text.cc: the one reader of kapture's text conventions, shared with
 # the platform's replay sources (it needs only vloc.h and the standard library).
 target_include_directories(vloc_maps PRIVATE ${XXHASH_INCLUDE_DIR} ${PROJECT_SOURCE_DIR})
+# libexif (Debian libexif-dev): photo.cc reads EXIF orientation and focal length.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBEXIF REQUIRED IMPORTED_TARGET GLOBAL libexif)
+target_link_libraries(vloc_maps PRIVATE PkgConfig::LIBEXIF)
 
 add_subdirectory(sim)
 if(VLOC_BUILD_TOOLS)

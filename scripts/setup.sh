@@ -15,6 +15,7 @@ PACKAGES=(
   python3-numpy
   libcamera-dev libcpp-httplib-dev
   libcli11-dev nlohmann-json3-dev
+  libexif-dev libjpeg-dev
 )
 
 missing=()

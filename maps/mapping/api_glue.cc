@@ -4,15 +4,13 @@
 
 namespace vloc {
 
-vloc_camera ToVlocCamera(const CameraIntrinsics& c, int width, int height) {
-  const double sx = width > 0 && c.width ? double(width) / c.width : 1.0;
-  const double sy = height > 0 && c.height ? double(height) / c.height : 1.0;
+vloc_camera ToVlocCamera(const CameraIntrinsics& c) {
   vloc_camera cam{};
   cam.struct_size = sizeof(cam);
-  cam.fx = c.fx() * sx;
-  cam.fy = c.fy() * sy;
-  cam.cx = (c.cx() + 0.5) * sx - 0.5;
-  cam.cy = (c.cy() + 0.5) * sy - 0.5;
+  cam.fx = c.fx();
+  cam.fy = c.fy();
+  cam.cx = c.cx();
+  cam.cy = c.cy();
   if (c.HasDistortion()) {
     const Eigen::Vector4d d = c.Distortion();
     cam.has_distortion = 1;

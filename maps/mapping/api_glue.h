@@ -12,9 +12,11 @@
 
 namespace vloc {
 
-// Intrinsics of `camera`, for an image of `width` x `height` (0: the sensor's
-// own size; otherwise the intrinsics are scaled to it).
-vloc_camera ToVlocCamera(const CameraIntrinsics& camera, int width = 0, int height = 0);
+// Intrinsics of `camera`, for an image of the camera's own size. They are never
+// scaled to another size: an image of another size is an error
+// (CheckImageSize in mapping/photo.h), since stretching one axis more than the
+// other gives a confident wrong pose.
+vloc_camera ToVlocCamera(const CameraIntrinsics& camera);
 
 // A BGR8 view of `bgr` (continuous or not), borrowed.
 vloc_image ToVlocImage(const cv::Mat& bgr);

@@ -1,4 +1,5 @@
 #include "mapping/calibrate.h"
+#include "mapping/photo.h"
 #include "mapping/confidence_training.h"
 
 #include <opencv2/imgcodecs.hpp>
@@ -127,7 +128,7 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
     std::vector<char> excluded(map.num_images(), 0);
     excluded[index_of.at(im.name)] = 1;
     loc.SetExcludedImages(excluded);
-    cv::Mat bgr = cv::imread(im.path, cv::IMREAD_COLOR);
+    cv::Mat bgr = ReadImagePixels(im.path);
     if (bgr.empty()) throw Error(StatusCode::kIo, "cannot read " + im.path);
     cv::Mat mirrored, shuffled, cropped;
     cv::flip(bgr, mirrored, 1);

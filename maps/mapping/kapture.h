@@ -74,6 +74,21 @@ Status ReadKapture(const std::string& dir, bool require_poses, ImageDataset* out
 Status ReadColmapText(const std::string& model_dir, const std::string& images_dir,
                       ImageDataset* out);
 
+// Reads a COLMAP binary model (cameras.bin, images.bin; points3D.bin is
+// ignored) with images under `images_dir`. The files are untrusted: counts are
+// checked against the file's size, and a truncated file is an error naming it.
+Status ReadColmapBinary(const std::string& model_dir, const std::string& images_dir,
+                        ImageDataset* out);
+// The same from the two files' bytes; `check_files` false skips the check that
+// each image file exists (the fuzz target).
+Status ParseColmapBinary(const uint8_t* cameras, size_t cameras_size, const uint8_t* images,
+                         size_t images_size, const std::string& images_dir, bool check_files,
+                         ImageDataset* out);
+// The COLMAP model in `model_dir`, text or binary, whichever is there (text
+// when both are).
+Status ReadColmapModel(const std::string& model_dir, const std::string& images_dir,
+                       ImageDataset* out);
+
 // Poses by timestamp from one kapture trajectory file ("timestamp, device, qw,
 // qx, qy, qz, tx, ty, tz" lines, world to device; the device id is not
 // checked): an app's odometry, for example (vloc-localize --odometry). A

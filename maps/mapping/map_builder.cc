@@ -1,4 +1,5 @@
 #include "mapping/map_builder.h"
+#include "mapping/photo.h"
 #include "vloc/vloc.h"  // vloc_status codes (until this moves out of sdk/src)
 
 #include <opencv2/core.hpp>
@@ -200,17 +201,12 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
     Progress progress("features", N, opt.quiet);
     ParallelFor(N, threads, [&](size_t i) {
       const PosedImage& im = ds.images[i];
-      cv::Mat gray = cv::imread(im.path, cv::IMREAD_GRAYSCALE);
+      cv::Mat gray = ReadImagePixels(im.path, /*gray=*/true);
       if (gray.empty()) {
         throw Error(StatusCode::kIo, "cannot read image '" + im.path + "' (missing or not an image)");
       }
-      if (uint32_t(gray.cols) != im.camera.width || uint32_t(gray.rows) != im.camera.height) {
-        throw Error(StatusCode::kInvalidArgument,
-                    "image '" + im.path + "' is " + std::to_string(gray.cols) + "x" +
-                        std::to_string(gray.rows) + " but its camera '" + im.sensor_id +
-                        "' says " + std::to_string(im.camera.width) + "x" +
-                        std::to_string(im.camera.height));
-      }
+      const Status size = CheckImageSize(im.path, gray.cols, gray.rows, im.camera, im.sensor_id);
+      if (!size.ok()) throw Error(size.code, size.message);
       if (opt.gravity_known) {
         const Camera K{im.camera.fx(), im.camera.fy(), im.camera.cx(), im.camera.cy()};
         world_dirs[i] = DetectWorldHorizontalDirections(gray, K, im.pose.R, opt.gravity_world.normalized());

@@ -140,7 +140,7 @@ CLI::App* AddBuild(CLI::App* app, BuildArgs* a) {
   CLI::App* c = app->add_subcommand(
       "build", "Build a map from images with known poses (kapture, or a COLMAP text model)");
   CLI::Option* k = c->add_option("--kapture", a->kapture, "kapture folder (or its mapping/ split)");
-  CLI::Option* m = c->add_option("--colmap", a->colmap, "COLMAP text model folder (cameras.txt, images.txt)");
+  CLI::Option* m = c->add_option("--colmap", a->colmap, "COLMAP model folder: text (cameras.txt, images.txt) or binary (cameras.bin, images.bin)");
   c->add_option("--images", a->images, "Image folder of the COLMAP model")->needs(m);
   k->excludes(m);
   c->add_option("--out", a->out, "The .vloc file to write (atomically)")->required();
@@ -186,7 +186,7 @@ int Build(const BuildArgs& args) {
   } else if (!args.colmap.empty()) {
     if (args.images.empty()) return Fail("--colmap needs --images DIR");
     source = args.colmap;
-    st = ReadColmapText(args.colmap, args.images, &ds);
+    st = ReadColmapModel(args.colmap, args.images, &ds);  // text or binary
   } else {
     return Fail("build needs --kapture DIR or --colmap MODEL_DIR --images DIR (see vloc-map build --help)");
   }

@@ -233,7 +233,10 @@ Status FilesSource::Next(Frame* out, int timeout_ms, NextResult* result) {
     f = s.pending_frame;
     s.pending = false;
   } else {
-    const int flags = options_.gray ? cv::IMREAD_GRAYSCALE : cv::IMREAD_UNCHANGED;
+    // The pixels as stored, as kapture's intrinsics describe them: EXIF
+    // orientation is never applied (IMREAD_UNCHANGED does not apply it either).
+    const int flags = options_.gray ? cv::IMREAD_GRAYSCALE | cv::IMREAD_IGNORE_ORIENTATION
+                                    : cv::IMREAD_UNCHANGED;
     FilesItem camera;  // the intrinsics for this frame, and the size they are given for
     if (kind_ == FilesOptions::Kind::kVideo) {
       cv::Mat m;
@@ -294,7 +297,8 @@ Status FilesSource::Next(Frame* out, int timeout_ms, NextResult* result) {
     f.image.height = uint32_t(m.rows);
     f.image.stride = uint32_t(m.step[0]);
     f.image.data = m.data;
-    AttachCamera(camera.has_camera, camera.camera, camera.camera_w, camera.camera_h, &f);
+    const Status cs = AttachCamera(camera.has_camera, camera.camera, camera.camera_w, camera.camera_h, &f);
+    if (!cs.ok()) return cs;
   }
   if (options_.realtime) {
     using Clock = std::chrono::steady_clock;

@@ -348,7 +348,7 @@ Status LibcameraSource::Next(Frame* out, int timeout_ms, NextResult* result) {
     const size_t used = md.planes().empty() ? pl.length[0]
                                             : std::min<size_t>(md.planes()[0].bytesused, pl.length[0]);
     const cv::Mat raw(1, int(used), CV_8UC1, const_cast<uint8_t*>(pl.data[0]));
-    s.decoded = cv::imdecode(raw, options_.gray ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR);
+    s.decoded = cv::imdecode(raw, (options_.gray ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR) | cv::IMREAD_IGNORE_ORIENTATION);
     if (s.decoded.empty()) return {VLOC_ERROR_IO, "cannot decode an MJPEG frame (corrupt JPEG)"};
     f.image.format = s.decoded.channels() == 1 ? VLOC_PIXEL_GRAY8 : VLOC_PIXEL_BGR8;
     f.image.width = uint32_t(s.decoded.cols);

@@ -208,7 +208,7 @@ Status ConvertV4l2Buffer(uint32_t fourcc, const uint8_t* data, size_t bytes_used
     return {VLOC_ERROR_IO, "the MJPEG buffer does not start with a JPEG marker"};
   }
   const cv::Mat raw(1, int(bytes_used), CV_8UC1, const_cast<uint8_t*>(data));
-  *decoded = cv::imdecode(raw, gray ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR);
+  *decoded = cv::imdecode(raw, (gray ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR) | cv::IMREAD_IGNORE_ORIENTATION);
   if (decoded->empty()) return {VLOC_ERROR_IO, "cannot decode an MJPEG frame (corrupt JPEG)"};
   out->format = decoded->channels() == 1 ? VLOC_PIXEL_GRAY8 : VLOC_PIXEL_BGR8;
   out->width = uint32_t(decoded->cols);

@@ -23,6 +23,7 @@
 #include "plot/match_overlay.h"
 #include "mapping/kapture.h"
 #include "mapping/api_glue.h"
+#include "mapping/photo.h"
 #include "tool_main.h"
 #include "vloc/vloc.h"
 
@@ -36,11 +37,12 @@ struct Outcome {
   vloc_result result{};
   std::string error;
   double decode_ms = 0;
+  Photo photo;  // how the image was read (its pixels released after the query)
 };
 
 // Re-localises one query through the C++ localizer, whose details carry the
 // inlier matches, and draws them.
-Status WriteOverlay(const std::string& map_path, const PosedImage& query,
+Status WriteOverlay(const std::string& map_path, const PosedImage& query, const PhotoOptions& popt,
                     const vloc_localizer_options& opt, std::string db_dir, const std::string& png) {
   MappedFile file;
   MapView view;
@@ -51,10 +53,12 @@ Status WriteOverlay(const std::string& map_path, const PosedImage& query,
     const auto* info = view.root()->info();
     db_dir = std::string(info && info->source() ? info->source()->str() : ".") + "/sensors/records_data";
   }
-  cv::Mat bgr = cv::imread(query.path, cv::IMREAD_COLOR);
-  if (bgr.empty()) return {StatusCode::kIo, "cannot read " + query.path};
+  Photo photo;
+  st = LoadPhoto(query, popt, &photo);
+  if (!st.ok()) return st;
+  const cv::Mat& bgr = photo.bgr;
   const vloc_image vi = ToVlocImage(bgr);
-  const vloc_camera cam = ToVlocCamera(query.camera, bgr.cols, bgr.rows);
+  const vloc_camera cam = photo.camera;
   LocalizerOptions lo;
   st = capi::ToLocalizerOptions(opt, &lo);
   if (!st.ok()) return st;
@@ -68,7 +72,7 @@ Status WriteOverlay(const std::string& map_path, const PosedImage& query,
   }
   const std::string db_name(view.image_name(r.db_image_index));
   const std::string db_path = db_dir + "/" + db_name;
-  cv::Mat db = cv::imread(db_path, cv::IMREAD_COLOR);
+  cv::Mat db = ReadImagePixels(db_path);
   if (db.empty()) return {StatusCode::kIo, "cannot read database image " + db_path + " (use --db-images DIR)"};
   const double s = double(view.image_camera(r.db_image_index).width) / db.cols;
   std::vector<OverlayMatch> m;
@@ -101,7 +105,7 @@ const char* SolverName(uint32_t solver) {
 
 // One --jsonl line's fields for a localizer answer.
 nlohmann::ordered_json ResultJson(const std::string& name, vloc_status status, const vloc_result& r,
-                                  double decode_ms, const vloc_map* map) {
+                                  double decode_ms, const vloc_map* map, const Photo& photo) {
   const char* db = r.db_image_index != UINT32_MAX ? vloc_map_image_name(map, r.db_image_index) : nullptr;
   // Numbers rounded as before (4 decimals, 3 for pixels, 2 for ms) to keep the lines short.
   auto round = [](double v, double scale) { return std::round(v * scale) / scale; };
@@ -124,6 +128,9 @@ nlohmann::ordered_json ResultJson(const std::string& name, vloc_status status, c
       {"used_gravity", r.used_gravity != 0},
       {"path", tools::PathName(r.path)},
       {"db_image", db ? nlohmann::ordered_json(db) : nlohmann::ordered_json(nullptr)},
+      {"intrinsics", photo.intrinsics},
+      {"exif_orientation", photo.exif_orientation},
+      {"turned", photo.turned},
       {"times_ms",
        {{"decode", round(decode_ms, 1e2)},
         {"convert", round(r.times.convert_ms, 1e2)},
@@ -145,6 +152,7 @@ struct LocalizeArgs {
   bool sequence = false;
   std::string odometry;
   double timestamp_scale = 1e-6;
+  PhotoOptions photo;
 };
 
 void AddOptions(CLI::App* app, LocalizeArgs* a, const vloc_localizer_options& defaults) {
@@ -187,16 +195,30 @@ void AddOptions(CLI::App* app, LocalizeArgs* a, const vloc_localizer_options& de
   app->add_option("--timestamp-scale", a->timestamp_scale,
                   "Seconds per kapture timestamp unit, for --sequence (default 1e-6: microseconds)")
       ->check(CLI::PositiveNumber);
+  app->add_flag("--exif-orientation", a->photo.exif_orientation,
+                "Turn each image as its EXIF Orientation says, and its intrinsics with it (they "
+                "stay given for the pixels as stored); poses are still written for the stored "
+                "image's camera. Without it the pixels are read as stored, as COLMAP does. A "
+                "mirroring orientation (2, 4, 5, 7) is refused");
+  const std::map<std::string, IntrinsicsFrom> intrinsics = {{"kapture", IntrinsicsFrom::kKapture},
+                                                            {"exif", IntrinsicsFrom::kExif}};
+  app->add_option("--intrinsics", a->photo.intrinsics,
+                  "kapture: the cameras of sensors.txt; exif: from each image's EXIF focal length "
+                  "(FocalLengthIn35mmFilm, or FocalLength and FocalPlaneXResolution), principal "
+                  "point at the centre, no distortion; an image without them is an error")
+      ->transform(CLI::CheckedTransformer(intrinsics, CLI::ignore_case))
+      ->default_str("kapture");
   app->add_flag("--quiet", a->quiet, "No progress or summary");
 }
 
-// The gravity of `im` from records_accelerometer.txt, in *storage; nullptr
-// when there is none or --no-gravity.
+// The gravity of `im` from records_accelerometer.txt, in *storage, in the
+// frame of the image as localised; nullptr when there is none or --no-gravity.
 const vloc_gravity* GravityOf(const ImageDataset& ds, const PosedImage& im,
-                              const LocalizeArgs& args, vloc_gravity* storage) {
+                              const LocalizeArgs& args, const Photo& photo, vloc_gravity* storage) {
   auto acc = ds.accelerometer.find(im.timestamp);
   if (args.no_gravity || acc == ds.accelerometer.end()) return nullptr;
   *storage = ToVlocGravity(acc->second);
+  GravityToShownCamera(photo, storage);
   return storage;
 }
 
@@ -243,7 +265,8 @@ int RunSequence(const LocalizeArgs& args, const vloc_localizer_options& opt,
   for (size_t k = 0; k < n; ++k) {
     const PosedImage& im = ds.images[order[k]];
     Timer dt;
-    cv::Mat bgr = cv::imread(im.path, cv::IMREAD_COLOR);
+    Photo photo;
+    const Status read = LoadPhoto(im, args.photo, &photo);
     const double decode_ms = dt.ElapsedMs();
     vloc_track_result tr{};
     tr.struct_size = sizeof(tr);
@@ -262,14 +285,20 @@ int RunSequence(const LocalizeArgs& args, const vloc_localizer_options& opt,
       mp = &motion;
     }
     previous_odometry = this_odometry;
-    if (bgr.empty()) {
-      s = VLOC_ERROR_IO;
-      error = "cannot read " + im.path;
+    if (!read.ok()) {
+      s = vloc_status(read.code);
+      error = read.message;
+    } else if (photo.turned) {
+      // The tracker's poses would be of the turned camera, and its motion model
+      // of the stored one: one frame for both is simpler than turning each.
+      s = VLOC_ERROR_INVALID_ARGUMENT;
+      error = "--sequence does not take --exif-orientation (" + im.name + " has orientation " +
+              std::to_string(photo.exif_orientation) + "); leave the option out";
     } else {
-      const vloc_image vi = ToVlocImage(bgr);
-      const vloc_camera cam = ToVlocCamera(im.camera, bgr.cols, bgr.rows);
+      const vloc_image vi = ToVlocImage(photo.bgr);
+      const vloc_camera cam = photo.camera;
       vloc_gravity g;
-      const vloc_gravity* gp = GravityOf(ds, im, args, &g);
+      const vloc_gravity* gp = GravityOf(ds, im, args, photo, &g);
       s = vloc_tracker_push(tracker, double(im.timestamp) * args.timestamp_scale, &vi, &cam, gp,
                             mp, &tr, &fix);
       if (s != VLOC_OK) error = vloc_tracker_last_error(tracker);
@@ -289,7 +318,7 @@ int RunSequence(const LocalizeArgs& args, const vloc_localizer_options& opt,
     }
     if (j) {
       const vloc_status fs = s == VLOC_OK ? fix.status : s;
-      nlohmann::ordered_json line = ResultJson(im.name, fs, fix, decode_ms, map);
+      nlohmann::ordered_json line = ResultJson(im.name, fs, fix, decode_ms, map, photo);
       line["timestamp"] = im.timestamp;
       line["state"] = s == VLOC_OK ? tools::TrackStateName(tr.state) : "lost";
       line["path"] = tools::PathName(fix.path);
@@ -363,22 +392,25 @@ int Run(const LocalizeArgs& args) {
     const PosedImage& im = ds.images[i];
     Outcome& o = out[i];
     Timer dt;
-    cv::Mat bgr = cv::imread(im.path, cv::IMREAD_COLOR);
+    // Raw pixels, of the camera's size (never stretched to it), turned only
+    // with --exif-orientation.
+    const Status read = LoadPhoto(im, args.photo, &o.photo);
     o.decode_ms = dt.ElapsedMs();
-    if (bgr.empty()) {
-      o.status = VLOC_ERROR_IO;
-      o.error = "cannot read " + im.path;
+    if (!read.ok()) {
+      o.status = vloc_status(read.code);
+      o.error = read.message;
       progress.Advance();
       return;
     }
-    const vloc_image vi = ToVlocImage(bgr);
-    // Intrinsics are given for the sensor's size; scaled if the file differs.
-    const vloc_camera cam = ToVlocCamera(im.camera, bgr.cols, bgr.rows);
+    const vloc_image vi = ToVlocImage(o.photo.bgr);
+    const vloc_camera cam = o.photo.camera;
     vloc_gravity g;
-    const vloc_gravity* gp = GravityOf(ds, im, args, &g);
+    const vloc_gravity* gp = GravityOf(ds, im, args, o.photo, &g);
     o.result.struct_size = sizeof(o.result);
     o.status = vloc_localize(loc, &vi, &cam, gp, &o.result);
     if (o.status != VLOC_OK && o.status != VLOC_NOT_LOCALISED) o.error = vloc_localizer_last_error(loc);
+    if (o.status == VLOC_OK) PoseToStoredCamera(o.photo, &o.result);
+    o.photo.bgr.release();
     progress.Advance();
   });
   progress.Finish();
@@ -406,7 +438,7 @@ int Run(const LocalizeArgs& args) {
     }
     if (o.status == VLOC_OK || o.status == VLOC_NOT_LOCALISED) totals.push_back(r.times.total_ms);
     if (j) {
-      nlohmann::ordered_json line = ResultJson(ds.images[i].name, o.status, r, o.decode_ms, map);
+      nlohmann::ordered_json line = ResultJson(ds.images[i].name, o.status, r, o.decode_ms, map, o.photo);
       if (!o.error.empty()) line["error"] = o.error;
       std::fprintf(j, "%s\n", line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
     }
@@ -430,7 +462,7 @@ int Run(const LocalizeArgs& args) {
     if (best == n) {
       std::fprintf(stderr, "vloc-localize: no query was localised; no overlay written\n");
     } else {
-      const Status ost = WriteOverlay(args.map, ds.images[best], opt, args.db_images, args.overlay);
+      const Status ost = WriteOverlay(args.map, ds.images[best], args.photo, opt, args.db_images, args.overlay);
       if (!ost.ok()) return Fail(ost.message);
       if (!quiet) std::printf("overlay %s (%s)\n", args.overlay.c_str(), ds.images[best].name.c_str());
     }

@@ -17,6 +17,7 @@
 #include "localize/localizer.h"
 #include "map/map_reader.h"
 #include "mapping/kapture.h"
+#include "mapping/photo.h"
 #include "mapping/api_glue.h"
 #include "tool_main.h"
 
@@ -109,13 +110,13 @@ int Run(const std::string& map_path, const std::string& sim) {
   Localizer loc(&map, lo);
   std::vector<double> inl;
   for (const PosedImage& im : q.images) {
-    cv::Mat bgr = cv::imread(im.path, cv::IMREAD_COLOR);
+    cv::Mat bgr = vloc::ReadImagePixels(im.path);
     vloc_result r{};
     r.struct_size = sizeof(r);
     std::string error;
     LocalizeDetails det;
     const vloc_image vi = ToVlocImage(bgr);
-    const vloc_camera cam = ToVlocCamera(im.camera, bgr.cols, bgr.rows);
+    const vloc_camera cam = ToVlocCamera(im.camera);
     if (capi::Localize(loc, vi, cam, nullptr, &r, &error, &det) != VLOC_OK) continue;
     for (const InlierMatch& m : det.inliers) {
       const cv::Mat& d = depth_of(m.db_image);

@@ -33,6 +33,7 @@
 #include <vector>
 
 #include "mapping/api_glue.h"
+#include "mapping/photo.h"
 #include "mapping/kapture.h"
 #include "tool_main.h"
 #include "vloc/vloc.h"
@@ -96,9 +97,9 @@ int RunChild(const Args& args) {
   std::vector<vloc_gravity> gravity;
   std::vector<bool> has_gravity;
   for (const PosedImage& im : ds.images) {
-    images.push_back(cv::imread(im.path, cv::IMREAD_COLOR));
+    images.push_back(vloc::ReadImagePixels(im.path));
     if (images.back().empty()) return tools::Fail("cannot read " + im.path);
-    cameras.push_back(ToVlocCamera(im.camera, images.back().cols, images.back().rows));
+    cameras.push_back(ToVlocCamera(im.camera));
     const auto g = ds.accelerometer.find(im.timestamp);
     has_gravity.push_back(g != ds.accelerometer.end());
     gravity.push_back(has_gravity.back() ? ToVlocGravity(g->second) : vloc_gravity{});

@@ -27,6 +27,7 @@
 #include "features/descriptor_codec.h"
 #include "index/kd_forest.h"
 #include "mapping/kd_forest_builder.h"
+#include "mapping/photo.h"
 #include "tool_main.h"
 
 namespace {
@@ -74,7 +75,7 @@ std::vector<fs::path> FindImages(const std::string& dir, int max_images) {
 
 // SIFT descriptors (rows of 128 floats) of one image scaled to 1024 px at most.
 cv::Mat ExtractSift(const fs::path& path, cv::SIFT& sift) {
-  cv::Mat img = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
+  cv::Mat img = vloc::ReadImagePixels(path.string(), /*gray=*/true);
   if (img.empty()) return {};
   const int side = std::max(img.cols, img.rows);
   if (side > 1024) {

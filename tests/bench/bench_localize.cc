@@ -47,6 +47,7 @@
 #include "localize/localizer.h"
 #include "map/map_reader.h"
 #include "mapping/api_glue.h"
+#include "mapping/photo.h"
 #include "mapping/kapture.h"
 #include "thread_usage.h"
 #include "tool_main.h"
@@ -149,7 +150,7 @@ int Run(const BenchArgs& args) {
   if (!st.ok()) return tools::Fail(st.message);
   std::vector<cv::Mat> images, gray;
   for (const PosedImage& im : ds.images) {
-    images.push_back(cv::imread(im.path, cv::IMREAD_COLOR));
+    images.push_back(vloc::ReadImagePixels(im.path));
     if (images.back().empty()) return tools::Fail("cannot read " + im.path);
     gray.emplace_back();
     cv::cvtColor(images.back(), gray.back(), cv::COLOR_BGR2GRAY);
@@ -232,7 +233,7 @@ int Run(const BenchArgs& args) {
       for (size_t i = 0; i < images.size(); ++i) {
         const PosedImage& im = ds.images[i];
         const vloc_image vi = ToVlocImage(images[i]);
-        const vloc_camera cam = ToVlocCamera(im.camera, images[i].cols, images[i].rows);
+        const vloc_camera cam = ToVlocCamera(im.camera);
         vloc_gravity g{};
         const vloc_gravity* gp = nullptr;
         auto it = ds.accelerometer.find(im.timestamp);

@@ -48,6 +48,7 @@
 #include "localize/localizer.h"
 #include "map/map_reader.h"
 #include "mapping/api_glue.h"
+#include "mapping/photo.h"
 #include "mapping/kapture.h"
 #include "tool_main.h"
 #include "vloc/vloc.h"
@@ -103,7 +104,7 @@ struct Frame {
 Frame FitToFrame(const PosedImage& im, const cv::Mat& image, int width, int height) {
   Frame f;
   f.name = im.name;
-  f.camera = ToVlocCamera(im.camera, image.cols, image.rows);
+  f.camera = ToVlocCamera(im.camera);
   const double aspect = double(width) / double(height);
   cv::Rect crop(0, 0, image.cols, image.rows);
   if (double(image.cols) / image.rows > aspect) {
@@ -169,7 +170,7 @@ int Run(const Args& args) {
   std::vector<Frame> frames;
   for (const PosedImage& im : ds.images) {
     if (args.queries > 0 && frames.size() >= args.queries) break;
-    const cv::Mat bgr = cv::imread(im.path, cv::IMREAD_COLOR);
+    const cv::Mat bgr = vloc::ReadImagePixels(im.path);
     if (bgr.empty()) return tools::Fail("cannot read " + im.path);
     Frame f = FitToFrame(im, bgr, width, height);
     if (args.format == "gray") cv::cvtColor(f.pixels, f.pixels, cv::COLOR_BGR2GRAY);

@@ -77,6 +77,7 @@
 #include "features/vloc_sift.h"
 #include "map/map_format.h"
 #include "mapping/api_glue.h"
+#include "mapping/photo.h"
 #include "mapping/kapture.h"
 #include "mapping/map_builder.h"
 #include "thread_usage.h"
@@ -525,7 +526,7 @@ int Run(const Args& args) {
   const size_t N = ds.images.size();
   std::vector<cv::Mat> gray(N);
   for (size_t i = 0; i < N; ++i) {
-    gray[i] = cv::imread(ds.images[i].path, cv::IMREAD_GRAYSCALE);
+    gray[i] = vloc::ReadImagePixels(ds.images[i].path, /*gray=*/true);
     if (gray[i].empty()) return tools::Fail("cannot read image '" + ds.images[i].path + "'");
   }
 

@@ -21,6 +21,7 @@
 
 #include "common/pose.h"
 #include "mapping/kapture.h"
+#include "mapping/photo.h"
 #include "mapping/api_glue.h"
 #include "vloc/vloc.h"
 #include "tool_main.h"
@@ -72,7 +73,7 @@ int Run(const std::vector<std::string>& maps, const std::vector<std::string>& qu
   const Condition conditions[] = {{"none", 0, 0},       {"recorded", 1, 0}, {"true+0deg", 2, 0},
                                   {"true+1deg", 2, 1.0}, {"true+3deg", 2, 3.0}};
   for (Dataset& d : sets) {
-    for (const PosedImage& im : d.ds.images) d.images.push_back(cv::imread(im.path, cv::IMREAD_COLOR));
+    for (const PosedImage& im : d.ds.images) d.images.push_back(vloc::ReadImagePixels(im.path));
     vloc_map* map = nullptr;
     char msg[512];
     if (vloc_map_open(d.map_path.c_str(), &map, msg, sizeof(msg)) != VLOC_OK) {
@@ -105,7 +106,7 @@ int Run(const std::vector<std::string>& maps, const std::vector<std::string>& qu
         for (size_t i = 0; i < d.images.size(); ++i) {
           const PosedImage& im = d.ds.images[i];
           const vloc_image vi = ToVlocImage(d.images[i]);
-          const vloc_camera cam = ToVlocCamera(im.camera, d.images[i].cols, d.images[i].rows);
+          const vloc_camera cam = ToVlocCamera(im.camera);
           vloc_gravity g{};
           const vloc_gravity* gp = nullptr;
           if (c.kind == 1) {

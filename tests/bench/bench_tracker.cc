@@ -36,6 +36,7 @@
 #include "localize/tracker.h"
 #include "map/map_reader.h"
 #include "mapping/api_glue.h"
+#include "mapping/photo.h"
 #include "mapping/kapture.h"
 #include "tool_main.h"
 #include "util/progress.h"
@@ -156,10 +157,10 @@ int Main(int argc, char** argv) {
     for (size_t k = 0; k < frames.size(); ++k) {
       Frame& f = frames[k];
       f.im = order[k];
-      f.bgr = cv::imread(f.im->path, cv::IMREAD_COLOR);
+      f.bgr = vloc::ReadImagePixels(f.im->path);
       if (f.bgr.empty()) return Fail("cannot read " + f.im->path);
       if (k >= black_begin && k < black_end) f.bgr.setTo(cv::Scalar::all(0));
-      const vloc_camera vc = ToVlocCamera(f.im->camera, f.bgr.cols, f.bgr.rows);
+      const vloc_camera vc = ToVlocCamera(f.im->camera);
       st = capi::ToCamera(vc, &f.camera);
       if (!st.ok()) return Fail(st.message);
       auto acc = ds.accelerometer.find(f.im->timestamp);

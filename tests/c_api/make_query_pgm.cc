@@ -11,7 +11,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: %s IN OUT.pgm\n", argv[0]);
     return 2;
   }
-  const cv::Mat gray = cv::imread(argv[1], cv::IMREAD_GRAYSCALE);
+  const cv::Mat gray = cv::imread(argv[1], cv::IMREAD_GRAYSCALE | cv::IMREAD_IGNORE_ORIENTATION);
   if (gray.empty()) {
     std::printf("SKIP: cannot read %s\n", argv[1]);
     return 77;

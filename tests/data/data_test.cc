@@ -24,6 +24,7 @@
 #include "map/map_format.h"
 #include "map/map_reader.h"
 #include "mapping/kapture.h"
+#include "mapping/photo.h"
 #include "mapping/api_glue.h"
 #include "vloc/vloc.h"
 
@@ -171,7 +172,7 @@ Queries LoadQueries(const std::string& d) {
   Queries q;
   const Status st = ReadKapture(DatasetDir(d) + "/query", true, &q.ds);
   EXPECT_TRUE(st.ok()) << st.message;
-  for (const PosedImage& im : q.ds.images) q.images.push_back(cv::imread(im.path, cv::IMREAD_COLOR));
+  for (const PosedImage& im : q.ds.images) q.images.push_back(vloc::ReadImagePixels(im.path));
   return q;
 }
 

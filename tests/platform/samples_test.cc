@@ -24,6 +24,7 @@
 
 #include "common/pose.h"
 #include "mapping/map_writer.h"
+#include "mapping/photo.h"
 #include "mapping/kapture.h"
 #include "subprocess.h"
 #include "support/synthetic_map.h"
@@ -447,7 +448,7 @@ TEST(CApp, LocalisesAVirtualGalleryQueryFromPpmAndPgm) {
   ASSERT_TRUE(ReadKapture(kGalleryQuery, true, &ds).ok());
   const PosedImage& im = ds.images[1];
   const fs::path dir = TempDir("c_app_gallery");
-  const cv::Mat bgr = cv::imread(im.path, cv::IMREAD_COLOR);
+  const cv::Mat bgr = vloc::ReadImagePixels(im.path);
   ASSERT_FALSE(bgr.empty());
   const std::string ppm = (dir / "query.ppm").string(), pgm = (dir / "query.pgm").string();
   ASSERT_TRUE(cv::imwrite(ppm, bgr));  // binary P6

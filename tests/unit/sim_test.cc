@@ -22,6 +22,7 @@
 
 #include "common/pose.h"
 #include "mapping/kapture.h"
+#include "mapping/photo.h"
 #include "sim/mall.h"
 #include "sim/render.h"
 #include "sim/sim.h"
@@ -433,7 +434,7 @@ TEST(SimDataset, KaptureReadsBackWithRigPosesAndAccelerometer) {
           wrong +=
               png.at<uint16_t>(y, x) != uint16_t(std::lround(rr.depth.at<float>(y, x) * 1000.0));
       EXPECT_EQ(wrong, 0);
-      const cv::Mat jpg = cv::imread(im.path, cv::IMREAD_COLOR);
+      const cv::Mat jpg = vloc::ReadImagePixels(im.path);
       EXPECT_EQ(jpg.cols, mc.width);
       EXPECT_EQ(jpg.rows, mc.height);
     }
@@ -463,7 +464,7 @@ TEST(SimDataset, KaptureReadsBackWithRigPosesAndAccelerometer) {
     ASSERT_TRUE(im.has_pose);
     portrait += im.sensor_id == "phone_portrait";
     EXPECT_EQ(im.camera.width, uint32_t(im.sensor_id == "phone_portrait" ? 216 : 288));
-    const cv::Mat jpg = cv::imread(im.path, cv::IMREAD_COLOR);
+    const cv::Mat jpg = vloc::ReadImagePixels(im.path);
     EXPECT_EQ(jpg.cols, int(im.camera.width));
     EXPECT_EQ(jpg.rows, int(im.camera.height));
     ASSERT_TRUE(query.accelerometer.count(im.timestamp)) << im.name;

@@ -26,6 +26,7 @@
 #include "geometry/vanishing.h"
 #include "geometry/yaw_from_vp.h"
 #include "mapping/kapture.h"
+#include "mapping/photo.h"
 #include "support/test_util.h"
 
 namespace {
@@ -774,7 +775,7 @@ void RunRealDataset(const std::string& name, const Eigen::Vector3d& g_world, int
   // Map: world directions from every database image with its known pose.
   std::vector<vloc::WeightedDirection> all;
   for (const auto& im : mapping.images) {
-    const cv::Mat img = cv::imread(im.path, cv::IMREAD_GRAYSCALE);
+    const cv::Mat img = vloc::ReadImagePixels(im.path, /*gray=*/true);
     if (img.empty()) continue;
     const auto dirs =
         vloc::DetectWorldHorizontalDirections(img, pinhole(im.camera), im.pose.R, g_world, lopts);
@@ -791,7 +792,7 @@ void RunRealDataset(const std::string& name, const Eigen::Vector3d& g_world, int
 
   std::vector<double> best_errs, rot_errs, best_errs_v, rot_errs_v;
   for (const auto& im : query.images) {
-    const cv::Mat img = cv::imread(im.path, cv::IMREAD_GRAYSCALE);
+    const cv::Mat img = vloc::ReadImagePixels(im.path, /*gray=*/true);
     auto acc = query.accelerometer.find(im.timestamp);
     if (img.empty() || acc == query.accelerometer.end()) continue;
     const Camera K = pinhole(im.camera);

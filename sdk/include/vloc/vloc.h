@@ -146,7 +146,7 @@ typedef enum vloc_pixel_format {
 typedef struct vloc_image {
   uint32_t struct_size;
   vloc_pixel_format format;
-  uint32_t width;
+  uint32_t width;  /* 16 to 16384 pixels a side; otherwise VLOC_ERROR_INVALID_ARGUMENT */
   uint32_t height;
   uint32_t stride; /* bytes per row of the first plane; 0 means tightly packed */
   const uint8_t* data;

@@ -7,10 +7,12 @@ namespace vloc {
 
 Status ImageToGray(const ImageView& im, cv::Mat* gray) {
   if (im.data == nullptr) return {StatusCode::kInvalidArgument, "image data is NULL"};
-  if (im.width == 0 || im.height == 0 || im.width > kMaxImageSide || im.height > kMaxImageSide) {
+  if (im.width < kMinImageSide || im.height < kMinImageSide || im.width > kMaxImageSide ||
+      im.height > kMaxImageSide) {
     return {StatusCode::kInvalidArgument,
             "image size " + std::to_string(im.width) + "x" + std::to_string(im.height) +
-                " is out of range (1 to 16384 per side)"};
+                " is out of range: each side must be " + std::to_string(kMinImageSide) + " to " +
+                std::to_string(kMaxImageSide) + " pixels"};
   }
   size_t bpp = 0;
   switch (im.format) {

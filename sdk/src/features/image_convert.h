@@ -10,6 +10,9 @@
 namespace vloc {
 
 constexpr uint32_t kMaxImageSide = 16384;
+// Below this a side holds no SIFT octave (about 8 px at the coarsest): such an
+// image (a 1920x1 strip, a 1x1 pixel) is refused, not localised from nothing.
+constexpr uint32_t kMinImageSide = 16;
 
 // Validates `image` and converts it to grey. GRAY8 and NV12 (its Y plane) are
 // wrapped without a copy; the others are converted. `gray` may then borrow the

@@ -21,7 +21,10 @@ double ResizeToWorking(const cv::Mat& gray, uint32_t max_image_size, cv::Mat* wo
   const int factor = int(1.0 / s);
   if (factor >= 2) {
     cv::Mat coarse;
-    cv::resize(gray, coarse, cv::Size(gray.cols / factor, gray.rows / factor), 0, 0, cv::INTER_AREA);
+    // At least one pixel a side: a long thin image (16384x16 to 960 px) would
+    // otherwise round its rows to 0, which cv::resize refuses.
+    cv::resize(gray, coarse, cv::Size(std::max(1, gray.cols / factor), std::max(1, gray.rows / factor)),
+               0, 0, cv::INTER_AREA);
     if (coarse.size() == size) {
       *working = coarse;  // an exact factor (1920 -> 960): no second pass, no copy
     } else {
