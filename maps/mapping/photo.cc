@@ -177,13 +177,16 @@ vloc_camera TurnCamera(const vloc_camera& s, const ExifTurn& t) {
 }
 
 Status CheckImageSize(const std::string& path, int width, int height, const CameraIntrinsics& camera,
-                      const std::string& camera_id) {
+                      const std::string& camera_id, bool turning) {
   if (uint32_t(width) == camera.width && uint32_t(height) == camera.height) return Status::Ok();
   std::string hint;
   if (uint32_t(width) == camera.height && uint32_t(height) == camera.width) {
-    hint = "; the image is turned 90 degrees from its camera: give the camera of the pixels as "
-           "stored in the file (vloc reads them without EXIF rotation), or turn both with "
-           "--exif-orientation";
+    hint = turning ? "; the image is turned 90 degrees from its camera: with --exif-orientation "
+                     "the camera is still that of the pixels as stored in the file, and turns "
+                     "with them"
+                   : "; the image is turned 90 degrees from its camera: give the camera of the "
+                     "pixels as stored in the file (vloc reads them without EXIF rotation), or "
+                     "turn both with --exif-orientation";
   } else {
     hint = "; vloc never stretches an image to its camera: give the camera of this image (for a "
            "resized copy, its intrinsics scaled by the same factor) or the original image";
@@ -253,7 +256,7 @@ Status LoadPhoto(const PosedImage& im, const PhotoOptions& opt, Photo* out) {
     }
     out->intrinsics = "exif";
   } else {
-    const Status st = CheckImageSize(im.path, w, h, im.camera, im.sensor_id);
+    const Status st = CheckImageSize(im.path, w, h, im.camera, im.sensor_id, opt.exif_orientation);
     if (!st.ok()) return st;
     out->camera = ToVlocCamera(im.camera);
   }

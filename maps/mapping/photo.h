@@ -63,9 +63,9 @@ cv::Mat TurnImage(const cv::Mat& stored, int orientation);
 vloc_camera TurnCamera(const vloc_camera& stored, const ExifTurn& turn);
 
 // The error for an image whose size is not its camera's: names both sizes and
-// what to do.
+// what to do (`turning`: --exif-orientation was given, so it is not suggested).
 Status CheckImageSize(const std::string& path, int width, int height, const CameraIntrinsics& camera,
-                      const std::string& camera_id);
+                      const std::string& camera_id, bool turning = false);
 
 // Where a query's intrinsics come from (vloc-localize --intrinsics).
 enum class IntrinsicsFrom { kKapture, kExif };

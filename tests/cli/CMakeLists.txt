@@ -10,3 +10,20 @@ if(TARGET vloc-eval)
   add_dependencies(eval_sequence_test vloc-eval)
   add_test(NAME eval_sequence COMMAND eval_sequence_test)
 endif()
+
+# Photos as phones write them (issue 14, part 1): make_odd_photos writes the
+# set from a virtual-gallery query; odd_photos.sh localises it with
+# vloc-localize against ground truth (needs the build_test_maps fixture).
+if(TARGET vloc-localize)
+  find_package(JPEG REQUIRED)
+  add_executable(make_odd_photos make_odd_photos.cc)
+  target_link_libraries(make_odd_photos PRIVATE vloc_maps vloc_core PkgConfig::LIBEXIF JPEG::JPEG
+                        opencv_imgcodecs opencv_imgproc)
+  target_include_directories(make_odd_photos PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  add_dependencies(make_odd_photos vloc-localize)
+  add_test(NAME odd_photos
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/odd_photos.sh ${PROJECT_BINARY_DIR}/bin ${VLOC_DATASETS_DIR}
+            ${PROJECT_BINARY_DIR}/test_maps ${PROJECT_BINARY_DIR}/odd_photos)
+  set_tests_properties(odd_photos PROPERTIES
+    FIXTURES_REQUIRED vloc_data_maps SKIP_RETURN_CODE 77 TIMEOUT 600)
+endif()
