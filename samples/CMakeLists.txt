@@ -79,6 +79,12 @@ if(VLOC_SAMPLE_SERVER)
   target_link_libraries(localize_server PRIVATE vloc::vloc opencv_core opencv_imgcodecs
                         PkgConfig::HTTPLIB CLI11::CLI11 nlohmann_json::nlohmann_json
                         Threads::Threads)
+  # libexif (Debian libexif-dev): intrinsics from the EXIF focal length when a
+  # request gives none.
+  if(NOT TARGET PkgConfig::LIBEXIF)
+    pkg_check_modules(LIBEXIF REQUIRED IMPORTED_TARGET libexif)
+  endif()
+  target_link_libraries(localize_server PRIVATE PkgConfig::LIBEXIF)
   target_compile_features(localize_server PRIVATE cxx_std_17)
   vloc_sample_warnings(localize_server)
 endif()

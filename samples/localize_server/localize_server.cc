@@ -5,7 +5,8 @@
 //   POST /localize   body: the image itself (any Content-Type), or
 //                    multipart/form-data with the image in the field "image".
 //                    Parameters, as query parameters or form fields:
-//                      fx, fy, cx, cy        pixels of the image sent (required)
+//                      fx, fy, cx, cy        pixels of the image sent (when none is
+//                                            given: from the JPEG's EXIF focal length)
 //                      k1, k2, p1, p2        OPENCV distortion (optional)
 //                      gravity=x,y,z         accelerometer at rest, camera frame,
 //                                            m/s^2 (optional)
@@ -35,6 +36,8 @@
 #include <nlohmann/json.hpp>
 
 #include <opencv2/imgcodecs.hpp>
+
+#include "exif_intrinsics.h"
 
 #include <algorithm>
 #include <atomic>
@@ -246,7 +249,10 @@ void HandleLocalize(const httplib::Request& req, httplib::Response& res, const v
   double* fields[4] = {&cam.fx, &cam.fy, &cam.cx, &cam.cy};
   const char* names[4] = {"fx", "fy", "cx", "cy"};
   std::string error;
-  for (int k = 0; k < 4; ++k) {
+  // No intrinsics at all: they come from the image's EXIF after decoding.
+  const bool exif_intrinsics = !Param(req, "fx") && !Param(req, "fy") && !Param(req, "cx") &&
+                               !Param(req, "cy");
+  for (int k = 0; k < 4 && !exif_intrinsics; ++k) {
     const std::optional<std::string> v = Param(req, names[k]);
     if (!v) {
       return SendError(res, 400, std::string("missing ") + names[k] +
@@ -255,7 +261,9 @@ void HandleLocalize(const httplib::Request& req, httplib::Response& res, const v
     }
     if (!ParseNumber(names[k], *v, fields[k], &error)) return SendError(res, 400, error);
   }
-  if (!(cam.fx > 0) || !(cam.fy > 0)) return SendError(res, 400, "fx and fy must be positive");
+  if (!exif_intrinsics && (!(cam.fx > 0) || !(cam.fy > 0))) {
+    return SendError(res, 400, "fx and fy must be positive");
+  }
   double* dist[4] = {&cam.k1, &cam.k2, &cam.p1, &cam.p2};
   const char* dist_names[4] = {"k1", "k2", "p1", "p2"};
   for (int k = 0; k < 4; ++k) {
@@ -312,7 +320,7 @@ void HandleLocalize(const httplib::Request& req, httplib::Response& res, const v
   const cv::Mat raw(1, int(bytes->size()), CV_8UC1, const_cast<char*>(bytes->data()));
   cv::Mat bgr;
   try {
-    bgr = cv::imdecode(raw, cv::IMREAD_COLOR);
+    bgr = cv::imdecode(raw, cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);  // pixels as stored
   } catch (const cv::Exception&) {
     bgr.release();
   }
@@ -322,6 +330,15 @@ void HandleLocalize(const httplib::Request& req, httplib::Response& res, const v
                                    " image (corrupt or truncated)");
   }
   const double decode_ms = MsSince(decode_start);
+  if (exif_intrinsics) {
+    vloc_camera from_exif{};
+    if (!exif_intrinsics::FromJpeg(*bytes, bgr.cols, bgr.rows, &from_exif, &error)) {
+      return SendError(res, 400, error);
+    }
+    from_exif.has_distortion = cam.has_distortion;
+    from_exif.k1 = cam.k1, from_exif.k2 = cam.k2, from_exif.p1 = cam.p1, from_exif.p2 = cam.p2;
+    cam = from_exif;
+  }
 
   vloc_image im{};
   im.struct_size = sizeof(im);
@@ -356,6 +373,7 @@ void HandleLocalize(const httplib::Request& req, httplib::Response& res, const v
   j["features"] = r.num_features;
   j["db_image"] = db ? Json(db) : Json(nullptr);
   j["used_gravity"] = bool(r.used_gravity);
+  j["intrinsics"] = exif_intrinsics ? "exif" : "request";
   j["width"] = im.width;
   j["height"] = im.height;
   j["times_ms"] = {{"decode", decode_ms},

@@ -40,6 +40,7 @@ if(TARGET localize_server AND TARGET c_app AND TARGET capture_and_localize)
                         opencv_imgproc PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
                         GTest::gtest GTest::gtest_main)
   target_include_directories(samples_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(samples_test PRIVATE PkgConfig::LIBEXIF)  # support/exif_writer.h
   target_compile_definitions(samples_test PRIVATE
     VLOC_DATASETS_DIR="${VLOC_DATASETS_DIR}"
     VLOC_BIN_DIR="${PROJECT_BINARY_DIR}/bin"

@@ -27,6 +27,7 @@
 #include "mapping/photo.h"
 #include "mapping/kapture.h"
 #include "subprocess.h"
+#include "support/exif_writer.h"
 #include "support/synthetic_map.h"
 #include "vloc/vloc.h"
 // Last: httplib.h brings <resolv.h>, whose `_res` macro breaks Eigen's headers
@@ -407,6 +408,38 @@ TEST(ServerVirtualGallery, LocalisesQueriesSentRawAndAsMultipart) {
     EXPECT_EQ(Parse(r->body)["used_gravity"], false) << r->body;
     ExpectNearGroundTruth(r->body, im);
   }
+  EXPECT_EQ(server.Stop(), 0);
+}
+
+// No intrinsics in the request: the server takes them from the JPEG's EXIF
+// focal length (here exact: 4 mm at fx / 4 pixels per mm) and says so; an
+// image without one is a 400 that says what is missing.
+TEST(ServerVirtualGallery, IntrinsicsFromExifWhenTheRequestGivesNone) {
+  REQUIRE_GALLERY();
+  ImageDataset ds;
+  const Status st = ReadKapture(kGalleryQuery, /*require_poses=*/true, &ds);
+  ASSERT_TRUE(st.ok()) << st.message;
+  Server server;
+  std::string why;
+  ASSERT_TRUE(server.Start(kGalleryMap, &why)) << why;
+  auto client = server.Client();
+  const PosedImage& im = ds.images[0];
+  const std::string jpeg = ReadFile(im.path);
+  vloc::testing::ExifFields exif;
+  exif.focal_length_mm = 4;
+  exif.focal_plane_x_res = im.camera.fx() / 4 * 25.4;  // pixels per inch
+  exif.focal_plane_unit = 2;
+  const std::vector<uint8_t> with = vloc::testing::WithExif(std::vector<uint8_t>(jpeg.begin(), jpeg.end()), exif);
+  auto r = client->Post("/localize", std::string(with.begin(), with.end()), "image/jpeg");
+  ASSERT_TRUE(r) << httplib::to_string(r.error());
+  ASSERT_EQ(r->status, 200) << r->body;
+  EXPECT_EQ(JsonString(r->body, "status"), "ok") << r->body;
+  EXPECT_EQ(JsonString(r->body, "intrinsics"), "exif") << r->body;
+  ExpectNearGroundTruth(r->body, im);
+  r = client->Post("/localize", jpeg, "image/jpeg");
+  ASSERT_TRUE(r) << httplib::to_string(r.error());
+  EXPECT_EQ(r->status, 400) << r->body;
+  EXPECT_NE(r->body.find("no EXIF focal length"), std::string::npos) << r->body;
   EXPECT_EQ(server.Stop(), 0);
 }
 
