@@ -19,3 +19,14 @@ target_include_directories(make_seed_map PRIVATE ${PROJECT_SOURCE_DIR}/tests ${P
 target_link_libraries(make_seed_map PRIVATE vloc_capi vloc_map vloc_localize
   opencv_core opencv_imgproc opencv_features2d opencv_calib3d ${VLOC_ZSTD_TARGET})
 target_link_options(make_seed_map PRIVATE -fsanitize=address,undefined)
+
+# COLMAP binary model (cameras.bin, images.bin), the parser and its caller-side
+# checks compiled here with the fuzzer's instrumentation. Seeds:
+# colmap_binary_seeds.py DIR.
+add_executable(fuzz_colmap_binary fuzz_colmap_binary.cc
+  ${PROJECT_SOURCE_DIR}/maps/mapping/colmap_binary.cc ${PROJECT_SOURCE_DIR}/maps/mapping/kapture.cc
+  ${PROJECT_SOURCE_DIR}/platform/kapture_text.cc)
+target_include_directories(fuzz_colmap_binary PRIVATE ${PROJECT_SOURCE_DIR}/maps ${PROJECT_SOURCE_DIR})
+target_link_libraries(fuzz_colmap_binary PRIVATE vloc_core)
+target_compile_options(fuzz_colmap_binary PRIVATE -fsanitize=fuzzer,address,undefined)
+target_link_options(fuzz_colmap_binary PRIVATE -fsanitize=fuzzer,address,undefined)
