@@ -211,6 +211,29 @@ TEST(FilesSource, GivenIntrinsicsAreScaledToEachImage) {
   fs::remove_all(dir);
 }
 
+// Another aspect ratio is never stretched to (issue 14): one axis scaled more
+// than the other gives a confident wrong pose.
+TEST(FilesSource, IntrinsicsForAnotherAspectRatioAreAnError) {
+  const fs::path dir = TempDir("aspect");
+  ASSERT_TRUE(cv::imwrite((dir / "portrait.png").string(), cv::Mat(1280, 720, CV_8UC3, cv::Scalar(1, 2, 3))));
+  FilesOptions o;
+  o.path = dir.string();
+  o.has_camera = true;
+  o.camera = platform::MakeCamera(1000, 1000, 639.5, 359.5);
+  o.camera_width = 1280;
+  o.camera_height = 720;
+  FilesSource src(o);
+  ASSERT_TRUE(src.Open().ok());
+  ASSERT_TRUE(src.Start().ok());
+  Frame f;
+  NextResult res;
+  const Status st = src.Next(&f, 1000, &res);
+  EXPECT_EQ(st.code, VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(st.message.find("is 720x1280 but its intrinsics are for 1280x720"), std::string::npos)
+      << st.message;
+  fs::remove_all(dir);
+}
+
 TEST(FilesSource, ErrorsSayWhatIsWrong) {
   {
     FilesSource src(FilesOptions{"/nonexistent/vloc/frames"});
