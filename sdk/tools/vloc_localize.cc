@@ -288,12 +288,6 @@ int RunSequence(const LocalizeArgs& args, const vloc_localizer_options& opt,
     if (!read.ok()) {
       s = vloc_status(read.code);
       error = read.message;
-    } else if (photo.turned) {
-      // The tracker's poses would be of the turned camera, and its motion model
-      // of the stored one: one frame for both is simpler than turning each.
-      s = VLOC_ERROR_INVALID_ARGUMENT;
-      error = "--sequence does not take --exif-orientation (" + im.name + " has orientation " +
-              std::to_string(photo.exif_orientation) + "); leave the option out";
     } else {
       const vloc_image vi = ToVlocImage(photo.bgr);
       const vloc_camera cam = photo.camera;
@@ -372,6 +366,13 @@ int Run(const LocalizeArgs& args) {
   info.struct_size = sizeof(info);
   vloc_map_get_info(map, &info);
   if (args.sequence) {
+    if (args.photo.exif_orientation) {
+      // The tracker's odometry and gravity are of the stored camera: one frame
+      // for the whole sequence, not one turned frame per image.
+      vloc_map_close(map);
+      return Fail("--sequence does not take --exif-orientation: leave the option out (the frames "
+                  "are read as stored)");
+    }
     if (threads > 1) {
       vloc_map_close(map);
       return Fail("--sequence runs one tracker on one thread: leave --threads out");
