@@ -5,7 +5,8 @@
 //   POST /localize   body: the image itself (any Content-Type), or
 //                    multipart/form-data with the image in the field "image".
 //                    Parameters, as query parameters or form fields:
-//                      fx, fy, cx, cy        pixels of the image sent (required)
+//                      fx, fy, cx, cy        pixels of the image sent (when none is
+//                                            given: from the JPEG's EXIF focal length)
 //                      k1, k2, p1, p2        OPENCV distortion (optional)
 //                      gravity=x,y,z         accelerometer at rest, camera frame,
 //                                            m/s^2 (optional)
@@ -51,6 +52,8 @@
 #include <nlohmann/json.hpp>
 
 #include <opencv2/imgcodecs.hpp>
+
+#include "exif_intrinsics.h"
 
 #include <algorithm>
 #include <atomic>
@@ -511,6 +514,19 @@ void HandleLocalize(const httplib::Request& req, httplib::Response& res, const v
   if (!vloc_server::ParseLocalizeRequest(req, limits, &q, &error)) {
     return SendError(res, error.http_status, error.message);
   }
+  if (q.intrinsics_from_exif) {
+    // The header's size is the decoded size (orientation is ignored).
+    vloc_camera from_exif{};
+    std::string why_not;
+    if (!exif_intrinsics::FromJpeg(std::string(q.image), int(q.width), int(q.height), &from_exif,
+                                   &why_not)) {
+      return SendError(res, 400, why_not);
+    }
+    from_exif.has_distortion = q.camera.has_distortion;
+    from_exif.k1 = q.camera.k1, from_exif.k2 = q.camera.k2;
+    from_exif.p1 = q.camera.p1, from_exif.p2 = q.camera.p2;
+    q.camera = from_exif;
+  }
   // The decode runs on the localizer's thread too: the localizers bound how
   // many decoded images (up to max_side squared, 3 bytes a pixel) exist at once.
   const char* kind_name = q.kind == vloc_server::ImageKind::kJpeg ? "JPEG" : "PNG";
@@ -578,6 +594,7 @@ void HandleLocalize(const httplib::Request& req, httplib::Response& res, const v
   j["features"] = r.num_features;
   j["db_image"] = db ? Json(db) : Json(nullptr);
   j["used_gravity"] = bool(r.used_gravity);
+  j["intrinsics"] = q.intrinsics_from_exif ? "exif" : "request";
   j["width"] = width;
   j["height"] = height;
   j["times_ms"] = {{"decode", decode_ms},

@@ -71,6 +71,10 @@ bool ParseCamera(const httplib::Request& req, vloc_camera* cam, RequestError* er
     if (!ParseNumber(names[k], *v, fields[k], error)) return false;
   }
   if (!(cam->fx > 0) || !(cam->fy > 0)) return Fail(400, "fx and fy must be positive", error);
+  return ParseDistortion(req, cam, error);
+}
+
+bool ParseDistortion(const httplib::Request& req, vloc_camera* cam, RequestError* error) {
   double* dist[4] = {&cam->k1, &cam->k2, &cam->p1, &cam->p2};
   const char* dist_names[4] = {"k1", "k2", "p1", "p2"};
   for (int k = 0; k < 4; ++k) {
@@ -182,7 +186,15 @@ bool ParseLocalizeRequest(const httplib::Request& req, const Limits& limits, Loc
     return Fail(400, "no image: send a JPEG or PNG as the body, or as the multipart field 'image'",
                 error);
   }
-  if (!ParseCamera(req, &out->camera, error)) return false;
+  out->intrinsics_from_exif =
+      !Param(req, "fx") && !Param(req, "fy") && !Param(req, "cx") && !Param(req, "cy");
+  if (out->intrinsics_from_exif) {
+    out->camera = vloc_camera{};
+    out->camera.struct_size = sizeof(out->camera);
+    if (!ParseDistortion(req, &out->camera, error)) return false;
+  } else if (!ParseCamera(req, &out->camera, error)) {
+    return false;
+  }
   if (!ParseGravity(req, &out->gravity, &out->has_gravity, error)) return false;
 
   out->kind = Sniff(out->image);

@@ -28,6 +28,10 @@ struct LocalizeRequest {
   ImageKind kind = ImageKind::kUnknown;
   uint32_t width = 0, height = 0;  // from the image header, not decoded
   vloc_camera camera{};
+  // No fx, fy, cx, cy were given: the caller takes them from the image's EXIF
+  // (exif_intrinsics.h) once the size is known; `camera` then holds only the
+  // distortion, if any was given.
+  bool intrinsics_from_exif = false;
   bool has_gravity = false;
   vloc_gravity gravity{};
 };
@@ -48,6 +52,8 @@ bool ParseLocalizeRequest(const httplib::Request& req, const Limits& limits, Loc
 // The intrinsics and distortion (fx, fy, cx, cy, k1, k2, p1, p2): every source of
 // a query's camera is read here, in one place.
 bool ParseCamera(const httplib::Request& req, vloc_camera* camera, RequestError* error);
+// The optional k1, k2, p1, p2 into `camera` (has_distortion set when any is given).
+bool ParseDistortion(const httplib::Request& req, vloc_camera* camera, RequestError* error);
 
 // gravity=x,y,z and gravity_kind; *has_gravity is false when absent.
 bool ParseGravity(const httplib::Request& req, vloc_gravity* gravity, bool* has_gravity,

@@ -40,3 +40,14 @@ if(TARGET PkgConfig::HTTPLIB)
   target_compile_options(fuzz_server_request PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_options(fuzz_server_request PRIVATE -fsanitize=fuzzer,address,undefined)
 endif()
+
+# COLMAP binary model (cameras.bin, images.bin), the parser and its caller-side
+# checks compiled here with the fuzzer's instrumentation. Seeds:
+# colmap_binary_seeds.py DIR.
+add_executable(fuzz_colmap_binary fuzz_colmap_binary.cc
+  ${PROJECT_SOURCE_DIR}/maps/mapping/colmap_binary.cc ${PROJECT_SOURCE_DIR}/maps/mapping/kapture.cc
+  ${PROJECT_SOURCE_DIR}/platform/kapture_text.cc)
+target_include_directories(fuzz_colmap_binary PRIVATE ${PROJECT_SOURCE_DIR}/maps ${PROJECT_SOURCE_DIR})
+target_link_libraries(fuzz_colmap_binary PRIVATE vloc_core)
+target_compile_options(fuzz_colmap_binary PRIVATE -fsanitize=fuzzer,address,undefined)
+target_link_options(fuzz_colmap_binary PRIVATE -fsanitize=fuzzer,address,undefined)
