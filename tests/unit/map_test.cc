@@ -23,7 +23,8 @@ struct AlignedBytes {
   std::vector<uint64_t> storage;
   size_t size = 0;
   explicit AlignedBytes(const std::vector<uint8_t>& b) : storage((b.size() + 7) / 8 + 1), size(b.size()) {
-    std::memcpy(storage.data(), b.data(), b.size());
+    // An empty vector's data() may be NULL, which memcpy must not get even for 0 bytes.
+    if (!b.empty()) std::memcpy(storage.data(), b.data(), b.size());
   }
   uint8_t* data() { return reinterpret_cast<uint8_t*>(storage.data()); }
 };
