@@ -14,6 +14,18 @@ add_test(NAME find_package_test
           ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test_maps/virtual-gallery.vloc)
 set_tests_properties(find_package_test PROPERTIES
   FIXTURES_REQUIRED vloc_data_maps SKIP_RETURN_CODE 77 TIMEOUT 600)
+# A sanitised build's libraries need the consumer linked with the same
+# sanitizer runtime: its compilers and -fsanitize flags go to the consumers.
+string(REGEX MATCHALL "-f(no-)?sanitize[-a-z]*=[^ ]+" _vloc_san_flags "${CMAKE_CXX_FLAGS}")
+if(_vloc_san_flags)
+  string(REPLACE ";" " " _vloc_san_flags "${_vloc_san_flags}")
+  set(VLOC_PACKAGE_TEST_ENVIRONMENT
+    "VLOC_PACKAGE_TEST_CC=${CMAKE_C_COMPILER}" "VLOC_PACKAGE_TEST_CXX=${CMAKE_CXX_COMPILER}"
+    "VLOC_PACKAGE_TEST_FLAGS=${_vloc_san_flags}" PARENT_SCOPE)
+  set_property(TEST find_package_test APPEND PROPERTY ENVIRONMENT
+    "VLOC_PACKAGE_TEST_CC=${CMAKE_C_COMPILER}" "VLOC_PACKAGE_TEST_CXX=${CMAKE_CXX_COMPILER}"
+    "VLOC_PACKAGE_TEST_FLAGS=${_vloc_san_flags}")
+endif()
 
 # A dataset query as a binary PGM, for the API tests below (no codec in C).
 set(VLOC_C_API_QUERY_JPG

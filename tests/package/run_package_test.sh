@@ -11,12 +11,21 @@ work=$build/package-test
 prefix=$work/prefix
 rm -rf "$work"
 cmake --install "$build" --prefix "$prefix" >/dev/null
+# A sanitised build (scripts/sanitize.sh) gives its compilers and -fsanitize
+# flags (tests/c_api/CMakeLists.txt sets these): a consumer of sanitised
+# libraries must link the same sanitizer runtime.
+san_flags=${VLOC_PACKAGE_TEST_FLAGS:-}
+san_args=()
+if [ -n "$san_flags" ]; then
+  san_args=(-DCMAKE_C_COMPILER="${VLOC_PACKAGE_TEST_CC:-cc}" -DCMAKE_CXX_COMPILER="${VLOC_PACKAGE_TEST_CXX:-c++}"
+            -DCMAKE_C_FLAGS="$san_flags" -DCMAKE_CXX_FLAGS="$san_flags" -DCMAKE_EXE_LINKER_FLAGS="$san_flags")
+fi
 status=0
 run() {  # NAME CONFIGURE_ARGS...
   local name=$1
   shift
   local dir=$work/$name
-  if ! cmake -S "$src/tests/package" -B "$dir" -DCMAKE_BUILD_TYPE=Release "$@" > "$dir.log" 2>&1 ||
+  if ! cmake -S "$src/tests/package" -B "$dir" -DCMAKE_BUILD_TYPE=Release "${san_args[@]}" "$@" > "$dir.log" 2>&1 ||
      ! cmake --build "$dir" -j 2 >> "$dir.log" 2>&1; then
     cat "$dir.log"
     echo "FAIL $name: the consumer project did not build"
@@ -39,7 +48,7 @@ run static -DCMAKE_PREFIX_PATH="$prefix" -DVLOC_CONSUMER=static
 run c-static -DCMAKE_PREFIX_PATH="$prefix" -DVLOC_CONSUMER=c-static
 run build-tree -Dvloc_DIR="$build" -DVLOC_CONSUMER=shared
 pc=$work/uses_pkgconfig
-if PKG_CONFIG_PATH="$prefix/lib/pkgconfig" cc -std=c99 -Wall -Wextra -Werror -pedantic \
+if PKG_CONFIG_PATH="$prefix/lib/pkgconfig" ${VLOC_PACKAGE_TEST_CC:-cc} $san_flags -std=c99 -Wall -Wextra -Werror -pedantic \
      "$src/tests/c_api/c99_map_info.c" -o "$pc" \
      $(PKG_CONFIG_PATH="$prefix/lib/pkgconfig" pkg-config --cflags --libs vloc); then
   rc=0

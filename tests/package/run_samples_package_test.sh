@@ -17,8 +17,17 @@ launcher=()
 if command -v ccache >/dev/null; then
   launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
 fi
+# A sanitised build gives its compilers and -fsanitize flags (see
+# run_package_test.sh): the samples must link the same sanitizer runtime.
+san_args=()
+if [ -n "${VLOC_PACKAGE_TEST_FLAGS:-}" ]; then
+  f=$VLOC_PACKAGE_TEST_FLAGS
+  san_args=(-DCMAKE_C_COMPILER="${VLOC_PACKAGE_TEST_CC:-cc}" -DCMAKE_CXX_COMPILER="${VLOC_PACKAGE_TEST_CXX:-c++}"
+            -DCMAKE_C_FLAGS="$f" -DCMAKE_CXX_FLAGS="$f" -DCMAKE_EXE_LINKER_FLAGS="$f"
+            -DCMAKE_SHARED_LINKER_FLAGS="$f")
+fi
 cmake -S "$work/samples" -B "$work/build" -DCMAKE_PREFIX_PATH="$work/prefix" \
-  -DCMAKE_BUILD_TYPE=Release "${launcher[@]}" >"$work/configure.log" \
+  -DCMAKE_BUILD_TYPE=Release "${launcher[@]}" "${san_args[@]}" >"$work/configure.log" \
   || { cat "$work/configure.log"; exit 1; }
 cmake --build "$work/build" -j 2 >"$work/build.log" || { cat "$work/build.log"; exit 1; }
 bin=$work/build/capture_and_localize

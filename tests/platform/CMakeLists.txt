@@ -80,3 +80,7 @@ add_test(NAME samples_against_install_prefix
           ${VLOC_DATASETS_DIR}/virtual-gallery/query)
 set_tests_properties(samples_against_install_prefix PROPERTIES
   FIXTURES_REQUIRED vloc_data_maps TIMEOUT 900)
+if(VLOC_PACKAGE_TEST_ENVIRONMENT)  # a sanitised build (tests/c_api/CMakeLists.txt)
+  set_property(TEST samples_against_install_prefix APPEND PROPERTY ENVIRONMENT
+    ${VLOC_PACKAGE_TEST_ENVIRONMENT})
+endif()
