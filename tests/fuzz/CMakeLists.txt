@@ -1,21 +1,64 @@
 # libFuzzer targets (clang only), one per entry point that reads untrusted bytes.
-# The objects of libvloc itself (the list lives in sdk/src/capi).
-set(_objs $<TARGET_OBJECTS:vloc_capi>)
-foreach(m IN LISTS VLOC_RUNTIME_MODULES)
-  list(APPEND _objs $<TARGET_OBJECTS:${m}>)
-endforeach()
-add_executable(fuzz_map_open fuzz_map_open.cc ${_objs})
-target_link_libraries(fuzz_map_open PRIVATE vloc_capi vloc_map vloc_localize
-  opencv_core opencv_imgproc opencv_features2d opencv_calib3d ${VLOC_ZSTD_TARGET})
-target_compile_options(fuzz_map_open PRIVATE -fsanitize=fuzzer,address,undefined)
-target_link_options(fuzz_map_open PRIVATE -fsanitize=fuzzer,address,undefined)
+# scripts/fuzz.sh builds and runs every target named fuzz_*, so a new target
+# needs no change there; its seeds go in tests/fuzz/corpus/<target>/ (replayed
+# by ctest in the plain build as well, see tests/fuzz/replay.cmake).
 
-add_executable(make_seed_map make_seed_map.cc ${PROJECT_SOURCE_DIR}/tests/support/synthetic_map.cc
-  ${PROJECT_SOURCE_DIR}/maps/mapping/map_writer.cc ${PROJECT_SOURCE_DIR}/maps/mapping/kd_forest_builder.cc
+# The objects of libvloc itself (the list lives in sdk/src/capi).
+set(VLOC_FUZZ_RUNTIME_OBJECTS $<TARGET_OBJECTS:vloc_capi>)
+foreach(m IN LISTS VLOC_RUNTIME_MODULES)
+  list(APPEND VLOC_FUZZ_RUNTIME_OBJECTS $<TARGET_OBJECTS:${m}>)
+endforeach()
+set(VLOC_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined)
+
+# Code the harnesses share, instrumented for coverage like libvloc's modules:
+# the offline readers and writer (not part of libvloc, so not in the objects
+# above), the synthetic map and the harness helpers.
+add_library(vloc_fuzz_support OBJECT
+  fuzz_util.cc
+  ${PROJECT_SOURCE_DIR}/maps/mapping/kapture.cc
+  ${PROJECT_SOURCE_DIR}/platform/kapture_text.cc
+  ${PROJECT_SOURCE_DIR}/maps/mapping/map_writer.cc
+  ${PROJECT_SOURCE_DIR}/maps/mapping/kd_forest_builder.cc
   ${PROJECT_SOURCE_DIR}/maps/util/atomic_file.cc
-  ${_objs})
-target_include_directories(make_seed_map PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/maps
-  ${XXHASH_INCLUDE_DIR})
-target_link_libraries(make_seed_map PRIVATE vloc_capi vloc_map vloc_localize
-  opencv_core opencv_imgproc opencv_features2d opencv_calib3d ${VLOC_ZSTD_TARGET})
+  ${PROJECT_SOURCE_DIR}/tests/support/synthetic_map.cc)
+target_include_directories(vloc_fuzz_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+  ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/maps ${PROJECT_SOURCE_DIR} ${XXHASH_INCLUDE_DIR})
+target_link_libraries(vloc_fuzz_support PUBLIC vloc_capi vloc_map vloc_localize)
+target_compile_options(vloc_fuzz_support PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
+
+# vloc_add_fuzzer(NAME SOURCES...): a libFuzzer + ASan + UBSan executable
+# bin/NAME from SOURCES, linked with libvloc's objects and vloc_fuzz_support.
+function(vloc_add_fuzzer name)
+  add_executable(${name} ${ARGN} ${VLOC_FUZZ_RUNTIME_OBJECTS} $<TARGET_OBJECTS:vloc_fuzz_support>)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+    ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/maps ${PROJECT_SOURCE_DIR} ${XXHASH_INCLUDE_DIR})
+  target_link_libraries(${name} PRIVATE vloc_capi vloc_map vloc_localize
+    opencv_core opencv_imgproc opencv_features2d opencv_calib3d ${VLOC_ZSTD_TARGET} Threads::Threads)
+  target_compile_options(${name} PRIVATE ${VLOC_FUZZ_FLAGS})
+  target_link_options(${name} PRIVATE ${VLOC_FUZZ_FLAGS})
+endfunction()
+
+# Seed maps for fuzz_map_open and fuzz_map_blocks: make_seed_map DIR.
+add_executable(make_seed_map make_seed_map.cc ${VLOC_FUZZ_RUNTIME_OBJECTS}
+  $<TARGET_OBJECTS:vloc_fuzz_support>)
+target_link_libraries(make_seed_map PRIVATE vloc_fuzz_support
+  opencv_core opencv_imgproc opencv_features2d opencv_calib3d ${VLOC_ZSTD_TARGET} Threads::Threads)
 target_link_options(make_seed_map PRIVATE -fsanitize=address,undefined)
+
+# ---- fuzz_map_open: arbitrary bytes to vloc_map_open_buffer.
+vloc_add_fuzzer(fuzz_map_open fuzz_map_open.cc)
+
+# ---- fuzz_map_blocks: mutated maps with recomputed checksums, then used
+# (keypoint blocks, sections, the kd-forest, a localisation).
+vloc_add_fuzzer(fuzz_map_blocks fuzz_map_blocks.cc)
+
+# ---- fuzz_kapture: the kapture text readers (sensors, rigs, trajectories,
+# records), maps/mapping/kapture.cc and platform/kapture_text.cc.
+vloc_add_fuzzer(fuzz_kapture fuzz_kapture.cc)
+
+# ---- fuzz_colmap_text: ReadColmapText (cameras.txt, images.txt).
+vloc_add_fuzzer(fuzz_colmap_text fuzz_colmap_text.cc)
+
+# ---- fuzz_localize: vloc_localize, vloc_localize_with_prior and
+# vloc_tracker_push with random images, intrinsics, gravity, priors, motions.
+vloc_add_fuzzer(fuzz_localize fuzz_localize.cc)

@@ -1,0 +1,92 @@
+#include "fuzz_util.h"
+
+#include <unistd.h>
+
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include <flatbuffers/flatbuffers.h>
+
+#include "common/hash.h"
+#include "map/map_format.h"
+#include "map/sections.h"
+#include "map/vloc_map_generated.h"
+
+namespace vloc {
+namespace fuzz {
+
+namespace fs = std::filesystem;
+
+std::vector<std::string> SplitParts(const uint8_t* data, size_t size, size_t max_parts) {
+  std::vector<std::string> parts(1);
+  for (size_t i = 0; i < size; ++i) {
+    if (data[i] == 0 && parts.size() < max_parts) {
+      parts.emplace_back();
+    } else {
+      parts.back().push_back(char(data[i]));
+    }
+  }
+  return parts;
+}
+
+ScratchDir::ScratchDir() {
+  std::string base = fs::is_directory("/dev/shm") ? "/dev/shm" : fs::temp_directory_path().string();
+  std::string templ = base + "/vloc-fuzz-XXXXXX";
+  if (mkdtemp(templ.data()) == nullptr) std::abort();
+  path_ = templ;
+}
+
+ScratchDir::~ScratchDir() {
+  std::error_code ec;
+  fs::remove_all(path_, ec);
+}
+
+void ScratchDir::Reset() {
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(path_, ec)) fs::remove_all(e.path(), ec);
+}
+
+void ScratchDir::Write(const std::string& relative, const std::string& bytes) {
+  const fs::path p = fs::path(path_) / relative;
+  std::error_code ec;
+  fs::create_directories(p.parent_path(), ec);
+  std::ofstream out(p, std::ios::binary);
+  out.write(bytes.data(), std::streamsize(bytes.size()));
+}
+
+bool FixMapChecksums(uint8_t* file, size_t size) {
+  if (size < kMapHeaderSize) return false;
+  MapHeader header;
+  std::memcpy(header.magic, kMapMagic, sizeof(header.magic));
+  header.schema_version = kSchemaVersion;
+  header.header_size = kMapHeaderSize;
+  header.payload_size = size - kMapHeaderSize;
+  header.header_hash = Hash64(&header, offsetof(MapHeader, header_hash));
+  std::memcpy(file, &header, sizeof(header));
+
+  uint8_t* payload = file + kMapHeaderSize;
+  const size_t payload_size = size - kMapHeaderSize;
+  if (payload_size > FLATBUFFERS_MAX_BUFFER_SIZE || !fb::MapBufferHasIdentifier(payload)) return false;
+  flatbuffers::Verifier verifier(payload, payload_size, 64, 1000000);
+  if (!fb::VerifyMapBuffer(verifier)) return false;
+  fb::Map* root = fb::GetMutableMap(payload);
+  if (root->checksums() == nullptr) return false;
+  const std::vector<SectionRange> sections = EnumerateSections(root);
+  auto* sums = root->mutable_checksums();
+  if (sums->size() != sections.size() + 1) return false;
+  flatbuffers::uoffset_t slot = 0;
+  for (const SectionRange& r : sections) {
+    fb::SectionChecksum* c = sums->GetMutableObject(slot++);
+    c->mutate_section(r.section);
+    c->mutate_xxh3(Hash64(r.data, r.bytes));
+  }
+  fb::SectionChecksum* meta = sums->GetMutableObject(slot);
+  meta->mutate_section(uint8_t(fb::Section::Meta));
+  meta->mutate_xxh3(MetaChecksum(payload, payload_size, root, sections));
+  return true;
+}
+
+}  // namespace fuzz
+}  // namespace vloc
