@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The README's test command. Installs packages and builds where needed
 # (scripts/setup.sh), runs a short libFuzzer pass of every fuzz target
-# (VLOC_FUZZ_SECONDS each, default 5) when clang is present, then every test through ctest (its summary is the last line).
+# (VLOC_FUZZ_SECONDS each, default 5) when clang is present, then every test
+# through ctest (its summary is the last line).
 # Tests that need ../shared/datasets skip with a message where it is absent.
 set -euo pipefail
 cd "$(dirname "$0")/.."
