@@ -20,6 +20,9 @@ case "$kind" in
   *) echo "usage: scripts/sanitize.sh address|thread" >&2; exit 2 ;;
 esac
 command -v clang++ >/dev/null || { echo "sanitize: clang++ not found" >&2; exit 2; }
+# A C program (c_app, the C API tests) linked against sanitised libvloc needs
+# UBSan's C++ part (vptr checks) too, which clang links only for C++ links.
+link="-fsanitize-link-c++-runtime"
 src=$(pwd)
 supp=$src/tests/sanitizers
 jobs=${VLOC_JOBS:-$(nproc)}
@@ -31,16 +34,17 @@ dir=${dir/build-thread/build-tsan}
 configure() {
   CC=clang CXX=clang++ cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=None \
     -DCMAKE_C_FLAGS="$opt $flags" -DCMAKE_CXX_FLAGS="$opt $flags" \
-    -DCMAKE_EXE_LINKER_FLAGS="$flags" -DCMAKE_SHARED_LINKER_FLAGS="$flags" \
+    -DCMAKE_EXE_LINKER_FLAGS="$flags $link" -DCMAKE_SHARED_LINKER_FLAGS="$flags" \
     -DVLOC_BUILD_BENCHMARKS=OFF "$@" ${VLOC_CMAKE_ARGS:-} >/dev/null
 }
 
 # What every sanitised process (ctest runs programs and scripts that run
-# programs) reads. OpenCV's video I/O backends are not probed: loading the
-# GStreamer and libusb plugins leaks in those libraries (LeakSanitizer), and
-# vloc's tests read no video through OpenCV.
-export OPENCV_VIDEOIO_PRIORITY_LIST=
-export OPENCV_VIDEOIO_PRIORITY_GSTREAMER=0 OPENCV_VIDEOIO_PRIORITY_FFMPEG=0
+# programs) reads. OpenCV's GStreamer and FireWire (libdc1394, which starts
+# libusb) video backends are not probed: their initialisation leaks inside
+# those libraries (LeakSanitizer), and vloc reads no video through them
+# (video files go through FFmpeg, cameras through vloc's own V4L2 and
+# libcamera backends).
+export OPENCV_VIDEOIO_PRIORITY_GSTREAMER=0 OPENCV_VIDEOIO_PRIORITY_FIREWIRE=0
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:suppressions=$supp/ubsan.supp"
 
 start=$(date +%s)

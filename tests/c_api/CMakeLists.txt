@@ -19,12 +19,17 @@ set_tests_properties(find_package_test PROPERTIES
 string(REGEX MATCHALL "-f(no-)?sanitize[-a-z]*=[^ ]+" _vloc_san_flags "${CMAKE_CXX_FLAGS}")
 if(_vloc_san_flags)
   string(REPLACE ";" " " _vloc_san_flags "${_vloc_san_flags}")
+  # Link-only sanitizer options (scripts/sanitize.sh: -fsanitize-link-c++-runtime for C programs).
+  string(REGEX MATCHALL "-fsanitize-link-[^ ]+" _vloc_san_link "${CMAKE_EXE_LINKER_FLAGS}")
+  string(REPLACE ";" " " _vloc_san_link "${_vloc_san_link}")
   set(VLOC_PACKAGE_TEST_ENVIRONMENT
     "VLOC_PACKAGE_TEST_CC=${CMAKE_C_COMPILER}" "VLOC_PACKAGE_TEST_CXX=${CMAKE_CXX_COMPILER}"
-    "VLOC_PACKAGE_TEST_FLAGS=${_vloc_san_flags}" PARENT_SCOPE)
+    "VLOC_PACKAGE_TEST_FLAGS=${_vloc_san_flags}"
+    "VLOC_PACKAGE_TEST_LDFLAGS=${_vloc_san_flags} ${_vloc_san_link}" PARENT_SCOPE)
   set_property(TEST find_package_test APPEND PROPERTY ENVIRONMENT
     "VLOC_PACKAGE_TEST_CC=${CMAKE_C_COMPILER}" "VLOC_PACKAGE_TEST_CXX=${CMAKE_CXX_COMPILER}"
-    "VLOC_PACKAGE_TEST_FLAGS=${_vloc_san_flags}")
+    "VLOC_PACKAGE_TEST_FLAGS=${_vloc_san_flags}"
+    "VLOC_PACKAGE_TEST_LDFLAGS=${_vloc_san_flags} ${_vloc_san_link}")
 endif()
 
 # A dataset query as a binary PGM, for the API tests below (no codec in C).

@@ -18,7 +18,7 @@ san_flags=${VLOC_PACKAGE_TEST_FLAGS:-}
 san_args=()
 if [ -n "$san_flags" ]; then
   san_args=(-DCMAKE_C_COMPILER="${VLOC_PACKAGE_TEST_CC:-cc}" -DCMAKE_CXX_COMPILER="${VLOC_PACKAGE_TEST_CXX:-c++}"
-            -DCMAKE_C_FLAGS="$san_flags" -DCMAKE_CXX_FLAGS="$san_flags" -DCMAKE_EXE_LINKER_FLAGS="$san_flags")
+            -DCMAKE_C_FLAGS="$san_flags" -DCMAKE_CXX_FLAGS="$san_flags" -DCMAKE_EXE_LINKER_FLAGS="${VLOC_PACKAGE_TEST_LDFLAGS:-$san_flags}")
 fi
 status=0
 run() {  # NAME CONFIGURE_ARGS...
@@ -48,7 +48,7 @@ run static -DCMAKE_PREFIX_PATH="$prefix" -DVLOC_CONSUMER=static
 run c-static -DCMAKE_PREFIX_PATH="$prefix" -DVLOC_CONSUMER=c-static
 run build-tree -Dvloc_DIR="$build" -DVLOC_CONSUMER=shared
 pc=$work/uses_pkgconfig
-if PKG_CONFIG_PATH="$prefix/lib/pkgconfig" ${VLOC_PACKAGE_TEST_CC:-cc} $san_flags -std=c99 -Wall -Wextra -Werror -pedantic \
+if PKG_CONFIG_PATH="$prefix/lib/pkgconfig" ${VLOC_PACKAGE_TEST_CC:-cc} ${VLOC_PACKAGE_TEST_LDFLAGS:-$san_flags} -std=c99 -Wall -Wextra -Werror -pedantic \
      "$src/tests/c_api/c99_map_info.c" -o "$pc" \
      $(PKG_CONFIG_PATH="$prefix/lib/pkgconfig" pkg-config --cflags --libs vloc); then
   rc=0

@@ -23,7 +23,7 @@ san_args=()
 if [ -n "${VLOC_PACKAGE_TEST_FLAGS:-}" ]; then
   f=$VLOC_PACKAGE_TEST_FLAGS
   san_args=(-DCMAKE_C_COMPILER="${VLOC_PACKAGE_TEST_CC:-cc}" -DCMAKE_CXX_COMPILER="${VLOC_PACKAGE_TEST_CXX:-c++}"
-            -DCMAKE_C_FLAGS="$f" -DCMAKE_CXX_FLAGS="$f" -DCMAKE_EXE_LINKER_FLAGS="$f"
+            -DCMAKE_C_FLAGS="$f" -DCMAKE_CXX_FLAGS="$f" -DCMAKE_EXE_LINKER_FLAGS="${VLOC_PACKAGE_TEST_LDFLAGS:-$f}"
             -DCMAKE_SHARED_LINKER_FLAGS="$f")
 fi
 cmake -S "$work/samples" -B "$work/build" -DCMAKE_PREFIX_PATH="$work/prefix" \
