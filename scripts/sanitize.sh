@@ -21,8 +21,9 @@ case "$kind" in
 esac
 command -v clang++ >/dev/null || { echo "sanitize: clang++ not found" >&2; exit 2; }
 # A C program (c_app, the C API tests) linked against sanitised libvloc needs
-# UBSan's C++ part (vptr checks) too, which clang links only for C++ links.
-link="-fsanitize-link-c++-runtime"
+# UBSan's C++ part (vptr checks) too, which clang links only for C++ links, and
+# the libstdc++ that part uses.
+link="-fsanitize-link-c++-runtime -lstdc++"
 src=$(pwd)
 supp=$src/tests/sanitizers
 jobs=${VLOC_JOBS:-$(nproc)}

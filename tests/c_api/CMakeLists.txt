@@ -21,7 +21,9 @@ if(_vloc_san_flags)
   string(REPLACE ";" " " _vloc_san_flags "${_vloc_san_flags}")
   # Link-only sanitizer options (scripts/sanitize.sh: -fsanitize-link-c++-runtime for C programs).
   string(REGEX MATCHALL "-fsanitize-link-[^ ]+" _vloc_san_link "${CMAKE_EXE_LINKER_FLAGS}")
-  string(REPLACE ";" " " _vloc_san_link "${_vloc_san_link}")
+  if(_vloc_san_link)
+    set(_vloc_san_link "${_vloc_san_link} -lstdc++")  # what UBSan's C++ part needs in a C link
+  endif()
   set(VLOC_PACKAGE_TEST_ENVIRONMENT
     "VLOC_PACKAGE_TEST_CC=${CMAKE_C_COMPILER}" "VLOC_PACKAGE_TEST_CXX=${CMAKE_CXX_COMPILER}"
     "VLOC_PACKAGE_TEST_FLAGS=${_vloc_san_flags}"
