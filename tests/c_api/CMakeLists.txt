@@ -60,6 +60,9 @@ set_tests_properties(c99_struct_sizes PROPERTIES
 # vloc.hpp alone (and the standard library) against the shared library.
 add_executable(cpp_wrapper_test cpp_wrapper_test.cc)
 target_link_libraries(cpp_wrapper_test PRIVATE vloc::vloc GTest::gtest GTest::gtest_main)
+# vloc.hpp is C++17 (and the test uses 3-argument std::hypot); vloc::vloc itself
+# asks for no standard, and clang 14 defaults to C++14.
+target_compile_features(cpp_wrapper_test PRIVATE cxx_std_17)
 target_compile_definitions(cpp_wrapper_test PRIVATE
   VLOC_TEST_MAP="${PROJECT_BINARY_DIR}/test_maps/virtual-gallery.vloc"
   VLOC_TEST_QUERY_PGM="${CMAKE_CURRENT_BINARY_DIR}/query.pgm")
