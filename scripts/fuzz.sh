@@ -59,6 +59,10 @@ seed_dir() {  # TARGET: the generated seeds that suit it, if any
   esac
 }
 
+# UBSan's checks are recoverable in these builds (only printed): halting turns
+# each report into a crash that libFuzzer keeps.
+export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:${UBSAN_OPTIONS:-}"
+export ASAN_OPTIONS="detect_leaks=1:${ASAN_OPTIONS:-}"
 status=0
 for t in "${targets[@]}"; do
   corpus=$dir/corpus/$t crashes=$dir/crashes/$t
