@@ -3,6 +3,7 @@
 
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -126,6 +127,19 @@ TEST_F(MapFileTest, TruncationAtAnyLengthIsReported) {
     std::vector<uint8_t> cut(bytes_.begin(), bytes_.begin() + long(n));
     const Status st = OpenBytes(cut);
     EXPECT_EQ(st.code, vloc::StatusCode::kMapTruncated) << "length " << n << ": " << st.message;
+  }
+}
+
+// Found by fuzz_map_blocks (tests/fuzz/corpus/fuzz_map_blocks/crash-codec-nan):
+// a NaN in the descriptor codec, with checksums that match, made every query
+// descriptor NaN, and its conversion to int8 undefined behaviour.
+TEST_F(MapFileTest, NonFiniteDescriptorCodecIsCorrupt) {
+  for (int which = 0; which < 2; ++which) {
+    MapData m = map_;
+    (which == 0 ? m.codec.mean[5] : m.codec.basis[7]) = std::numeric_limits<float>::quiet_NaN();
+    const Status st = OpenBytes(SerializeMap(m));
+    EXPECT_EQ(st.code, vloc::StatusCode::kMapCorrupt) << st.message;
+    EXPECT_NE(st.message.find("codec"), std::string::npos) << st.message;
   }
 }
 

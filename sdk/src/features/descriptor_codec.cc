@@ -83,7 +83,9 @@ void EncodeDescriptors(const DescriptorCodecView& codec, const float* sift, size
     proj.noalias() = basis * (row - mean);
     for (uint32_t r = 0; r < d; ++r) {
       const float q = std::round(proj[r] * codec.scale);
-      out[i * d + r] = static_cast<int8_t>(std::clamp(q, -127.0f, 127.0f));
+      // NaN (a codec with a NaN, which only a damaged map carries) becomes 0:
+      // clamp passes NaN through, and NaN to int8_t is undefined behaviour.
+      out[i * d + r] = q == q ? static_cast<int8_t>(std::clamp(q, -127.0f, 127.0f)) : int8_t(0);
     }
   }
 }

@@ -138,6 +138,14 @@ Status MapView::Open(const uint8_t* data, size_t size, MapView* out) {
       !std::isfinite(codec->scale()) || codec->scale() <= 0) {
     return Corrupt("descriptor codec does not match the descriptors");
   }
+  // 128 x dim floats at most: cheap, and a NaN there would turn every query
+  // descriptor into NaN.
+  for (const float v : *codec->mean()) {
+    if (!std::isfinite(v)) return Corrupt("descriptor codec mean is not finite");
+  }
+  for (const float v : *codec->basis()) {
+    if (!std::isfinite(v)) return Corrupt("descriptor codec basis is not finite");
+  }
   const auto* images = root->images();
   uint64_t expect_begin = 0;
   for (flatbuffers::uoffset_t i = 0; i < images->size(); ++i) {
