@@ -7,7 +7,11 @@
 // features). Buffers always hold what vloc.h says a caller must pass for the
 // given width, height, stride and format, so that a crash is the SDK's bug,
 // never the harness's.
+#ifdef VLOC_FUZZED_DATA_PROVIDER_H  // the replay build (tests/fuzz/replay.cmake), e.g. with gcc
+#include VLOC_FUZZED_DATA_PROVIDER_H
+#else
 #include <fuzzer/FuzzedDataProvider.h>
+#endif
 
 #include <algorithm>
 #include <cmath>

@@ -3,12 +3,15 @@
 # in the plain build and under scripts/sanitize.sh address, with the harness
 # linked to replay_main.cc instead of libFuzzer. Included from tests/.
 set(_fuzz ${PROJECT_SOURCE_DIR}/tests/fuzz)
-# FuzzedDataProvider.h is header-only and ships with clang; a gcc build finds it there.
-find_path(VLOC_FUZZED_DATA_PROVIDER_DIR fuzzer/FuzzedDataProvider.h
-  PATHS /usr/lib/llvm-19/lib/clang/19/include /usr/lib/llvm-18/lib/clang/18/include
-        /usr/lib/llvm-17/lib/clang/17/include /usr/lib/llvm-16/lib/clang/16/include
-        /usr/lib/llvm-15/lib/clang/15.0.7/include /usr/lib/llvm-15/lib/clang/15.0.6/include
-        /usr/lib/llvm-14/lib/clang/14.0.6/include)
+# FuzzedDataProvider.h is header-only and ships with clang; a gcc build takes it
+# from there by its full path (clang's include folder itself would shadow gcc's
+# own headers).
+file(GLOB VLOC_FUZZED_DATA_PROVIDER_H /usr/lib/llvm-*/lib/clang/*/include/fuzzer/FuzzedDataProvider.h)
+list(SORT VLOC_FUZZED_DATA_PROVIDER_H)
+list(LENGTH VLOC_FUZZED_DATA_PROVIDER_H _n)
+if(_n GREATER 0)
+  list(GET VLOC_FUZZED_DATA_PROVIDER_H -1 VLOC_FUZZED_DATA_PROVIDER_H)
+endif()
 
 # vloc_add_fuzz_replay(TARGET SOURCES...)
 function(vloc_add_fuzz_replay target)
@@ -17,8 +20,9 @@ function(vloc_add_fuzz_replay target)
   endif()
   add_executable(replay_${target} ${ARGN} ${_fuzz}/replay_main.cc ${_fuzz}/fuzz_util.cc)
   target_include_directories(replay_${target} PRIVATE ${_fuzz} ${PROJECT_SOURCE_DIR})
-  if(VLOC_FUZZED_DATA_PROVIDER_DIR)
-    target_include_directories(replay_${target} SYSTEM PRIVATE ${VLOC_FUZZED_DATA_PROVIDER_DIR})
+  if(VLOC_FUZZED_DATA_PROVIDER_H)
+    target_compile_definitions(replay_${target} PRIVATE
+      VLOC_FUZZED_DATA_PROVIDER_H="${VLOC_FUZZED_DATA_PROVIDER_H}")
   endif()
   target_link_libraries(replay_${target} PRIVATE vloc_test_support vloc_maps vloc_core)
   add_test(NAME fuzz_replay.${target} COMMAND replay_${target} ${_fuzz}/corpus/${target})
@@ -28,6 +32,6 @@ vloc_add_fuzz_replay(fuzz_map_open ${_fuzz}/fuzz_map_open.cc)
 vloc_add_fuzz_replay(fuzz_map_blocks ${_fuzz}/fuzz_map_blocks.cc)
 vloc_add_fuzz_replay(fuzz_kapture ${_fuzz}/fuzz_kapture.cc)
 vloc_add_fuzz_replay(fuzz_colmap_text ${_fuzz}/fuzz_colmap_text.cc)
-if(VLOC_FUZZED_DATA_PROVIDER_DIR)
+if(VLOC_FUZZED_DATA_PROVIDER_H)
   vloc_add_fuzz_replay(fuzz_localize ${_fuzz}/fuzz_localize.cc)
 endif()
