@@ -344,6 +344,15 @@ void ClipToBand(float u, float b, int* lo, int* hi) {
   }
   float a = (-half - b) / u, c = (half - b) / u;
   if (a > c) std::swap(a, c);
+  // Bounded to just beyond [*lo, *hi] before the int conversion (a tiny u
+  // gives values beyond int's range, undefined behaviour to convert); the
+  // result is the same, and NaN narrows to nothing.
+  if (!(a == a) || !(c == c)) {
+    *hi = *lo - 1;
+    return;
+  }
+  a = std::min(std::max(a, float(*lo) - 2.f), float(*hi) + 2.f);
+  c = std::min(std::max(c, float(*lo) - 2.f), float(*hi) + 2.f);
   *lo = std::max(*lo, int(std::floor(a)) - 1);
   *hi = std::min(*hi, int(std::ceil(c)) + 1);
 }

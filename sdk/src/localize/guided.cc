@@ -41,10 +41,12 @@ class FeatureGrid {
   // [x - r, x + r] x [y - r, y + r] touches.
   template <typename Fn>
   void ForEachNear(const Eigen::Vector2d& p, double r, const Fn& fn) const {
-    const int c0 = Clamp(int(std::floor((p.x() - r) / cell_)), cols_);
-    const int c1 = Clamp(int(std::floor((p.x() + r) / cell_)), cols_);
-    const int r0 = Clamp(int(std::floor((p.y() - r) / cell_)), rows_);
-    const int r1 = Clamp(int(std::floor((p.y() + r) / cell_)), rows_);
+    // A damaged map's point can project to NaN: nothing is near it.
+    if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(r)) return;
+    const int c0 = Clamp(std::floor((p.x() - r) / cell_), cols_);
+    const int c1 = Clamp(std::floor((p.x() + r) / cell_), cols_);
+    const int r0 = Clamp(std::floor((p.y() - r) / cell_), rows_);
+    const int r1 = Clamp(std::floor((p.y() + r) / cell_), rows_);
     for (int row = r0; row <= r1; ++row) {
       for (int col = c0; col <= c1; ++col) {
         const size_t c = size_t(row * cols_ + col);
@@ -55,9 +57,12 @@ class FeatureGrid {
 
  private:
   static int Clamp(int v, int n) { return std::min(std::max(v, 0), n - 1); }
+  // Clamped in double first: a value beyond int's range (or NaN) converted to
+  // int is undefined behaviour. NaN gives cell 0.
+  static int Clamp(double v, int n) { return v > 0 ? (v < n - 1 ? int(v) : n - 1) : 0; }
   int CellOf(const Eigen::Vector2d& p) const {
-    return Clamp(int(std::floor(p.y() / cell_)), rows_) * cols_ +
-           Clamp(int(std::floor(p.x() / cell_)), cols_);
+    return Clamp(std::floor(p.y() / cell_), rows_) * cols_ +
+           Clamp(std::floor(p.x() / cell_), cols_);
   }
   double cell_;
   int cols_, rows_;
