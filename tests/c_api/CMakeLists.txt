@@ -14,6 +14,25 @@ add_test(NAME find_package_test
           ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test_maps/virtual-gallery.vloc)
 set_tests_properties(find_package_test PROPERTIES
   FIXTURES_REQUIRED vloc_data_maps SKIP_RETURN_CODE 77 TIMEOUT 600)
+# A sanitised build's libraries need the consumer linked with the same
+# sanitizer runtime: its compilers and -fsanitize flags go to the consumers.
+string(REGEX MATCHALL "-f(no-)?sanitize[-a-z]*=[^ ]+" _vloc_san_flags "${CMAKE_CXX_FLAGS}")
+if(_vloc_san_flags)
+  string(REPLACE ";" " " _vloc_san_flags "${_vloc_san_flags}")
+  # Link-only sanitizer options (scripts/sanitize.sh: -fsanitize-link-c++-runtime for C programs).
+  string(REGEX MATCHALL "-fsanitize-link-[^ ]+" _vloc_san_link "${CMAKE_EXE_LINKER_FLAGS}")
+  if(_vloc_san_link)
+    set(_vloc_san_link "${_vloc_san_link} -lstdc++")  # what UBSan's C++ part needs in a C link
+  endif()
+  set(VLOC_PACKAGE_TEST_ENVIRONMENT
+    "VLOC_PACKAGE_TEST_CC=${CMAKE_C_COMPILER}" "VLOC_PACKAGE_TEST_CXX=${CMAKE_CXX_COMPILER}"
+    "VLOC_PACKAGE_TEST_FLAGS=${_vloc_san_flags}"
+    "VLOC_PACKAGE_TEST_LDFLAGS=${_vloc_san_flags} ${_vloc_san_link}" PARENT_SCOPE)
+  set_property(TEST find_package_test APPEND PROPERTY ENVIRONMENT
+    "VLOC_PACKAGE_TEST_CC=${CMAKE_C_COMPILER}" "VLOC_PACKAGE_TEST_CXX=${CMAKE_CXX_COMPILER}"
+    "VLOC_PACKAGE_TEST_FLAGS=${_vloc_san_flags}"
+    "VLOC_PACKAGE_TEST_LDFLAGS=${_vloc_san_flags} ${_vloc_san_link}")
+endif()
 
 # A dataset query as a binary PGM, for the API tests below (no codec in C).
 set(VLOC_C_API_QUERY_JPG
@@ -52,6 +71,9 @@ set_tests_properties(bad_input_table PROPERTIES
 # vloc.hpp alone (and the standard library) against the shared library.
 add_executable(cpp_wrapper_test cpp_wrapper_test.cc)
 target_link_libraries(cpp_wrapper_test PRIVATE vloc::vloc GTest::gtest GTest::gtest_main)
+# vloc.hpp is C++17 (and the test uses 3-argument std::hypot); vloc::vloc itself
+# asks for no standard, and clang 14 defaults to C++14.
+target_compile_features(cpp_wrapper_test PRIVATE cxx_std_17)
 target_compile_definitions(cpp_wrapper_test PRIVATE
   VLOC_TEST_MAP="${PROJECT_BINARY_DIR}/test_maps/virtual-gallery.vloc"
   VLOC_TEST_QUERY_PGM="${CMAKE_CURRENT_BINARY_DIR}/query.pgm")

@@ -3,6 +3,7 @@
 
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -23,7 +24,8 @@ struct AlignedBytes {
   std::vector<uint64_t> storage;
   size_t size = 0;
   explicit AlignedBytes(const std::vector<uint8_t>& b) : storage((b.size() + 7) / 8 + 1), size(b.size()) {
-    std::memcpy(storage.data(), b.data(), b.size());
+    // An empty vector's data() may be NULL, which memcpy must not get even for 0 bytes.
+    if (!b.empty()) std::memcpy(storage.data(), b.data(), b.size());
   }
   uint8_t* data() { return reinterpret_cast<uint8_t*>(storage.data()); }
 };
@@ -125,6 +127,19 @@ TEST_F(MapFileTest, TruncationAtAnyLengthIsReported) {
     std::vector<uint8_t> cut(bytes_.begin(), bytes_.begin() + long(n));
     const Status st = OpenBytes(cut);
     EXPECT_EQ(st.code, vloc::StatusCode::kMapTruncated) << "length " << n << ": " << st.message;
+  }
+}
+
+// Found by fuzz_map_blocks (tests/fuzz/corpus/fuzz_map_blocks/crash-codec-nan):
+// a NaN in the descriptor codec, with checksums that match, made every query
+// descriptor NaN, and its conversion to int8 undefined behaviour.
+TEST_F(MapFileTest, NonFiniteDescriptorCodecIsCorrupt) {
+  for (int which = 0; which < 2; ++which) {
+    MapData m = map_;
+    (which == 0 ? m.codec.mean[5] : m.codec.basis[7]) = std::numeric_limits<float>::quiet_NaN();
+    const Status st = OpenBytes(SerializeMap(m));
+    EXPECT_EQ(st.code, vloc::StatusCode::kMapCorrupt) << st.message;
+    EXPECT_NE(st.message.find("codec"), std::string::npos) << st.message;
   }
 }
 
