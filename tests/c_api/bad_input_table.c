@@ -436,12 +436,14 @@ static void localize_cases(query* q) {
   im.width = im.height = 1;
   im.data = tiny;
   im.stride = 0;
-  loc_case(q, C_ZERO, "a 1x1 image", &im, &q->camera, NULL, NULL, NULL,
-           INV | BIT(VLOC_NOT_LOCALISED));
+  loc_case(q, C_ZERO, "a 1x1 image", &im, &q->camera, NULL, NULL, NULL, INV);
   im = q->image;
   im.height = 1;
-  loc_case(q, C_ZERO, "a 1-row image", &im, &q->camera, NULL, NULL, NULL,
-           INV | BIT(VLOC_NOT_LOCALISED));
+  loc_case(q, C_ZERO, "a 1-row image (1920x1)", &im, &q->camera, NULL, NULL, NULL, INV);
+  im = q->image;
+  im.width = 15;
+  im.stride = q->image.width;
+  loc_case(q, C_ZERO, "15 pixels wide", &im, &q->camera, NULL, NULL, NULL, INV);
   im = q->image;
   im.width = 70000;
   im.stride = 70000;
