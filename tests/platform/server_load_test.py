@@ -103,6 +103,31 @@ def rss_kb(pid):
     return -1
 
 
+class RssPeak:
+    """The highest VmRSS of `pid` while sampled every 20 ms. Between requests the
+    server's resident size swings by about 28 MB (a large request buffer held
+    or trimmed), so a single reading after a round may land on either side of
+    the swing; the peak over a round does not, and a leak raises it round by
+    round."""
+
+    def __init__(self, pid):
+        self.pid, self.peak, self.stop = pid, rss_kb(pid), threading.Event()
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _run(self):
+        while not self.stop.wait(0.02):
+            try:
+                self.peak = max(self.peak, rss_kb(self.pid))
+            except OSError:
+                return
+
+    def done(self):
+        self.stop.set()
+        self.thread.join()
+        return max(self.peak, rss_kb(self.pid))
+
+
 class Check(Exception):
     pass
 
@@ -345,6 +370,7 @@ def main():
         # round: the 64 connection threads' stacks and buffers are first
         # touched over a full round.
         t0 = time.monotonic()
+        warm_peak = RssPeak(proc.pid)
         _, warm_failures = run_clients(port, queries, [plan_for(100 + i, REQUESTS) for i in range(CLIENTS)])
         # Then a request on every connection thread at once (each holds its
         # thread while its headers are incomplete), so that each thread's
@@ -361,15 +387,16 @@ def main():
             if not s.recv(16).startswith(b"HTTP/1.1 200"):
                 warm_failures.append("warm-up: a held /health request failed")
             s.close()
-        rss_warm = rss_kb(proc.pid)
-        print("warm-up: %d clients x %d requests in %.1f s, VmRSS %d kB" % (
+        rss_warm = warm_peak.done()
+        print("warm-up: %d clients x %d requests in %.1f s, peak VmRSS %d kB" % (
             CLIENTS, REQUESTS, time.monotonic() - t0, rss_warm))
 
         t0 = time.monotonic()
+        run_peak = RssPeak(proc.pid)
         stats, failures = run_clients(port, queries, [plan_for(i, REQUESTS) for i in range(CLIENTS)])
         wall = time.monotonic() - t0
         alive = proc.poll() is None
-        rss_after = rss_kb(proc.pid) if alive else -1
+        rss_after = run_peak.done() if alive else -1
         failures = warm_failures + failures
 
         print("load: %d clients x %d requests in %.1f s" % (CLIENTS, REQUESTS, wall))
@@ -379,7 +406,7 @@ def main():
             bad = sum(1 for s in stats[kind] if not s[1])
             print("%-11s %6d %6d %10.1f %10.1f %10.1f" % (kind, len(t), bad, percentile(t, 50),
                                                           percentile(t, 99), max(t)))
-        print("VmRSS after warm-up %d kB, after the run %d kB (%+.1f%%)" % (
+        print("peak VmRSS during warm-up %d kB, during the run %d kB (%+.1f%%)" % (
             rss_warm, rss_after, 100.0 * (rss_after - rss_warm) / max(1, rss_warm)))
         if not alive:
             failures.append("the server died during the run (exit %s)" % proc.returncode)
