@@ -60,8 +60,13 @@ void Localize(const httplib::Request& req, httplib::Response& res) {
     return;
   }
   // A request that passes has what vloc_localize needs.
+  // The intrinsics are given (fx, fy > 0), or none is and the server takes
+  // them from EXIF (the camera then holds only the distortion).
+  const bool camera_ok = q.intrinsics_from_exif
+                             ? q.camera.fx == 0 && q.camera.fy == 0 && q.camera.struct_size != 0
+                             : q.camera.fx > 0 && q.camera.fy > 0;
   if (q.image.empty() || q.width == 0 || q.height == 0 || q.width > limits.max_side ||
-      q.height > limits.max_side || !(q.camera.fx > 0) || !(q.camera.fy > 0)) {
+      q.height > limits.max_side || !camera_ok) {
     __builtin_trap();
   }
   res.set_content("ok", "text/plain");
