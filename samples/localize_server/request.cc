@@ -4,6 +4,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <optional>
 
 namespace vloc_server {
@@ -218,7 +219,12 @@ bool ParseLocalizeRequest(const httplib::Request& req, const Limits& limits, Loc
 }
 
 int HttpStatusForVlocStatus(vloc_status status) {
-  switch (status) {
+  // Read as the integer: a value outside the enum (999 in the test) loaded as
+  // vloc_status is undefined behaviour (UBSan found it).
+  uint32_t code;
+  static_assert(sizeof(code) == sizeof(status), "vloc_status is 4 bytes");
+  std::memcpy(&code, &status, sizeof(code));
+  switch (code) {
     case VLOC_OK:
     case VLOC_NOT_LOCALISED:
       return 200;
