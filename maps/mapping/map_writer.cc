@@ -170,32 +170,39 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
 
   std::vector<uint8_t> file(kMapHeaderSize + fbb.GetSize());
   std::memcpy(file.data() + kMapHeaderSize, fbb.GetBufferPointer(), fbb.GetSize());
-  uint8_t* payload = file.data() + kMapHeaderSize;
+  if (EnumerateSections(fb::GetMap(file.data() + kMapHeaderSize)).size() != num_sections) {
+    throw Error(StatusCode::kInternal, "map: section count");
+  }
+  SealMapFile(file.data(), file.size());
+  st.file_bytes = file.size();
+  if (stats) *stats = st;
+  return file;
+}
+
+void SealMapFile(uint8_t* file, size_t size) {
+  uint8_t* payload = file + kMapHeaderSize;
+  const size_t payload_size = size - kMapHeaderSize;
   fb::Map* root = fb::GetMutableMap(payload);
   const std::vector<SectionRange> sections = EnumerateSections(root);
-  if (sections.size() != num_sections) throw Error(StatusCode::kInternal, "map: section count");
-  auto* msums = root->mutable_checksums();
+  auto* sums = root->mutable_checksums();
   flatbuffers::uoffset_t slot = 0;
   for (const SectionRange& r : sections) {
-    fb::SectionChecksum* c = msums->GetMutableObject(slot++);
+    fb::SectionChecksum* c = sums->GetMutableObject(slot++);
     c->mutate_section(r.section);
     c->mutate_xxh3(Hash64(r.data, r.bytes));
   }
   // Meta last: it skips the checksum vector, so patching that does not change it.
-  fb::SectionChecksum* meta = msums->GetMutableObject(slot);
+  fb::SectionChecksum* meta = sums->GetMutableObject(slot);
   meta->mutate_section(uint8_t(fb::Section::Meta));
-  meta->mutate_xxh3(MetaChecksum(payload, fbb.GetSize(), root, sections));
+  meta->mutate_xxh3(MetaChecksum(payload, payload_size, root, sections));
 
   MapHeader header;
   std::memcpy(header.magic, kMapMagic, sizeof(header.magic));
   header.schema_version = kSchemaVersion;
   header.header_size = kMapHeaderSize;
-  header.payload_size = fbb.GetSize();
+  header.payload_size = payload_size;
   header.header_hash = Hash64(&header, offsetof(MapHeader, header_hash));
-  std::memcpy(file.data(), &header, sizeof(header));
-  st.file_bytes = file.size();
-  if (stats) *stats = st;
-  return file;
+  std::memcpy(file, &header, sizeof(header));
 }
 
 Status WriteMap(const MapData& map, const std::string& path, MapWriteStats* stats) {

@@ -24,6 +24,12 @@ struct MapWriteStats {
 // on data that cannot be stored (e.g. a keypoint out of range).
 std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats = nullptr);
 
+// Writes the section checksums, the Meta checksum and the preamble of a map
+// file of `size` bytes whose payload (a verified Map FlatBuffer with a
+// checksum vector of one entry per section plus Meta) is in place after the
+// preamble. SerializeMap ends with it; the fuzz harness re-seals mutated maps.
+void SealMapFile(uint8_t* file, size_t size);
+
 // Writes via a temporary file, fsync and rename: never a half-written map.
 Status WriteMap(const MapData& map, const std::string& path, MapWriteStats* stats = nullptr);
 

@@ -13,6 +13,7 @@
 #include "map/map_format.h"
 #include "map/sections.h"
 #include "map/vloc_map_generated.h"
+#include "mapping/map_writer.h"
 
 namespace vloc {
 namespace fuzz {
@@ -58,33 +59,17 @@ void ScratchDir::Write(const std::string& relative, const std::string& bytes) {
 
 bool FixMapChecksums(uint8_t* file, size_t size) {
   if (size < kMapHeaderSize) return false;
-  MapHeader header;
-  std::memcpy(header.magic, kMapMagic, sizeof(header.magic));
-  header.schema_version = kSchemaVersion;
-  header.header_size = kMapHeaderSize;
-  header.payload_size = size - kMapHeaderSize;
-  header.header_hash = Hash64(&header, offsetof(MapHeader, header_hash));
-  std::memcpy(file, &header, sizeof(header));
-
   uint8_t* payload = file + kMapHeaderSize;
   const size_t payload_size = size - kMapHeaderSize;
   if (payload_size > FLATBUFFERS_MAX_BUFFER_SIZE || !fb::MapBufferHasIdentifier(payload)) return false;
   flatbuffers::Verifier verifier(payload, payload_size, 64, 1000000);
   if (!fb::VerifyMapBuffer(verifier)) return false;
-  fb::Map* root = fb::GetMutableMap(payload);
-  if (root->checksums() == nullptr) return false;
-  const std::vector<SectionRange> sections = EnumerateSections(root);
-  auto* sums = root->mutable_checksums();
-  if (sums->size() != sections.size() + 1) return false;
-  flatbuffers::uoffset_t slot = 0;
-  for (const SectionRange& r : sections) {
-    fb::SectionChecksum* c = sums->GetMutableObject(slot++);
-    c->mutate_section(r.section);
-    c->mutate_xxh3(Hash64(r.data, r.bytes));
+  const fb::Map* root = fb::GetMap(payload);
+  if (root->checksums() == nullptr ||
+      root->checksums()->size() != EnumerateSections(root).size() + 1) {
+    return false;
   }
-  fb::SectionChecksum* meta = sums->GetMutableObject(slot);
-  meta->mutate_section(uint8_t(fb::Section::Meta));
-  meta->mutate_xxh3(MetaChecksum(payload, payload_size, root, sections));
+  SealMapFile(file, size);
   return true;
 }
 
