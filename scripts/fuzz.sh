@@ -45,8 +45,9 @@ if [ ! -d "$seeds" ]; then
     # COLMAP text: one PINHOLE camera and up to 8 posed images from the trajectories.
     if [ -f "$split/sensors/trajectories.txt" ]; then
       { echo "# Camera list"; echo "1 PINHOLE 640 480 500 500 320 240"; printf '\0'
-        grep -v '^#' "$split/sensors/trajectories.txt" | head -8 |
-          awk -F', *' 'NF >= 9 { printf "%d %s %s %s %s %s %s %s 1 img%d.jpg\n\n", NR, $3, $4, $5, $6, $7, $8, $9, NR }'
+        # One awk, no head: under pipefail a writer cut off by head exits 141.
+        awk -F', *' '!/^#/ && NF >= 9 && n < 8 { n++; printf "%d %s %s %s %s %s %s %s 1 img%d.jpg\n\n", n, $3, $4, $5, $6, $7, $8, $9, n }' \
+          "$split/sensors/trajectories.txt"
       } > "$seeds/colmap/$name"
     fi
   done
