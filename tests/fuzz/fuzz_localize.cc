@@ -85,6 +85,23 @@ void SetEnum(T* s, E T::*field, uint32_t v) {
   std::memcpy(&(s->*field), &v, sizeof(v));
 }
 
+// A texture for the frames' pixels: blocks and a product pattern, with rows as
+// long as the longest image row a frame can have (2048 px x 4 bytes, plus the
+// largest extra stride); a frame's row y is the texture's row y mod kTextureRows.
+constexpr size_t kTexturePitch = 2048 * 4 + 64, kTextureRows = 2048;
+const std::vector<uint8_t>& Texture() {
+  static const std::vector<uint8_t> t = [] {
+    std::vector<uint8_t> v(kTexturePitch * kTextureRows);
+    for (size_t y = 0; y < kTextureRows; ++y) {
+      for (size_t x = 0; x < kTexturePitch; ++x) {
+        v[y * kTexturePitch + x] = uint8_t(((x / 7 + y / 5) % 2) * 120 + (x * y) % 61);
+      }
+    }
+    return v;
+  }();
+  return t;
+}
+
 struct Frame {
   vloc_image image;
   std::vector<uint8_t> pixels, uv;
@@ -120,10 +137,13 @@ void MakeFrame(FuzzedDataProvider& p, Frame* f) {
   f->image.uv_stride = uv_stride;
   const size_t uv_plane = size_t((h + 1) / 2) * std::max({uv_stride, stride, row});
   f->pixels.assign(plane + (nv12 && !separate_uv ? uv_plane : 0) + 1, 0);
+  // Rows of the texture, copied: a loop over every byte here, instrumented
+  // for coverage, took 90% of each execution.
   const uint32_t pitch = std::max(stride, row);
-  for (size_t i = 0; i + 1 < f->pixels.size(); ++i) {
-    const size_t x = pitch ? i % pitch : 0, y = pitch ? i / pitch : 0;
-    f->pixels[i] = uint8_t(((x / 7 + y / 5) % 2) * 120 + (x * y) % 61);
+  const std::vector<uint8_t>& texture = Texture();
+  for (size_t at = 0, y = 0; pitch && at + 1 < f->pixels.size(); at += pitch, ++y) {
+    const size_t n = std::min<size_t>(pitch, f->pixels.size() - 1 - at);
+    std::memcpy(f->pixels.data() + at, texture.data() + (y % kTextureRows) * kTexturePitch, n);
   }
   const std::vector<uint8_t> noise = p.ConsumeBytes<uint8_t>(p.ConsumeIntegralInRange<size_t>(0, 4096));
   for (size_t i = 0; i < noise.size() && i < f->pixels.size(); ++i) f->pixels[i * 131 % f->pixels.size()] ^= noise[i];

@@ -5,11 +5,16 @@
 // map that opens is then used as an app would: a localizer localises a small
 // textured query image through the C API (keypoint blocks decoded, the forest
 // searched), and every block is decoded and the forest searched directly.
-// Seeds: make_seed_map's maps.
+// The localisation, a SIFT extraction per call, costs ten times the rest, so it
+// runs for one input in kLocalizeEvery (chosen by a hash of the input, so a
+// replay does the same): coverage still guides the fuzzer into the localizer,
+// and the decoders get ten times the executions. Seeds: make_seed_map's maps.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <functional>
+#include <string_view>
 #include <vector>
 
 #include "fuzz_util.h"
@@ -20,6 +25,7 @@
 namespace {
 
 constexpr uint32_t kQueryWidth = 96, kQueryHeight = 72;
+constexpr size_t kLocalizeEvery = 16;
 
 // Grey blobs on a gradient: enough corners and blobs for SIFT to keep features.
 std::vector<uint8_t> MakeQuery() {
@@ -57,7 +63,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   options.prior_max_features = 64;
   options.ransac_max_iterations = 50;
   vloc_localizer* loc = nullptr;
-  if (vloc_localizer_create(map, &options, &loc, message, sizeof(message)) == VLOC_OK) {
+  const bool localize =
+      std::hash<std::string_view>{}(std::string_view(reinterpret_cast<const char*>(data), size)) %
+          kLocalizeEvery == 0;
+  if (localize && vloc_localizer_create(map, &options, &loc, message, sizeof(message)) == VLOC_OK) {
     vloc_image image;
     std::memset(&image, 0, sizeof(image));
     image.struct_size = sizeof(image);
