@@ -40,12 +40,7 @@ configure() {
 }
 
 # What every sanitised process (ctest runs programs and scripts that run
-# programs) reads. OpenCV's GStreamer and FireWire (libdc1394, which starts
-# libusb) video backends are not probed: their initialisation leaks inside
-# those libraries (LeakSanitizer), and vloc reads no video through them
-# (video files go through FFmpeg, cameras through vloc's own V4L2 and
-# libcamera backends).
-export OPENCV_VIDEOIO_PRIORITY_GSTREAMER=0 OPENCV_VIDEOIO_PRIORITY_FIREWIRE=0
+# programs) reads.
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:suppressions=$supp/ubsan.supp"
 
 start=$(date +%s)

@@ -3,6 +3,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
+#include <opencv2/videoio/registry.hpp>
 
 #include <algorithm>
 #include <cctype>
@@ -192,7 +193,11 @@ Status FilesSource::Open() {
     }
     case FilesOptions::Kind::kVideo: {
       if (!IsFile(path)) return {VLOC_ERROR_IO, path + " is not a file"};
-      if (!impl_->video.open(path)) {
+      // FFmpeg where OpenCV has it: CAP_ANY tries every backend in turn, and
+      // the gphoto2 and FireWire ones probe the USB bus for cameras first
+      // (0.8 s here, and libgphoto2's port module leaks what it finds).
+      const int api = cv::videoio_registry::hasBackend(cv::CAP_FFMPEG) ? int(cv::CAP_FFMPEG) : int(cv::CAP_ANY);
+      if (!impl_->video.open(path, api)) {
         return {VLOC_ERROR_IO, "cannot open " + path +
                                    " as a video (cv::VideoCapture: unknown container or codec)"};
       }
