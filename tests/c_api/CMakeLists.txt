@@ -71,9 +71,14 @@ set_tests_properties(bad_input_table PROPERTIES
 # vloc.hpp alone (and the standard library) against the shared library.
 add_executable(cpp_wrapper_test cpp_wrapper_test.cc)
 target_link_libraries(cpp_wrapper_test PRIVATE vloc::vloc GTest::gtest GTest::gtest_main)
-# vloc.hpp is C++17 (and the test uses 3-argument std::hypot); vloc::vloc itself
-# asks for no standard, and clang 14 defaults to C++14.
+# The test uses 3-argument std::hypot (C++17); vloc.hpp itself keeps to C++11,
+# which the object below checks, and vloc::vloc asks for no standard.
 target_compile_features(cpp_wrapper_test PRIVATE cxx_std_17)
+add_library(cpp11_header_check OBJECT cpp11_header_check.cc)
+set_target_properties(cpp11_header_check PROPERTIES CXX_STANDARD 11 CXX_STANDARD_REQUIRED ON
+  CXX_EXTENSIONS OFF)
+target_compile_options(cpp11_header_check PRIVATE -Wall -Wextra -Werror -pedantic)
+target_link_libraries(cpp11_header_check PRIVATE vloc::vloc)
 target_compile_definitions(cpp_wrapper_test PRIVATE
   VLOC_TEST_MAP="${PROJECT_BINARY_DIR}/test_maps/virtual-gallery.vloc"
   VLOC_TEST_QUERY_PGM="${CMAKE_CURRENT_BINARY_DIR}/query.pgm")

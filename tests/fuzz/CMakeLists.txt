@@ -3,18 +3,17 @@
 # needs no change there; its seeds go in tests/fuzz/corpus/<target>/ (replayed
 # by ctest in the plain build as well, see tests/fuzz/replay.cmake).
 
-# The objects of libvloc itself (the list lives in sdk/src/capi).
-set(VLOC_FUZZ_RUNTIME_OBJECTS $<TARGET_OBJECTS:vloc_capi>)
-foreach(m IN LISTS VLOC_RUNTIME_MODULES)
-  list(APPEND VLOC_FUZZ_RUNTIME_OBJECTS $<TARGET_OBJECTS:${m}>)
-endforeach()
 set(VLOC_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined)
 
 # Code the harnesses share, instrumented for coverage like libvloc's modules:
-# the offline readers and writer (not part of libvloc, so not in the objects
-# above), the synthetic map and the harness helpers.
-add_library(vloc_fuzz_support OBJECT
+# the offline readers and writer (not part of libvloc), the synthetic map and
+# the harness helpers. A static library, as vloc_core (libvloc's objects) is:
+# each fuzzer links only the objects it reaches, and libFuzzer scans the
+# coverage counters of every linked object after every execution (the kapture
+# reader's fuzzer ran at a third of its speed with all of libvloc linked in).
+add_library(vloc_fuzz_support STATIC
   fuzz_util.cc
+  fuzz_map_util.cc
   ${PROJECT_SOURCE_DIR}/maps/mapping/kapture.cc
   ${PROJECT_SOURCE_DIR}/platform/kapture_text.cc
   ${PROJECT_SOURCE_DIR}/maps/mapping/map_writer.cc
@@ -23,26 +22,22 @@ add_library(vloc_fuzz_support OBJECT
   ${PROJECT_SOURCE_DIR}/tests/support/synthetic_map.cc)
 target_include_directories(vloc_fuzz_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
   ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/maps ${PROJECT_SOURCE_DIR} ${XXHASH_INCLUDE_DIR})
-target_link_libraries(vloc_fuzz_support PUBLIC vloc_capi vloc_map vloc_localize)
+target_link_libraries(vloc_fuzz_support PUBLIC vloc_core
+  opencv_core opencv_imgproc opencv_features2d opencv_calib3d ${VLOC_ZSTD_TARGET} Threads::Threads)
 target_compile_options(vloc_fuzz_support PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
 
 # vloc_add_fuzzer(NAME SOURCES...): a libFuzzer + ASan + UBSan executable
-# bin/NAME from SOURCES, linked with libvloc's objects and vloc_fuzz_support.
+# bin/NAME from SOURCES, linked with vloc_fuzz_support and libvloc's core.
 function(vloc_add_fuzzer name)
-  add_executable(${name} ${ARGN} ${VLOC_FUZZ_RUNTIME_OBJECTS} $<TARGET_OBJECTS:vloc_fuzz_support>)
-  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
-    ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/maps ${PROJECT_SOURCE_DIR} ${XXHASH_INCLUDE_DIR})
-  target_link_libraries(${name} PRIVATE vloc_capi vloc_map vloc_localize
-    opencv_core opencv_imgproc opencv_features2d opencv_calib3d ${VLOC_ZSTD_TARGET} Threads::Threads)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE vloc_fuzz_support)
   target_compile_options(${name} PRIVATE ${VLOC_FUZZ_FLAGS})
   target_link_options(${name} PRIVATE ${VLOC_FUZZ_FLAGS})
 endfunction()
 
 # Seed maps for fuzz_map_open and fuzz_map_blocks: make_seed_map DIR.
-add_executable(make_seed_map make_seed_map.cc ${VLOC_FUZZ_RUNTIME_OBJECTS}
-  $<TARGET_OBJECTS:vloc_fuzz_support>)
-target_link_libraries(make_seed_map PRIVATE vloc_fuzz_support
-  opencv_core opencv_imgproc opencv_features2d opencv_calib3d ${VLOC_ZSTD_TARGET} Threads::Threads)
+add_executable(make_seed_map make_seed_map.cc)
+target_link_libraries(make_seed_map PRIVATE vloc_fuzz_support)
 target_link_options(make_seed_map PRIVATE -fsanitize=address,undefined)
 
 # ---- fuzz_map_open: arbitrary bytes to vloc_map_open_buffer.

@@ -7,14 +7,6 @@
 #include <filesystem>
 #include <fstream>
 
-#include <flatbuffers/flatbuffers.h>
-
-#include "common/hash.h"
-#include "map/map_format.h"
-#include "map/sections.h"
-#include "map/vloc_map_generated.h"
-#include "mapping/map_writer.h"
-
 namespace vloc {
 namespace fuzz {
 
@@ -55,22 +47,6 @@ void ScratchDir::Write(const std::string& relative, const std::string& bytes) {
   fs::create_directories(p.parent_path(), ec);
   std::ofstream out(p, std::ios::binary);
   out.write(bytes.data(), std::streamsize(bytes.size()));
-}
-
-bool FixMapChecksums(uint8_t* file, size_t size) {
-  if (size < kMapHeaderSize) return false;
-  uint8_t* payload = file + kMapHeaderSize;
-  const size_t payload_size = size - kMapHeaderSize;
-  if (payload_size > FLATBUFFERS_MAX_BUFFER_SIZE || !fb::MapBufferHasIdentifier(payload)) return false;
-  flatbuffers::Verifier verifier(payload, payload_size, 64, 1000000);
-  if (!fb::VerifyMapBuffer(verifier)) return false;
-  const fb::Map* root = fb::GetMap(payload);
-  if (root->checksums() == nullptr ||
-      root->checksums()->size() != EnumerateSections(root).size() + 1) {
-    return false;
-  }
-  SealMapFile(file, size);
-  return true;
 }
 
 }  // namespace fuzz

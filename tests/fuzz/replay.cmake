@@ -18,7 +18,8 @@ function(vloc_add_fuzz_replay target)
   if(NOT IS_DIRECTORY ${_fuzz}/corpus/${target})
     return()
   endif()
-  add_executable(replay_${target} ${ARGN} ${_fuzz}/replay_main.cc ${_fuzz}/fuzz_util.cc)
+  add_executable(replay_${target} ${ARGN} ${_fuzz}/replay_main.cc ${_fuzz}/fuzz_util.cc
+    ${_fuzz}/fuzz_map_util.cc)
   target_include_directories(replay_${target} PRIVATE ${_fuzz} ${PROJECT_SOURCE_DIR})
   if(VLOC_FUZZED_DATA_PROVIDER_H)
     target_compile_definitions(replay_${target} PRIVATE

@@ -1,4 +1,4 @@
-// vloc.hpp: a header-only C++17 wrapper over the C API (vloc.h) and nothing
+// vloc.hpp: a header-only C++ wrapper (C++11 or later) over the C API (vloc.h) and nothing
 // else: RAII handles, a status with its message, no exceptions.
 //
 //   vloc::api::Map map;
@@ -30,6 +30,16 @@
 
 namespace vloc {
 namespace api {
+
+namespace detail {
+// std::exchange(p, nullptr), which is C++14: this header keeps to C++11.
+template <typename T>
+T* Take(T*& p) {
+  T* v = p;
+  p = nullptr;
+  return v;
+}
+}  // namespace detail
 
 // A vloc_status and, for errors, what was wrong in words a user can act on.
 struct Status {
@@ -102,11 +112,11 @@ class Map {
  public:
   Map() = default;
   ~Map() { vloc_map_close(map_); }
-  Map(Map&& o) noexcept : map_(std::exchange(o.map_, nullptr)) {}
+  Map(Map&& o) noexcept : map_(detail::Take(o.map_)) {}
   Map& operator=(Map&& o) noexcept {
     if (this != &o) {
       vloc_map_close(map_);
-      map_ = std::exchange(o.map_, nullptr);
+      map_ = detail::Take(o.map_);
     }
     return *this;
   }
@@ -149,11 +159,11 @@ class Localizer {
  public:
   Localizer() = default;
   ~Localizer() { vloc_localizer_destroy(loc_); }
-  Localizer(Localizer&& o) noexcept : loc_(std::exchange(o.loc_, nullptr)) {}
+  Localizer(Localizer&& o) noexcept : loc_(detail::Take(o.loc_)) {}
   Localizer& operator=(Localizer&& o) noexcept {
     if (this != &o) {
       vloc_localizer_destroy(loc_);
-      loc_ = std::exchange(o.loc_, nullptr);
+      loc_ = detail::Take(o.loc_);
     }
     return *this;
   }
@@ -212,11 +222,11 @@ class Tracker {
  public:
   Tracker() = default;
   ~Tracker() { vloc_tracker_destroy(t_); }
-  Tracker(Tracker&& o) noexcept : t_(std::exchange(o.t_, nullptr)) {}
+  Tracker(Tracker&& o) noexcept : t_(detail::Take(o.t_)) {}
   Tracker& operator=(Tracker&& o) noexcept {
     if (this != &o) {
       vloc_tracker_destroy(t_);
-      t_ = std::exchange(o.t_, nullptr);
+      t_ = detail::Take(o.t_);
     }
     return *this;
   }
