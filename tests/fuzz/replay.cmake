@@ -36,3 +36,14 @@ vloc_add_fuzz_replay(fuzz_colmap_text ${_fuzz}/fuzz_colmap_text.cc)
 if(VLOC_FUZZED_DATA_PROVIDER_H)
   vloc_add_fuzz_replay(fuzz_localize ${_fuzz}/fuzz_localize.cc)
 endif()
+# The server's request parser, where the server is built (it needs cpp-httplib).
+if(TARGET localize_server AND TARGET PkgConfig::HTTPLIB)
+  vloc_add_fuzz_replay(fuzz_server_request ${_fuzz}/fuzz_server_request.cc
+                       ${PROJECT_SOURCE_DIR}/samples/localize_server/request.cc)
+  if(TARGET replay_fuzz_server_request)
+    target_include_directories(replay_fuzz_server_request PRIVATE
+                               ${PROJECT_SOURCE_DIR}/samples/localize_server)
+    target_link_libraries(replay_fuzz_server_request PRIVATE PkgConfig::HTTPLIB)
+    target_compile_features(replay_fuzz_server_request PRIVATE cxx_std_17)
+  endif()
+endif()
