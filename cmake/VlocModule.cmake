@@ -22,6 +22,13 @@ function(vloc_add_module name)
   target_link_libraries(${name} PUBLIC ${M_PUBLIC} PRIVATE ${M_PRIVATE})
   if(VLOC_BUILD_FUZZERS)
     target_compile_options(${name} PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
+    # The numeric modules keep edge coverage but not libFuzzer's comparison
+    # tracing: a hook on every compare in SIFT's and the kd-forest's inner
+    # loops took 60% of fuzz_localize's time and guides nothing (no input
+    # bytes are compared there). The parsers (map, capi, common) keep it.
+    if(name MATCHES "^vloc_(features|index|geometry|localize)$")
+      target_compile_options(${name} PRIVATE -fno-sanitize-coverage=trace-cmp)
+    endif()
   endif()
   set(VLOC_MODULES ${VLOC_MODULES} ${name} CACHE INTERNAL "")
 endfunction()
