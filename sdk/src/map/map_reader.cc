@@ -159,7 +159,9 @@ Status MapView::Open(const uint8_t* data, size_t size, MapView* out) {
         root->names()->Get(im->name_begin() + im->name_length()) != 0) {
       return Corrupt(which + " name range");
     }
-    if (im->block_begin() + im->block_size() > root->keypoint_blocks()->size()) {
+    // block_begin is 64-bit: begin + size could wrap, so compare against what is left.
+    const uint64_t blocks_size = root->keypoint_blocks()->size();
+    if (im->block_begin() > blocks_size || im->block_size() > blocks_size - im->block_begin()) {
       return Corrupt(which + " keypoint block range");
     }
     if (im->num_with_depth() > im->keypoint_count()) return Corrupt(which + " depth count");
