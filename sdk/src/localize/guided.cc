@@ -114,7 +114,7 @@ Status GuidedMatch(const MapView& map, const std::vector<uint32_t>& candidates,
   s = GuidedStats();
   const std::vector<Eigen::Vector2d>& qpx = *q.work_px;
   const uint32_t dim = map.descriptor_dim();
-  const double f = 0.5 * (q.K.fx + q.K.fy);
+  const double f = 0.5 * q.K.fx + 0.5 * q.K.fy;  // (fx + fy) / 2 would overflow near DBL_MAX
   const double max_window = o.max_window_frac * std::max(q.width, q.height);
   // Window radius at depth z: the rotation's and the position's uncertainty
   // in pixels, plus the keypoints' own noise.
@@ -123,7 +123,11 @@ Status GuidedMatch(const MapView& map, const std::vector<uint32_t>& candidates,
   const auto window = [&](double z) {
     return std::clamp(rot_px + pos_px / z + o.base_px, o.min_window_px, max_window);
   };
-  const FeatureGrid grid(qpx, q.width, q.height, std::clamp(window(1e9), 16.0, 64.0));
+  // A zero sigma times an infinite focal length is NaN, which std::clamp passes
+  // through: the grid's cell size must be a number.
+  const double far_window = window(1e9);
+  const FeatureGrid grid(qpx, q.width, q.height,
+                         std::isfinite(far_window) ? std::clamp(far_window, 16.0, 64.0) : 64.0);
 
   // Per query feature: the best match so far (squared descriptor distance).
   struct Best {
