@@ -196,7 +196,8 @@ Status FilesSource::Open() {
       // FFmpeg where OpenCV has it: CAP_ANY tries every backend in turn, and
       // the gphoto2 and FireWire ones probe the USB bus for cameras first
       // (0.8 s here, and libgphoto2's port module leaks what it finds).
-      const int api = cv::videoio_registry::hasBackend(cv::CAP_FFMPEG) ? int(cv::CAP_FFMPEG) : int(cv::CAP_ANY);
+      const int api =
+          cv::videoio_registry::hasBackend(cv::CAP_FFMPEG) ? int(cv::CAP_FFMPEG) : int(cv::CAP_ANY);
       if (!impl_->video.open(path, api)) {
         return {VLOC_ERROR_IO, "cannot open " + path +
                                    " as a video (cv::VideoCapture: unknown container or codec)"};
