@@ -2,7 +2,9 @@
 # Sanitizer runs. Usage: scripts/sanitize.sh address|thread
 #   address  clang, -fsanitize=address,undefined (UB is fatal) into build-asan/,
 #            then the whole ctest suite there (benchmarks are not built: their
-#            only test, memory_1080p, counts malloc bytes and ASan owns malloc).
+#            only test, memory_1080p, counts malloc bytes and ASan owns malloc;
+#            nor are the Python and Java bindings: their modules would load the
+#            sanitizer runtime into an uninstrumented python3 or java).
 #   thread   clang, -fsanitize=thread into build-tsan/, only the test programs
 #            that run vloc on several threads, then those tests (gtest filters).
 # Suppressions (third-party code only, each with its reason) are in
@@ -36,7 +38,8 @@ configure() {
   CC=clang CXX=clang++ cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=None \
     -DCMAKE_C_FLAGS="$opt $flags" -DCMAKE_CXX_FLAGS="$opt $flags" \
     -DCMAKE_EXE_LINKER_FLAGS="$flags $link" -DCMAKE_SHARED_LINKER_FLAGS="$flags" \
-    -DVLOC_BUILD_BENCHMARKS=OFF "$@" ${VLOC_CMAKE_ARGS:-} >/dev/null
+    -DVLOC_BUILD_BENCHMARKS=OFF -DVLOC_BUILD_PYTHON=OFF -DVLOC_BUILD_JAVA=OFF \
+    "$@" ${VLOC_CMAKE_ARGS:-} >/dev/null
 }
 
 # What every sanitised process (ctest runs programs and scripts that run

@@ -16,6 +16,7 @@ PACKAGES=(
   libcamera-dev libcpp-httplib-dev
   libcli11-dev nlohmann-json3-dev
   libexif-dev libjpeg-dev
+  pybind11-dev python3-dev python3-pytest default-jdk-headless
 )
 
 missing=()

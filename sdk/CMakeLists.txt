@@ -8,4 +8,8 @@ add_subdirectory(src/confidence)
 add_subdirectory(src/localize)
 add_subdirectory(src/capi)
 # The programs' side: vloc-localize, vloc-eval and their shared main helper.
-add_subdirectory(tools)
+if(NOT VLOC_EMBEDDED)
+  add_subdirectory(tools)
+endif()
+# Java (JNI) and Python (pybind11) bindings over the C API.
+add_subdirectory(bindings)

@@ -1,0 +1,103 @@
+package org.vloc;
+
+/**
+ * A .vloc map. Opened memory-mapped and used in place (or copied into memory with
+ * {@link #openCopy}), shared by any number of localizers and threads. {@link #close} may be called
+ * while localizers are still open: the map is released when the last of them is closed.
+ */
+public final class Map implements AutoCloseable {
+  static {
+    Native.load();
+  }
+
+  private long handle;
+  private int users = 1; // this object, plus each open Localizer or Tracker
+  private boolean closed;
+  private final String path;
+  private final long[] info = new long[6];
+  private final double[] bounds = new double[9];
+
+  private Map(String path, boolean copy) {
+    if (path == null) throw new IllegalArgumentException("path must not be null");
+    this.path = path;
+    handle = nativeOpen(path, copy ? 1 : 0);
+    nativeInfo(handle, info, bounds);
+  }
+
+  /** Opens a map file, memory-mapped. Throws VlocException saying what is wrong with the file. */
+  public static Map open(String path) {
+    return new Map(path, false);
+  }
+
+  /** Opens a map file read into memory: the file may then be replaced or deleted. */
+  public static Map openCopy(String path) {
+    return new Map(path, true);
+  }
+
+  public String getPath() {
+    return path;
+  }
+
+  public int getNumImages() {
+    return (int) info[0];
+  }
+
+  public long getNumKeypoints() {
+    return info[1];
+  }
+
+  public long getNumPoints3d() {
+    return info[2];
+  }
+
+  public int getSchemaVersion() {
+    return (int) info[3];
+  }
+
+  public boolean hasCalibratedConfidence() {
+    return info[4] != 0;
+  }
+
+  /** The map frame's down direction, or null when the map has none. */
+  public double[] getGravity() {
+    return info[5] != 0 ? new double[] {bounds[6], bounds[7], bounds[8]} : null;
+  }
+
+  /** The database image's name, or null when out of range. */
+  public synchronized String imageName(int index) {
+    return nativeImageName(checkedHandle(), index);
+  }
+
+  synchronized long retain() {
+    long h = checkedHandle();
+    users++;
+    return h;
+  }
+
+  synchronized void release() {
+    if (--users == 0 && handle != 0) {
+      nativeClose(handle);
+      handle = 0;
+    }
+  }
+
+  private long checkedHandle() {
+    if (closed || handle == 0) throw new IllegalStateException("the map " + path + " is closed");
+    return handle;
+  }
+
+  @Override
+  public synchronized void close() {
+    if (closed) return;
+    closed = true;
+    release();
+  }
+
+  private static native long nativeOpen(String path, int flags);
+
+  private static native void nativeInfo(long handle, long[] info, double[] bounds);
+
+  private static native String nativeImageName(long handle, int index);
+
+  private static native void nativeClose(long handle);
+}
