@@ -26,6 +26,17 @@ option(VLOC_BUILD_TESTS "Build the GoogleTest suite" ${_vloc_top_level})
 option(VLOC_BUILD_TOOLS "Build vloc-map, vloc-sim, vloc-localize and vloc-eval" ON)
 option(VLOC_BUILD_BENCHMARKS "Build the benchmark programs" ${VLOC_BUILD_TESTS})
 option(VLOC_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
+# The embedded profile (scripts/build-embedded.sh): libvloc and c_app only, for
+# a device, against a static OpenCV of four modules; objects in their own
+# sections and libvloc linked with --gc-sections. No tools, tests, maps/ or
+# platform/, which need the desktop's OpenCV modules and libraries.
+option(VLOC_EMBEDDED "Build only libvloc and c_app, for a device" OFF)
+if(VLOC_EMBEDDED)
+  foreach(_vloc_off VLOC_INSTALL VLOC_BUILD_TESTS VLOC_BUILD_TOOLS VLOC_BUILD_BENCHMARKS
+                    VLOC_BUILD_FUZZERS VLOC_SAMPLE_SERVER)
+    set(${_vloc_off} OFF)
+  endforeach()
+endif()
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -46,8 +57,10 @@ include(VlocModule)
 # side around the library.
 add_subdirectory(maps/schema)
 add_subdirectory(sdk)
-add_subdirectory(maps)
-add_subdirectory(platform)
+if(NOT VLOC_EMBEDDED)
+  add_subdirectory(maps)
+  add_subdirectory(platform)
+endif()
 add_subdirectory(samples)
 if(VLOC_INSTALL)
   # Install and export rules (VLOC_INSTALL): the shared and static libraries, the

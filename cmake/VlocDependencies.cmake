@@ -1,5 +1,11 @@
 # Third-party packages, all from Debian (scripts/setup.sh installs them).
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d flann)
+# libvloc itself needs only core, imgproc, features2d and calib3d; the tools,
+# maps/ and the tests also read image files (imgcodecs) and use flann.
+if(VLOC_EMBEDDED)
+  find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc features2d calib3d)
+else()
+  find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d flann)
+endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(zstd QUIET CONFIG)
 if(TARGET zstd::libzstd_shared)

@@ -20,6 +20,11 @@ function(vloc_add_module name)
   target_compile_options(${name} PRIVATE
     $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wno-unused-parameter>)
   target_link_libraries(${name} PUBLIC ${M_PUBLIC} PRIVATE ${M_PRIVATE})
+  if(VLOC_EMBEDDED)
+    # One section per function and object, so that --gc-sections drops what
+    # the C API never reaches (the map writer's half of a codec, say).
+    target_compile_options(${name} PRIVATE -ffunction-sections -fdata-sections)
+  endif()
   if(VLOC_BUILD_FUZZERS)
     target_compile_options(${name} PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
     # The numeric modules keep edge coverage but not libFuzzer's comparison

@@ -44,6 +44,11 @@ set_target_properties(vloc PROPERTIES
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux" OR CMAKE_SYSTEM_NAME STREQUAL "Android")
   target_link_options(vloc PRIVATE "LINKER:--version-script=${CMAKE_CURRENT_SOURCE_DIR}/vloc.map")
 endif()
+if(VLOC_EMBEDDED)
+  # Keep only the sections the exported C API reaches, OpenCV's and zstd's
+  # included, and export nothing of the static archives.
+  target_link_options(vloc PRIVATE LINKER:--gc-sections LINKER:--exclude-libs,ALL)
+endif()
 add_library(vloc::vloc ALIAS vloc)
 add_library(vloc::vloc_static ALIAS vloc_static)
 
