@@ -1,6 +1,7 @@
 // vloc's SIFT (features/vloc_sift): scale and position of known blobs, Lowe's
 // descriptor against OpenCV's on the same keypoints, rotation invariance,
 // determinism, the feature cap, threads and tiny inputs.
+#include "features/image_convert.h"
 #include "features/sift.h"
 #include "features/vloc_sift.h"
 
@@ -229,6 +230,68 @@ TEST(ExtractSift, ReportsOriginalPixelsForBothImplementations) {
       ASSERT_LT(k.pt.y, 960.f);
     }
   }
+}
+
+}  // namespace
+}  // namespace vloc
+
+namespace vloc {
+namespace {
+
+// The embedded build converts colour through OpenCV's HAL entry point instead
+// of cv::cvtColor (which links every colour space): the grey pixels must be
+// cvtColor's, to the bit, for each format the C API takes, strided rows too.
+TEST(ImageToGray, ColourFormatsMatchCvtColorBitForBit) {
+  cv::RNG rng(7);
+  const int w = 203, h = 61;
+  struct Case {
+    PixelFormat format;
+    int channels;
+    int code;
+  } cases[] = {{PixelFormat::kRgb8, 3, cv::COLOR_RGB2GRAY},
+               {PixelFormat::kBgr8, 3, cv::COLOR_BGR2GRAY},
+               {PixelFormat::kRgba8, 4, cv::COLOR_RGBA2GRAY},
+               {PixelFormat::kYuyv, 2, cv::COLOR_YUV2GRAY_YUYV}};
+  for (const Case& c : cases) {
+    const int width = c.format == PixelFormat::kYuyv ? w + 1 : w;  // YUYV needs an even width
+    cv::Mat padded(h, width * c.channels + 13, CV_8UC1);
+    rng.fill(padded, cv::RNG::UNIFORM, 0, 256);
+    cv::Mat pixels(h, width, CV_8UC(c.channels), padded.data, padded.step);
+    ImageView im;
+    im.format = c.format;
+    im.width = uint32_t(width);
+    im.height = uint32_t(h);
+    im.stride = uint32_t(padded.step);
+    im.data = padded.data;
+    cv::Mat grey, expected;
+    ASSERT_TRUE(ImageToGray(im, &grey).ok());
+    cv::cvtColor(pixels, expected, c.code);
+    ASSERT_EQ(grey.type(), CV_8UC1);
+    EXPECT_EQ(cv::norm(grey, expected, cv::NORM_INF), 0.0) << "format " << int(c.format);
+    // A second call into the same Mat, as the localizer's scratch does.
+    ASSERT_TRUE(ImageToGray(im, &grey).ok());
+    EXPECT_EQ(cv::norm(grey, expected, cv::NORM_INF), 0.0);
+  }
+  // A Mat that borrowed a caller's pixels (GRAY8 is wrapped, not copied) is
+  // never written into by a later colour conversion.
+  cv::Mat lent(h, w, CV_8UC1, cv::Scalar(9));
+  ImageView g;
+  g.format = PixelFormat::kGray8;
+  g.width = uint32_t(w);
+  g.height = uint32_t(h);
+  g.data = lent.data;
+  cv::Mat grey;
+  ASSERT_TRUE(ImageToGray(g, &grey).ok());
+  ASSERT_EQ(grey.data, lent.data);
+  cv::Mat rgb(h, w, CV_8UC3, cv::Scalar(200, 100, 50));
+  ImageView c;
+  c.format = PixelFormat::kRgb8;
+  c.width = uint32_t(w);
+  c.height = uint32_t(h);
+  c.data = rgb.data;
+  ASSERT_TRUE(ImageToGray(c, &grey).ok());
+  EXPECT_NE(grey.data, lent.data);
+  EXPECT_EQ(cv::countNonZero(lent != 9), 0);
 }
 
 }  // namespace

@@ -1,9 +1,19 @@
 #include "features/image_convert.h"
 
-#include <opencv2/imgproc.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc/hal/hal.hpp>
 #include <string>
 
 namespace vloc {
+
+void ColorToGray(const cv::Mat& src, bool rgb_order, cv::Mat* gray) {
+  // Never write into pixels the caller lent (a Mat over borrowed data has no
+  // allocation record): such a Mat is dropped, not reused.
+  if (gray->u == nullptr) gray->release();
+  gray->create(src.rows, src.cols, CV_8UC1);
+  cv::hal::cvtBGRtoGray(src.data, src.step, gray->data, gray->step, src.cols, src.rows, CV_8U,
+                        src.channels(), rgb_order);
+}
 
 Status ImageToGray(const ImageView& im, cv::Mat* gray) {
   if (im.data == nullptr) return {StatusCode::kInvalidArgument, "image data is NULL"};
@@ -43,21 +53,21 @@ Status ImageToGray(const ImageView& im, cv::Mat* gray) {
       *gray = cv::Mat(int(im.height), int(im.width), CV_8UC1, data, stride);
       return Status::Ok();
     case PixelFormat::kRgb8:
-      cv::cvtColor(cv::Mat(int(im.height), int(im.width), CV_8UC3, data, stride), *gray,
-                   cv::COLOR_RGB2GRAY);
+      ColorToGray(cv::Mat(int(im.height), int(im.width), CV_8UC3, data, stride), true, gray);
       return Status::Ok();
     case PixelFormat::kBgr8:
-      cv::cvtColor(cv::Mat(int(im.height), int(im.width), CV_8UC3, data, stride), *gray,
-                   cv::COLOR_BGR2GRAY);
+      ColorToGray(cv::Mat(int(im.height), int(im.width), CV_8UC3, data, stride), false, gray);
       return Status::Ok();
     case PixelFormat::kRgba8:
-      cv::cvtColor(cv::Mat(int(im.height), int(im.width), CV_8UC4, data, stride), *gray,
-                   cv::COLOR_RGBA2GRAY);
+      ColorToGray(cv::Mat(int(im.height), int(im.width), CV_8UC4, data, stride), true, gray);
       return Status::Ok();
-    case PixelFormat::kYuyv:
-      cv::cvtColor(cv::Mat(int(im.height), int(im.width), CV_8UC2, data, stride), *gray,
-                   cv::COLOR_YUV2GRAY_YUYV);
+    case PixelFormat::kYuyv: {
+      // Y is every other byte: cv::cvtColor's YUV2GRAY_YUYV is this same
+      // channel extraction.
+      if (gray->u == nullptr) gray->release();
+      cv::extractChannel(cv::Mat(int(im.height), int(im.width), CV_8UC2, data, stride), *gray, 0);
       return Status::Ok();
+    }
   }
   return {StatusCode::kInternal, "unreachable pixel format"};
 }

@@ -19,6 +19,12 @@ constexpr uint32_t kMinImageSide = 16;
 // caller's memory, valid only as long as the image is.
 Status ImageToGray(const ImageView& image, cv::Mat* gray);
 
+// 8-bit BGR or BGRA (RGB or RGBA when `rgb_order`) to grey, with the arithmetic
+// of cv::cvtColor's BGR2GRAY, called through OpenCV's HAL entry point so that
+// libvloc does not link cvtColor's dispatch over every colour space (about
+// 300 KB of an embedded libvloc).
+void ColorToGray(const cv::Mat& src, bool rgb_order, cv::Mat* gray);
+
 }  // namespace vloc
 
 #endif  // VLOC_FEATURES_IMAGE_CONVERT_H_

@@ -6,6 +6,7 @@
 #include <utility>
 #include <opencv2/imgproc.hpp>
 
+#include "features/image_convert.h"
 #include "geometry/gravity.h"
 
 namespace vloc {
@@ -123,9 +124,9 @@ std::vector<LineSegment> DetectLineSegments(cv::Mat image, const LineDetectionOp
   if (image.channels() == 1) {
     grey = image;
   } else if (image.channels() == 3) {
-    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+    ColorToGray(image, /*rgb_order=*/false, &grey);
   } else if (image.channels() == 4) {
-    cv::cvtColor(image, grey, cv::COLOR_BGRA2GRAY);
+    ColorToGray(image, /*rgb_order=*/false, &grey);
   } else {
     return out;
   }
