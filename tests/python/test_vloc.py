@@ -186,31 +186,31 @@ def test_bad_map_files_raise_with_the_status(tmp_path):
 
 @needs_data
 def test_localize_releases_the_gil(gallery):
-    # Two threads, a localizer each. With the GIL held for the whole call the
-    # calls could not overlap in time; released, they run side by side.
+    # Two threads, a localizer each. Each call's total_ms is the wall time vloc
+    # measured inside the call. With the GIL held for the whole call, the calls
+    # could not overlap, so their times would sum to at most the run's wall
+    # time; released, they overlap and sum to nearly twice it, whether the two
+    # threads get two cores or share one.
     K, acc, R_gt, t_gt = query_truth()
     grey = read_pgm(QUERY_PGM)
     locs = [vloc.Localizer(gallery), vloc.Localizer(gallery)]
-    spans = [[], []]
     results = [[], []]
 
     def work(i):
         for _ in range(4):
-            t0 = time.perf_counter()
-            r = locs[i].localize(grey, K, gravity=acc, gravity_kind="accelerometer")
-            spans[i].append((t0, time.perf_counter()))
-            results[i].append(r)
+            results[i].append(locs[i].localize(grey, K, gravity=acc, gravity_kind="accelerometer"))
 
     threads = [threading.Thread(target=work, args=(i,)) for i in range(2)]
+    start = time.perf_counter()
     for t in threads:
         t.start()
     for t in threads:
         t.join()
-    overlap = sum(max(0.0, min(a1, b1) - max(a0, b0))
-                  for a0, a1 in spans[0] for b0, b1 in spans[1])
-    busy = sum(b - a for a, b in spans[0])
-    print(f"overlap {overlap * 1000:.1f} ms of thread 0's {busy * 1000:.1f} ms")
-    assert overlap > 0, "the two threads' localize calls never overlapped: the GIL is held"
+    wall_ms = (time.perf_counter() - start) * 1000
+    inside_ms = sum(r.times["total_ms"] for rs in results for r in rs)
+    print(f"8 calls on 2 threads: {inside_ms:.0f} ms inside vloc in {wall_ms:.0f} ms of wall time "
+          f"({inside_ms / wall_ms:.2f}x)")
+    assert inside_ms > 1.3 * wall_ms, "the calls did not overlap: the GIL is held during localize"
     # Threads do not change answers: every result is the same pose.
     ts = [r.t for rs in results for r in rs]
     assert all(r.ok for rs in results for r in rs)
