@@ -18,7 +18,11 @@
 #     missing), and checks the position against the ground truth (0.25 m) and
 #     against the host's c_app pose (the same to 1e-6 m: a map and a query give
 #     one answer on every architecture);
-#  6. measures the deployment footprint: stripped libvloc.so, its NEEDED
+#  6. builds the embedded profile (scripts/build-embedded.sh ARCH: a static
+#     four-module OpenCV, no sysroot needed), localises the same query with its
+#     c_app under qemu and checks the pose against the host's (1e-6 m);
+#     VLOC_CROSS_PROFILES="debian" or "embedded" runs only one of the two;
+#  7. measures the deployment footprint: stripped libvloc.so, its NEEDED
 #     libraries and their closure (OpenCV's share), peak memory while localising,
 #     and the extraction time under qemu as a ratio to the host's (one OpenCV
 #     thread each; qemu timings say nothing about a phone's).
@@ -401,8 +405,61 @@ run_arch() {
   fi
 }
 
+# The embedded profile (scripts/build-embedded.sh): libvloc with a static
+# four-module OpenCV, whose only NEEDED entries are the C and C++ runtimes. It
+# needs no sysroot: qemu finds those in the cross compiler's own folder.
+run_embedded() {
+  local arch=$1 runtime q cc strip
+  if [ "$arch" = host ]; then
+    TRIPLE=$(gcc -dumpmachine) QEMU=native runtime="" q=() cc=gcc strip=strip
+  else
+    arch_vars "$arch"
+    runtime=/usr/$TRIPLE q=("$QEMU" -L "$runtime") cc=$TRIPLE-gcc strip=$TRIPLE-strip
+  fi
+  local dir=$ROOT/build-embedded-$arch t0=$SECONDS
+  if ! scripts/build-embedded.sh "$arch" > "$OUT/build-embedded-$arch.log" 2>&1; then
+    tail -30 "$OUT/build-embedded-$arch.log"
+    record FAIL "$arch embedded: scripts/build-embedded.sh $arch failed (see $OUT/build-embedded-$arch.log)"
+    return 1
+  fi
+  record ok "$arch embedded: scripts/build-embedded.sh $arch ($((SECONDS - t0)) s)"
+  footprint "$arch embedded profile (build-embedded-$arch/)" "$runtime" "$TRIPLE" \
+    "$(readlink -f "$dir/lib/libvloc.so")" "$strip" > "$OUT/footprint-$arch-embedded.txt"
+  FOOTPRINTS+=("$OUT/footprint-$arch-embedded.txt")
+  local needed
+  needed=$(readelf -d "$dir/lib/libvloc.so" | sed -n 's/.*(NEEDED).*\[\(.*\)\]/\1/p' | tr '\n' ' ')
+  if echo "$needed" | grep -qvE '^((libc|libm|libstdc\+\+|libgcc_s|ld-linux[a-z0-9-]*)\.so[.0-9]* ?)+$'; then
+    record FAIL "$arch embedded: libvloc.so needs more than the C and C++ runtimes: $needed"
+  else
+    record ok "$arch embedded: NEEDED is the C and C++ runtimes only: $needed"
+  fi
+  [ -n "$QUERY_PPM" ] && [ -f "$MAP" ] || return 0
+  local host_pose=""
+  grep -q '^pose ' "$OUT/x86_64-c_app.txt" 2>/dev/null && host_pose=$OUT/x86_64-c_app.txt
+  [ -z "$host_pose" ] && record FAIL "$arch embedded: no host pose to compare with ($OUT/x86_64-c_app.txt)"
+  if SAME_AS=$host_pose localise "$arch embedded under $QEMU" "$OUT/$arch-embedded-c_app" "${q[@]}" \
+       "$dir/bin/c_app"; then
+    /usr/bin/time -v -o "$OUT/$arch-embedded-c_app-idle.time" "${q[@]}" "$dir/bin/c_app" > /dev/null 2>&1 || true
+    echo "  peak RSS localising query $QUERY_TS under $QEMU (qemu's own memory included):" \
+         "$(max_rss_kb "$OUT/$arch-embedded-c_app.time") KB; c_app that only loads its libraries and" \
+         "exits: $(max_rss_kb "$OUT/$arch-embedded-c_app-idle.time") KB" >> "$OUT/footprint-$arch-embedded.txt"
+  fi
+  if memory_probe "$arch embedded under $QEMU" "$OUT/footprint-$arch-embedded.txt" \
+       "$OUT/memory_probe-$arch-embedded" "$cc" "" "$dir/lib" "${q[@]}" &&
+     [ -n "$EXTRACT_MS" ] && [ -n "$HOST_EXTRACT_MS" ]; then
+    RATIOS+=("$(awk -v a="$EXTRACT_MS" -v h="$HOST_EXTRACT_MS" -v l="$arch embedded under $QEMU" \
+               'BEGIN { printf "%s: extraction takes %.2f times the host'"'"'s", l, a / h }')")
+  fi
+}
+
+# VLOC_CROSS_PROFILES: "debian" (the sysroot build against Debian's OpenCV),
+# "embedded" (scripts/build-embedded.sh, for the host too, run natively), or
+# both (the default).
+PROFILES=${VLOC_CROSS_PROFILES:-debian embedded}
+case " $PROFILES " in *" embedded "*) run_embedded host || true ;; esac
 for a in "$@"; do
-  run_arch "$a" || true
+  case " $PROFILES " in *" debian "*) run_arch "$a" || true ;; esac
+  case " $PROFILES " in *" embedded "*) run_embedded "$a" || true ;; esac
 done
 
 echo
