@@ -188,6 +188,7 @@ footprint() {
       for (c in size) printf "  %-44s %10d  (%d)\n", c, size[c], count[c] | "sort"
       close("sort")
       printf "  %-44s %10d  (%d libraries)\n", "libraries libvloc loads (NEEDED closure)", total, libs
+      printf "  %-44s %10d  (%.2f MiB)\n", "libvloc.so and all it loads", total + vloc, (total + vloc) / 1048576
       printf "  %-44s %10d  (%d libraries)\n", "  of which OpenCV and what it pulls in", ocv, nocv
       printf "  %-44s %10d\n", "deployment beyond the C/C++ runtime", noncrt + vloc
       printf "  %-44s %10d  %5.1f%%\n", "  libvloc.so itself", vloc, 100 * vloc / (noncrt + vloc)
