@@ -44,8 +44,7 @@ MIRROR=${VLOC_DEBIAN_MIRROR:-http://deb.debian.org/debian}
 SUITE=bookworm
 SRC=$ROOT/build-embedded-src
 OUT=$ROOT/build-embedded-$TARGET
-SUDO=""
-[ "$(id -u)" -ne 0 ] && SUDO="sudo"
+
 log() { echo "build-embedded: $*"; }
 die() { echo "build-embedded: $*" >&2; exit 1; }
 
@@ -63,15 +62,8 @@ PREFIX=$OUT/prefix
 # 1. Packages.
 PACKAGES=(build-essential cmake pkg-config dpkg-dev xz-utils bzip2 libeigen3-dev
           libflatbuffers-dev flatbuffers-compiler libxxhash-dev binutils "${CROSS_PKGS[@]}")
-missing=()
-for p in "${PACKAGES[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if [ ${#missing[@]} -gt 0 ]; then
-  log "installing ${missing[*]}"
-  $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
-fi
+source scripts/apt-install.sh
+vloc_apt_install build-embedded "${PACKAGES[@]}"
 if [ "$TARGET" = host ]; then
   CC=gcc CXX=g++ STRIP=strip READELF=readelf
 else
@@ -285,7 +277,7 @@ stripped_size() {  # FILE: bytes after strip --strip-unneeded
     total=$((total + s))
     printf '  %-28s %10d\n' "$(basename "$interp") (loader)" "$s"
   fi
-  printf '  %-28s %10d  (%s MB)\n' "closure" "$total" "$(awk -v b="$total" 'BEGIN { printf "%.2f", b / 1048576 }')"
+  printf '  %-28s %10d  (%s MiB)\n' "closure" "$total" "$(awk -v b="$total" 'BEGIN { printf "%.2f", b / 1048576 }')"
   echo "  NEEDED: $(needed "$OUT/lib/libvloc.so" | tr '\n' ' ')"
 } | tee "$OUT/footprint.txt"
 log "done: $OUT/lib/libvloc.so, $OUT/include/, $OUT/bin/c_app"

@@ -79,17 +79,8 @@ arch_vars() {  # sets TRIPLE DEBARCH QEMU TOOLCHAIN for $1
   TOOLCHAIN=$ROOT/toolchains/$TRIPLE.cmake
 }
 
-install_missing() {
-  local missing=() p
-  for p in "$@"; do
-    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-  done
-  if [ ${#missing[@]} -gt 0 ]; then
-    echo "cross-test: installing ${missing[*]}"
-    $SUDO apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
-  fi
-}
+source scripts/apt-install.sh
+install_missing() { vloc_apt_install cross-test "$@"; }
 
 # The sysroot. Debian multiarch (dpkg --add-architecture arm64, apt-get install
 # libopencv-core-dev:arm64 ...) is not usable on a machine that has the host's

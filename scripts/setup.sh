@@ -19,17 +19,8 @@ PACKAGES=(
   pybind11-dev python3-dev python3-pytest default-jdk-headless
 )
 
-missing=()
-for p in "${PACKAGES[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if [ ${#missing[@]} -gt 0 ]; then
-  echo "setup: installing ${missing[*]}"
-  SUDO=""
-  [ "$(id -u)" -ne 0 ] && SUDO="sudo"
-  $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
-fi
+source scripts/apt-install.sh
+vloc_apt_install setup "${PACKAGES[@]}"
 
 BUILD_DIR=${VLOC_BUILD_DIR:-build}
 JOBS=${VLOC_JOBS:-$(nproc)}
