@@ -34,7 +34,8 @@
 # scripts/cross-test.sh --embedded runs the result under qemu and compares its
 # pose with the host's.
 #
-# Environment: VLOC_JOBS (nproc), VLOC_DEBIAN_MIRROR (http://deb.debian.org/debian).
+# Environment: VLOC_JOBS (nproc), VLOC_DEBIAN_MIRROR (http://deb.debian.org/debian),
+# VLOC_EMBEDDED_OPENCV_OPT (OpenCV's optimisation flag, -O2: smaller; -O3: faster).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
@@ -169,6 +170,10 @@ build_zstd() {
   cmake --install "$b"
 }
 # 3c. OpenCV: four modules (and flann), static, no optional backend at all.
+# -O2 by default, for size. On the x86-64 host -O3 made libvloc 6,392,624 bytes
+# instead of 4,643,632 and extraction 0.945 times the Debian-OpenCV build's
+# instead of 1.126 (medians of 9 interleaved memory_probe runs).
+OPENCV_OPT=${VLOC_EMBEDDED_OPENCV_OPT:--O2}
 OPENCV_ARGS=(
   -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX="$PREFIX" -DCMAKE_INSTALL_LIBDIR=lib
   -DCMAKE_C_FLAGS="$SECTIONS" -DCMAKE_CXX_FLAGS="$SECTIONS"
@@ -176,7 +181,7 @@ OPENCV_ARGS=(
   -DBUILD_TESTS=OFF -DBUILD_PERF_TESTS=OFF -DBUILD_EXAMPLES=OFF -DBUILD_DOCS=OFF
   -DBUILD_opencv_apps=OFF -DBUILD_JAVA=OFF -DBUILD_opencv_python2=OFF -DBUILD_opencv_python3=OFF
   -DBUILD_ZLIB=OFF -DZLIB_LIBRARY="$PREFIX/lib/libz.a" -DZLIB_INCLUDE_DIR="$PREFIX/include"
-  -DCMAKE_CXX_FLAGS_RELEASE="-O2 -DNDEBUG" -DCMAKE_C_FLAGS_RELEASE="-O2 -DNDEBUG"
+  -DCMAKE_CXX_FLAGS_RELEASE="$OPENCV_OPT -DNDEBUG" -DCMAKE_C_FLAGS_RELEASE="$OPENCV_OPT -DNDEBUG"
   -DPARALLEL_ENABLE_PLUGINS=OFF -DBUILD_ITT=OFF -DCV_TRACE=OFF -DOPENCV_GENERATE_PKGCONFIG=OFF -DINSTALL_C_EXAMPLES=OFF
   -DWITH_LAPACK=OFF -DWITH_EIGEN=OFF -DWITH_TBB=OFF -DWITH_IPP=OFF -DWITH_OPENCL=OFF
   -DWITH_OPENGL=OFF -DWITH_GTK=OFF -DWITH_QT=OFF -DWITH_VTK=OFF -DWITH_ITT=OFF -DWITH_OPENMP=OFF
