@@ -29,7 +29,7 @@
 #     build-embedded-TARGET/lib/libvloc.so (stripped), include/ and bin/c_app
 #     in place;
 #  5. prints the footprint: the library's size, its NEEDED entries, and its
-#     loaded closure (C and C++ runtimes included, stripped sizes) into
+#     loaded closure (the C and C++ runtimes and the loader included) into
 #     build-embedded-TARGET/footprint.txt.
 # scripts/cross-test.sh --embedded runs the result under qemu and compares its
 # pose with the host's.
@@ -44,7 +44,6 @@ JOBS=${VLOC_JOBS:-$(nproc)}
 MIRROR=${VLOC_DEBIAN_MIRROR:-http://deb.debian.org/debian}
 SUITE=bookworm
 SRC=$ROOT/build-embedded-src
-OUT=$ROOT/build-embedded-$TARGET
 
 log() { echo "build-embedded: $*"; }
 die() { echo "build-embedded: $*" >&2; exit 1; }
@@ -63,7 +62,7 @@ PREFIX=$OUT/prefix
 # 1. Packages.
 PACKAGES=(build-essential cmake pkg-config dpkg-dev xz-utils bzip2 libeigen3-dev
           libflatbuffers-dev flatbuffers-compiler libxxhash-dev binutils "${CROSS_PKGS[@]}")
-source scripts/apt-install.sh
+source scripts/lib.sh
 vloc_apt_install build-embedded "${PACKAGES[@]}"
 if [ "$TARGET" = host ]; then
   CC=gcc CXX=g++ STRIP=strip READELF=readelf
@@ -217,72 +216,29 @@ if ! { cmake -S "$ROOT" -B "$VB" --toolchain "$TOOLCHAIN" "${LAUNCHER[@]}" \
 fi
 log "libvloc: built in $(( $(date +%s) - start )) s"
 mkdir -p "$OUT/lib" "$OUT/bin" "$OUT/include"
-so=$(readlink -f "$VB"/lib*/libvloc.so 2>/dev/null || find "$VB" -name 'libvloc.so.*.*' | head -1)
-[ -f "$so" ] || so=$(find "$VB" -name 'libvloc.so.*.*' | head -1)
+so=$(readlink -f "$VB/lib/libvloc.so")
 soname=$($READELF -d "$so" | sed -n 's/.*(SONAME).*\[\(.*\)\]/\1/p')
 rm -f "$OUT"/lib/libvloc.so*
 $STRIP --strip-unneeded -o "$OUT/lib/$soname" "$so"
 ln -sf "$soname" "$OUT/lib/libvloc.so"
-$STRIP -o "$OUT/bin/c_app" "$(find "$VB" -name c_app -type f -perm -u+x | head -1)"
+$STRIP -o "$OUT/bin/c_app" "$VB/bin/c_app"
 cp -r "$ROOT/sdk/include/vloc" "$OUT/include/"
 
-# 5. Footprint: NEEDED, and the closure the loader maps (stripped sizes).
-if [ "$TARGET" = host ]; then
-  LIBDIRS=("/lib/$TRIPLE" "/usr/lib/$TRIPLE" /lib /usr/lib)
-else
-  LIBDIRS=("/usr/$TRIPLE/lib" "/usr/$TRIPLE/lib64")
-fi
-find_lib() {  # NAME: the file the loader would map, searched in LIBDIRS
-  local d
-  for d in "${LIBDIRS[@]}"; do
-    [ -e "$d/$1" ] && { readlink -f "$d/$1"; return 0; }
-  done
-  return 1
-}
-needed() { $READELF -d "$1" | sed -n 's/.*(NEEDED).*\[\(.*\)\]/\1/p'; }
-declare -A seen=()
-queue=("$OUT/lib/libvloc.so")
-closure=()
-while [ ${#queue[@]} -gt 0 ]; do
-  f=${queue[0]}
-  queue=("${queue[@]:1}")
-  for n in $(needed "$f"); do
-    [ -n "${seen[$n]:-}" ] && continue
-    seen[$n]=1
-    p=$(find_lib "$n") || die "cannot find $n, which $f needs, in ${LIBDIRS[*]}"
-    closure+=("$n:$p")
-    queue+=("$p")
-  done
-done
-# The dynamic loader itself, named by PT_INTERP of any executable.
-interp=$($READELF -l "$OUT/bin/c_app" | sed -n 's/.*Requesting program interpreter: \(.*\)\]/\1/p')
-stripped_size() {  # FILE: bytes after strip --strip-unneeded
-  local t
-  t=$(mktemp)
-  $STRIP --strip-unneeded -o "$t" "$1" 2>/dev/null || cp "$1" "$t"
-  stat -c %s "$t"
-  rm -f "$t"
-}
+# 5. Footprint: NEEDED, and the closure the loader maps. The runtimes of
+# Debian's packages are stripped already; the loader is libc's NEEDED entry.
+runtime_root=""
+[ "$TARGET" = host ] || runtime_root=/usr/$TRIPLE
 {
-  lib_bytes=$(stat -c %s "$OUT/lib/$soname")
-  total=$lib_bytes
+  total=$(stat -c %s "$OUT/lib/$soname")
   echo "embedded profile, $TARGET ($TRIPLE)"
   printf '  %-28s %10s\n' "file" "bytes"
-  printf '  %-28s %10d\n' "libvloc.so (stripped)" "$lib_bytes"
-  for e in "${closure[@]}"; do
-    n=${e%%:*}
-    p=${e#*:}
-    s=$(stripped_size "$p")
-    total=$((total + s))
-    printf '  %-28s %10d\n' "$n" "$s"
-  done
-  if [ -n "$interp" ] && [ -z "${seen[$(basename "$interp")]:-}" ]; then
-    p=$(find_lib "$(basename "$interp")" || readlink -f "$interp")
-    s=$(stripped_size "$p")
-    total=$((total + s))
-    printf '  %-28s %10d\n' "$(basename "$interp") (loader)" "$s"
-  fi
+  printf '  %-28s %10d\n' "libvloc.so (stripped)" "$total"
+  while read -r size path name; do
+    [ "$path" = MISSING ] && die "cannot find $name, which libvloc needs, under '$runtime_root'"
+    total=$((total + size))
+    printf '  %-28s %10d\n' "$name" "$size"
+  done < <(vloc_closure "$runtime_root" "$TRIPLE" "$OUT/lib/libvloc.so")
   printf '  %-28s %10d  (%s MiB)\n' "closure" "$total" "$(awk -v b="$total" 'BEGIN { printf "%.2f", b / 1048576 }')"
-  echo "  NEEDED: $(needed "$OUT/lib/libvloc.so" | tr '\n' ' ')"
+  echo "  NEEDED: $($READELF -d "$OUT/lib/libvloc.so" | sed -n 's/.*(NEEDED).*\[\(.*\)\]/\1/p' | tr '\n' ' ')"
 } | tee "$OUT/footprint.txt"
 log "done: $OUT/lib/libvloc.so, $OUT/include/, $OUT/bin/c_app"

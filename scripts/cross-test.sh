@@ -79,7 +79,7 @@ arch_vars() {  # sets TRIPLE DEBARCH QEMU TOOLCHAIN for $1
   TOOLCHAIN=$ROOT/toolchains/$TRIPLE.cmake
 }
 
-source scripts/apt-install.sh
+source scripts/lib.sh
 install_missing() { vloc_apt_install cross-test "$@"; }
 
 # The sysroot. Debian multiarch (dpkg --add-architecture arm64, apt-get install
@@ -131,28 +131,6 @@ target_exists() { grep -qx "\.\.\. $2" "$1/targets.txt"; }
 
 max_rss_kb() { sed -n 's/^[[:space:]]*Maximum resident set size (kbytes): //p' "$1"; }
 
-# closure ROOT TRIPLE ELF: "size path soname" for each library in the NEEDED
-# closure, resolved as the loader would in ROOT ("" for this machine).
-closure() {
-  local root=$1 triple=$2 queue=("$3") f n d p
-  local -A seen=()
-  local dirs=("$root/lib/$triple" "$root/usr/lib/$triple" "$root/lib" "$root/usr/lib")
-  while [ ${#queue[@]} -gt 0 ]; do
-    f=${queue[0]}
-    queue=("${queue[@]:1}")
-    for n in $(readelf -d "$f" 2>/dev/null | sed -n 's/.*(NEEDED).*\[\(.*\)\]/\1/p'); do
-      [ -n "${seen[$n]:-}" ] && continue
-      p=""
-      for d in "${dirs[@]}"; do
-        if [ -e "$d/$n" ]; then p=$(readlink -f "$d/$n"); break; fi
-      done
-      if [ -z "$p" ]; then seen[$n]=missing; echo "0 MISSING $n"; continue; fi
-      seen[$n]=$p
-      echo "$(stat -L -c %s "$p") $p $n"
-      queue+=("$p")
-    done
-  done
-}
 
 # footprint LABEL ROOT TRIPLE LIBVLOC STRIP: a table on stdout.
 footprint() {
@@ -163,7 +141,7 @@ footprint() {
   printf '  %-44s %10s\n' "libvloc.so (stripped)" "$(stat -c %s "$tmp")"
   printf '  %-44s %10s\n' "libvloc.so (as built, symbols)" "$(stat -c %s "$lib")"
   printf '  NEEDED: %s\n' "$(readelf -d "$tmp" | sed -n 's/.*(NEEDED).*\[\(.*\)\]/\1/p' | tr '\n' ' ')"
-  closure "$root" "$triple" "$tmp" | awk -v vloc="$(stat -c %s "$tmp")" '
+  vloc_closure "$root" "$triple" "$tmp" | awk -v vloc="$(stat -c %s "$tmp")" '
     { n = $3; s = $1
       if ($2 == "MISSING") c = "MISSING " n
       else if (n ~ /^libopencv_/) c = "OpenCV modules (" n ")"

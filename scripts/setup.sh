@@ -19,7 +19,7 @@ PACKAGES=(
   pybind11-dev python3-dev python3-pytest default-jdk-headless
 )
 
-source scripts/apt-install.sh
+source scripts/lib.sh
 vloc_apt_install setup "${PACKAGES[@]}"
 
 BUILD_DIR=${VLOC_BUILD_DIR:-build}
