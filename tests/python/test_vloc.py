@@ -100,6 +100,13 @@ def test_localises_a_shared_query_within_025m_2deg(gallery):
                                      "rotation_sigma_deg": 5})
     assert r.ok and r.path in ("prior", "prior_then_global")
     assert pose_error(r, R_gt, t_gt)[0] < 0.25
+    # The same prior as a quaternion gives the same answer as from R.
+    w = math.sqrt(max(0.0, 1 + np.trace(R_gt))) / 2
+    q = (w, (R_gt[2, 1] - R_gt[1, 2]) / (4 * w), (R_gt[0, 2] - R_gt[2, 0]) / (4 * w),
+         (R_gt[1, 0] - R_gt[0, 1]) / (4 * w))
+    rq = loc.localize(grey, K, prior={"q": q, "t": t_gt, "position_sigma": 0.3,
+                                      "rotation_sigma_deg": 5})
+    assert rq.ok and np.allclose(rq.t, r.t, atol=1e-6)
 
 
 @needs_data
@@ -228,6 +235,7 @@ def test_tracker_gives_a_pose_per_frame(gallery):
         r = tr.push(i / 30.0, grey, K, gravity=acc, gravity_kind="accelerometer")
         states.append(r.state)
         assert r.has_pose and np.linalg.norm(r.position - (-R_gt.T @ t_gt)) < 0.25
+        assert r.fix.ok and r.fix.db_image_name == gallery.image_name(r.fix.db_image)
     assert states[0] == "relocalised" and "tracking" in states[1:]
     with pytest.raises(vloc.Error, match="increase"):
         tr.push(0.0, grey, K)

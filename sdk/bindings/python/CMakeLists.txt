@@ -27,7 +27,7 @@ if(NOT pybind11_FOUND)
 endif()
 
 pybind11_add_module(vloc_python MODULE vloc_python.cc)
-target_link_libraries(vloc_python PRIVATE vloc::vloc)
+target_link_libraries(vloc_python PRIVATE vloc::vloc Eigen3::Eigen)
 target_compile_features(vloc_python PRIVATE cxx_std_17)
 target_compile_options(vloc_python PRIVATE
   $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wno-unused-parameter>)

@@ -16,6 +16,7 @@
 // Python threads with a localizer each run in parallel. A Localizer (like the C
 // API's) serves one call at a time: a second thread calling the same one waits
 // for it (a mutex), it does not corrupt it. A Map is shared by any number.
+#include <Eigen/Geometry>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -33,6 +34,11 @@
 namespace py = pybind11;
 
 namespace {
+
+// Numbers from any array-like (list, tuple, numpy array of any dtype), as
+// contiguous doubles; empty (false) when `v` is not array-like.
+using Doubles = py::array_t<double, py::array::c_style | py::array::forcecast>;
+Doubles AsDoubles(py::handle v) { return Doubles::ensure(v); }
 
 // vloc.Error: the status (a vloc.Status) and the message, raised for every
 // error status of the C API.
@@ -56,8 +62,7 @@ double Finite(py::handle v, const char* what) {
 }
 
 std::array<double, 3> Vec3(py::handle v, const char* what) {
-  py::array_t<double, py::array::c_style | py::array::forcecast> a =
-      py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(v);
+  Doubles a = AsDoubles(v);
   if (!a || a.size() != 3)
     throw py::value_error(std::string(what) + " must be 3 numbers (x, y, z)");
   std::array<double, 3> out{};
@@ -147,8 +152,7 @@ ImageView ToImage(py::handle obj, const std::string& format) {
 vloc_camera ToCamera(py::handle K, py::handle distortion) {
   vloc_camera c{};
   c.struct_size = sizeof(c);
-  py::array_t<double, py::array::c_style | py::array::forcecast> k =
-      py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(K);
+  Doubles k = AsDoubles(K);
   if (!k) throw py::type_error("K must be a 3x3 matrix or (fx, fy, cx, cy)");
   const double* d = k.data();
   if (k.size() == 9) {
@@ -168,8 +172,7 @@ vloc_camera ToCamera(py::handle K, py::handle distortion) {
                           std::to_string(k.size()) + " numbers");
   }
   if (!distortion.is_none()) {
-    py::array_t<double, py::array::c_style | py::array::forcecast> dist =
-        py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(distortion);
+    Doubles dist = AsDoubles(distortion);
     if (!dist || dist.size() != 4)
       throw py::value_error("distortion must be (k1, k2, p1, p2), OpenCV's convention");
     c.has_distortion = 1;
@@ -199,19 +202,12 @@ std::optional<vloc_gravity> ToGravity(py::handle gravity, const std::string& kin
   return g;
 }
 
-// Rotation matrix of a unit quaternion (w, x, y, z).
+// Rotation matrix of a unit quaternion (w, x, y, z), row-major as numpy has it.
 py::array_t<double> QuatToR(double w, double x, double y, double z) {
+  const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> m =
+      Eigen::Quaterniond(w, x, y, z).toRotationMatrix();
   py::array_t<double> R({3, 3});
-  auto r = R.mutable_unchecked<2>();
-  r(0, 0) = 1 - 2 * (y * y + z * z);
-  r(0, 1) = 2 * (x * y - w * z);
-  r(0, 2) = 2 * (x * z + w * y);
-  r(1, 0) = 2 * (x * y + w * z);
-  r(1, 1) = 1 - 2 * (x * x + z * z);
-  r(1, 2) = 2 * (y * z - w * x);
-  r(2, 0) = 2 * (x * z - w * y);
-  r(2, 1) = 2 * (y * z + w * x);
-  r(2, 2) = 1 - 2 * (x * x + y * y);
+  std::memcpy(R.mutable_data(), m.data(), sizeof(double) * 9);
   return R;
 }
 
@@ -228,6 +224,10 @@ py::array_t<double> Array3(double a, double b, double c) {
 struct Result {
   vloc_result c{};
   std::optional<std::string> db_image_name;
+
+  void NameDbImage(const Map& map) {
+    if (c.db_image_index != UINT32_MAX) db_image_name = map.ImageName(c.db_image_index);
+  }
 
   bool ok() const { return c.status == VLOC_OK; }
   py::object R() const { return ok() ? py::object(QuatToR(c.qw, c.qx, c.qy, c.qz)) : py::none(); }
@@ -252,41 +252,25 @@ struct Result {
 };
 
 vloc_pose_prior ToPrior(py::handle prior) {
-  // (R, t, position_sigma, rotation_sigma_deg) or a dict with those keys; q
-  // (w, x, y, z) may stand for R.
+  // A dict: q (w, x, y, z) or R, t (world to camera), and position_sigma
+  // (default 0.5 map units) and rotation_sigma_deg (default 5).
   vloc_pose_prior p{};
   p.struct_size = sizeof(p);
   py::dict d = py::isinstance<py::dict>(prior) ? prior.cast<py::dict>() : py::dict();
   if (d.empty()) throw py::type_error("prior must be a dict with q (w, x, y, z) or R, t, "
                                       "position_sigma and rotation_sigma_deg");
   if (d.contains("q")) {
-    py::array_t<double, py::array::c_style | py::array::forcecast> q =
-        py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(d["q"]);
+    Doubles q = AsDoubles(d["q"]);
     if (!q || q.size() != 4) throw py::value_error("prior q must be (w, x, y, z)");
     p.qw = q.data()[0];
     p.qx = q.data()[1];
     p.qy = q.data()[2];
     p.qz = q.data()[3];
   } else if (d.contains("R")) {
-    py::array_t<double, py::array::c_style | py::array::forcecast> R =
-        py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(d["R"]);
+    Doubles R = AsDoubles(d["R"]);
     if (!R || R.size() != 9) throw py::value_error("prior R must be a 3x3 rotation matrix");
-    const double* m = R.data();
-    // Shepperd's method, the largest of the four candidates for stability.
-    const double tr = m[0] + m[4] + m[8];
-    if (tr > 0) {
-      const double s = std::sqrt(tr + 1.0) * 2;
-      p.qw = 0.25 * s, p.qx = (m[7] - m[5]) / s, p.qy = (m[2] - m[6]) / s, p.qz = (m[3] - m[1]) / s;
-    } else if (m[0] > m[4] && m[0] > m[8]) {
-      const double s = std::sqrt(1.0 + m[0] - m[4] - m[8]) * 2;
-      p.qw = (m[7] - m[5]) / s, p.qx = 0.25 * s, p.qy = (m[1] + m[3]) / s, p.qz = (m[2] + m[6]) / s;
-    } else if (m[4] > m[8]) {
-      const double s = std::sqrt(1.0 + m[4] - m[0] - m[8]) * 2;
-      p.qw = (m[2] - m[6]) / s, p.qx = (m[1] + m[3]) / s, p.qy = 0.25 * s, p.qz = (m[5] + m[7]) / s;
-    } else {
-      const double s = std::sqrt(1.0 + m[8] - m[0] - m[4]) * 2;
-      p.qw = (m[3] - m[1]) / s, p.qx = (m[2] + m[6]) / s, p.qy = (m[5] + m[7]) / s, p.qz = 0.25 * s;
-    }
+    const Eigen::Quaterniond q(Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(R.data()));
+    p.qw = q.w(), p.qx = q.x(), p.qy = q.y(), p.qz = q.z();
   } else {
     throw py::value_error("prior needs q (w, x, y, z) or R");
   }
@@ -365,7 +349,7 @@ class Localizer {
       if (st != VLOC_OK && st != VLOC_NOT_LOCALISED) error = vloc_localizer_last_error(loc_.get());
     }
     if (st != VLOC_OK && st != VLOC_NOT_LOCALISED) Raise(st, error);
-    if (r.c.db_image_index != UINT32_MAX) r.db_image_name = map_->ImageName(r.c.db_image_index);
+    r.NameDbImage(*map_);
     return r;
   }
 
@@ -420,6 +404,7 @@ class Tracker {
       if (st != VLOC_OK) error = vloc_tracker_last_error(tracker_.get());
     }
     if (st != VLOC_OK) Raise(st, error);
+    r.fix.NameDbImage(*map_);
     return r;
   }
 
@@ -563,7 +548,7 @@ PYBIND11_MODULE(vloc, m) {
       "gravity: 3-vector in the camera frame (x right, y down, z forward): the down\n"
       "  direction, or with gravity_kind='accelerometer' the reading at rest.\n"
       "distortion: (k1, k2, p1, p2), OpenCV's convention.\n"
-      "prior: dict(q=(w,x,y,z) or R=..., t=..., position_sigma=, rotation_sigma_deg=).\n"
+      "prior: dict(q=(w,x,y,z) or R=..., t=..., position_sigma=0.5, rotation_sigma_deg=5).\n"
       "Releases the GIL while it runs. Raises vloc.Error on bad input.";
   py::class_<Localizer>(m, "Localizer",
                         "Localizes frames against a Map. Keyword options are the C API's "
