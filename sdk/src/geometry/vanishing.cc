@@ -123,10 +123,8 @@ std::vector<LineSegment> DetectLineSegments(cv::Mat image, const LineDetectionOp
   cv::Mat grey;
   if (image.channels() == 1) {
     grey = image;
-  } else if (image.channels() == 3) {
-    ColorToGray(image, /*rgb_order=*/false, &grey);
-  } else if (image.channels() == 4) {
-    ColorToGray(image, /*rgb_order=*/false, &grey);
+  } else if (image.channels() == 3 || image.channels() == 4) {
+    ColorToGray(image, /*rgb_order=*/false, &grey);  // BGR or BGRA
   } else {
     return out;
   }
