@@ -50,13 +50,7 @@ public final class Localizer implements AutoCloseable {
 
   public Localizer(Map map, Options options) {
     if (map == null || options == null) throw new IllegalArgumentException("map and options must not be null");
-    long m = map.retain();
-    try {
-      handle = nativeCreate(m, options.packInts(), options.reprojectionErrorPx);
-    } catch (RuntimeException e) {
-      map.release();
-      throw e;
-    }
+    handle = map.attach(m -> nativeCreate(m, options.packInts(), options.reprojectionErrorPx));
     this.map = map;
   }
 

@@ -68,7 +68,23 @@ public final class Map implements AutoCloseable {
     return nativeImageName(checkedHandle(), index);
   }
 
-  synchronized long retain() {
+  /**
+   * Creates a native object on this map (a localizer, a tracker) with `create`, given the map's
+   * handle, and counts it as a user, which must call {@link #release} when closed. Nothing is
+   * counted when create throws. Creation (a warm-up query) runs outside the map's lock, so
+   * threads create localizers on one map in parallel.
+   */
+  long attach(java.util.function.LongUnaryOperator create) {
+    long m = retain();
+    try {
+      return create.applyAsLong(m);
+    } catch (RuntimeException e) {
+      release();
+      throw e;
+    }
+  }
+
+  private synchronized long retain() {
     long h = checkedHandle();
     users++;
     return h;

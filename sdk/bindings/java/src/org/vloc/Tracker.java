@@ -15,13 +15,7 @@ public final class Tracker implements AutoCloseable {
 
   public Tracker(Map map, Localizer.Options options) {
     if (map == null || options == null) throw new IllegalArgumentException("map and options must not be null");
-    long m = map.retain();
-    try {
-      handle = nativeCreate(m, options.packInts(), options.reprojectionErrorPx);
-    } catch (RuntimeException e) {
-      map.release();
-      throw e;
-    }
+    handle = map.attach(m -> nativeCreate(m, options.packInts(), options.reprojectionErrorPx));
     this.map = map;
   }
 
