@@ -12,8 +12,10 @@ set_tests_properties(c99_map_info PROPERTIES
 add_test(NAME find_package_test
   COMMAND ${PROJECT_SOURCE_DIR}/tests/package/run_package_test.sh ${PROJECT_BINARY_DIR}
           ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test_maps/virtual-gallery.vloc)
+# Every test that runs `cmake --install` on this build holds the lock
+# vloc_build_install: each install rewrites the build's install_manifest.txt.
 set_tests_properties(find_package_test PROPERTIES
-  FIXTURES_REQUIRED vloc_data_maps SKIP_RETURN_CODE 77 TIMEOUT 600)
+  FIXTURES_REQUIRED vloc_data_maps SKIP_RETURN_CODE 77 TIMEOUT 600 RESOURCE_LOCK vloc_build_install)
 # A sanitised build's libraries need the consumer linked with the same
 # sanitizer runtime: its compilers and -fsanitize flags go to the consumers.
 string(REGEX MATCHALL "-f(no-)?sanitize[-a-z]*=[^ ]+" _vloc_san_flags "${CMAKE_CXX_FLAGS}")

@@ -103,7 +103,7 @@ add_test(NAME samples_against_install_prefix
           ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test_maps/virtual-gallery.vloc
           ${VLOC_DATASETS_DIR}/virtual-gallery/query)
 set_tests_properties(samples_against_install_prefix PROPERTIES
-  FIXTURES_REQUIRED vloc_data_maps TIMEOUT 900)
+  FIXTURES_REQUIRED vloc_data_maps TIMEOUT 900 RESOURCE_LOCK vloc_build_install)
 if(VLOC_PACKAGE_TEST_ENVIRONMENT)  # a sanitised build (tests/c_api/CMakeLists.txt)
   set_property(TEST samples_against_install_prefix APPEND PROPERTY ENVIRONMENT
     ${VLOC_PACKAGE_TEST_ENVIRONMENT})

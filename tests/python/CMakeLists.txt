@@ -9,5 +9,5 @@ if(VLOC_INSTALL)
   add_test(NAME python_installed
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/installed_module.sh ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR}
             ${VLOC_PYTHON_EXECUTABLE} ${CMAKE_CURRENT_BINARY_DIR}/prefix)
-  set_tests_properties(python_installed PROPERTIES TIMEOUT 300)
+  set_tests_properties(python_installed PROPERTIES TIMEOUT 300 RESOURCE_LOCK vloc_build_install)
 endif()
