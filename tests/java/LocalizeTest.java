@@ -136,6 +136,11 @@ public final class LocalizeTest {
       System.out.println("map " + mapPath + ": " + map.getNumImages() + " images, " + map.getNumPoints3d() + " points");
       check(map.getNumImages() > 0 && map.imageName(0) != null && map.imageName(-1) == null
           && map.imageName(map.getNumImages()) == null, "map info and image names");
+      double[] lo = map.getBoundsMin(), hi = map.getBoundsMax(), down = map.getGravity();
+      check(down != null && Math.abs(down[1] - 1) < 1e-9, "the map's gravity is +y, as built");
+      for (int i = 0; i < 3; i++) {
+        check(Double.isFinite(lo[i]) && lo[i] < hi[i], "the map's bounds are a box");
+      }
       Result r = loc.localize(image, camera, gravity);
       double dist = distance(r.getPosition(), cgt);
       double ang = angleDeg(r.getRotation(), Rgt);

@@ -65,7 +65,7 @@ JNIEXPORT jlong JNICALL Java_org_vloc_Map_nativeOpen(JNIEnv* env, jclass cls, js
 }
 
 JNIEXPORT void JNICALL Java_org_vloc_Map_nativeInfo(JNIEnv* env, jclass cls, jlong handle,
-                                                    jlongArray info, jdoubleArray bounds) {
+                                                    jlongArray info, jdoubleArray vectors) {
   vloc_map_info i;
   jlong iv[6];
   jdouble bv[9];
@@ -78,7 +78,7 @@ JNIEXPORT void JNICALL Java_org_vloc_Map_nativeInfo(JNIEnv* env, jclass cls, jlo
     throw_vloc(env, st, "vloc_map_get_info failed");
     return;
   }
-  if ((*env)->GetArrayLength(env, info) < 6 || (*env)->GetArrayLength(env, bounds) < 9) {
+  if ((*env)->GetArrayLength(env, info) < 6 || (*env)->GetArrayLength(env, vectors) < 9) {
     throw_java(env, "java/lang/IllegalArgumentException", "info arrays too short");
     return;
   }
@@ -92,7 +92,7 @@ JNIEXPORT void JNICALL Java_org_vloc_Map_nativeInfo(JNIEnv* env, jclass cls, jlo
   memcpy(bv + 3, i.bounds_max, 3 * sizeof(double));
   memcpy(bv + 6, i.gravity_world, 3 * sizeof(double));
   (*env)->SetLongArrayRegion(env, info, 0, 6, iv);
-  (*env)->SetDoubleArrayRegion(env, bounds, 0, 9, bv);
+  (*env)->SetDoubleArrayRegion(env, vectors, 0, 9, bv);
 }
 
 JNIEXPORT jstring JNICALL Java_org_vloc_Map_nativeImageName(JNIEnv* env, jclass cls, jlong handle,

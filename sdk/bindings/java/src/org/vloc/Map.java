@@ -15,13 +15,13 @@ public final class Map implements AutoCloseable {
   private boolean closed;
   private final String path;
   private final long[] info = new long[6];
-  private final double[] bounds = new double[9];
+  private final double[] vectors = new double[9]; // bounds min, bounds max, gravity
 
   private Map(String path, boolean copy) {
     if (path == null) throw new IllegalArgumentException("path must not be null");
     this.path = path;
     handle = nativeOpen(path, copy ? 1 : 0);
-    nativeInfo(handle, info, bounds);
+    nativeInfo(handle, info, vectors);
   }
 
   /** Opens a map file, memory-mapped. Throws VlocException saying what is wrong with the file. */
@@ -60,7 +60,17 @@ public final class Map implements AutoCloseable {
 
   /** The map frame's down direction, or null when the map has none. */
   public double[] getGravity() {
-    return info[5] != 0 ? new double[] {bounds[6], bounds[7], bounds[8]} : null;
+    return info[5] != 0 ? new double[] {vectors[6], vectors[7], vectors[8]} : null;
+  }
+
+  /** The corner of the camera centres' and points' bounding box with the smallest coordinates. */
+  public double[] getBoundsMin() {
+    return new double[] {vectors[0], vectors[1], vectors[2]};
+  }
+
+  /** The corner with the largest coordinates. */
+  public double[] getBoundsMax() {
+    return new double[] {vectors[3], vectors[4], vectors[5]};
   }
 
   /** The database image's name, or null when out of range. */
@@ -111,7 +121,7 @@ public final class Map implements AutoCloseable {
 
   private static native long nativeOpen(String path, int flags);
 
-  private static native void nativeInfo(long handle, long[] info, double[] bounds);
+  private static native void nativeInfo(long handle, long[] info, double[] vectors);
 
   private static native String nativeImageName(long handle, int index);
 
