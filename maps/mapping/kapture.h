@@ -42,6 +42,12 @@ struct CameraIntrinsics {
 bool ParseCameraModel(const std::string& name, const std::vector<double>& params, uint32_t width,
                       uint32_t height, CameraIntrinsics* camera, std::string* error);
 
+// The same from text fields as kapture's sensors.txt writes a camera:
+// fields[first] is the MODEL, then width, height and the parameters
+// ("PINHOLE, 640, 480, 500, 500, 319.5, 239.5"; vloc-map build --camera).
+bool ParseCameraFields(const std::vector<std::string>& fields, size_t first,
+                       CameraIntrinsics* camera, std::string* error);
+
 struct PosedImage {
   std::string name;       // image_path as in records_camera.txt (or COLMAP's NAME)
   std::string path;       // file to read: records_data/<name>, or images_dir/<name>
