@@ -1,6 +1,7 @@
 // vloc-map: builds, calibrates, inspects and verifies .vloc map files.
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -13,6 +14,7 @@
 #include "mapping/map_writer.h"
 #include "mapping/kapture.h"
 #include "mapping/map_builder.h"
+#include "mapping/trajectory_input.h"
 #include "mapping/api_glue.h"
 #include "mapping/calibrate.h"
 #include "plot/map_plot.h"
@@ -168,6 +170,9 @@ int CalibrateCommand(const CalibrateArgs& args) {
 
 struct BuildArgs {
   std::string kapture, colmap, images, out, gravity;
+  // Robot trajectories (trajectory_input.h).
+  std::string tum, kitti, camera, image_list, camera_to_body, subsample;
+  double max_dt = 0.02;
   MapBuildOptions map;
   bool calibrate = false, no_calibrate = false;
 };
@@ -177,8 +182,44 @@ CLI::App* AddBuild(CLI::App* app, BuildArgs* a) {
       "build", "Build a map from images with known poses (kapture, or a COLMAP text model)");
   CLI::Option* k = c->add_option("--kapture", a->kapture, "kapture folder (or its mapping/ split)");
   CLI::Option* m = c->add_option("--colmap", a->colmap, "COLMAP model folder: text (cameras.txt, images.txt) or binary (cameras.bin, images.bin)");
-  c->add_option("--images", a->images, "Image folder of the COLMAP model")->needs(m);
-  k->excludes(m);
+  CLI::Option* tum = c->add_option(
+      "--tum", a->tum,
+      "A robot's trajectory in the TUM format (ORB-SLAM3's CameraTrajectory.txt): "
+      "'timestamp tx ty tz qx qy qz qw' lines, seconds, the camera's (or body's) pose in the "
+      "world; needs --images and --camera");
+  CLI::Option* kitti = c->add_option(
+      "--kitti", a->kitti,
+      "A trajectory in the KITTI format: one 3x4 row-major [R | t] per line, camera (or body) "
+      "to world, in image order; needs --images and --camera");
+  c->add_option("--images", a->images,
+                "Image folder of --colmap, --tum (files named by their time in seconds, as TUM "
+                "RGB-D names them: 1305031102.175304.png) or --kitti (files in name order)");
+  CLI::Option* cam = c->add_option(
+      "--camera", a->camera,
+      "--tum/--kitti: the camera, as kapture's sensors.txt writes it: "
+      "\"MODEL, width, height, params...\", e.g. \"PINHOLE, 640, 480, 500, 500, 319.5, 239.5\"");
+  CLI::Option* list = c->add_option(
+      "--image-list", a->image_list,
+      "--tum/--kitti: 'timestamp relative/path' lines (TUM RGB-D's rgb.txt) instead of the "
+      "folder's files; paths are relative to --images");
+  CLI::Option* dt = c->add_option("--max-dt", a->max_dt,
+                                  "--tum: an image takes the pose nearest in time within this "
+                                  "many seconds, or is left out")
+                        ->check(CLI::NonNegativeNumber)
+                        ->capture_default_str();
+  CLI::Option* c2b = c->add_option(
+      "--camera-to-body", a->camera_to_body,
+      "--tum/--kitti: the camera's pose in the trajectory's body frame (x_body = R x_cam + t): "
+      "\"tx ty tz qx qy qz qw\" or a 3x4 row-major [R | t]; default identity");
+  c->add_option("--subsample", a->subsample,
+                "Keep a frame every M metres or D degrees of motion since the last kept: "
+                "\"M\" or \"M,D\" (D defaults to 15); a 30 Hz log has far more frames than a "
+                "map needs");
+  k->excludes(m)->excludes(tum)->excludes(kitti);
+  m->excludes(tum)->excludes(kitti);
+  tum->excludes(kitti);
+  for (CLI::Option* o : {cam, list, c2b}) o->excludes(k)->excludes(m);
+  dt->excludes(k)->excludes(m)->excludes(kitti);
   c->add_option("--out", a->out, std::string("The .vloc file to write, ") + kOutHelp)->required();
   tools::AddCountOption(c, "--max-image-size", &a->map.max_image_size, 64, 16384,
                         "Longer side of the working image");
@@ -230,10 +271,56 @@ int Build(const BuildArgs& args) {
     if (args.images.empty()) return Fail("--colmap needs --images DIR");
     source = args.colmap;
     st = ReadColmapModel(args.colmap, args.images, &ds);  // text or binary
+  } else if (!args.tum.empty() || !args.kitti.empty()) {
+    const bool tum = !args.tum.empty();
+    const char* flag = tum ? "--tum" : "--kitti";
+    if (args.images.empty()) return Fail(std::string(flag) + " needs --images DIR");
+    if (args.camera.empty()) {
+      return Fail(std::string(flag) + " needs --camera \"MODEL, width, height, params...\", "
+                  "e.g. \"PINHOLE, 640, 480, 500, 500, 319.5, 239.5\"");
+    }
+    TrajectoryInput in;
+    in.format = tum ? TrajectoryFormat::kTum : TrajectoryFormat::kKitti;
+    in.poses_path = tum ? args.tum : args.kitti;
+    in.images_dir = args.images;
+    in.image_list = args.image_list;
+    in.max_dt_s = args.max_dt;
+    st = ParseCameraSpec(args.camera, &in.camera);
+    if (st.ok() && !args.camera_to_body.empty()) st = ParseRigidTransform(args.camera_to_body, &in.camera_to_body);
+    TrajectoryReport tr;
+    if (st.ok()) st = ReadTrajectoryDataset(in, &ds, &tr);
+    if (st.ok() && !opt.quiet) {
+      std::fprintf(stderr, "%s: %zu poses, %zu images, %zu with a pose", in.poses_path.c_str(),
+                   tr.poses, tr.images, tr.matched);
+      if (tum) std::fprintf(stderr, " (within %.1f ms)", 1000 * tr.max_dt_used_s);
+      if (tr.unmatched) {
+        std::fprintf(stderr, "; %zu left out, no pose within --max-dt %g s (first: %s)",
+                     tr.unmatched, args.max_dt, tr.first_unmatched.c_str());
+      }
+      std::fprintf(stderr, "\n");
+    }
+    source = in.poses_path;
   } else {
-    return Fail("build needs --kapture DIR or --colmap MODEL_DIR --images DIR (see vloc-map build --help)");
+    return Fail("build needs --kapture DIR, --colmap MODEL_DIR --images DIR, or --tum/--kitti "
+                "POSES --images DIR --camera SPEC (see vloc-map build --help)");
   }
   if (!st.ok()) return Fail(st.message);
+  if (!args.subsample.empty()) {
+    double metres = 0, degrees = 15;
+    char extra = 0;
+    const int n = std::sscanf(args.subsample.c_str(), "%lf,%lf%c", &metres, &degrees, &extra);
+    if (n < 1 || n > 2 || !(metres >= 0) || !(degrees >= 0) || !std::isfinite(metres) ||
+        !std::isfinite(degrees)) {
+      return Fail("--subsample '" + args.subsample + "': give \"M\" or \"M,D\", metres and "
+                  "degrees >= 0 (e.g. 0.5,15)");
+    }
+    const size_t before = ds.images.size();
+    SubsampleByMotion(&ds, metres, degrees);
+    if (!opt.quiet) {
+      std::fprintf(stderr, "--subsample %g m, %g deg: kept %zu of %zu frames\n", metres, degrees,
+                   ds.images.size(), before);
+    }
+  }
   AtomicFile out_file;  // opened first: an unusable --out fails before the work
   st = out_file.Open(out);
   if (!st.ok()) return Fail(st.message);
