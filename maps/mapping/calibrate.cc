@@ -131,6 +131,20 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
     Localizer& loc = *locs[worker];
     std::vector<char> excluded(map.num_images(), 0);
     excluded[index_of.at(im.name)] = 1;
+    // Its near-duplicates too: a dense log's next frames are closer to it than
+    // an app's queries will be to any mapping image, and would teach the model
+    // that a right pose needs their inlier counts.
+    if (opt.holdout_separation_m > 0) {
+      const Eigen::Vector3d c = im.pose.Centre(), z = im.pose.R.row(2).transpose();
+      const double cos_max = std::cos(opt.holdout_separation_deg * M_PI / 180.0);
+      for (uint32_t j = 0; j < map.num_images(); ++j) {
+        const Pose pj = map.image_pose(j);
+        if ((pj.Centre() - c).norm() < opt.holdout_separation_m &&
+            z.dot(pj.R.row(2).transpose()) > cos_max) {
+          excluded[j] = 1;
+        }
+      }
+    }
     loc.SetExcludedImages(excluded);
     cv::Mat bgr = ReadImagePixels(im.path);
     if (bgr.empty()) throw Error(StatusCode::kIo, "cannot read " + im.path);

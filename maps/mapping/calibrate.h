@@ -23,6 +23,11 @@ struct CalibrationOptions {
   uint32_t max_holdout = 150;       // mapping images localised (evenly spaced)
   double pose_threshold_m = 1.0;    // a pose is "right" within this and...
   double pose_threshold_deg = 10.0; // ...and this: (1 m, 10 deg), the looser of the benchmark thresholds
+  // A held-out image also hides the mapping images that nearly duplicate it:
+  // centre within this distance and optical axis within this angle (a dense
+  // robot log's neighbouring frames). 0 hides the image alone.
+  double holdout_separation_m = 0.3;
+  double holdout_separation_deg = 15.0;
   unsigned threads = 0;
   bool quiet = false;
   vloc_localizer_options localizer{};  // as the app will run it
