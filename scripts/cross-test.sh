@@ -11,13 +11,20 @@
 #     and the second stage is done on the host by unpacking the packages (see
 #     make_sysroot for why Debian multiarch is not used);
 #  3. configures and builds build-cross-ARCH/build with toolchains/*.cmake: the
-#     shared libvloc, the unit tests, tests/c_api/c99_map_info and samples/c_app;
+#     shared libvloc, the unit tests, tests/c_api/c99_map_info, samples/c_app
+#     and vloc-map, the map-packaging tool for the device;
 #  4. runs the unit tests under qemu;
 #  5. localises one virtual-gallery query under qemu with c_app, on a map built
 #     by the host's vloc-map (build/; scripts/setup.sh first where it is
 #     missing), and checks the position against the ground truth (0.25 m) and
 #     against the host's c_app pose (the same to 1e-6 m: a map and a query give
 #     one answer on every architecture);
+#  5b. builds the same map on board: the target's vloc-map under qemu, with the
+#     host's flags. Prints its time as a ratio to the host's and its peak memory
+#     (qemu's included), checks that both maps verify on both machines, and that
+#     the on-board map is the host's to the byte or, where floating point
+#     differs, has the same 3D point count, keypoints with depth within 1% and
+#     gives the host's localisation of the query (inliers within 2%, 1 mm);
 #  6. builds the embedded profile (scripts/build-embedded.sh ARCH: a static
 #     four-module OpenCV, no sysroot needed), localises the same query with its
 #     c_app under qemu and checks the pose against the host's (1e-6 m);
@@ -49,7 +56,7 @@ SUITE=bookworm
 # What the build finds in the sysroot. libopencv-dev, not just the four -dev
 # packages libvloc links: Debian's OpenCVConfig.cmake is in libopencv-dev and
 # checks that every module's library exists.
-SYSROOT_PKGS=libopencv-dev,libzstd-dev,libxxhash-dev,libgtest-dev,libeigen3-dev,libflatbuffers-dev
+SYSROOT_PKGS=libopencv-dev,libzstd-dev,libxxhash-dev,libgtest-dev,libeigen3-dev,libflatbuffers-dev,libexif-dev,libcli11-dev,nlohmann-json3-dev
 read -r -a UNIT_TESTS <<< "${VLOC_CROSS_TESTS:-map_test geometry_test kd_forest_test kapture_test confidence_test vp_test sim_test sift_test}"
 OUT=$ROOT/build-cross        # map, query image, logs, footprint tables
 mkdir -p "$OUT"
@@ -130,6 +137,11 @@ make_sysroot() {
 target_exists() { grep -qx "\.\.\. $2" "$1/targets.txt"; }
 
 max_rss_kb() { sed -n 's/^[[:space:]]*Maximum resident set size (kbytes): //p' "$1"; }
+# wall_s TIMEFILE: GNU time's "Elapsed (wall clock) time (h:mm:ss or m:ss): M:SS.ss", in seconds.
+wall_s() {
+  sed -n 's/^[[:space:]]*Elapsed (wall clock) time.*): //p' "$1" |
+    awk -F: '{ s = 0; for (i = 1; i <= NF; ++i) s = s * 60 + $i; printf "%.1f", s }'
+}
 
 
 # footprint LABEL ROOT TRIPLE LIBVLOC STRIP: a table on stdout.
@@ -188,18 +200,22 @@ else
 fi
 
 MAP=$OUT/vg.vloc
+# The one map build both machines run (host and on-board vloc-map, same flags).
+MAP_BUILD_ARGS=(build --kapture "$VG/mapping" --gravity 0,1,0 --threads "$JOBS" --quiet)
 QUERY_PPM=""
 if [ ! -d "$VG/mapping" ] || [ ! -d "$VG/query" ]; then
   record FAIL "no virtual-gallery dataset in $DATASETS (set VLOC_DATASETS_DIR)"
 elif [ -x "$HOST_BUILD/bin/vloc-map" ]; then
-  if [ ! -f "$MAP" ] || [ "$HOST_BUILD/bin/vloc-map" -nt "$MAP" ]; then
-    if "$HOST_BUILD/bin/vloc-map" build --kapture "$VG/mapping" --out "$MAP" --gravity 0,1,0 \
-         --threads "$JOBS" --quiet > "$OUT/vloc-map.log" 2>&1; then
-      record ok "host: vloc-map built $MAP ($(stat -c %s "$MAP") bytes)"
-    else
-      tail -20 "$OUT/vloc-map.log"
-      record FAIL "host: vloc-map build failed (see $OUT/vloc-map.log)"
-    fi
+  # Built every run (3 s): its time is the reference for the on-board build.
+  HOST_MAP_S=""
+  if /usr/bin/time -v -o "$OUT/vloc-map.time" "$HOST_BUILD/bin/vloc-map" "${MAP_BUILD_ARGS[@]}" \
+       --out "$MAP" > "$OUT/vloc-map.log" 2>&1; then
+    HOST_MAP_S=$(wall_s "$OUT/vloc-map.time")
+    record ok "host: vloc-map built $MAP ($(stat -c %s "$MAP") bytes) in $HOST_MAP_S s, peak RSS $(max_rss_kb "$OUT/vloc-map.time") KB"
+    "$HOST_BUILD/bin/vloc-map" inspect --json "$MAP" > "$OUT/vg.inspect.json" 2> /dev/null || true
+  else
+    tail -20 "$OUT/vloc-map.log"
+    record FAIL "host: vloc-map build failed (see $OUT/vloc-map.log)"
   fi
   # The query: image, intrinsics (kapture PINHOLE w h fx fy cx cy), accelerometer.
   Q=$VG/query/sensors
@@ -302,7 +318,7 @@ run_arch() {
   record ok "$arch: sysroot $sysroot ($(du -sh "$sysroot" 2>/dev/null | cut -f1))"
 
   if ! cmake -S . -B "$build" --toolchain "$TOOLCHAIN" -DCMAKE_SYSROOT="$sysroot" \
-         -DCMAKE_BUILD_TYPE=Release -DVLOC_BUILD_TOOLS=OFF -DVLOC_BUILD_BENCHMARKS=OFF \
+         -DCMAKE_BUILD_TYPE=Release -DVLOC_BUILD_TOOLS=ON -DVLOC_BUILD_BENCHMARKS=OFF \
          -DVLOC_BUILD_FUZZERS=OFF -DVLOC_SAMPLE_SERVER=OFF -DVLOC_PLATFORM_LIBCAMERA=OFF \
          -DVLOC_DATASETS_DIR="$DATASETS" \
          "-DCMAKE_CROSSCOMPILING_EMULATOR=$QEMU;-L;$sysroot" > "$dir/configure.log" 2>&1; then
@@ -316,6 +332,7 @@ run_arch() {
     if target_exists "$build" "$t"; then tests+=("$t"); else record skip "$arch: no target $t"; fi
   done
   target_exists "$build" c_app && targets+=(c_app)
+  target_exists "$build" vloc-map && targets+=(vloc-map)
   targets+=("${tests[@]}")
   local t0=$SECONDS
   if ! cmake --build "$build" -j "$JOBS" --target "${targets[@]}" > "$dir/build.log" 2>&1; then
@@ -372,6 +389,62 @@ run_arch() {
       RATIOS+=("$(awk -v a="$EXTRACT_MS" -v h="$HOST_EXTRACT_MS" -v l="$arch under $QEMU" \
                  'BEGIN { printf "%s: extraction takes %.1f times the host'"'"'s", l, a / h }')")
     fi
+  fi
+
+  if [ ! -x "$build/bin/vloc-map" ]; then
+    record FAIL "$arch: no vloc-map was built for the target"
+  elif [ -n "$QUERY_PPM" ] && [ -f "$MAP" ] && [ -f "$OUT/x86_64-c_app.txt" ]; then
+    onboard_map "$arch" "$build/bin/vloc-map" "${q[@]}" || true
+  fi
+}
+
+# onboard_map ARCH BIN QEMU...: the target's own vloc-map builds the
+# virtual-gallery map under qemu with the host's flags; the map must verify on
+# both machines and match the host's: to the byte, or (floating point differs
+# legitimately between the machines) in its point count, keypoints with depth
+# (1%) and the host c_app's localisation of the query on it (inliers within 2%,
+# position within 1 mm of the host map's; tests/cross/compare_maps.py).
+onboard_map() {
+  local arch=$1 bin=$2 dir
+  shift 2
+  dir=$(dirname "$(dirname "$bin")")/onboard-map
+  mkdir -p "$dir"
+  local map=$dir/vg-$arch.vloc
+  rm -f "$map"
+  if ! /usr/bin/time -v -o "$dir/build.time" "$@" "$bin" "${MAP_BUILD_ARGS[@]}" --out "$map" \
+       > "$dir/build.log" 2>&1; then
+    tail -20 "$dir/build.log"
+    record FAIL "$arch: vloc-map build under $QEMU failed (see $dir/build.log)"
+    return 1
+  fi
+  local s ratio=""
+  s=$(wall_s "$dir/build.time")
+  [ -n "$HOST_MAP_S" ] && ratio=$(awk -v a="$s" -v h="$HOST_MAP_S" 'BEGIN { printf ", %.1f times the host'"'"'s %s s", a / h, h }')
+  record ok "$arch: vloc-map built the virtual-gallery map under $QEMU in $s s$ratio;" \
+    "peak RSS $(max_rss_kb "$dir/build.time") KB (qemu's own memory included; host $(max_rss_kb "$OUT/vloc-map.time") KB)"
+  if "$@" "$bin" verify "$map" > "$dir/verify-target.log" 2>&1 &&
+     "$@" "$bin" verify "$MAP" >> "$dir/verify-target.log" 2>&1 &&
+     "$HOST_BUILD/bin/vloc-map" verify "$map" > "$dir/verify-host.log" 2>&1; then
+    record ok "$arch: both maps verify under $QEMU and the host verifies the $arch map"
+  else
+    cat "$dir"/verify-*.log
+    record FAIL "$arch: a map does not verify (see $dir/verify-*.log)"
+    return 1
+  fi
+  local identical=()
+  if cmp -s "$map" "$MAP"; then
+    identical=(--identical)
+    record ok "$arch: the on-board map is the host's to the byte ($(stat -c %s "$map") bytes)"
+  fi
+  "$HOST_BUILD/bin/vloc-map" inspect --json "$map" > "$dir/inspect.json"
+  "$HOST_BUILD/bin/c_app" "$map" "$QUERY_PPM" $QUERY_K $QUERY_ACC > "$dir/c_app-host.txt" 2>&1 || true
+  if python3 tests/cross/compare_maps.py --host-json "$OUT/vg.inspect.json" \
+       --target-json "$dir/inspect.json" --host-app "$OUT/x86_64-c_app.txt" \
+       --target-app "$dir/c_app-host.txt" "${identical[@]}" > "$dir/compare.txt" 2>&1; then
+    record ok "$arch: on-board map against the host's: $(sed -n 's/^compare_maps: \(ok: \)\{0,1\}//p' "$dir/compare.txt" | paste -sd ';' | sed 's/;/; /g')"
+  else
+    cat "$dir/compare.txt"
+    record FAIL "$arch: the on-board map differs from the host's beyond the tolerances (see $dir/compare.txt)"
   fi
 }
 
