@@ -33,3 +33,13 @@ if(TARGET vloc-localize)
   set_tests_properties(odd_photos PROPERTIES
     FIXTURES_REQUIRED vloc_data_maps SKIP_RETURN_CODE 77 TIMEOUT 600)
 endif()
+
+# Robot trajectories in (issue 16): the virtual gallery logged as TUM and KITTI
+# builds the kapture map; a generated mall's route as a TUM log localises its
+# queries as well as the kapture route (kapture_to_trajectory.py writes the logs).
+if(TARGET vloc-map AND TARGET vloc-localize AND TARGET vloc-eval AND TARGET vloc-sim)
+  add_test(NAME trajectory_input
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/trajectory_input.sh ${PROJECT_BINARY_DIR}/bin
+            ${VLOC_DATASETS_DIR} ${PROJECT_BINARY_DIR}/trajectory_input)
+  set_tests_properties(trajectory_input PROPERTIES TIMEOUT 600)
+endif()
