@@ -19,3 +19,6 @@ target_link_libraries(bench_sift PRIVATE vloc_maps vloc_tool_main opencv_imgcode
 add_executable(bench_tracker bench_tracker.cc ${PROJECT_SOURCE_DIR}/sdk/tools/eval_sequence.cc)
 target_include_directories(bench_tracker PRIVATE ${PROJECT_SOURCE_DIR}/sdk/tools)
 target_link_libraries(bench_tracker PRIVATE vloc_maps vloc_tool_main opencv_imgcodecs)
+add_executable(bench_resize bench_resize.cc)
+target_link_libraries(bench_resize PRIVATE vloc_maps vloc_tool_main opencv_imgcodecs)
+target_compile_definitions(bench_resize PRIVATE VLOC_DATASETS_DIR="${VLOC_DATASETS_DIR}")

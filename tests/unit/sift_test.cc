@@ -296,3 +296,39 @@ TEST(ImageToGray, ColourFormatsMatchCvtColorBitForBit) {
 
 }  // namespace
 }  // namespace vloc
+
+// The fixed-point area resize against OpenCV's INTER_AREA: within one grey
+// level everywhere, almost always equal, exact where no weight is fractional
+// (a factor of 2), flat images stay flat, and it never reads out of bounds
+// (ASan) on odd sizes, a one-pixel upscale or a 1-pixel-wide strip.
+TEST(ResizeAreaExact, AgreesWithInterAreaToOneGreyLevel) {
+  std::mt19937 rng(7);
+  cv::Mat img(731, 1297, CV_8UC1);
+  cv::randu(img, 0, 256);
+  cv::GaussianBlur(img, img, cv::Size(0, 0), 1.5);  // photo-like, not white noise
+  const cv::Size sizes[] = {{1081, 609}, {960, 541}, {648, 365}, {333, 188}, {1297, 731}};
+  for (const cv::Size& s : sizes) {
+    cv::Mat a, b, d;
+    cv::resize(img, a, s, 0, 0, cv::INTER_AREA);
+    vloc::ResizeAreaExact(img, s, &b);
+    ASSERT_EQ(b.size(), s);
+    cv::absdiff(a, b, d);
+    double maxd = 0;
+    cv::minMaxLoc(d, nullptr, &maxd);
+    EXPECT_LE(maxd, 1.0) << s;
+    EXPECT_LT(cv::mean(d)[0], 0.05) << s;
+  }
+  cv::Mat even(720, 1280, CV_8UC1), a, b;
+  cv::randu(even, 0, 256);
+  cv::resize(even, a, cv::Size(640, 360), 0, 0, cv::INTER_AREA);
+  vloc::ResizeAreaExact(even, cv::Size(640, 360), &b);
+  EXPECT_EQ(cv::countNonZero(a != b), 0);
+  cv::Mat flat(500, 700, CV_8UC1, cv::Scalar(201));
+  vloc::ResizeAreaExact(flat, cv::Size(417, 298), &b);
+  EXPECT_EQ(cv::countNonZero(b != 201), 0);
+  vloc::ResizeAreaExact(flat, cv::Size(701, 500), &b);  // a pixel of growth
+  EXPECT_EQ(cv::countNonZero(b != 201), 0);
+  cv::Mat strip(1, 999, CV_8UC1, cv::Scalar(9));
+  vloc::ResizeAreaExact(strip, cv::Size(960, 1), &b);
+  EXPECT_EQ(cv::countNonZero(b != 9), 0);
+}

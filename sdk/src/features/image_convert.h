@@ -25,6 +25,17 @@ Status ImageToGray(const ImageView& image, cv::Mat* gray);
 // 300 KB of an embedded libvloc).
 void ColorToGray(const cv::Mat& src, bool rgb_order, cv::Mat* gray);
 
+// Area-averaging downscale of an 8-bit grey image to `size` (each output pixel
+// the mean of the input area it covers, as cv::INTER_AREA), in fixed point
+// (12-bit weights per axis, rounded once), so that it gives the same bytes on
+// every machine: OpenCV's fractional INTER_AREA accumulates in floating point
+// through per-architecture vector code, and x86-64 and aarch64 differ in the
+// last bit of some pixels, which changes the keypoints of a map built on board.
+// Meant for downscaling; an axis that grows (a pixel of rounding after an
+// integer-factor step) gets the same box filter, which then picks the nearest
+// one or two input pixels.
+void ResizeAreaExact(const cv::Mat& src, cv::Size size, cv::Mat* dst);
+
 }  // namespace vloc
 
 #endif  // VLOC_FEATURES_IMAGE_CONVERT_H_

@@ -1,5 +1,6 @@
 #include "features/sift.h"
 
+#include "features/image_convert.h"
 #include "features/vloc_sift.h"
 
 #include <opencv2/imgproc.hpp>
@@ -28,10 +29,13 @@ double ResizeToWorking(const cv::Mat& gray, uint32_t max_image_size, cv::Mat* wo
     if (coarse.size() == size) {
       *working = coarse;  // an exact factor (1920 -> 960): no second pass, no copy
     } else {
-      cv::resize(coarse, *working, size, 0, 0, cv::INTER_AREA);
+      ResizeAreaExact(coarse, size, working);
     }
   } else {
-    cv::resize(gray, *working, size, 0, 0, cv::INTER_AREA);
+    // The fractional rest in fixed point: OpenCV's fractional INTER_AREA is
+    // floating point and differs in the last bit between x86-64 and aarch64
+    // (its integer-factor path above is exact on both).
+    ResizeAreaExact(gray, size, working);
   }
   // The exact scale of the resampling, per axis equal up to rounding.
   return double(size.width) / double(gray.cols);

@@ -135,7 +135,7 @@ std::vector<LineSegment> DetectLineSegments(cv::Mat image, const LineDetectionOp
     scale = static_cast<double>(options.max_image_side) / side;
     const int w = std::max(1, static_cast<int>(std::lround(grey.cols * scale)));
     const int h = std::max(1, static_cast<int>(std::lround(grey.rows * scale)));
-    cv::resize(grey, work, cv::Size(w, h), 0, 0, cv::INTER_AREA);
+    ResizeAreaExact(grey, cv::Size(w, h), &work);  // the same pixels on every machine
   }
   // The exact per-axis factors after rounding the size.
   const double sx = static_cast<double>(work.cols) / grey.cols;
