@@ -1,5 +1,7 @@
 #include "mapping/map_writer.h"
 
+#include <cerrno>
+#include <cstdlib>
 #include <ctime>
 #include <cstring>
 
@@ -38,6 +40,19 @@ flatbuffers::Offset<fb::ConfidenceModel> CreateConfidence(flatbuffers::FlatBuffe
                                    float(m.threshold));
 }
 
+// Now, or SOURCE_DATE_EPOCH when set (reproducible-builds.org): the same data
+// and flags then give the same bytes on every machine and every run.
+int64_t CreationTime() {
+  const char* epoch = std::getenv("SOURCE_DATE_EPOCH");
+  if (epoch && *epoch) {
+    char* end = nullptr;
+    errno = 0;
+    const long long v = std::strtoll(epoch, &end, 10);
+    if (errno == 0 && end && *end == '\0' && v >= 0) return int64_t(v);
+  }
+  return int64_t(std::time(nullptr));
+}
+
 }  // namespace
 
 std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
@@ -46,13 +61,22 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
       map.codec.mean.size() != kSiftDim || map.codec.basis.size() != size_t(dim) * kSiftDim) {
     throw Error(StatusCode::kInvalidArgument, "map: descriptor codec does not match descriptor_dim");
   }
-  flatbuffers::FlatBufferBuilder fbb(1 << 20);
+  // The builder sized for the whole map up front (the descriptors, index and
+  // keypoint blocks, which zstd keeps under their raw size, plus 1 MB): grown
+  // by doubling it would hold the old and the new buffer at once, up to three
+  // times the file. The bytes written do not depend on it.
+  size_t estimate = size_t(1) << 20;
+  for (const MapImageData& im : map.images) {
+    estimate += im.descriptors.size() + im.keypoints.size() * kKeypointRawBytes + im.name.size() + 96;
+  }
+  estimate += map.points.size() * 12 + map.index.nodes.size() * sizeof(KdNode) +
+              map.index.permutation.size() * 4;
+  flatbuffers::FlatBufferBuilder fbb(std::min<size_t>(estimate, size_t(1) << 31));
   MapWriteStats st;
 
   // Images, names, keypoint blocks, descriptors: global keypoint order = image order.
   std::vector<fb::ImageRecord> records;
   std::vector<uint8_t> names, blocks;
-  std::vector<int8_t> descriptors;
   uint32_t kp_total = 0, with_depth_total = 0;
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
   for (const MapImageData& im : map.images) {
@@ -78,7 +102,6 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
                          block_begin, uint32_t(blocks.size() - block_begin), with_depth);
     names.insert(names.end(), im.name.begin(), im.name.end());
     names.push_back(0);  // NUL-terminated, so the C API can hand out pointers in place
-    descriptors.insert(descriptors.end(), im.descriptors.begin(), im.descriptors.end());
     kp_total += n;
     with_depth_total += with_depth;
     lo = lo.cwiseMin(im.pose.Centre());
@@ -93,16 +116,25 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
   }
   if (map.images.empty()) lo = hi = Eigen::Vector3d::Zero();
 
-  st.descriptor_bytes = descriptors.size();
+  st.descriptor_bytes = size_t(kp_total) * dim;
   st.keypoint_raw_bytes = uint64_t(kp_total) * kKeypointRawBytes;
   st.keypoint_compressed_bytes = blocks.size();
   st.points_bytes = points.size() * sizeof(fb::Point3);
 
   const auto v_images = fbb.CreateVectorOfStructs(records);
   const auto v_names = fbb.CreateVector(names);
-  const auto v_desc = fbb.CreateVector(descriptors);
+  // The descriptors straight from each image into the builder (the same bytes
+  // as one CreateVector of their concatenation, without that copy).
+  int8_t* desc = nullptr;
+  const auto v_desc = fbb.CreateUninitializedVector(st.descriptor_bytes, &desc);
+  for (const MapImageData& im : map.images) {
+    if (!im.descriptors.empty()) std::memcpy(desc, im.descriptors.data(), im.descriptors.size());
+    desc += im.descriptors.size();
+  }
   const auto v_blocks = fbb.CreateVector(blocks);
+  blocks = {};
   const auto v_points = fbb.CreateVectorOfStructs(points);
+  points = {};
   const auto codec = fb::CreateDescriptorCodec(fbb, map.codec.input_dim, map.codec.output_dim,
                                                map.codec.scale, fbb.CreateVector(map.codec.mean),
                                                fbb.CreateVector(map.codec.basis));
@@ -127,7 +159,7 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
     confidence = CreateConfidence(fbb, cm);
   }
   const fb::Vec3d g = ToFb(map.gravity_world), blo = ToFb(lo), bhi = ToFb(hi);
-  const int64_t created = map.created_unix_s ? map.created_unix_s : int64_t(std::time(nullptr));
+  const int64_t created = map.created_unix_s ? map.created_unix_s : CreationTime();
   const auto info = fb::CreateCreationInfo(
       fbb, fbb.CreateString(map.tool), created, fbb.CreateString(map.source),
       fbb.CreateString(map.units), map.gravity_known, &g, &blo, &bhi, map.max_image_size,
