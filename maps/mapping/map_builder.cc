@@ -12,12 +12,16 @@
 #include <numeric>
 #include <unordered_map>
 
+#include <unistd.h>
+
 #include "util/parallel.h"
 #include "util/progress.h"
+#include "util/memory.h"
 #include "common/timer.h"
 #include "features/descriptor_codec.h"
 #include "features/sift.h"
 #include "mapping/kd_forest_builder.h"
+#include "mapping/sift_store.h"
 #include "mapping/triangulation.h"
 #include "geometry/vanishing.h"
 #include "map/map_format.h"
@@ -30,7 +34,7 @@ using RowMatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::
 struct ImageFeatures {
   std::vector<Eigen::Vector2d> px;  // undistorted pinhole pixels, working resolution
   std::vector<float> size, angle;
-  std::vector<uint8_t> sift;        // n x 128 raw SIFT, rounded to bytes (lossless for SIFT)
+  // The n x 128 raw SIFT bytes (rounded: lossless for SIFT) are in the SiftStore.
   Camera camera;             // working resolution, undistorted
   Pose pose;
   size_t n() const { return px.size(); }
@@ -64,14 +68,16 @@ double SampsonDistance(const Eigen::Matrix3d& F, const Eigen::Vector2d& p1,
   return d > 0 ? std::sqrt(e * e / d) : 1e9;
 }
 
-RowMatrixXf RootSiftMatrix(const ImageFeatures& f) {
-  RowMatrixXf m(f.n(), kSiftDim);
-  for (size_t i = 0; i < f.n(); ++i) {
-    for (uint32_t j = 0; j < kSiftDim; ++j) m(i, j) = f.sift[i * kSiftDim + j];
+RowMatrixXf RootSiftMatrix(const std::vector<uint8_t>& sift) {
+  const size_t n = sift.size() / kSiftDim;
+  RowMatrixXf m(n, kSiftDim);
+  for (size_t i = 0; i < n; ++i) {
+    for (uint32_t j = 0; j < kSiftDim; ++j) m(i, j) = sift[i * kSiftDim + j];
     RootSift(m.row(i).data(), kSiftDim);
   }
   return m;
 }
+
 
 // Mutual nearest neighbours passing the ratio test on both sides. RootSIFT rows
 // are unit vectors, so squared distance = 2 - 2 * dot.
@@ -167,6 +173,18 @@ void RefinePoint(const std::vector<ImageFeatures>& feats, const std::vector<Obse
 
 }  // namespace
 
+uint32_t DefaultMaxMemoryMb() {
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  if (pages <= 0 || page <= 0) return 2048;
+  return uint32_t(std::min<uint64_t>(uint64_t(pages) * uint64_t(page) / 2 >> 20, 1u << 20));
+}
+
+size_t PerThreadBuildBytes(uint32_t width, uint32_t height, uint32_t max_image_size) {
+  const double w = width, h = height;
+  const double s = std::min(1.0, double(max_image_size) / std::max(1.0, std::max(w, h)));
+  return size_t(4.0 * w * h + 64.0 * w * h * s * s);
+}
+
 Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map,
                 MapBuildReport* report) {
   MapBuildReport rep;
@@ -184,13 +202,59 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
                                     "trajectories.txt"};
     }
   }
-  const unsigned threads = ResolveThreads(opt.threads);
   const int saved_cv_threads = cv::getNumThreads();
   cv::setNumThreads(1);  // we parallelise over images; nested pools only oversubscribe
   struct RestoreThreads {
     int n;
     ~RestoreThreads() { cv::setNumThreads(n); }
   } restore{saved_cv_threads};
+
+  // Memory: with a limit, the raw descriptors stay in memory up to a quarter
+  // of it and go to a scratch file beyond, read back through a cache of a
+  // sixteenth; the rest is for the images in flight, the per-keypoint arrays,
+  // the map, its serialisation and the calibration.
+  const bool limited = opt.max_memory_mb > 0;
+  const size_t budget = size_t(opt.max_memory_mb) << 20;
+  unsigned threads = ResolveThreads(opt.threads);
+  if (limited) {
+    double worst = 0;
+    for (const PosedImage& im : ds.images) {
+      worst = std::max(worst, double(PerThreadBuildBytes(im.camera.width, im.camera.height,
+                                                         opt.max_image_size)));
+    }
+    const size_t need = kBuildBaseBytes + size_t(worst);
+    if (need > budget / 2) {
+      return {StatusCode::kInvalidArgument,
+              "--max-memory-mb " + std::to_string(opt.max_memory_mb) + " is too small: one image (" +
+                  std::to_string(size_t(worst) >> 20) + " MB to decode and extract at " +
+                  std::to_string(opt.max_image_size) + " px) and the builder's base need about " +
+                  std::to_string((2 * need) >> 20) + " MB; raise it or lower --max-image-size"};
+    }
+    const unsigned fit = unsigned(std::max<size_t>(1, (budget / 2 - kBuildBaseBytes) / size_t(worst)));
+    if (fit < threads) {
+      if (!opt.quiet) {
+        std::fprintf(stderr, "--max-memory-mb %u: %u extraction threads instead of %u (%.0f MB each)\n",
+                     opt.max_memory_mb, fit, threads, worst / 1048576.0);
+      }
+      threads = fit;
+    }
+  }
+  rep.threads = threads;
+  ResetPeakResident();  // each stage's peak is its own
+  if (limited && !opt.quiet) {
+    const uint64_t most = kBuildBaseBytes + uint64_t(N) * opt.max_features * kBuildBytesPerKeypoint;
+    if (most > budget) {
+      std::fprintf(stderr,
+                   "--max-memory-mb %u: may be too small: %zu images of up to %u features could "
+                   "need %llu MB; whether they do is known after extraction\n",
+                   opt.max_memory_mb, N, opt.max_features, (unsigned long long)(most >> 20));
+    }
+  }
+  const size_t ram = opt.descriptor_memory_bytes ? size_t(opt.descriptor_memory_bytes)
+                     : limited                   ? budget / 4
+                                                 : SIZE_MAX;
+  SiftStore store(N, ram, limited ? std::max<size_t>(budget / 16, 16u << 20) : size_t(16) << 20,
+                  opt.scratch_dir);
 
   // 1. SIFT per image, undistorted, at the working resolution.
   std::vector<ImageFeatures> feats(N);
@@ -223,6 +287,12 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
                             im.camera.fx() * s, im.camera.fy() * s, (im.camera.cx() + 0.5) * s - 0.5,
                             (im.camera.cy() + 0.5) * s - 0.5);
       f.pose = im.pose;
+      // Exact sizes: push_back's doubling would leave up to half of each unused.
+      f.px.reserve(sf.keypoints.size());
+      f.size.reserve(sf.keypoints.size());
+      f.angle.reserve(sf.keypoints.size());
+      std::vector<uint8_t> raw;
+      raw.reserve(sf.keypoints.size() * kSiftDim);
       for (size_t k = 0; k < sf.keypoints.size(); ++k) {
         const cv::KeyPoint& kp = sf.keypoints[k];
         Eigen::Vector2d p(kp.pt.x, kp.pt.y);
@@ -236,13 +306,17 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
         f.angle.push_back(kp.angle);
         const float* d = sf.descriptors.ptr<float>(int(k));
         for (uint32_t j = 0; j < kSiftDim; ++j) {
-          f.sift.push_back(uint8_t(std::clamp(std::lround(d[j]), 0L, 255L)));
+          raw.push_back(uint8_t(std::clamp(std::lround(d[j]), 0L, 255L)));
         }
       }
+      store.Put(uint32_t(i), std::move(raw));
       progress.Advance();
     });
     progress.Finish();
   }
+  if (limited) ReleaseFreedMemory();
+  rep.memory.push_back({"features", PeakResidentKb(), ResidentKb()});
+  ResetPeakResident();
   rep.images = uint32_t(N);
   for (const ImageFeatures& f : feats) rep.keypoints += f.n();
   rep.extract_s = stage.LapMs() / 1000.0;
@@ -277,6 +351,16 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
   std::vector<uint64_t> offsets(N + 1, 0);
   for (size_t i = 0; i < N; ++i) offsets[i + 1] = offsets[i] + feats[i].n();
   if (offsets[N] >= kNoPoint) return {StatusCode::kInvalidArgument, "too many keypoints"};
+  if (limited) {
+    const size_t need = kBuildBaseBytes + size_t(offsets[N]) * kBuildBytesPerKeypoint;
+    if (need > budget) {
+      return {StatusCode::kInvalidArgument,
+              "--max-memory-mb " + std::to_string(opt.max_memory_mb) + " is too small for this map: " +
+                  std::to_string(offsets[N]) + " keypoints need about " + std::to_string(need >> 20) +
+                  " MB (their positions, tracks, the map and its serialisation); raise it, or lower "
+                  "--max-features or --max-image-size"};
+    }
+  }
   UnionFind uf(offsets[N]);
   {
     std::mutex mu;
@@ -285,7 +369,7 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
     ParallelFor(pairs.size(), threads, [&](size_t p) {
       const auto [i, j] = pairs[p];
       const std::vector<std::pair<uint32_t, uint32_t>> m =
-          MatchPair(RootSiftMatrix(feats[i]), RootSiftMatrix(feats[j]), opt.ratio);
+          MatchPair(RootSiftMatrix(*store.Get(i)), RootSiftMatrix(*store.Get(j)), opt.ratio);
       const Eigen::Matrix3d F = FundamentalFromPoses(feats[i], feats[j]);
       std::vector<std::pair<uint32_t, uint32_t>> kept;
       for (const auto& [a, b] : m) {
@@ -303,19 +387,30 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
     rep.matches_ratio = n_ratio;
     rep.matches_epipolar = n_epi;
   }
+  if (limited) ReleaseFreedMemory();
+  rep.memory.push_back({"matching", PeakResidentKb(), ResidentKb()});
+  ResetPeakResident();
   rep.match_s = stage.LapMs() / 1000.0;
 
   // 4. Tracks: connected keypoints. A track that sees one image twice keeps
   // neither of that image's observations (they cannot both be right).
-  std::unordered_map<uint32_t, std::vector<Observation>> by_root;
-  for (uint32_t i = 0; i < N; ++i) {
-    for (uint32_t k = 0; k < feats[i].n(); ++k) {
-      const uint32_t g = uint32_t(offsets[i] + k);
-      by_root[uf.Find(g)].push_back({i, k});
-    }
-  }
+  // Grouped by sorting (root, keypoint) pairs: 8 bytes per keypoint, where a
+  // hash map of vectors took about ten times that.
+  std::vector<std::pair<uint32_t, uint32_t>> by_root;  // (root, global keypoint)
+  by_root.reserve(offsets[N]);
+  for (uint32_t g = 0; g < offsets[N]; ++g) by_root.emplace_back(uf.Find(g), g);
+  std::sort(by_root.begin(), by_root.end());
   std::vector<std::vector<Observation>> tracks;
-  for (auto& [root, obs] : by_root) {
+  std::vector<Observation> obs;
+  for (size_t lo = 0; lo < by_root.size();) {
+    size_t hi = lo;
+    obs.clear();
+    for (; hi < by_root.size() && by_root[hi].first == by_root[lo].first; ++hi) {
+      const uint32_t g = by_root[hi].second;
+      const uint32_t i = uint32_t(std::upper_bound(offsets.begin(), offsets.end(), g) - offsets.begin() - 1);
+      obs.push_back({i, uint32_t(g - offsets[i])});
+    }
+    lo = hi;
     if (obs.size() < 2) continue;
     std::sort(obs.begin(), obs.end());
     std::vector<Observation> clean;
@@ -327,8 +422,8 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
     }
     if (clean.size() >= 2) tracks.push_back(std::move(clean));
   }
-  by_root.clear();
-  std::sort(tracks.begin(), tracks.end());  // deterministic order whatever the hash map did
+  by_root = {};
+  std::sort(tracks.begin(), tracks.end());  // deterministic order
   rep.tracks = tracks.size();
 
   // 5. Triangulate each track: midpoint (eq. 1) over every view, drop the worst
@@ -430,27 +525,50 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
 
   // 7. Descriptor codec (PCA of RootSIFT) and codes; then the kd-forest.
   {
-    std::vector<float> sample;
+    // Every stride-th keypoint, fetched in place (the codec strides no further
+    // at 200k samples or fewer).
     const size_t stride = std::max<size_t>(1, rep.keypoints / 200000);
-    size_t g = 0;
-    for (const ImageFeatures& f : feats) {
-      for (size_t k = 0; k < f.n(); ++k, ++g) {
-        if (g % stride) continue;
-        for (uint32_t j = 0; j < kSiftDim; ++j) sample.push_back(f.sift[k * kSiftDim + j]);
+    const size_t samples = (rep.keypoints + stride - 1) / stride;
+    size_t image = 0, held = 0;
+    SiftStore::Block block;
+    m.codec = FitDescriptorCodec(samples, opt.descriptor_dim, [&](size_t s, float* out) {
+      const uint64_t g = uint64_t(s) * stride;
+      if (g < offsets[image]) image = 0;  // the second pass starts again
+      while (g >= offsets[image + 1]) ++image;
+      if (!block || held != image) {
+        block = store.Get(uint32_t(image));
+        held = image;
       }
-    }
-    m.codec = FitDescriptorCodec(sample.data(), sample.size() / kSiftDim, opt.descriptor_dim);
-    ParallelFor(N, threads, [&](size_t i) {
-      const ImageFeatures& f = feats[i];
-      std::vector<float> raw(f.sift.begin(), f.sift.end());
-      m.images[i].descriptors.resize(f.n() * opt.descriptor_dim);
-      EncodeDescriptors(m.codec.view(), raw.data(), f.n(), m.images[i].descriptors.data());
+      const uint8_t* d = &(*block)[(g - offsets[image]) * kSiftDim];
+      std::copy(d, d + kSiftDim, out);
     });
+    block.reset();
+    ParallelFor(N, threads, [&](size_t i) {
+      const size_t n = feats[i].n();
+      std::vector<float> raw;
+      {
+        const SiftStore::Block b = store.Get(uint32_t(i));
+        raw.assign(b->begin(), b->end());
+      }
+      store.Drop(uint32_t(i));  // its last use
+      m.images[i].descriptors.resize(n * opt.descriptor_dim);
+      EncodeDescriptors(m.codec.view(), raw.data(), n, m.images[i].descriptors.data());
+    });
+    feats = {};
+    if (limited) ReleaseFreedMemory();
+    rep.memory.push_back({"encoding", PeakResidentKb(), ResidentKb()});
+  ResetPeakResident();
     std::vector<int8_t> all;
     all.reserve(rep.keypoints * opt.descriptor_dim);
     for (const MapImageData& mi : m.images) all.insert(all.end(), mi.descriptors.begin(), mi.descriptors.end());
     m.index = BuildKdForest({all.data(), size_t(rep.keypoints), opt.descriptor_dim}, opt.index);
   }
+  if (limited) ReleaseFreedMemory();
+  rep.memory.push_back({"index", PeakResidentKb(), ResidentKb()});
+  ResetPeakResident();
+  rep.spilled = store.spilled();
+  rep.scratch_reads = store.reads();
+  rep.descriptor_bytes = store.bytes();
   rep.index_s = stage.LapMs() / 1000.0;
   rep.total_s = total.ElapsedMs() / 1000.0;
   if (report) *report = rep;

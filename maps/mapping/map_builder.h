@@ -8,6 +8,8 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "common/status.h"
 #include "features/sift.h"
@@ -34,10 +36,33 @@ struct MapBuildOptions {
   double epipolar_px = 2.0;         // Sampson distance to the exact F, working pixels
   double max_reprojection_px = 1.5; // per observation, working pixels
   double min_triangulation_angle_deg = 1.5;
+  // Peak resident memory to stay under, MB (0: no limit; vloc-map build's
+  // default is kDefaultMaxMemoryMb). Past a quarter of it the raw descriptors
+  // go to a scratch file in `scratch_dir` (the output's folder), extraction
+  // threads are cut to what fits, and a map too big for it is refused after
+  // extraction with what it would need.
+  uint32_t max_memory_mb = 0;
+  std::string scratch_dir;
+  // Descriptor bytes kept in memory before the spill (0: a quarter of
+  // max_memory_mb, or all without a limit); for tests and tuning.
+  uint64_t descriptor_memory_bytes = 0;
   bool gravity_known = false;
   Eigen::Vector3d gravity_world = Eigen::Vector3d(0, 1, 0);
   KdForestBuildOptions index;
 };
+
+// vloc-map build's default --max-memory-mb: half this machine's memory.
+uint32_t DefaultMaxMemoryMb();
+// What a build needs besides the images in flight (the estimate behind
+// --max-memory-mb's refusals): a base for the program, OpenCV and the
+// calibration's localizers, and per keypoint its position, track, map entry
+// (keypoint, code, index) and their serialisation (the file and its builder).
+constexpr size_t kBuildBaseBytes = size_t(64) << 20;
+constexpr size_t kBuildBytesPerKeypoint = 400;
+// Memory of one extraction or calibration thread on a width x height image:
+// its decoding (and the calibration's altered copies) and the SIFT pyramid of
+// the working image, measured at about 64 bytes per working pixel.
+size_t PerThreadBuildBytes(uint32_t width, uint32_t height, uint32_t max_image_size);
 
 struct MapBuildReport {
   uint32_t images = 0;
@@ -51,6 +76,16 @@ struct MapBuildReport {
   uint32_t building_directions = 0;  // dominant horizontal directions found (gravity known)
   bool building_manhattan = false;
   double extract_s = 0, match_s = 0, triangulate_s = 0, index_s = 0, total_s = 0;
+  // Per stage: its peak and what stays resident at its end (KB; the peak is
+  // the process's so far where /proc/self/clear_refs cannot reset it).
+  struct StageMemory {
+    const char* stage;
+    size_t peak_kb, resident_kb;
+  };
+  std::vector<StageMemory> memory;
+  bool spilled = false;
+  uint32_t threads = 0;  // worker threads used (--max-memory-mb may cut them)
+  uint64_t scratch_reads = 0, descriptor_bytes = 0;
 };
 
 Status BuildMap(const ImageDataset& dataset, const MapBuildOptions& options, MapData* map,

@@ -2,6 +2,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <filesystem>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -20,6 +21,7 @@
 #include "plot/map_plot.h"
 #include "tool_main.h"
 #include "util/atomic_file.h"
+#include "util/memory.h"
 
 namespace vloc {
 namespace {
@@ -34,17 +36,23 @@ int OpenMap(const std::string& path, MappedFile* file, MapView* view);
 Status CalibrateInto(MapData* map, const ImageDataset& mapping, CalibrationOptions copt,
                      unsigned threads, bool quiet) {
   std::vector<uint8_t> bytes;
-  try {
-    MapData uncalibrated = *map;
-    uncalibrated.confidence = ConfidenceModel();  // calibration runs uncalibrated
-    bytes = SerializeMap(uncalibrated);
-  } catch (const Error& e) {
-    return {e.code(), e.what()};
+  {
+    // Calibration runs uncalibrated: the model is set aside while the map is
+    // serialised (no copy of the map), and put back whatever happens.
+    ConfidenceModel kept;
+    std::swap(kept, map->confidence);
+    try {
+      bytes = SerializeMap(*map);
+    } catch (const Error& e) {
+      std::swap(kept, map->confidence);
+      return {e.code(), e.what()};
+    }
+    std::swap(kept, map->confidence);
   }
-  std::vector<uint64_t> aligned(bytes.size() / 8 + 1);
-  std::memcpy(aligned.data(), bytes.data(), bytes.size());
+  // operator new aligns to at least 16 bytes; MapView needs 8.
+  static_assert(__STDCPP_DEFAULT_NEW_ALIGNMENT__ >= 8, "map buffers need 8-byte alignment");
   MapView view;
-  Status st = MapView::Open(reinterpret_cast<const uint8_t*>(aligned.data()), bytes.size(), &view);
+  Status st = MapView::Open(bytes.data(), bytes.size(), &view);
   if (!st.ok()) return st;
   vloc_localizer_options_default(&copt.localizer);
   copt.threads = threads;
@@ -231,6 +239,14 @@ CLI::App* AddBuild(CLI::App* app, BuildArgs* a) {
                         "Stored descriptor dimension, PCA of RootSIFT");
   tools::AddCountOption(c, "--trees", &a->map.index.num_trees, 1, 16,
                         "kd-trees in the retrieval forest");
+  a->map.max_memory_mb = DefaultMaxMemoryMb();
+  tools::AddCountOption(c, "--max-memory-mb", &a->map.max_memory_mb, 0, 1 << 20,
+                        "Keep the build's peak resident memory under this (0: no limit; default "
+                        "half this machine's memory): threads are cut to what fits, past a quarter "
+                        "of it the raw descriptors go to a scratch file beside --out, and a map too "
+                        "big for it (about 400 bytes per keypoint) is refused after extraction, "
+                        "with what it needs")
+      ->capture_default_str();
   c->add_option("--gravity", a->gravity, "The world's down direction, if known (e.g. 0,1,0)")
       ->check(tools::kVec3);
   c->add_flag("--quiet", a->map.quiet, "No progress");
@@ -327,6 +343,10 @@ int Build(const BuildArgs& args) {
 
   MapData map;
   MapBuildReport rep;
+  {
+    const std::string dir = std::filesystem::path(out).parent_path().string();
+    opt.scratch_dir = dir.empty() ? "." : dir;
+  }
   try {
     st = BuildMap(ds, opt, &map, &rep);
   } catch (const Error& e) {
@@ -340,8 +360,12 @@ int Build(const BuildArgs& args) {
   double calibrate_s = 0;
   if (!args.no_calibrate) {
     Timer ct;
-    st = CalibrateInto(&map, ds, CalibrationOptions{}, opt.threads, opt.quiet);
+    // The threads that fit --max-memory-mb: the builder's count.
+    st = CalibrateInto(&map, ds, CalibrationOptions{}, rep.threads ? rep.threads : opt.threads, opt.quiet);
     calibrate_s = ct.ElapsedMs() / 1000.0;
+    if (opt.max_memory_mb) ReleaseFreedMemory();
+    rep.memory.push_back({"calibration", PeakResidentKb(), ResidentKb()});
+    ResetPeakResident();
     if (!st.ok() && (args.calibrate || st.code != StatusCode::kNotLocalised)) {
       return Fail(st.message + " (no map written)");
     }
@@ -396,6 +420,23 @@ int Build(const BuildArgs& args) {
   std::printf("  calibrated           %s", calibration);
   if (calibrate_s > 0) std::printf(" (%.1f s)", calibrate_s);
   std::printf("\n");
+  rep.memory.push_back({"write", PeakResidentKb(), ResidentKb()});
+  size_t peak_kb = 0;
+  for (const MapBuildReport::StageMemory& m : rep.memory) peak_kb = std::max(peak_kb, m.peak_kb);
+  std::printf("  memory               peak %.0f MB", peak_kb / 1024.0);
+  if (opt.max_memory_mb) std::printf(" (--max-memory-mb %u)", opt.max_memory_mb);
+  std::printf("; by stage, peak/resident after:");
+  for (const MapBuildReport::StageMemory& m : rep.memory) {
+    std::printf(" %s %.0f/%.0f,", m.stage, m.peak_kb / 1024.0, m.resident_kb / 1024.0);
+  }
+  std::printf(" MB; descriptors %.0f MB%s\n", rep.descriptor_bytes / 1048576.0,
+              rep.spilled ? (", in a scratch file (" + std::to_string(rep.scratch_reads) + " block reads)").c_str()
+                          : " in memory");
+  if (opt.max_memory_mb && peak_kb > size_t(opt.max_memory_mb) * 1024) {
+    std::fprintf(stderr, "vloc-map: warning: the build peaked at %.0f MB, over --max-memory-mb %u "
+                         "(its estimate was short for this data; please report it)\n",
+                 peak_kb / 1024.0, opt.max_memory_mb);
+  }
   return 0;
 }
 

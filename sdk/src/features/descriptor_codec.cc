@@ -16,6 +16,13 @@ void RootSift(float* d, uint32_t dim) {
 }
 
 DescriptorCodecData FitDescriptorCodec(const float* sift, size_t num, uint32_t output_dim) {
+  return FitDescriptorCodec(num, output_dim, [sift](size_t i, float* out) {
+    std::copy(sift + i * kSiftDim, sift + (i + 1) * kSiftDim, out);
+  });
+}
+
+DescriptorCodecData FitDescriptorCodec(size_t num, uint32_t output_dim,
+                                       const std::function<void(size_t, float*)>& fetch) {
   const uint32_t in = kSiftDim;
   DescriptorCodecData codec;
   codec.input_dim = in;
@@ -27,7 +34,7 @@ DescriptorCodecData FitDescriptorCodec(const float* sift, size_t num, uint32_t o
   Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(in, in);
   size_t n = 0;
   for (size_t i = 0; i < num; i += stride, ++n) {
-    std::copy(sift + i * in, sift + (i + 1) * in, row.begin());
+    fetch(i, row.data());
     RootSift(row.data(), in);
     Eigen::VectorXd v = Eigen::Map<Eigen::VectorXf>(row.data(), in).cast<double>();
     mean += v;
@@ -54,7 +61,7 @@ DescriptorCodecData FitDescriptorCodec(const float* sift, size_t num, uint32_t o
   std::vector<float> mags;
   std::vector<float> proj(output_dim);
   for (size_t i = 0; i < num; i += stride * 4) {
-    std::copy(sift + i * in, sift + (i + 1) * in, row.begin());
+    fetch(i, row.data());
     RootSift(row.data(), in);
     for (uint32_t r = 0; r < output_dim; ++r) {
       double s = 0;

@@ -9,6 +9,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 namespace vloc {
@@ -42,6 +43,11 @@ void RootSift(float* descriptor, uint32_t dim);
 // raw SIFT descriptors (row-major float, as OpenCV returns them), and a scale
 // that maps the 99.9th percentile of |code| to 127. Deterministic.
 DescriptorCodecData FitDescriptorCodec(const float* sift, size_t num, uint32_t output_dim);
+// The same with the rows fetched one at a time, in ascending order in each of
+// two passes: `row(i, out)` writes raw SIFT row i (128 floats) to `out`. The
+// map builder samples its keypoints through this without copying them.
+DescriptorCodecData FitDescriptorCodec(size_t num, uint32_t output_dim,
+                                       const std::function<void(size_t, float*)>& row);
 
 // Encodes `num` raw SIFT descriptors into `out` (num x output_dim int8).
 void EncodeDescriptors(const DescriptorCodecView& codec, const float* sift, size_t num,

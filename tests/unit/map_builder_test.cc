@@ -1,0 +1,143 @@
+// The map builder's bounded memory (vloc-map build --max-memory-mb): the
+// descriptors' scratch file gives back every block as it was put, within a
+// bounded cache, and a build that spills them builds the same map as one that
+// does not; a limit too small is refused with what the build needs.
+#include "mapping/map_builder.h"
+#include "mapping/sift_store.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "mapping/kapture.h"
+#include "support/test_util.h"
+#include "util/memory.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using vloc::SiftStore;
+using vloc::testing_util::TempDir;
+
+std::vector<uint8_t> RandomBlock(std::mt19937& rng, size_t n) {
+  std::vector<uint8_t> b(n * 128);
+  for (uint8_t& v : b) v = uint8_t(rng());
+  return b;
+}
+
+TEST(SiftStore, SpillsPastItsBudgetAndReadsEveryBlockBack) {
+  TempDir tmp;
+  std::mt19937 rng(3);
+  std::vector<std::vector<uint8_t>> blocks;
+  for (int i = 0; i < 40; ++i) blocks.push_back(RandomBlock(rng, 50 + rng() % 200));
+  SiftStore store(blocks.size(), /*ram=*/100000, /*cache=*/200000, tmp.str());
+  for (size_t i = 0; i < blocks.size(); ++i) {
+    store.Put(uint32_t(i), blocks[i]);
+    if (i == 0) EXPECT_FALSE(store.spilled());
+  }
+  EXPECT_TRUE(store.spilled());
+  // The scratch file is unlinked at once: nothing is left in the folder.
+  EXPECT_TRUE(fs::is_empty(tmp.str()));
+  for (int pass = 0; pass < 2; ++pass) {
+    for (size_t i = 0; i < blocks.size(); ++i) {
+      const SiftStore::Block b = store.Get(uint32_t(i));
+      ASSERT_EQ(*b, blocks[i]) << "block " << i;
+    }
+  }
+  // 40 blocks of ~19 KB through a 200 KB cache: the second pass reads again.
+  EXPECT_EQ(store.reads(), 2 * blocks.size());
+  // Neighbours in order hit the cache.
+  const uint64_t before = store.reads();
+  for (int k = 0; k < 5; ++k) store.Get(39), store.Get(38);
+  EXPECT_EQ(store.reads(), before);
+  store.Drop(39);
+  store.Get(39);
+  EXPECT_EQ(store.reads(), before + 1);
+}
+
+TEST(SiftStore, KeepsEverythingInMemoryWithinItsBudget) {
+  std::mt19937 rng(4);
+  SiftStore store(3, SIZE_MAX, 0, "/nonexistent");
+  const std::vector<uint8_t> a = RandomBlock(rng, 10);
+  store.Put(2, a);
+  EXPECT_FALSE(store.spilled());
+  EXPECT_EQ(*store.Get(2), a);
+  EXPECT_TRUE(store.Get(0)->empty());
+  store.Drop(2);
+  EXPECT_TRUE(store.Get(2)->empty());
+}
+
+TEST(SiftStore, AnUnwritableScratchFolderIsAnError) {
+  SiftStore store(2, 1, 1, "/nonexistent/folder");
+  try {
+    store.Put(0, std::vector<uint8_t>(128, 1));
+    FAIL() << "no error";
+  } catch (const vloc::Error& e) {
+    EXPECT_EQ(e.code(), vloc::StatusCode::kIo);
+    EXPECT_NE(std::string(e.what()).find("scratch file"), std::string::npos) << e.what();
+  }
+}
+
+const std::string kVg = VLOC_DATASETS_DIR "/virtual-gallery/mapping";
+
+TEST(BuildMapMemory, SpilledDescriptorsBuildTheSameMap) {
+  if (!fs::exists(kVg)) GTEST_SKIP() << "dataset folder " << kVg << " not found; skipping";
+  vloc::ImageDataset ds;
+  ASSERT_TRUE(vloc::ReadKapture(kVg, true, &ds).ok());
+  vloc::MapBuildOptions opt;
+  opt.max_image_size = 800;
+  opt.max_features = 1000;
+  opt.quiet = true;
+  vloc::MapData ref, spilled;
+  vloc::MapBuildReport ref_rep, rep;
+  ASSERT_TRUE(vloc::BuildMap(ds, opt, &ref, &ref_rep).ok());
+  EXPECT_FALSE(ref_rep.spilled);
+  TempDir tmp;
+  opt.max_memory_mb = 4096;
+  opt.descriptor_memory_bytes = 1;  // every block to the scratch file
+  opt.scratch_dir = tmp.str();
+  const vloc::Status st = vloc::BuildMap(ds, opt, &spilled, &rep);
+  ASSERT_TRUE(st.ok()) << st.message;
+  EXPECT_TRUE(rep.spilled);
+  EXPECT_GE(rep.scratch_reads, ds.images.size());
+  EXPECT_EQ(rep.descriptor_bytes, ref_rep.keypoints * 128);
+  ASSERT_EQ(spilled.images.size(), ref.images.size());
+  for (size_t i = 0; i < ref.images.size(); ++i) {
+    EXPECT_EQ(spilled.images[i].descriptors, ref.images[i].descriptors) << i;
+    ASSERT_EQ(spilled.images[i].keypoints.size(), ref.images[i].keypoints.size());
+    for (size_t k = 0; k < ref.images[i].keypoints.size(); ++k) {
+      ASSERT_EQ(spilled.images[i].keypoints[k].point_id, ref.images[i].keypoints[k].point_id);
+    }
+  }
+  EXPECT_EQ(spilled.points, ref.points);
+  EXPECT_EQ(spilled.index.permutation, ref.index.permutation);
+  EXPECT_EQ(spilled.codec.basis, ref.codec.basis);
+  EXPECT_EQ(rep.points, ref_rep.points);
+  // Each stage reported its memory.
+  ASSERT_GE(rep.memory.size(), 4u);
+  for (const auto& m : rep.memory) EXPECT_GT(m.resident_kb, 0u) << m.stage;
+}
+
+TEST(BuildMapMemory, ALimitTooSmallIsRefusedWithWhatItNeeds) {
+  if (!fs::exists(kVg)) GTEST_SKIP() << "dataset folder " << kVg << " not found; skipping";
+  vloc::ImageDataset ds;
+  ASSERT_TRUE(vloc::ReadKapture(kVg, true, &ds).ok());
+  vloc::MapBuildOptions opt;
+  opt.quiet = true;
+  opt.max_memory_mb = 64;
+  vloc::MapData m;
+  vloc::Status st = vloc::BuildMap(ds, opt, &m, nullptr);
+  EXPECT_EQ(st.code, vloc::StatusCode::kInvalidArgument);
+  EXPECT_NE(st.message.find("--max-memory-mb 64 is too small"), std::string::npos) << st.message;
+  EXPECT_NE(st.message.find("lower --max-image-size"), std::string::npos) << st.message;
+}
+
+TEST(ProcessMemory, ReadsResidentAndPeak) {
+  EXPECT_GT(vloc::ResidentKb(), 0u);
+  EXPECT_GE(vloc::PeakResidentKb(), vloc::ResidentKb());
+}
+
+}  // namespace
