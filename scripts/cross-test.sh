@@ -201,7 +201,10 @@ fi
 
 MAP=$OUT/vg.vloc
 # The one map build both machines run (host and on-board vloc-map, same flags).
+# SOURCE_DATE_EPOCH fixes the creation time a map records, the only thing that
+# would otherwise differ between two builds of the same data.
 MAP_BUILD_ARGS=(build --kapture "$VG/mapping" --gravity 0,1,0 --threads "$JOBS" --quiet)
+export SOURCE_DATE_EPOCH=${SOURCE_DATE_EPOCH:-1766188800}
 QUERY_PPM=""
 if [ ! -d "$VG/mapping" ] || [ ! -d "$VG/query" ]; then
   record FAIL "no virtual-gallery dataset in $DATASETS (set VLOC_DATASETS_DIR)"
