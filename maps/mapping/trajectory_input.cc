@@ -62,32 +62,47 @@ bool MatrixPose(const std::vector<double>& v, Pose* pose, std::string* error) {
   return true;
 }
 
-Status ReadTum(const std::string& path, std::vector<StampedPose>* out) {
+// Lines of exactly `n` numbers ('#' comments and blank lines skipped); `make`
+// turns each line's numbers into a pose, or says why it cannot.
+using MakeStamped = bool (*)(const std::vector<double>& v, size_t index, StampedPose* p,
+                             std::string* error);
+Status ReadNumberLines(const std::string& path, size_t n, const char* layout, MakeStamped make,
+                       std::vector<StampedPose>* out) {
   std::vector<Line> lines;
   Status st = ReadLines(path, true, &lines);
   if (!st.ok()) return st;
   for (const Line& line : lines) {
     const std::string at = Where(path, line.number);
     const std::vector<std::string> f = SplitSpaces(line.text);
-    if (f.size() != 8) {
+    if (f.size() != n) {
       return MakeError(StatusCode::kInvalidArgument,
-                       at + "expected 8 fields 'timestamp tx ty tz qx qy qz qw' (TUM), got " +
-                           std::to_string(f.size()) + "; fix the line");
+                       at + "expected " + layout + ", got " + std::to_string(f.size()) +
+                           "; fix the line");
     }
     std::vector<double> v;
     std::string error;
-    if (!ParseDoubles(f, 0, 8, &v, &error)) {
+    if (!ParseDoubles(f, 0, n, &v, &error)) {
       return MakeError(StatusCode::kInvalidArgument, at + error + "; fix the line");
     }
     StampedPose p;
-    p.t = v[0];
     p.line = line.number;
-    v.erase(v.begin());
-    if (!TumPose(v, &p.body_to_world, &error)) {
-      return MakeError(StatusCode::kInvalidArgument, at + error + "; give a valid rotation");
-    }
+    if (!make(v, out->size(), &p, &error)) return MakeError(StatusCode::kInvalidArgument, at + error);
     out->push_back(std::move(p));
   }
+  return Status::Ok();
+}
+
+Status ReadTum(const std::string& path, std::vector<StampedPose>* out) {
+  Status st = ReadNumberLines(
+      path, 8, "8 fields 'timestamp tx ty tz qx qy qz qw' (TUM)",
+      [](const std::vector<double>& v, size_t, StampedPose* p, std::string* error) {
+        p->t = v[0];
+        if (TumPose({v.begin() + 1, v.end()}, &p->body_to_world, error)) return true;
+        *error += "; give a valid rotation";
+        return false;
+      },
+      out);
+  if (!st.ok()) return st;
   std::stable_sort(out->begin(), out->end(),
                    [](const StampedPose& a, const StampedPose& b) { return a.t < b.t; });
   for (size_t i = 1; i < out->size(); ++i) {
@@ -102,31 +117,15 @@ Status ReadTum(const std::string& path, std::vector<StampedPose>* out) {
 }
 
 Status ReadKitti(const std::string& path, std::vector<StampedPose>* out) {
-  std::vector<Line> lines;
-  Status st = ReadLines(path, true, &lines);
-  if (!st.ok()) return st;
-  for (const Line& line : lines) {
-    const std::string at = Where(path, line.number);
-    const std::vector<std::string> f = SplitSpaces(line.text);
-    if (f.size() != 12) {
-      return MakeError(StatusCode::kInvalidArgument,
-                       at + "expected 12 numbers, a 3x4 row-major [R | t] (KITTI), got " +
-                           std::to_string(f.size()) + "; fix the line");
-    }
-    std::vector<double> v;
-    std::string error;
-    if (!ParseDoubles(f, 0, 12, &v, &error)) {
-      return MakeError(StatusCode::kInvalidArgument, at + error + "; fix the line");
-    }
-    StampedPose p;
-    p.t = double(out->size());
-    p.line = line.number;
-    if (!MatrixPose(v, &p.body_to_world, &error)) {
-      return MakeError(StatusCode::kInvalidArgument, at + error + "; fix the matrix");
-    }
-    out->push_back(std::move(p));
-  }
-  return Status::Ok();
+  return ReadNumberLines(
+      path, 12, "12 numbers, a 3x4 row-major [R | t] (KITTI)",
+      [](const std::vector<double>& v, size_t index, StampedPose* p, std::string* error) {
+        p->t = double(index);
+        if (MatrixPose(v, &p->body_to_world, error)) return true;
+        *error += "; fix the matrix";
+        return false;
+      },
+      out);
 }
 
 bool IsImageFile(const fs::path& p) {

@@ -26,6 +26,9 @@ import math
 import os
 import sys
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "cross"))
+from check_pose import quat_to_rot  # noqa: E402  (one copy of the quaternion formula)
+
 
 def fields(line):
     return [x.strip() for x in line.split(",")]
@@ -37,16 +40,6 @@ def data_lines(path):
             s = line.strip()
             if s and not s.startswith("#"):
                 yield s
-
-
-def quat_to_rot(qw, qx, qy, qz):
-    n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-    qw, qx, qy, qz = qw / n, qx / n, qy / n, qz / n
-    return [
-        [1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw)],
-        [2 * (qx * qy + qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qx * qw)],
-        [2 * (qx * qz - qy * qw), 2 * (qy * qz + qx * qw), 1 - 2 * (qx * qx + qy * qy)],
-    ]
 
 
 def rot_to_quat(r):
