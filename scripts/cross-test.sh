@@ -57,7 +57,7 @@ SUITE=bookworm
 # packages libvloc links: Debian's OpenCVConfig.cmake is in libopencv-dev and
 # checks that every module's library exists.
 SYSROOT_PKGS=libopencv-dev,libzstd-dev,libxxhash-dev,libgtest-dev,libeigen3-dev,libflatbuffers-dev,libexif-dev,libcli11-dev,nlohmann-json3-dev
-read -r -a UNIT_TESTS <<< "${VLOC_CROSS_TESTS:-map_test geometry_test kd_forest_test kapture_test confidence_test vp_test sim_test sift_test}"
+read -r -a UNIT_TESTS <<< "${VLOC_CROSS_TESTS:-map_test geometry_test kd_forest_test kapture_test confidence_test vp_test sim_test sift_test trajectory_test map_builder_test}"
 OUT=$ROOT/build-cross        # map, query image, logs, footprint tables
 mkdir -p "$OUT"
 SUDO=""
@@ -137,6 +137,8 @@ make_sysroot() {
 target_exists() { grep -qx "\.\.\. $2" "$1/targets.txt"; }
 
 max_rss_kb() { sed -n 's/^[[:space:]]*Maximum resident set size (kbytes): //p' "$1"; }
+# build_peak_mb LOG: the peak vloc-map build printed ("  memory  peak N MB ...").
+build_peak_mb() { sed -n 's/^ *memory *peak \([0-9]*\) MB.*/\1/p' "$1"; }
 # wall_s TIMEFILE: GNU time's "Elapsed (wall clock) time (h:mm:ss or m:ss): M:SS.ss", in seconds.
 wall_s() {
   sed -n 's/^[[:space:]]*Elapsed (wall clock) time.*): //p' "$1" |
@@ -214,7 +216,7 @@ elif [ -x "$HOST_BUILD/bin/vloc-map" ]; then
   if /usr/bin/time -v -o "$OUT/vloc-map.time" "$HOST_BUILD/bin/vloc-map" "${MAP_BUILD_ARGS[@]}" \
        --out "$MAP" > "$OUT/vloc-map.log" 2>&1; then
     HOST_MAP_S=$(wall_s "$OUT/vloc-map.time")
-    record ok "host: vloc-map built $MAP ($(stat -c %s "$MAP") bytes) in $HOST_MAP_S s, peak RSS $(max_rss_kb "$OUT/vloc-map.time") KB"
+    record ok "host: vloc-map built $MAP ($(stat -c %s "$MAP") bytes) in $HOST_MAP_S s, peak $(build_peak_mb "$OUT/vloc-map.log") MB"
     "$HOST_BUILD/bin/vloc-map" inspect --json "$MAP" > "$OUT/vg.inspect.json" 2> /dev/null || true
   else
     tail -20 "$OUT/vloc-map.log"
@@ -423,8 +425,11 @@ onboard_map() {
   local s ratio=""
   s=$(wall_s "$dir/build.time")
   [ -n "$HOST_MAP_S" ] && ratio=$(awk -v a="$s" -v h="$HOST_MAP_S" 'BEGIN { printf ", %.1f times the host'"'"'s %s s", a / h, h }')
+  # The build's own peak (its "memory  peak N MB" line): GNU time's maximum
+  # misses the early stages, since the build restarts the kernel's high-water
+  # mark at each stage to measure it.
   record ok "$arch: vloc-map built the virtual-gallery map under $QEMU in $s s$ratio;" \
-    "peak RSS $(max_rss_kb "$dir/build.time") KB (qemu's own memory included; host $(max_rss_kb "$OUT/vloc-map.time") KB)"
+    "peak $(build_peak_mb "$dir/build.log") MB (qemu's own memory included; host $(build_peak_mb "$OUT/vloc-map.log") MB)"
   if "$@" "$bin" verify "$map" > "$dir/verify-target.log" 2>&1 &&
      "$@" "$bin" verify "$MAP" >> "$dir/verify-target.log" 2>&1 &&
      "$HOST_BUILD/bin/vloc-map" verify "$map" > "$dir/verify-host.log" 2>&1; then
