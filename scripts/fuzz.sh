@@ -52,11 +52,26 @@ if [ ! -d "$seeds" ]; then
     fi
   done
 fi
+# TUM and KITTI logs of the virtual gallery (tests/cli/kapture_to_trajectory.py):
+# poses, image list, camera, NUL between. Made once, like the others.
+if [ ! -d "$seeds/trajectory" ] && [ -d "$datasets/virtual-gallery/mapping" ]; then
+  mkdir -p "$seeds/trajectory"
+  log=$seeds/trajectory-log
+  if python3 tests/cli/kapture_to_trajectory.py --kapture "$datasets/virtual-gallery/mapping" \
+       --out "$log" --time-scale 1 > /dev/null; then
+    { head -c 16384 "$log/trajectory.tum"; printf '\0'; cat "$log/rgb.txt"; printf '\0'; cat "$log/camera.txt"; } \
+      > "$seeds/trajectory/vg-tum"
+    { head -c 16384 "$log/poses.kitti"; printf '\0'; cat "$log/images.txt"; printf '\0'; cat "$log/camera.txt"; } \
+      > "$seeds/trajectory/vg-kitti"
+  fi
+  rm -rf "$log"
+fi
 seed_dir() {  # TARGET: the generated seeds that suit it, if any
   case "$1" in
     fuzz_map_*) echo "$seeds/maps" ;;
     fuzz_kapture*) echo "$seeds/kapture" ;;
     fuzz_colmap_text*) echo "$seeds/colmap" ;;
+    fuzz_trajectory*) echo "$seeds/trajectory" ;;
   esac
 }
 

@@ -15,6 +15,8 @@ add_library(vloc_fuzz_support STATIC
   fuzz_util.cc
   fuzz_map_util.cc
   ${PROJECT_SOURCE_DIR}/maps/mapping/kapture.cc
+  ${PROJECT_SOURCE_DIR}/maps/mapping/text_fields.cc
+  ${PROJECT_SOURCE_DIR}/maps/mapping/trajectory_input.cc
   ${PROJECT_SOURCE_DIR}/platform/kapture_text.cc
   ${PROJECT_SOURCE_DIR}/maps/mapping/map_writer.cc
   ${PROJECT_SOURCE_DIR}/maps/mapping/kd_forest_builder.cc
@@ -51,6 +53,10 @@ vloc_add_fuzzer(fuzz_map_blocks fuzz_map_blocks.cc)
 # records), maps/mapping/kapture.cc and platform/kapture_text.cc.
 vloc_add_fuzzer(fuzz_kapture fuzz_kapture.cc)
 
+# ---- fuzz_trajectory: the TUM and KITTI readers (vloc-map build --tum/--kitti),
+# maps/mapping/trajectory_input.cc.
+vloc_add_fuzzer(fuzz_trajectory fuzz_trajectory.cc)
+
 # ---- fuzz_colmap_text: ReadColmapText (cameras.txt, images.txt).
 vloc_add_fuzzer(fuzz_colmap_text fuzz_colmap_text.cc)
 
@@ -84,7 +90,7 @@ endif()
 # colmap_binary_seeds.py DIR.
 add_executable(fuzz_colmap_binary fuzz_colmap_binary.cc
   ${PROJECT_SOURCE_DIR}/maps/mapping/colmap_binary.cc ${PROJECT_SOURCE_DIR}/maps/mapping/kapture.cc
-  ${PROJECT_SOURCE_DIR}/platform/kapture_text.cc)
+  ${PROJECT_SOURCE_DIR}/maps/mapping/text_fields.cc ${PROJECT_SOURCE_DIR}/platform/kapture_text.cc)
 target_include_directories(fuzz_colmap_binary PRIVATE ${PROJECT_SOURCE_DIR}/maps ${PROJECT_SOURCE_DIR})
 target_link_libraries(fuzz_colmap_binary PRIVATE vloc_core)
 target_compile_options(fuzz_colmap_binary PRIVATE -fsanitize=fuzzer,address,undefined)
