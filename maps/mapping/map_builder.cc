@@ -214,7 +214,8 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
   // sixteenth; the rest is for the images in flight, the per-keypoint arrays,
   // the map, its serialisation and the calibration.
   const bool limited = opt.max_memory_mb > 0;
-  const size_t budget = size_t(opt.max_memory_mb) << 20;
+  // 64-bit: 4096 MB is 2^32 bytes, past a 32-bit size_t (armhf).
+  const uint64_t budget = uint64_t(opt.max_memory_mb) << 20;
   unsigned threads = ResolveThreads(opt.threads);
   if (limited) {
     double worst = 0;
@@ -222,7 +223,7 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
       worst = std::max(worst, double(PerThreadBuildBytes(im.camera.width, im.camera.height,
                                                          opt.max_image_size)));
     }
-    const size_t need = kBuildBaseBytes + size_t(worst);
+    const uint64_t need = kBuildBaseBytes + uint64_t(worst);
     if (need > budget / 2) {
       return {StatusCode::kInvalidArgument,
               "--max-memory-mb " + std::to_string(opt.max_memory_mb) + " is too small: one image (" +
@@ -230,7 +231,8 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
                   std::to_string(opt.max_image_size) + " px) and the builder's base need about " +
                   std::to_string((2 * need) >> 20) + " MB; raise it or lower --max-image-size"};
     }
-    const unsigned fit = unsigned(std::max<size_t>(1, (budget / 2 - kBuildBaseBytes) / size_t(worst)));
+    const unsigned fit = unsigned(std::min<uint64_t>(
+        threads, std::max<uint64_t>(1, (budget / 2 - kBuildBaseBytes) / std::max<uint64_t>(1, uint64_t(worst)))));
     if (fit < threads) {
       if (!opt.quiet) {
         std::fprintf(stderr, "--max-memory-mb %u: %u extraction threads instead of %u (%.0f MB each)\n",
@@ -250,10 +252,11 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
                    opt.max_memory_mb, N, opt.max_features, (unsigned long long)(most >> 20));
     }
   }
-  const size_t ram = opt.descriptor_memory_bytes ? size_t(opt.descriptor_memory_bytes)
-                     : limited                   ? budget / 4
+  auto clamp = [](uint64_t v) { return size_t(std::min<uint64_t>(v, SIZE_MAX)); };
+  const size_t ram = opt.descriptor_memory_bytes ? clamp(opt.descriptor_memory_bytes)
+                     : limited                   ? clamp(budget / 4)
                                                  : SIZE_MAX;
-  SiftStore store(N, ram, limited ? std::max<size_t>(budget / 16, 16u << 20) : size_t(16) << 20,
+  SiftStore store(N, ram, limited ? clamp(std::max<uint64_t>(budget / 16, 16u << 20)) : size_t(16) << 20,
                   opt.scratch_dir);
 
   // 1. SIFT per image, undistorted, at the working resolution.
@@ -352,7 +355,7 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
   for (size_t i = 0; i < N; ++i) offsets[i + 1] = offsets[i] + feats[i].n();
   if (offsets[N] >= kNoPoint) return {StatusCode::kInvalidArgument, "too many keypoints"};
   if (limited) {
-    const size_t need = kBuildBaseBytes + size_t(offsets[N]) * kBuildBytesPerKeypoint;
+    const uint64_t need = kBuildBaseBytes + offsets[N] * kBuildBytesPerKeypoint;
     if (need > budget) {
       return {StatusCode::kInvalidArgument,
               "--max-memory-mb " + std::to_string(opt.max_memory_mb) + " is too small for this map: " +
