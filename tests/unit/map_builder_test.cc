@@ -136,8 +136,11 @@ TEST(BuildMapMemory, ALimitTooSmallIsRefusedWithWhatItNeeds) {
 }
 
 TEST(ProcessMemory, ReadsResidentAndPeak) {
-  EXPECT_GT(vloc::ResidentKb(), 0u);
-  EXPECT_GE(vloc::PeakResidentKb(), vloc::ResidentKb());
+  // Resident first: it may grow between the two reads (it did under ASan), and
+  // the high-water mark read after it is at least what it was then.
+  const size_t rss = vloc::ResidentKb();
+  EXPECT_GT(rss, 0u);
+  EXPECT_GE(vloc::PeakResidentKb(), rss);
 }
 
 }  // namespace
