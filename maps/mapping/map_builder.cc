@@ -242,7 +242,14 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
     }
   }
   rep.threads = threads;
-  ResetPeakResident();  // each stage's peak is its own
+  // Each stage's peak is its own: the high-water mark restarts at its end,
+  // after freed memory is handed back (under a limit).
+  auto end_stage = [&](const char* stage) {
+    if (limited) ReleaseFreedMemory();
+    rep.memory.push_back({stage, PeakResidentKb(), ResidentKb()});
+    ResetPeakResident();
+  };
+  ResetPeakResident();
   if (limited && !opt.quiet) {
     const uint64_t most = kBuildBaseBytes + uint64_t(N) * opt.max_features * kBuildBytesPerKeypoint;
     if (most > budget) {
@@ -317,9 +324,7 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
     });
     progress.Finish();
   }
-  if (limited) ReleaseFreedMemory();
-  rep.memory.push_back({"features", PeakResidentKb(), ResidentKb()});
-  ResetPeakResident();
+  end_stage("features");
   rep.images = uint32_t(N);
   for (const ImageFeatures& f : feats) rep.keypoints += f.n();
   rep.extract_s = stage.LapMs() / 1000.0;
@@ -390,15 +395,13 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
     rep.matches_ratio = n_ratio;
     rep.matches_epipolar = n_epi;
   }
-  if (limited) ReleaseFreedMemory();
-  rep.memory.push_back({"matching", PeakResidentKb(), ResidentKb()});
-  ResetPeakResident();
+  end_stage("matching");
   rep.match_s = stage.LapMs() / 1000.0;
 
   // 4. Tracks: connected keypoints. A track that sees one image twice keeps
   // neither of that image's observations (they cannot both be right).
-  // Grouped by sorting (root, keypoint) pairs: 8 bytes per keypoint, where a
-  // hash map of vectors took about ten times that.
+  // Grouped by sorting (root, keypoint) pairs, 8 bytes per keypoint, instead
+  // of a hash map holding a vector per root.
   std::vector<std::pair<uint32_t, uint32_t>> by_root;  // (root, global keypoint)
   by_root.reserve(offsets[N]);
   for (uint32_t g = 0; g < offsets[N]; ++g) by_root.emplace_back(uf.Find(g), g);
@@ -558,17 +561,13 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
       EncodeDescriptors(m.codec.view(), raw.data(), n, m.images[i].descriptors.data());
     });
     feats = {};
-    if (limited) ReleaseFreedMemory();
-    rep.memory.push_back({"encoding", PeakResidentKb(), ResidentKb()});
-  ResetPeakResident();
+    end_stage("encoding");
     std::vector<int8_t> all;
     all.reserve(rep.keypoints * opt.descriptor_dim);
     for (const MapImageData& mi : m.images) all.insert(all.end(), mi.descriptors.begin(), mi.descriptors.end());
     m.index = BuildKdForest({all.data(), size_t(rep.keypoints), opt.descriptor_dim}, opt.index);
   }
-  if (limited) ReleaseFreedMemory();
-  rep.memory.push_back({"index", PeakResidentKb(), ResidentKb()});
-  ResetPeakResident();
+  end_stage("index");
   rep.spilled = store.spilled();
   rep.scratch_reads = store.reads();
   rep.descriptor_bytes = store.bytes();
