@@ -53,6 +53,41 @@ int64_t CreationTime() {
   return int64_t(std::time(nullptr));
 }
 
+// Gives the FlatBuffers builder its memory from vectors with room for the
+// file header in front, so that the finished buffer becomes the file where it
+// lies (one memmove) instead of being copied beside itself: twice the file at
+// the end of every serialisation otherwise.
+class FileBufferAllocator : public flatbuffers::Allocator {
+ public:
+  uint8_t* allocate(size_t size) override {
+    bufs_.emplace_back(kMapHeaderSize + size);
+    return bufs_.back().data() + kMapHeaderSize;
+  }
+  void deallocate(uint8_t* p, size_t) override {
+    for (size_t i = 0; i < bufs_.size(); ++i) {
+      if (bufs_[i].data() + kMapHeaderSize == p) {
+        bufs_.erase(bufs_.begin() + long(i));
+        return;
+      }
+    }
+  }
+  // The file from the builder's released buffer `raw`, whose `size` bytes of
+  // payload start at `offset`: the payload moved to just after the header.
+  std::vector<uint8_t> TakeFile(uint8_t* raw, size_t size, size_t offset) {
+    for (std::vector<uint8_t>& b : bufs_) {
+      if (b.data() + kMapHeaderSize != raw) continue;
+      std::vector<uint8_t> file = std::move(b);
+      std::memmove(file.data() + kMapHeaderSize, raw + offset, size);
+      file.resize(kMapHeaderSize + size);
+      return file;
+    }
+    throw Error(StatusCode::kInternal, "map: serialiser buffer lost");
+  }
+
+ private:
+  std::vector<std::vector<uint8_t>> bufs_;  // moving a vector keeps its data where it is
+};
+
 }  // namespace
 
 std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
@@ -71,7 +106,8 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
   }
   estimate += map.points.size() * 12 + map.index.nodes.size() * sizeof(KdNode) +
               map.index.permutation.size() * 4;
-  flatbuffers::FlatBufferBuilder fbb(std::min<size_t>(estimate, size_t(1) << 31));
+  FileBufferAllocator alloc;
+  flatbuffers::FlatBufferBuilder fbb(std::min<size_t>(estimate, size_t(1) << 31), &alloc);
   MapWriteStats st;
 
   // Images, names, keypoint blocks, descriptors: global keypoint order = image order.
@@ -156,7 +192,11 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
   flatbuffers::Offset<fb::ConfidenceModel> confidence;
   const ConfidenceModel& cm = map.confidence;
   if (!cm.retrieval.empty() || !cm.pose.empty() || !cm.log_error.empty()) {
+    // Every field stored, defaults too, so that PatchConfidenceModel can
+    // overwrite any model in place with one of the same shape.
+    fbb.ForceDefaults(true);
     confidence = CreateConfidence(fbb, cm);
+    fbb.ForceDefaults(false);
   }
   const fb::Vec3d g = ToFb(map.gravity_world), blo = ToFb(lo), bhi = ToFb(hi);
   const int64_t created = map.created_unix_s ? map.created_unix_s : CreationTime();
@@ -200,8 +240,10 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
   if (!confidence.IsNull()) mb.add_confidence_model(confidence);
   fb::FinishMapBuffer(fbb, mb.Finish());
 
-  std::vector<uint8_t> file(kMapHeaderSize + fbb.GetSize());
-  std::memcpy(file.data() + kMapHeaderSize, fbb.GetBufferPointer(), fbb.GetSize());
+  const size_t payload = fbb.GetSize();
+  size_t reserved = 0, offset = 0;  // ReleaseRaw: the allocation's size, and where the payload starts
+  uint8_t* raw = fbb.ReleaseRaw(reserved, offset);
+  std::vector<uint8_t> file = alloc.TakeFile(raw, payload, offset);
   if (EnumerateSections(fb::GetMap(file.data() + kMapHeaderSize)).size() != num_sections) {
     throw Error(StatusCode::kInternal, "map: section count");
   }
@@ -235,6 +277,64 @@ void SealMapFile(uint8_t* file, size_t size) {
   header.payload_size = payload_size;
   header.header_hash = Hash64(&header, offsetof(MapHeader, header_hash));
   std::memcpy(file, &header, sizeof(header));
+}
+
+ConfidenceModel ConfidenceModelSlot() {
+  ConfidenceModel m;
+  m.feature_set = kConfidenceFeatureSet;
+  m.retrieval.weights.assign(kRetrievalFeatures, 0.0);
+  m.pose.weights.assign(kPoseFeatures, 0.0);
+  m.log_error.weights.assign(kPoseFeatures, 0.0);
+  m.combination = Combination::kProduct;
+  m.threshold = 0.5;
+  return m;
+}
+
+namespace {
+
+// Whether a table stores `field` (the generated tables inherit Table privately).
+template <typename T>
+bool Stores(const T* t, flatbuffers::voffset_t field) {
+  return reinterpret_cast<const flatbuffers::Table*>(t)->CheckField(field);
+}
+
+template <typename Table>
+bool SameShape(const Table* t, const LinearModel& m) {
+  return t && Stores(t, Table::VT_BIAS) && t->weights() && t->weights()->size() == m.weights.size();
+}
+
+template <typename Table>
+void Overwrite(Table* t, const LinearModel& m) {
+  t->mutate_bias(float(m.bias));
+  flatbuffers::Vector<float>* w = t->mutable_weights();
+  for (flatbuffers::uoffset_t i = 0; i < w->size(); ++i) w->Mutate(i, float(m.weights[i]));
+}
+
+}  // namespace
+
+Status PatchConfidenceModel(uint8_t* file, size_t size, const ConfidenceModel& model) {
+  const std::string problem = model.Problem();
+  if (!problem.empty()) return {StatusCode::kInvalidArgument, "confidence model: " + problem};
+  if (size <= kMapHeaderSize) return {StatusCode::kInvalidArgument, "not a map file"};
+  fb::Map* root = fb::GetMutableMap(file + kMapHeaderSize);
+  fb::ConfidenceModel* c = root->mutable_confidence_model();
+  // Everything checked before the first byte changes.
+  using T = fb::ConfidenceModel;
+  if (!c || !Stores(c, T::VT_FEATURE_SET) || !Stores(c, T::VT_COMBINATION) ||
+      !Stores(c, T::VT_THRESHOLD) || !SameShape(c->retrieval(), model.retrieval) ||
+      !SameShape(c->pose(), model.pose) || !SameShape(c->log_error(), model.log_error)) {
+    return {StatusCode::kInvalidArgument,
+            "the map has no confidence model of this shape to overwrite (serialise it with "
+            "ConfidenceModelSlot)"};
+  }
+  c->mutate_feature_set(model.feature_set);
+  Overwrite(c->mutable_retrieval(), model.retrieval);
+  Overwrite(c->mutable_pose(), model.pose);
+  Overwrite(c->mutable_log_error(), model.log_error);
+  c->mutate_combination(fb::ConfidenceCombination(uint8_t(model.combination)));
+  c->mutate_threshold(float(model.threshold));
+  SealMapFile(file, size);
+  return Status::Ok();
 }
 
 Status WriteMap(const MapData& map, const std::string& path, MapWriteStats* stats) {

@@ -30,6 +30,19 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats = nul
 // preamble. SerializeMap ends with it; the fuzz harness re-seals mutated maps.
 void SealMapFile(uint8_t* file, size_t size);
 
+// A valid confidence model of this library's shape (feature set, weight
+// counts) whose weights are all zero: a map serialised with it has a slot that
+// PatchConfidenceModel fills in place once calibration has run on the file.
+ConfidenceModel ConfidenceModelSlot();
+
+// Replaces, in place, the confidence model of the sealed map file `file` (a
+// map serialised with a model of the same shape: ConfidenceModelSlot or any
+// calibrated one) by `model`, and seals the file again. The bytes are those
+// SerializeMap gives for the map with `model`. kInvalidArgument when the file
+// has no model of that shape, or `model` is not one this library can use;
+// the file is then unchanged.
+Status PatchConfidenceModel(uint8_t* file, size_t size, const ConfidenceModel& model);
+
 // Writes via a temporary file, fsync and rename: never a half-written map.
 Status WriteMap(const MapData& map, const std::string& path, MapWriteStats* stats = nullptr);
 

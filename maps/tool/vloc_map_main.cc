@@ -30,29 +30,17 @@ using tools::Fail;
 
 int OpenMap(const std::string& path, MappedFile* file, MapView* view);
 
-// Trains the confidence model on `map` (through an in-memory copy of its file)
-// and stores it in `map`. Prints the calibration report. On failure `map` is
-// unchanged; kNotLocalised says the data cannot calibrate (calibrate.h).
-Status CalibrateInto(MapData* map, const ImageDataset& mapping, CalibrationOptions copt,
-                     unsigned threads, bool quiet) {
-  std::vector<uint8_t> bytes;
-  {
-    // Calibration runs uncalibrated: the model is set aside while the map is
-    // serialised (no copy of the map), and put back whatever happens.
-    ConfidenceModel kept;
-    std::swap(kept, map->confidence);
-    try {
-      bytes = SerializeMap(*map);
-    } catch (const Error& e) {
-      std::swap(kept, map->confidence);
-      return {e.code(), e.what()};
-    }
-    std::swap(kept, map->confidence);
-  }
+// Trains the confidence model on the map in `bytes`, a file SerializeMap wrote
+// with ConfidenceModelSlot, and writes it into `bytes` in place: the map is
+// held once, as its file, while calibration runs on it. Prints the calibration
+// report. On failure `bytes` is unchanged; kNotLocalised says the data cannot
+// calibrate (calibrate.h).
+Status CalibrateInPlace(std::vector<uint8_t>* bytes, const ImageDataset& mapping,
+                        CalibrationOptions copt, unsigned threads, bool quiet) {
   // operator new aligns to at least 16 bytes; MapView needs 8.
   static_assert(__STDCPP_DEFAULT_NEW_ALIGNMENT__ >= 8, "map buffers need 8-byte alignment");
   MapView view;
-  Status st = MapView::Open(bytes.data(), bytes.size(), &view);
+  Status st = MapView::Open(bytes->data(), bytes->size(), &view);
   if (!st.ok()) return st;
   vloc_localizer_options_default(&copt.localizer);
   copt.threads = threads;
@@ -60,6 +48,7 @@ Status CalibrateInto(MapData* map, const ImageDataset& mapping, CalibrationOptio
   ConfidenceModel model;
   CalibrationReport rep;
   try {
+    // Uncalibrated decisions: Calibrate's localizers ignore the slot's model.
     st = Calibrate(view, mapping, copt, &model, &rep);
   } catch (const Error& e) {
     st = {e.code(), e.what()};
@@ -91,18 +80,36 @@ Status CalibrateInto(MapData* map, const ImageDataset& mapping, CalibrationOptio
   for (size_t i = 0; i < kPoseFeatures && i < model.pose.weights.size(); ++i) {
     std::printf(" %s %.3g%s", PoseFeatureName(i), model.pose.weights[i], i + 1 < kPoseFeatures ? "," : "\n");
   }
-  map->confidence = model;
-  return Status::Ok();
+  return PatchConfidenceModel(bytes->data(), bytes->size(), model);
 }
 
-// Serialises `map` into `out` (opened before the work began) and commits it.
-Status WriteMapTo(const MapData& map, AtomicFile* out, MapWriteStats* stats) {
-  std::vector<uint8_t> bytes;
+// Serialises `map` into `bytes`, with a zero confidence model for
+// CalibrateInPlace to fill when `calibration_slot`.
+Status Serialize(MapData* map, bool calibration_slot, std::vector<uint8_t>* bytes, MapWriteStats* stats) {
+  if (calibration_slot) map->confidence = ConfidenceModelSlot();
   try {
-    bytes = SerializeMap(map, stats);
+    *bytes = SerializeMap(*map, stats);
   } catch (const Error& e) {
     return {e.code(), e.what()};
   }
+  return Status::Ok();
+}
+
+// The map in `bytes` without its confidence model, for a build whose
+// calibration failed. It holds the map twice (decoded and serialised), but
+// only maps too small or too sparse to calibrate come here.
+Status DropConfidenceModel(std::vector<uint8_t>* bytes, MapWriteStats* stats) {
+  MapView view;
+  Status st = MapView::Open(bytes->data(), bytes->size(), &view);
+  MapData map;
+  if (st.ok()) st = LoadMapData(view, &map);
+  if (!st.ok()) return st;
+  map.confidence = ConfidenceModel();
+  return Serialize(&map, false, bytes, stats);
+}
+
+// Writes `bytes` into `out` (opened before the work began) and commits it.
+Status WriteBytesTo(const std::vector<uint8_t>& bytes, AtomicFile* out) {
   const Status st = out->Write(bytes.data(), bytes.size());
   return st.ok() ? out->Commit() : st;
 }
@@ -157,9 +164,14 @@ int CalibrateCommand(const CalibrateArgs& args) {
   MappedFile file;
   MapView view;
   if (int rc = OpenMap(path, &file, &view)) return rc;
-  MapData map;
-  Status st = LoadMapData(view, &map);
-  if (!st.ok()) return Fail(st.message);
+  std::vector<uint8_t> bytes;
+  Status st;
+  {
+    MapData map;
+    st = LoadMapData(view, &map);
+    if (st.ok()) st = Serialize(&map, true, &bytes, nullptr);
+    if (!st.ok()) return Fail(st.message);
+  }  // held once from here: as `bytes`
   const std::string dir = ResolveKaptureSplit(args.kapture, "mapping");
   ImageDataset ds;
   st = ReadKapture(dir, true, &ds);
@@ -168,9 +180,9 @@ int CalibrateCommand(const CalibrateArgs& args) {
   AtomicFile out_file;  // opened first: an unusable --out fails before the work
   st = out_file.Open(out);
   if (!st.ok()) return Fail(st.message);
-  st = CalibrateInto(&map, ds, copt, threads, args.quiet);
+  st = CalibrateInPlace(&bytes, ds, copt, threads, args.quiet);
   if (!st.ok()) return Fail(st.message + " (map not changed)");
-  st = WriteMapTo(map, &out_file, nullptr);
+  st = WriteBytesTo(bytes, &out_file);
   if (!st.ok()) return Fail(st.message);
   std::printf("wrote %s\n", out.c_str());
   return 0;
@@ -356,16 +368,29 @@ int Build(const BuildArgs& args) {
   }
   if (!st.ok()) return Fail(st.message + " (no map written)");
   map.source = source;
+  // Serialised once, then the map is held only as its file: calibration runs
+  // on the bytes and writes its model into them in place.
+  auto end_stage = [&](const char* stage) {
+    if (opt.max_memory_mb) ReleaseFreedMemory();
+    rep.memory.push_back({stage, PeakResidentKb(), ResidentKb()});
+    ResetPeakResident();
+  };
+  MapWriteStats ws;
+  std::vector<uint8_t> bytes;
+  Timer wt;
+  st = Serialize(&map, !args.no_calibrate, &bytes, &ws);
+  if (!st.ok()) return Fail(st.message + " (no map written)");
+  const double serialise_s = wt.ElapsedMs() / 1000.0;
+  map = MapData();
+  end_stage("serialise");
   const char* calibration = "no (--no-calibrate)";
   double calibrate_s = 0;
   if (!args.no_calibrate) {
     Timer ct;
     // The threads that fit --max-memory-mb: the builder's count.
-    st = CalibrateInto(&map, ds, CalibrationOptions{}, rep.threads ? rep.threads : opt.threads, opt.quiet);
+    st = CalibrateInPlace(&bytes, ds, CalibrationOptions{}, rep.threads ? rep.threads : opt.threads,
+                          opt.quiet);
     calibrate_s = ct.ElapsedMs() / 1000.0;
-    if (opt.max_memory_mb) ReleaseFreedMemory();
-    rep.memory.push_back({"calibration", PeakResidentKb(), ResidentKb()});
-    ResetPeakResident();
     if (!st.ok() && (args.calibrate || st.code != StatusCode::kNotLocalised)) {
       return Fail(st.message + " (no map written)");
     }
@@ -374,14 +399,17 @@ int Build(const BuildArgs& args) {
                            "not a probability (vloc-map calibrate can try again)\n",
                    st.message.c_str());
       calibration = "no (too little to calibrate on; see the warning)";
+      st = DropConfidenceModel(&bytes, &ws);
+      if (!st.ok()) return Fail(st.message + " (no map written)");
     } else {
       calibration = "yes";
     }
+    end_stage("calibration");
   }
-  MapWriteStats ws;
-  Timer wt;
-  st = WriteMapTo(map, &out_file, &ws);
+  wt.LapMs();  // the file write from here
+  st = WriteBytesTo(bytes, &out_file);
   if (!st.ok()) return Fail(st.message);
+  const double write_s = serialise_s + wt.ElapsedMs() / 1000.0;
   const double n = rep.images;
   std::printf("map %s\n", out.c_str());
   std::printf("  images               %u\n", rep.images);
@@ -416,7 +444,7 @@ int Build(const BuildArgs& args) {
   std::printf("  time                 %.1f s (%.2f s per image: features %.1f s, matching %.1f s, "
               "triangulation %.1f s, index %.1f s, write %.2f s)\n",
               rep.total_s, rep.total_s / n, rep.extract_s, rep.match_s, rep.triangulate_s,
-              rep.index_s, wt.ElapsedMs() / 1000.0);
+              rep.index_s, write_s);
   std::printf("  calibrated           %s", calibration);
   if (calibrate_s > 0) std::printf(" (%.1f s)", calibrate_s);
   std::printf("\n");

@@ -217,5 +217,49 @@ TEST(ConfidenceModel, TablesWithoutASubModelAreRefused) {
   EXPECT_EQ(out.pose.weights, std::vector<double>(kPoseFeatures, 0.25));
 }
 
+// The build calibrates on its serialised map and writes the model into the
+// file in place: the result must be the very bytes of serialising the map with
+// that model, for every combination (Product is the schema's default, stored
+// anyway), and a patch that does not fit must leave the file as it was.
+TEST(ConfidenceModel, PatchedInPlaceGivesTheSerialisedBytes) {
+  MapData data = MakeSyntheticMap(3, 20, 16, true, 4);
+  data.created_unix_s = 1700000000;
+  data.confidence = ConfidenceModelSlot();
+  EXPECT_TRUE(data.confidence.Problem().empty()) << data.confidence.Problem();
+  const std::vector<uint8_t> slot = SerializeMap(data);
+  for (Combination c : {Combination::kMean, Combination::kProduct, Combination::kPose}) {
+    ConfidenceModel m = SomeModel();
+    m.combination = c;
+    data.confidence = m;
+    const std::vector<uint8_t> expected = SerializeMap(data);
+    std::vector<uint8_t> patched = slot;
+    ASSERT_TRUE(PatchConfidenceModel(patched.data(), patched.size(), m).ok());
+    EXPECT_EQ(patched, expected) << int(c);
+    // ... a valid map that reads the model back (in floats).
+    std::vector<uint64_t> storage(patched.size() / 8 + 1);
+    std::memcpy(storage.data(), patched.data(), patched.size());
+    MapView view;
+    ASSERT_TRUE(MapView::Open(reinterpret_cast<const uint8_t*>(storage.data()), patched.size(), &view).ok());
+    EXPECT_EQ(view.confidence_model().combination, c);
+    EXPECT_EQ(view.confidence_model().pose.weights, Floats(m.pose.weights));
+  }
+  // Refused, the file unchanged: a model the library cannot use, and a file
+  // without a slot.
+  std::vector<uint8_t> bytes = slot;
+  ConfidenceModel bad = SomeModel();
+  bad.pose.weights.pop_back();
+  Status st = PatchConfidenceModel(bytes.data(), bytes.size(), bad);
+  EXPECT_EQ(st.code, StatusCode::kInvalidArgument);
+  EXPECT_NE(st.message.find("pose model has 7 weights"), std::string::npos) << st.message;
+  EXPECT_EQ(bytes, slot);
+  data.confidence = ConfidenceModel();
+  std::vector<uint8_t> plain = SerializeMap(data);
+  const std::vector<uint8_t> plain_copy = plain;
+  st = PatchConfidenceModel(plain.data(), plain.size(), SomeModel());
+  EXPECT_EQ(st.code, StatusCode::kInvalidArgument);
+  EXPECT_NE(st.message.find("no confidence model"), std::string::npos) << st.message;
+  EXPECT_EQ(plain, plain_copy);
+}
+
 }  // namespace
 }  // namespace vloc
