@@ -251,7 +251,7 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
   };
   ResetPeakResident();
   if (limited && !opt.quiet) {
-    const uint64_t most = kBuildBaseBytes + uint64_t(N) * opt.max_features * kBuildBytesPerKeypoint;
+    const uint64_t most = BuildMemoryNeed(uint64_t(N) * opt.max_features);
     if (most > budget) {
       std::fprintf(stderr,
                    "--max-memory-mb %u: may be too small: %zu images of up to %u features could "
@@ -360,12 +360,12 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
   for (size_t i = 0; i < N; ++i) offsets[i + 1] = offsets[i] + feats[i].n();
   if (offsets[N] >= kNoPoint) return {StatusCode::kInvalidArgument, "too many keypoints"};
   if (limited) {
-    const uint64_t need = kBuildBaseBytes + offsets[N] * kBuildBytesPerKeypoint;
+    const uint64_t need = BuildMemoryNeed(offsets[N]);
     if (need > budget) {
       return {StatusCode::kInvalidArgument,
               "--max-memory-mb " + std::to_string(opt.max_memory_mb) + " is too small for this map: " +
                   std::to_string(offsets[N]) + " keypoints need about " + std::to_string(need >> 20) +
-                  " MB (their positions, tracks, the map and its serialisation); raise it, or lower "
+                  " MB (their positions, tracks, the map, its file and a calibration thread); raise it, or lower "
                   "--max-features or --max-image-size"};
     }
   }
@@ -428,7 +428,8 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
     }
     if (clean.size() >= 2) tracks.push_back(std::move(clean));
   }
-  by_root = {};
+  FreeStorage(&by_root);
+  FreeStorage(&uf.parent);
   std::sort(tracks.begin(), tracks.end());  // deterministic order
   rep.tracks = tracks.size();
 
@@ -523,6 +524,11 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
     rep.building_directions = uint32_t(dom.directions.size());
     rep.building_manhattan = dom.manhattan;
   }
+  // The tracks live on as the map's point ids and depths.
+  FreeStorage(&tracks);
+  FreeStorage(&track_point);
+  FreeStorage(&track_ok);
+  FreeStorage(&world_dirs);
   rep.points = m.points.size();
   for (const MapImageData& mi : m.images) {
     for (const DbKeypoint& d : mi.keypoints) rep.keypoints_with_depth += d.has_depth();
@@ -560,7 +566,7 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
       m.images[i].descriptors.resize(n * opt.descriptor_dim);
       EncodeDescriptors(m.codec.view(), raw.data(), n, m.images[i].descriptors.data());
     });
-    feats = {};
+    FreeStorage(&feats);
     end_stage("encoding");
     std::vector<int8_t> all;
     all.reserve(rep.keypoints * opt.descriptor_dim);

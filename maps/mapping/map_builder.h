@@ -54,11 +54,28 @@ struct MapBuildOptions {
 // vloc-map build's default --max-memory-mb: half this machine's memory.
 uint32_t DefaultMaxMemoryMb();
 // What a build needs besides the images in flight (the estimate behind
-// --max-memory-mb's refusals): a base for the program, OpenCV and the
-// calibration's localizers, and per keypoint its position, track, map entry
-// (keypoint, code, index) and their serialisation (the file and its builder).
+// --max-memory-mb's refusals), measured on the 1,000-image generated mall
+// (609,931 keypoints, 2,000 features at 640x480, 32-D codes, four trees):
+//  * a base for the program and OpenCV (64 MB resident before any work);
+//  * per keypoint, after extraction: its position, track, map entry
+//    (keypoint, code, index) and the file it becomes, 120 B above the base at
+//    the highest stage (the index) with the raw descriptors spilled: 130;
+//  * the calibration: the map's file (68 B per keypoint: 75) and, per thread, a
+//    Localizer's own buffers (34 MB, bench_memory) and the mapping image it
+//    localises (48 MB); the threads are cut to what fits;
+//  * not the raw descriptors (128 B per keypoint): SiftStore keeps them within
+//    a quarter of the limit and spills the rest to a scratch file.
 constexpr size_t kBuildBaseBytes = size_t(64) << 20;
-constexpr size_t kBuildBytesPerKeypoint = 400;
+constexpr size_t kBuildBytesPerKeypoint = 130;
+constexpr size_t kFileBytesPerKeypoint = 75;
+constexpr size_t kCalibrationThreadBytes = size_t(48) << 20;
+// The most a build of `keypoints` keypoints needs after extraction, with one
+// calibration thread.
+inline uint64_t BuildMemoryNeed(uint64_t keypoints) {
+  const uint64_t build = keypoints * kBuildBytesPerKeypoint;
+  const uint64_t calibration = kCalibrationThreadBytes + keypoints * kFileBytesPerKeypoint;
+  return kBuildBaseBytes + (build > calibration ? build : calibration);
+}
 // Memory of one extraction or calibration thread on a width x height image:
 // its decoding (and the calibration's altered copies) and the SIFT pyramid of
 // the working image, measured at about 64 bytes per working pixel.

@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "util/atomic_file.h"
+#include "util/memory.h"
 #include "common/hash.h"
 #include "map/map_format.h"
 #include "map/sections.h"
@@ -53,19 +54,19 @@ int64_t CreationTime() {
   return int64_t(std::time(nullptr));
 }
 
-// Gives the FlatBuffers builder its memory from vectors with room for the
-// file header in front, so that the finished buffer becomes the file where it
-// lies (one memmove) instead of being copied beside itself: twice the file at
-// the end of every serialisation otherwise.
+// Gives the FlatBuffers builder its memory with room for the file header in
+// front, so that the finished buffer becomes the file where it lies (one
+// memmove) instead of being copied beside itself, which held the file twice.
+// The memory is not zeroed: pages the builder never writes are never resident.
 class FileBufferAllocator : public flatbuffers::Allocator {
  public:
   uint8_t* allocate(size_t size) override {
-    bufs_.emplace_back(kMapHeaderSize + size);
-    return bufs_.back().data() + kMapHeaderSize;
+    bufs_.emplace_back(new uint8_t[kMapHeaderSize + size]);
+    return bufs_.back().get() + kMapHeaderSize;
   }
   void deallocate(uint8_t* p, size_t) override {
     for (size_t i = 0; i < bufs_.size(); ++i) {
-      if (bufs_[i].data() + kMapHeaderSize == p) {
+      if (bufs_[i].get() + kMapHeaderSize == p) {
         bufs_.erase(bufs_.begin() + long(i));
         return;
       }
@@ -73,63 +74,89 @@ class FileBufferAllocator : public flatbuffers::Allocator {
   }
   // The file from the builder's released buffer `raw`, whose `size` bytes of
   // payload start at `offset`: the payload moved to just after the header.
-  std::vector<uint8_t> TakeFile(uint8_t* raw, size_t size, size_t offset) {
-    for (std::vector<uint8_t>& b : bufs_) {
-      if (b.data() + kMapHeaderSize != raw) continue;
-      std::vector<uint8_t> file = std::move(b);
-      std::memmove(file.data() + kMapHeaderSize, raw + offset, size);
-      file.resize(kMapHeaderSize + size);
+  MapBytes TakeFile(uint8_t* raw, size_t size, size_t offset) {
+    for (std::unique_ptr<uint8_t[]>& b : bufs_) {
+      if (b.get() + kMapHeaderSize != raw) continue;
+      MapBytes file;
+      file.data = std::move(b);
+      file.size = kMapHeaderSize + size;
+      std::memmove(file.data.get() + kMapHeaderSize, raw + offset, size);
       return file;
     }
     throw Error(StatusCode::kInternal, "map: serialiser buffer lost");
   }
 
  private:
-  std::vector<std::vector<uint8_t>> bufs_;  // moving a vector keeps its data where it is
+  std::vector<std::unique_ptr<uint8_t[]>> bufs_;
 };
 
 }  // namespace
 
-std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
+namespace {
+
+// SerializeMap's work. With `consume` (== &map), each part of the map is freed
+// once it is in the builder, so that the map and its file are not both held
+// whole; an Error then leaves the map partly freed.
+MapBytes Serialize(const MapData& map, MapData* consume, MapWriteStats* stats) {
   const uint32_t dim = map.descriptor_dim;
   if (dim == 0 || map.codec.output_dim != dim || map.codec.input_dim != kSiftDim ||
       map.codec.mean.size() != kSiftDim || map.codec.basis.size() != size_t(dim) * kSiftDim) {
     throw Error(StatusCode::kInvalidArgument, "map: descriptor codec does not match descriptor_dim");
   }
-  // The builder sized for the whole map up front (the descriptors, index and
-  // keypoint blocks, which zstd keeps under their raw size, plus 1 MB): grown
-  // by doubling it would hold the old and the new buffer at once, up to three
-  // times the file. The bytes written do not depend on it.
-  size_t estimate = size_t(1) << 20;
+  // Everything checked before anything is freed.
+  uint64_t kp_all = 0;
   for (const MapImageData& im : map.images) {
-    estimate += im.descriptors.size() + im.keypoints.size() * kKeypointRawBytes + im.name.size() + 96;
-  }
-  estimate += map.points.size() * 12 + map.index.nodes.size() * sizeof(KdNode) +
-              map.index.permutation.size() * 4;
-  FileBufferAllocator alloc;
-  flatbuffers::FlatBufferBuilder fbb(std::min<size_t>(estimate, size_t(1) << 31), &alloc);
-  MapWriteStats st;
-
-  // Images, names, keypoint blocks, descriptors: global keypoint order = image order.
-  std::vector<fb::ImageRecord> records;
-  std::vector<uint8_t> names, blocks;
-  uint32_t kp_total = 0, with_depth_total = 0;
-  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
-  for (const MapImageData& im : map.images) {
-    const uint32_t n = uint32_t(im.keypoints.size());
-    if (im.descriptors.size() != size_t(n) * dim) {
+    if (im.descriptors.size() != im.keypoints.size() * dim) {
       throw Error(StatusCode::kInvalidArgument, "map: image '" + im.name + "' descriptor count");
     }
-    uint32_t with_depth = 0;
     for (const DbKeypoint& k : im.keypoints) {
-      with_depth += k.has_depth();
       if (k.point_id != kNoPoint && k.point_id >= map.points.size()) {
         throw Error(StatusCode::kInvalidArgument, "map: keypoint refers to a missing 3D point");
       }
     }
+    kp_all += im.keypoints.size();
+  }
+  if (map.index.num_trees > 0 &&
+      (map.index.permutation.size() != size_t(map.index.num_trees) * kp_all ||
+       map.index.tree_node_begin.size() != map.index.num_trees)) {
+    throw Error(StatusCode::kInvalidArgument, "map: kd-forest does not match the descriptors");
+  }
+  if (map.building_weights.size() != map.building_directions.size() ||
+      map.building_directions.size() > 16) {
+    throw Error(StatusCode::kInvalidArgument, "map: building directions and weights differ");
+  }
+  MapWriteStats st;
+  // Freed arrays stay resident in malloc's heap until handed back (most are
+  // under glibc's mmap threshold, which rises as big blocks are freed), and the
+  // builder's pages would come on top of them: handed back every 4 MB.
+  size_t pending = 0;
+  auto freed = [&](size_t bytes) {
+    pending += bytes;
+    if (pending < (size_t(4) << 20)) return;
+    ReleaseFreedMemory();
+    pending = 0;
+  };
+
+  // Images, names, keypoint blocks, descriptors: global keypoint order = image order.
+  std::vector<fb::ImageRecord> records;
+  std::vector<uint8_t> names, blocks;
+  // Room for every block at zstd's bound, untouched until written: grown by
+  // doubling, it would hold two copies at each step.
+  blocks.reserve(kp_all * kKeypointRawBytes + kp_all * kKeypointRawBytes / 128 + map.images.size() * 256);
+  uint32_t kp_total = 0, with_depth_total = 0;
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+  for (size_t i = 0; i < map.images.size(); ++i) {
+    const MapImageData& im = map.images[i];
+    const uint32_t n = uint32_t(im.keypoints.size());
+    uint32_t with_depth = 0;
+    for (const DbKeypoint& k : im.keypoints) with_depth += k.has_depth();
     const uint64_t block_begin = blocks.size();
     const Status encoded = EncodeKeypointBlock(im.keypoints.data(), n, kZstdLevel, &blocks);
     if (!encoded.ok()) throw Error(encoded.code, "map: image " + im.name + ": " + encoded.message);
+    if (consume) {
+      FreeStorage(&consume->images[i].keypoints);
+      freed(size_t(n) * sizeof(DbKeypoint));
+    }
     const Eigen::Quaterniond q = im.pose.Quaternion();
     const fb::Pose pose(q.w(), q.x(), q.y(), q.z(), im.pose.t.x(), im.pose.t.y(), im.pose.t.z());
     const fb::PinholeCamera cam(im.camera.width, im.camera.height, im.camera.fx, im.camera.fy,
@@ -151,6 +178,22 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
     hi = hi.cwiseMax(p.cast<double>());
   }
   if (map.images.empty()) lo = hi = Eigen::Vector3d::Zero();
+  if (consume) {
+    freed(map.points.size() * sizeof(Eigen::Vector3f));
+    FreeStorage(&consume->points);
+  }
+
+  // The builder sized for the whole file up front (the blocks are compressed
+  // by now, so only the tables' overhead is estimated, within 1 MB): grown by
+  // doubling, it would hold the old and the new buffer at once. The bytes
+  // written do not depend on it.
+  size_t estimate = (size_t(1) << 20) + blocks.size() + names.size() +
+                    records.size() * sizeof(fb::ImageRecord) + points.size() * sizeof(fb::Point3) +
+                    kp_all * dim + map.index.nodes.size() * sizeof(KdNode) +
+                    (map.index.permutation.size() + map.index.tree_node_begin.size()) * 4 +
+                    (map.codec.mean.size() + map.codec.basis.size()) * 4;
+  FileBufferAllocator alloc;
+  flatbuffers::FlatBufferBuilder fbb(std::min<size_t>(estimate, size_t(1) << 31), &alloc);
 
   st.descriptor_bytes = size_t(kp_total) * dim;
   st.keypoint_raw_bytes = uint64_t(kp_total) * kKeypointRawBytes;
@@ -163,31 +206,46 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
   // as one CreateVector of their concatenation, without that copy).
   int8_t* desc = nullptr;
   const auto v_desc = fbb.CreateUninitializedVector(st.descriptor_bytes, &desc);
-  for (const MapImageData& im : map.images) {
-    if (!im.descriptors.empty()) std::memcpy(desc, im.descriptors.data(), im.descriptors.size());
-    desc += im.descriptors.size();
+  for (size_t i = 0; i < map.images.size(); ++i) {
+    const std::vector<int8_t>& d = map.images[i].descriptors;
+    if (!d.empty()) std::memcpy(desc, d.data(), d.size());
+    desc += d.size();
+    if (!consume) continue;
+    freed(d.size());
+    FreeStorage(&consume->images[i].descriptors);
   }
   const auto v_blocks = fbb.CreateVector(blocks);
-  blocks = {};
+  freed(blocks.capacity());
+  FreeStorage(&blocks);
   const auto v_points = fbb.CreateVectorOfStructs(points);
-  points = {};
+  FreeStorage(&points);
+  // Nested vectors are created one statement each, last argument first: the
+  // order GCC evaluated them in when they were arguments (unspecified in C++),
+  // so the bytes are those earlier builds wrote, and other compilers agree.
+  const auto v_basis = fbb.CreateVector(map.codec.basis);
+  const auto v_mean = fbb.CreateVector(map.codec.mean);
   const auto codec = fb::CreateDescriptorCodec(fbb, map.codec.input_dim, map.codec.output_dim,
-                                               map.codec.scale, fbb.CreateVector(map.codec.mean),
-                                               fbb.CreateVector(map.codec.basis));
+                                               map.codec.scale, v_mean, v_basis);
   flatbuffers::Offset<fb::KdForest> index;
   if (map.index.num_trees > 0) {
-    if (map.index.permutation.size() != size_t(map.index.num_trees) * kp_total ||
-        map.index.tree_node_begin.size() != map.index.num_trees) {
-      throw Error(StatusCode::kInvalidArgument, "map: kd-forest does not match the descriptors");
-    }
     static_assert(sizeof(fb::KdNode) == sizeof(KdNode), "KdNode layout");
-    const auto v_nodes = fbb.CreateVectorOfStructs(
-        reinterpret_cast<const fb::KdNode*>(map.index.nodes.data()), map.index.nodes.size());
-    index = fb::CreateKdForest(fbb, map.index.num_trees, map.index.leaf_size, v_nodes,
-                               fbb.CreateVector(map.index.tree_node_begin),
-                               fbb.CreateVector(map.index.permutation));
     st.index_bytes = map.index.nodes.size() * sizeof(KdNode) +
                      map.index.permutation.size() * 4 + map.index.tree_node_begin.size() * 4;
+    const uint32_t num_trees = map.index.num_trees, leaf_size = map.index.leaf_size;
+    // One array at a time in the builder, each freed once copied.
+    const auto v_nodes = fbb.CreateVectorOfStructs(
+        reinterpret_cast<const fb::KdNode*>(map.index.nodes.data()), map.index.nodes.size());
+    if (consume) {
+      freed(map.index.nodes.size() * sizeof(KdNode));
+      FreeStorage(&consume->index.nodes);
+    }
+    const auto v_perm = fbb.CreateVector(map.index.permutation);
+    const auto v_begin = fbb.CreateVector(map.index.tree_node_begin);
+    if (consume) {
+      freed(map.index.permutation.size() * 4);
+      consume->index = KdForestData();
+    }
+    index = fb::CreateKdForest(fbb, num_trees, leaf_size, v_nodes, v_begin, v_perm);
   }
   flatbuffers::Offset<fb::ConfidenceModel> confidence;
   const ConfidenceModel& cm = map.confidence;
@@ -200,22 +258,20 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
   }
   const fb::Vec3d g = ToFb(map.gravity_world), blo = ToFb(lo), bhi = ToFb(hi);
   const int64_t created = map.created_unix_s ? map.created_unix_s : CreationTime();
-  const auto info = fb::CreateCreationInfo(
-      fbb, fbb.CreateString(map.tool), created, fbb.CreateString(map.source),
-      fbb.CreateString(map.units), map.gravity_known, &g, &blo, &bhi, map.max_image_size,
-      map.max_features, map.feature_extractor);
+  const auto v_units = fbb.CreateString(map.units);
+  const auto v_source = fbb.CreateString(map.source);
+  const auto v_tool = fbb.CreateString(map.tool);
+  const auto info = fb::CreateCreationInfo(fbb, v_tool, created, v_source, v_units, map.gravity_known,
+                                           &g, &blo, &bhi, map.max_image_size, map.max_features,
+                                           map.feature_extractor);
 
   flatbuffers::Offset<fb::BuildingDirections> building;
   if (!map.building_directions.empty()) {
-    if (map.building_weights.size() != map.building_directions.size() ||
-        map.building_directions.size() > 16) {
-      throw Error(StatusCode::kInvalidArgument, "map: building directions and weights differ");
-    }
     std::vector<fb::Vec3d> dirs;
     for (const Eigen::Vector3d& d : map.building_directions) dirs.push_back(ToFb(d));
-    building = fb::CreateBuildingDirections(fbb, fbb.CreateVectorOfStructs(dirs),
-                                            fbb.CreateVector(map.building_weights),
-                                            map.building_manhattan);
+    const auto v_weights = fbb.CreateVector(map.building_weights);
+    const auto v_dirs = fbb.CreateVectorOfStructs(dirs);
+    building = fb::CreateBuildingDirections(fbb, v_dirs, v_weights, map.building_manhattan);
   }
   // Checksums are patched in after Finish, once every section's bytes are final:
   // one slot per section present, plus Meta.
@@ -243,13 +299,26 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
   const size_t payload = fbb.GetSize();
   size_t reserved = 0, offset = 0;  // ReleaseRaw: the allocation's size, and where the payload starts
   uint8_t* raw = fbb.ReleaseRaw(reserved, offset);
-  std::vector<uint8_t> file = alloc.TakeFile(raw, payload, offset);
-  if (EnumerateSections(fb::GetMap(file.data() + kMapHeaderSize)).size() != num_sections) {
+  MapBytes file = alloc.TakeFile(raw, payload, offset);
+  if (EnumerateSections(fb::GetMap(file.data.get() + kMapHeaderSize)).size() != num_sections) {
     throw Error(StatusCode::kInternal, "map: section count");
   }
-  SealMapFile(file.data(), file.size());
-  st.file_bytes = file.size();
+  SealMapFile(file.data.get(), file.size);
+  st.file_bytes = file.size;
   if (stats) *stats = st;
+  return file;
+}
+
+}  // namespace
+
+std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats) {
+  const MapBytes file = Serialize(map, nullptr, stats);
+  return std::vector<uint8_t>(file.data.get(), file.data.get() + file.size);
+}
+
+MapBytes SerializeMapFile(MapData&& map, MapWriteStats* stats) {
+  MapBytes file = Serialize(map, &map, stats);
+  map = MapData();
   return file;
 }
 
@@ -338,13 +407,13 @@ Status PatchConfidenceModel(uint8_t* file, size_t size, const ConfidenceModel& m
 }
 
 Status WriteMap(const MapData& map, const std::string& path, MapWriteStats* stats) {
-  std::vector<uint8_t> bytes;
+  MapBytes bytes;
   try {
-    bytes = SerializeMap(map, stats);
+    bytes = Serialize(map, nullptr, stats);
   } catch (const Error& e) {
     return {e.code(), e.what()};
   }
-  const ByteSpan part{bytes.data(), bytes.size()};
+  const ByteSpan part{bytes.data.get(), bytes.size};
   return WriteFileAtomic(path, &part, 1);
 }
 

@@ -3,6 +3,7 @@
 #define VLOC_MAPPING_MAP_WRITER_H_
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -20,9 +21,22 @@ struct MapWriteStats {
   uint64_t points_bytes = 0;
 };
 
+// A map file in memory: one allocation (16-byte aligned, as operator new
+// gives; MapView needs 8), never zeroed.
+struct MapBytes {
+  std::unique_ptr<uint8_t[]> data;
+  size_t size = 0;
+};
+
 // Returns the complete file contents (header + FlatBuffer). Throws vloc::Error
 // on data that cannot be stored (e.g. a keypoint out of range).
 std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats = nullptr);
+
+// The same bytes, for a map too big to hold twice: `map` is emptied as it is
+// serialised (each image's keypoints once compressed, its descriptors once
+// copied, the index once copied), so the peak is about the larger of the two
+// instead of their sum. Throws like SerializeMap, leaving `map` partly freed.
+MapBytes SerializeMapFile(MapData&& map, MapWriteStats* stats = nullptr);
 
 // Writes the section checksums, the Meta checksum and the preamble of a map
 // file of `size` bytes whose payload (a verified Map FlatBuffer with a

@@ -1,6 +1,7 @@
 // vloc-map: builds, calibrates, inspects and verifies .vloc map files.
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <cstdio>
@@ -22,6 +23,7 @@
 #include "tool_main.h"
 #include "util/atomic_file.h"
 #include "util/memory.h"
+#include "util/parallel.h"
 
 namespace vloc {
 namespace {
@@ -35,12 +37,12 @@ int OpenMap(const std::string& path, MappedFile* file, MapView* view);
 // held once, as its file, while calibration runs on it. Prints the calibration
 // report. On failure `bytes` is unchanged; kNotLocalised says the data cannot
 // calibrate (calibrate.h).
-Status CalibrateInPlace(std::vector<uint8_t>* bytes, const ImageDataset& mapping,
+Status CalibrateInPlace(MapBytes* bytes, const ImageDataset& mapping,
                         CalibrationOptions copt, unsigned threads, bool quiet) {
   // operator new aligns to at least 16 bytes; MapView needs 8.
   static_assert(__STDCPP_DEFAULT_NEW_ALIGNMENT__ >= 8, "map buffers need 8-byte alignment");
   MapView view;
-  Status st = MapView::Open(bytes->data(), bytes->size(), &view);
+  Status st = MapView::Open(bytes->data.get(), bytes->size, &view);
   if (!st.ok()) return st;
   vloc_localizer_options_default(&copt.localizer);
   copt.threads = threads;
@@ -80,15 +82,16 @@ Status CalibrateInPlace(std::vector<uint8_t>* bytes, const ImageDataset& mapping
   for (size_t i = 0; i < kPoseFeatures && i < model.pose.weights.size(); ++i) {
     std::printf(" %s %.3g%s", PoseFeatureName(i), model.pose.weights[i], i + 1 < kPoseFeatures ? "," : "\n");
   }
-  return PatchConfidenceModel(bytes->data(), bytes->size(), model);
+  return PatchConfidenceModel(bytes->data.get(), bytes->size, model);
 }
 
-// Serialises `map` into `bytes`, with a zero confidence model for
-// CalibrateInPlace to fill when `calibration_slot`.
-Status Serialize(MapData* map, bool calibration_slot, std::vector<uint8_t>* bytes, MapWriteStats* stats) {
+// Serialises `map` into `bytes`, emptying it as it goes (SerializeMapFile),
+// with a zero confidence model for CalibrateInPlace to fill when
+// `calibration_slot`.
+Status Serialize(MapData* map, bool calibration_slot, MapBytes* bytes, MapWriteStats* stats) {
   if (calibration_slot) map->confidence = ConfidenceModelSlot();
   try {
-    *bytes = SerializeMap(*map, stats);
+    *bytes = SerializeMapFile(std::move(*map), stats);
   } catch (const Error& e) {
     return {e.code(), e.what()};
   }
@@ -98,9 +101,9 @@ Status Serialize(MapData* map, bool calibration_slot, std::vector<uint8_t>* byte
 // The map in `bytes` without its confidence model, for a build whose
 // calibration failed. It holds the map twice (decoded and serialised), but
 // only maps too small or too sparse to calibrate come here.
-Status DropConfidenceModel(std::vector<uint8_t>* bytes, MapWriteStats* stats) {
+Status DropConfidenceModel(MapBytes* bytes, MapWriteStats* stats) {
   MapView view;
-  Status st = MapView::Open(bytes->data(), bytes->size(), &view);
+  Status st = MapView::Open(bytes->data.get(), bytes->size, &view);
   MapData map;
   if (st.ok()) st = LoadMapData(view, &map);
   if (!st.ok()) return st;
@@ -109,8 +112,8 @@ Status DropConfidenceModel(std::vector<uint8_t>* bytes, MapWriteStats* stats) {
 }
 
 // Writes `bytes` into `out` (opened before the work began) and commits it.
-Status WriteBytesTo(const std::vector<uint8_t>& bytes, AtomicFile* out) {
-  const Status st = out->Write(bytes.data(), bytes.size());
+Status WriteBytesTo(const MapBytes& bytes, AtomicFile* out) {
+  const Status st = out->Write(bytes.data.get(), bytes.size);
   return st.ok() ? out->Commit() : st;
 }
 
@@ -164,7 +167,7 @@ int CalibrateCommand(const CalibrateArgs& args) {
   MappedFile file;
   MapView view;
   if (int rc = OpenMap(path, &file, &view)) return rc;
-  std::vector<uint8_t> bytes;
+  MapBytes bytes;
   Status st;
   {
     MapData map;
@@ -376,20 +379,29 @@ int Build(const BuildArgs& args) {
     ResetPeakResident();
   };
   MapWriteStats ws;
-  std::vector<uint8_t> bytes;
+  MapBytes bytes;
   Timer wt;
   st = Serialize(&map, !args.no_calibrate, &bytes, &ws);
   if (!st.ok()) return Fail(st.message + " (no map written)");
   const double serialise_s = wt.ElapsedMs() / 1000.0;
-  map = MapData();
   end_stage("serialise");
   const char* calibration = "no (--no-calibrate)";
   double calibrate_s = 0;
   if (!args.no_calibrate) {
     Timer ct;
-    // The threads that fit --max-memory-mb: the builder's count.
-    st = CalibrateInPlace(&bytes, ds, CalibrationOptions{}, rep.threads ? rep.threads : opt.threads,
-                          opt.quiet);
+    // The threads that fit --max-memory-mb beside the map's file.
+    unsigned threads = rep.threads ? rep.threads : ResolveThreads(opt.threads);
+    if (opt.max_memory_mb) {
+      const uint64_t budget = uint64_t(opt.max_memory_mb) << 20, held = kBuildBaseBytes + bytes.size;
+      const unsigned fit = unsigned(std::clamp<uint64_t>(
+          budget > held ? (budget - held) / kCalibrationThreadBytes : 0, 1, threads));
+      if (fit < threads && !opt.quiet) {
+        std::fprintf(stderr, "--max-memory-mb %u: %u calibration threads instead of %u\n",
+                     opt.max_memory_mb, fit, threads);
+      }
+      threads = fit;
+    }
+    st = CalibrateInPlace(&bytes, ds, CalibrationOptions{}, threads, opt.quiet);
     calibrate_s = ct.ElapsedMs() / 1000.0;
     if (!st.ok() && (args.calibrate || st.code != StatusCode::kNotLocalised)) {
       return Fail(st.message + " (no map written)");

@@ -21,6 +21,13 @@ bool ResetPeakResident();
 // each stage's end, so that the next stage's peak does not sit on top.
 void ReleaseFreedMemory();
 
+// Frees a container's storage. `v = {}` does not: for std::vector it is the
+// initializer-list assignment, which empties it and keeps its capacity.
+template <typename Container>
+void FreeStorage(Container* v) {
+  Container().swap(*v);
+}
+
 }  // namespace vloc
 
 #endif  // VLOC_MAPS_UTIL_MEMORY_H_

@@ -21,6 +21,7 @@ add_library(vloc_fuzz_support STATIC
   ${PROJECT_SOURCE_DIR}/maps/mapping/map_writer.cc
   ${PROJECT_SOURCE_DIR}/maps/mapping/kd_forest_builder.cc
   ${PROJECT_SOURCE_DIR}/maps/util/atomic_file.cc
+  ${PROJECT_SOURCE_DIR}/maps/util/memory.cc
   ${PROJECT_SOURCE_DIR}/tests/support/synthetic_map.cc)
 target_include_directories(vloc_fuzz_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
   ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/maps ${PROJECT_SOURCE_DIR} ${XXHASH_INCLUDE_DIR})
