@@ -408,7 +408,12 @@ run_arch() {
 # both machines and match the host's: to the byte, or (floating point differs
 # legitimately between the machines) in its point count, keypoints with depth
 # (1%) and the host c_app's localisation of the query on it (inliers within 2%,
-# position within 1 mm of the host map's; tests/cross/compare_maps.py).
+# position within 1 mm of the host map's; tests/cross/compare_maps.py). On
+# every target the query on the on-board map must also be right against the
+# ground truth (0.25 m, 2 degrees). armhf is held to that and to the map's
+# counts only: its SIFT finds a few keypoints more or fewer than the host's
+# (9987 against 9981 on this map, measured), so its localisation differs by
+# more than rounding (printed as notes). aarch64's keypoints are the host's.
 onboard_map() {
   local arch=$1 bin=$2 dir
   shift 2
@@ -446,9 +451,18 @@ onboard_map() {
   fi
   "$HOST_BUILD/bin/vloc-map" inspect --json "$map" > "$dir/inspect.json"
   "$HOST_BUILD/bin/c_app" "$map" "$QUERY_PPM" $QUERY_K $QUERY_ACC > "$dir/c_app-host.txt" 2>&1 || true
+  local check loose=()
+  [ "$arch" = armhf ] && loose=(--report-localisation)
+  if check=$(python3 tests/cross/check_pose.py --query "$VG/query" --timestamp "$QUERY_TS" \
+               --output "$dir/c_app-host.txt" --max-m 0.25 --max-deg 2); then
+    record ok "$arch: query $QUERY_TS on the on-board map: ${check#check_pose: ok: }"
+  else
+    cat "$dir/c_app-host.txt"
+    record FAIL "$arch: query $QUERY_TS on the on-board map: $check"
+  fi
   if python3 tests/cross/compare_maps.py --host-json "$OUT/vg.inspect.json" \
        --target-json "$dir/inspect.json" --host-app "$OUT/x86_64-c_app.txt" \
-       --target-app "$dir/c_app-host.txt" "${identical[@]}" > "$dir/compare.txt" 2>&1; then
+       --target-app "$dir/c_app-host.txt" "${identical[@]}" "${loose[@]}" > "$dir/compare.txt" 2>&1; then
     record ok "$arch: on-board map against the host's: $(sed -n 's/^compare_maps: \(ok: \)\{0,1\}//p' "$dir/compare.txt" | paste -sd ';' | sed 's/;/; /g')"
   else
     cat "$dir/compare.txt"

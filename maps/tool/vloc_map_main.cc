@@ -258,9 +258,10 @@ CLI::App* AddBuild(CLI::App* app, BuildArgs* a) {
   tools::AddCountOption(c, "--max-memory-mb", &a->map.max_memory_mb, 0, 1 << 20,
                         "Keep the build's peak resident memory under this (0: no limit; default "
                         "half this machine's memory): threads are cut to what fits, past a quarter "
-                        "of it the raw descriptors go to a scratch file beside --out, and a map too "
-                        "big for it (about 400 bytes per keypoint) is refused after extraction, "
-                        "with what it needs")
+                        "of it the raw descriptors go to a scratch file beside --out, the map is "
+                        "held once, as its file, while it is calibrated, and a map too big for it "
+                        "(about 130 bytes per keypoint, with 64 MB for the program) is refused "
+                        "after extraction, with what it needs")
       ->capture_default_str();
   c->add_option("--gravity", a->gravity, "The world's down direction, if known (e.g. 0,1,0)")
       ->check(tools::kVec3);

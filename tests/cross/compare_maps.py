@@ -4,6 +4,7 @@
   compare_maps.py --host-json HOST.json --target-json TARGET.json
                   --host-app HOST_C_APP_STDOUT --target-app TARGET_C_APP_STDOUT
                   [--identical] [--same-mm 1] [--inliers-pct 2] [--depth-pct 1]
+                  [--report-localisation]
 
 The JSON files are what `vloc-map inspect --json` printed for each map; the
 c_app outputs are the same query localised on each map by the same (host)
@@ -15,6 +16,10 @@ other vector paths), the maps must agree in
   * keypoints with depth (within --depth-pct percent),
   * and the localisation of the query: inlier counts within --inliers-pct
     percent and camera centres within --same-mm millimetres.
+With --report-localisation the last two are printed as notes, not checked:
+for a target whose features differ from the host's (armhf: its SIFT finds a
+few keypoints more or fewer), so that its localisation differs by more than
+rounding; the caller checks that one against the ground truth instead.
 Prints one line per check; exits 0 when all pass. Plain Python: no numpy.
 """
 import argparse
@@ -48,6 +53,7 @@ def main():
     ap.add_argument("--same-mm", type=float, default=1.0)
     ap.add_argument("--inliers-pct", type=float, default=2.0)
     ap.add_argument("--depth-pct", type=float, default=1.0)
+    ap.add_argument("--report-localisation", action="store_true")
     a = ap.parse_args()
     with open(a.host_json, encoding="utf-8") as f:
         host = json.load(f)
@@ -58,8 +64,11 @@ def main():
 
     failed = 0
 
-    def check(ok, text):
+    def check(ok, text, note=False):
         nonlocal failed
+        if note and not ok:
+            print(f"compare_maps: note: {text}")
+            return
         print(f"compare_maps: {'ok' if ok or a.identical else 'FAIL'}: {text}")
         failed += 0 if ok or a.identical else 1
 
@@ -73,9 +82,11 @@ def main():
           f"file {target['file_bytes']} B (host {host['file_bytes']})")
     in_pct = 100.0 * abs(in_target - in_host) / max(in_host, 1)
     check(in_pct <= a.inliers_pct,
-          f"query inliers {in_target} (host map {in_host}, {in_pct:.2f}% apart, at most {a.inliers_pct}%)")
+          f"query inliers {in_target} (host map {in_host}, {in_pct:.2f}% apart, at most {a.inliers_pct}%)",
+          a.report_localisation)
     d_mm = 1000.0 * sum((x - y) ** 2 for x, y in zip(c_host, c_target)) ** 0.5
-    check(d_mm <= a.same_mm, f"query position {d_mm:.4f} mm from the host map's (at most {a.same_mm} mm)")
+    check(d_mm <= a.same_mm, f"query position {d_mm:.4f} mm from the host map's (at most {a.same_mm} mm)",
+          a.report_localisation)
     return 1 if failed else 0
 
 

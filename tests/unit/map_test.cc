@@ -249,6 +249,33 @@ TEST(MapFile, EveryBitFlipInACalibratedMapIsCaught) {
   }
 }
 
+TEST(MapFile, SerialisingByConsumingGivesTheSameBytesAndEmptiesTheMap) {
+  // vloc-map build serialises its map by consuming it (SerializeMapFile), so
+  // that the map and its file are not both held whole.
+  for (const bool with_index : {false, true}) {
+    MapData m = MakeSyntheticMap(4, 30, 16, with_index, 3);
+    m.created_unix_s = 1700000000;
+    m.building_directions = {Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(0, 0, 1)};
+    m.building_weights = {2.0, 1.0};
+    MapWriteStats s1, s2;
+    const std::vector<uint8_t> expected = SerializeMap(m, &s1);
+    const MapBytes file = SerializeMapFile(std::move(m), &s2);
+    ASSERT_EQ(file.size, expected.size());
+    EXPECT_EQ(std::memcmp(file.data.get(), expected.data(), file.size), 0) << with_index;
+    EXPECT_EQ(s2.file_bytes, s1.file_bytes);
+    EXPECT_EQ(s2.index_bytes, s1.index_bytes);
+    EXPECT_TRUE(m.images.empty());  // NOLINT(bugprone-use-after-move): emptied on purpose
+    EXPECT_TRUE(m.points.empty());
+    EXPECT_EQ(m.index.num_trees, 0u);
+  }
+  // A map it cannot store is refused before anything is freed.
+  MapData bad = MakeSyntheticMap(2, 10, 16, false, 3);
+  bad.images[1].descriptors.pop_back();
+  const size_t kept = bad.images[0].keypoints.size();
+  EXPECT_THROW(SerializeMapFile(std::move(bad)), Error);
+  EXPECT_EQ(bad.images[0].keypoints.size(), kept);  // NOLINT(bugprone-use-after-move)
+}
+
 TEST(MapOpenBuffer, RandomBytesNeverCrash) {
   std::mt19937_64 rng(11);
   const std::vector<uint8_t> valid = SerializeMap(MakeSyntheticMap(3, 20, 16, true, 1));
