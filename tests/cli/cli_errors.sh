@@ -173,6 +173,10 @@ check calibrate-no-pose-no-temporary no_temporaries "$tmp"
 "$bin/vloc-map" build --kapture "$tmp/k0" --out "$tmp/m11.vloc" --quiet > "$tmp/b11.txt" 2> "$tmp/b11.err"
 check build-small-warns grep -q "warning: the map is not calibrated: 2 mapping images" "$tmp/b11.err"
 check build-small-writes-map quiet "$bin/vloc-map" verify "$tmp/m11.vloc"
+# ... without the zero model its calibration slot held (the build serialises
+# with one and drops it when calibration cannot run).
+"$bin/vloc-map" inspect --json "$tmp/m11.vloc" > "$tmp/m11.json"
+check build-small-map-has-no-model not_grep '"confidence"' "$tmp/m11.json"
 echo OLD > "$tmp/m11b.vloc"
 expect build-calibrate-small "calibration needs 4 at least" \
   "$bin/vloc-map" build --kapture "$tmp/k0" --out "$tmp/m11b.vloc" --calibrate --quiet
