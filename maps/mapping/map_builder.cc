@@ -512,6 +512,28 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
       d.depth = float(feats[o.image].pose.Transform(track_point[t]).z());
     }
   }
+  // Keypoints without a point past opt.keep_untracked per image leave the map;
+  // kept_rows[i] lists the rows of image i's raw descriptors that stay (empty:
+  // all of them).
+  std::vector<std::vector<uint32_t>> kept_rows(N);
+  if (opt.keep_untracked != kKeepAllKeypoints) {
+    for (size_t i = 0; i < N; ++i) {
+      std::vector<DbKeypoint>& kps = m.images[i].keypoints;
+      std::vector<uint32_t> rows;
+      uint32_t untracked = 0;
+      for (uint32_t k = 0; k < kps.size(); ++k) {
+        if (kps[k].point_id != kNoPoint || untracked++ < opt.keep_untracked) rows.push_back(k);
+      }
+      if (rows.size() == kps.size()) continue;
+      std::vector<DbKeypoint> kept;
+      kept.reserve(rows.size());
+      for (uint32_t k : rows) kept.push_back(kps[k]);
+      rep.keypoints_left_out += kps.size() - kept.size();
+      kps = std::move(kept);
+      kept_rows[i] = std::move(rows);
+    }
+    rep.keypoints -= rep.keypoints_left_out;
+  }
   if (opt.gravity_known) {
     std::vector<WeightedDirection> all;
     for (const auto& d : world_dirs) all.insert(all.end(), d.begin(), d.end());
@@ -539,8 +561,9 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
   {
     // Every stride-th keypoint, fetched in place (the codec strides no further
     // at 200k samples or fewer).
-    const size_t stride = std::max<size_t>(1, rep.keypoints / 200000);
-    const size_t samples = (rep.keypoints + stride - 1) / stride;
+    // (Over every keypoint extracted, those left out of the map included.)
+    const size_t stride = std::max<size_t>(1, offsets[N] / 200000);
+    const size_t samples = (offsets[N] + stride - 1) / stride;
     size_t image = 0, held = 0;
     SiftStore::Block block;
     m.codec = FitDescriptorCodec(samples, opt.descriptor_dim, [&](size_t s, float* out) {
@@ -556,17 +579,24 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
     });
     block.reset();
     ParallelFor(N, threads, [&](size_t i) {
-      const size_t n = feats[i].n();
+      const std::vector<uint32_t>& rows = kept_rows[i];
+      const size_t n = rows.empty() ? feats[i].n() : rows.size();
       std::vector<float> raw;
       {
         const SiftStore::Block b = store.Get(uint32_t(i));
-        raw.assign(b->begin(), b->end());
+        if (rows.empty()) {
+          raw.assign(b->begin(), b->end());
+        } else {
+          raw.reserve(n * kSiftDim);
+          for (uint32_t r : rows) raw.insert(raw.end(), b->begin() + long(r) * kSiftDim, b->begin() + long(r + 1) * kSiftDim);
+        }
       }
       store.Drop(uint32_t(i));  // its last use
       m.images[i].descriptors.resize(n * opt.descriptor_dim);
       EncodeDescriptors(m.codec.view(), raw.data(), n, m.images[i].descriptors.data());
     });
     FreeStorage(&feats);
+    FreeStorage(&kept_rows);
     end_stage("encoding");
     std::vector<int8_t> all;
     all.reserve(rep.keypoints * opt.descriptor_dim);

@@ -19,6 +19,8 @@
 
 namespace vloc {
 
+constexpr uint32_t kKeepAllKeypoints = UINT32_MAX;
+
 struct MapBuildOptions {
   uint32_t max_image_size = 1600;  // longer side of the working image (COLMAP's default)
   uint32_t max_features = 2000;
@@ -28,6 +30,10 @@ struct MapBuildOptions {
   uint32_t threads = 0;            // 0: all cores
   bool quiet = false;
   uint32_t descriptor_dim = 32;
+  // Keypoints without a 3D point kept per image, strongest first (SIFT's
+  // order); the rest are left out of the map (issue 12's size lever: they only
+  // vote in retrieval). kKeepAllKeypoints: every keypoint.
+  uint32_t keep_untracked = kKeepAllKeypoints;
   // Pairs: each image is matched with up to this many others, nearest first, whose
   // optical axes are within max_pair_angle_deg of its own.
   uint32_t pair_neighbours = 10;
@@ -83,7 +89,8 @@ size_t PerThreadBuildBytes(uint32_t width, uint32_t height, uint32_t max_image_s
 
 struct MapBuildReport {
   uint32_t images = 0;
-  uint64_t keypoints = 0;
+  uint64_t keypoints = 0;           // in the map
+  uint64_t keypoints_left_out = 0;  // extracted, without a point, past keep_untracked
   uint32_t pairs = 0;
   uint64_t matches_ratio = 0;     // after the ratio test and cross-check
   uint64_t matches_epipolar = 0;  // after the epipolar filter

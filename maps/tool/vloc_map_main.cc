@@ -254,6 +254,9 @@ CLI::App* AddBuild(CLI::App* app, BuildArgs* a) {
                         "Stored descriptor dimension, PCA of RootSIFT");
   tools::AddCountOption(c, "--trees", &a->map.index.num_trees, 1, 16,
                         "kd-trees in the retrieval forest");
+  tools::AddCountOption(c, "--keep-untracked", &a->map.keep_untracked, 0, 65536,
+                        "Keypoints without a 3D point kept per image, strongest first; the rest "
+                        "are left out of the map, which makes it smaller (default: all)");
   a->map.max_memory_mb = DefaultMaxMemoryMb();
   tools::AddCountOption(c, "--max-memory-mb", &a->map.max_memory_mb, 0, 1 << 20,
                         "Keep the build's peak resident memory under this (0: no limit; default "
@@ -428,8 +431,13 @@ int Build(const BuildArgs& args) {
   std::printf("  images               %u\n", rep.images);
   std::printf("  sift                 %s, %u px, %u features\n", tools::SiftImplName(opt.sift_impl),
               opt.max_image_size, opt.max_features);
-  std::printf("  keypoints            %llu (%.0f per image)\n", (unsigned long long)rep.keypoints,
+  std::printf("  keypoints            %llu (%.0f per image)", (unsigned long long)rep.keypoints,
               rep.keypoints / n);
+  if (opt.keep_untracked != kKeepAllKeypoints) {
+    std::printf("; %llu without a 3D point left out (--keep-untracked %u)",
+                (unsigned long long)rep.keypoints_left_out, opt.keep_untracked);
+  }
+  std::printf("\n");
   std::printf("  pairs matched        %u\n", rep.pairs);
   std::printf("  matches              %llu after ratio test, %llu after epipolar filter\n",
               (unsigned long long)rep.matches_ratio, (unsigned long long)rep.matches_epipolar);

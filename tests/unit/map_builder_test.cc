@@ -7,11 +7,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <random>
 #include <string>
 #include <vector>
 
+#include "map/map_format.h"
 #include "mapping/kapture.h"
 #include "support/test_util.h"
 #include "util/memory.h"
@@ -119,6 +121,58 @@ TEST(BuildMapMemory, SpilledDescriptorsBuildTheSameMap) {
   // Each stage reported its memory.
   ASSERT_GE(rep.memory.size(), 4u);
   for (const auto& m : rep.memory) EXPECT_GT(m.resident_kb, 0u) << m.stage;
+}
+
+TEST(BuildMapKeep, UntrackedKeypointsLeftOutAreExactlyTheWeakestWithoutAPoint) {
+  if (!fs::exists(kVg)) GTEST_SKIP() << "dataset folder " << kVg << " not found; skipping";
+  vloc::ImageDataset ds;
+  ASSERT_TRUE(vloc::ReadKapture(kVg, true, &ds).ok());
+  vloc::MapBuildOptions opt;
+  opt.max_image_size = 800;
+  opt.max_features = 1000;
+  opt.quiet = true;
+  vloc::MapData all;
+  vloc::MapBuildReport all_rep;
+  ASSERT_TRUE(vloc::BuildMap(ds, opt, &all, &all_rep).ok());
+  EXPECT_EQ(all_rep.keypoints_left_out, 0u);
+  for (const uint32_t keep : {0u, 25u}) {
+    opt.keep_untracked = keep;
+    vloc::MapData m;
+    vloc::MapBuildReport rep;
+    ASSERT_TRUE(vloc::BuildMap(ds, opt, &m, &rep).ok());
+    // The same points, and per image exactly the full map's keypoints with a
+    // point plus its first `keep` without one, in order, with their codes.
+    EXPECT_EQ(m.points, all.points);
+    EXPECT_EQ(rep.keypoints + rep.keypoints_left_out, all_rep.keypoints);
+    EXPECT_GT(rep.keypoints_left_out, 0u);
+    ASSERT_EQ(m.images.size(), all.images.size());
+    const uint32_t dim = opt.descriptor_dim;
+    uint64_t total = 0;
+    for (size_t i = 0; i < all.images.size(); ++i) {
+      const auto& a = all.images[i];
+      const auto& b = m.images[i];
+      std::vector<size_t> want;
+      uint32_t untracked = 0;
+      for (size_t k = 0; k < a.keypoints.size(); ++k) {
+        if (a.keypoints[k].point_id != vloc::kNoPoint || untracked++ < keep) want.push_back(k);
+      }
+      ASSERT_EQ(b.keypoints.size(), want.size()) << i;
+      ASSERT_EQ(b.descriptors.size(), want.size() * dim) << i;
+      for (size_t j = 0; j < want.size(); ++j) {
+        const vloc::DbKeypoint &x = b.keypoints[j], &y = a.keypoints[want[j]];
+        ASSERT_EQ(x.x, y.x);
+        ASSERT_EQ(x.point_id, y.point_id);
+        ASSERT_EQ(x.depth, y.depth);
+        // The codec is fitted on every keypoint extracted, so codes agree too.
+        ASSERT_TRUE(std::equal(b.descriptors.begin() + long(j * dim), b.descriptors.begin() + long((j + 1) * dim),
+                               a.descriptors.begin() + long(want[j] * dim)))
+            << "image " << i << " keypoint " << j;
+      }
+      total += b.keypoints.size();
+    }
+    EXPECT_EQ(total, rep.keypoints);
+    EXPECT_EQ(m.index.permutation.size(), size_t(opt.index.num_trees) * rep.keypoints);
+  }
 }
 
 TEST(BuildMapMemory, ALimitTooSmallIsRefusedWithWhatItNeeds) {
