@@ -179,6 +179,20 @@ uint32_t DefaultMaxMemoryMb() {
   return uint32_t(std::min<uint64_t>(uint64_t(pages) * uint64_t(page) / 2 >> 20, 1u << 20));
 }
 
+unsigned CalibrationThreadsFor(uint32_t max_memory_mb, uint64_t file_bytes, unsigned threads) {
+  threads = std::max(1u, threads);
+  if (max_memory_mb == 0) return threads;
+  const uint64_t budget = uint64_t(max_memory_mb) << 20, held = kBuildBaseBytes + file_bytes;
+  const uint64_t fit = budget > held ? (budget - held) / kCalibrationThreadBytes : 0;
+  return unsigned(std::clamp<uint64_t>(fit, 1, threads));
+}
+
+void EndBuildStage(bool limited, const char* stage, MapBuildReport* report) {
+  if (limited) ReleaseFreedMemory();
+  report->memory.push_back({stage, PeakResidentKb(), ResidentKb()});
+  ResetPeakResident();
+}
+
 size_t PerThreadBuildBytes(uint32_t width, uint32_t height, uint32_t max_image_size) {
   const double w = width, h = height;
   const double s = std::min(1.0, double(max_image_size) / std::max(1.0, std::max(w, h)));
@@ -242,13 +256,7 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
     }
   }
   rep.threads = threads;
-  // Each stage's peak is its own: the high-water mark restarts at its end,
-  // after freed memory is handed back (under a limit).
-  auto end_stage = [&](const char* stage) {
-    if (limited) ReleaseFreedMemory();
-    rep.memory.push_back({stage, PeakResidentKb(), ResidentKb()});
-    ResetPeakResident();
-  };
+  auto end_stage = [&](const char* stage) { EndBuildStage(limited, stage, &rep); };
   ResetPeakResident();
   if (limited && !opt.quiet) {
     const uint64_t most = BuildMemoryNeed(uint64_t(N) * opt.max_features);

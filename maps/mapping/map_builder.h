@@ -82,10 +82,20 @@ inline uint64_t BuildMemoryNeed(uint64_t keypoints) {
   const uint64_t calibration = kCalibrationThreadBytes + keypoints * kFileBytesPerKeypoint;
   return kBuildBaseBytes + (build > calibration ? build : calibration);
 }
+// The calibration threads (at most `threads`, at least one) that fit under
+// `max_memory_mb` (0: no limit) beside the base and a map file of `file_bytes`.
+unsigned CalibrationThreadsFor(uint32_t max_memory_mb, uint64_t file_bytes, unsigned threads);
 // Memory of one extraction or calibration thread on a width x height image:
 // its decoding (and the calibration's altered copies) and the SIFT pyramid of
 // the working image, measured at about 64 bytes per working pixel.
 size_t PerThreadBuildBytes(uint32_t width, uint32_t height, uint32_t max_image_size);
+
+struct MapBuildReport;
+// Ends a build stage: under a limit (`limited`) hands freed memory back, then
+// records the stage's peak and resident size in `report` and restarts the
+// high-water mark, so that each stage's peak is its own. vloc-map build ends
+// its serialisation and calibration stages with it too.
+void EndBuildStage(bool limited, const char* stage, MapBuildReport* report);
 
 struct MapBuildReport {
   uint32_t images = 0;

@@ -88,7 +88,7 @@ Status CalibrateInPlace(MapBytes* bytes, const ImageDataset& mapping,
 // Serialises `map` into `bytes`, emptying it as it goes (SerializeMapFile),
 // with a zero confidence model for CalibrateInPlace to fill when
 // `calibration_slot`.
-Status Serialize(MapData* map, bool calibration_slot, MapBytes* bytes, MapWriteStats* stats) {
+Status SerializeForWrite(MapData* map, bool calibration_slot, MapBytes* bytes, MapWriteStats* stats) {
   if (calibration_slot) map->confidence = ConfidenceModelSlot();
   try {
     *bytes = SerializeMapFile(std::move(*map), stats);
@@ -108,7 +108,7 @@ Status DropConfidenceModel(MapBytes* bytes, MapWriteStats* stats) {
   if (st.ok()) st = LoadMapData(view, &map);
   if (!st.ok()) return st;
   map.confidence = ConfidenceModel();
-  return Serialize(&map, false, bytes, stats);
+  return SerializeForWrite(&map, false, bytes, stats);
 }
 
 // Writes `bytes` into `out` (opened before the work began) and commits it.
@@ -172,7 +172,7 @@ int CalibrateCommand(const CalibrateArgs& args) {
   {
     MapData map;
     st = LoadMapData(view, &map);
-    if (st.ok()) st = Serialize(&map, true, &bytes, nullptr);
+    if (st.ok()) st = SerializeForWrite(&map, true, &bytes, nullptr);
     if (!st.ok()) return Fail(st.message);
   }  // held once from here: as `bytes`
   const std::string dir = ResolveKaptureSplit(args.kapture, "mapping");
@@ -377,15 +377,11 @@ int Build(const BuildArgs& args) {
   map.source = source;
   // Serialised once, then the map is held only as its file: calibration runs
   // on the bytes and writes its model into them in place.
-  auto end_stage = [&](const char* stage) {
-    if (opt.max_memory_mb) ReleaseFreedMemory();
-    rep.memory.push_back({stage, PeakResidentKb(), ResidentKb()});
-    ResetPeakResident();
-  };
+  auto end_stage = [&](const char* stage) { EndBuildStage(opt.max_memory_mb > 0, stage, &rep); };
   MapWriteStats ws;
   MapBytes bytes;
   Timer wt;
-  st = Serialize(&map, !args.no_calibrate, &bytes, &ws);
+  st = SerializeForWrite(&map, !args.no_calibrate, &bytes, &ws);
   if (!st.ok()) return Fail(st.message + " (no map written)");
   const double serialise_s = wt.ElapsedMs() / 1000.0;
   end_stage("serialise");
@@ -394,18 +390,13 @@ int Build(const BuildArgs& args) {
   if (!args.no_calibrate) {
     Timer ct;
     // The threads that fit --max-memory-mb beside the map's file.
-    unsigned threads = rep.threads ? rep.threads : ResolveThreads(opt.threads);
-    if (opt.max_memory_mb) {
-      const uint64_t budget = uint64_t(opt.max_memory_mb) << 20, held = kBuildBaseBytes + bytes.size;
-      const unsigned fit = unsigned(std::clamp<uint64_t>(
-          budget > held ? (budget - held) / kCalibrationThreadBytes : 0, 1, threads));
-      if (fit < threads && !opt.quiet) {
-        std::fprintf(stderr, "--max-memory-mb %u: %u calibration threads instead of %u\n",
-                     opt.max_memory_mb, fit, threads);
-      }
-      threads = fit;
+    const unsigned threads = rep.threads ? rep.threads : ResolveThreads(opt.threads);
+    const unsigned fit = CalibrationThreadsFor(opt.max_memory_mb, bytes.size, threads);
+    if (fit < threads && !opt.quiet) {
+      std::fprintf(stderr, "--max-memory-mb %u: %u calibration threads instead of %u\n",
+                   opt.max_memory_mb, fit, threads);
     }
-    st = CalibrateInPlace(&bytes, ds, CalibrationOptions{}, threads, opt.quiet);
+    st = CalibrateInPlace(&bytes, ds, CalibrationOptions{}, fit, opt.quiet);
     calibrate_s = ct.ElapsedMs() / 1000.0;
     if (!st.ok() && (args.calibrate || st.code != StatusCode::kNotLocalised)) {
       return Fail(st.message + " (no map written)");

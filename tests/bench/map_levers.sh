@@ -17,22 +17,23 @@ py=/usr/bin/python3
 read -r -a names <<< "${DATASETS:-virtual-gallery strecha-entry-P10 strecha-castle-P19 fox}"
 IFS=';' read -r -a configs <<< "${CONFIGS:-default|;trees2|--trees 2;trees1|--trees 1;dim16|--descriptor-dim 16;dim16trees2|--descriptor-dim 16 --trees 2;feat1000|--max-features 1000}"
 # The datasets' down directions, as tests/data/build_test_maps.sh builds them
-# (fox has none; EXTRA folders are vloc-sim malls, y down).
+# (fox has none); EXTRA folders are vloc-sim malls, y down.
 # shellcheck disable=SC2054  # the commas are inside the values
 declare -A gravity=([virtual-gallery]=0,1,0 [strecha-entry-P10]=0,0,1 [strecha-castle-P19]=0,0,1)
-dirs=()
+dirs=() downs=()  # each folder and its --gravity ("" for none)
 for d in "${names[@]}"; do
-  if [ -d "$datasets/$d/mapping" ]; then dirs+=("$datasets/$d"); else echo "skip $d: absent" >&2; fi
+  if [ -d "$datasets/$d/mapping" ]; then dirs+=("$datasets/$d"); downs+=("${gravity[$d]:-}");
+  else echo "skip $d: absent" >&2; fi
 done
-for e in ${EXTRA:-}; do dirs+=("$e"); done
+for e in ${EXTRA:-}; do dirs+=("$e"); downs+=("0,1,0"); done
 mkdir -p "$work"
 echo "| dataset | setting | KB/image | descriptors | index | keypoint blocks | recall | median | ms/query |"
 echo "|---|---|---|---|---|---|---|---|---|"
-for dir in "${dirs[@]}"; do
+for i in "${!dirs[@]}"; do
+  dir=${dirs[$i]}
   d=$(basename "$dir")
   g=()
-  # shellcheck disable=SC2054  # a comma in a value
-  if [ -n "${gravity[$d]:-}" ]; then g=(--gravity "${gravity[$d]}"); elif [ "$d" != fox ]; then g=(--gravity 0,1,0); fi
+  [ -n "${downs[$i]}" ] && g=(--gravity "${downs[$i]}")
   for c in "${configs[@]}"; do
     name=${c%%|*} flags=${c#*|}
     m=$work/$d-$name.vloc

@@ -85,14 +85,21 @@ TEST(SiftStore, AnUnwritableScratchFolderIsAnError) {
 
 const std::string kVg = VLOC_DATASETS_DIR "/virtual-gallery/mapping";
 
-TEST(BuildMapMemory, SpilledDescriptorsBuildTheSameMap) {
-  if (!fs::exists(kVg)) GTEST_SKIP() << "dataset folder " << kVg << " not found; skipping";
-  vloc::ImageDataset ds;
-  ASSERT_TRUE(vloc::ReadKapture(kVg, true, &ds).ok());
+// The virtual gallery built small (800 px, 1,000 features), so that a test can
+// build it several times.
+vloc::MapBuildOptions SmallVgBuild() {
   vloc::MapBuildOptions opt;
   opt.max_image_size = 800;
   opt.max_features = 1000;
   opt.quiet = true;
+  return opt;
+}
+
+TEST(BuildMapMemory, SpilledDescriptorsBuildTheSameMap) {
+  if (!fs::exists(kVg)) GTEST_SKIP() << "dataset folder " << kVg << " not found; skipping";
+  vloc::ImageDataset ds;
+  ASSERT_TRUE(vloc::ReadKapture(kVg, true, &ds).ok());
+  vloc::MapBuildOptions opt = SmallVgBuild();
   vloc::MapData ref, spilled;
   vloc::MapBuildReport ref_rep, rep;
   ASSERT_TRUE(vloc::BuildMap(ds, opt, &ref, &ref_rep).ok());
@@ -127,10 +134,7 @@ TEST(BuildMapKeep, UntrackedKeypointsLeftOutAreExactlyTheWeakestWithoutAPoint) {
   if (!fs::exists(kVg)) GTEST_SKIP() << "dataset folder " << kVg << " not found; skipping";
   vloc::ImageDataset ds;
   ASSERT_TRUE(vloc::ReadKapture(kVg, true, &ds).ok());
-  vloc::MapBuildOptions opt;
-  opt.max_image_size = 800;
-  opt.max_features = 1000;
-  opt.quiet = true;
+  vloc::MapBuildOptions opt = SmallVgBuild();
   vloc::MapData all;
   vloc::MapBuildReport all_rep;
   ASSERT_TRUE(vloc::BuildMap(ds, opt, &all, &all_rep).ok());
@@ -187,6 +191,16 @@ TEST(BuildMapMemory, ALimitTooSmallIsRefusedWithWhatItNeeds) {
   EXPECT_EQ(st.code, vloc::StatusCode::kInvalidArgument);
   EXPECT_NE(st.message.find("--max-memory-mb 64 is too small"), std::string::npos) << st.message;
   EXPECT_NE(st.message.find("lower --max-image-size"), std::string::npos) << st.message;
+}
+
+TEST(BuildMapMemory, CalibrationThreadsFitBesideTheFile) {
+  const uint64_t file = uint64_t(41) << 20;  // the 1,000-image mall's map
+  EXPECT_EQ(vloc::CalibrationThreadsFor(0, file, 2), 2u);    // no limit
+  EXPECT_EQ(vloc::CalibrationThreadsFor(300, file, 2), 2u);  // (300 - 64 - 41) / 48 = 4
+  EXPECT_EQ(vloc::CalibrationThreadsFor(300, file, 8), 4u);
+  EXPECT_EQ(vloc::CalibrationThreadsFor(200, file, 2), 1u);  // 95 / 48 = 1
+  EXPECT_EQ(vloc::CalibrationThreadsFor(100, file, 2), 1u);  // nothing fits: still one
+  EXPECT_EQ(vloc::CalibrationThreadsFor(300, file, 0), 1u);
 }
 
 TEST(ProcessMemory, ReadsResidentAndPeak) {
