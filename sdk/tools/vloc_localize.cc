@@ -109,12 +109,12 @@ std::string OneLine(const char* what) {
 }
 
 // The stderr line that says an uncalibrated map's confidence means little.
-void WarnIfUncalibrated(bool calibrated) {
+void WarnIfUncalibrated(bool calibrated, const std::string& which = "the map's") {
   if (calibrated) return;
-  std::fprintf(stderr, "vloc-localize: the map's confidence is not calibrated (built with "
+  std::fprintf(stderr, "vloc-localize: %s confidence is not calibrated (built with "
                        "--no-calibrate, or too small to calibrate): \"ok\" and confidence "
                        "come from the inlier count, not from a probability; run vloc-map "
-                       "calibrate\n");
+                       "calibrate\n", which.c_str());
 }
 
 struct Outcome {
@@ -189,9 +189,22 @@ const char* SolverName(uint32_t solver) {
 }
 
 // One --jsonl line's fields for a localizer answer.
+// The maps of a run, in --map order, and their paths.
+struct MapSet {
+  std::vector<MapHandle> maps;
+  std::vector<std::string> paths;
+  std::vector<bool> calibrated;
+  const vloc_map* Of(const vloc_result& r) const {
+    return r.map_index < maps.size() ? maps[r.map_index].get() : nullptr;
+  }
+};
+
 nlohmann::ordered_json ResultJson(const std::string& name, vloc_status status, const vloc_result& r,
-                                  double decode_ms, const vloc_map* map, const Photo& photo) {
-  const char* db = r.db_image_index != UINT32_MAX ? vloc_map_image_name(map, r.db_image_index) : nullptr;
+                                  double decode_ms, const MapSet& set, const Photo& photo) {
+  const vloc_map* map = set.Of(r);
+  const char* db = map != nullptr && r.db_image_index != UINT32_MAX
+                       ? vloc_map_image_name(map, r.db_image_index)
+                       : nullptr;
   // Numbers rounded as before (4 decimals, 3 for pixels, 2 for ms) to keep the lines short.
   auto round = [](double v, double scale) { return std::round(v * scale) / scale; };
   nlohmann::ordered_json line = {
@@ -213,6 +226,9 @@ nlohmann::ordered_json ResultJson(const std::string& name, vloc_status status, c
       {"used_gravity", r.used_gravity != 0},
       {"path", tools::PathName(r.path)},
       {"db_image", db ? nlohmann::ordered_json(db) : nlohmann::ordered_json(nullptr)},
+      {"map", map != nullptr ? nlohmann::ordered_json{{"index", r.map_index},
+                                                      {"path", set.paths[r.map_index]}}
+                             : nlohmann::ordered_json(nullptr)},
       {"intrinsics", photo.intrinsics},
       {"exif_orientation", photo.exif_orientation},
       {"turned", photo.turned},
@@ -229,7 +245,8 @@ nlohmann::ordered_json ResultJson(const std::string& name, vloc_status status, c
 }
 
 struct LocalizeArgs {
-  std::string map, kapture, out, jsonl, overlay, db_images;
+  std::vector<std::string> maps;
+  std::string kapture, out, jsonl, overlay, db_images;
   vloc_solver solver = VLOC_SOLVER_AUTO;
   uint32_t max_image_size = 0, max_features = 0;
   unsigned threads = 1;
@@ -243,7 +260,12 @@ struct LocalizeArgs {
 void AddOptions(CLI::App* app, LocalizeArgs* a, const vloc_localizer_options& defaults) {
   a->max_image_size = defaults.max_image_size;
   a->max_features = defaults.max_features;
-  app->add_option("--map", a->map, "The .vloc map")->required();
+  app->add_option("--map", a->maps,
+                  "The .vloc map. Repeat it for several maps (floors, wings, buildings): each "
+                  "query is localised in all of them, the answer is the most confident map's, "
+                  "its pose in that map's frame, and --jsonl's \"map\" says which (index in "
+                  "--map order, and path)")
+      ->required();
   app->add_option("--kapture", a->kapture, "kapture query folder (or its query/ split)")->required();
   app->add_option("--out", a->out, "Poses, one line per localised query: image_path qw qx qy qz tx ty tz "
                                    "(world to camera); not-localised queries are left out. "
@@ -311,7 +333,9 @@ const vloc_gravity* GravityOf(const ImageDataset& ds, const PosedImage& im,
 
 // --sequence: the frames in timestamp order through one tracker.
 int RunSequence(const LocalizeArgs& args, const vloc_localizer_options& opt,
-                const ImageDataset& ds, vloc_map* map, double open_ms, bool calibrated) {
+                const ImageDataset& ds, const MapSet& set, double open_ms) {
+  vloc_map* map = set.maps[0].get();
+  const bool calibrated = set.calibrated[0];
   std::map<int64_t, Pose> odometry;
   if (!args.odometry.empty()) {
     const Status st = ReadTrajectoryByTimestamp(args.odometry, &odometry);
@@ -393,7 +417,7 @@ int RunSequence(const LocalizeArgs& args, const vloc_localizer_options& opt,
     }
     if (outputs.has_jsonl()) {
       const vloc_status fs = s == VLOC_OK ? fix.status : s;
-      nlohmann::ordered_json line = ResultJson(im.name, fs, fix, decode_ms, map, photo);
+      nlohmann::ordered_json line = ResultJson(im.name, fs, fix, decode_ms, set, photo);
       line["timestamp"] = im.timestamp;
       line["state"] = s == VLOC_OK ? tools::TrackStateName(tr.state) : "lost";
       line["path"] = tools::PathName(fix.path);
@@ -436,16 +460,25 @@ int Run(const LocalizeArgs& args) {
   Status st = ReadKapture(qdir, /*require_poses=*/false, &ds);
   if (!st.ok()) return Fail(st.message);
 
-  vloc_map* raw_map = nullptr;
   char msg[512];
+  vloc_status s = VLOC_OK;
   Timer open_timer;
-  vloc_status s = vloc_map_open(args.map.c_str(), &raw_map, msg, sizeof(msg));
-  const MapHandle map_handle(raw_map);
-  vloc_map* map = raw_map;
-  if (s != VLOC_OK) return Fail(std::string(msg) + " (" + vloc_status_str(s) + ")");
+  MapSet set;
+  for (const std::string& path : args.maps) {
+    vloc_map* raw_map = nullptr;
+    s = vloc_map_open(path.c_str(), &raw_map, msg, sizeof(msg));
+    set.maps.emplace_back(raw_map);
+    if (s != VLOC_OK) return Fail(std::string(msg) + " (" + vloc_status_str(s) + ")");
+    set.paths.push_back(path);
+    set.calibrated.push_back(MapIsCalibrated(raw_map));
+  }
   const double open_ms = open_timer.ElapsedMs();
-  const bool calibrated = MapIsCalibrated(map);
+  const size_t num_maps = set.maps.size();
   if (args.sequence) {
+    if (num_maps > 1) {
+      return Fail("--sequence tracks in one map: give one --map (the tracker's prior is in that "
+                  "map's frame)");
+    }
     if (args.photo.exif_orientation) {
       // The tracker's odometry and gravity are of the stored camera: one frame
       // for the whole sequence, not one turned frame per image.
@@ -453,7 +486,7 @@ int Run(const LocalizeArgs& args) {
                   "are read as stored)");
     }
     if (threads > 1) return Fail("--sequence runs one tracker on one thread: leave --threads out");
-    return RunSequence(args, opt, ds, map, open_ms, calibrated);
+    return RunSequence(args, opt, ds, set, open_ms);
   }
 
   Outputs outputs;  // before any query runs, so that an unwritable path fails first
@@ -464,7 +497,13 @@ int Run(const LocalizeArgs& args) {
   std::vector<LocalizerHandle> locs(threads);
   for (unsigned t = 0; t < threads; ++t) {
     vloc_localizer* l = nullptr;
-    s = vloc_localizer_create(map, &opt, &l, msg, sizeof(msg));
+    if (num_maps == 1) {
+      s = vloc_localizer_create(set.maps[0].get(), &opt, &l, msg, sizeof(msg));
+    } else {
+      std::vector<const vloc_map*> maps;
+      for (const MapHandle& m : set.maps) maps.push_back(m.get());
+      s = vloc_localizer_create_multi(maps.data(), uint32_t(num_maps), &opt, &l, msg, sizeof(msg));
+    }
     locs[t].reset(l);
     if (s != VLOC_OK) return Fail(std::string("cannot create a localizer: ") + msg);
   }
@@ -513,12 +552,14 @@ int Run(const LocalizeArgs& args) {
   progress.Finish();
 
   size_t ok = 0, errors = 0;
+  std::vector<size_t> answered_by(num_maps, 0);
   std::vector<double> totals;
   for (size_t i = 0; i < n; ++i) {
     const Outcome& o = out[i];
     const vloc_result& r = o.result;
     if (o.status == VLOC_OK) {
       ++ok;
+      if (r.map_index < num_maps) ++answered_by[r.map_index];
       outputs.Pose(ds.images[i].name, r.qw, r.qx, r.qy, r.qz, r.tx, r.ty, r.tz);
     } else if (o.status != VLOC_NOT_LOCALISED) {
       ++errors;
@@ -528,8 +569,8 @@ int Run(const LocalizeArgs& args) {
     if (o.status == VLOC_OK || o.status == VLOC_NOT_LOCALISED) totals.push_back(r.times.total_ms);
     if (outputs.has_jsonl()) {
       nlohmann::ordered_json line =
-          ResultJson(ds.images[i].name, o.status, r, o.decode_ms, map, o.photo);
-      line["confidence_calibrated"] = calibrated;
+          ResultJson(ds.images[i].name, o.status, r, o.decode_ms, set, o.photo);
+      line["confidence_calibrated"] = r.map_index < num_maps && set.calibrated[r.map_index];
       if (!o.error.empty()) line["error"] = o.error;
       outputs.Json(line);
     }
@@ -542,8 +583,14 @@ int Run(const LocalizeArgs& args) {
     std::printf("localised %zu of %zu queries (%zu not localised, %zu errors); map opened in "
                 "%.1f ms; median %.1f ms per query\n",
                 ok, n, n - ok - errors, errors, open_ms, median);
+    for (size_t m = 0; num_maps > 1 && m < num_maps; ++m) {
+      std::printf("  map %zu (%s): %zu localised\n", m, set.paths[m].c_str(), answered_by[m]);
+    }
   }
-  WarnIfUncalibrated(calibrated);  // even with --quiet: it qualifies every answer
+  // Even with --quiet: it qualifies every answer.
+  for (size_t m = 0; m < num_maps; ++m) {
+    WarnIfUncalibrated(set.calibrated[m], num_maps == 1 ? "the map's" : set.paths[m] + "'s");
+  }
   locs.clear();  // before the map, which must outlive them
   if (!args.overlay.empty()) {
     size_t best = n;
@@ -553,7 +600,7 @@ int Run(const LocalizeArgs& args) {
     if (best == n) {
       std::fprintf(stderr, "vloc-localize: no query was localised; no overlay written\n");
     } else {
-      const Status ost = WriteOverlay(args.map, ds.images[best], args.photo, opt, args.db_images, args.overlay);
+      const Status ost = WriteOverlay(args.maps[out[best].result.map_index], ds.images[best], args.photo, opt, args.db_images, args.overlay);
       if (!ost.ok()) return Fail(ost.message);
       if (!quiet) std::printf("overlay %s (%s)\n", args.overlay.c_str(), ds.images[best].name.c_str());
     }

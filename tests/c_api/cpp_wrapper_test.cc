@@ -143,3 +143,36 @@ TEST_F(CppWrapper, TrackerAndPriorThroughTheWrapper) {
 }
 
 }  // namespace
+
+// A localizer on a set of maps through the wrapper: a set of one gives the
+// single-map pose with map_index 0; a hint past the set and a map given twice
+// are errors with the reason.
+TEST_F(CppWrapper, MapSetThroughTheWrapper) {
+  const vloc_image image = vloc::api::GrayImage(pixels_.data(), w_, h_);
+  const vloc_camera camera = vloc::api::Pinhole(kFx, kFx, kCx, kCy);
+  const vloc_gravity g = vloc::api::Accelerometer(kAcc[0], kAcc[1], kAcc[2]);
+  vloc::api::Localizer one, set;
+  ASSERT_TRUE(vloc::api::Localizer::Create(map_, vloc::api::DefaultOptions(), &one).ok());
+  vloc::api::Status st = vloc::api::Localizer::Create({&map_}, vloc::api::DefaultOptions(), &set);
+  ASSERT_TRUE(st.ok()) << st.message;
+  vloc::api::Result a, b;
+  ASSERT_TRUE(one.Localize(image, camera, &g, &a).ok());
+  ASSERT_TRUE(set.LocalizeWithHint(image, camera, &g, nullptr, &b).ok());
+  ASSERT_TRUE(a.localised() && b.localised());
+  EXPECT_EQ(a.c.qw, b.c.qw);
+  EXPECT_EQ(a.c.tx, b.c.tx);
+  EXPECT_EQ(a.c.num_inliers, b.c.num_inliers);
+  EXPECT_EQ(a.c.map_index, 0u);
+  EXPECT_EQ(b.c.map_index, 0u);
+
+  vloc_map_hint hint = {sizeof(vloc_map_hint), 1, 1};
+  st = set.LocalizeWithHint(image, camera, &g, &hint, &b);
+  EXPECT_EQ(st.code, VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(st.message.find("map 1"), std::string::npos) << st.message;
+
+  vloc::api::Localizer twice;
+  st = vloc::api::Localizer::Create({&map_, &map_}, vloc::api::DefaultOptions(), &twice);
+  EXPECT_EQ(st.code, VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(st.message.find("same map"), std::string::npos) << st.message;
+  EXPECT_FALSE(twice.valid());
+}

@@ -4,6 +4,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <malloc.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 
@@ -16,6 +17,7 @@
 #include <cstdlib>
 #include <cmath>
 #include <cstring>
+#include <memory>
 #include <string>
 #include <thread>
 #include <vector>
@@ -24,6 +26,7 @@
 #include "common/mapped_file.h"
 #include "common/pose.h"
 #include "localize/localizer.h"
+#include "localize/multi_localizer.h"
 #include "map/map_format.h"
 #include "map/map_reader.h"
 #include "mapping/kapture.h"
@@ -1017,6 +1020,206 @@ TEST(Localize, BadInputGetsAStatusAndAMessage) {
   EXPECT_EQ(vloc_localizer_create(map.map, nullptr, nullptr, nullptr, 0), VLOC_ERROR_INVALID_ARGUMENT);
   vloc_localizer_destroy(nullptr);
   EXPECT_EQ(vloc_localize(nullptr, &img, &cam, nullptr, &r), VLOC_ERROR_INVALID_ARGUMENT);
+}
+
+
+// ------------------------------------------------------------ several maps
+
+// Issue 13's set: three unrelated scenes, each query's own map among them.
+const char* kSetDatasets[] = {"virtual-gallery", "strecha-entry-P10", "fox"};
+
+double PositionErrorOf(const vloc_result& r, const PosedImage& truth) {
+  return PositionError(PoseOf(r), truth.pose);
+}
+
+// Every query of every dataset of the set, through one localizer on the three
+// maps and through a localizer on its own map alone: the same answer (status,
+// pose, inliers) from the same map, and never an answer from another map.
+TEST(MapSet, EveryQueryLocalisesInItsOwnMapAsWithThatMapAlone) {
+  for (const char* d : kSetDatasets) REQUIRE_DATASET(d);
+  std::vector<std::unique_ptr<MapHandle>> maps;
+  std::vector<const vloc_map*> handles;
+  for (const char* d : kSetDatasets) {
+    maps.emplace_back(new MapHandle(MapPath(d)));
+    ASSERT_NE(maps.back()->map, nullptr);
+    handles.push_back(maps.back()->map);
+  }
+  vloc_localizer* set = nullptr;
+  char msg[256];
+  ASSERT_EQ(vloc_localizer_create_multi(handles.data(), uint32_t(handles.size()), nullptr, &set,
+                                        msg, sizeof(msg)),
+            VLOC_OK)
+      << msg;
+  size_t queries = 0, wrong_map = 0;
+  for (uint32_t k = 0; k < handles.size(); ++k) {
+    vloc_localizer* alone = nullptr;
+    ASSERT_EQ(vloc_localizer_create(handles[k], nullptr, &alone, nullptr, 0), VLOC_OK);
+    const Queries q = LoadQueries(kSetDatasets[k]);
+    size_t ok_alone = 0, ok_set = 0;
+    std::vector<double> err_alone, err_set;
+    double set_ms = 0, alone_ms = 0;
+    for (size_t i = 0; i < q.images.size(); ++i) {
+      const Outcome a = LocalizeOne(alone, q, i, true);
+      const Outcome b = LocalizeOne(set, q, i, true);
+      ++queries;
+      alone_ms += a.result.times.total_ms;
+      set_ms += b.result.times.total_ms;
+      ASSERT_TRUE(b.status == VLOC_OK || b.status == VLOC_NOT_LOCALISED)
+          << vloc_localizer_last_error(set);
+      EXPECT_EQ(b.status, a.status) << kSetDatasets[k] << " " << q.ds.images[i].name;
+      if (b.status == VLOC_OK && b.result.map_index != k) {
+        ++wrong_map;
+        ADD_FAILURE() << kSetDatasets[k] << " " << q.ds.images[i].name << " answered by map "
+                      << b.result.map_index;
+        continue;
+      }
+      if (a.status == VLOC_OK) {
+        ++ok_alone;
+        err_alone.push_back(PositionErrorOf(a.result, q.ds.images[i]));
+        EXPECT_EQ(a.result.map_index, 0u);
+      }
+      if (b.status != VLOC_OK) continue;
+      ++ok_set;
+      err_set.push_back(PositionErrorOf(b.result, q.ds.images[i]));
+      // Extracted once for the set, encoded per map: the same features, so the same pose.
+      EXPECT_EQ(b.result.num_inliers, a.result.num_inliers);
+      EXPECT_NEAR(b.result.qw, a.result.qw, 1e-9);
+      EXPECT_NEAR(b.result.tx, a.result.tx, 1e-9);
+      EXPECT_NEAR(b.result.ty, a.result.ty, 1e-9);
+      EXPECT_NEAR(b.result.tz, a.result.tz, 1e-9);
+      EXPECT_EQ(b.result.db_image_index, a.result.db_image_index);
+    }
+    std::printf("%s: %zu queries; alone %zu localised, median error %.4f; in the set of 3 %zu "
+                "localised, all in their own map, median error %.4f; mean time alone %.1f ms, "
+                "in the set %.1f ms\n",
+                kSetDatasets[k], q.images.size(), ok_alone, Median(err_alone), ok_set,
+                Median(err_set), alone_ms / double(q.images.size()),
+                set_ms / double(q.images.size()));
+    EXPECT_EQ(ok_set, ok_alone);
+    EXPECT_GE(ok_set, q.images.size() * 8 / 10);
+    vloc_localizer_destroy(alone);
+  }
+  vloc_localizer_destroy(set);
+  std::printf("the set: %zu queries, %zu answered by a wrong map\n", queries, wrong_map);
+  EXPECT_EQ(wrong_map, 0u);
+}
+
+// The map hint: `only` keeps the search (and the memory it allocates) to one
+// map; a wrong hint without `only` is overcome by the other maps; a wrong
+// hint with `only` gives NOT_LOCALISED.
+TEST(MapSet, AHintKeepsTheSearchToOneMapAndAWrongHintIsOvercome) {
+  for (const char* d : kSetDatasets) REQUIRE_DATASET(d);
+  MappedFile files[3];
+  MapView views[3];
+  std::vector<const MapView*> set;
+  for (int k = 0; k < 3; ++k) {
+    ASSERT_TRUE(files[k].Open(MapPath(kSetDatasets[k])).ok());
+    ASSERT_TRUE(MapView::Open(files[k].data(), files[k].size(), &views[k]).ok());
+    set.push_back(&views[k]);
+  }
+  MultiLocalizer loc(set, LocalizerOptions());
+  const Queries q = LoadQueries("virtual-gallery");
+  ASSERT_FALSE(q.images.empty());
+  const vloc_image vi = ImageOf(q.images[0]);
+  const vloc_camera vc = CameraOf(q.ds.images[0]);
+  ImageView image;
+  Camera camera;
+  ASSERT_TRUE(capi::ToImageView(vi, &image).ok());
+  ASSERT_TRUE(capi::ToCamera(vc, &camera).ok());
+  LocalizeResult r;
+  std::vector<MapAnswer> answers;
+
+  MapHint hint{0, true};
+  ASSERT_TRUE(loc.Localize(image, camera, nullptr, &hint, &r, &answers).ok());
+  EXPECT_EQ(r.status, StatusCode::kOk);
+  EXPECT_EQ(r.map_index, 0u);
+  EXPECT_LT(PositionError(r.pose, q.ds.images[0].pose), 0.25);
+  EXPECT_TRUE(loc.touched(0));
+  EXPECT_FALSE(loc.touched(1));
+  EXPECT_FALSE(loc.touched(2));
+  EXPECT_FALSE(answers[1].searched || answers[2].searched);
+  const Pose alone = r.pose;
+  const size_t heap_one = mallinfo2().uordblks;
+
+  hint = MapHint{2, true};  // fox alone: the gallery query is not there
+  ASSERT_TRUE(loc.Localize(image, camera, nullptr, &hint, &r, &answers).ok());
+  EXPECT_EQ(r.status, StatusCode::kNotLocalised);
+  EXPECT_EQ(r.confidence, 0.0);
+  EXPECT_TRUE(loc.touched(2));
+  EXPECT_FALSE(loc.touched(1));
+
+  hint = MapHint{1, false};  // the wrong map first, then the others
+  ASSERT_TRUE(loc.Localize(image, camera, nullptr, &hint, &r, &answers).ok());
+  EXPECT_EQ(r.status, StatusCode::kOk);
+  EXPECT_EQ(r.map_index, 0u);
+  EXPECT_TRUE(answers[0].searched && answers[1].searched && answers[2].searched);
+  EXPECT_EQ(answers[1].result.status, StatusCode::kNotLocalised);
+  EXPECT_NEAR((r.pose.t - alone.t).norm(), 0.0, 1e-9);
+  std::printf("heap in use after a query kept to the gallery map: %.1f MB; after every map was "
+              "searched: %.1f MB\n",
+              double(heap_one) / 1e6, double(mallinfo2().uordblks) / 1e6);
+
+  hint = MapHint{3, false};
+  const Status st = loc.Localize(image, camera, nullptr, &hint, &r, &answers);
+  EXPECT_EQ(st.code, StatusCode::kInvalidArgument);
+  EXPECT_NE(st.message.find("map 3"), std::string::npos) << st.message;
+}
+
+TEST(MapSet, BadArgumentsGetAStatusAndAMessage) {
+  REQUIRE_DATASET("virtual-gallery");
+  REQUIRE_DATASET("fox");
+  MapHandle a(MapPath("virtual-gallery")), b(MapPath("fox"));
+  vloc_localizer* loc = nullptr;
+  char msg[256];
+  const vloc_map* two[] = {a.map, b.map};
+  const vloc_map* with_null[] = {a.map, nullptr};
+  const vloc_map* twice[] = {a.map, b.map, a.map};
+  auto expect_refused = [&](const vloc_map* const* maps, uint32_t n, const char* needle) {
+    loc = reinterpret_cast<vloc_localizer*>(&msg);  // must come back NULL
+    EXPECT_EQ(vloc_localizer_create_multi(maps, n, nullptr, &loc, msg, sizeof(msg)),
+              VLOC_ERROR_INVALID_ARGUMENT)
+        << needle;
+    EXPECT_EQ(loc, nullptr);
+    EXPECT_NE(std::string(msg).find(needle), std::string::npos) << msg;
+  };
+  expect_refused(nullptr, 2, "maps is NULL");
+  expect_refused(two, 0, "num_maps");
+  expect_refused(two, 100000, "num_maps");
+  expect_refused(with_null, 2, "maps[1] is NULL");
+  expect_refused(twice, 3, "same map");
+  EXPECT_EQ(vloc_localizer_create_multi(two, 2, nullptr, nullptr, msg, sizeof(msg)),
+            VLOC_ERROR_INVALID_ARGUMENT);
+
+  ASSERT_EQ(vloc_localizer_create_multi(two, 2, nullptr, &loc, msg, sizeof(msg)), VLOC_OK) << msg;
+  const Queries q = LoadQueries("virtual-gallery");
+  const vloc_image img = ImageOf(q.images[0]);
+  const vloc_camera cam = CameraOf(q.ds.images[0]);
+  vloc_result r{};
+  r.struct_size = sizeof(r);
+  vloc_pose_prior prior{};
+  prior.struct_size = sizeof(prior);
+  prior.qw = 1;
+  EXPECT_EQ(vloc_localize_with_prior(loc, &img, &cam, nullptr, &prior, &r),
+            VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(vloc_localizer_last_error(loc)).find("map hint"), std::string::npos);
+  vloc_map_hint hint{};
+  EXPECT_EQ(vloc_localize_with_hint(loc, &img, &cam, nullptr, &hint, &r),
+            VLOC_ERROR_INVALID_ARGUMENT);  // struct_size not set
+  EXPECT_NE(std::string(vloc_localizer_last_error(loc)).find("struct_size"), std::string::npos);
+  hint = {sizeof(hint), 2, 0};
+  EXPECT_EQ(vloc_localize_with_hint(loc, &img, &cam, nullptr, &hint, &r),
+            VLOC_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(vloc_localizer_last_error(loc)).find("map 2 of a set of 2"),
+            std::string::npos)
+      << vloc_localizer_last_error(loc);
+  hint = {sizeof(hint), 0, 1};
+  EXPECT_EQ(vloc_localize_with_hint(loc, &img, &cam, nullptr, &hint, &r), VLOC_OK);
+  EXPECT_EQ(r.map_index, 0u);
+  hint = {sizeof(hint), 1, 1};
+  EXPECT_EQ(vloc_localize_with_hint(loc, &img, &cam, nullptr, &hint, &r), VLOC_NOT_LOCALISED);
+  EXPECT_EQ(vloc_localize_with_hint(nullptr, &img, &cam, nullptr, &hint, &r),
+            VLOC_ERROR_INVALID_ARGUMENT);
+  vloc_localizer_destroy(loc);
 }
 
 }  // namespace

@@ -38,6 +38,8 @@
  *        extraction on frames poor in features).
  *   0.3: vloc_localize_with_prior (a pose prior skips global retrieval) and
  *        vloc_result's `path`; the tracker (vloc_tracker_*) for sequences.
+ *   0.5: a localizer on several maps (vloc_localizer_create_multi), the map
+ *        hint (vloc_localize_with_hint) and vloc_result's `map_index`.
  */
 #ifndef VLOC_VLOC_H_
 #define VLOC_VLOC_H_
@@ -51,7 +53,7 @@ extern "C" {
 
 /* The one place the version is defined; CMake reads these three lines. */
 #define VLOC_VERSION_MAJOR 0
-#define VLOC_VERSION_MINOR 4
+#define VLOC_VERSION_MINOR 5
 #define VLOC_VERSION_PATCH 0
 #define VLOC_VERSION_NUMBER \
   (VLOC_VERSION_MAJOR * 10000 + VLOC_VERSION_MINOR * 100 + VLOC_VERSION_PATCH)
@@ -263,6 +265,21 @@ VLOC_API vloc_status vloc_localizer_create(const vloc_map* map,
                                            vloc_localizer** out_localizer, char* error_message,
                                            size_t error_message_size);
 
+/* A localizer on several maps: floors, wings, buildings. Each query is
+ * extracted once and searched in every map's own index (or as a hint says,
+ * vloc_localize_with_hint); the answer is the map's with the highest
+ * confidence, and result->map_index says which map that is. A query seen in
+ * none of them is VLOC_NOT_LOCALISED. A map's own state (its search buffers,
+ * the pages of its file) is made and touched only when the map is first
+ * searched. `maps` holds `num_maps` (1 to 256) distinct maps, borrowed for the
+ * call; each must outlive the localizer. Creation warms up on the first map.
+ * vloc_localize_with_prior is not available on such a localizer (a prior is
+ * in one map's frame): use one localizer per map for that, and for tracking. */
+VLOC_API vloc_status vloc_localizer_create_multi(const vloc_map* const* maps, uint32_t num_maps,
+                                                 const vloc_localizer_options* options,
+                                                 vloc_localizer** out_localizer,
+                                                 char* error_message, size_t error_message_size);
+
 /* Accepts NULL. */
 VLOC_API void vloc_localizer_destroy(vloc_localizer* localizer);
 
@@ -322,6 +339,11 @@ typedef struct vloc_result {
   double contrast_threshold;
   /* Appended in 0.3: the vloc_path that produced the answer. */
   uint32_t path;
+  /* Appended in 0.5: the map the pose and db_image_index are in, by its index
+   * in the array given to vloc_localizer_create_multi (0 for a localizer on
+   * one map); UINT32_MAX when no map gave even a hint (db_image_index is
+   * UINT32_MAX too). */
+  uint32_t map_index;
 } vloc_result;
 
 /* Which localisation path ran (vloc_result.path). */
@@ -345,6 +367,24 @@ typedef enum vloc_path {
 VLOC_API vloc_status vloc_localize(vloc_localizer* localizer, const vloc_image* image,
                                    const vloc_camera* camera, const vloc_gravity* gravity,
                                    vloc_result* result);
+
+/* Which map of a multi-map localizer to search first: the app's last map, or
+ * the map a coarse WiFi or GNSS fix falls in. */
+typedef struct vloc_map_hint {
+  uint32_t struct_size;
+  uint32_t map_index; /* index in the array given to vloc_localizer_create_multi */
+  /* 1: search that map alone. 0: that map first; the others only when it
+   * does not localise the query. */
+  uint32_t only;
+} vloc_map_hint;
+
+/* vloc_localize with a map hint (NULL: the same as vloc_localize). On a
+ * localizer on one map, the hint's map_index must be 0. A map_index past the
+ * maps is VLOC_ERROR_INVALID_ARGUMENT. */
+VLOC_API vloc_status vloc_localize_with_hint(vloc_localizer* localizer, const vloc_image* image,
+                                             const vloc_camera* camera,
+                                             const vloc_gravity* gravity,
+                                             const vloc_map_hint* hint, vloc_result* result);
 
 /* The message of the last error on this localizer ("" if none). Owned by the
  * localizer; valid until the next call on it. */

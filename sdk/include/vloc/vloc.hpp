@@ -25,6 +25,7 @@
 #include <cstring>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "vloc/vloc.h"
 
@@ -180,7 +181,30 @@ class Localizer {
     return {};
   }
 
+  // On several maps (vloc_localizer_create_multi): `maps` are borrowed for
+  // the call and must outlive the localizer.
+  static Status Create(const std::vector<const Map*>& maps, const vloc_localizer_options& options,
+                       Localizer* out) {
+    char msg[512] = {0};
+    std::vector<const vloc_map*> handles;
+    for (const Map* m : maps) handles.push_back(m != nullptr ? m->get() : nullptr);
+    vloc_localizer* l = nullptr;
+    const vloc_status s = vloc_localizer_create_multi(
+        handles.data(), static_cast<uint32_t>(handles.size()), &options, &l, msg, sizeof(msg));
+    if (s != VLOC_OK) return {s, msg};
+    *out = Localizer(l);
+    return {};
+  }
+
   bool valid() const { return loc_ != nullptr; }
+
+  // Localize with a map hint (vloc_localize_with_hint); `hint` may be nullptr.
+  Status LocalizeWithHint(const vloc_image& image, const vloc_camera& camera, const vloc_gravity* gravity,
+                  const vloc_map_hint* hint, Result* result) {
+    const vloc_status s = vloc_localize_with_hint(loc_, &image, &camera, gravity, hint, &result->c);
+    if (s == VLOC_OK || s == VLOC_NOT_LOCALISED) return {s, ""};
+    return {s, vloc_localizer_last_error(loc_)};
+  }
 
   // ok() with result->localised() false means VLOC_NOT_LOCALISED. `gravity`
   // may be nullptr. Everything is borrowed for the call.

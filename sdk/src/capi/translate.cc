@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstring>
+#include <functional>
 #include <new>
 #include <cmath>
 #include <type_traits>
@@ -317,31 +318,49 @@ void WriteResult(const LocalizeResult& r, vloc_result* out) {
   c.extractions = r.extractions;
   c.contrast_threshold = r.contrast_threshold;
   c.path = uint32_t(r.path);
+  c.map_index = r.status != StatusCode::kOk && r.db_image_index == UINT32_MAX ? UINT32_MAX
+                                                                             : r.map_index;
   std::memcpy(static_cast<void*>(out), &c, std::min<size_t>(size, sizeof(c)));
 }
 
-vloc_status Localize(Localizer& localizer, const vloc_image& image, const vloc_camera& camera,
-                     const vloc_gravity* gravity, vloc_result* result, std::string* error,
-                     LocalizeDetails* details, const vloc_pose_prior* prior) {
+vloc_status LocalizeWith(const vloc_image& image, const vloc_camera& camera,
+                         const vloc_gravity* gravity, vloc_result* result, std::string* error,
+                         const std::function<Status(const ImageView&, const Camera&,
+                                                    const GravityReading*, LocalizeResult*)>& run) {
   LocalizeResult r;
   ImageView iv;
   Camera k;
   GravityReading g;
-  PosePrior p;
   Status st = ToCamera(camera, &k);
   if (st.ok()) st = ToImageView(image, &iv);
   if (st.ok() && gravity != nullptr) st = ToGravityReading(*gravity, &g);
-  if (st.ok() && prior != nullptr) st = ToPosePrior(*prior, &p);
-  if (st.ok()) {
-    st = localizer.Localize(iv, k, gravity != nullptr ? &g : nullptr, prior != nullptr ? &p : nullptr,
-                            &r, details);
-  }
+  if (st.ok()) st = run(iv, k, gravity != nullptr ? &g : nullptr, &r);
   if (!st.ok()) {
     *error = st.message;
     r.status = st.code;
   }
   WriteResult(r, result);
   return ToCStatus(r.status);
+}
+
+vloc_status Localize(Localizer& localizer, const vloc_image& image, const vloc_camera& camera,
+                     const vloc_gravity* gravity, vloc_result* result, std::string* error,
+                     LocalizeDetails* details, const vloc_pose_prior* prior) {
+  PosePrior p;
+  if (prior != nullptr) {
+    const Status st = ToPosePrior(*prior, &p);
+    if (!st.ok()) {
+      return LocalizeWith(image, camera, gravity, result, error,
+                          [&](const ImageView&, const Camera&, const GravityReading*,
+                              LocalizeResult*) { return st; });
+    }
+  }
+  return LocalizeWith(image, camera, gravity, result, error,
+                      [&](const ImageView& iv, const Camera& k, const GravityReading* g,
+                          LocalizeResult* r) {
+                        return localizer.Localize(iv, k, g, prior != nullptr ? &p : nullptr, r,
+                                                  details);
+                      });
 }
 
 }  // namespace vloc::capi

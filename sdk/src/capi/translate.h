@@ -11,6 +11,7 @@
 #define VLOC_CAPI_TRANSLATE_H_
 
 #include <cstddef>
+#include <functional>
 #include <string>
 
 #include "common/status.h"
@@ -62,6 +63,14 @@ void WriteTrackResult(const TrackResult& r, vloc_track_result* out);
 // Writes `r` into `out` up to out->struct_size (which must be at least
 // kFirstReleaseSize_vloc_result); struct_size itself is kept.
 void WriteResult(const LocalizeResult& r, vloc_result* out);
+
+// vloc_localize's body around `run`: translates the image, camera and
+// gravity, runs, and writes the result (also on error: the status, and the
+// message to *error).
+vloc_status LocalizeWith(const vloc_image& image, const vloc_camera& camera,
+                         const vloc_gravity* gravity, vloc_result* result, std::string* error,
+                         const std::function<Status(const ImageView&, const Camera&,
+                                                    const GravityReading*, LocalizeResult*)>& run);
 
 // vloc_localize's body on a C++ localizer: translates, localises, writes the
 // result (also on error: status and the best image hint). The message of an

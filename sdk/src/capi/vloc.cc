@@ -10,11 +10,13 @@
 #include <memory>
 #include <new>
 #include <string>
+#include <vector>
 
 #include "common/mapped_file.h"
 #include "capi/translate.h"
 #include "common/status.h"
 #include "localize/localizer.h"
+#include "localize/multi_localizer.h"
 #include "localize/tracker.h"
 #include "map/map_reader.h"
 
@@ -24,8 +26,8 @@ struct vloc_map {
 };
 
 struct vloc_localizer {
-  const vloc_map* map = nullptr;
-  std::unique_ptr<vloc::Localizer> impl;
+  std::unique_ptr<vloc::Localizer> impl;         // on one map
+  std::unique_ptr<vloc::MultiLocalizer> multi;   // or on several
   std::string last_error;
 };
 
@@ -228,16 +230,24 @@ void vloc_localizer_options_default(vloc_localizer_options* o) {
   std::memcpy(static_cast<void*>(o), &c, size);
 }
 
-vloc_status vloc_localizer_create(const vloc_map* map, const vloc_localizer_options* options,
-                                  vloc_localizer** out, char* error_message,
-                                  size_t error_message_size) {
+}  // extern "C"
+
+namespace {
+
+// vloc_localizer_create's and vloc_localizer_create_multi's shared body:
+// the out-parameter, the options, and the exception boundary around `make`,
+// which builds the handle's localizer from the validated options.
+template <typename MakeFn>
+vloc_status CreateLocalizer(const vloc_localizer_options* options, vloc_localizer** out,
+                            char* error_message, size_t error_message_size,
+                            const std::string& inputs_error, const MakeFn& make) {
   if (out == nullptr) {
     return Report(VLOC_ERROR_INVALID_ARGUMENT, "out_localizer is NULL", error_message,
                   error_message_size);
   }
   *out = nullptr;
-  if (map == nullptr) {
-    return Report(VLOC_ERROR_INVALID_ARGUMENT, "map is NULL", error_message, error_message_size);
+  if (!inputs_error.empty()) {
+    return Report(VLOC_ERROR_INVALID_ARGUMENT, inputs_error, error_message, error_message_size);
   }
   try {
     vloc::LocalizerOptions opt;
@@ -250,9 +260,7 @@ vloc_status vloc_localizer_create(const vloc_map* map, const vloc_localizer_opti
       }
     }
     std::unique_ptr<vloc_localizer> loc(new vloc_localizer);
-    loc->map = map;
-    loc->impl.reset(new vloc::Localizer(&map->view, opt));
-    loc->impl->WarmUp();  // the first query's lazy costs, paid here (warm_up.h)
+    make(opt, loc.get());  // warms the query path up too (warm_up.h)
     *out = loc.release();
     CopyMessage("", error_message, error_message_size);
     return VLOC_OK;
@@ -266,6 +274,56 @@ vloc_status vloc_localizer_create(const vloc_map* map, const vloc_localizer_opti
   }
 }
 
+constexpr uint32_t kMaxMapsPerLocalizer = 256;
+
+// What is wrong with vloc_localizer_create_multi's map array ("" if nothing).
+std::string MultiMapsError(const vloc_map* const* maps, uint32_t n) {
+  if (maps == nullptr) return "maps is NULL";
+  if (n < 1 || n > kMaxMapsPerLocalizer) {
+    return "num_maps must be 1 to " + std::to_string(kMaxMapsPerLocalizer) + " (got " +
+           std::to_string(n) + ")";
+  }
+  for (uint32_t i = 0; i < n; ++i) {
+    if (maps[i] == nullptr) return "maps[" + std::to_string(i) + "] is NULL";
+    for (uint32_t j = 0; j < i; ++j) {
+      if (maps[j] == maps[i]) {
+        return "maps[" + std::to_string(j) + "] and maps[" + std::to_string(i) +
+               "] are the same map: pass each map once";
+      }
+    }
+  }
+  return "";
+}
+
+}  // namespace
+
+extern "C" {
+
+vloc_status vloc_localizer_create(const vloc_map* map, const vloc_localizer_options* options,
+                                  vloc_localizer** out, char* error_message,
+                                  size_t error_message_size) {
+  return CreateLocalizer(options, out, error_message, error_message_size,
+                         map == nullptr ? "map is NULL" : "",
+                         [map](const vloc::LocalizerOptions& opt, vloc_localizer* loc) {
+                           loc->impl.reset(new vloc::Localizer(&map->view, opt));
+                           loc->impl->WarmUp();
+                         });
+}
+
+vloc_status vloc_localizer_create_multi(const vloc_map* const* maps, uint32_t num_maps,
+                                        const vloc_localizer_options* options,
+                                        vloc_localizer** out, char* error_message,
+                                        size_t error_message_size) {
+  return CreateLocalizer(options, out, error_message, error_message_size,
+                         MultiMapsError(maps, num_maps),
+                         [maps, num_maps](const vloc::LocalizerOptions& opt, vloc_localizer* loc) {
+                           std::vector<const vloc::MapView*> views;
+                           for (uint32_t i = 0; i < num_maps; ++i) views.push_back(&maps[i]->view);
+                           loc->multi.reset(new vloc::MultiLocalizer(std::move(views), opt));
+                           loc->multi->WarmUp();
+                         });
+}
+
 void vloc_localizer_destroy(vloc_localizer* localizer) { delete localizer; }
 
 vloc_status vloc_localize(vloc_localizer* loc, const vloc_image* image, const vloc_camera* camera,
@@ -273,24 +331,83 @@ vloc_status vloc_localize(vloc_localizer* loc, const vloc_image* image, const vl
   return vloc_localize_with_prior(loc, image, camera, gravity, nullptr, result);
 }
 
+}  // extern "C"
+
+namespace {
+
+// The checks every vloc_localize* call makes before it runs: "" when the
+// arguments can be localised, else what is wrong.
+std::string LocalizeArgumentsError(const vloc_image* image, const vloc_camera* camera,
+                                   const vloc_result* result) {
+  if (image == nullptr || camera == nullptr || result == nullptr) {
+    return std::string(image == nullptr ? "image" : camera == nullptr ? "camera" : "result") +
+           " is NULL";
+  }
+  // Fields appended after 0.1's first layout are optional for older callers.
+  if (result->struct_size < vloc::capi::kFirstReleaseSize_vloc_result) {
+    return "result->struct_size must be set to sizeof(vloc_result)";
+  }
+  return "";
+}
+
+}  // namespace
+
+extern "C" {
+
 vloc_status vloc_localize_with_prior(vloc_localizer* loc, const vloc_image* image,
                                      const vloc_camera* camera, const vloc_gravity* gravity,
                                      const vloc_pose_prior* prior, vloc_result* result) {
   if (loc == nullptr) return VLOC_ERROR_INVALID_ARGUMENT;
-  loc->last_error.clear();
-  if (image == nullptr || camera == nullptr || result == nullptr) {
-    loc->last_error = std::string(image == nullptr ? "image" : camera == nullptr ? "camera" : "result") +
-                      " is NULL";
-    return VLOC_ERROR_INVALID_ARGUMENT;
-  }
-  // Fields appended after 0.1's first layout are optional for older callers.
-  if (result->struct_size < vloc::capi::kFirstReleaseSize_vloc_result) {
-    loc->last_error = "result->struct_size must be set to sizeof(vloc_result)";
-    return VLOC_ERROR_INVALID_ARGUMENT;
+  loc->last_error = LocalizeArgumentsError(image, camera, result);
+  if (!loc->last_error.empty()) return VLOC_ERROR_INVALID_ARGUMENT;
+  if (loc->multi != nullptr) {
+    if (prior != nullptr) {
+      loc->last_error =
+          "a localizer on several maps takes no prior (a prior is in one map's frame): "
+          "localise with a map hint (vloc_localize_with_hint), or use a localizer on that map";
+      result->status = VLOC_ERROR_INVALID_ARGUMENT;
+      return VLOC_ERROR_INVALID_ARGUMENT;
+    }
+    return vloc_localize_with_hint(loc, image, camera, gravity, nullptr, result);
   }
   return Guarded(&loc->last_error, &result->status, [&] {
     return vloc::capi::Localize(*loc->impl, *image, *camera, gravity, result, &loc->last_error,
                                 nullptr, prior);
+  });
+}
+
+vloc_status vloc_localize_with_hint(vloc_localizer* loc, const vloc_image* image,
+                                    const vloc_camera* camera, const vloc_gravity* gravity,
+                                    const vloc_map_hint* hint, vloc_result* result) {
+  if (loc == nullptr) return VLOC_ERROR_INVALID_ARGUMENT;
+  loc->last_error = LocalizeArgumentsError(image, camera, result);
+  if (!loc->last_error.empty()) return VLOC_ERROR_INVALID_ARGUMENT;
+  vloc::MapHint h;
+  if (hint != nullptr) {
+    if (hint->struct_size < sizeof(vloc_map_hint)) {
+      loc->last_error = "hint->struct_size must be set to sizeof(vloc_map_hint)";
+      result->status = VLOC_ERROR_INVALID_ARGUMENT;
+      return VLOC_ERROR_INVALID_ARGUMENT;
+    }
+    h.map = hint->map_index;
+    h.only = hint->only != 0;
+  }
+  if (loc->multi == nullptr) {
+    if (hint != nullptr && hint->map_index != 0) {
+      loc->last_error = "the map hint names map " + std::to_string(hint->map_index) +
+                        " of a localizer on one map (its index is 0)";
+      result->status = VLOC_ERROR_INVALID_ARGUMENT;
+      return VLOC_ERROR_INVALID_ARGUMENT;
+    }
+    return vloc_localize_with_prior(loc, image, camera, gravity, nullptr, result);
+  }
+  return Guarded(&loc->last_error, &result->status, [&] {
+    return vloc::capi::LocalizeWith(
+        *image, *camera, gravity, result, &loc->last_error,
+        [&](const vloc::ImageView& iv, const vloc::Camera& k, const vloc::GravityReading* g,
+            vloc::LocalizeResult* r) {
+          return loc->multi->Localize(iv, k, g, hint != nullptr ? &h : nullptr, r);
+        });
   });
 }
 

@@ -7,7 +7,6 @@
 #include <string>
 
 #include "common/timer.h"
-#include "features/image_convert.h"
 #include "localize/confidence_features.h"
 #include "localize/correspondences.h"
 #include "localize/pose_estimation.h"
@@ -73,26 +72,15 @@ Localizer::Localizer(const MapView* map, const LocalizerOptions& options)
 
 void Localizer::WarmUp() {
   // A synthetic query at the working size (twice on a map of OpenCV's
-  // extractor, warm_up.h says why), with gravity where the map has it (so that every solver option passes the
-  // input checks): its extraction grows the heap to the pyramid's size and
-  // initialises OpenCV's filters and thread pool; its search, votes and
-  // whatever it verifies warm the rest. The largest working size warmed is
-  // 1024 px: above that, the first query grows the heap for the rest itself.
-  const cv::Mat frame = WarmUpFrame(std::min<uint32_t>(opt_.max_image_size, 1024));
-  ImageView image;
-  image.format = PixelFormat::kGray8;
-  image.width = uint32_t(frame.cols);
-  image.height = uint32_t(frame.rows);
-  image.stride = uint32_t(frame.step[0]);
-  image.data = frame.data;
-  const Camera camera = MakeCamera(image.width, image.height, frame.cols, frame.cols,
-                                   0.5 * (frame.cols - 1), 0.5 * (frame.rows - 1));
-  GravityReading down;  // camera y is down: an upright camera
-  down.v[1] = 1.0;
+  // extractor, warm_up.h says why), with gravity where the map has it: its
+  // extraction grows the heap to the pyramid's size and initialises OpenCV's
+  // filters and thread pool; its search, votes and whatever it verifies warm
+  // the rest.
+  WarmUpQuery w;
+  MakeWarmUpQuery(opt_.max_image_size, &w);
   LocalizeResult result;
-  const int runs = SiftImpl(map_->feature_extractor()) == SiftImpl::kOpenCv ? 2 : 1;
-  for (int i = 0; i < runs; ++i) {
-    (void)Localize(image, camera, map_->gravity_known() ? &down : nullptr, &result);
+  for (int i = 0; i < WarmUpRuns(*map_); ++i) {
+    (void)Localize(w.image, w.camera, map_->gravity_known() ? &w.down : nullptr, &result);
   }
   // What a synthetic query rarely reaches.
   WarmUpVerification();
@@ -393,6 +381,19 @@ static Status CheckPrior(const PosePrior& p) {
 Status Localizer::Localize(const ImageView& image, const Camera& camera,
                            const GravityReading* gravity, const PosePrior* prior,
                            LocalizeResult* result, LocalizeDetails* details) {
+  return LocalizeImpl(image, camera, gravity, prior, nullptr, result, details);
+}
+
+Status Localizer::LocalizeExtracted(const ImageView& image, const Camera& camera,
+                                    const GravityReading* gravity, const Extracted& query,
+                                    LocalizeResult* result, LocalizeDetails* details) {
+  return LocalizeImpl(image, camera, gravity, nullptr, &query, result, details);
+}
+
+Status Localizer::LocalizeImpl(const ImageView& image, const Camera& camera,
+                               const GravityReading* gravity, const PosePrior* prior,
+                               const Extracted* pre, LocalizeResult* result,
+                               LocalizeDetails* details) {
   Timer total, lap;
   *result = LocalizeResult();
   Eigen::Vector3d g_cam;
@@ -400,33 +401,33 @@ Status Localizer::Localize(const ImageView& image, const Camera& camera,
   if (st.ok() && prior != nullptr) st = CheckPrior(*prior);
   if (!st.ok()) return st;
   // With a prior, the features are extracted at the prior path's sizes first;
-  // a fallback to global retrieval extracts again at the full ones.
+  // a fallback to global retrieval extracts again at the full ones. A query
+  // extracted elsewhere (LocalizeExtracted) only gets this map's codes.
   QueryFeatures q;
   const auto extract = [&](bool for_prior) -> Status {
-    Timer t;
-    cv::Mat gray;
-    const Status cs = ImageToGray(image, &gray);
-    if (!cs.ok()) return Invalid(cs.message);
-    result->times.convert_ms += t.LapMs();
-    StageDone("convert");
+    if (pre != nullptr) {
+      Timer t;
+      q = *pre->features;
+      EncodeQueryCodes(*pre->descriptors, *map_, &q);
+      result->num_features = uint32_t(q.size());
+      result->contrast_threshold = q.contrast_threshold;
+      result->extractions = q.extractions;
+      result->times.extract_ms += t.LapMs();
+      return Status::Ok();
+    }
     SiftOptions sift;
     sift.max_image_size = for_prior ? opt_.prior_max_image_size : opt_.max_image_size;
     sift.max_features = for_prior ? opt_.prior_max_features : opt_.max_features;
     sift.scratch = sift_scratch_.get();
     sift.impl = SiftImpl(map_->feature_extractor());  // queries as the map was built
-    const AdaptiveContrast adapt;  // frames poor in features are extracted again, lower
-    q = QueryFeatures();
-    ExtractQueryFeatures(&gray, camera, *map_, sift, &adapt, &q);  // releases gray
-    result->num_features = uint32_t(q.size());
-    result->contrast_threshold = q.contrast_threshold;
-    result->extractions += q.extractions;
-    result->times.extract_ms += t.LapMs();
-    StageDone("extract");
-    return Status::Ok();
+    cv::Mat descriptors;
+    const Status es = ExtractQuery(image, camera, sift, &q, &descriptors, result, observer_,
+                                   observer_user_);
+    if (es.ok()) EncodeQueryCodes(descriptors, *map_, &q);
+    return es;
   };
   st = extract(prior != nullptr);
   if (!st.ok()) return st;
-
   const bool can_use_gravity = map_->gravity_known() && gravity != nullptr;
   LazyYawCandidates yaws(image, camera, g_cam, building_, map_->gravity_world());
   PoseProblem problem = MakePoseProblem(q.K, can_use_gravity, g_cam, &yaws);

@@ -79,6 +79,21 @@ class Localizer {
   Status Localize(const ImageView& image, const Camera& camera, const GravityReading* gravity,
                   const PosePrior* prior, LocalizeResult* result,
                   LocalizeDetails* details = nullptr);
+  // A query another object extracted (MultiLocalizer: once for all its maps),
+  // localised on the global path: `features` as ExtractQuery left them (no
+  // codes), from `image` at this localizer's max_image_size and max_features
+  // with this map's extractor, and their SIFT `descriptors`. The result has
+  // no convert time, and extract_ms is the encoding into this map's codes.
+  struct Extracted {
+    const QueryFeatures* features = nullptr;
+    const cv::Mat* descriptors = nullptr;
+  };
+  Status LocalizeExtracted(const ImageView& image, const Camera& camera,
+                           const GravityReading* gravity, const Extracted& query,
+                           LocalizeResult* result, LocalizeDetails* details = nullptr);
+  const LocalizerOptions& options() const { return opt_; }
+  const MapView& map() const { return *map_; }
+
   // The prior path's settings (tests and benches change them).
   GuidedOptions& guided_options() { return guided_; }
 
@@ -111,6 +126,9 @@ class Localizer {
   }
 
  private:
+  Status LocalizeImpl(const ImageView& image, const Camera& camera, const GravityReading* gravity,
+                      const PosePrior* prior, const Extracted* pre, LocalizeResult* result,
+                      LocalizeDetails* details);
   // The inputs checked; the gravity direction, camera frame (zero when none).
   Status CheckInputs(const Camera& camera, uint32_t width, uint32_t height,
                      const GravityReading* gravity,

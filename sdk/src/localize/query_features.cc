@@ -3,8 +3,11 @@
 #include <opencv2/calib3d.hpp>
 
 #include <algorithm>
+#include <utility>
 
+#include "common/timer.h"
 #include "features/descriptor_codec.h"
+#include "features/image_convert.h"
 #include "features/sift.h"
 
 namespace vloc {
@@ -12,6 +15,20 @@ namespace vloc {
 void ExtractQueryFeatures(cv::Mat* gray, const Camera& camera, const MapView& map,
                           const SiftOptions& sift, const AdaptiveContrast* adapt,
                           QueryFeatures* out) {
+  cv::Mat descriptors;
+  ExtractQueryKeypoints(gray, camera, sift, adapt, out, &descriptors);
+  EncodeQueryCodes(descriptors, map, out);
+}
+
+void EncodeQueryCodes(const cv::Mat& descriptors, const MapView& map, QueryFeatures* out) {
+  const size_t nq = out->size();
+  out->codes.assign(nq * map.descriptor_dim(), 0);
+  if (nq > 0) EncodeDescriptors(map.codec(), descriptors.ptr<float>(0), nq, out->codes.data());
+}
+
+void ExtractQueryKeypoints(cv::Mat* gray, const Camera& camera, const SiftOptions& sift,
+                           const AdaptiveContrast* adapt, QueryFeatures* out,
+                           cv::Mat* descriptors) {
   // ExtractSift(*gray, sift) in two steps, so the grey image can go in
   // between: on the working image with no further resizing, keypoints come
   // back in its pixels exactly (WorkingToOriginal at scale 1 is exact in
@@ -60,8 +77,28 @@ void ExtractQueryFeatures(cv::Mat* gray, const Camera& camera, const MapView& ma
   }
   out->K = Camera{camera.fx * s, camera.fy * s, (camera.cx + 0.5) * s - 0.5,
                     (camera.cy + 0.5) * s - 0.5};
-  out->codes.assign(nq * map.descriptor_dim(), 0);
-  if (nq > 0) EncodeDescriptors(map.codec(), sf.descriptors.ptr<float>(0), nq, out->codes.data());
+  out->codes.clear();
+  *descriptors = std::move(sf.descriptors);
+}
+
+Status ExtractQuery(const ImageView& image, const Camera& camera, const SiftOptions& sift,
+                    QueryFeatures* out, cv::Mat* descriptors, LocalizeResult* result,
+                    void (*stage)(void* user, const char* name), void* stage_user) {
+  Timer t;
+  cv::Mat gray;
+  const Status cs = ImageToGray(image, &gray);
+  if (!cs.ok()) return {StatusCode::kInvalidArgument, cs.message};
+  result->times.convert_ms += t.LapMs();
+  if (stage != nullptr) stage(stage_user, "convert");
+  const AdaptiveContrast adapt;  // frames poor in features are extracted again, lower
+  *out = QueryFeatures();
+  ExtractQueryKeypoints(&gray, camera, sift, &adapt, out, descriptors);  // releases gray
+  result->num_features = uint32_t(out->size());
+  result->contrast_threshold = out->contrast_threshold;
+  result->extractions += out->extractions;
+  result->times.extract_ms += t.LapMs();
+  if (stage != nullptr) stage(stage_user, "extract");
+  return Status::Ok();
 }
 
 }  // namespace vloc

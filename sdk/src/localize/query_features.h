@@ -9,6 +9,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "common/image.h"
+#include "common/status.h"
 #include "features/sift.h"
 #include "geometry/absolute_pose.h"
 #include "localize/types.h"
@@ -62,6 +64,26 @@ struct QueryFeatures {
 void ExtractQueryFeatures(cv::Mat* gray, const Camera& camera, const MapView& map,
                           const SiftOptions& sift, const AdaptiveContrast* adapt,
                           QueryFeatures* out);
+
+// ExtractQueryFeatures in its two halves, for a query localised in several
+// maps (MultiLocalizer): the map-independent extraction, which leaves
+// out->codes empty and the SIFT descriptors (one float row per feature) in
+// *descriptors, then the codes in one map's descriptor space.
+void ExtractQueryKeypoints(cv::Mat* gray, const Camera& camera, const SiftOptions& sift,
+                           const AdaptiveContrast* adapt, QueryFeatures* out,
+                           cv::Mat* descriptors);
+void EncodeQueryCodes(const cv::Mat& descriptors, const MapView& map, QueryFeatures* out);
+
+// What a localizer runs first on a query: `image` to grey, then
+// ExtractQueryKeypoints with the adaptive contrast. Accumulates into *result
+// its convert and extract times, extractions, and sets num_features and
+// contrast_threshold. `stage(user, name)` (when not nullptr) is called after
+// "convert" and after "extract". A pixel buffer that does not convert is
+// kInvalidArgument.
+Status ExtractQuery(const ImageView& image, const Camera& camera, const SiftOptions& sift,
+                    QueryFeatures* out, cv::Mat* descriptors, LocalizeResult* result,
+                    void (*stage)(void* user, const char* name) = nullptr,
+                    void* stage_user = nullptr);
 
 }  // namespace vloc
 

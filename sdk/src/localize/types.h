@@ -117,6 +117,10 @@ struct LocalizeResult {
   LocalizePath path = LocalizePath::kNone;
   bool has_calibrated_confidence = false;  // when kOk and the map is calibrated
   double retrieval_confidence = 0, pose_confidence = 0, predicted_position_error = 0;
+  // The map the pose and db_image_index are in, by its index in a
+  // MultiLocalizer's set (0 on one map); UINT32_MAX when no map gave even a
+  // hint (db_image_index is UINT32_MAX too).
+  uint32_t map_index = 0;
 };
 
 }  // namespace vloc

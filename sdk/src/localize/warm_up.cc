@@ -7,6 +7,7 @@
 #include <cmath>
 #include <vector>
 
+#include "features/sift.h"
 #include "map/keypoint_block.h"
 
 namespace vloc {
@@ -23,6 +24,25 @@ cv::Mat WarmUpFrame(uint32_t longer_side) {
   cv::GaussianBlur(noise, frame, cv::Size(0, 0), 2.0);
   cv::normalize(frame, frame, 0, 255, cv::NORM_MINMAX);
   return frame;
+}
+
+void MakeWarmUpQuery(uint32_t max_image_size, WarmUpQuery* q) {
+  q->frame = WarmUpFrame(std::min<uint32_t>(max_image_size, 1024));
+  const cv::Mat& f = q->frame;
+  q->image = ImageView();
+  q->image.format = PixelFormat::kGray8;
+  q->image.width = uint32_t(f.cols);
+  q->image.height = uint32_t(f.rows);
+  q->image.stride = uint32_t(f.step[0]);
+  q->image.data = f.data;
+  q->camera = MakeCamera(q->image.width, q->image.height, f.cols, f.cols, 0.5 * (f.cols - 1),
+                         0.5 * (f.rows - 1));
+  q->down = GravityReading();  // camera y is down: an upright camera
+  q->down.v[1] = 1.0;
+}
+
+int WarmUpRuns(const MapView& map) {
+  return SiftImpl(map.feature_extractor()) == SiftImpl::kOpenCv ? 2 : 1;
 }
 
 void WarmUpVerification() {

@@ -26,6 +26,9 @@
 
 #include <cstdint>
 
+#include "common/camera.h"
+#include "common/image.h"
+#include "localize/types.h"
 #include "map/map_reader.h"
 
 namespace vloc {
@@ -36,6 +39,22 @@ namespace vloc {
 // portrait ones): a 4:3 frame's first query still grows the heap by a third.
 // 4:3 would cover both but keep a third more heap for 16:9 streams.
 cv::Mat WarmUpFrame(uint32_t longer_side);
+
+// The synthetic query a warm-up localises: WarmUpFrame at the working size
+// (at most 1024 px: above that, the first query grows the heap for the rest
+// itself), a camera with a 90-degree field of view, and the gravity of an
+// upright camera, so every solver option passes the input checks. `image`
+// borrows `frame`.
+struct WarmUpQuery {
+  cv::Mat frame;
+  ImageView image;
+  Camera camera;
+  GravityReading down;
+};
+void MakeWarmUpQuery(uint32_t max_image_size, WarmUpQuery* out);
+
+// How many synthetic queries a map's extractor needs (two for OpenCV's, see above).
+int WarmUpRuns(const MapView& map);
 
 // The fundamental-matrix RANSAC of verification on an exact synthetic two-view
 // set: initialises OpenCV's USAC, which a synthetic query rarely reaches.
