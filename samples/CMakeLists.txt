@@ -75,10 +75,14 @@ if(VLOC_SAMPLE_SERVER)
                         "libcli11-dev nlohmann-json3-dev)")
   endif()
   find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs)
-  add_executable(localize_server localize_server/localize_server.cc localize_server/request.cc)
+  # OpenSSL (Debian libssl-dev) for HTTPS: the server runs TLS on its own
+  # connection loop (localize_server/tls.h says why).
+  find_package(OpenSSL 1.1.1 REQUIRED)
+  add_executable(localize_server localize_server/localize_server.cc localize_server/request.cc
+                 localize_server/tls.cc)
   target_link_libraries(localize_server PRIVATE vloc::vloc opencv_core opencv_imgcodecs
                         PkgConfig::HTTPLIB CLI11::CLI11 nlohmann_json::nlohmann_json
-                        Threads::Threads)
+                        OpenSSL::SSL OpenSSL::Crypto Threads::Threads)
   # libexif (Debian libexif-dev): intrinsics from the EXIF focal length when a
   # request gives none.
   if(NOT TARGET PkgConfig::LIBEXIF)

@@ -13,7 +13,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   clang
   python3-numpy
-  libcamera-dev libcpp-httplib-dev
+  libcamera-dev libcpp-httplib-dev libssl-dev openssl
   libcli11-dev nlohmann-json3-dev
   libexif-dev libjpeg-dev
   pybind11-dev python3-dev python3-pytest default-jdk-headless

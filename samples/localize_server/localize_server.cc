@@ -1,6 +1,8 @@
-// localize_server: the off-board mode. A device sends a JPEG or PNG frame with
-// its intrinsics (and, if it has one, its accelerometer reading); the server
-// localises it against its map and answers with the pose as JSON.
+// localize_server: the off-board mode (the SPRING D2.1 report's server). A
+// device sends a JPEG or PNG frame with its intrinsics (and, if it has one,
+// its accelerometer reading); the server localises it against its maps (one
+// --map, or several: floors, wings, buildings) and answers with the pose as
+// JSON, over HTTPS with --cert and --key, or plain HTTP on loopback.
 //
 //   POST /localize   body: the image itself (any Content-Type), or
 //                    multipart/form-data with the image in the field "image".
@@ -11,10 +13,15 @@
 //                      gravity=x,y,z         accelerometer at rest, camera frame,
 //                                            m/s^2 (optional)
 //                      gravity_kind=accelerometer|direction (default accelerometer)
-//   GET /health      the map and the limits.
+//                      map=N                 the map to search first (index in
+//                                            --map order; default: all of them)
+//                      map_only=1            search map N alone
+//   GET /health      the maps and the limits.
 //
-// Answers: 200 with {"status": "ok" | "not localised", pose, confidence,
-// "confidence_calibrated", ...}; 400 bad or missing parameters, an image that is
+// Answers: 200 with {"status": "ok" | "not localised", pose (qw..qz, tx..tz
+// world to camera, "position" the camera centre), confidence,
+// "confidence_calibrated", "map" {index, path} of the answering map,
+// "intrinsics" (request or exif), "times_ms", ...}; 400 bad or missing parameters, an image that is
 // neither JPEG nor PNG or does not decode; 408 a request whose headers or body
 // did not arrive within --header-timeout / --body-timeout; 413 a body over
 // --max-body-mb (as soon as its Content-Length says so) or an image over
@@ -25,8 +32,11 @@
 // server's side; 404 unknown path; 405 wrong method. Every error body is
 // {"error": "...", "code": N}. Request parsing is request.{h,cc}.
 //
-// It binds 127.0.0.1 by default: there is no authentication or TLS, so any other
-// address needs --allow-remote. Each open connection holds one of --connections
+// It binds 127.0.0.1 by default. Any other address needs HTTPS (--cert, --key;
+// TLS 1.2 or newer, through OpenSSL, tls.h), or --allow-remote for plain HTTP
+// behind a proxy that terminates TLS; there is no client authentication. A
+// plain-HTTP request to an HTTPS port is answered 400 in plain HTTP, saying
+// so. The TLS handshake is due within --header-timeout. Each open connection holds one of --connections
 // threads; deadlines on headers and bodies bound how long a slow client holds
 // one, and at most half of them wait for a localizer, so GET /health answers
 // while every localizer is busy. Each of the --threads localizers has a thread
@@ -39,6 +49,8 @@
 // against an installed vloc (README.md).
 #include <arpa/inet.h>
 #include <httplib.h>
+#include <openssl/err.h>
+#include <openssl/ssl.h>
 #include <malloc.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
@@ -75,6 +87,7 @@
 #include <vector>
 
 #include "request.h"
+#include "tls.h"
 #include "vloc/vloc.h"
 
 namespace {
@@ -104,11 +117,17 @@ void SendError(httplib::Response& res, int code, const std::string& message) {
   SendJson(res, code, Json{{"error", message}, {"code", code}});
 }
 
-// The one call to vloc_localizer_create: its message says which option is wrong.
-vloc_status CreateLocalizer(const vloc_map* map, const vloc_localizer_options& options,
-                            vloc_localizer** out, std::string* error) {
+// The one place localizers are made, on one map or several: the message says
+// which option is wrong.
+vloc_status CreateLocalizer(const std::vector<const vloc_map*>& maps,
+                            const vloc_localizer_options& options, vloc_localizer** out,
+                            std::string* error) {
   char message[256] = "";
-  const vloc_status st = vloc_localizer_create(map, &options, out, message, sizeof(message));
+  const vloc_status st =
+      maps.size() == 1
+          ? vloc_localizer_create(maps[0], &options, out, message, sizeof(message))
+          : vloc_localizer_create_multi(maps.data(), uint32_t(maps.size()), &options, out,
+                                        message, sizeof(message));
   if (st != VLOC_OK) {
     *error = std::string("cannot create a localizer: ") + message + " (" + vloc_status_str(st) + ")";
   }
@@ -141,13 +160,14 @@ class LocalizerWorkers {
     for (std::thread& t : threads_) t.join();
     for (vloc_localizer* l : localizers_) vloc_localizer_destroy(l);
   }
-  vloc_status Create(const vloc_map* map, const vloc_localizer_options& opt, unsigned n,
-                     std::chrono::milliseconds wait, size_t max_waiting, std::string* error) {
+  vloc_status Create(const std::vector<const vloc_map*>& maps, const vloc_localizer_options& opt,
+                     unsigned n, std::chrono::milliseconds wait, size_t max_waiting,
+                     std::string* error) {
     wait_ = wait;
     max_waiting_ = max_waiting;
     for (unsigned i = 0; i < n; ++i) {
       vloc_localizer* l = nullptr;
-      const vloc_status s = CreateLocalizer(map, opt, &l, error);
+      const vloc_status s = CreateLocalizer(maps, opt, &l, error);
       if (s != VLOC_OK) return s;
       localizers_.push_back(l);
     }
@@ -292,6 +312,9 @@ class ConnectionStream : public httplib::Stream {
   }
   bool timed_out() const { return timed_out_; }
   bool headers_done() const { return headers_done_; }
+  // HTTPS: the connection's TLS session (TlsContext::Accept made the socket
+  // non-blocking); every read and write goes through it from then on.
+  void SetTls(SSL* ssl) { ssl_ = ssl; }
   bool close_after() const { return close_after_; }
   uint64_t drain_bytes() const { return drain_bytes_; }
   uint64_t bytes_written() const { return bytes_written_; }
@@ -300,6 +323,7 @@ class ConnectionStream : public httplib::Stream {
   // timeout, stop or error.
   bool WaitReadable(Clock::time_point until) const {
     if (begin_ < end_) return true;
+    if (ssl_ != nullptr && SSL_pending(ssl_) > 0) return true;  // decrypted, not yet read
     for (;;) {
       if (stopping_) return false;
       const auto now = Clock::now();
@@ -324,12 +348,12 @@ class ConnectionStream : public httplib::Stream {
         if (!stopping_ && Clock::now() >= until) timed_out_ = true;
         return -1;
       }
-      if (size >= sizeof(buf_)) {  // large reads go straight to the caller
-        const ssize_t n = Recv(ptr, size);
-        return n;
-      }
-      const ssize_t n = Recv(buf_, sizeof(buf_));
-      if (n <= 0) return n;
+      // Large reads go straight to the caller. Over TLS, poll's readable may
+      // be part of a record: Recv waits for the rest until the same deadline.
+      const bool direct = size >= sizeof(buf_);
+      const ssize_t n = direct ? Recv(ptr, size, until) : Recv(buf_, sizeof(buf_), until);
+      if (n < 0 && !stopping_ && Clock::now() >= until) timed_out_ = true;
+      if (direct || n <= 0) return n;
       begin_ = 0;
       end_ = size_t(n);
     }
@@ -343,7 +367,7 @@ class ConnectionStream : public httplib::Stream {
     size_t done = 0;
     while (done < size) {
       if (!WaitWritable(Clock::now() + t_.write)) return done ? ssize_t(done) : -1;
-      const ssize_t n = ::send(sock_, ptr + done, size - done, MSG_NOSIGNAL);
+      const ssize_t n = Send(ptr + done, size - done);
       if (n < 0) {
         if (errno == EINTR || errno == EAGAIN) continue;
         return done ? ssize_t(done) : -1;
@@ -369,7 +393,7 @@ class ConnectionStream : public httplib::Stream {
     const auto until = Clock::now() + for_;
     char sink[16384];
     while (bytes > 0 && WaitReadable(until)) {
-      const ssize_t n = Recv(sink, size_t(std::min<uint64_t>(bytes, sizeof(sink))));
+      const ssize_t n = Recv(sink, size_t(std::min<uint64_t>(bytes, sizeof(sink))), until);
       if (n <= 0) break;
       bytes -= uint64_t(n);
     }
@@ -377,11 +401,45 @@ class ConnectionStream : public httplib::Stream {
 
  private:
   Clock::time_point ReadUntil() const { return std::min(deadline_, Clock::now() + t_.read); }
-  ssize_t Recv(char* ptr, size_t size) {
+  // What recv(2) returns; over TLS, SSL_read, waiting for a whole record up
+  // to `until` (-1 after it, as for a silent client).
+  ssize_t Recv(char* ptr, size_t size, Clock::time_point until) {
+    if (ssl_ == nullptr) {
+      for (;;) {
+        const ssize_t n = ::recv(sock_, ptr, size, 0);
+        if (n < 0 && errno == EINTR) continue;
+        return n;
+      }
+    }
+    const int want = int(std::min<size_t>(size, 1 << 30));
     for (;;) {
-      const ssize_t n = ::recv(sock_, ptr, size, 0);
-      if (n < 0 && errno == EINTR) continue;
-      return n;
+      ERR_clear_error();
+      const int n = SSL_read(ssl_, ptr, want);
+      if (n > 0) return n;
+      const int e = SSL_get_error(ssl_, n);
+      if (e == SSL_ERROR_ZERO_RETURN) return 0;
+      const short events = e == SSL_ERROR_WANT_READ ? POLLIN : e == SSL_ERROR_WANT_WRITE ? POLLOUT : 0;
+      if (events == 0 || !vloc_server::TlsContext::Poll(sock_, events, until, &stopping_)) {
+        return -1;
+      }
+    }
+  }
+  // What send(2) returns; over TLS, SSL_write (partial writes allowed), with
+  // the write timeout for what the session must read or write first.
+  ssize_t Send(const char* ptr, size_t size) {
+    if (ssl_ == nullptr) return ::send(sock_, ptr, size, MSG_NOSIGNAL);
+    const int want = int(std::min<size_t>(size, 1 << 30));
+    const Clock::time_point until = Clock::now() + t_.write;
+    for (;;) {
+      ERR_clear_error();
+      const int n = SSL_write(ssl_, ptr, want);
+      if (n > 0) return n;
+      const int e = SSL_get_error(ssl_, n);
+      const short events = e == SSL_ERROR_WANT_READ ? POLLIN : e == SSL_ERROR_WANT_WRITE ? POLLOUT : 0;
+      if (events == 0 || !vloc_server::TlsContext::Poll(sock_, events, until, nullptr)) {
+        errno = EPIPE;
+        return -1;
+      }
     }
   }
   bool WaitWritable(Clock::time_point until) const {
@@ -422,6 +480,7 @@ class ConnectionStream : public httplib::Stream {
   Clock::time_point deadline_ = Clock::now();
   bool headers_done_ = false, timed_out_ = false, close_after_ = false;
   uint64_t drain_bytes_ = 0, bytes_written_ = 0;
+  SSL* ssl_ = nullptr;
   char buf_[4096];
   size_t begin_ = 0, end_ = 0;
 };
@@ -435,7 +494,9 @@ thread_local ConnectionStream* t_connection = nullptr;
 // private virtual process_and_close_socket may still be overridden).
 class Server : public httplib::Server {
  public:
-  explicit Server(const Timeouts& t) : timeouts_(t) {}
+  // `tls`: HTTPS with that context (outlives the server); nullptr: plain HTTP.
+  Server(const Timeouts& t, const vloc_server::TlsContext* tls, bool log)
+      : timeouts_(t), tls_(tls), log_(log) {}
   // Async-signal-unsafe; called from the signal thread. Wakes every wait.
   void Stop() {
     stopping_ = true;
@@ -458,6 +519,12 @@ class Server : public httplib::Server {
     const int one = 1;
     ::setsockopt(sock, IPPROTO_TCP, TCP_NODELAY, &one, sizeof(one));
     ConnectionStream strm(sock, timeouts_, stopping_);
+    SSL* ssl = nullptr;
+    if (tls_ != nullptr && !Handshake(sock, strm, &ssl)) {
+      ::shutdown(sock, SHUT_RDWR);
+      ::close(sock);
+      return false;
+    }
     t_connection = &strm;
     bool ret = false;
     const size_t max_requests = 100;
@@ -485,13 +552,52 @@ class Server : public httplib::Server {
       if (!ret || connection_closed || strm.close_after() || strm.timed_out()) break;
     }
     if (strm.close_after()) {
+      if (ssl != nullptr) (void)SSL_shutdown(ssl);  // close_notify before the FIN
       ::shutdown(sock, SHUT_WR);
       strm.Drain(strm.drain_bytes(), timeouts_.drain);
     }
     t_connection = nullptr;
+    vloc_server::TlsContext::Close(ssl);
     ::shutdown(sock, SHUT_RDWR);
     ::close(sock);
     return ret;
+  }
+
+  // The TLS handshake, due within the header timeout of the accept. A client
+  // that spoke plain HTTP to this port is told so in plain HTTP.
+  bool Handshake(int sock, ConnectionStream& strm, SSL** ssl) {
+    std::string why;
+    const auto outcome =
+        tls_->Accept(sock, Clock::now() + timeouts_.headers, stopping_, ssl, &why);
+    if (outcome == vloc_server::TlsContext::Handshake::kDone) {
+      strm.SetTls(*ssl);
+      return true;
+    }
+    if (outcome == vloc_server::TlsContext::Handshake::kPlainHttp) {
+      const std::string body =
+          Json{{"error", "this port serves HTTPS: send the request to https://, not http://"},
+               {"code", 400}}
+              .dump() +
+          "\n";
+      const std::string text = "HTTP/1.1 400 Bad Request\r\nContent-Type: application/json\r\n"
+                               "Connection: close\r\nContent-Length: " +
+                               std::to_string(body.size()) + "\r\n\r\n" + body;
+      size_t sent = 0;
+      while (sent < text.size() &&
+             vloc_server::TlsContext::Poll(sock, POLLOUT, Clock::now() + timeouts_.write, nullptr)) {
+        const ssize_t n = ::send(sock, text.data() + sent, text.size() - sent, MSG_NOSIGNAL);
+        if (n <= 0) break;
+        sent += size_t(n);
+      }
+    }
+    if (log_) {
+      std::string ip;
+      int port = 0;
+      strm.get_remote_ip_and_port(ip, port);
+      std::fprintf(stderr, "localize_server: TLS handshake with %s:%d failed: %s\n", ip.c_str(),
+                   port, why.c_str());
+    }
+    return false;
   }
 
  public:
@@ -503,10 +609,18 @@ class Server : public httplib::Server {
 
  private:
   Timeouts timeouts_;
+  const vloc_server::TlsContext* tls_ = nullptr;
+  bool log_ = false;
   std::atomic<bool> stopping_{false};
 };
 
-void HandleLocalize(const httplib::Request& req, httplib::Response& res, const vloc_map* map,
+// The maps served, in --map order.
+struct ServedMaps {
+  std::vector<const vloc_map*> maps;
+  std::vector<std::string> paths;
+};
+
+void HandleLocalize(const httplib::Request& req, httplib::Response& res, const ServedMaps& served,
                     LocalizerWorkers* workers, const vloc_server::Limits& limits) {
   const auto request_start = std::chrono::steady_clock::now();
   vloc_server::LocalizeRequest q;
@@ -556,7 +670,8 @@ void HandleLocalize(const httplib::Request& req, httplib::Response& res, const v
     im.height = height = uint32_t(bgr.rows);
     im.stride = uint32_t(bgr.step[0]);
     im.data = bgr.data;
-    st = vloc_localize(loc, &im, &q.camera, q.has_gravity ? &q.gravity : nullptr, &r);
+    st = vloc_localize_with_hint(loc, &im, &q.camera, q.has_gravity ? &q.gravity : nullptr,
+                                 q.has_map_hint ? &q.map_hint : nullptr, &r);
     if (st != VLOC_OK && st != VLOC_NOT_LOCALISED) {
       const char* m = vloc_localizer_last_error(loc);
       why = m && *m ? m : "no message";
@@ -584,7 +699,10 @@ void HandleLocalize(const httplib::Request& req, httplib::Response& res, const v
     j[key] = ok ? Json(value) : Json(nullptr);
   }
   j["position"] = ok ? Json::array({r.position[0], r.position[1], r.position[2]}) : Json(nullptr);
-  const char* db = r.db_image_index != UINT32_MAX ? vloc_map_image_name(map, r.db_image_index) : nullptr;
+  const bool have_map = r.map_index < served.maps.size();
+  const char* db = have_map && r.db_image_index != UINT32_MAX
+                       ? vloc_map_image_name(served.maps[r.map_index], r.db_image_index)
+                       : nullptr;
   j["confidence"] = std::round(r.confidence * 1e4) / 1e4;
   // Without a calibrated model the confidence is only monotone in the inliers,
   // not a probability: "ok" at 0.65 then says little, and the client is told so.
@@ -593,6 +711,9 @@ void HandleLocalize(const httplib::Request& req, httplib::Response& res, const v
   j["matches"] = r.num_matches;
   j["features"] = r.num_features;
   j["db_image"] = db ? Json(db) : Json(nullptr);
+  // The map the pose is in (or the hint is from): its index in --map order.
+  j["map"] = have_map ? Json{{"index", r.map_index}, {"path", served.paths[r.map_index]}}
+                      : Json(nullptr);
   j["used_gravity"] = bool(r.used_gravity);
   j["intrinsics"] = q.intrinsics_from_exif ? "exif" : "request";
   j["width"] = width;
@@ -610,7 +731,8 @@ void HandleLocalize(const httplib::Request& req, httplib::Response& res, const v
 }
 
 struct Args {
-  std::string map, host = "127.0.0.1", port_file, solver = "auto";
+  std::vector<std::string> maps;
+  std::string host = "127.0.0.1", port_file, solver = "auto", cert, key;
   unsigned port = 8080, threads = 2, connections = 64, max_body_mb = 20, max_side = 8192;
   double busy_timeout = 10, read_timeout = 5, header_timeout = 10, body_timeout = 60;
   unsigned long max_seconds = 0;
@@ -641,9 +763,19 @@ int Run(const Args& a, const sigset_t& stop_signals) {
   opt.solver = a.solver == "pnp"       ? VLOC_SOLVER_PNP
                : a.solver == "upright" ? VLOC_SOLVER_UPRIGHT
                                        : VLOC_SOLVER_AUTO;
-  if (!IsLoopback(host) && !a.allow_remote) {
-    return Fail(host + " is not a loopback address; the server has no authentication or TLS, so "
-                "binding another address needs --allow-remote");
+  if (a.cert.empty() != a.key.empty()) {
+    return Fail(a.cert.empty() ? "--key needs --cert, the certificate it belongs to"
+                               : "--cert needs --key, the certificate's private key");
+  }
+  const bool https = !a.cert.empty();
+  if (!IsLoopback(host) && !https && !a.allow_remote) {
+    return Fail(host + " is not a loopback address: serve it over HTTPS (--cert FILE --key FILE), "
+                "or pass --allow-remote for plain HTTP behind a proxy that terminates TLS");
+  }
+  vloc_server::TlsContext tls;
+  if (https) {
+    std::string why;
+    if (!tls.Load(a.cert, a.key, &why)) return Fail(why);
   }
   if (a.connections < threads + 2) {
     return Fail("--connections " + std::to_string(a.connections) + " must be at least --threads + 2 (" +
@@ -651,14 +783,37 @@ int Run(const Args& a, const sigset_t& stop_signals) {
   }
   const bool quiet = a.quiet;
 
-  vloc_map* map = nullptr;
+  // The maps, closed after everything that uses them.
+  struct MapsCloser {
+    std::vector<vloc_map*> maps;
+    ~MapsCloser() {
+      for (vloc_map* m : maps) vloc_map_close(m);
+    }
+  } opened;
+  ServedMaps served;
+  Json maps_json = Json::array();
+  uint32_t total_images = 0;
   char msg[512];
-  const std::string& map_path = a.map;
-  vloc_status s = vloc_map_open(map_path.c_str(), &map, msg, sizeof(msg));
-  if (s != VLOC_OK) return Fail(std::string(msg) + " (" + vloc_status_str(s) + ")");
-  vloc_map_info info{};
-  info.struct_size = sizeof(info);
-  vloc_map_get_info(map, &info);
+  vloc_status s = VLOC_OK;
+  for (const std::string& path : a.maps) {
+    vloc_map* map = nullptr;
+    s = vloc_map_open(path.c_str(), &map, msg, sizeof(msg));
+    if (s != VLOC_OK) return Fail(std::string(msg) + " (" + vloc_status_str(s) + ")");
+    opened.maps.push_back(map);
+    served.maps.push_back(map);
+    served.paths.push_back(path);
+    vloc_map_info info{};
+    info.struct_size = sizeof(info);
+    vloc_map_get_info(map, &info);
+    total_images += info.num_images;
+    maps_json.push_back({{"index", maps_json.size()},
+                         {"path", path},
+                         {"images", info.num_images},
+                         {"points3d", info.num_points3d},
+                         {"has_gravity", bool(info.has_gravity)},
+                         {"confidence_calibrated", bool(info.has_calibrated_confidence)}});
+  }
+  limits.num_maps = uint32_t(served.maps.size());
   int rc = 0;
   {
     // Half the connection threads may wait for a localizer; the rest stay free
@@ -667,10 +822,9 @@ int Run(const Args& a, const sigset_t& stop_signals) {
     auto workers_owner = std::make_unique<LocalizerWorkers>();
     LocalizerWorkers& workers = *workers_owner;
     std::string error;
-    s = workers.Create(map, opt, threads, Ms(a.busy_timeout), max_waiting, &error);
+    s = workers.Create(served.maps, opt, threads, Ms(a.busy_timeout), max_waiting, &error);
     if (s != VLOC_OK) {
-      workers_owner.reset();  // the localizers go before their map
-      vloc_map_close(map);
+      workers_owner.reset();  // the localizers go before their maps
       return Fail(error);
     }
 
@@ -679,7 +833,7 @@ int Run(const Args& a, const sigset_t& stop_signals) {
     timeouts.headers = Ms(a.header_timeout);
     timeouts.body = Ms(a.body_timeout);
     timeouts.keep_alive = std::min(timeouts.keep_alive, timeouts.headers);
-    Server svr(timeouts);
+    Server svr(timeouts, https ? &tls : nullptr, !quiet);
     // httplib holds a thread per open connection (keep-alive included), and a
     // request waiting for a localizer holds its thread too; the deadlines
     // above bound how long a slow client holds one.
@@ -738,19 +892,15 @@ int Run(const Args& a, const sigset_t& stop_signals) {
       return 413;
     });
     svr.Post("/localize", [&](const httplib::Request& req, httplib::Response& res) {
-      HandleLocalize(req, res, map, &workers, limits);
+      HandleLocalize(req, res, served, &workers, limits);
     });
     const std::string version = std::to_string(VLOC_VERSION_MAJOR) + "." +
                                 std::to_string(VLOC_VERSION_MINOR) + "." +
                                 std::to_string(VLOC_VERSION_PATCH);
     const Json health = {{"status", "ok"},
                          {"version", version},
-                         {"map",
-                          {{"path", map_path},
-                           {"images", info.num_images},
-                           {"points3d", info.num_points3d},
-                           {"has_gravity", bool(info.has_gravity)},
-                           {"confidence_calibrated", bool(info.has_calibrated_confidence)}}},
+                         {"https", https},
+                         {"maps", maps_json},
                          {"threads", threads},
                          {"connections", connection_threads},
                          {"limits",
@@ -836,9 +986,12 @@ int Run(const Args& a, const sigset_t& stop_signals) {
       }
     }
     if (rc == 0) {
-      std::printf("localize_server: listening on http://%s:%d (map %s, %u images, %u threads, "
+      std::printf("localize_server: listening on %s://%s:%d (%s, %u images, %u threads, "
                   "%zu connections)\n",
-                  host.c_str(), bound, map_path.c_str(), info.num_images, threads, connection_threads);
+                  https ? "https" : "http", host.c_str(), bound,
+                  served.maps.size() == 1 ? ("map " + served.paths[0]).c_str()
+                                          : (std::to_string(served.maps.size()) + " maps").c_str(),
+                  total_images, threads, connection_threads);
       std::fflush(stdout);
       // SIGINT and SIGTERM are blocked in every thread (main blocks them
       // first) and taken here by sigtimedwait, so no handler runs and stop()
@@ -881,7 +1034,6 @@ int Run(const Args& a, const sigset_t& stop_signals) {
       if (!quiet) std::fprintf(stderr, "localize_server: stopped\n");
     }
   }
-  vloc_map_close(map);
   return rc;
 }
 
@@ -906,12 +1058,18 @@ int main(int argc, char** argv) {
   mallopt(M_MMAP_THRESHOLD, 256 * 1024);
 #endif
 
-  CLI::App app{"Localise images sent over HTTP (POST /localize) against a vloc map."};
+  CLI::App app{"Localise images sent over HTTPS or HTTP (POST /localize) against vloc maps."};
   app.set_version_flag("--version", std::to_string(VLOC_VERSION_MAJOR) + "." +
                                         std::to_string(VLOC_VERSION_MINOR) + "." +
                                         std::to_string(VLOC_VERSION_PATCH));
   Args a;
-  app.add_option("--map", a.map, "the .vloc map")->required();
+  app.add_option("--map", a.maps,
+                 "the .vloc map; repeat it to serve several (floors, wings, buildings): each "
+                 "request is localised in all of them, or as its map=N and map_only=1 say, and "
+                 "the answer names the map")
+      ->required();
+  app.add_option("--cert", a.cert, "HTTPS: the server's PEM certificate (chain)");
+  app.add_option("--key", a.key, "HTTPS: the certificate's PEM private key");
   app.add_option("--host", a.host, "address to bind")->capture_default_str();
   app.add_option("--port", a.port, "port (0: any free port)")
       ->capture_default_str()
@@ -950,7 +1108,9 @@ int main(int argc, char** argv) {
   app.add_option("--max-seconds", a.max_seconds, "exit after this long (0: run until SIGINT/SIGTERM)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1e9));
-  app.add_flag("--allow-remote", a.allow_remote, "allow binding an address other than loopback");
+  app.add_flag("--allow-remote", a.allow_remote,
+               "allow plain HTTP on an address other than loopback (behind a proxy that "
+               "terminates TLS); HTTPS needs no flag");
   app.add_option("--solver", a.solver, "pose solver")
       ->capture_default_str()
       ->check(CLI::IsMember({"auto", "pnp", "upright"}));

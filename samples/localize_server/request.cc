@@ -171,6 +171,35 @@ bool HeaderSize(std::string_view b, ImageKind kind, uint32_t* w, uint32_t* h) {
   return false;
 }
 
+bool ParseMapHint(const httplib::Request& req, uint32_t num_maps, vloc_map_hint* hint,
+                  bool* has_hint, RequestError* error) {
+  *hint = vloc_map_hint{};
+  hint->struct_size = sizeof(*hint);
+  *has_hint = false;
+  const std::optional<std::string> map = Param(req, "map");
+  const std::optional<std::string> only = Param(req, "map_only");
+  if (!map) {
+    if (only) return Fail(400, "map_only needs map=N, the index of the map to search", error);
+    return true;
+  }
+  const std::string range = "0 to " + std::to_string(num_maps - 1) + " (the maps in GET /health)";
+  double v = 0;
+  if (!ParseNumber("map", *map, &v, error)) return false;
+  if (v < 0 || v >= double(num_maps) || v != std::floor(v)) {
+    return Fail(400, "map must be a map index, " + range + ", not '" + Quote(*map, 20) + "'",
+                error);
+  }
+  hint->map_index = uint32_t(v);
+  if (only) {
+    if (*only != "0" && *only != "1") {
+      return Fail(400, "map_only must be 0 or 1, not '" + Quote(*only, 20) + "'", error);
+    }
+    hint->only = *only == "1" ? 1 : 0;
+  }
+  *has_hint = true;
+  return true;
+}
+
 bool ParseLocalizeRequest(const httplib::Request& req, const Limits& limits, LocalizeRequest* out,
                           RequestError* error) {
   *out = LocalizeRequest{};
@@ -197,6 +226,7 @@ bool ParseLocalizeRequest(const httplib::Request& req, const Limits& limits, Loc
     return false;
   }
   if (!ParseGravity(req, &out->gravity, &out->has_gravity, error)) return false;
+  if (!ParseMapHint(req, limits.num_maps, &out->map_hint, &out->has_map_hint, error)) return false;
 
   out->kind = Sniff(out->image);
   if (out->kind == ImageKind::kUnknown) {

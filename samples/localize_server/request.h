@@ -20,6 +20,7 @@ enum class ImageKind { kUnknown, kJpeg, kPng };
 struct Limits {
   size_t max_body = 20u << 20;  // bytes of a request body
   uint32_t max_side = 8192;     // pixels a side of the image sent
+  uint32_t num_maps = 1;        // the maps served: a map hint must name one of them
 };
 
 // A request that can go to vloc_localize once the image is decoded.
@@ -34,6 +35,9 @@ struct LocalizeRequest {
   bool intrinsics_from_exif = false;
   bool has_gravity = false;
   vloc_gravity gravity{};
+  // map=N (and map_only=1): search map N first (alone), vloc_localize_with_hint.
+  bool has_map_hint = false;
+  vloc_map_hint map_hint{};
 };
 
 // What is wrong with a request: the HTTP code (400, 413) and a message that
@@ -58,6 +62,11 @@ bool ParseDistortion(const httplib::Request& req, vloc_camera* camera, RequestEr
 // gravity=x,y,z and gravity_kind; *has_gravity is false when absent.
 bool ParseGravity(const httplib::Request& req, vloc_gravity* gravity, bool* has_gravity,
                   RequestError* error);
+
+// map=N, an index below `num_maps`, and map_only=0|1; *has_hint is false
+// when map is absent (map_only alone is an error).
+bool ParseMapHint(const httplib::Request& req, uint32_t num_maps, vloc_map_hint* hint,
+                  bool* has_hint, RequestError* error);
 
 // JPEG or PNG from the first bytes.
 ImageKind Sniff(std::string_view bytes);

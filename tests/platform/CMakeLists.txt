@@ -70,6 +70,16 @@ if(TARGET localize_server)
               --query ${VLOC_DATASETS_DIR}/virtual-gallery/query)
     set_tests_properties(server_load_test PROPERTIES
       FIXTURES_REQUIRED vloc_data_maps SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL ON)
+    # The same over HTTPS (a certificate the test makes with openssl), with a
+    # second map served beside the gallery's (issue 13, part 4).
+    add_test(NAME server_load_test_https
+      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/server_load_test.py
+              --server $<TARGET_FILE:localize_server>
+              --map ${PROJECT_BINARY_DIR}/test_maps/virtual-gallery.vloc
+              --extra-map ${PROJECT_BINARY_DIR}/test_maps/fox.vloc
+              --query ${VLOC_DATASETS_DIR}/virtual-gallery/query --tls)
+    set_tests_properties(server_load_test_https PROPERTIES
+      FIXTURES_REQUIRED vloc_data_maps SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL ON)
   endif()
 endif()
 

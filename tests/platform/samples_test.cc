@@ -191,7 +191,10 @@ TEST_F(ServerProtocol, HealthDescribesTheMapAndLimits) {
   const nlohmann::json j = Parse(r->body);
   ASSERT_TRUE(j.is_object()) << r->body;
   EXPECT_EQ(j["status"], "ok") << r->body;
-  EXPECT_EQ(j["map"]["images"], 6) << r->body;
+  ASSERT_EQ(j["maps"].size(), 1u) << r->body;
+  EXPECT_EQ(j["maps"][0]["images"], 6) << r->body;
+  EXPECT_EQ(j["maps"][0]["index"], 0) << r->body;
+  EXPECT_EQ(j["https"], false) << r->body;
   EXPECT_EQ(j["limits"]["max_body_bytes"], 20971520) << r->body;
   EXPECT_EQ(j["limits"]["max_side"], 8192) << r->body;
 }
@@ -510,6 +513,20 @@ TEST(ServerCommandLine, RefusesNonLoopbackAddressesWithoutAllowRemote) {
       test::RunProcess({kBin + "/localize_server", "--map", "/nonexistent.vloc", "--host", "0.0.0.0"}, 60);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("not a loopback address"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--cert FILE --key FILE"), std::string::npos) << r.err;
+  // HTTPS: both files, readable PEM, a key that belongs to the certificate.
+  const test::ProcessResult half =
+      test::RunProcess({kBin + "/localize_server", "--map", "/nonexistent.vloc", "--cert", "c.pem"}, 60);
+  EXPECT_EQ(half.exit_code, 1);
+  EXPECT_NE(half.err.find("--cert needs --key"), std::string::npos) << half.err;
+  const test::ProcessResult unreadable = test::RunProcess(
+      {kBin + "/localize_server", "--map", "/nonexistent.vloc", "--cert", "/nonexistent/c.pem",
+       "--key", "/nonexistent/k.pem", "--host", "0.0.0.0"},
+      60);
+  EXPECT_EQ(unreadable.exit_code, 1);
+  EXPECT_NE(unreadable.err.find("--cert /nonexistent/c.pem: cannot read a PEM certificate"),
+            std::string::npos)
+      << unreadable.err;
   // Usage errors are exit status 2 (CLI11), --help and --version 0.
   const test::ProcessResult m = test::RunProcess({kBin + "/localize_server"}, 60);
   EXPECT_EQ(m.exit_code, 2);

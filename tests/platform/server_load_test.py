@@ -11,6 +11,14 @@ when the server dies, when its resident memory after the run is more than 20%
 above its resident memory after the warm-up, or when it does not stop on
 SIGTERM. Prints p50/p99 latency per request class.
 
+With --tls the same runs over HTTPS: the test makes a self-signed certificate
+with the openssl command, starts the server with --cert and --key, and every
+client (raw sockets included) speaks TLS and checks the certificate; two more
+request classes then run: plain HTTP to the HTTPS port (must get a plain 400
+that says so) and a client that never starts its handshake (must be dropped
+within the header timeout). With --extra-map the server serves that map too
+(after the gallery's): every valid answer must come from map 0.
+
 Exit 77 (skipped) when the dataset is absent. Python standard library only.
 """
 import argparse
@@ -20,7 +28,9 @@ import math
 import os
 import random
 import signal
+import shutil
 import socket
+import ssl
 import struct
 import subprocess
 import sys
@@ -34,6 +44,13 @@ REQUESTS = 25
 MAX_BODY_MB = 2
 HEADER_TIMEOUT_S = 1.0
 CONNECTIONS = 64
+TLS = None  # the clients' ssl.SSLContext with --tls
+
+
+def connect(port, timeout):
+    """A client socket to the server, over TLS with --tls."""
+    s = socket.create_connection(("127.0.0.1", port), timeout=timeout)
+    return TLS.wrap_socket(s, server_hostname="127.0.0.1") if TLS else s
 
 
 def quat_to_r(qw, qx, qy, qz):
@@ -151,7 +168,7 @@ def raw_exchange(port, chunks, timeout=20.0, pause=0.0):
     """Sends `chunks` (with `pause` seconds between them) on a fresh socket and
     reads until the server closes or a whole response is in. Returns
     (status, body, seconds from the first byte sent to the response)."""
-    s = socket.create_connection(("127.0.0.1", port), timeout=timeout)
+    s = connect(port, timeout)
     t0 = time.monotonic()
     data = b""
     try:
@@ -160,12 +177,12 @@ def raw_exchange(port, chunks, timeout=20.0, pause=0.0):
                 time.sleep(pause)
             try:
                 s.sendall(c)
-            except (BrokenPipeError, ConnectionResetError):
+            except (BrokenPipeError, ConnectionResetError, ssl.SSLError):
                 break  # the server answered and closed early: read what it sent
         while True:
             try:
                 b = s.recv(65536)
-            except ConnectionResetError:
+            except (ConnectionResetError, ssl.SSLError):
                 break
             if not b:
                 break
@@ -198,7 +215,11 @@ class Client:
     def http(self, method, url, body=None, headers=None):
         for attempt in range(2):
             if self.conn is None:
-                self.conn = http.client.HTTPConnection("127.0.0.1", self.port, timeout=120)
+                if TLS:
+                    self.conn = http.client.HTTPSConnection("127.0.0.1", self.port, timeout=120,
+                                                            context=TLS)
+                else:
+                    self.conn = http.client.HTTPConnection("127.0.0.1", self.port, timeout=120)
             try:
                 self.conn.request(method, url, body=body, headers=headers or {})
                 r = self.conn.getresponse()
@@ -207,8 +228,10 @@ class Client:
                     self.conn.close()
                     self.conn = None
                 return r.status, data, r
-            except (http.client.RemoteDisconnected, ConnectionResetError, BrokenPipeError):
+            except (http.client.RemoteDisconnected, ConnectionResetError, BrokenPipeError,
+                    ssl.SSLEOFError, ssl.SSLZeroReturnError):
                 # A keep-alive connection the server closed while idle: retry once, fresh.
+                # (Over TLS, writing to it is an SSLEOFError, Python's broken pipe there.)
                 self.conn.close()
                 self.conn = None
                 if attempt:
@@ -225,6 +248,8 @@ class Client:
             raise Check("%s: not localised: %s" % (q["name"], body[:300]))
         if not isinstance(j.get("confidence_calibrated"), bool):
             raise Check("no confidence_calibrated in %s" % body[:300])
+        if not isinstance(j.get("map"), dict) or j["map"].get("index") != 0:
+            raise Check("%s: answered by map %r, not the gallery's (0)" % (q["name"], j.get("map")))
         r = quat_to_r(j["qw"], j["qx"], j["qy"], j["qz"])
         c = centre(r, [j["tx"], j["ty"], j["tz"]])
         dp = math.dist(c, q["C"])
@@ -279,6 +304,41 @@ class Client:
         if elapsed > HEADER_TIMEOUT_S + 5:
             raise Check("slow sender held %.1f s" % elapsed)
 
+    def plain(self, i):
+        # Plain HTTP to the HTTPS port: a plain-text 400 that says so.
+        s = socket.create_connection(("127.0.0.1", self.port), timeout=20)
+        try:
+            s.sendall(b"GET /health HTTP/1.1\r\nHost: x\r\n\r\n")
+            data = b""
+            while True:
+                b = s.recv(65536)
+                if not b:
+                    break
+                data += b
+        except ConnectionResetError:
+            pass
+        finally:
+            s.close()
+        head, _, body = data.partition(b"\r\n\r\n")
+        if not head.startswith(b"HTTP/1.1 400"):
+            raise Check("plain HTTP to the HTTPS port: %r" % data[:200])
+        expect_error(400, body.decode("utf-8", "replace"), 400, "serves HTTPS")
+
+    def silent(self, i):
+        # A TCP connection that never starts its TLS handshake: dropped in time.
+        s = socket.create_connection(("127.0.0.1", self.port), timeout=30)
+        t0 = time.monotonic()
+        try:
+            while s.recv(4096):
+                pass
+        except ConnectionResetError:
+            pass
+        finally:
+            s.close()
+        elapsed = time.monotonic() - t0
+        if elapsed > HEADER_TIMEOUT_S + 5:
+            raise Check("a client without a handshake held its connection %.1f s" % elapsed)
+
     def run(self, plan):
         for i, kind in enumerate(plan):
             t0 = time.monotonic()
@@ -310,6 +370,8 @@ def plan_for(index, n):
     # At least one valid image per client; the rest a fixed mix, shuffled per client.
     kinds = (["valid"] * 2 + ["noise"] * 4 + ["health"] * 6 + ["bad_params"] * 3 +
              ["malformed"] * 4 + ["oversized"] * 3 + ["slow"] * 3)
+    if TLS:  # two of the health requests become the HTTPS-only classes
+        kinds = kinds[:2 + 4 + 4] + ["plain", "silent"] + kinds[2 + 4 + 6:]
     kinds = (kinds * (n // len(kinds) + 1))[:n]
     rnd = random.Random(1000 + index)
     rnd.shuffle(kinds)
@@ -338,6 +400,8 @@ def main():
     ap.add_argument("--map", required=True)
     ap.add_argument("--query", required=True)
     ap.add_argument("--max-image-size", default="960")
+    ap.add_argument("--tls", action="store_true", help="over HTTPS, with a certificate made here")
+    ap.add_argument("--extra-map", help="a second map for the server, after the gallery's")
     a = ap.parse_args()
     if not os.path.isdir(a.query):
         print("server_load_test: %s is absent; skipped" % a.query)
@@ -350,7 +414,27 @@ def main():
 
     tmp = tempfile.mkdtemp(prefix="vloc_load_")
     port_file = os.path.join(tmp, "port")
-    proc = subprocess.Popen([a.server, "--map", a.map, "--port", "0", "--port-file", port_file,
+    extra = []
+    if a.extra_map:
+        if not os.path.isfile(a.extra_map):
+            print("server_load_test: the build_test_maps fixture did not build %s" % a.extra_map)
+            return 1
+        extra += ["--map", a.extra_map]
+    if a.tls:
+        global TLS
+        if not shutil.which("openssl"):
+            print("server_load_test: --tls needs the openssl command (apt-get install openssl)")
+            return 1
+        cert, key = os.path.join(tmp, "cert.pem"), os.path.join(tmp, "key.pem")
+        subprocess.run(["openssl", "req", "-x509", "-newkey", "ec", "-pkeyopt",
+                        "ec_paramgen_curve:prime256v1", "-nodes", "-subj", "/CN=localhost",
+                        "-addext", "subjectAltName=IP:127.0.0.1,DNS:localhost", "-days", "2",
+                        "-keyout", key, "-out", cert], check=True, capture_output=True)
+        TLS = ssl.SSLContext(ssl.PROTOCOL_TLS_CLIENT)
+        TLS.load_verify_locations(cert)
+        extra += ["--cert", cert, "--key", key]
+        print("server_load_test: over HTTPS, certificate %s" % cert)
+    proc = subprocess.Popen([a.server, "--map", a.map] + extra + ["--port", "0", "--port-file", port_file,
                              "--threads", "2", "--connections", str(CONNECTIONS), "--quiet",
                              "--max-body-mb", str(MAX_BODY_MB), "--max-image-size", a.max_image_size,
                              "--header-timeout", str(HEADER_TIMEOUT_S), "--read-timeout", "1",
@@ -377,7 +461,7 @@ def main():
         # stack and malloc arena exist before the measurement.
         held = []
         for _ in range(CONNECTIONS):
-            s = socket.create_connection(("127.0.0.1", port), timeout=20)
+            s = connect(port, 20)
             s.sendall(b"GET /health HTTP/1.1\r\nHost: x\r\n")
             held.append(s)
         time.sleep(0.3)

@@ -97,6 +97,41 @@ TEST(ServerRequest, DistortionAndGravity) {
   EXPECT_EQ(q.gravity.kind, VLOC_GRAVITY_DIRECTION);
 }
 
+// map=N and map_only: the hint for a server on several maps, checked against
+// the number of maps served.
+TEST(ServerRequest, MapHintNamesOneOfTheMapsServed) {
+  Limits three;
+  three.num_maps = 3;
+  LocalizeRequest q;
+  RequestError e;
+  const std::string png = PngHeader(320, 240);
+  ASSERT_TRUE(ParseLocalizeRequest(Raw(png, kIntrinsics), three, &q, &e)) << e.message;
+  EXPECT_FALSE(q.has_map_hint);
+  ASSERT_TRUE(ParseLocalizeRequest(Raw(png, With(kIntrinsics, "map", "2")), three, &q, &e))
+      << e.message;
+  ASSERT_TRUE(q.has_map_hint);
+  EXPECT_EQ(q.map_hint.struct_size, sizeof(vloc_map_hint));
+  EXPECT_EQ(q.map_hint.map_index, 2u);
+  EXPECT_EQ(q.map_hint.only, 0u);
+  ASSERT_TRUE(ParseLocalizeRequest(
+      Raw(png, With(With(kIntrinsics, "map", "1"), "map_only", "1")), three, &q, &e))
+      << e.message;
+  EXPECT_EQ(q.map_hint.map_index, 1u);
+  EXPECT_EQ(q.map_hint.only, 1u);
+  for (const char* bad : {"3", "-1", "1.5", "x", "4294967296"}) {
+    ASSERT_FALSE(ParseLocalizeRequest(Raw(png, With(kIntrinsics, "map", bad)), three, &q, &e))
+        << bad;
+    EXPECT_EQ(e.http_status, 400);
+    EXPECT_NE(e.message.find("map"), std::string::npos) << e.message;
+  }
+  ASSERT_FALSE(ParseLocalizeRequest(Raw(png, With(kIntrinsics, "map", "3")), three, &q, &e));
+  EXPECT_NE(e.message.find("0 to 2"), std::string::npos) << e.message;
+  ExpectRefused(Raw(png, With(kIntrinsics, "map_only", "1")), 400, "map_only needs map=N");
+  ExpectRefused(Raw(png, With(With(kIntrinsics, "map", "0"), "map_only", "yes")), 400,
+                "map_only must be 0 or 1");
+  ExpectRefused(Raw(png, With(kIntrinsics, "map", "1")), 400, "0 to 0");  // one map served
+}
+
 TEST(ServerRequest, BadParametersSayWhatToSend) {
   const std::string png = PngHeader(320, 240);
   httplib::Params p = kIntrinsics;
