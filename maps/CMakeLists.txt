@@ -9,7 +9,7 @@
 #             since libvloc's reader needs its generated header)
 vloc_add_offline_library(vloc_maps
   SOURCES mapping/api_glue.cc mapping/calibrate.cc mapping/kapture.cc mapping/colmap_binary.cc
-          mapping/photo.cc mapping/map_builder.cc mapping/text_fields.cc mapping/trajectory_input.cc
+          mapping/photo.cc mapping/panorama.cc mapping/map_builder.cc mapping/text_fields.cc mapping/trajectory_input.cc
           mapping/sift_store.cc
           mapping/map_writer.cc mapping/kd_forest_builder.cc mapping/confidence_training.cc
           util/atomic_file.cc util/progress.cc util/memory.cc

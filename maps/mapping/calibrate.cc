@@ -1,4 +1,5 @@
 #include "mapping/calibrate.h"
+#include "mapping/panorama.h"
 #include "mapping/photo.h"
 #include "mapping/confidence_training.h"
 
@@ -131,6 +132,15 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
     Localizer& loc = *locs[worker];
     std::vector<char> excluded(map.num_images(), 0);
     excluded[index_of.at(im.name)] = 1;
+    // A panorama's cutout: its sibling cutouts are the same capture (half of
+    // each neighbour's view is its own), which no app's query ever has.
+    if (im.panorama >= 0) {
+      for (const PosedImage& other : mapping.images) {
+        if (other.panorama != im.panorama) continue;
+        auto it = index_of.find(other.name);
+        if (it != index_of.end()) excluded[it->second] = 1;
+      }
+    }
     // Its near-duplicates too: a dense log's next frames are closer to it than
     // an app's queries will be to any mapping image, and would teach the model
     // that a right pose needs their inlier counts.
@@ -146,7 +156,7 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
       }
     }
     loc.SetExcludedImages(excluded);
-    cv::Mat bgr = ReadImagePixels(im.path);
+    cv::Mat bgr = ReadPosedImagePixels(im, /*gray=*/false);
     if (bgr.empty()) throw Error(StatusCode::kIo, "cannot read " + im.path);
     cv::Mat mirrored, shuffled, cropped;
     cv::flip(bgr, mirrored, 1);

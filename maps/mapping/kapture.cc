@@ -603,6 +603,7 @@ bool ParseCameraModel(const std::string& name, const std::vector<double>& params
       {"SIMPLE_RADIAL", CameraModelType::kSimpleRadial, 4, "f cx cy k"},
       {"RADIAL", CameraModelType::kRadial, 5, "f cx cy k1 k2"},
       {"OPENCV", CameraModelType::kOpenCV, 8, "fx fy cx cy k1 k2 p1 p2"},
+      {"EQUIRECTANGULAR", CameraModelType::kEquirectangular, 0, "none: width and height only"},
   };
   std::string dummy;
   if (!error) error = &dummy;
@@ -613,8 +614,8 @@ bool ParseCameraModel(const std::string& name, const std::vector<double>& params
   }
   if (!spec) {
     *error = "unknown camera model " + Quote(name) +
-             "; use one of SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV "
-             "(undistort the images first for other models)";
+             "; use one of SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV, "
+             "EQUIRECTANGULAR (undistort the images first for other models)";
     return false;
   }
   if (params.size() != spec->count) {
@@ -638,6 +639,15 @@ bool ParseCameraModel(const std::string& name, const std::vector<double>& params
   c.width = width;
   c.height = height;
   c.params = params;
+  if (c.IsPanorama()) {
+    if (width != 2 * height) {
+      *error = "an EQUIRECTANGULAR panorama is 360 x 180 degrees: its width must be twice its "
+               "height (got " + std::to_string(width) + " x " + std::to_string(height) + ")";
+      return false;
+    }
+    if (camera) *camera = c;
+    return true;
+  }
   if (!(c.fx() > 0.0) || !(c.fy() > 0.0)) {
     *error = std::string(spec->name) + " focal length must be positive (" + spec->order +
              "); fix the parameter list";

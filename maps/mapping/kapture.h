@@ -16,7 +16,11 @@
 namespace vloc {
 
 // The camera models both formats share (COLMAP's names and parameter order).
-enum class CameraModelType { kSimplePinhole, kPinhole, kSimpleRadial, kRadial, kOpenCV };
+// EQUIRECTANGULAR (vloc's own name: kapture has no panorama model) is a
+// 360 x 180 degree panorama, width x height with no parameters; the map builder
+// cuts it into perspective views (mapping/panorama.h).
+enum class CameraModelType { kSimplePinhole, kPinhole, kSimpleRadial, kRadial, kOpenCV,
+                             kEquirectangular };
 
 struct CameraIntrinsics {
   CameraModelType model = CameraModelType::kPinhole;
@@ -30,6 +34,7 @@ struct CameraIntrinsics {
   // OPENCV-order coefficients (k1, k2, p1, p2); zeros for models without them.
   Eigen::Vector4d Distortion() const;
   bool HasDistortion() const;
+  bool IsPanorama() const { return model == CameraModelType::kEquirectangular; }
   // Pixel of the distorted camera -> pixel of the pinhole (fx, fy, cx, cy) with
   // the distortion removed (iterative inversion, exact to < 1e-6 px).
   Eigen::Vector2d Undistort(const Eigen::Vector2d& px) const;
@@ -56,6 +61,13 @@ struct PosedImage {
   CameraIntrinsics camera;
   bool has_pose = false;
   Pose pose;  // world to camera; rigs already composed
+  // A perspective cutout of a panorama (ExpandPanoramas): `path` is the
+  // panorama's file, `panorama` its index among the dataset's panoramas
+  // (-1: not a cutout), `cutout` which view (mapping/panorama.h), and
+  // `panorama_width` x `panorama_height` its size.
+  int32_t panorama = -1;
+  int32_t cutout = -1;
+  uint32_t panorama_width = 0, panorama_height = 0;
 };
 
 struct ImageDataset {

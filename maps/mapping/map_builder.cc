@@ -1,4 +1,5 @@
 #include "mapping/map_builder.h"
+#include "mapping/panorama.h"
 #include "mapping/photo.h"
 #include "vloc/vloc.h"  // vloc_status codes (until this moves out of sdk/src)
 
@@ -236,6 +237,12 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
     for (const PosedImage& im : ds.images) {
       worst = std::max(worst, double(PerThreadBuildBytes(im.camera.width, im.camera.height,
                                                          opt.max_image_size)));
+      // A cutout's thread also holds its decoded panorama (grey, one byte a pixel).
+      if (im.cutout >= 0) {
+        worst = std::max(worst, double(PerThreadBuildBytes(im.camera.width, im.camera.height,
+                                                           opt.max_image_size)) +
+                                    double(im.panorama_width) * im.panorama_height);
+      }
     }
     const uint64_t need = kBuildBaseBytes + uint64_t(worst);
     if (need > budget / 2) {
@@ -283,12 +290,16 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
     Progress progress("features", N, opt.quiet);
     ParallelFor(N, threads, [&](size_t i) {
       const PosedImage& im = ds.images[i];
-      cv::Mat gray = ReadImagePixels(im.path, /*gray=*/true);
+      std::string why;
+      cv::Mat gray = ReadPosedImagePixels(im, /*gray=*/true, &why);
+      if (gray.empty() && !why.empty()) throw Error(StatusCode::kInvalidArgument, why);
       if (gray.empty()) {
         throw Error(StatusCode::kIo, "cannot read image '" + im.path + "' (missing or not an image)");
       }
-      const Status size = CheckImageSize(im.path, gray.cols, gray.rows, im.camera, im.sensor_id);
-      if (!size.ok()) throw Error(size.code, size.message);
+      if (im.cutout < 0) {
+        const Status size = CheckImageSize(im.path, gray.cols, gray.rows, im.camera, im.sensor_id);
+        if (!size.ok()) throw Error(size.code, size.message);
+      }
       if (opt.gravity_known) {
         const Camera K{im.camera.fx(), im.camera.fy(), im.camera.cx(), im.camera.cy()};
         world_dirs[i] = DetectWorldHorizontalDirections(gray, K, im.pose.R, opt.gravity_world.normalized());
@@ -346,8 +357,11 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
       const Eigen::Vector3d ci = feats[i].pose.Centre();
       const Eigen::Vector3d zi = feats[i].pose.R.row(2).transpose();
       std::vector<std::pair<double, uint32_t>> cand;
+      const int32_t pano_i = ds.images[i].panorama;
       for (uint32_t j = 0; j < N; ++j) {
         if (j == i) continue;
+        // Two cutouts of one panorama share a centre: no baseline to triangulate.
+        if (pano_i >= 0 && ds.images[j].panorama == pano_i) continue;
         const Eigen::Vector3d zj = feats[j].pose.R.row(2).transpose();
         if (zi.dot(zj) < cos_max) continue;
         cand.emplace_back((feats[j].pose.Centre() - ci).norm(), j);

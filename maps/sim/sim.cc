@@ -207,6 +207,76 @@ std::vector<RigFrame> MappingWalk(const World& world, int frames, uint64_t seed)
   return out;
 }
 
+std::vector<PanoramaStation> PanoramaStations(const World& world,
+                                              const std::vector<RigFrame>& frames, uint64_t seed) {
+  std::vector<PanoramaStation> out;
+  Rng r(Mix(seed, 0x9A40));
+  int floor = -1;
+  double next = 0;
+  for (const RigFrame& f : frames) {
+    if (f.floor != floor) {  // a level's first frame is a station
+      floor = f.floor;
+      next = f.route_s;
+    }
+    if (f.route_s < next) continue;
+    PanoramaStation st;
+    st.timestamp = int64_t(out.size());
+    st.floor = f.floor;
+    const Vector3d centre(f.position.x(), world.layout.FloorY(f.floor) - 1.6, f.position.y());
+    st.world_to_panorama = RoundTripPose(CameraToWorld(Base(f.heading), centre), nullptr);
+    out.push_back(st);
+    next = f.route_s + r.Uniform(2.0, 3.0);
+  }
+  return out;
+}
+
+cv::Mat RenderPanorama(const Renderer& renderer, int width, const Pose& pose) {
+  const int height = width / 2;
+  const int side = std::max(16, int(std::lround(0.3 * width)));
+  PinholeCamera face;
+  face.width = face.height = side;
+  face.fx = face.fy = 0.5 * side;  // 90 degrees
+  face.cx = face.cy = 0.5 * (side - 1);
+  // Face k looks along its rotation's z: front, right, back, left, up, down.
+  const Matrix3d to_panorama[6] = {Matrix3d::Identity(), Ry(0.5 * kPi), Ry(kPi),
+                                   Ry(-0.5 * kPi),       Rx(0.5 * kPi), Rx(-0.5 * kPi)};
+  cv::Mat faces[6];
+  for (int k = 0; k < 6; ++k) {
+    Pose p;
+    p.R = to_panorama[k].transpose() * pose.R;
+    p.t = to_panorama[k].transpose() * pose.t;
+    RenderResult rr;
+    renderer.Render(face, p, {}, RenderOptions(), &rr);
+    faces[k] = rr.colour;
+  }
+  cv::Mat out(height, width, CV_32FC3);
+  for (int v = 0; v < height; ++v) {
+    const double lat = 0.5 * kPi - kPi * (v + 0.5) / height;
+    cv::Vec3f* row = out.ptr<cv::Vec3f>(v);
+    for (int u = 0; u < width; ++u) {
+      const double lon = 2 * kPi * (u + 0.5) / width - kPi;
+      const Vector3d d(std::cos(lat) * std::sin(lon), -std::sin(lat), std::cos(lat) * std::cos(lon));
+      int best = 0;
+      double best_z = -2;
+      for (int k = 0; k < 6; ++k) {
+        const double z = to_panorama[k].col(2).dot(d);
+        if (z > best_z) best_z = z, best = k;
+      }
+      const Vector3d q = to_panorama[best].transpose() * d;
+      const double x = std::clamp(face.fx * q.x() / q.z() + face.cx, 0.0, side - 1.0);
+      const double y = std::clamp(face.fy * q.y() / q.z() + face.cy, 0.0, side - 1.0);
+      const int x0 = std::min(int(x), side - 2), y0 = std::min(int(y), side - 2);
+      const float ax = float(x - x0), ay = float(y - y0);
+      const cv::Mat& f = faces[best];
+      const cv::Vec3f* r0 = f.ptr<cv::Vec3f>(y0);
+      const cv::Vec3f* r1 = f.ptr<cv::Vec3f>(y0 + 1);
+      row[u] = (r0[x0] * (1 - ax) + r0[x0 + 1] * ax) * (1 - ay) +
+               (r1[x0] * (1 - ax) + r1[x0 + 1] * ax) * ay;
+    }
+  }
+  return out;
+}
+
 Pose RigToCamera(int camera) {
   const double yaw = (camera == 0 ? -45.0 : 45.0) * kDeg;
   const Vector3d centre_in_rig(camera == 0 ? -0.1 : 0.1, 0, 0);
@@ -1653,6 +1723,11 @@ Status Generate(const SimOptions& o, SimReport* report) {
       o.query_width < 16 || o.query_height < 16 || o.query_width > 8192 || o.query_height > 8192) {
     return Fail(VLOC_ERROR_INVALID_ARGUMENT, "image sizes must be between 16 and 8192 pixels");
   }
+  if (o.panoramas && (o.panorama_width < 96 || o.panorama_width > 8192 || o.panorama_width % 6)) {
+    return Fail(VLOC_ERROR_INVALID_ARGUMENT,
+                "the panorama width must be a multiple of 6 between 96 and 8192 pixels (the map "
+                "builder cuts 60-degree views of width / 6 pixels)");
+  }
   if (!(o.spacing >= 0.1 && o.spacing <= 0.5)) {
     return Fail(VLOC_ERROR_INVALID_ARGUMENT, "the frame spacing must be between 0.1 and 0.5 m");
   }
@@ -1710,8 +1785,30 @@ Status Generate(const SimOptions& o, SimReport* report) {
   const std::string mdir = o.out_dir + "/mapping", qdir = o.out_dir + "/query",
                     hdir = o.out_dir + "/query_hard", sdir = o.out_dir + "/query_seq";
   const PinholeCamera mcam = MappingCamera(o);
+  const std::vector<PanoramaStation> stations =
+      o.panoramas ? PanoramaStations(world, frames, Mix(o.seed, 0x9A40)) : std::vector<PanoramaStation>();
   // Mapping text files.
-  {
+  if (o.panoramas) {
+    std::string sensors =
+        kHeader + std::string("# sensor_id, name, sensor_type, [sensor_params]+\n") +
+        Format("tripod, tripod panorama, camera, EQUIRECTANGULAR, %d, %d\n", o.panorama_width,
+               o.panorama_width / 2);
+    std::string traj =
+        kHeader + std::string("# timestamp, device_id, qw, qx, qy, qz, tx, ty, tz\n");
+    std::string records = kHeader + std::string("# timestamp, device_id, image_path\n");
+    for (const PanoramaStation& p : stations) {
+      std::string text;
+      RoundTripPose(p.world_to_panorama, &text);
+      traj += std::to_string(p.timestamp) + ", tripod, " + text + "\n";
+      records += std::to_string(p.timestamp) + ", tripod, tripod/" + Frame6(p.timestamp) + ".jpg\n";
+    }
+    for (const auto& [name, text] :
+         {std::make_pair("sensors.txt", sensors), std::make_pair("trajectories.txt", traj),
+          std::make_pair("records_camera.txt", records)}) {
+      st = WriteText(mdir + "/sensors/" + name, text);
+      if (!st.ok()) return st;
+    }
+  } else {
     std::string sensors =
         kHeader + std::string("# sensor_id, name, sensor_type, [sensor_params]+\n");
     for (int c = 0; c < 2; ++c)
@@ -1802,8 +1899,32 @@ Status Generate(const SimOptions& o, SimReport* report) {
     }
   };
 
-  // Mapping images.
-  {
+  // Mapping images: the panoramas, one station at a time (each renders six
+  // faces), or the rig's images.
+  if (o.panoramas) {
+    rep.panoramas = rep.mapping_images = int(stations.size());
+    Progress progress("panoramas", stations.size(), o.quiet);
+    ParallelFor(stations.size(), o.threads, [&](size_t i) {
+      const double t0 = ThreadCpuMs();
+      const cv::Mat colour = RenderPanorama(renderer, o.panorama_width, stations[i].world_to_panorama);
+      const double ms = ThreadCpuMs() - t0;
+      ImageResponse resp;
+      Rng r(Mix(o.seed, 0x4A9, i));
+      resp.gain = r.Uniform(0.95, 1.05);
+      resp.blur_sigma = 0.6;
+      resp.noise_sigma = 1.0;
+      resp.seed = Mix(o.seed, 0x1A6E, i);
+      save(mdir + "/sensors/records_data/tripod/" + Frame6(stations[i].timestamp) + ".jpg",
+           std::string(), Develop(colour, resp), cv::Mat());
+      {
+        std::lock_guard<std::mutex> lock(time_mu);
+        render_ms += ms;
+      }
+      progress.Advance();
+    });
+    progress.Finish();
+    rep.render_ms_mapping = stations.empty() ? 0 : render_ms / stations.size();
+  } else {
     const Pose rig[2] = {RigToCamera(0), RigToCamera(1)};
     std::vector<std::pair<size_t, int>> jobs;
     for (size_t f = 0; f < frames.size(); ++f)

@@ -96,12 +96,20 @@ struct SimOptions {
   int sequence_width = 1280, sequence_height = 720;  // landscape (focal 0.8 x the longer side)
   bool sequence_portrait = false;                    // the whole sequence held upright
   uint64_t sequence_seed = 0;                        // 0: the dataset's seed
+  // mapping/ as equirectangular panoramas (kapture camera EQUIRECTANGULAR,
+  // width x width/2) from a levelled tripod at 1.6 m every 2 to 3 m along the
+  // mapping walk, facing the walking direction, instead of the backpack's
+  // images (PanoramaStations); no depth maps. The walk, and so query/,
+  // query_hard/ and query_seq/, are the same bytes as without it.
+  bool panoramas = false;
+  int panorama_width = 3840;  // a multiple of 6 (the map builder's cutouts), 96 to 8192
 };
 
 struct SimReport {
   std::string world;  // World::Describe()
   MallLayout layout;
   int mapping_images = 0, rig_frames = 0, queries = 0;
+  int panoramas = 0;  // with SimOptions::panoramas: mapping_images is this
   int head_on = 0, oblique = 0, free_view = 0, occluded = 0;
   int hard_frames = 0;
   int hard_per_kind[5] = {0, 0, 0, 0, 0};  // by HardKind
@@ -130,6 +138,22 @@ struct RigFrame {
   Eigen::Vector2d heading = Eigen::Vector2d::UnitX();  // walking direction, unit
   double route_s = 0;  // arc length along walk_paths[floor]
 };
+
+// A tripod station of the panorama mapping: world to panorama camera
+// (kapture's axes, z along the walking direction, level).
+struct PanoramaStation {
+  int64_t timestamp = 0;
+  int floor = 0;
+  Pose world_to_panorama;
+};
+// A station every 2 to 3 m (uniform, from `seed`) along each level's rig
+// frames, the first at the level's first frame.
+std::vector<PanoramaStation> PanoramaStations(const World& world,
+                                              const std::vector<RigFrame>& frames, uint64_t seed);
+// The world seen from `pose` as a `width` x width/2 equirectangular
+// panorama (CV_32FC3, mapping/panorama.h's conventions), resampled
+// bilinearly from six cube faces of 0.3 x width pixels a side.
+cv::Mat RenderPanorama(const Renderer& renderer, int width, const Pose& pose);
 
 // `frames` rig frames along World::walk_paths, spread over the levels in
 // proportion to their route lengths, evenly over each route but at most 0.5 m

@@ -80,6 +80,13 @@ int Run(int argc, char** argv) {
   app.add_option("--threads", o.threads, "Images rendered in parallel (0: all cores)")
       ->check(tools::IntRange(0, 1024));
   app.add_flag("--no-depth", no_depth, "Skip the depth maps");
+  app.add_flag("--panoramas", o.panoramas,
+               "Map from equirectangular panoramas (kapture camera EQUIRECTANGULAR): a levelled "
+               "tripod at 1.6 m every 2 to 3 m along the mapping walk instead of the backpack's "
+               "images (no depth maps); the queries are the same as without it");
+  app.add_option("--panorama-width", o.panorama_width,
+                 "Panorama width in pixels, a multiple of 6 (height: half of it)")
+      ->check(tools::IntRange(96, 8192));
   app.add_flag("--quiet", o.quiet, "No progress on stderr");
   return tools::RunMain(&app, argc, argv, [&] {
   o.depth = !no_depth;
@@ -92,8 +99,14 @@ int Run(int argc, char** argv) {
   std::printf("vloc-sim: wrote %s (seed %llu)\n", o.out_dir.c_str(),
               static_cast<unsigned long long>(o.seed));
   std::printf("  world      %s\n", r.world.c_str());
-  std::printf("  mapping    %d images (%d rig frames x 2 cameras, %dx%d), walk route %.1f m\n",
-              r.mapping_images, r.rig_frames, o.map_width, o.map_height, r.walk_m);
+  if (o.panoramas) {
+    std::printf("  mapping    %d panoramas (%dx%d, a tripod every 2 to 3 m of the %d rig frames' "
+                "route), walk route %.1f m\n",
+                r.panoramas, o.panorama_width, o.panorama_width / 2, r.rig_frames, r.walk_m);
+  } else {
+    std::printf("  mapping    %d images (%d rig frames x 2 cameras, %dx%d), walk route %.1f m\n",
+                r.mapping_images, r.rig_frames, o.map_width, o.map_height, r.walk_m);
+  }
   const sim::PinholeCamera qc = sim::QueryCamera(o, false);
   std::printf(
       "  query      %d images (%dx%d and %dx%d): %d head-on, %d oblique, %d free, %d with people\n",

@@ -16,6 +16,7 @@
 #include "mapping/map_writer.h"
 #include "mapping/kapture.h"
 #include "mapping/map_builder.h"
+#include "mapping/panorama.h"
 #include "mapping/trajectory_input.h"
 #include "mapping/api_glue.h"
 #include "mapping/calibrate.h"
@@ -178,6 +179,7 @@ int CalibrateCommand(const CalibrateArgs& args) {
   const std::string dir = ResolveKaptureSplit(args.kapture, "mapping");
   ImageDataset ds;
   st = ReadKapture(dir, true, &ds);
+  if (st.ok()) st = ExpandPanoramas(&ds);  // the map holds the cutouts, as built
   if (!st.ok()) return Fail(st.message);
   const std::string out = args.out.empty() ? path : args.out;
   AtomicFile out_file;  // opened first: an unusable --out fails before the work
@@ -340,6 +342,16 @@ int Build(const BuildArgs& args) {
                 "POSES --images DIR --camera SPEC (see vloc-map build --help)");
   }
   if (!st.ok()) return Fail(st.message);
+  {
+    size_t panoramas = 0;
+    st = ExpandPanoramas(&ds, &panoramas);
+    if (!st.ok()) return Fail(st.message);
+    if (panoramas > 0 && !opt.quiet) {
+      std::fprintf(stderr, "%zu EQUIRECTANGULAR panoramas cut into %zu perspective views (%d "
+                   "each: 12 yaws x pitches -30, 0, +30, 60 deg field of view)\n",
+                   panoramas, panoramas * kCutoutsPerPanorama, kCutoutsPerPanorama);
+    }
+  }
   if (!args.subsample.empty()) {
     double metres = 0, degrees = 15;
     char extra = 0;

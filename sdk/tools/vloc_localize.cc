@@ -459,6 +459,12 @@ int Run(const LocalizeArgs& args) {
   ImageDataset ds;
   Status st = ReadKapture(qdir, /*require_poses=*/false, &ds);
   if (!st.ok()) return Fail(st.message);
+  for (const PosedImage& im : ds.images) {
+    if (im.camera.IsPanorama()) {
+      return Fail(im.name + " is an EQUIRECTANGULAR panorama: vloc localises perspective camera "
+                  "frames (map panoramas with vloc-map build; query with a phone's frames)");
+    }
+  }
 
   char msg[512];
   vloc_status s = VLOC_OK;

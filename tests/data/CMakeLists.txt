@@ -21,6 +21,13 @@ add_test(NAME sim_end_to_end
           ${PROJECT_BINARY_DIR}/sim_end_to_end ${CMAKE_CURRENT_SOURCE_DIR}/golden/mall-seed3.txt)
 set_tests_properties(sim_end_to_end PROPERTIES TIMEOUT 900)
 
+# A mall mapped from panoramas (vloc-sim --panoramas), its phone queries
+# against the ground truth: at least 95% within (0.25 m, 2 deg).
+add_test(NAME sim_panoramas
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sim_panoramas.sh ${PROJECT_BINARY_DIR}/bin
+          ${PROJECT_BINARY_DIR}/sim_panoramas)
+set_tests_properties(sim_panoramas PROPERTIES TIMEOUT 900)
+
 # vloc-sim's hard frames (blur, dark, mostly one textureless surface), end to
 # end against ground truth: no pose more than 1 m off, and a recall floor.
 add_test(NAME sim_hard_frames
