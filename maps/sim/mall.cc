@@ -217,6 +217,14 @@ struct Chain {
   TextureRef sign;
 };
 
+// The look-alike chain's front: every texture and place fixed, so that each
+// branch is the same picture (MallLayout::look_alike).
+struct LookAlikeFront {
+  Chain chain;
+  TextureRef window[2], fascia, poster;
+  int door = 0;
+};
+
 class Builder {
  public:
   Builder(const MallLayout& layout, uint64_t seed, World* world)
@@ -358,6 +366,43 @@ class Builder {
       shared_.insert(c.sign.get());
       chains_.push_back(c);
     }
+    if (L_.look_alike > 0) MakeLookAlike();
+  }
+
+  // From a stream of its own, so the rest of the mall draws what it drew
+  // without look-alikes.
+  void MakeLookAlike() {
+    Rng r(Mix(seed_, 0x100CA1));
+    uint64_t k = 0;
+    auto tex = [&](TextureKind kind, double w_m, double h_m, double ppm, int style,
+                   std::string text = "", std::string text2 = "") {
+      TextureSpec s;
+      s.kind = kind;
+      s.seed = Mix(seed_, 0x100CA2, k++);
+      s.width = std::max(2, int(std::lround(w_m * ppm)));
+      s.height = std::max(2, int(std::lround(h_m * ppm)));
+      s.px_per_m = ppm;
+      s.style = style;
+      s.text = std::move(text);
+      s.text2 = std::move(text2);
+      TextureRef t = MakeTexture(std::move(s));
+      shared_.insert(t.get());
+      return t;
+    };
+    LookAlikeFront& la = look_alike_;
+    la.chain.name = RandomStoreName(r);
+    la.chain.category = r.Int(kNumCategories);
+    la.chain.tagline = CategoryTagline(la.chain.category, r);
+    la.chain.sign_w = 3.0;
+    la.chain.sign_h = 0.65;
+    la.chain.sign = tex(TextureKind::kSign, la.chain.sign_w, la.chain.sign_h, 200,
+                        la.chain.category, la.chain.name, la.chain.tagline);
+    const double W = kLookAlikeWidth, door_w = 1.8, side = 0.5 * (W - door_w);
+    la.window[0] = tex(TextureKind::kWindow, side, 2.6, 180, la.chain.category);
+    la.window[1] = tex(TextureKind::kWindow, side, 2.6, 180, la.chain.category);
+    la.fascia = tex(TextureKind::kFascia, W, L_.ceiling_height - 2.6, 100, 0);
+    la.poster = tex(TextureKind::kPoster, 0.7, 1.0, 150, r.Int(0, 1079), "NEW SEASON", "");
+    la.door = r.Int(3);
   }
 
   void Corridors() {
@@ -501,16 +546,79 @@ class Builder {
     double sum = 0;
     for (double& x : weights) sum += (x = r.Uniform(0.75, 1.25));
     const double usable = len - (count - 1) * pillar;
+    // Look-alike branches take their fixed width; the others share the rest.
+    std::vector<char> la(static_cast<size_t>(count), 0);
+    int chosen = 0;
+    double la_sum = 0, other_sum = sum;
+    for (int i = 0; i < count && L_.look_alike > 0; ++i) {
+      if (look_alikes_made_ + chosen >= L_.look_alike) break;
+      if (stores_since_look_alike_ + i < kLookAlikeGap) continue;  // too near the last one
+      const int others = count - chosen - 1;
+      // Another store of the run takes up what the fixed width leaves.
+      if (others <= 0 || (usable - la_sum - kLookAlikeWidth) / others < 3.2) continue;
+      la[size_t(i)] = 1;
+      ++chosen;
+      la_sum += kLookAlikeWidth;
+      other_sum -= weights[size_t(i)];
+      stores_since_look_alike_ = -i - 1;  // so that store j of this run is j - i - 1 after it
+    }
     double s = 0;
     for (int i = 0; i < count; ++i) {
-      const double width = usable * weights[size_t(i)] / sum;
-      AddStore(S, e, n, s, s + width, f);
+      const double width = la[size_t(i)] ? kLookAlikeWidth
+                           : la_sum > 0  ? (usable - la_sum) * weights[size_t(i)] / other_sum
+                                         : usable * weights[size_t(i)] / sum;
+      if (la[size_t(i)]) {
+        AddLookAlike(S, e, n, s, s + width, f);
+      } else {
+        AddStore(S, e, n, s, s + width, f);
+      }
       s += width;
       if (i + 1 < count) {
         AddPillar(S, e, n, s, f, r);
         s += pillar;
       }
     }
+    if (L_.look_alike > 0) stores_since_look_alike_ += count;
+  }
+
+  // A branch of the look-alike chain over [s0, s1] (kLookAlikeWidth wide):
+  // LookAlikeFront's door in the middle, its two windows, a poster in the left
+  // window, its fascia and its sign centred above. Its textures are shared, so
+  // its quads are marked repeated: features on them are ambiguous by design.
+  void AddLookAlike(const Vector2d& S, const Vector2d& e, const Vector2d& n, double s0, double s1,
+                    int f) {
+    auto P = [&](double x) -> Vector2d { return S + x * e; };
+    const LookAlikeFront& la = look_alike_;
+    const double H = L_.ceiling_height, front = 2.6, door_w = 1.8;
+    Store st;
+    st.floor = f;
+    st.width = s1 - s0;
+    st.chain = st.look_alike = true;
+    st.category = la.chain.category;
+    st.name = la.chain.name;
+    const int index = int(w_->stores.size());
+    const size_t first_quad = w_->quads.size();
+    const double d0 = 0.5 * (s0 + s1 - door_w), d1 = d0 + door_w;
+    Vertical(P(s0), P(d0), 0, front, f, la.window[0], Surface::kWindow);
+    Vertical(P(d1), P(s1), 0, front, f, la.window[1], Surface::kWindow);
+    Vertical(P(d0), P(d1), 0, front, f, doors_[size_t(la.door)], Surface::kDoor);
+    Vertical(P(s0 + 0.2) + 0.02 * n, P(s0 + 0.9) + 0.02 * n, 0.9, 1.9, f, la.poster,
+             Surface::kPoster);
+    Vertical(P(s0), P(s1), front, H, f, la.fascia, Surface::kFascia);
+    const double sw = la.chain.sign_w, sh = la.chain.sign_h, sc = 0.5 * (s0 + s1);
+    const double hc = front + 0.5 * (H - front), hb = hc - sh / 2, ht = hc + sh / 2, depth = 0.08;
+    Vertical(P(sc - sw / 2) + depth * n, P(sc + sw / 2) + depth * n, hb, ht, f, la.chain.sign,
+             Surface::kSign);
+    Vertical(P(sc - sw / 2), P(sc - sw / 2) + depth * n, hb, ht, f, edge_, Surface::kSignEdge, 0.8f);
+    Vertical(P(sc + sw / 2) + depth * n, P(sc + sw / 2), hb, ht, f, edge_, Surface::kSignEdge, 0.8f);
+    for (size_t q = first_quad; q < w_->quads.size(); ++q) w_->quads[q].store = index;
+    const Vector2d mid = P(0.5 * (s0 + s1));
+    st.front_centre = P3(mid, L_.FloorY(f) - 1.5);
+    st.sign_centre = P3(P(sc) + depth * n, L_.FloorY(f) - hc);
+    st.normal = P3(n, 0);
+    st.along = P3(e, 0);
+    w_->stores.push_back(st);
+    ++look_alikes_made_;
   }
 
   void PlainWall(const Vector2d& S, const Vector2d& e, const Vector2d& n, double s0, double s1,
@@ -703,6 +811,10 @@ class Builder {
   std::vector<int> floor_style_;
   std::vector<uint64_t> floor_tiles_;
   std::vector<Chain> chains_;
+  static constexpr int kLookAlikeGap = 3;  // stores between two look-alike branches, at least
+  LookAlikeFront look_alike_;
+  int look_alikes_made_ = 0;
+  int stores_since_look_alike_ = kLookAlikeGap;
   std::string mall_name_;
 };
 

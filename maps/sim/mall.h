@@ -81,6 +81,7 @@ struct Store {
   int floor = 0;
   int category = 0;
   bool chain = false;            // shares its sign with other branches
+  bool look_alike = false;       // its whole front is the look-alike chain's (MallLayout::look_alike)
   Eigen::Vector3d front_centre;  // middle of the shop front at 1.5 m above the floor
   Eigen::Vector3d sign_centre;
   Eigen::Vector3d normal;  // horizontal, from the front into the corridor
@@ -89,6 +90,8 @@ struct Store {
 };
 
 // Axis-aligned rectangle of the (x, z) plane.
+constexpr double kLookAlikeWidth = 4.6;  // metres of a look-alike branch's front
+
 struct Rect2 {
   double x0 = 0, z0 = 0, x1 = 0, z1 = 0;
   bool Contains(double x, double z, double margin = 0) const {
@@ -110,6 +113,12 @@ struct MallLayout {
   double void_width = 2;
   double end_margin = 3.5;      // straight: end wall beyond the walk's ends
   double walkway_offset = 2.5;  // upper levels: walk this far right of the centre line
+  // Look-alike branches (issue 13, part 3): this many shop fronts, at least
+  // three stores apart along the walls, are one chain store's front repeated
+  // exactly: the same width (kLookAlikeWidth), door, window displays, a poster
+  // in the window, fascia and sign, at the same places. 0: none (the mall is
+  // then the same as before this option).
+  int look_alike = 0;
   double FloorY(int f) const { return -floor_spacing * f; }
 };
 

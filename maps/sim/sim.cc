@@ -722,6 +722,9 @@ class QueryPlanner {
     QueryKind kind = u < 0.45  ? QueryKind::kHeadOn
                      : u < 0.8 ? QueryKind::kOblique
                                : QueryKind::kFree;
+    // A look-alike mall: every other query faces one of the look-alike branches.
+    const bool want_look_alike = world_.layout.look_alike > 0 && index % 2 == 0;
+    if (want_look_alike && kind == QueryKind::kFree) kind = QueryKind::kHeadOn;
     const double cam_h = r.Uniform(1.35, 1.7);
     const bool portrait = r.Chance(0.4);
     const double roll = r.Uniform(-10, 10) * kDeg;
@@ -732,12 +735,13 @@ class QueryPlanner {
       std::vector<int> cands;
       for (int s = 0; s < int(world_.stores.size()); ++s) {
         const Store& st = world_.stores[size_t(s)];
-        if (st.floor != f) continue;
+        if (st.floor != f || (want_look_alike && !st.look_alike)) continue;
         const Vector2d c(st.front_centre.x(), st.front_centre.z());
         const Vector2d n(st.normal.x(), st.normal.z()), e(st.along.x(), st.along.z());
         const double d = (p - c).dot(n), a = (p - c).dot(e);
         if (d > 1.0 && d < 8.0 && std::fabs(a) < 8.0) cands.push_back(s);
       }
+      if (cands.empty() && want_look_alike) return false;  // another frame, nearer one
       if (cands.empty())
         kind = QueryKind::kFree;
       else
@@ -1735,7 +1739,8 @@ Status Generate(const SimOptions& o, SimReport* report) {
   if (!st.ok()) return st;
 
   Timer lap;
-  const MallLayout layout = ChooseLayout(o.mapping_images, o.floors, o.spacing);
+  MallLayout layout = ChooseLayout(o.mapping_images, o.floors, o.spacing);
+  layout.look_alike = o.look_alike;
   const World world = BuildMall(layout, o.seed);
   const int frames_needed = (o.mapping_images + 1) / 2;
   const std::vector<RigFrame> frames = MappingWalk(world, frames_needed, Mix(o.seed, 0x3A1C));

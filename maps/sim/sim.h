@@ -102,6 +102,10 @@ struct SimOptions {
   // images (PanoramaStations); no depth maps. The walk, and so query/,
   // query_hard/ and query_seq/, are the same bytes as without it.
   bool panoramas = false;
+  // Look-alike branches (MallLayout::look_alike): this many copies of one
+  // chain-store front (3 or more to be meaningful); every other query then
+  // faces one of them (query_details.txt's store is the chain's name).
+  int look_alike = 0;
   int panorama_width = 3840;  // a multiple of 6 (the map builder's cutouts), 96 to 8192
 };
 

@@ -84,6 +84,10 @@ int Run(int argc, char** argv) {
                "Map from equirectangular panoramas (kapture camera EQUIRECTANGULAR): a levelled "
                "tripod at 1.6 m every 2 to 3 m along the mapping walk instead of the backpack's "
                "images (no depth maps); the queries are the same as without it");
+  app.add_option("--look-alike", o.look_alike,
+                 "Repeat one chain store's whole front (sign, window displays, poster, door) at "
+                 "this many places, and aim every other query at one of them")
+      ->check(tools::IntRange(0, 64));
   app.add_option("--panorama-width", o.panorama_width,
                  "Panorama width in pixels, a multiple of 6 (height: half of it)")
       ->check(tools::IntRange(96, 8192));

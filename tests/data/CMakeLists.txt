@@ -28,6 +28,13 @@ add_test(NAME sim_panoramas
           ${PROJECT_BINARY_DIR}/sim_panoramas)
 set_tests_properties(sim_panoramas PROPERTIES TIMEOUT 900)
 
+# A look-alike mall (one chain store's front at 4 places): confident
+# wrong-place answers and recall against the ground truth.
+add_test(NAME sim_look_alike
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sim_look_alike.sh ${PROJECT_BINARY_DIR}/bin
+          ${PROJECT_BINARY_DIR}/sim_look_alike)
+set_tests_properties(sim_look_alike PROPERTIES TIMEOUT 900)
+
 # vloc-sim's hard frames (blur, dark, mostly one textureless surface), end to
 # end against ground truth: no pose more than 1 m off, and a recall floor.
 add_test(NAME sim_hard_frames

@@ -40,6 +40,7 @@ Solver Localizer::AutoSolver(bool can_use_gravity) {
 
 Localizer::Localizer(const MapView* map, const LocalizerOptions& options)
     : map_(map), opt_(options), searcher_(map->index()), keypoints_(map) {
+  place_.min_inliers = options.min_inliers;
   {
     std::vector<Eigen::Vector3d> dirs;
     std::vector<double> weights;
@@ -261,7 +262,8 @@ void Localizer::FillResult(const CandidatesPose& poses, const RetrievalFeatures&
   // The solver that produced the pose: AUTO's P3P fallback uses no gravity.
   result->solver = have_pose ? poses.solver : Solver::kAuto;
   result->used_gravity = have_pose && SolverUsesGravity(poses.solver);
-  bool localised = have_pose && best.stats.num_inliers >= opt_.min_inliers;
+  // Look-alike places that the query cannot tell apart: no answer.
+  bool localised = have_pose && best.stats.num_inliers >= opt_.min_inliers && !poses.ambiguous_place;
   ConfidenceOutput conf;
   if (localised && calibrated) {
     conf = Evaluate(model_, rf, pf);
@@ -333,9 +335,10 @@ Status Localizer::PriorPath(const PosePrior& prior, const QueryFeatures& q, doub
   return Status::Ok();
 }
 
-Status Localizer::GlobalPath(const QueryFeatures& q, const PoseProblem& problem,
-                             LocalizeResult* result, std::vector<VerifiedCandidate>* cands,
-                             uint32_t* total_votes, CandidatesPose* poses) {
+Status Localizer::GlobalPath(const QueryFeatures& q, const PoseProblem& problem, double width,
+                             double height, LocalizeResult* result,
+                             std::vector<VerifiedCandidate>* cands, uint32_t* total_votes,
+                             CandidatesPose* poses, PlaceVerification* places) {
   Timer lap;
   std::vector<std::vector<Neighbour>> neighbours;
   SearchNeighbours(*map_, &searcher_, q.codes.data(), q.size(), opt_.kd_max_checks, &neighbours);
@@ -360,6 +363,17 @@ Status Localizer::GlobalPath(const QueryFeatures& q, const PoseProblem& problem,
 
   st = EstimatePoseOverCandidates(*map_, problem, q.work_px, opt_.num_pose_candidates,
                                   &keypoints_, cands, poses);
+  if (!st.ok()) return st;
+  // Candidates at different places: the map around each explains the query.
+  PlaceQuery pq;
+  pq.work_px = &q.work_px;
+  pq.codes = q.codes.data();
+  pq.K = q.K;
+  pq.width = width;
+  pq.height = height;
+  pq.threshold_px = opt_.reprojection_error_px;
+  st = VerifyPlaces(*map_, pq, problem, camera_spacing_, place_, excluded_, &views_, &keypoints_,
+                    *cands, poses, places);
   if (!st.ok()) return st;
   if (poses->solved) {
     poses->best = RescoreAndRefine(poses->best, poses->pool, q.K, opt_.reprojection_error_px);
@@ -434,6 +448,7 @@ Status Localizer::LocalizeImpl(const ImageView& image, const Camera& camera,
   CandidatesPose poses;
   std::vector<VerifiedCandidate> cands;
   uint32_t total_votes = 0;
+  PlaceVerification places;
   bool on_prior = false;
   if (prior != nullptr) {
     st = PriorPath(*prior, q, double(image.width) * q.scale, double(image.height) * q.scale,
@@ -450,7 +465,8 @@ Status Localizer::LocalizeImpl(const ImageView& image, const Camera& camera,
       if (!st.ok()) return st;
       problem.K = q.K;
     }
-    st = GlobalPath(q, problem, result, &cands, &total_votes, &poses);
+    st = GlobalPath(q, problem, double(image.width) * q.scale, double(image.height) * q.scale,
+                    result, &cands, &total_votes, &poses, &places);
     if (!st.ok()) return st;
   }
   lap.LapMs();
@@ -484,6 +500,7 @@ Status Localizer::LocalizeImpl(const ImageView& image, const Camera& camera,
     FillDetails(cands, total_votes, q, poses, rf, pf, details);
     details->vp_checked = vp_checked;
     details->vp_check = vp_outcome;
+    details->places = places;
   }
   FillResult(poses, rf, pf, use_model, result);
   StageDone("confidence");

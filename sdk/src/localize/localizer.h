@@ -28,6 +28,7 @@
 #include "index/kd_forest.h"
 #include "localize/guided.h"
 #include "localize/keypoint_cache.h"
+#include "localize/place_verification.h"
 #include "localize/pose_estimation.h"
 #include "localize/query_features.h"
 #include "localize/types.h"
@@ -55,6 +56,9 @@ struct LocalizeDetails {
   // that came out (CheckPoseWithVanishingPoints).
   bool vp_checked = false;
   VpCheckOutcome vp_check = VpCheckOutcome::kNoVanishingPoints;
+  // The verification against look-alikes (place_verification.h): whether the
+  // candidates fell at several places, and each place's explanation.
+  PlaceVerification places;
 };
 
 class Localizer {
@@ -96,6 +100,9 @@ class Localizer {
 
   // The prior path's settings (tests and benches change them).
   GuidedOptions& guided_options() { return guided_; }
+  // The verification against look-alikes' settings (tests and benches
+  // measure it on and off).
+  PlaceVerificationOptions& place_options() { return place_; }
 
   // The message names the option that is wrong.
   static Status ValidateOptions(const LocalizerOptions& options);
@@ -156,9 +163,11 @@ class Localizer {
                    const PoseProblem& problem, LocalizeResult* result, CandidatesPose* poses,
                    bool* accepted);
   // Global retrieval: search, votes, verification, pose over the candidates.
-  Status GlobalPath(const QueryFeatures& q, const PoseProblem& problem, LocalizeResult* result,
-                    std::vector<VerifiedCandidate>* cands, uint32_t* total_votes,
-                    CandidatesPose* poses);
+  // `width` x `height`: the working image; `places` receives the
+  // verification against look-alikes.
+  Status GlobalPath(const QueryFeatures& q, const PoseProblem& problem, double width,
+                    double height, LocalizeResult* result, std::vector<VerifiedCandidate>* cands,
+                    uint32_t* total_votes, CandidatesPose* poses, PlaceVerification* places);
   void StageDone(const char* stage) const {
     if (observer_ != nullptr) observer_(observer_user_, stage);
   }
@@ -174,7 +183,8 @@ class Localizer {
   DominantDirections building_;    // the map's building directions, for vanishing-point yaw
   bool has_building_ = false;
   GuidedOptions guided_;
-  std::vector<DatabaseView> views_;  // read on the first prior (DatabaseViews)
+  PlaceVerificationOptions place_;
+  std::vector<DatabaseView> views_;  // read on first use (DatabaseViews): priors, places
   StageObserver observer_ = nullptr;
   void* observer_user_ = nullptr;
 };

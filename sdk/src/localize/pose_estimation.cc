@@ -161,6 +161,13 @@ Status EstimatePoseOverCandidates(const MapView& map, const PoseProblem& problem
     const CandidatePose cp = EstimateCandidatePose(map, problem, c, v.report.image);
     if (!cp.solved) continue;
     v.report.pose_inliers = cp.stats.num_inliers;
+    CandidatesPose::Tried t;
+    t.candidate = uint32_t(&v - candidates->data());
+    t.pose.pose = cp.pose;
+    t.pose.stats = cp.stats;
+    t.pose.num_matches = uint32_t(c.size());
+    t.solver = cp.solver;
+    out->tried.push_back(t);
     if (!out->solved || cp.stats.num_inliers > out->best.stats.num_inliers) {
       out->best.pose = cp.pose;
       out->best.stats = cp.stats;

@@ -89,6 +89,16 @@ struct CandidatesPose {
   RefinedPose best;               // num_matches: correspondences of its own candidate
   Solver solver = Solver::kAuto;  // the one that produced `best`
   Correspondences pool;           // every candidate walked, see AddToPool
+  // Every tried candidate that gave a pose, in rank order (place_verification.h).
+  struct Tried {
+    uint32_t candidate = 0;  // index into the candidates
+    RefinedPose pose;        // on its own correspondences
+    Solver solver = Solver::kAuto;
+  };
+  std::vector<Tried> tried;
+  // The poses fell at places that explain the query about equally well
+  // (place_verification.h): the answer is NOT_LOCALISED.
+  bool ambiguous_place = false;
 };
 
 // Walks `candidates` in rank order while they have kMinVerified verified

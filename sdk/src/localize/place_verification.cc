@@ -1,0 +1,218 @@
+#include "localize/place_verification.h"
+
+#include <algorithm>
+#include <deque>
+#include <vector>
+
+#include "localize/correspondences.h"
+#include "localize/refinement.h"
+#include "localize/verification.h"
+
+namespace vloc {
+namespace {
+
+// The map around `pose` projected into the query there (the guided
+// matches, within a window of the place's small uncertainty), and the pose
+// those matches give (LO-RANSAC from the same solvers), which projects the
+// map's points more exactly than the candidate's pose from its one image.
+Status ExplainAt(const MapView& map, const PlaceQuery& q, const PoseProblem& problem,
+                 double camera_spacing, const PlaceVerificationOptions& o,
+                 const std::vector<char>& excluded, const std::vector<DatabaseView>& views,
+                 KeypointCache* keypoints, const Pose& pose, Correspondences* matches,
+                 CandidatePose* refit, uint32_t* projected) {
+  PosePrior at;
+  at.pose = pose;
+  at.position_sigma = o.position_sigma_spacings * camera_spacing;
+  at.rotation_sigma_deg = o.rotation_sigma_deg;
+  GuidedOptions go;
+  go.max_candidates = o.max_images;
+  go.max_axis_angle_deg = o.max_axis_angle_deg;
+  const std::vector<uint32_t> images = SelectPriorCandidates(views, at, camera_spacing, go, excluded);
+  GuidedQuery gq;
+  gq.work_px = q.work_px;
+  gq.codes = q.codes;
+  gq.K = q.K;
+  gq.width = q.width;
+  gq.height = q.height;
+  GuidedStats gs;
+  const Status st = GuidedMatch(map, images, at, gq, go, keypoints, matches, &gs);
+  if (!st.ok()) return st;
+  *projected = gs.projected;
+  *refit = CandidatePose();
+  if (matches->size() >= problem.min_inliers && !images.empty()) {
+    *refit = EstimateCandidatePose(map, problem, *matches, images[0]);
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& problem,
+                    double camera_spacing,
+                    const PlaceVerificationOptions& o, const std::vector<char>& excluded,
+                    std::vector<DatabaseView>* views, KeypointCache* keypoints,
+                    const std::vector<VerifiedCandidate>& candidates, CandidatesPose* poses,
+                    PlaceVerification* out) {
+  *out = PlaceVerification();
+  if (!o.enabled || poses->tried.size() < 2) return Status::Ok();
+  // Places: the tried poses, most inliers first, each joining the first place
+  // whose pose is within the separation.
+  std::vector<const CandidatesPose::Tried*> order;
+  uint32_t most = 0;
+  for (const CandidatesPose::Tried& t : poses->tried) most = std::max(most, t.pose.stats.num_inliers);
+  for (const CandidatesPose::Tried& t : poses->tried) {
+    const uint32_t n = t.pose.stats.num_inliers;
+    if (n >= o.min_inliers && n >= o.min_support_share * most) order.push_back(&t);
+  }
+  std::stable_sort(order.begin(), order.end(), [](const auto* a, const auto* b) {
+    return a->pose.stats.num_inliers > b->pose.stats.num_inliers;
+  });
+  const double sep = o.place_separation * camera_spacing;
+  std::vector<std::vector<const CandidatesPose::Tried*>> places;
+  for (const CandidatesPose::Tried* t : order) {
+    bool joined = false;
+    for (auto& p : places) {
+      if ((p[0]->pose.pose.Centre() - t->pose.pose.Centre()).norm() <= sep) {
+        p.push_back(t);
+        joined = true;
+        break;
+      }
+    }
+    if (!joined) places.push_back({t});
+  }
+  if (places.size() < 2) return Status::Ok();
+  out->ran = true;
+  // Look-alikes: the verified candidates not tried yet whose database image
+  // is at none of the places found may be the true one's; each gets a pose.
+  std::vector<char> was_tried(candidates.size(), 0);
+  for (const CandidatesPose::Tried& t : poses->tried) was_tried[t.candidate] = 1;
+  std::deque<CandidatesPose::Tried> extra;  // stable addresses for `places`
+  for (uint32_t i = 0; i < candidates.size(); ++i) {
+    const VerifiedCandidate& v = candidates[i];
+    if (v.report.verified < kMinVerified) break;
+    if (was_tried[i]) continue;
+    const Eigen::Vector3d c = map.image_pose(v.report.image).Centre();
+    bool known = false;
+    for (const auto& p : places) known |= (p[0]->pose.pose.Centre() - c).norm() <= sep;
+    if (known) continue;
+    Correspondences corr;
+    const Status st = BuildCorrespondences(map, v, *q.work_px, keypoints, &corr);
+    if (!st.ok()) return st;
+    const CandidatePose cp = EstimateCandidatePose(map, problem, corr, v.report.image);
+    if (!cp.solved || cp.stats.num_inliers < o.min_inliers ||
+        cp.stats.num_inliers < o.min_support_share * most) {
+      continue;
+    }
+    CandidatesPose::Tried t;
+    t.candidate = i;
+    t.pose.pose = cp.pose;
+    t.pose.stats = cp.stats;
+    t.pose.num_matches = uint32_t(corr.size());
+    t.solver = cp.solver;
+    extra.push_back(t);
+    bool joined = false;
+    for (auto& p : places) {
+      if ((p[0]->pose.pose.Centre() - cp.pose.Centre()).norm() <= sep) {
+        p.push_back(&extra.back());
+        joined = true;
+        break;
+      }
+    }
+    if (!joined) places.push_back({&extra.back()});
+  }
+  if (views->empty()) *views = DatabaseViews(map);
+  const double thr2 = q.threshold_px * q.threshold_px;
+  std::vector<Correspondences> explained(places.size());
+  std::vector<CandidatePose> refits(places.size());
+  std::vector<uint32_t> projected(places.size(), 0);
+  std::vector<char> refit_ok(places.size(), 0);  // the refit stayed at its place
+  // Which query features each place's map explains at its pose.
+  std::vector<std::vector<char>> explains(places.size(), std::vector<char>(q.work_px->size(), 0));
+  for (size_t k = 0; k < places.size(); ++k) {
+    const CandidatesPose::Tried& t = *places[k][0];
+    const Status st = ExplainAt(map, q, problem, camera_spacing, o, excluded, *views, keypoints,
+                                t.pose.pose, &explained[k], &refits[k], &projected[k]);
+    if (!st.ok()) return st;
+    const CandidatePose& r = refits[k];
+    // A refit that left its place explains nothing there.
+    if (!r.solved || (r.pose.Centre() - t.pose.pose.Centre()).norm() > sep) continue;
+    refit_ok[k] = 1;
+    const Correspondences& g = explained[k];
+    for (size_t i = 0; i < g.size(); ++i) {
+      if (i < r.stats.inlier_mask.size() && r.stats.inlier_mask[i]) explains[k][g.query[i]] = 1;
+    }
+  }
+  // A place's evidence: the features only its map explains (the repeated
+  // part is explained at every look-alike place and tells them nothing),
+  // weighted by the share of the image's cells those cover.
+  for (size_t k = 0; k < places.size(); ++k) {
+    PlaceScore s;
+    s.pose = refit_ok[k] ? refits[k].pose : places[k][0]->pose.pose;
+    s.candidate = places[k][0]->candidate;
+    std::vector<char> cells(size_t(o.grid_cols * o.grid_rows), 0);
+    for (size_t i = 0; i < q.work_px->size(); ++i) {
+      if (!explains[k][i]) continue;
+      ++s.agreeing;
+      bool elsewhere = false;
+      for (size_t j = 0; j < places.size() && !elsewhere; ++j) elsewhere = j != k && explains[j][i];
+      if (elsewhere) continue;
+      ++s.distinct;
+      const Eigen::Vector2d& p = (*q.work_px)[i];
+      const int cx = std::clamp(int(p.x() / q.width * o.grid_cols), 0, o.grid_cols - 1);
+      const int cy = std::clamp(int(p.y() / q.height * o.grid_rows), 0, o.grid_rows - 1);
+      cells[size_t(cy * o.grid_cols + cx)] = 1;
+    }
+    s.coverage = double(std::count(cells.begin(), cells.end(), 1)) / double(cells.size());
+    s.score = s.distinct * s.coverage;
+    s.projected = projected[k];
+    s.agreement = projected[k] > 0 ? double(s.agreeing) / projected[k] : 0.0;
+    out->places.push_back(s);
+  }
+  std::vector<size_t> rank(places.size());
+  for (size_t k = 0; k < rank.size(); ++k) rank[k] = k;
+  std::stable_sort(rank.begin(), rank.end(),
+                   [&](size_t a, size_t b) { return out->places[a].score > out->places[b].score; });
+  std::vector<PlaceScore> sorted;
+  for (size_t k : rank) sorted.push_back(out->places[k]);
+  out->places = sorted;
+  // Ambiguous: the runner-up explains nearly as much, or the winner itself
+  // too little to tell (a pose that the rest of its map does not confirm).
+  // Or the map around another place agrees with the query at a larger share
+  // of what it predicts there: the two kinds of evidence disagree.
+  bool agreement_best = true;
+  for (size_t k = 1; k < sorted.size(); ++k) agreement_best &= sorted[0].agreement >= sorted[k].agreement;
+  out->ambiguous = sorted[1].score >= o.ambiguous_ratio * sorted[0].score ||
+                   sorted[0].distinct < o.min_distinct || !agreement_best;
+  poses->ambiguous_place = out->ambiguous;
+
+  // The winner's pose as its map's matches refit it, and its place's pool:
+  // those matches (which the pose's stats count), then its candidates'
+  // correspondences in rank order.
+  const size_t w = rank[0];
+  const CandidatesPose::Tried& best = *places[w][0];
+  if (refit_ok[w]) {
+    poses->best.pose = refits[w].pose;
+    poses->best.stats = refits[w].stats;
+    poses->best.num_matches = uint32_t(explained[w].size());
+    poses->solver = refits[w].solver;
+  } else {
+    poses->best = best.pose;
+    poses->solver = best.solver;
+  }
+  Correspondences pool;
+  std::vector<char> in_pool(q.work_px->size(), 0);
+  AddToPool(explained[w], &in_pool, &pool);  // what the winning pose's stats count
+  std::vector<uint32_t> members;
+  for (const CandidatesPose::Tried* t : places[w]) members.push_back(t->candidate);
+  std::sort(members.begin(), members.end());
+  for (uint32_t m : members) {
+    Correspondences c;
+    const Status st = BuildCorrespondences(map, candidates[m], *q.work_px, keypoints, &c);
+    if (!st.ok()) return st;
+    AddToPool(c, &in_pool, &pool);
+  }
+  poses->pool = std::move(pool);
+  return Status::Ok();
+}
+
+}  // namespace vloc

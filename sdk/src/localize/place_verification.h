@@ -1,0 +1,101 @@
+// Stage 5b: pose verification against look-alikes (issue 13, part 3; the
+// sparse counterpart of InLoc's view synthesis, Taira et al., CVPR 2018, as
+// the SPRING D2.1 report applies it). Chain stores repeat their fronts, and
+// doors, railings and signs repeat along a corridor, so a query can verify
+// geometrically against the wrong place: the candidates' poses then lie at
+// different places, each explaining the repeated part equally well.
+//
+// When the tried candidates' well-supported poses fall at two or more places
+// (centres more than `place_separation` camera spacings apart), the other
+// verified candidates at none of those places get a pose too (the true place
+// may rank below its look-alikes), and each place is scored by how well the
+// map around it explains the whole query at that pose: the database images
+// that overlap the predicted view (guided.h's selection, `max_images` of
+// them) have their keypoints with depth projected into the query and matched
+// there (descriptor agreement within a window of the place's small
+// uncertainty, Lowe's ratio among the features in it), the pose is refit on
+// those matches, and the query features it then explains count. A place's
+// score is the features only its map explains (the repeated front is
+// explained everywhere and tells nothing), times the share of the image's
+// cells they cover. The best-scoring place wins: its refit pose, and a pool
+// of its matches and its candidates' correspondences, go on to refinement.
+// The answer is NOT_LOCALISED instead when the query cannot tell the places
+// apart: the runner-up scores `ambiguous_ratio` of the winner or more, the
+// winner has fewer than `min_distinct` features of its own, or another
+// place's map agrees with the query at a larger share of the keypoints it
+// projects there (`agreement`: the two measures disagree).
+// Queries whose candidates agree on one place (nearly all) skip all of it.
+#ifndef VLOC_LOCALIZE_PLACE_VERIFICATION_H_
+#define VLOC_LOCALIZE_PLACE_VERIFICATION_H_
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "common/camera.h"
+#include "common/status.h"
+#include "localize/guided.h"
+#include "localize/keypoint_cache.h"
+#include "localize/pose_estimation.h"
+#include "map/map_reader.h"
+
+namespace vloc {
+
+struct PlaceVerificationOptions {
+  bool enabled = true;
+  double place_separation = 5.0;  // camera spacings between two places' centres, at least
+  // The place's uncertainty that sizes the guided-match windows.
+  double position_sigma_spacings = 0.05;  // camera spacings
+  double rotation_sigma_deg = 0.5;
+  uint32_t max_images = 16;       // database images around a place projected into the query
+  double max_axis_angle_deg = 90; // their optical axes within this of the pose's
+  int grid_cols = 8, grid_rows = 6;  // cells of the coverage
+  double ambiguous_ratio = 0.8;   // runner-up's score over the winner's above this: ambiguous
+  uint32_t min_distinct = 20;     // the winner's distinct features, at least (else ambiguous)
+  // A tried pose makes a place only with this share of the best tried pose's
+  // inliers, and min_inliers: a stray candidate's weak pose elsewhere is no
+  // look-alike, and leaves the answer as it was.
+  double min_support_share = 0.5;
+  uint32_t min_inliers = 20;
+};
+
+// A place's explanation of the query (tests and details).
+struct PlaceScore {
+  Pose pose;
+  uint32_t candidate = 0;   // index into the candidates whose pose it is
+  uint32_t agreeing = 0;    // query features its map explains at the pose
+  uint32_t distinct = 0;    // of those, explained at no other place
+  double coverage = 0;      // share of grid cells holding a distinct one
+  double score = 0;         // distinct * coverage
+  uint32_t projected = 0;   // the map's keypoints with depth that fell in the query there
+  double agreement = 0;     // agreeing / projected
+};
+
+struct PlaceVerification {
+  bool ran = false;        // the candidates fell at two or more places
+  bool ambiguous = false;  // the runner-up explained nearly as much
+  std::vector<PlaceScore> places;  // best first
+};
+
+struct PlaceQuery {
+  const std::vector<Eigen::Vector2d>* work_px = nullptr;
+  const int8_t* codes = nullptr;
+  Camera K;
+  double width = 0, height = 0;  // working image
+  double threshold_px = 8;       // the pose's inlier threshold
+};
+
+// `tried` are the candidates' own poses (CandidatesPose::tried); `candidates`
+// their verified candidates, for their correspondences. When the places
+// differ, *poses gets the winner's pose (its own stats) and the winner's pool.
+// `views` is the map's DatabaseViews (filled on first use when empty).
+Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& problem,
+                    double camera_spacing,
+                    const PlaceVerificationOptions& o, const std::vector<char>& excluded,
+                    std::vector<DatabaseView>* views, KeypointCache* keypoints,
+                    const std::vector<VerifiedCandidate>& candidates, CandidatesPose* poses,
+                    PlaceVerification* out);
+
+}  // namespace vloc
+
+#endif  // VLOC_LOCALIZE_PLACE_VERIFICATION_H_
