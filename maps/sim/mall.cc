@@ -596,7 +596,6 @@ class Builder {
     st.chain = st.look_alike = true;
     st.category = la.chain.category;
     st.name = la.chain.name;
-    const int index = int(w_->stores.size());
     const size_t first_quad = w_->quads.size();
     const double d0 = 0.5 * (s0 + s1 - door_w), d1 = d0 + door_w;
     Vertical(P(s0), P(d0), 0, front, f, la.window[0], Surface::kWindow);
@@ -611,14 +610,22 @@ class Builder {
              Surface::kSign);
     Vertical(P(sc - sw / 2), P(sc - sw / 2) + depth * n, hb, ht, f, edge_, Surface::kSignEdge, 0.8f);
     Vertical(P(sc + sw / 2) + depth * n, P(sc + sw / 2), hb, ht, f, edge_, Surface::kSignEdge, 0.8f);
-    for (size_t q = first_quad; q < w_->quads.size(); ++q) w_->quads[q].store = index;
-    const Vector2d mid = P(0.5 * (s0 + s1));
-    st.front_centre = P3(mid, L_.FloorY(f) - 1.5);
-    st.sign_centre = P3(P(sc) + depth * n, L_.FloorY(f) - hc);
-    st.normal = P3(n, 0);
-    st.along = P3(e, 0);
-    w_->stores.push_back(st);
+    AddStoreRecord(&st, first_quad, P(0.5 * (s0 + s1)), P(sc) + depth * n, hc, n, e, f);
     ++look_alikes_made_;
+  }
+
+  // The store's quads from `first_quad` on are its own; its front centre
+  // (1.5 m up at `mid`), sign centre (`hc` up at `sign`) and axes; then it is
+  // the world's next store.
+  void AddStoreRecord(Store* st, size_t first_quad, const Vector2d& mid, const Vector2d& sign,
+                      double hc, const Vector2d& n, const Vector2d& e, int f) {
+    const int index = int(w_->stores.size());
+    for (size_t q = first_quad; q < w_->quads.size(); ++q) w_->quads[q].store = index;
+    st->front_centre = P3(mid, L_.FloorY(f) - 1.5);
+    st->sign_centre = P3(sign, L_.FloorY(f) - hc);
+    st->normal = P3(n, 0);
+    st->along = P3(e, 0);
+    w_->stores.push_back(*st);
   }
 
   void PlainWall(const Vector2d& S, const Vector2d& e, const Vector2d& n, double s0, double s1,
@@ -694,7 +701,6 @@ class Builder {
     st.name = chain ? chain->name : RandomStoreName(r);
     const std::string tagline =
         chain ? chain->tagline : (r.Chance(0.6) ? CategoryTagline(st.category, r) : "");
-    const int index = int(w_->stores.size());
     const size_t first_quad = w_->quads.size();
 
     // Door and windows, 0 to 2.6 m.
@@ -749,13 +755,7 @@ class Builder {
       Vertical(P(sb + 0.01) + 1.05 * n, P(sb + 0.01) + 0.15 * n, 2.65, 3.1, f, blade,
                Surface::kBlade);
     }
-    for (size_t q = first_quad; q < w_->quads.size(); ++q) w_->quads[q].store = index;
-    const Vector2d mid = P(0.5 * (s0 + s1));
-    st.front_centre = P3(mid, L_.FloorY(f) - 1.5);
-    st.sign_centre = P3(P(sc) + depth * n, L_.FloorY(f) - hc);
-    st.normal = P3(n, 0);
-    st.along = P3(e, 0);
-    w_->stores.push_back(st);
+    AddStoreRecord(&st, first_quad, P(0.5 * (s0 + s1)), P(sc) + depth * n, hc, n, e, f);
   }
 
   void Walls(int f) {

@@ -17,34 +17,11 @@ answers, and those with confidence >= 0.5. With --max-wrong-confident and
 import argparse
 import collections
 import json
-import math
 import os
 import sys
 
-
-def rows(path):
-    with open(path) as f:
-        for line in f:
-            line = line.strip()
-            if line and not line.startswith("#"):
-                yield [c.strip() for c in line.split(",")]
-
-
-def rot(qw, qx, qy, qz):
-    n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-    qw, qx, qy, qz = qw / n, qx / n, qy / n, qz / n
-    return [[1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw)],
-            [2 * (qx * qy + qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qx * qw)],
-            [2 * (qx * qz - qy * qw), 2 * (qy * qz + qx * qw), 1 - 2 * (qx * qx + qy * qy)]]
-
-
-def centre(r, t):
-    return [-sum(r[k][i] * t[k] for k in range(3)) for i in range(3)]
-
-
-def angle_deg(ra, rb):
-    tr = sum(ra[i][k] * rb[i][k] for i in range(3) for k in range(3))
-    return math.degrees(math.acos(max(-1.0, min(1.0, (tr - 1) / 2))))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from hard_frames_report import errors, kapture_rows  # noqa: E402  (the same readers)
 
 
 def main():
@@ -57,19 +34,16 @@ def main():
     ap.add_argument("--min-recall", type=float)
     a = ap.parse_args()
     s = os.path.join(a.query, "sensors")
-    truth = {}
-    for r in rows(os.path.join(s, "trajectories.txt")):
-        v = [float(x) for x in r[2:9]]
-        truth[r[0]] = (rot(*v[:4]), v[4:7])
-    name_of = {r[0]: r[2] for r in rows(os.path.join(s, "records_camera.txt"))}
-    store_of = {r[1]: r[4] for r in rows(os.path.join(a.query, "query_details.txt"))}
+    truth = {r[0]: [float(x) for x in r[2:9]]
+             for r in kapture_rows(os.path.join(s, "trajectories.txt"))}
+    name_of = {r[0]: r[2] for r in kapture_rows(os.path.join(s, "records_camera.txt"))}
+    store_of = {r[1]: r[4] for r in kapture_rows(os.path.join(a.query, "query_details.txt"))}
     chain = collections.Counter(store_of.values()).most_common(1)[0][0]
     est = {}
     for line in open(a.poses):
         p = line.replace(",", " ").split()
         if len(p) == 8:
-            v = [float(x) for x in p[1:]]
-            est[p[0]] = (rot(*v[:4]), v[4:7])
+            est[p[0]] = [float(x) for x in p[1:]]
     confidence = {}
     for line in open(a.details):
         j = json.loads(line)
@@ -77,16 +51,15 @@ def main():
     out = {}
     for label, keep in (("all", lambda n: True), ("look_alike", lambda n: store_of.get(n) == chain)):
         n = good = wrong = wrong_confident = 0
-        for ts, (rt, tt) in truth.items():
+        for ts, gt in truth.items():
             name = name_of[ts]
             if not keep(name):
                 continue
             n += 1
             if name not in est:
                 continue
-            re, te = est[name]
-            dp = math.dist(centre(re, te), centre(rt, tt))
-            good += dp <= 0.25 and angle_deg(re, rt) <= 2.0
+            dp, deg = errors(est[name], gt)
+            good += dp <= 0.25 and deg <= 2.0
             if dp > 5.0:
                 wrong += 1
                 wrong_confident += confidence.get(name, 0.0) >= 0.5

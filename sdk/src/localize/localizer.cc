@@ -287,6 +287,16 @@ void Localizer::FillResult(const CandidatesPose& poses, const RetrievalFeatures&
   result->status = localised ? StatusCode::kOk : StatusCode::kNotLocalised;
 }
 
+GuidedQuery Localizer::GuidedQueryOf(const QueryFeatures& q, double width, double height) {
+  GuidedQuery gq;
+  gq.work_px = &q.work_px;
+  gq.codes = q.codes.data();
+  gq.K = q.K;
+  gq.width = width;
+  gq.height = height;
+  return gq;
+}
+
 Status Localizer::PriorPath(const PosePrior& prior, const QueryFeatures& q, double width,
                             double height, const PoseProblem& problem, LocalizeResult* result,
                             CandidatesPose* poses, bool* accepted) {
@@ -298,12 +308,7 @@ Status Localizer::PriorPath(const PosePrior& prior, const QueryFeatures& q, doub
       SelectPriorCandidates(views_, prior, camera_spacing_, guided_, excluded_);
   result->times.vote_ms += lap.LapMs();
   StageDone("vote");
-  GuidedQuery gq;
-  gq.work_px = &q.work_px;
-  gq.codes = q.codes.data();
-  gq.K = q.K;
-  gq.width = width;
-  gq.height = height;
+  const GuidedQuery gq = GuidedQueryOf(q, width, height);
   Correspondences& c = poses->pool;
   Status st = GuidedMatch(*map_, images, prior, gq, guided_, &keypoints_, &c);
   if (!st.ok()) return st;
@@ -366,11 +371,7 @@ Status Localizer::GlobalPath(const QueryFeatures& q, const PoseProblem& problem,
   if (!st.ok()) return st;
   // Candidates at different places: the map around each explains the query.
   PlaceQuery pq;
-  pq.work_px = &q.work_px;
-  pq.codes = q.codes.data();
-  pq.K = q.K;
-  pq.width = width;
-  pq.height = height;
+  pq.features = GuidedQueryOf(q, width, height);
   pq.threshold_px = opt_.reprojection_error_px;
   st = VerifyPlaces(*map_, pq, problem, camera_spacing_, place_, excluded_, &views_, &keypoints_,
                     *cands, poses, places);

@@ -157,6 +157,8 @@ class Localizer {
   // path's evidence; the prior path's confidence is the inlier count's).
   void FillResult(const CandidatesPose& poses, const RetrievalFeatures& rf, const PoseFeatures& pf,
                   bool calibrated, LocalizeResult* result) const;
+  // What guided matching reads of a query (the prior path, the places).
+  static GuidedQuery GuidedQueryOf(const QueryFeatures& q, double width, double height);
   // The prior path: candidates, guided matches, pose. *accepted when the pose
   // has min_inliers and lies within the prior's gate.
   Status PriorPath(const PosePrior& prior, const QueryFeatures& q, double width, double height,

@@ -28,14 +28,8 @@ Status ExplainAt(const MapView& map, const PlaceQuery& q, const PoseProblem& pro
   go.max_candidates = o.max_images;
   go.max_axis_angle_deg = o.max_axis_angle_deg;
   const std::vector<uint32_t> images = SelectPriorCandidates(views, at, camera_spacing, go, excluded);
-  GuidedQuery gq;
-  gq.work_px = q.work_px;
-  gq.codes = q.codes;
-  gq.K = q.K;
-  gq.width = q.width;
-  gq.height = q.height;
   GuidedStats gs;
-  const Status st = GuidedMatch(map, images, at, gq, go, keypoints, matches, &gs);
+  const Status st = GuidedMatch(map, images, at, q.features, go, keypoints, matches, &gs);
   if (!st.ok()) return st;
   *projected = gs.projected;
   *refit = CandidatePose();
@@ -96,7 +90,7 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
     for (const auto& p : places) known |= (p[0]->pose.pose.Centre() - c).norm() <= sep;
     if (known) continue;
     Correspondences corr;
-    const Status st = BuildCorrespondences(map, v, *q.work_px, keypoints, &corr);
+    const Status st = BuildCorrespondences(map, v, *q.features.work_px, keypoints, &corr);
     if (!st.ok()) return st;
     const CandidatePose cp = EstimateCandidatePose(map, problem, corr, v.report.image);
     if (!cp.solved || cp.stats.num_inliers < o.min_inliers ||
@@ -127,7 +121,7 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
   std::vector<uint32_t> projected(places.size(), 0);
   std::vector<char> refit_ok(places.size(), 0);  // the refit stayed at its place
   // Which query features each place's map explains at its pose.
-  std::vector<std::vector<char>> explains(places.size(), std::vector<char>(q.work_px->size(), 0));
+  std::vector<std::vector<char>> explains(places.size(), std::vector<char>(q.features.work_px->size(), 0));
   for (size_t k = 0; k < places.size(); ++k) {
     const CandidatesPose::Tried& t = *places[k][0];
     const Status st = ExplainAt(map, q, problem, camera_spacing, o, excluded, *views, keypoints,
@@ -150,16 +144,16 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
     s.pose = refit_ok[k] ? refits[k].pose : places[k][0]->pose.pose;
     s.candidate = places[k][0]->candidate;
     std::vector<char> cells(size_t(o.grid_cols * o.grid_rows), 0);
-    for (size_t i = 0; i < q.work_px->size(); ++i) {
+    for (size_t i = 0; i < q.features.work_px->size(); ++i) {
       if (!explains[k][i]) continue;
       ++s.agreeing;
       bool elsewhere = false;
       for (size_t j = 0; j < places.size() && !elsewhere; ++j) elsewhere = j != k && explains[j][i];
       if (elsewhere) continue;
       ++s.distinct;
-      const Eigen::Vector2d& p = (*q.work_px)[i];
-      const int cx = std::clamp(int(p.x() / q.width * o.grid_cols), 0, o.grid_cols - 1);
-      const int cy = std::clamp(int(p.y() / q.height * o.grid_rows), 0, o.grid_rows - 1);
+      const Eigen::Vector2d& p = (*q.features.work_px)[i];
+      const int cx = std::clamp(int(p.x() / q.features.width * o.grid_cols), 0, o.grid_cols - 1);
+      const int cy = std::clamp(int(p.y() / q.features.height * o.grid_rows), 0, o.grid_rows - 1);
       cells[size_t(cy * o.grid_cols + cx)] = 1;
     }
     s.coverage = double(std::count(cells.begin(), cells.end(), 1)) / double(cells.size());
@@ -200,14 +194,14 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
     poses->solver = best.solver;
   }
   Correspondences pool;
-  std::vector<char> in_pool(q.work_px->size(), 0);
+  std::vector<char> in_pool(q.features.work_px->size(), 0);
   AddToPool(explained[w], &in_pool, &pool);  // what the winning pose's stats count
   std::vector<uint32_t> members;
   for (const CandidatesPose::Tried* t : places[w]) members.push_back(t->candidate);
   std::sort(members.begin(), members.end());
   for (uint32_t m : members) {
     Correspondences c;
-    const Status st = BuildCorrespondences(map, candidates[m], *q.work_px, keypoints, &c);
+    const Status st = BuildCorrespondences(map, candidates[m], *q.features.work_px, keypoints, &c);
     if (!st.ok()) return st;
     AddToPool(c, &in_pool, &pool);
   }

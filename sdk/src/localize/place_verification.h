@@ -78,11 +78,8 @@ struct PlaceVerification {
 };
 
 struct PlaceQuery {
-  const std::vector<Eigen::Vector2d>* work_px = nullptr;
-  const int8_t* codes = nullptr;
-  Camera K;
-  double width = 0, height = 0;  // working image
-  double threshold_px = 8;       // the pose's inlier threshold
+  GuidedQuery features;     // the query's features, codes, intrinsics and working size
+  double threshold_px = 8;  // the pose's inlier threshold
 };
 
 // `tried` are the candidates' own poses (CandidatesPose::tried); `candidates`
