@@ -267,9 +267,16 @@ class Builder {
   TextureRef Tex(TextureKind kind, double w_m, double h_m, double ppm, int style = 0,
                  std::string text = "", std::string text2 = "", bool wrap = false,
                  bool alpha = false) {
+    return SeededTex(NextSeed(), kind, w_m, h_m, ppm, style, std::move(text), std::move(text2),
+                     wrap, alpha);
+  }
+  // Tex with a seed of the caller's (a stream of its own).
+  TextureRef SeededTex(uint64_t seed, TextureKind kind, double w_m, double h_m, double ppm,
+                       int style = 0, std::string text = "", std::string text2 = "",
+                       bool wrap = false, bool alpha = false) {
     TextureSpec s;
     s.kind = kind;
-    s.seed = NextSeed();
+    s.seed = seed;
     s.width = std::max(2, int(std::lround(w_m * ppm)));
     s.height = std::max(2, int(std::lround(h_m * ppm)));
     s.px_per_m = ppm;
@@ -376,16 +383,8 @@ class Builder {
     uint64_t k = 0;
     auto tex = [&](TextureKind kind, double w_m, double h_m, double ppm, int style,
                    std::string text = "", std::string text2 = "") {
-      TextureSpec s;
-      s.kind = kind;
-      s.seed = Mix(seed_, 0x100CA2, k++);
-      s.width = std::max(2, int(std::lround(w_m * ppm)));
-      s.height = std::max(2, int(std::lround(h_m * ppm)));
-      s.px_per_m = ppm;
-      s.style = style;
-      s.text = std::move(text);
-      s.text2 = std::move(text2);
-      TextureRef t = MakeTexture(std::move(s));
+      TextureRef t = SeededTex(Mix(seed_, 0x100CA2, k++), kind, w_m, h_m, ppm, style,
+                               std::move(text), std::move(text2));
       shared_.insert(t.get());
       return t;
     };

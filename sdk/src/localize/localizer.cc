@@ -53,15 +53,20 @@ Localizer::Localizer(const MapView* map, const LocalizerOptions& options)
   }
   model_ = map->confidence_model();  // checked at open; empty when uncalibrated
   // Median nearest-neighbour spacing of the database cameras (a sample of at
-  // most 256 images), the unit of the retrieval-proximity feature.
+  // most 256 images), the unit of the retrieval-proximity feature, of the
+  // prior path's candidate selection and of the places told apart against
+  // look-alikes. Cameras at one centre (a panorama's cutouts) are one camera:
+  // their distance, zero up to rounding, would make the unit vanish.
   const uint32_t n = map->num_images();
   std::vector<double> nn;
   const uint32_t step = std::max<uint32_t>(1, n / 256);
   for (uint32_t i = 0; i < n; i += step) {
     const Eigen::Vector3d ci = map->image_pose(i).Centre();
     double best = std::numeric_limits<double>::infinity();
+    const double same_centre = 1e-6 * (1.0 + ci.norm());
     for (uint32_t j = 0; j < n; ++j) {
-      if (j != i) best = std::min(best, (map->image_pose(j).Centre() - ci).norm());
+      const double d = (map->image_pose(j).Centre() - ci).norm();
+      if (j != i && d > same_centre) best = std::min(best, d);
     }
     if (std::isfinite(best) && best > 0) nn.push_back(best);
   }

@@ -115,7 +115,6 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
     if (!joined) places.push_back({&extra.back()});
   }
   if (views->empty()) *views = DatabaseViews(map);
-  const double thr2 = q.threshold_px * q.threshold_px;
   std::vector<Correspondences> explained(places.size());
   std::vector<CandidatePose> refits(places.size());
   std::vector<uint32_t> projected(places.size(), 0);
