@@ -324,17 +324,7 @@ class ConnectionStream : public httplib::Stream {
   bool WaitReadable(Clock::time_point until) const {
     if (begin_ < end_) return true;
     if (ssl_ != nullptr && SSL_pending(ssl_) > 0) return true;  // decrypted, not yet read
-    for (;;) {
-      if (stopping_) return false;
-      const auto now = Clock::now();
-      if (now >= until) return false;
-      const int slice = int(std::min<int64_t>(
-          50, std::chrono::duration_cast<std::chrono::milliseconds>(until - now).count() + 1));
-      pollfd p{sock_, POLLIN, 0};
-      const int n = ::poll(&p, 1, slice);
-      if (n > 0) return true;
-      if (n < 0 && errno != EINTR) return false;
-    }
+    return vloc_server::WaitForSocket(sock_, POLLIN, until, &stopping_);
   }
 
   bool is_readable() const override { return WaitReadable(ReadUntil()); }
@@ -419,7 +409,7 @@ class ConnectionStream : public httplib::Stream {
       const int e = SSL_get_error(ssl_, n);
       if (e == SSL_ERROR_ZERO_RETURN) return 0;
       const short events = e == SSL_ERROR_WANT_READ ? POLLIN : e == SSL_ERROR_WANT_WRITE ? POLLOUT : 0;
-      if (events == 0 || !vloc_server::TlsContext::Poll(sock_, events, until, &stopping_)) {
+      if (events == 0 || !vloc_server::WaitForSocket(sock_, events, until, &stopping_)) {
         return -1;
       }
     }
@@ -436,23 +426,15 @@ class ConnectionStream : public httplib::Stream {
       if (n > 0) return n;
       const int e = SSL_get_error(ssl_, n);
       const short events = e == SSL_ERROR_WANT_READ ? POLLIN : e == SSL_ERROR_WANT_WRITE ? POLLOUT : 0;
-      if (events == 0 || !vloc_server::TlsContext::Poll(sock_, events, until, nullptr)) {
+      if (events == 0 || !vloc_server::WaitForSocket(sock_, events, until, nullptr)) {
         errno = EPIPE;
         return -1;
       }
     }
   }
+  // A client that reads nothing is given the write timeout even while stopping.
   bool WaitWritable(Clock::time_point until) const {
-    for (;;) {
-      const auto now = Clock::now();
-      if (now >= until) return false;
-      const int ms = int(std::chrono::duration_cast<std::chrono::milliseconds>(until - now).count() + 1);
-      pollfd p{sock_, POLLOUT, 0};
-      const int n = ::poll(&p, 1, std::min(ms, 50));
-      if (n > 0) return (p.revents & (POLLERR | POLLHUP | POLLNVAL)) == 0;
-      if (n < 0 && errno != EINTR) return false;
-      // A client that reads nothing is given the write timeout even while stopping.
-    }
+    return vloc_server::WaitForSocket(sock_, POLLOUT, until, nullptr);
   }
   template <class F>
   void Name(F f, std::string& ip, int& port) const {
@@ -584,7 +566,7 @@ class Server : public httplib::Server {
                                std::to_string(body.size()) + "\r\n\r\n" + body;
       size_t sent = 0;
       while (sent < text.size() &&
-             vloc_server::TlsContext::Poll(sock, POLLOUT, Clock::now() + timeouts_.write, nullptr)) {
+             vloc_server::WaitForSocket(sock, POLLOUT, Clock::now() + timeouts_.write, nullptr)) {
         const ssize_t n = ::send(sock, text.data() + sent, text.size() - sent, MSG_NOSIGNAL);
         if (n <= 0) break;
         sent += size_t(n);

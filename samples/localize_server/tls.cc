@@ -52,8 +52,8 @@ bool TlsContext::Load(const std::string& cert_file, const std::string& key_file,
   return true;
 }
 
-bool TlsContext::Poll(int sock, short events, std::chrono::steady_clock::time_point until,
-                      const std::atomic<bool>* stopping) {
+bool WaitForSocket(int sock, short events, std::chrono::steady_clock::time_point until,
+                   const std::atomic<bool>* stopping) {
   for (;;) {
     if (stopping != nullptr && *stopping) return false;
     const auto now = std::chrono::steady_clock::now();
@@ -62,7 +62,10 @@ bool TlsContext::Poll(int sock, short events, std::chrono::steady_clock::time_po
         50, std::chrono::duration_cast<std::chrono::milliseconds>(until - now).count() + 1));
     pollfd p{sock, events, 0};
     const int n = ::poll(&p, 1, ms);
-    if (n > 0) return (p.revents & (POLLERR | POLLNVAL)) == 0;
+    if (n > 0) {
+      const short bad = short(POLLERR | POLLNVAL | ((events & POLLOUT) ? POLLHUP : 0));
+      return (p.revents & bad) == 0;
+    }
     if (n < 0 && errno != EINTR) return false;
   }
 }
@@ -92,7 +95,7 @@ TlsContext::Handshake TlsContext::Accept(int sock, std::chrono::steady_clock::ti
     const int e = SSL_get_error(ssl, r);
     const short events = e == SSL_ERROR_WANT_READ ? POLLIN : e == SSL_ERROR_WANT_WRITE ? POLLOUT : 0;
     if (events != 0) {
-      if (Poll(sock, events, deadline, &stopping)) continue;
+      if (WaitForSocket(sock, events, deadline, &stopping)) continue;
       *why = stopping ? "the server is stopping" : "the TLS handshake did not finish in time";
       SSL_free(ssl);
       return Handshake::kFailed;

@@ -37,14 +37,17 @@ class TlsContext {
   // Sends close_notify (once, without waiting) and frees the session.
   static void Close(SSL* ssl);
 
-  // Waits until `sock` has `events` (POLLIN, POLLOUT) or `until` passes or
-  // `stopping` is set, in slices of 50 ms; false unless the events came.
-  static bool Poll(int sock, short events, std::chrono::steady_clock::time_point until,
-                   const std::atomic<bool>* stopping);
-
  private:
   SSL_CTX* ctx_ = nullptr;
 };
+
+// Waits until `sock` has `events` (POLLIN or POLLOUT) or `until` passes or
+// `stopping` (nullptr: none) is set, in slices of 50 ms, so that a stopping
+// server notices at once. False unless the events came; a socket in error,
+// or hung up when writing is asked for, is false too. Every wait of the
+// server's connections, plain or TLS, is this one.
+bool WaitForSocket(int sock, short events, std::chrono::steady_clock::time_point until,
+                   const std::atomic<bool>* stopping);
 
 // OpenSSL's queued errors as one line ("" if none); clears the queue.
 std::string OpenSslErrors();

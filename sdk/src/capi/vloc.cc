@@ -350,6 +350,14 @@ std::string LocalizeArgumentsError(const vloc_image* image, const vloc_camera* c
   return "";
 }
 
+// A call refused before it runs: the message for vloc_localizer_last_error
+// and the status in the result, as a refusal from the core leaves them.
+vloc_status Refuse(vloc_localizer* loc, vloc_result* result, std::string message) {
+  loc->last_error = std::move(message);
+  result->status = VLOC_ERROR_INVALID_ARGUMENT;
+  return VLOC_ERROR_INVALID_ARGUMENT;
+}
+
 }  // namespace
 
 extern "C" {
@@ -362,11 +370,10 @@ vloc_status vloc_localize_with_prior(vloc_localizer* loc, const vloc_image* imag
   if (!loc->last_error.empty()) return VLOC_ERROR_INVALID_ARGUMENT;
   if (loc->multi != nullptr) {
     if (prior != nullptr) {
-      loc->last_error =
-          "a localizer on several maps takes no prior (a prior is in one map's frame): "
-          "localise with a map hint (vloc_localize_with_hint), or use a localizer on that map";
-      result->status = VLOC_ERROR_INVALID_ARGUMENT;
-      return VLOC_ERROR_INVALID_ARGUMENT;
+      return Refuse(loc, result,
+                    "a localizer on several maps takes no prior (a prior is in one map's frame): "
+                    "localise with a map hint (vloc_localize_with_hint), or use a localizer on "
+                    "that map");
     }
     return vloc_localize_with_hint(loc, image, camera, gravity, nullptr, result);
   }
@@ -385,19 +392,15 @@ vloc_status vloc_localize_with_hint(vloc_localizer* loc, const vloc_image* image
   vloc::MapHint h;
   if (hint != nullptr) {
     if (hint->struct_size < sizeof(vloc_map_hint)) {
-      loc->last_error = "hint->struct_size must be set to sizeof(vloc_map_hint)";
-      result->status = VLOC_ERROR_INVALID_ARGUMENT;
-      return VLOC_ERROR_INVALID_ARGUMENT;
+      return Refuse(loc, result, "hint->struct_size must be set to sizeof(vloc_map_hint)");
     }
     h.map = hint->map_index;
     h.only = hint->only != 0;
   }
   if (loc->multi == nullptr) {
     if (hint != nullptr && hint->map_index != 0) {
-      loc->last_error = "the map hint names map " + std::to_string(hint->map_index) +
-                        " of a localizer on one map (its index is 0)";
-      result->status = VLOC_ERROR_INVALID_ARGUMENT;
-      return VLOC_ERROR_INVALID_ARGUMENT;
+      return Refuse(loc, result, "the map hint names map " + std::to_string(hint->map_index) +
+                                     " of a localizer on one map (its index is 0)");
     }
     return vloc_localize_with_prior(loc, image, camera, gravity, nullptr, result);
   }

@@ -506,7 +506,6 @@ Status Localizer::LocalizeImpl(const ImageView& image, const Camera& camera,
     FillDetails(cands, total_votes, q, poses, rf, pf, details);
     details->vp_checked = vp_checked;
     details->vp_check = vp_outcome;
-    details->places = places;
   }
   FillResult(poses, rf, pf, use_model, result);
   StageDone("confidence");

@@ -56,9 +56,6 @@ struct LocalizeDetails {
   // that came out (CheckPoseWithVanishingPoints).
   bool vp_checked = false;
   VpCheckOutcome vp_check = VpCheckOutcome::kNoVanishingPoints;
-  // The verification against look-alikes (place_verification.h): whether the
-  // candidates fell at several places, and each place's explanation.
-  PlaceVerification places;
 };
 
 class Localizer {
@@ -100,9 +97,6 @@ class Localizer {
 
   // The prior path's settings (tests and benches change them).
   GuidedOptions& guided_options() { return guided_; }
-  // The verification against look-alikes' settings (tests and benches
-  // measure it on and off).
-  PlaceVerificationOptions& place_options() { return place_; }
 
   // The message names the option that is wrong.
   static Status ValidateOptions(const LocalizerOptions& options);

@@ -48,7 +48,7 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
                     const std::vector<VerifiedCandidate>& candidates, CandidatesPose* poses,
                     PlaceVerification* out) {
   *out = PlaceVerification();
-  if (!o.enabled || poses->tried.size() < 2) return Status::Ok();
+  if (poses->tried.size() < 2) return Status::Ok();
   // Places: the tried poses, most inliers first, each joining the first place
   // whose pose is within the separation.
   std::vector<const CandidatesPose::Tried*> order;

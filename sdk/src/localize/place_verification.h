@@ -42,7 +42,6 @@
 namespace vloc {
 
 struct PlaceVerificationOptions {
-  bool enabled = true;
   double place_separation = 5.0;  // camera spacings between two places' centres, at least
   // The place's uncertainty that sizes the guided-match windows.
   double position_sigma_spacings = 0.05;  // camera spacings
