@@ -200,6 +200,20 @@ MapBytes Serialize(const MapData& map, MapData* consume, MapWriteStats* stats) {
   st.keypoint_compressed_bytes = blocks.size();
   st.points_bytes = points.size() * sizeof(fb::Point3);
 
+  // The block hash table's size, from the blocked vectors' sizes (SealMapFile
+  // fills it in).
+  BlockLayout layout;
+  layout.block_shift = kDefaultBlockShift;
+  layout.regions[int(BlockRegion::kImages)].bytes = records.size() * sizeof(fb::ImageRecord);
+  layout.regions[int(BlockRegion::kNames)].bytes = names.size();
+  layout.regions[int(BlockRegion::kDescriptors)].bytes = st.descriptor_bytes;
+  layout.regions[int(BlockRegion::kKeypointBlocks)].bytes = blocks.size();
+  layout.regions[int(BlockRegion::kPoints)].bytes = points.size() * sizeof(fb::Point3);
+  if (map.index.num_trees > 0) {
+    layout.regions[int(BlockRegion::kIndexNodes)].bytes = map.index.nodes.size() * sizeof(KdNode);
+    layout.regions[int(BlockRegion::kIndexPermutation)].bytes = map.index.permutation.size() * 4;
+  }
+
   const auto v_images = fbb.CreateVectorOfStructs(records);
   const auto v_names = fbb.CreateVector(names);
   // The descriptors straight from each image into the builder (the same bytes
@@ -278,6 +292,16 @@ MapBytes Serialize(const MapData& map, MapData* consume, MapWriteStats* stats) {
   const size_t num_sections = 7 + (index.IsNull() ? 0 : 3);
   std::vector<fb::SectionChecksum> sums(num_sections + 1, fb::SectionChecksum(0, 0));
   const auto v_sums = fbb.CreateVectorOfStructs(sums);
+  // Zeros for SealMapFile to fill (the groups first, as nested vectors are above).
+  const auto zeros = [&fbb](uint64_t n) {
+    uint64_t* data = nullptr;
+    const auto v = fbb.CreateUninitializedVector(size_t(n), &data);
+    if (n) std::memset(data, 0, size_t(n) * sizeof(uint64_t));
+    return v;
+  };
+  const auto v_groups = zeros(layout.Groups());
+  const auto v_hashes = zeros(layout.TotalBlocks());
+  const auto block_hashes = fb::CreateBlockHashes(fbb, layout.block_shift, v_hashes, v_groups);
 
   fb::MapBuilder mb(fbb);
   mb.add_info(info);
@@ -294,6 +318,7 @@ MapBytes Serialize(const MapData& map, MapData* consume, MapWriteStats* stats) {
   mb.add_num_keypoints_with_depth(with_depth_total);
   if (!building.IsNull()) mb.add_building_directions(building);
   if (!confidence.IsNull()) mb.add_confidence_model(confidence);
+  mb.add_blocks(block_hashes);
   fb::FinishMapBuffer(fbb, mb.Finish());
 
   const size_t payload = fbb.GetSize();
@@ -326,8 +351,29 @@ void SealMapFile(uint8_t* file, size_t size) {
   uint8_t* payload = file + kMapHeaderSize;
   const size_t payload_size = size - kMapHeaderSize;
   fb::Map* root = fb::GetMutableMap(payload);
+  // Every table is read before any byte is written: in a fuzzer's mutated map
+  // (FixMapChecksums) a vector may overlap a table, and a write there would
+  // change what a later read follows. The writes stay inside their vectors.
   const std::vector<SectionRange> sections = EnumerateSections(root);
+  const std::vector<std::pair<const uint8_t*, size_t>> skips = MetaSkips(root, sections);
   auto* sums = root->mutable_checksums();
+  if (sums == nullptr || sums->size() != sections.size() + 1) return;  // not a sealable map
+  // The block table, where it has the layout's size (a mutated map's may not:
+  // that map then fails at open).
+  BlockLayout layout;
+  uint64_t* hashes = nullptr;
+  uint64_t* groups = nullptr;
+  if (fb::BlockHashes* b = root->mutable_blocks()) {
+    layout = BlockLayoutOf(root, b->block_shift());
+    if (b->block_shift() >= kMinBlockShift && b->block_shift() <= kMaxBlockShift &&
+        b->hashes() && b->groups() && b->hashes()->size() == layout.TotalBlocks() &&
+        b->groups()->size() == layout.Groups()) {
+      hashes = b->mutable_hashes()->data();
+      groups = b->mutable_groups()->data();
+    }
+  }
+  // The block hashes first (Meta covers their groups), then the sections'.
+  if (hashes) ComputeBlockHashes(layout, hashes, groups);
   flatbuffers::uoffset_t slot = 0;
   for (const SectionRange& r : sections) {
     fb::SectionChecksum* c = sums->GetMutableObject(slot++);
@@ -337,7 +383,7 @@ void SealMapFile(uint8_t* file, size_t size) {
   // Meta last: it skips the checksum vector, so patching that does not change it.
   fb::SectionChecksum* meta = sums->GetMutableObject(slot);
   meta->mutate_section(uint8_t(fb::Section::Meta));
-  meta->mutate_xxh3(MetaChecksum(payload, payload_size, root, sections));
+  meta->mutate_xxh3(MetaChecksum(payload, payload_size, skips));
 
   MapHeader header;
   std::memcpy(header.magic, kMapMagic, sizeof(header.magic));

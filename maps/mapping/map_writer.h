@@ -38,10 +38,11 @@ std::vector<uint8_t> SerializeMap(const MapData& map, MapWriteStats* stats = nul
 // instead of their sum. Throws like SerializeMap, leaving `map` partly freed.
 MapBytes SerializeMapFile(MapData&& map, MapWriteStats* stats = nullptr);
 
-// Writes the section checksums, the Meta checksum and the preamble of a map
-// file of `size` bytes whose payload (a verified Map FlatBuffer with a
-// checksum vector of one entry per section plus Meta) is in place after the
-// preamble. SerializeMap ends with it; the fuzz harness re-seals mutated maps.
+// Writes the block hashes, the section checksums, the Meta checksum and the
+// preamble of a map file of `size` bytes whose payload (a verified Map
+// FlatBuffer with a checksum vector of one entry per section plus Meta) is in
+// place after the preamble; a payload without that checksum vector is left
+// as it is. SerializeMap ends with it; the fuzz harness re-seals mutated maps.
 void SealMapFile(uint8_t* file, size_t size);
 
 // A valid confidence model of this library's shape (feature set, weight

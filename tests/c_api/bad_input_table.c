@@ -23,7 +23,7 @@ static const char* const kClassNames[NUM_CLASSES] = {
     "NULL", "short struct_size", "long struct_size", "zero size", "huge size",
     "NaN or Inf", "unknown enum", "short buffer", "stride < row"};
 
-#define MAX_FUNCS 24
+#define MAX_FUNCS 32
 static const char* funcs[MAX_FUNCS];
 static unsigned cells[MAX_FUNCS][NUM_CLASSES]; /* bit s+1: status s seen; bit 0: "no status" */
 static int num_funcs = 0, failures = 0, cases = 0, verbose = 0;
@@ -32,6 +32,10 @@ static int func_index(const char* name) {
   int i;
   for (i = 0; i < num_funcs; ++i) {
     if (strcmp(funcs[i], name) == 0) return i;
+  }
+  if (num_funcs == MAX_FUNCS) {
+    fprintf(stderr, "FAIL more than MAX_FUNCS functions: raise it\n");
+    exit(1);
   }
   funcs[num_funcs] = name;
   return num_funcs++;
@@ -208,9 +212,17 @@ static void map_cases(const char* map_path, const char* tmp) {
          BIT(VLOC_ERROR_INVALID_ARGUMENT), msg);
   memmove(bytes, bytes + 1, size);
   bytes[size / 3] ^= 0x10;
+  /* Open checks the tables and small sections; a large section's flip is
+   * caught by its block's first use, or at once by vloc_map_verify. */
   st = vloc_map_open_buffer(bytes, size, &m, msg, sizeof(msg));
-  record("vloc_map_open_buffer", C_BUFFER, "one bit flipped", st,
+  if (st == VLOC_OK) {
+    st = vloc_map_verify(m, msg, sizeof(msg));
+    vloc_map_close(m);
+  }
+  record("vloc_map_verify", C_BUFFER, "one bit flipped (open, then verify)", st,
          BIT(VLOC_ERROR_MAP_CHECKSUM) | BIT(VLOC_ERROR_MAP_CORRUPT), msg);
+  st = vloc_map_verify(NULL, msg, sizeof(msg));
+  record("vloc_map_verify", C_NULL, "map NULL", st, BIT(VLOC_ERROR_INVALID_ARGUMENT), msg);
   bytes[size / 3] ^= 0x10;
   st = vloc_map_open_buffer(bytes, size, &m, msg, sizeof(msg));
   CHECK(st == VLOC_OK, "the intact map opens from a buffer");

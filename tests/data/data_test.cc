@@ -29,6 +29,7 @@
 #include "localize/multi_localizer.h"
 #include "map/map_format.h"
 #include "map/map_reader.h"
+#include "map/vloc_map_generated.h"
 #include "mapping/kapture.h"
 #include "mapping/photo.h"
 #include "mapping/api_glue.h"
@@ -868,6 +869,69 @@ TEST(Tracker, BadInputGetsAStatusAndAMessage) {
 // on the old file, and a copied map survives the file being truncated and
 // overwritten in place. The forked child shows what the promise is about: a
 // mapped map whose file is truncated in place dies of SIGBUS.
+TEST(MapFile, ADamagedBlockFailsOnlyTheQueriesThatReadIt) {
+  // Open leaves the large sections to first use: a flipped bit in one image's
+  // keypoint block is VLOC_ERROR_MAP_CHECKSUM, naming the block, for exactly
+  // the queries whose search reaches that image, and every other query gives
+  // the intact map's answer to the bit, on the same localizer.
+  REQUIRE_DATASET("fox");
+  MappedFile file;
+  ASSERT_TRUE(file.Open(MapPath("fox"), /*copy=*/true).ok());
+  std::vector<uint64_t> intact((file.size() + 7) / 8), damaged((file.size() + 7) / 8);
+  std::memcpy(intact.data(), file.data(), file.size());
+  const Queries q = LoadQueries("fox");
+  const auto run = [&](const std::vector<uint64_t>& bytes, std::vector<Outcome>* out,
+                       std::vector<std::string>* errors) {
+    vloc_map* map = nullptr;
+    char msg[512];
+    ASSERT_EQ(vloc_map_open_buffer(bytes.data(), file.size(), &map, msg, sizeof(msg)), VLOC_OK) << msg;
+    vloc_localizer* loc = nullptr;
+    ASSERT_EQ(vloc_localizer_create(map, nullptr, &loc, msg, sizeof(msg)), VLOC_OK) << msg;
+    for (size_t i = 0; i < q.images.size(); ++i) {
+      out->push_back(LocalizeOne(loc, q, i, true));
+      errors->push_back(vloc_localizer_last_error(loc));
+    }
+    // The localizer stays usable: the first query again gives the same status.
+    EXPECT_EQ(LocalizeOne(loc, q, 0, true).status, (*out)[0].status);
+    vloc_localizer_destroy(loc);
+    vloc_map_close(map);
+  };
+  std::vector<Outcome> before, after;
+  std::vector<std::string> errors_before, errors_after;
+  run(intact, &before, &errors_before);
+  ASSERT_EQ(before[0].status, VLOC_OK);
+  // The middle byte of the keypoint block of query 0's best database image.
+  MapView view;
+  ASSERT_TRUE(MapView::Open(reinterpret_cast<const uint8_t*>(intact.data()), file.size(), &view).ok());
+  const uint32_t image = before[0].result.db_image_index;
+  const fb::ImageRecord* rec = view.root()->images()->Get(image);
+  const size_t at = size_t(view.root()->keypoint_blocks()->Data() - reinterpret_cast<const uint8_t*>(intact.data())) +
+                    rec->block_begin() + rec->block_size() / 2;
+  damaged = intact;
+  reinterpret_cast<uint8_t*>(damaged.data())[at] ^= 0x04;
+  run(damaged, &after, &errors_after);
+  size_t failed = 0, same = 0;
+  for (size_t i = 0; i < q.images.size(); ++i) {
+    if (after[i].status == VLOC_ERROR_MAP_CHECKSUM) {
+      ++failed;
+      EXPECT_NE(errors_after[i].find("'keypoint_blocks' block"), std::string::npos) << errors_after[i];
+      continue;
+    }
+    EXPECT_EQ(after[i].status, before[i].status) << q.ds.images[i].name;
+    const vloc_result &a = after[i].result, &b = before[i].result;
+    EXPECT_TRUE(a.qw == b.qw && a.qx == b.qx && a.qy == b.qy && a.qz == b.qz && a.tx == b.tx &&
+                a.ty == b.ty && a.tz == b.tz && a.num_inliers == b.num_inliers &&
+                a.db_image_index == b.db_image_index && a.confidence == b.confidence)
+        << q.ds.images[i].name << ": a query that did not meet the damaged block changed";
+    ++same;
+  }
+  std::printf("image %u's keypoint block damaged: %zu of %zu queries got VLOC_ERROR_MAP_CHECKSUM "
+              "(\"%s\"), %zu gave the intact map's result\n",
+              image, failed, q.images.size(), errors_after[0].c_str(), same);
+  EXPECT_EQ(after[0].status, VLOC_ERROR_MAP_CHECKSUM);
+  EXPECT_GT(same, 0u);
+}
+
 TEST(MapFile, ReplacedByRenameOrCopiedTheLocalizerIsUnharmed) {
   REQUIRE_DATASET("virtual-gallery");
   REQUIRE_DATASET("fox");

@@ -2,6 +2,8 @@ vloc_add_test(kapture_test SOURCES kapture_test.cc)
 vloc_add_test(kd_forest_test SOURCES kd_forest_test.cc)
 vloc_add_test(geometry_test SOURCES geometry_test.cc)
 vloc_add_test(map_test SOURCES map_test.cc)
+# A map the schema-4 writer wrote (tests/unit/data/README.md).
+target_compile_definitions(map_test PRIVATE VLOC_UNIT_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 vloc_add_test(vp_test SOURCES vp_test.cc)
 vloc_add_test(sim_test SOURCES sim_test.cc LIBS vloc_sim)
 vloc_add_test(confidence_test SOURCES confidence_test.cc)

@@ -1,6 +1,7 @@
 // The map file: write/read round trip and every corruption class.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <limits>
@@ -13,6 +14,7 @@
 #include "mapping/map_writer.h"
 #include "map/sections.h"
 #include "map/vloc_map_generated.h"
+#include "index/kd_forest.h"
 #include "support/synthetic_map.h"
 #include "vloc/vloc.h"
 
@@ -165,21 +167,56 @@ TEST_F(MapFileTest, FutureAndPastSchemaVersions) {
   }
 }
 
+// Every way the library uses an open map's large sections, as a localisation
+// does: the image table, each image's keypoints (its block, descriptors and
+// points), and a search for every stored descriptor, which descends every
+// tree to that descriptor's leaf and so reads every node, every permutation
+// entry and every descriptor. The first failure, or Ok.
+Status UseEverything(const MapView& v, const MapData& original) {
+  Status st = v.CheckImages();
+  std::vector<DbKeypoint> kps;
+  for (uint32_t i = 0; st.ok() && i < v.num_images(); ++i) st = v.DecodeKeypoints(i, &kps);
+  if (!st.ok() || !v.has_index()) return st;
+  KdSearcher searcher(v.index());
+  std::vector<Neighbour> nn;
+  for (const MapImageData& im : original.images) {
+    for (size_t k = 0; k < im.keypoints.size(); ++k) {
+      if (!searcher.Search(im.descriptors.data() + k * v.descriptor_dim(), {1, 64}, &nn)) {
+        return searcher.failure();
+      }
+    }
+  }
+  return Status::Ok();
+}
+
 TEST_F(MapFileTest, BitFlipInEachSectionNamesTheSection) {
   AlignedBytes a(bytes_);
   const fb::Map* root = fb::GetMap(a.data() + kMapHeaderSize);
   const std::vector<SectionRange> sections = EnumerateSections(root);
   ASSERT_GE(sections.size(), 10u);  // images .. index permutation
+  int lazy = 0;
   for (const SectionRange& s : sections) {
     if (s.bytes == 0) continue;
     const size_t offset = size_t(s.data - a.data()) + s.bytes / 2;
     std::vector<uint8_t> b = bytes_;
     b[offset] ^= 0x10;
-    const Status st = OpenBytes(b);
+    AlignedBytes ab(b);
+    MapView v;
+    Status st = MapView::Open(ab.data(), ab.size, &v);
     const std::string name = SectionName(s.section);
+    if (st.ok()) {
+      // A section checked by blocks: open leaves it, its first use and verify
+      // catch it, naming the section and the block.
+      ++lazy;
+      st = UseEverything(v, map_);
+      EXPECT_EQ(st.code, vloc::StatusCode::kMapChecksum) << name << ": " << st.message;
+      EXPECT_NE(st.message.find("'" + name + "' block"), std::string::npos) << st.message;
+      st = v.VerifyAll();
+    }
     EXPECT_EQ(st.code, vloc::StatusCode::kMapChecksum) << name << ": " << st.message;
     EXPECT_NE(st.message.find("'" + name + "'"), std::string::npos) << st.message;
   }
+  EXPECT_EQ(lazy, 7);  // images, names, descriptors, keypoint blocks, points, nodes, permutation
 }
 
 TEST_F(MapFileTest, StructSectionsSpanTheirWholeVector) {
@@ -204,23 +241,49 @@ TEST_F(MapFileTest, StructSectionsSpanTheirWholeVector) {
 }
 
 TEST_F(MapFileTest, EverySingleBitFlipAnywhereIsCaught) {
-  // No byte of the file is unchecked: header, tables, counts, sections.
+  // No byte of the file is unchecked: header, tables, counts and small
+  // sections at open; the large sections' blocks, and the table of their
+  // hashes, before their first use. verify catches every flip.
+  // The one exception: a blocked section's whole-section checksum, in the
+  // checksum table, which only verify reads, so no use can meet its flip.
+  AlignedBytes a(bytes_);
+  const fb::Map* root = fb::GetMap(a.data() + kMapHeaderSize);
+  const size_t sums_begin = size_t(reinterpret_cast<const uint8_t*>(root->checksums()->Data()) - a.data());
+  const size_t sums_end = sums_begin + root->checksums()->size() * sizeof(fb::SectionChecksum);
   std::mt19937 rng(3);
   size_t by_code[16] = {};
+  size_t at_open = 0, at_use = 0, by_verify = 0;
   for (size_t i = 0; i < bytes_.size(); ++i) {
     std::vector<uint8_t> b = bytes_;
     b[i] ^= uint8_t(1u << (rng() % 8));
-    const Status st = OpenBytes(b);
-    ASSERT_FALSE(st.ok()) << "a flip at byte " << i << " went unnoticed";
+    AlignedBytes ab(b);
+    MapView v;
+    Status st = MapView::Open(ab.data(), ab.size, &v);
+    if (st.ok()) {
+      const Status verified = v.VerifyAll();
+      ASSERT_FALSE(verified.ok()) << "verify missed a flip at byte " << i;
+      st = UseEverything(v, map_);
+      if (st.ok()) {
+        ASSERT_TRUE(i >= sums_begin && i < sums_end) << "a flip at byte " << i << " went unnoticed";
+        st = verified;
+        ++by_verify;
+      } else {
+        ++at_use;
+      }
+    } else {
+      ++at_open;
+    }
     ASSERT_FALSE(st.message.empty());
     by_code[size_t(st.code)]++;
   }
   EXPECT_GT(by_code[VLOC_ERROR_MAP_CHECKSUM], 0u);
-  std::printf("single-bit flips over %zu bytes: checksum %zu, corrupt %zu, identifier %zu, "
-              "version %zu, truncated %zu\n",
-              bytes_.size(), by_code[VLOC_ERROR_MAP_CHECKSUM], by_code[VLOC_ERROR_MAP_CORRUPT],
-              by_code[VLOC_ERROR_MAP_BAD_IDENTIFIER], by_code[VLOC_ERROR_MAP_UNSUPPORTED_VERSION],
-              by_code[VLOC_ERROR_MAP_TRUNCATED]);
+  EXPECT_GT(at_open, 0u);
+  EXPECT_GT(at_use, 0u);
+  std::printf("single-bit flips over %zu bytes: caught at open %zu, at first use %zu, by verify "
+              "alone %zu; checksum %zu, corrupt %zu, identifier %zu, version %zu, truncated %zu\n",
+              bytes_.size(), at_open, at_use, by_verify, by_code[VLOC_ERROR_MAP_CHECKSUM],
+              by_code[VLOC_ERROR_MAP_CORRUPT], by_code[VLOC_ERROR_MAP_BAD_IDENTIFIER],
+              by_code[VLOC_ERROR_MAP_UNSUPPORTED_VERSION], by_code[VLOC_ERROR_MAP_TRUNCATED]);
 }
 
 TEST(MapFile, EveryBitFlipInACalibratedMapIsCaught) {
@@ -244,9 +307,60 @@ TEST(MapFile, EveryBitFlipInACalibratedMapIsCaught) {
   for (size_t i = 0; i < bytes.size(); ++i) {
     std::vector<uint8_t> b = bytes;
     b[i] ^= uint8_t(1u << (rng() % 8));
-    const Status st = OpenBytes(b);
+    AlignedBytes ab(b);
+    MapView v;
+    Status st = MapView::Open(ab.data(), ab.size, &v);
+    if (st.ok()) st = UseEverything(v, m);
+    if (st.ok()) st = v.VerifyAll();  // a blocked section's whole checksum (see above)
     ASSERT_FALSE(st.ok()) << "a flip at byte " << i << " went unnoticed";
   }
+}
+
+TEST(MapFile, ASchema4MapStillOpensCheckedInFull) {
+  // The previous writer's file (tests/unit/data/README.md): it opens, with
+  // every section checked at open and no blocks left to first use, and reads
+  // back what today's schema-5 file of the same map reads back.
+  std::FILE* f = std::fopen(VLOC_UNIT_DATA_DIR "/schema4_synthetic.vloc", "rb");
+  ASSERT_NE(f, nullptr);
+  std::vector<uint8_t> old_bytes(1 << 16);
+  old_bytes.resize(std::fread(old_bytes.data(), 1, old_bytes.size(), f));
+  std::fclose(f);
+  ASSERT_EQ(old_bytes.size(), 10968u);
+  MapData m = MakeSyntheticMap(3, 20, 16, true, 1);
+  m.created_unix_s = 1700000000;
+  AlignedBytes a4(old_bytes), a5(SerializeMap(m));
+  MapView v4, v5;
+  Status st = MapView::Open(a4.data(), a4.size, &v4);
+  ASSERT_TRUE(st.ok()) << st.message;
+  ASSERT_TRUE(MapView::Open(a5.data(), a5.size, &v5).ok());
+  EXPECT_EQ(v4.schema_version(), 4u);
+  EXPECT_EQ(v5.schema_version(), kSchemaVersion);
+  EXPECT_EQ(v4.blocks(), nullptr);
+  EXPECT_NE(v5.blocks(), nullptr);
+  EXPECT_TRUE(v4.VerifyAll().ok());
+  ASSERT_EQ(v4.num_images(), v5.num_images());
+  ASSERT_EQ(v4.num_keypoints(), v5.num_keypoints());
+  EXPECT_EQ(std::memcmp(v4.descriptors(), v5.descriptors(), size_t(v4.num_keypoints()) * v4.descriptor_dim()), 0);
+  for (uint32_t i = 0; i < v4.num_images(); ++i) {
+    std::vector<DbKeypoint> k4, k5;
+    ASSERT_TRUE(v4.DecodeKeypoints(i, &k4).ok());
+    ASSERT_TRUE(v5.DecodeKeypoints(i, &k5).ok());
+    ASSERT_EQ(k4.size(), k5.size());
+    for (size_t k = 0; k < k4.size(); ++k) {
+      EXPECT_EQ(k4[k].x, k5[k].x);
+      EXPECT_EQ(k4[k].point_id, k5[k].point_id);
+    }
+    EXPECT_EQ(v4.image_name(i), v5.image_name(i));
+  }
+  // Schema 4 checks every section at open: a flip in its descriptors fails there.
+  const fb::Map* root = fb::GetMap(a4.data() + kMapHeaderSize);
+  const size_t at = size_t(reinterpret_cast<const uint8_t*>(root->descriptors()->Data()) - a4.data()) +
+                    root->descriptors()->size() / 2;
+  std::vector<uint8_t> flipped = old_bytes;
+  flipped[at] ^= 0x10;
+  st = OpenBytes(flipped);
+  EXPECT_EQ(st.code, StatusCode::kMapChecksum) << st.message;
+  EXPECT_NE(st.message.find("'descriptors'"), std::string::npos) << st.message;
 }
 
 TEST(MapFile, SerialisingByConsumingGivesTheSameBytesAndEmptiesTheMap) {

@@ -40,6 +40,10 @@
  *        vloc_result's `path`; the tracker (vloc_tracker_*) for sequences.
  *   0.5: a localizer on several maps (vloc_localizer_create_multi), the map
  *        hint (vloc_localize_with_hint) and vloc_result's `map_index`.
+ *   0.6: maps of schema 5 open in constant time, their large sections checked
+ *        block by block on first use (a damaged block is
+ *        VLOC_ERROR_MAP_CHECKSUM from the call that meets it);
+ *        vloc_map_verify checks a whole map at once.
  */
 #ifndef VLOC_VLOC_H_
 #define VLOC_VLOC_H_
@@ -53,7 +57,7 @@ extern "C" {
 
 /* The one place the version is defined; CMake reads these three lines. */
 #define VLOC_VERSION_MAJOR 0
-#define VLOC_VERSION_MINOR 5
+#define VLOC_VERSION_MINOR 6
 #define VLOC_VERSION_PATCH 0
 #define VLOC_VERSION_NUMBER \
   (VLOC_VERSION_MAJOR * 10000 + VLOC_VERSION_MINOR * 100 + VLOC_VERSION_PATCH)
@@ -96,7 +100,15 @@ typedef struct vloc_map vloc_map;
 
 /* Open a map file, memory-mapped read-only and used in place (see
  * vloc_map_open_with_flags for what that asks of the file). Checks, in order:
- * identifier, schema version, size, FlatBuffers verifier, section checksums.
+ * identifier, schema version, size, FlatBuffers verifier, then the checksums of
+ * the tables and small sections. This reads the same dozen or so pages, in a
+ * fraction of a millisecond, whatever the map's size (schema 5, what vloc-map
+ * writes since 0.6; a schema-4 map is checked in full here). The large sections (image
+ * table, descriptors, keypoints, points, index) are checked in blocks of 16 KiB,
+ * each the first time a call reads it: such a call (vloc_localizer_create,
+ * vloc_localize*) returns VLOC_ERROR_MAP_CHECKSUM naming the block when one is
+ * damaged, uses none of its data, and the localizer stays usable. To check
+ * everything at once, e.g. after a download, call vloc_map_verify.
  * `path` is borrowed for the call. On failure *out_map is NULL; if `error_message`
  * is not NULL it receives up to `error_message_size` bytes of a NUL-terminated
  * message saying what is wrong. */
@@ -159,8 +171,17 @@ typedef struct vloc_map_info {
 VLOC_API vloc_status vloc_map_get_info(const vloc_map* map, vloc_map_info* info);
 
 /* Name of database image `index` (as in the source records_camera.txt), or NULL if
- * out of range. Owned by the map; valid until vloc_map_close. */
+ * out of range or the map's image table is damaged. Owned by the map; valid until
+ * vloc_map_close. */
 VLOC_API const char* vloc_map_image_name(const vloc_map* map, uint32_t index);
+
+/* Appended in 0.6: checks every byte of an open map that vloc_map_open left to
+ * first use (every block and each section's whole checksum, as `vloc-map
+ * verify` does): VLOC_OK, or VLOC_ERROR_MAP_CHECKSUM / VLOC_ERROR_MAP_CORRUPT
+ * with a message naming the section and block. Reads the whole file once; safe
+ * to call from any thread, also while localizers on the map run. */
+VLOC_API vloc_status vloc_map_verify(const vloc_map* map, char* error_message,
+                                     size_t error_message_size);
 
 /* ------------------------------------------------------------ localizing */
 

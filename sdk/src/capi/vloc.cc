@@ -152,7 +152,16 @@ vloc_status vloc_map_open_with_flags(const char* path, uint32_t flags, vloc_map*
   const bool copy = (flags & VLOC_MAP_OPEN_COPY) != 0;
   return OpenMap(path, "path", out_map, error_message, error_message_size, [path, copy](vloc_map* map) {
     vloc::Status st = map->file.Open(path, copy);
+    // A schema-5 open reads a few scattered pages (tables, vector lengths,
+    // small sections): on a cold file, readahead around each would read far
+    // more. Schema 4 reads every byte, for which readahead is right.
+    // The advice comes first, so that reading the header is one page too.
+    map->file.AdviseScattered(true);
+    if (!vloc::MapView::OpenReadsFewPages(map->file.data(), map->file.size())) {
+      map->file.AdviseScattered(false);
+    }
     if (st.ok()) st = vloc::MapView::Open(map->file.data(), map->file.size(), &map->view);
+    map->file.AdviseScattered(false);
     if (!st.ok()) st.message = std::string(path) + ": " + st.message;
     return st;
   });
@@ -201,6 +210,20 @@ const char* vloc_map_image_name(const vloc_map* map, uint32_t index) {
   if (map == nullptr || index >= map->view.num_images()) return nullptr;
   // The map stores names NUL-terminated (checked at open), so this points in place.
   return map->view.image_name(index).data();
+}
+
+vloc_status vloc_map_verify(const vloc_map* map, char* error_message, size_t error_message_size) {
+  if (map == nullptr) {
+    return Report(VLOC_ERROR_INVALID_ARGUMENT, "map is NULL", error_message, error_message_size);
+  }
+  try {
+    const vloc::Status st = map->view.VerifyAll();
+    if (!st.ok()) return Report(ToCStatus(st.code), st.message, error_message, error_message_size);
+  } catch (const std::bad_alloc&) {
+    return Report(VLOC_ERROR_OUT_OF_MEMORY, "out of memory", error_message, error_message_size);
+  }
+  CopyMessage("", error_message, error_message_size);
+  return VLOC_OK;
 }
 
 void vloc_localizer_options_default(vloc_localizer_options* o) {
@@ -260,7 +283,10 @@ vloc_status CreateLocalizer(const vloc_localizer_options* options, vloc_localize
       }
     }
     std::unique_ptr<vloc_localizer> loc(new vloc_localizer);
-    make(opt, loc.get());  // warms the query path up too (warm_up.h)
+    const vloc::Status made = make(opt, loc.get());  // warms the query path up too (warm_up.h)
+    if (!made.ok()) {
+      return Report(ToCStatus(made.code), made.message, error_message, error_message_size);
+    }
     *out = loc.release();
     CopyMessage("", error_message, error_message_size);
     return VLOC_OK;
@@ -305,8 +331,12 @@ vloc_status vloc_localizer_create(const vloc_map* map, const vloc_localizer_opti
   return CreateLocalizer(options, out, error_message, error_message_size,
                          map == nullptr ? "map is NULL" : "",
                          [map](const vloc::LocalizerOptions& opt, vloc_localizer* loc) {
+                           // The image table, which open left to first use.
+                           const vloc::Status st = map->view.CheckImages();
+                           if (!st.ok()) return st;
                            loc->impl.reset(new vloc::Localizer(&map->view, opt));
                            loc->impl->WarmUp();
+                           return vloc::Status::Ok();
                          });
 }
 
@@ -319,8 +349,11 @@ vloc_status vloc_localizer_create_multi(const vloc_map* const* maps, uint32_t nu
                          [maps, num_maps](const vloc::LocalizerOptions& opt, vloc_localizer* loc) {
                            std::vector<const vloc::MapView*> views;
                            for (uint32_t i = 0; i < num_maps; ++i) views.push_back(&maps[i]->view);
+                           // Each map's image table is checked when that map is
+                           // first searched: memory grows with the maps touched.
                            loc->multi.reset(new vloc::MultiLocalizer(std::move(views), opt));
                            loc->multi->WarmUp();
+                           return vloc::Status::Ok();
                          });
 }
 

@@ -1,5 +1,6 @@
-// Section checksums: XXH3-64 (xxHash, header-only). Fast enough (>10 GB/s) that
-// checking every section at open costs milliseconds per hundred megabytes.
+// Section and block checksums: XXH3-64 (xxHash, header-only). Fast enough
+// (>10 GB/s) that checking a 16 KiB block on its first use is cheap beside
+// reading it, and vloc-map verify costs milliseconds per hundred megabytes.
 #ifndef VLOC_COMMON_HASH_H_
 #define VLOC_COMMON_HASH_H_
 

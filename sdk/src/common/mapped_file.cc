@@ -93,4 +93,10 @@ Status MappedFile::Open(const std::string& path, bool copy) {
   return Status::Ok();
 }
 
+void MappedFile::AdviseScattered(bool scattered) const {
+  if (copy_ || data_ == nullptr || size_ == 0) return;
+  // Advice only: a kernel that refuses it reads as before.
+  (void)madvise(const_cast<uint8_t*>(data_), size_, scattered ? MADV_RANDOM : MADV_NORMAL);
+}
+
 }  // namespace vloc

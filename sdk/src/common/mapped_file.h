@@ -26,6 +26,11 @@ class MappedFile {
   Status Open(const std::string& path, bool copy = false);
   const uint8_t* data() const { return data_; }
   size_t size() const { return size_; }
+  // A hint for a mapped file (no-op for a copy): true while its reads are a few
+  // scattered pages, as when a map opens, so that a page fault reads that page
+  // and not the kernel's readahead window around it; false restores the
+  // default.
+  void AdviseScattered(bool scattered) const;
 
  private:
   const uint8_t* data_ = nullptr;

@@ -114,7 +114,12 @@ KdForestView ViewOf(const KdForestData& forest, const DescriptorSet& points) {
   return v;
 }
 
-void KdSearcher::Search(const int8_t* query, const KdSearchOptions& options,
+Status KdSearcher::failure() const {
+  if (forest_.blocks == nullptr) return Status::Ok();
+  return forest_.blocks->Failure(failed_region_, failed_offset_);
+}
+
+bool KdSearcher::Search(const int8_t* query, const KdSearchOptions& options,
                         std::vector<Neighbour>* out) {
   out->clear();
   heap_.clear();
@@ -123,8 +128,19 @@ void KdSearcher::Search(const int8_t* query, const KdSearchOptions& options,
   if (f.empty() || k == 0 || query == nullptr || f.points.data == nullptr ||
       f.points.dim == 0 || f.nodes == nullptr || f.tree_node_begin == nullptr ||
       f.permutation == nullptr || f.points.num_points >= std::numeric_limits<uint32_t>::max()) {
-    return;
+    return true;
   }
+  const BlockChecks* blocks = f.blocks;
+  bool failed = false;
+  // Whether bytes [offset, offset + n) of region r may be used; records the
+  // first that may not.
+  const auto usable = [&](BlockRegion r, uint64_t offset, uint64_t n) {
+    if (blocks == nullptr || blocks->Check(r, offset, n)) return true;
+    failed = true;
+    failed_region_ = r;
+    failed_offset_ = offset;
+    return false;
+  };
   const uint32_t dim = f.points.dim;
   const uint64_t num_points = f.points.num_points;
   const int8_t* data = f.points.data;
@@ -151,7 +167,9 @@ void KdSearcher::Search(const int8_t* query, const KdSearchOptions& options,
       if (visits >= max_visits) return;
       ++visits;
       const uint64_t at = base + node;
-      if (at >= f.num_nodes) return;
+      if (at >= f.num_nodes || !usable(BlockRegion::kIndexNodes, at * sizeof(KdNode), sizeof(KdNode))) {
+        return;
+      }
       const KdNode& nd = f.nodes[at];
       if (nd.leaf_count > 0) {
         // Tree `tree`'s section of the permutation, intersected with what is there.
@@ -160,6 +178,7 @@ void KdSearcher::Search(const int8_t* query, const KdSearchOptions& options,
         const uint64_t begin = section + nd.left;
         const uint64_t end = std::min<uint64_t>(
             {begin + nd.leaf_count, section + num_points, uint64_t(f.permutation_size)});
+        if (!usable(BlockRegion::kIndexPermutation, begin * 4, (end - begin) * 4)) return;
 #if defined(__GNUC__)
         // The rows are scattered: request the leaf's first few at once.
         for (uint64_t p = begin; p < end && p < begin + 16; ++p) {
@@ -171,6 +190,7 @@ void KdSearcher::Search(const int8_t* query, const KdSearchOptions& options,
           const uint32_t index = f.permutation[p];
           ++checks;
           if (index >= num_points) continue;
+          if (!usable(BlockRegion::kDescriptors, uint64_t(index) * dim, dim)) return;
           Offer(out, k, index, Distance2(query, data + size_t(index) * dim, dim), true);
         }
         return;
@@ -202,8 +222,8 @@ void KdSearcher::Search(const int8_t* query, const KdSearchOptions& options,
   };
 
   // First descent of every tree, whatever max_checks says.
-  for (uint32_t t = 0; t < f.num_trees && visits < max_visits; ++t) descend(t, 0, 0);
-  while (!heap_.empty() && checks < max_checks && visits < max_visits) {
+  for (uint32_t t = 0; t < f.num_trees && visits < max_visits && !failed; ++t) descend(t, 0, 0);
+  while (!heap_.empty() && checks < max_checks && visits < max_visits && !failed) {
     std::pop_heap(heap_.begin(), heap_.end(), heap_greater);
     const Branch b = heap_.back();
     heap_.pop_back();
@@ -211,6 +231,8 @@ void KdSearcher::Search(const int8_t* query, const KdSearchOptions& options,
     if (int64_t(b.bound) > worst_bound()) break;
     descend(b.tree, b.node, b.depth);
   }
+  if (failed) out->clear();
+  return !failed;
 }
 
 void LinearSearch(const DescriptorSet& points, const int8_t* query, uint32_t k,

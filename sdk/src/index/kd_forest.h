@@ -18,6 +18,9 @@
 #include <cstdint>
 #include <vector>
 
+#include "common/block_checks.h"
+#include "common/status.h"
+
 namespace vloc {
 
 constexpr int kKdMaxDepth = 64;
@@ -65,6 +68,11 @@ struct KdForestView {
   const uint32_t* permutation = nullptr;
   size_t permutation_size = 0;
   DescriptorSet points;
+  // When set (a map file whose blocks are checked on first use), the search
+  // checks each node, leaf range and descriptor it reads against its block's
+  // hash before using it: the regions kIndexNodes, kIndexPermutation and
+  // kDescriptors. Null: the arrays were checked already, or are in memory.
+  const BlockChecks* blocks = nullptr;
   bool empty() const { return num_trees == 0 || points.num_points == 0; }
 };
 
@@ -85,8 +93,12 @@ class KdSearcher {
  public:
   explicit KdSearcher(const KdForestView& forest) : forest_(forest) {}
   // Up to options.k distinct nearest neighbours of `query` (dim int8 values),
-  // sorted by distance, written to `out` (cleared first).
-  void Search(const int8_t* query, const KdSearchOptions& options, std::vector<Neighbour>* out);
+  // sorted by distance, written to `out` (cleared first). False when a block of
+  // the forest's file failed its check (`out` is then empty; failure() says
+  // which block); the searcher stays usable.
+  bool Search(const int8_t* query, const KdSearchOptions& options, std::vector<Neighbour>* out);
+  // The last failed Search's reason (kMapChecksum naming the block).
+  Status failure() const;
 
  private:
   struct Branch {
@@ -97,6 +109,8 @@ class KdSearcher {
   };
   KdForestView forest_;
   std::vector<Branch> heap_;
+  BlockRegion failed_region_ = BlockRegion::kIndexNodes;
+  uint64_t failed_offset_ = 0;
 };
 
 // Exact k nearest neighbours by linear scan, for tests and benchmarks.

@@ -351,7 +351,9 @@ Status Localizer::GlobalPath(const QueryFeatures& q, const PoseProblem& problem,
                              CandidatesPose* poses, PlaceVerification* places) {
   Timer lap;
   std::vector<std::vector<Neighbour>> neighbours;
-  SearchNeighbours(*map_, &searcher_, q.codes.data(), q.size(), opt_.kd_max_checks, &neighbours);
+  Status st =
+      SearchNeighbours(*map_, &searcher_, q.codes.data(), q.size(), opt_.kd_max_checks, &neighbours);
+  if (!st.ok()) return st;
   result->times.search_ms += lap.LapMs();
   StageDone("search");
 
@@ -362,7 +364,7 @@ Status Localizer::GlobalPath(const QueryFeatures& q, const PoseProblem& problem,
   result->times.vote_ms += lap.LapMs();
   StageDone("vote");
 
-  Status st = VerifyCandidates(votes, q.work_px, q.angle_deg, &keypoints_, cands);
+  st = VerifyCandidates(votes, q.work_px, q.angle_deg, &keypoints_, cands);
   if (!st.ok()) return st;
   if (!cands->empty() && (*cands)[0].report.verified > 0) {
     result->db_image_index = (*cands)[0].report.image;
@@ -417,7 +419,9 @@ Status Localizer::LocalizeImpl(const ImageView& image, const Camera& camera,
   Timer total, lap;
   *result = LocalizeResult();
   Eigen::Vector3d g_cam;
-  Status st = CheckInputs(camera, image.width, image.height, gravity, &g_cam);
+  // The map's image table passed its checks (once per map; a no-op after).
+  Status st = map_->CheckImages();
+  if (st.ok()) st = CheckInputs(camera, image.width, image.height, gravity, &g_cam);
   if (st.ok() && prior != nullptr) st = CheckPrior(*prior);
   if (!st.ok()) return st;
   // With a prior, the features are extracted at the prior path's sizes first;

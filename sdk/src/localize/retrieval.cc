@@ -9,19 +9,29 @@ constexpr float kRatio2 = 0.8f * 0.8f;  // Lowe's ratio, on squared distances
 
 }  // namespace
 
-void SearchNeighbours(const MapView& map, KdSearcher* searcher, const int8_t* codes, size_t nq,
-                      uint32_t kd_max_checks, std::vector<std::vector<Neighbour>>* nn_out) {
+Status SearchNeighbours(const MapView& map, KdSearcher* searcher, const int8_t* codes, size_t nq,
+                        uint32_t kd_max_checks, std::vector<std::vector<Neighbour>>* nn_out) {
   const uint32_t dim = map.descriptor_dim();
   std::vector<std::vector<Neighbour>>& nn = *nn_out;
   nn.assign(nq, {});
   if (map.has_index()) {
     const KdSearchOptions so{kRetrievalNeighbours, kd_max_checks};
-    for (size_t i = 0; i < nq; ++i) searcher->Search(&codes[i * dim], so, &nn[i]);
-  } else {
     for (size_t i = 0; i < nq; ++i) {
-      LinearSearch(map.descriptor_set(), &codes[i * dim], kRetrievalNeighbours, &nn[i]);
+      if (!searcher->Search(&codes[i * dim], so, &nn[i])) {
+        nn.assign(nq, {});
+        return searcher->failure();
+      }
     }
+    return Status::Ok();
   }
+  // The linear scan reads every descriptor.
+  const Status st = map.CheckRange(BlockRegion::kDescriptors, 0,
+                                   uint64_t(map.num_keypoints()) * dim);
+  if (!st.ok()) return st;
+  for (size_t i = 0; i < nq; ++i) {
+    LinearSearch(map.descriptor_set(), &codes[i * dim], kRetrievalNeighbours, &nn[i]);
+  }
+  return Status::Ok();
 }
 
 void VoteForImages(const MapView& map, const std::vector<std::vector<Neighbour>>& nn,

@@ -31,7 +31,8 @@ struct RetrievalVotes {
 };
 
 // Nearest neighbours of `num` descriptors (`codes`, num x descriptor_dim).
-void SearchNeighbours(const MapView& map, KdSearcher* searcher, const int8_t* codes, size_t num,
+// kMapChecksum when a block of the map that the search reads fails its check.
+Status SearchNeighbours(const MapView& map, KdSearcher* searcher, const int8_t* codes, size_t num,
                       uint32_t kd_max_checks, std::vector<std::vector<Neighbour>>* neighbours);
 
 // A query descriptor votes for an image when its best neighbour there passes

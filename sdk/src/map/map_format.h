@@ -26,7 +26,12 @@ constexpr char kMapMagic[8] = {'V', 'L', 'O', 'C', 'M', 'A', 'P', '\0'};
 // image (OpenCV's doubles it first), and CreationInfo.feature_extractor says
 // which SIFT a map was built with. Schema 3's OpenCV descriptors would not
 // match vloc's queries, so those maps get "rebuild".
-constexpr uint32_t kSchemaVersion = 4;
+// 5: the large sections are also hashed in blocks (Map.blocks), checked when
+// first used, so open reads a few pages whatever the map's size. Schema 4's
+// maps still open, with every section checked at open; the Meta checksum of 5
+// leaves out the block hashes' data, so a schema-4 reader must refuse 5's maps.
+constexpr uint32_t kSchemaVersion = 5;
+constexpr uint32_t kOldestSchemaVersion = 4;
 constexpr uint32_t kMapHeaderSize = 32;
 constexpr uint8_t kMaxFeatureExtractor = 1;  // SiftImpl::kOpenCv
 

@@ -1,8 +1,11 @@
 #include "map/map_reader.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
+#include <memory>
+#include <mutex>
 
 #include "common/hash.h"
 #include "map/map_format.h"
@@ -33,7 +36,61 @@ bool ReadLinear(const Table* t, LinearModel* m) {
   return true;
 }
 
+// The image records (O(images)): ranges that tile the keypoints, names inside
+// the name table and NUL-terminated, keypoint blocks inside theirs, finite unit
+// poses and valid cameras.
+Status ValidateImages(const fb::Map* root) {
+  const auto* images = root->images();
+  const auto bad = [](flatbuffers::uoffset_t i, const char* what) {
+    return Corrupt("image " + std::to_string(i) + " " + what);
+  };
+  const uint64_t names_size = root->names()->size();
+  const uint64_t blocks_size = root->keypoint_blocks()->size();
+  uint64_t expect_begin = 0;
+  for (flatbuffers::uoffset_t i = 0; i < images->size(); ++i) {
+    const fb::ImageRecord* im = images->Get(i);
+    const fb::Pose& p = im->pose();
+    const fb::PinholeCamera& c = im->camera();
+    if (im->keypoint_begin() != expect_begin) return bad(i, "keypoint range");
+    expect_begin += im->keypoint_count();
+    if (uint64_t(im->name_begin()) + im->name_length() >= names_size ||
+        root->names()->Get(im->name_begin() + im->name_length()) != 0) {
+      return bad(i, "name range");
+    }
+    // block_begin is 64-bit: begin + size could wrap, so compare against what is left.
+    if (im->block_begin() > blocks_size || im->block_size() > blocks_size - im->block_begin()) {
+      return bad(i, "keypoint block range");
+    }
+    if (im->num_with_depth() > im->keypoint_count()) return bad(i, "depth count");
+    const double qn = p.qw() * p.qw() + p.qx() * p.qx() + p.qy() * p.qy() + p.qz() * p.qz();
+    if (!Finite(qn) || std::fabs(qn - 1.0) > 1e-3 || !Finite(p.tx()) || !Finite(p.ty()) ||
+        !Finite(p.tz())) {
+      return bad(i, "pose");
+    }
+    if (!(c.fx() > 0) || !(c.fy() > 0) || !Finite(c.fx()) || !Finite(c.fy()) || !Finite(c.cx()) ||
+        !Finite(c.cy()) || c.width() == 0 || c.height() == 0) {
+      return bad(i, "camera");
+    }
+  }
+  if (expect_begin != root->num_keypoints()) return Corrupt("images do not cover every keypoint");
+  return Status::Ok();
+}
+
+Status SectionFailure(const std::string& name) {
+  return {StatusCode::kMapChecksum, "map section '" + name +
+                                       "' fails its checksum: the file is damaged; copy it "
+                                       "again or rebuild it"};
+}
+
 }  // namespace
+
+// What Open leaves to first use, shared by a view's copies.
+struct MapView::Lazy {
+  std::unique_ptr<BlockChecks> blocks;  // null: every section was checked at open
+  std::once_flag images_once;
+  Status images_status;
+  std::atomic<bool> images_ok{false};
+};
 
 Status ReadConfidenceModel(const fb::ConfidenceModel& t, ConfidenceModel* out) {
   ConfidenceModel m;
@@ -68,6 +125,14 @@ const char* SectionName(uint8_t s) {
   return "unknown";
 }
 
+bool MapView::OpenReadsFewPages(const uint8_t* data, size_t size) {
+  MapHeader header;
+  if (data == nullptr || size < sizeof(header)) return false;
+  std::memcpy(&header, data, sizeof(header));
+  return std::memcmp(header.magic, kMapMagic, sizeof(kMapMagic)) == 0 &&
+         header.schema_version >= 5 && header.schema_version <= kSchemaVersion;
+}
+
 Status MapView::Open(const uint8_t* data, size_t size, MapView* out) {
   *out = MapView();
   if (data == nullptr) return {StatusCode::kInvalidArgument, "map buffer is NULL"};
@@ -85,7 +150,7 @@ Status MapView::Open(const uint8_t* data, size_t size, MapView* out) {
   MapHeader header;
   std::memcpy(&header, data, sizeof(header));
   // 2. Schema version.
-  if (header.schema_version != kSchemaVersion) {
+  if (header.schema_version < kOldestSchemaVersion || header.schema_version > kSchemaVersion) {
     const bool newer = header.schema_version > kSchemaVersion;
     return {StatusCode::kMapUnsupportedVersion,
             "map schema version " + std::to_string(header.schema_version) + " is " +
@@ -146,36 +211,6 @@ Status MapView::Open(const uint8_t* data, size_t size, MapView* out) {
   for (const float v : *codec->basis()) {
     if (!std::isfinite(v)) return Corrupt("descriptor codec basis is not finite");
   }
-  const auto* images = root->images();
-  uint64_t expect_begin = 0;
-  for (flatbuffers::uoffset_t i = 0; i < images->size(); ++i) {
-    const fb::ImageRecord* im = images->Get(i);
-    const fb::Pose& p = im->pose();
-    const fb::PinholeCamera& c = im->camera();
-    const std::string which = "image " + std::to_string(i);
-    if (im->keypoint_begin() != expect_begin) return Corrupt(which + " keypoint range");
-    expect_begin += im->keypoint_count();
-    if (uint64_t(im->name_begin()) + im->name_length() >= root->names()->size() ||
-        root->names()->Get(im->name_begin() + im->name_length()) != 0) {
-      return Corrupt(which + " name range");
-    }
-    // block_begin is 64-bit: begin + size could wrap, so compare against what is left.
-    const uint64_t blocks_size = root->keypoint_blocks()->size();
-    if (im->block_begin() > blocks_size || im->block_size() > blocks_size - im->block_begin()) {
-      return Corrupt(which + " keypoint block range");
-    }
-    if (im->num_with_depth() > im->keypoint_count()) return Corrupt(which + " depth count");
-    const double qn = p.qw() * p.qw() + p.qx() * p.qx() + p.qy() * p.qy() + p.qz() * p.qz();
-    if (!Finite(qn) || std::fabs(qn - 1.0) > 1e-3 || !Finite(p.tx()) || !Finite(p.ty()) ||
-        !Finite(p.tz())) {
-      return Corrupt(which + " pose");
-    }
-    if (!(c.fx() > 0) || !(c.fy() > 0) || !Finite(c.fx()) || !Finite(c.fy()) || !Finite(c.cx()) ||
-        !Finite(c.cy()) || c.width() == 0 || c.height() == 0) {
-      return Corrupt(which + " camera");
-    }
-  }
-  if (expect_begin != nkp) return Corrupt("images do not cover every keypoint");
   if (root->num_keypoints_with_depth() > nkp) return Corrupt("keypoints-with-depth count");
   if (const fb::BuildingDirections* b = root->building_directions()) {
     if (!b->directions() || !b->weights() || b->directions()->size() != b->weights()->size() ||
@@ -209,8 +244,28 @@ Status MapView::Open(const uint8_t* data, size_t size, MapView* out) {
     }
   }
 
-  // 6. Section checksums: every section present must have one and match, and
-  // Meta covers every other byte of the payload.
+  // 6. The block hash table (schema 5): its shape here, its groups through
+  // Meta below; the blocks themselves when first used.
+  const fb::BlockHashes* bh = root->blocks();
+  const bool lazy = header.schema_version >= 5;
+  BlockLayout layout;
+  if (lazy) {
+    if (!bh || !bh->hashes() || !bh->groups() || bh->block_shift() < kMinBlockShift ||
+        bh->block_shift() > kMaxBlockShift) {
+      return Corrupt("the block hash table is missing or malformed");
+    }
+    layout = BlockLayoutOf(root, bh->block_shift());
+    if (bh->hashes()->size() != layout.TotalBlocks() || bh->groups()->size() != layout.Groups()) {
+      return Corrupt("the block hash table has " + std::to_string(bh->hashes()->size()) +
+                     " entries, expected " + std::to_string(layout.TotalBlocks()));
+    }
+  } else if (bh) {
+    return Corrupt("a schema-4 map with a block hash table");
+  }
+
+  // 7. Section checksums: every section present must have one; those not
+  // checked by blocks must match, and Meta covers every other byte of the
+  // payload (the block table's groups included).
   const std::vector<SectionRange> sections = EnumerateSections(root);
   const auto* sums = root->checksums();
   if (sums->size() != sections.size() + 1) {
@@ -220,13 +275,11 @@ Status MapView::Open(const uint8_t* data, size_t size, MapView* out) {
   for (size_t i = 0; i < sections.size(); ++i) {
     const SectionRange& s = sections[i];
     const fb::SectionChecksum* sum = sums->Get(flatbuffers::uoffset_t(i));
-    const std::string name = SectionName(s.section);
-    if (sum->section() != s.section) return Corrupt("checksum table out of order at '" + name + "'");
-    if (Hash64(s.data, s.bytes) != sum->xxh3()) {
-      return {StatusCode::kMapChecksum, "map section '" + name +
-                                           "' fails its checksum: the file is damaged; copy it "
-                                           "again or rebuild it"};
+    if (sum->section() != s.section) {
+      return Corrupt(std::string("checksum table out of order at '") + SectionName(s.section) + "'");
     }
+    if (lazy && IsBlockedSection(s.section)) continue;
+    if (Hash64(s.data, s.bytes) != sum->xxh3()) return SectionFailure(SectionName(s.section));
   }
   const fb::SectionChecksum* meta = sums->Get(flatbuffers::uoffset_t(sections.size()));
   if (meta->section() != uint64_t(fb::Section::Meta)) return Corrupt("no metadata checksum");
@@ -235,8 +288,23 @@ Status MapView::Open(const uint8_t* data, size_t size, MapView* out) {
             "map section 'meta' (tables and counts) fails its checksum: the file is damaged; "
             "copy it again or rebuild it"};
   }
+  // Schema 4: the image table now, as every other section was.
+  if (!lazy) {
+    const Status st = ValidateImages(root);
+    if (!st.ok()) return st;
+  }
 
+  const auto* images = root->images();
   MapView v;
+  v.lazy_ = std::make_shared<Lazy>();
+  if (lazy) {
+    v.lazy_->blocks = std::make_unique<BlockChecks>(
+        layout, reinterpret_cast<const uint8_t*>(bh->hashes()->Data()),
+        reinterpret_cast<const uint8_t*>(bh->groups()->Data()));
+  } else {
+    std::call_once(v.lazy_->images_once, [] {});
+    v.lazy_->images_ok = true;
+  }
   v.data_ = data;
   v.size_ = size;
   v.root_ = root;
@@ -257,34 +325,88 @@ Status MapView::Open(const uint8_t* data, size_t size, MapView* out) {
     v.index_.permutation = index->permutation()->data();
     v.index_.permutation_size = index->permutation()->size();
     v.index_.points = v.descriptor_set();
+    v.index_.blocks = v.lazy_->blocks.get();
   }
   *out = v;
   return Status::Ok();
 }
 
+Status MapView::CheckImages() const {
+  if (!lazy_) return {StatusCode::kInvalidArgument, "the map is not open"};
+  std::call_once(lazy_->images_once, [this] {
+    const BlockChecks& b = *lazy_->blocks;  // schema 4 ran the call at open
+    Status st = b.CheckStatus(BlockRegion::kImages, 0, Bytes(root_->images()));
+    if (st.ok()) st = b.CheckStatus(BlockRegion::kNames, 0, Bytes(root_->names()));
+    if (st.ok()) st = ValidateImages(root_);
+    lazy_->images_status = st;
+    lazy_->images_ok.store(st.ok(), std::memory_order_release);
+  });
+  return lazy_->images_status;
+}
+
+bool MapView::ImagesOk() const {
+  return lazy_ && (lazy_->images_ok.load(std::memory_order_acquire) || CheckImages().ok());
+}
+
+const BlockChecks* MapView::blocks() const { return lazy_ ? lazy_->blocks.get() : nullptr; }
+
+Status MapView::CheckRange(BlockRegion r, uint64_t offset, uint64_t n) const {
+  const BlockChecks* b = blocks();
+  return b ? b->CheckStatus(r, offset, n) : Status::Ok();
+}
+
+Status MapView::VerifyAll() const {
+  Status st = CheckImages();
+  if (!st.ok()) return st;
+  if (const BlockChecks* b = blocks()) {
+    st = b->CheckAll();
+    if (!st.ok()) return st;
+  }
+  const std::vector<SectionRange> sections = EnumerateSections(root_);
+  for (size_t i = 0; i < sections.size(); ++i) {
+    const SectionRange& r = sections[i];
+    if (Hash64(r.data, r.bytes) != root_->checksums()->Get(flatbuffers::uoffset_t(i))->xxh3()) {
+      return SectionFailure(SectionName(r.section));
+    }
+  }
+  return Status::Ok();
+}
+
 std::string_view MapView::image_name(uint32_t i) const {
+  if (!ImagesOk()) return {};
   const fb::ImageRecord& im = images_[i];
   return {reinterpret_cast<const char*>(root_->names()->Data()) + im.name_begin(),
           im.name_length()};
 }
 
 Pose MapView::image_pose(uint32_t i) const {
+  if (!ImagesOk()) return Pose();
   const fb::Pose& p = images_[i].pose();
   return Pose::FromQuaternion(p.qw(), p.qx(), p.qy(), p.qz(),
                               Eigen::Vector3d(p.tx(), p.ty(), p.tz()));
 }
 
 Camera MapView::image_camera(uint32_t i) const {
+  if (!ImagesOk()) return Camera();
   const fb::PinholeCamera& c = images_[i].camera();
   return MakeCamera(c.width(), c.height(), c.fx(), c.fy(), c.cx(), c.cy());
 }
 
-uint32_t MapView::image_keypoint_begin(uint32_t i) const { return images_[i].keypoint_begin(); }
-uint32_t MapView::image_keypoint_count(uint32_t i) const { return images_[i].keypoint_count(); }
-uint32_t MapView::image_num_with_depth(uint32_t i) const { return images_[i].num_with_depth(); }
+// Until the image table has passed its checks, the accessors below give what
+// an image without keypoints would: no caller uses a record unchecked.
+uint32_t MapView::image_keypoint_begin(uint32_t i) const {
+  return ImagesOk() ? images_[i].keypoint_begin() : 0;
+}
+uint32_t MapView::image_keypoint_count(uint32_t i) const {
+  return ImagesOk() ? images_[i].keypoint_count() : 0;
+}
+uint32_t MapView::image_num_with_depth(uint32_t i) const {
+  return ImagesOk() ? images_[i].num_with_depth() : 0;
+}
 uint32_t MapView::num_keypoints_with_depth() const { return root_->num_keypoints_with_depth(); }
 
 uint32_t MapView::image_of_keypoint(uint32_t g) const {
+  if (!ImagesOk()) return 0;
   uint32_t lo = 0, hi = num_images_;
   while (hi - lo > 1) {
     const uint32_t mid = (lo + hi) / 2;
@@ -295,9 +417,33 @@ uint32_t MapView::image_of_keypoint(uint32_t g) const {
 
 Status MapView::DecodeKeypoints(uint32_t i, std::vector<DbKeypoint>* out) const {
   if (i >= num_images_) return {StatusCode::kInvalidArgument, "image index out of range"};
+  Status st = CheckImages();
+  if (!st.ok()) return st;
   const fb::ImageRecord& im = images_[i];
-  return DecodeKeypointBlock(root_->keypoint_blocks()->Data() + im.block_begin(), im.block_size(),
-                             im.keypoint_count(), num_points_, out);
+  // The image's block and descriptors before they are used, and (below) the
+  // points its keypoints refer to: whatever localises against image i reaches
+  // its data through here.
+  const BlockChecks* b = blocks();
+  if (b) {
+    st = b->CheckStatus(BlockRegion::kKeypointBlocks, im.block_begin(), im.block_size());
+    if (st.ok()) {
+      st = b->CheckStatus(BlockRegion::kDescriptors, uint64_t(im.keypoint_begin()) * descriptor_dim_,
+                          uint64_t(im.keypoint_count()) * descriptor_dim_);
+    }
+    if (!st.ok()) return st;
+  }
+  st = DecodeKeypointBlock(root_->keypoint_blocks()->Data() + im.block_begin(), im.block_size(),
+                           im.keypoint_count(), num_points_, out);
+  if (!st.ok() || !b) return st;
+  for (const DbKeypoint& k : *out) {
+    if (k.point_id == kNoPoint) continue;
+    const uint64_t at = uint64_t(k.point_id) * sizeof(fb::Point3);
+    if (!b->Check(BlockRegion::kPoints, at, sizeof(fb::Point3))) {
+      out->clear();
+      return b->Failure(BlockRegion::kPoints, at);
+    }
+  }
+  return st;
 }
 
 Eigen::Vector3f MapView::point(uint32_t i) const {
@@ -372,6 +518,9 @@ std::vector<std::pair<std::string, uint64_t>> MapView::SectionSizes() const {
 namespace vloc {
 
 Status LoadMapData(const MapView& v, MapData* out) {
+  // Every byte is copied: every byte is checked first.
+  const Status checked = v.VerifyAll();
+  if (!checked.ok()) return checked;
   MapData m;
   const fb::CreationInfo* info = v.root()->info();
   if (info->tool()) m.tool = info->tool()->str();

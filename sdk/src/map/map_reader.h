@@ -5,10 +5,12 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "common/block_checks.h"
 #include "common/pose.h"
 #include "common/status.h"
 #include "features/descriptor_codec.h"
@@ -27,8 +29,31 @@ class MapView {
  public:
   // Checks, in this order: identifier, schema version, header checksum, size,
   // alignment, FlatBuffers verifier, required sections and their consistency,
-  // then every section checksum. Each fault gets its own status and a message.
+  // then the section checksums. Each fault gets its own status and a message.
+  //
+  // Schema 5 (kSchemaVersion) opens in constant time: the large sections (the
+  // image table, names, descriptors, keypoint blocks, points, the kd-forest's
+  // nodes and permutation) are checked by blocks when first used, so open
+  // reads a few pages whatever the map's size. Schema 4 checks every byte here.
   static Status Open(const uint8_t* data, size_t size, MapView* out);
+  // Whether Open on these bytes reads only a few scattered pages (a schema-5
+  // header), so that a mapped file is best read without readahead during it;
+  // false for schema 4, which reads every byte, or anything else.
+  static bool OpenReadsFewPages(const uint8_t* data, size_t size);
+
+  // The image table (once per open map; O(images), 128 bytes each): its blocks,
+  // then every record's ranges, pose and camera. Every image accessor runs it
+  // and, until it passes, answers as for an image without keypoints; call it
+  // first to get the error. A Localizer's creation does.
+  Status CheckImages() const;
+  // Bytes [offset, offset + n) of a blocked region, checked (kMapChecksum or
+  // kMapCorrupt naming the block); Ok on a schema-4 map.
+  Status CheckRange(BlockRegion r, uint64_t offset, uint64_t n) const;
+  // Everything: the image table, every block, every section's own checksum.
+  // What vloc-map verify and LoadMapData run.
+  Status VerifyAll() const;
+  // The blocks' state (null on a schema-4 map, all checked at open).
+  const BlockChecks* blocks() const;
 
   const fb::Map* root() const { return root_; }
   uint32_t schema_version() const { return schema_version_; }
@@ -43,12 +68,15 @@ class MapView {
   uint32_t image_num_with_depth(uint32_t i) const;
   // Image owning global keypoint `g` (binary search over keypoint_begin).
   uint32_t image_of_keypoint(uint32_t g) const;
-  // Decompresses image i's keypoints (with depth and 3D point ids).
+  // Decompresses image i's keypoints (with depth and 3D point ids), after
+  // checking its block, its descriptors and the points its keypoints refer to.
   Status DecodeKeypoints(uint32_t i, std::vector<DbKeypoint>* out) const;
 
   uint32_t num_keypoints() const { return num_keypoints_; }
   uint32_t num_keypoints_with_depth() const;
   uint32_t descriptor_dim() const { return descriptor_dim_; }
+  // In place, unchecked: a caller checks what it reads (DecodeKeypoints checks
+  // an image's rows; the index's search checks each row it compares).
   const int8_t* descriptors() const { return descriptors_; }
   DescriptorSet descriptor_set() const { return {descriptors_, num_keypoints_, descriptor_dim_}; }
   DescriptorCodecView codec() const { return codec_; }
@@ -80,6 +108,9 @@ class MapView {
   std::vector<std::pair<std::string, uint64_t>> SectionSizes() const;
 
  private:
+  struct Lazy;
+  bool ImagesOk() const;
+  std::shared_ptr<Lazy> lazy_;
   const uint8_t* data_ = nullptr;
   size_t size_ = 0;
   const fb::Map* root_ = nullptr;

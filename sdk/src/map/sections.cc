@@ -41,14 +41,66 @@ std::vector<SectionRange> EnumerateSections(const fb::Map* root) {
   return out;
 }
 
-uint64_t MetaChecksum(const uint8_t* payload, size_t payload_size, const fb::Map* root,
-                      const std::vector<SectionRange>& sections) {
+namespace {
+
+template <typename T>
+BlockLayout::Region RegionOf(const flatbuffers::Vector<T>* v) {
+  if (!v) return {};
+  return {v->Data(), uint64_t(v->size()) * flatbuffers::IndirectHelper<T>::element_stride};
+}
+
+}  // namespace
+
+BlockLayout BlockLayoutOf(const fb::Map* root, uint32_t block_shift) {
+  BlockLayout l;
+  l.block_shift = block_shift;
+  l.regions[int(BlockRegion::kImages)] = RegionOf(root->images());
+  l.regions[int(BlockRegion::kNames)] = RegionOf(root->names());
+  l.regions[int(BlockRegion::kDescriptors)] = RegionOf(root->descriptors());
+  l.regions[int(BlockRegion::kKeypointBlocks)] = RegionOf(root->keypoint_blocks());
+  l.regions[int(BlockRegion::kPoints)] = RegionOf(root->points());
+  if (const fb::KdForest* ix = root->index()) {
+    l.regions[int(BlockRegion::kIndexNodes)] = RegionOf(ix->nodes());
+    l.regions[int(BlockRegion::kIndexPermutation)] = RegionOf(ix->permutation());
+  }
+  return l;
+}
+
+bool IsBlockedSection(uint8_t s) {
+  switch (fb::Section(s)) {
+    case fb::Section::Images:
+    case fb::Section::Names:
+    case fb::Section::Descriptors:
+    case fb::Section::KeypointBlocks:
+    case fb::Section::Points:
+    case fb::Section::IndexNodes:
+    case fb::Section::IndexPermutation: return true;
+    default: return false;
+  }
+}
+
+std::vector<std::pair<const uint8_t*, size_t>> MetaSkips(const fb::Map* root,
+                                                         const std::vector<SectionRange>& sections) {
   std::vector<std::pair<const uint8_t*, size_t>> skip;
   for (const SectionRange& s : sections) skip.emplace_back(s.data, s.bytes);
   if (root->checksums()) {
     skip.emplace_back(reinterpret_cast<const uint8_t*>(root->checksums()->Data()),
                       size_t(root->checksums()->size()) * sizeof(fb::SectionChecksum));
   }
+  if (root->blocks() && root->blocks()->hashes()) {
+    skip.emplace_back(reinterpret_cast<const uint8_t*>(root->blocks()->hashes()->Data()),
+                      size_t(root->blocks()->hashes()->size()) * sizeof(uint64_t));
+  }
+  return skip;
+}
+
+uint64_t MetaChecksum(const uint8_t* payload, size_t payload_size, const fb::Map* root,
+                      const std::vector<SectionRange>& sections) {
+  return MetaChecksum(payload, payload_size, MetaSkips(root, sections));
+}
+
+uint64_t MetaChecksum(const uint8_t* payload, size_t payload_size,
+                      std::vector<std::pair<const uint8_t*, size_t>> skip) {
   std::sort(skip.begin(), skip.end());
   Hasher h;
   const uint8_t* pos = payload;
