@@ -554,6 +554,8 @@ int Inspect(const InspectArgs& args) {
         {"has_index", map.has_index()},
         {"gravity_known", map.gravity_known()},
         {"bytes_per_image", map.size_bytes() / n},
+        {"block_size", map.blocks() ? map.blocks()->block_size() : 0},
+        {"blocks", map.blocks() ? map.blocks()->num_blocks() : 0},
         {"bounds_min", {lo.x(), lo.y(), lo.z()}},
         {"bounds_max", {hi.x(), hi.y(), hi.z()}}};
     nlohmann::ordered_json& sj = j["sections"];
@@ -574,6 +576,12 @@ int Inspect(const InspectArgs& args) {
     std::printf("  bounds               [%.2f %.2f %.2f] .. [%.2f %.2f %.2f]\n", lo.x(), lo.y(),
                 lo.z(), hi.x(), hi.y(), hi.z());
     std::printf("  bytes per image      %.1f KB\n", map.size_bytes() / 1024.0 / n);
+    if (const BlockChecks* b = map.blocks()) {
+      std::printf("  checked by blocks    %llu of %u KiB, each when first used\n",
+                  static_cast<unsigned long long>(b->num_blocks()), b->block_size() / 1024);
+    } else {
+      std::printf("  checked by blocks    no (schema 4: every section is checked at open)\n");
+    }
     std::printf("  sections (KB):\n");
     for (const auto& [name, bytes] : sections) {
       std::printf("    %-20s %10.1f  (%.2f per image)\n", name.c_str(), bytes / 1024.0, bytes / 1024.0 / n);
@@ -592,6 +600,14 @@ int Verify(const std::string& path) {
   MapView map;
   Timer t;
   if (int rc = OpenMap(path, &file, &map)) return rc;
+  // Everything open leaves to first use: the image table, every block, and
+  // each section's whole checksum.
+  const Status all = map.VerifyAll();
+  if (!all.ok()) {
+    std::fprintf(stderr, "vloc-map: %s: %s (%s)\n", path.c_str(), all.message.c_str(),
+                 vloc_status_str(vloc_status(all.code)));
+    return tools::kExitFailure;
+  }
   // Deep check: every keypoint block decodes and refers to existing points.
   std::vector<DbKeypoint> kps;
   for (uint32_t i = 0; i < map.num_images(); ++i) {
@@ -601,8 +617,14 @@ int Verify(const std::string& path) {
       return tools::kExitFailure;
     }
   }
-  std::printf("%s: OK (%u images, %u keypoints, %u points; checked in %.1f ms)\n", path.c_str(),
-              map.num_images(), map.num_keypoints(), map.num_points(), t.ElapsedMs());
+  const BlockChecks* b = map.blocks();
+  const std::string blocks =
+      b ? std::to_string(b->num_blocks()) + " blocks of " + std::to_string(b->block_size() / 1024) +
+              " KiB"
+        : "schema 4: no blocks";
+  std::printf("%s: OK (%u images, %u keypoints, %u points, %s; checked in %.1f ms)\n",
+              path.c_str(), map.num_images(), map.num_keypoints(), map.num_points(),
+              blocks.c_str(), t.ElapsedMs());
   return 0;
 }
 

@@ -1,16 +1,19 @@
 // bench_map_open: vloc_map_open time, cold (the file's pages evicted from the
 // page cache with posix_fadvise(DONTNEED) before each open) and warm, for each
-// map file given. Prints one row per file with medians.
+// map file given. Prints one row per file with medians, the page faults that
+// read the disk during a cold open, and the resident memory an open adds.
 //
 //   bench_map_open MAP.vloc [MAP2.vloc ...] [--repeats N]
 #include <CLI/CLI.hpp>
 #include <fcntl.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -33,12 +36,34 @@ bool Evict(const char* path) {
   return ok;
 }
 
-double OpenMs(const char* path, bool* ok) {
+// Resident memory of this process (VmRSS, KB), or -1.
+long RssKb() {
+  std::FILE* f = std::fopen("/proc/self/status", "r");
+  if (!f) return -1;
+  char line[256];
+  long kb = -1;
+  while (std::fgets(line, sizeof(line), f)) {
+    if (std::strncmp(line, "VmRSS:", 6) == 0) kb = std::atol(line + 6);
+  }
+  std::fclose(f);
+  return kb;
+}
+
+// One open's time; with `rss_kb`, also how much resident memory the open map
+// adds (its pages that open touched), measured before it is closed.
+// With `major_faults`, the page faults that had to read the disk.
+double OpenMs(const char* path, bool* ok, long* rss_kb = nullptr, long* major_faults = nullptr) {
   vloc_map* map = nullptr;
   char msg[256];
+  const long rss0 = rss_kb ? RssKb() : 0;
+  struct rusage u0, u1;
+  getrusage(RUSAGE_SELF, &u0);
   const auto t0 = std::chrono::steady_clock::now();
   const vloc_status s = vloc_map_open(path, &map, msg, sizeof(msg));
   const auto t1 = std::chrono::steady_clock::now();
+  getrusage(RUSAGE_SELF, &u1);
+  if (major_faults) *major_faults = u1.ru_majflt - u0.ru_majflt;
+  if (rss_kb) *rss_kb = RssKb() - rss0;
   *ok = s == VLOC_OK;
   if (!*ok) std::fprintf(stderr, "%s\n", msg);
   vloc_map_close(map);
@@ -62,27 +87,34 @@ int main(int argc, char** argv) {
   }
   std::vector<const char*> files;
   for (const std::string& f : file_args) files.push_back(f.c_str());
-  std::printf("%-48s %10s %12s %12s %10s\n", "map", "MB", "cold ms", "warm ms", "warm GB/s");
+  std::printf("%-48s %10s %12s %12s %10s %12s %12s\n", "map", "MB", "cold ms", "warm ms",
+              "warm GB/s", "cold faults", "open RSS KB");
   for (const char* f : files) {
     struct stat st;
     if (stat(f, &st) != 0) {
       std::fprintf(stderr, "%s: missing\n", f);
       return 1;
     }
-    std::vector<double> cold, warm;
+    std::vector<double> cold, warm, faults;
     bool ok = true;
     for (int r = 0; r < repeats && ok; ++r) {
       if (!Evict(f)) std::fprintf(stderr, "warning: could not evict %s\n", f);
-      cold.push_back(OpenMs(f, &ok));
+      long major = 0;
+      cold.push_back(OpenMs(f, &ok, nullptr, &major));
+      faults.push_back(double(major));
     }
-    OpenMs(f, &ok);  // warm up
+    // The resident memory an open adds, the file's pages all in the page cache
+    // (a map of schema 5 touches a few; one of schema 4 all of them).
+    long rss_kb = 0;
+    OpenMs(f, &ok, &rss_kb);
     for (int r = 0; r < repeats && ok; ++r) warm.push_back(OpenMs(f, &ok));
     if (!ok) return 1;
     const double mb = double(st.st_size) / 1e6;
-    std::printf("%-48s %10.2f %12.2f %12.2f %10.1f\n", f, mb, Median(cold), Median(warm),
-                mb / 1e3 / (Median(warm) / 1e3));
+    std::printf("%-48s %10.2f %12.2f %12.2f %10.1f %12.0f %12ld\n", f, mb, Median(cold),
+                Median(warm), mb / 1e3 / (Median(warm) / 1e3), Median(faults), rss_kb);
   }
-  std::printf("(medians of %d opens; an open checks identifier, version, verifier and every "
-              "section checksum)\n", repeats);
+  std::printf("(medians of %d opens; an open checks identifier, version, verifier, the tables and "
+              "the small sections, and from schema 5 leaves the large ones to their first use)\n",
+              repeats);
   return 0;
 }

@@ -186,6 +186,16 @@ public final class LocalizeTest {
       expect(VlocException.class, Status.MAP_BAD_IDENTIFIER, "a file that is not a map",
           () -> Map.open(junk.toString()));
       Files.delete(junk);
+      map.verify();  // intact: no exception
+      byte[] mapBytes = Files.readAllBytes(Path.of(mapPath));
+      mapBytes[mapBytes.length / 2] ^= 0x10;  // in a large section: open leaves it to first use
+      Path flipped = Files.createTempFile("vloc-java", ".vloc");
+      Files.write(flipped, mapBytes);
+      try (Map damaged = Map.open(flipped.toString())) {
+        expect(VlocException.class, Status.MAP_CHECKSUM, "verify on a map with one bit flipped",
+            damaged::verify);
+      }
+      Files.delete(flipped);
       Localizer.Options bad = new Localizer.Options();
       bad.maxFeatures = 0;
       expect(VlocException.class, Status.INVALID_ARGUMENT, "max_features 0",

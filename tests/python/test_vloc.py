@@ -186,9 +186,12 @@ def test_bad_map_files_raise_with_the_status(tmp_path):
         flipped[len(data) // 2] ^= 0x10
         bad = tmp_path / "flipped.vloc"
         bad.write_bytes(bytes(flipped))
+        # Open checks the tables and small sections; a flip in a large one is
+        # caught when its block is first read, or by verify().
         with pytest.raises(vloc.Error) as e:
-            vloc.Map(str(bad))
+            vloc.Map(str(bad)).verify()
         assert e.value.status in (vloc.Status.MAP_CHECKSUM, vloc.Status.MAP_CORRUPT)
+        assert "block" in str(e.value) or "section" in str(e.value)
 
 
 @needs_data

@@ -92,6 +92,15 @@ class Map {
     if (n == nullptr) return std::nullopt;
     return std::string(n);
   }
+  void Verify() const {
+    char message[512] = {0};
+    vloc_status st;
+    {
+      py::gil_scoped_release release;
+      st = vloc_map_verify(map_.get(), message, sizeof(message));
+    }
+    if (st != VLOC_OK) Raise(st, message);
+  }
 
  private:
   struct Close {
@@ -479,6 +488,9 @@ PYBIND11_MODULE(vloc, m) {
         return py::make_tuple(Array3(i.bounds_min[0], i.bounds_min[1], i.bounds_min[2]),
                               Array3(i.bounds_max[0], i.bounds_max[1], i.bounds_max[2]));
       })
+      .def("verify", &Map::Verify,
+           "check every byte that opening left to first use (every block of the large "
+           "sections); raises vloc.Error naming the damaged section and block")
       .def("image_name", &Map::ImageName, py::arg("index"),
            "the database image's name, None when out of range")
       .def("__len__", [](const Map& s) { return s.info().num_images; })

@@ -149,6 +149,12 @@ class Map {
     const char* n = vloc_map_image_name(map_, index);
     return n ? n : "";
   }
+  // Every byte that open left to first use (vloc_map_verify).
+  Status Verify() const {
+    char msg[512] = {0};
+    const vloc_status s = vloc_map_verify(map_, msg, sizeof(msg));
+    return s == VLOC_OK ? Status() : Status(s, msg);
+  }
 
  private:
   explicit Map(vloc_map* m) : map_(m) {}

@@ -104,6 +104,15 @@ JNIEXPORT jstring JNICALL Java_org_vloc_Map_nativeImageName(JNIEnv* env, jclass 
   return name != NULL ? (*env)->NewStringUTF(env, name) : NULL;
 }
 
+JNIEXPORT void JNICALL Java_org_vloc_Map_nativeVerify(JNIEnv* env, jclass cls, jlong handle) {
+  char message[512];
+  vloc_status st;
+  (void)cls;
+  message[0] = 0;
+  st = vloc_map_verify((const vloc_map*)(intptr_t)handle, message, sizeof(message));
+  if (st != VLOC_OK) throw_vloc(env, st, message);
+}
+
 JNIEXPORT void JNICALL Java_org_vloc_Map_nativeClose(JNIEnv* env, jclass cls, jlong handle) {
   (void)env;
   (void)cls;

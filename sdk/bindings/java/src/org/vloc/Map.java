@@ -73,6 +73,19 @@ public final class Map implements AutoCloseable {
     return new double[] {vectors[3], vectors[4], vectors[5]};
   }
 
+  /**
+   * Checks every byte that opening left to first use (the large sections, block by block), e.g.
+   * after a download. Throws VlocException naming the damaged section and block.
+   */
+  public void verify() {
+    long h = retain();
+    try {
+      nativeVerify(h);
+    } finally {
+      release();
+    }
+  }
+
   /** The database image's name, or null when out of range. */
   public synchronized String imageName(int index) {
     return nativeImageName(checkedHandle(), index);
@@ -124,6 +137,8 @@ public final class Map implements AutoCloseable {
   private static native void nativeInfo(long handle, long[] info, double[] vectors);
 
   private static native String nativeImageName(long handle, int index);
+
+  private static native void nativeVerify(long handle);
 
   private static native void nativeClose(long handle);
 }
