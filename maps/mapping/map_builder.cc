@@ -79,6 +79,18 @@ RowMatrixXf RootSiftMatrix(const std::vector<uint8_t>& sift) {
   return m;
 }
 
+// Stored codes (n x dim int8) as unit rows, so that MatchPair's distances are
+// those of the normalised codes: how an update matches an added image with a
+// kept one, whose raw SIFT the map does not hold.
+RowMatrixXf CodeMatrix(const int8_t* codes, size_t n, uint32_t dim) {
+  RowMatrixXf m(n, dim);
+  for (size_t i = 0; i < n; ++i) {
+    for (uint32_t j = 0; j < dim; ++j) m(i, j) = codes[i * dim + j];
+    const float norm = m.row(i).norm();
+    if (norm > 0) m.row(i) /= norm;
+  }
+  return m;
+}
 
 // Mutual nearest neighbours passing the ratio test on both sides. RootSIFT rows
 // are unit vectors, so squared distance = 2 - 2 * dot.
@@ -200,11 +212,16 @@ size_t PerThreadBuildBytes(uint32_t width, uint32_t height, uint32_t max_image_s
   return size_t(4.0 * w * h + 64.0 * w * h * s * s);
 }
 
-Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map,
-                MapBuildReport* report) {
+namespace {
+
+// BuildMap, and UpdateMap when `base` is set: global image i < B is kept image
+// base->images[keep[i]], and i >= B is ds.images[i - B].
+Status BuildOrUpdate(const ImageDataset& ds, const MapBuildOptions& opt, const MapData* base,
+                     const std::vector<uint32_t>& keep, MapData* map, MapBuildReport* report) {
   MapBuildReport rep;
   Timer total, stage;
-  const size_t N = ds.images.size();
+  const size_t B = base ? keep.size() : 0;
+  const size_t N = B + ds.images.size();
   if (N < 2) return {StatusCode::kInvalidArgument, "need at least 2 posed images to build a map"};
   if (opt.max_image_size < 64 || opt.max_image_size > 4000) {
     return {StatusCode::kInvalidArgument, "--max-image-size must be between 64 and 4000"};
@@ -287,9 +304,24 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
   // (only with a known gravity): the building's dominant directions come from them.
   std::vector<std::vector<WeightedDirection>> world_dirs(N);
   {
-    Progress progress("features", N, opt.quiet);
-    ParallelFor(N, threads, [&](size_t i) {
-      const PosedImage& im = ds.images[i];
+    for (size_t i = 0; i < B; ++i) {  // kept images: as the base stores them
+      const MapImageData& bi = base->images[keep[i]];
+      ImageFeatures& f = feats[i];
+      f.camera = bi.camera;
+      f.pose = bi.pose;
+      f.px.reserve(bi.keypoints.size());
+      f.size.reserve(bi.keypoints.size());
+      f.angle.reserve(bi.keypoints.size());
+      for (const DbKeypoint& k : bi.keypoints) {
+        f.px.emplace_back(k.x, k.y);
+        f.size.push_back(k.size);
+        f.angle.push_back(k.angle_deg);
+      }
+    }
+    Progress progress("features", N - B, opt.quiet);
+    ParallelFor(N - B, threads, [&](size_t added) {
+      const size_t i = B + added;
+      const PosedImage& im = ds.images[added];
       std::string why;
       cv::Mat gray = ReadPosedImagePixels(im, /*gray=*/true, &why);
       if (gray.empty() && !why.empty()) throw Error(StatusCode::kInvalidArgument, why);
@@ -300,7 +332,7 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
         const Status size = CheckImageSize(im.path, gray.cols, gray.rows, im.camera, im.sensor_id);
         if (!size.ok()) throw Error(size.code, size.message);
       }
-      if (opt.gravity_known) {
+      if (opt.gravity_known && !base) {
         const Camera K{im.camera.fx(), im.camera.fy(), im.camera.cx(), im.camera.cy()};
         world_dirs[i] = DetectWorldHorizontalDirections(gray, K, im.pose.R, opt.gravity_world.normalized());
       }
@@ -353,21 +385,28 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
   {
     const double cos_max = std::cos(opt.max_pair_angle_deg * M_PI / 180.0);
     std::vector<std::pair<uint32_t, uint32_t>> all;
+    // A kept image's panorama is not recorded: its cutouts are known by their
+    // shared centre instead.
+    auto panorama = [&](uint32_t i) { return i < B ? -1 : ds.images[i - B].panorama; };
     for (uint32_t i = 0; i < N; ++i) {
       const Eigen::Vector3d ci = feats[i].pose.Centre();
       const Eigen::Vector3d zi = feats[i].pose.R.row(2).transpose();
       std::vector<std::pair<double, uint32_t>> cand;
-      const int32_t pano_i = ds.images[i].panorama;
+      const int32_t pano_i = panorama(i);
       for (uint32_t j = 0; j < N; ++j) {
         if (j == i) continue;
         // Two cutouts of one panorama share a centre: no baseline to triangulate.
-        if (pano_i >= 0 && ds.images[j].panorama == pano_i) continue;
+        if (pano_i >= 0 && panorama(j) == pano_i) continue;
         const Eigen::Vector3d zj = feats[j].pose.R.row(2).transpose();
         if (zi.dot(zj) < cos_max) continue;
-        cand.emplace_back((feats[j].pose.Centre() - ci).norm(), j);
+        const double d = (feats[j].pose.Centre() - ci).norm();
+        if ((i < B || j < B) && d < 1e-9) continue;
+        cand.emplace_back(d, j);
       }
       std::sort(cand.begin(), cand.end());
       for (size_t k = 0; k < cand.size() && k < opt.pair_neighbours; ++k) {
+        // Two kept images were matched when the base was built.
+        if (i < B && cand[k].second < B) continue;
         all.emplace_back(std::min(i, cand[k].second), std::max(i, cand[k].second));
       }
     }
@@ -392,6 +431,32 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
     }
   }
   UnionFind uf(offsets[N]);
+  // An update: the kept images' tracks as the base stores them (keypoints
+  // that share a point id), and the added images' codes, for their pairs with
+  // kept images.
+  std::vector<std::vector<int8_t>> added_codes(N - B);
+  if (base) {
+    std::vector<uint32_t> first(base->points.size(), kNoPoint);
+    for (size_t i = 0; i < B; ++i) {
+      const std::vector<DbKeypoint>& kps = base->images[keep[i]].keypoints;
+      for (size_t k = 0; k < kps.size(); ++k) {
+        const uint32_t id = kps[k].point_id;
+        if (id >= first.size()) continue;
+        const uint32_t g = uint32_t(offsets[i] + k);
+        if (first[id] == kNoPoint) first[id] = g; else uf.Union(first[id], g);
+      }
+    }
+    ParallelFor(N - B, threads, [&](size_t a) {
+      const SiftStore::Block b = store.Get(uint32_t(B + a));
+      const std::vector<float> raw(b->begin(), b->end());
+      added_codes[a].resize(feats[B + a].n() * base->descriptor_dim);
+      EncodeDescriptors(base->codec.view(), raw.data(), feats[B + a].n(), added_codes[a].data());
+    });
+  }
+  auto code_matrix = [&](uint32_t i) {
+    return i < B ? CodeMatrix(base->images[keep[i]].descriptors.data(), feats[i].n(), base->descriptor_dim)
+                 : CodeMatrix(added_codes[i - B].data(), feats[i].n(), base->descriptor_dim);
+  };
   {
     std::mutex mu;
     std::atomic<uint64_t> n_ratio{0}, n_epi{0};
@@ -399,7 +464,8 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
     ParallelFor(pairs.size(), threads, [&](size_t p) {
       const auto [i, j] = pairs[p];
       const std::vector<std::pair<uint32_t, uint32_t>> m =
-          MatchPair(RootSiftMatrix(*store.Get(i)), RootSiftMatrix(*store.Get(j)), opt.ratio);
+          i < B ? MatchPair(code_matrix(i), code_matrix(j), opt.ratio)
+                : MatchPair(RootSiftMatrix(*store.Get(i)), RootSiftMatrix(*store.Get(j)), opt.ratio);
       const Eigen::Matrix3d F = FundamentalFromPoses(feats[i], feats[j]);
       std::vector<std::pair<uint32_t, uint32_t>> kept;
       for (const auto& [a, b] : m) {
@@ -512,7 +578,7 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
   for (size_t i = 0; i < N; ++i) {
     MapImageData& mi = m.images[i];
     const ImageFeatures& f = feats[i];
-    mi.name = ds.images[i].name;
+    mi.name = i < B ? base->images[keep[i]].name : ds.images[i - B].name;
     mi.pose = f.pose;
     mi.camera = f.camera;
     mi.keypoints.resize(f.n());
@@ -539,7 +605,7 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
   // all of them).
   std::vector<std::vector<uint32_t>> kept_rows(N);
   if (opt.keep_untracked != kKeepAllKeypoints) {
-    for (size_t i = 0; i < N; ++i) {
+    for (size_t i = B; i < N; ++i) {  // a kept image keeps what the base kept
       std::vector<DbKeypoint>& kps = m.images[i].keypoints;
       std::vector<uint32_t> rows;
       uint32_t untracked = 0;
@@ -556,7 +622,13 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
     }
     rep.keypoints -= rep.keypoints_left_out;
   }
-  if (opt.gravity_known) {
+  if (base) {
+    m.building_directions = base->building_directions;
+    m.building_weights = base->building_weights;
+    m.building_manhattan = base->building_manhattan;
+    rep.building_directions = uint32_t(m.building_directions.size());
+    rep.building_manhattan = m.building_manhattan;
+  } else if (opt.gravity_known) {
     std::vector<WeightedDirection> all;
     for (const auto& d : world_dirs) all.insert(all.end(), d.begin(), d.end());
     const DominantDirections dom = DominantWorldDirections(all, m.gravity_world);
@@ -580,7 +652,28 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
   rep.triangulate_s = stage.LapMs() / 1000.0;
 
   // 7. Descriptor codec (PCA of RootSIFT) and codes; then the kd-forest.
-  {
+  if (base) {  // the base's codec; the kept images' codes as stored
+    m.codec = base->codec;
+    for (size_t i = 0; i < B; ++i) m.images[i].descriptors = base->images[keep[i]].descriptors;
+    for (size_t i = B; i < N; ++i) {
+      const std::vector<uint32_t>& rows = kept_rows[i];
+      std::vector<int8_t>& codes = added_codes[i - B];
+      if (!rows.empty()) {
+        std::vector<int8_t> kept;
+        kept.reserve(rows.size() * m.descriptor_dim);
+        for (uint32_t r : rows) {
+          kept.insert(kept.end(), codes.begin() + long(r) * m.descriptor_dim,
+                      codes.begin() + long(r + 1) * m.descriptor_dim);
+        }
+        codes = std::move(kept);
+      }
+      m.images[i].descriptors = std::move(codes);
+      store.Drop(uint32_t(i));
+    }
+    FreeStorage(&feats);
+    FreeStorage(&kept_rows);
+    end_stage("encoding");
+  } else {
     // Every stride-th keypoint, fetched in place (the codec strides no further
     // at 200k samples or fewer).
     // (Over every keypoint extracted, those left out of the map included.)
@@ -620,6 +713,8 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
     FreeStorage(&feats);
     FreeStorage(&kept_rows);
     end_stage("encoding");
+  }
+  {
     std::vector<int8_t> all;
     all.reserve(rep.keypoints * opt.descriptor_dim);
     for (const MapImageData& mi : m.images) all.insert(all.end(), mi.descriptors.begin(), mi.descriptors.end());
@@ -632,6 +727,51 @@ Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map
   rep.index_s = stage.LapMs() / 1000.0;
   rep.total_s = total.ElapsedMs() / 1000.0;
   if (report) *report = rep;
+  return Status::Ok();
+}
+
+}  // namespace
+
+Status BuildMap(const ImageDataset& ds, const MapBuildOptions& opt, MapData* map,
+                MapBuildReport* report) {
+  return BuildOrUpdate(ds, opt, nullptr, {}, map, report);
+}
+
+Status UpdateMap(const MapData& base, const std::vector<uint32_t>& keep, const ImageDataset& added,
+                 const MapBuildOptions& options, MapData* map, MapBuildReport* report) {
+  if (added.images.empty()) {
+    return {StatusCode::kInvalidArgument, "the update adds no images: give a kapture with the "
+                                          "mapping images to add"};
+  }
+  if (base.images.empty() || base.descriptor_dim == 0 || base.codec.output_dim != base.descriptor_dim) {
+    return {StatusCode::kInvalidArgument, "the map to update holds no images or no descriptor codec"};
+  }
+  std::vector<char> seen(base.images.size(), 0);
+  for (uint32_t k : keep) {
+    if (k >= base.images.size() || seen[k]) {
+      return {StatusCode::kInvalidArgument, "kept image " + std::to_string(k) +
+                                                " is not an image of the map, or is kept twice"};
+    }
+    seen[k] = 1;
+  }
+  // Extraction, coding and the index as the base was built, or the codes
+  // would not compare.
+  MapBuildOptions opt = options;
+  opt.max_image_size = base.max_image_size;
+  opt.max_features = base.max_features;
+  opt.sift_impl = SiftImpl(base.feature_extractor);
+  opt.descriptor_dim = base.descriptor_dim;
+  opt.gravity_known = base.gravity_known;
+  opt.gravity_world = base.gravity_world;
+  if (base.index.num_trees > 0) {
+    opt.index.num_trees = base.index.num_trees;
+    opt.index.leaf_size = base.index.leaf_size;
+  }
+  Status st = BuildOrUpdate(added, opt, &base, keep, map, report);
+  if (!st.ok()) return st;
+  map->units = base.units;
+  map->source = base.source;
+  map->confidence = base.confidence;
   return Status::Ok();
 }
 

@@ -125,6 +125,24 @@ struct MapBuildReport {
 Status BuildMap(const ImageDataset& dataset, const MapBuildOptions& options, MapData* map,
                 MapBuildReport* report);
 
+// vloc-map update: the map `base` with the images `keep` (indices into
+// base.images, in the order they stay) and the posed images of `added`, built
+// as BuildMap would build their union, without re-reading, re-extracting or
+// re-matching a kept image:
+//  * the added images are extracted as the base was (its working size,
+//    feature count and SIFT; `options`' own are ignored) and coded with its codec;
+//  * pairs are chosen over the union as BuildMap chooses them, and only those
+//    with an added image are matched: added with added on RootSIFT, added with
+//    kept on the stored codes (the kept images' raw SIFT is not in the map);
+//  * the kept images' tracks (their shared point ids) are joined by the new
+//    matches and every track is triangulated again, so a point seen only by
+//    removed images goes, and one seen again gains its new views;
+//  * the kd-forest is rebuilt over every code; the building directions, the
+//    confidence model and the header's settings are the base's.
+// `report` counts the union; report->pairs counts the pairs matched.
+Status UpdateMap(const MapData& base, const std::vector<uint32_t>& keep, const ImageDataset& added,
+                 const MapBuildOptions& options, MapData* map, MapBuildReport* report);
+
 }  // namespace vloc
 
 #endif  // VLOC_MAPPING_MAP_BUILDER_H_

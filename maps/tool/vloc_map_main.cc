@@ -1,4 +1,4 @@
-// vloc-map: builds, calibrates, inspects and verifies .vloc map files.
+// vloc-map: builds, updates, calibrates, inspects and verifies .vloc map files.
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -492,6 +492,134 @@ int Build(const BuildArgs& args) {
   return 0;
 }
 
+struct UpdateArgs {
+  std::string map, kapture, out, replace_area;
+  MapBuildOptions map_options;
+};
+
+CLI::App* AddUpdate(CLI::App* app, UpdateArgs* a) {
+  CLI::App* c = app->add_subcommand(
+      "update",
+      "Add mapping images to a map, or replace those of one area, without rebuilding the rest: "
+      "only the new images are extracted and matched (with each other and with their kept "
+      "neighbours), every track is triangulated again and the index rebuilt. Written in place, "
+      "atomically, unless --out");
+  c->add_option("map", a->map, "The .vloc map to update")->required();
+  c->add_option("--kapture", a->kapture,
+                "kapture folder (or its mapping/ split) with the images to add, posed in the map's "
+                "frame; an image named as one of the map's replaces it")
+      ->required();
+  c->add_option("--out", a->out, std::string("Write the updated map here instead of in place; ") + kOutHelp);
+  c->add_option("--replace-area", a->replace_area,
+                "\"x0,y0,z0,x1,y1,z1\": the map's images whose camera centres lie in this box (map "
+                "frame and units) leave the map, for the kapture's images of the area to replace "
+                "them (a re-fitted shop)");
+  AddThreads(c, &a->map_options.threads);
+  tools::AddCountOption(c, "--keep-untracked", &a->map_options.keep_untracked, 0, 65536,
+                        "As build's, for the added images (default: all)");
+  a->map_options.max_memory_mb = DefaultMaxMemoryMb();
+  tools::AddCountOption(c, "--max-memory-mb", &a->map_options.max_memory_mb, 0, 1 << 20,
+                        "As build's")
+      ->capture_default_str();
+  c->add_flag("--quiet", a->map_options.quiet, "No progress");
+  return c;
+}
+
+int UpdateCommand(const UpdateArgs& args) {
+  Timer total;
+  double box[6] = {0, 0, 0, 0, 0, 0};
+  const bool area = !args.replace_area.empty();
+  if (area) {
+    char extra = 0;
+    const int n = std::sscanf(args.replace_area.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf%c", &box[0], &box[1],
+                              &box[2], &box[3], &box[4], &box[5], &extra);
+    bool finite = true;
+    for (double v : box) finite = finite && std::isfinite(v);
+    if (n != 6 || !finite || box[0] > box[3] || box[1] > box[4] || box[2] > box[5]) {
+      return Fail("--replace-area '" + args.replace_area + "': give \"x0,y0,z0,x1,y1,z1\", the box's "
+                  "lowest and highest corners (e.g. 10,-1,4,14,3,9)");
+    }
+  }
+  MappedFile file;
+  MapView view;
+  if (int rc = OpenMap(args.map, &file, &view)) return rc;
+  MapData base;
+  Status st = LoadMapData(view, &base);
+  if (!st.ok()) return Fail(args.map + ": " + st.message + " (map not changed)");
+  const std::string dir = ResolveKaptureSplit(args.kapture, "mapping");
+  ImageDataset ds;
+  st = ReadKapture(dir, /*require_poses=*/true, &ds);
+  if (st.ok()) st = ExpandPanoramas(&ds);
+  if (!st.ok()) return Fail(st.message + " (map not changed)");
+  const std::string out = args.out.empty() ? args.map : args.out;
+  AtomicFile out_file;  // opened first: an unusable --out fails before the work
+  st = out_file.Open(out);
+  if (!st.ok()) return Fail(st.message);
+
+  std::vector<std::string> added_names;
+  for (const PosedImage& im : ds.images) added_names.push_back(im.name);
+  std::sort(added_names.begin(), added_names.end());
+  std::vector<uint32_t> keep;
+  size_t replaced = 0, in_area = 0;
+  for (uint32_t i = 0; i < base.images.size(); ++i) {
+    const MapImageData& im = base.images[i];
+    if (std::binary_search(added_names.begin(), added_names.end(), im.name)) {
+      ++replaced;
+      continue;
+    }
+    const Eigen::Vector3d c = im.pose.Centre();
+    if (area && c.x() >= box[0] && c.y() >= box[1] && c.z() >= box[2] && c.x() <= box[3] &&
+        c.y() <= box[4] && c.z() <= box[5]) {
+      ++in_area;
+      continue;
+    }
+    keep.push_back(i);
+  }
+  const size_t base_images = base.images.size(), base_points = base.points.size();
+  MapData map;
+  MapBuildReport rep;
+  MapBuildOptions opt = args.map_options;
+  {
+    const std::string out_dir = std::filesystem::path(out).parent_path().string();
+    opt.scratch_dir = out_dir.empty() ? "." : out_dir;
+  }
+  try {
+    st = UpdateMap(base, keep, ds, opt, &map, &rep);
+  } catch (const Error& e) {
+    st = {e.code(), e.what()};
+  } catch (const std::exception& e) {
+    st = {StatusCode::kInternal, e.what()};
+  }
+  if (!st.ok()) return Fail(st.message + " (map not changed)");
+  base = MapData();
+  const bool calibrated = !map.confidence.empty();
+  MapWriteStats ws;
+  MapBytes bytes;
+  st = SerializeForWrite(&map, false, &bytes, &ws);
+  if (st.ok()) st = WriteBytesTo(bytes, &out_file);
+  if (!st.ok()) return Fail(st.message + " (map not changed)");
+  std::printf("map %s (updated from %s)\n", out.c_str(), args.map.c_str());
+  std::printf("  images               %u: %zu kept of %zu, %zu replaced by name, %zu removed in "
+              "--replace-area, %zu added\n",
+              rep.images, keep.size(), base_images, replaced, in_area, ds.images.size());
+  std::printf("  pairs matched        %u (each with an added image)\n", rep.pairs);
+  std::printf("  matches              %llu after ratio test, %llu after epipolar filter\n",
+              (unsigned long long)rep.matches_ratio, (unsigned long long)rep.matches_epipolar);
+  std::printf("  3D points            %llu (%zu before; from %llu tracks)\n",
+              (unsigned long long)rep.points, base_points, (unsigned long long)rep.tracks);
+  std::printf("  keypoints with depth %llu of %llu\n", (unsigned long long)rep.keypoints_with_depth,
+              (unsigned long long)rep.keypoints);
+  std::printf("  file                 %.1f KB (%.1f KB per image)\n", ws.file_bytes / 1024.0,
+              ws.file_bytes / 1024.0 / std::max<double>(1, rep.images));
+  std::printf("  time                 %.1f s (features %.1f s, matching %.1f s, triangulation "
+              "%.1f s, index %.1f s)\n",
+              total.ElapsedMs() / 1000.0, rep.extract_s, rep.match_s, rep.triangulate_s, rep.index_s);
+  std::printf("  calibrated           %s\n",
+              calibrated ? "the map's model, kept (vloc-map calibrate retrains it on every image)"
+                         : "no, as before");
+  return 0;
+}
+
 int OpenMap(const std::string& path, MappedFile* file, MapView* view) {
   Status st = file->Open(path);
   if (st.ok()) st = MapView::Open(file->data(), file->size(), view);
@@ -633,16 +761,18 @@ int Verify(const std::string& path) {
 
 int main(int argc, char** argv) {
   using namespace vloc;
-  CLI::App app("Builds, calibrates, inspects and verifies vloc map files.", "vloc-map");
+  CLI::App app("Builds, updates, calibrates, inspects and verifies vloc map files.", "vloc-map");
   tools::ConfigureApp(&app);
   app.require_subcommand(1);
   BuildArgs build;
   CalibrateArgs calibrate;
   InspectArgs inspect;
+  UpdateArgs update;
   std::string verify_path;
   CLI::App* build_cmd = AddBuild(&app, &build);
   CLI::App* calibrate_cmd = AddCalibrate(&app, &calibrate);
   CLI::App* inspect_cmd = AddInspect(&app, &inspect);
+  CLI::App* update_cmd = AddUpdate(&app, &update);
   CLI::App* verify_cmd = app.add_subcommand(
       "verify", "Exit 0 if the map is intact (every section and keypoint block), else 1 with the reason");
   verify_cmd->add_option("map", verify_path, "The .vloc map")->required();
@@ -650,6 +780,7 @@ int main(int argc, char** argv) {
     if (*build_cmd) return Build(build);
     if (*calibrate_cmd) return CalibrateCommand(calibrate);
     if (*inspect_cmd) return Inspect(inspect);
+    if (*update_cmd) return UpdateCommand(update);
     return Verify(verify_path);
   });
 }

@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
-# SIGKILL at random moments: `vloc-map build` and `vloc-map calibrate` are each
+# SIGKILL at random moments: `vloc-map build`, `calibrate` and `update` are each
 # killed at 20 moments drawn uniformly over (0, 1.1 x) their measured run time,
 # on a small generated mall. After every kill the previous map at the output
 # path must still verify; after the next complete run no NAME.tmp.* file may be
 # left beside it (a killed writer's temporary file is removed by the next
-# writer, util/atomic_file.h). `vloc-map update` does not exist yet.
+# writer, util/atomic_file.h). The update replaces every image of the map by
+# name with the same images, in place.
 # Usage: kill_test.sh BIN_DIR [KILLS_PER_COMMAND]
 set -u
 bin=$1
@@ -22,6 +23,7 @@ map=$tmp/out/mall.vloc
 build=("$bin/vloc-map" build --kapture "$tmp/mall/mapping" --out "$map" --gravity 0,1,0
        --threads 1 --quiet)
 calibrate=("$bin/vloc-map" calibrate "$map" --kapture "$tmp/mall/mapping" --threads 1 --quiet)
+update=("$bin/vloc-map" update "$map" --kapture "$tmp/mall/mapping" --threads 1 --quiet)
 
 now_ms() { date +%s%3N; }
 leftovers() { find "$tmp/out" -name 'mall.vloc.tmp.*' | wc -l; }
@@ -65,5 +67,6 @@ run_kills() {
 
 run_kills build "${build[@]}"
 run_kills calibrate "${calibrate[@]}"
+run_kills update "${update[@]}"
 [ $fails -eq 0 ] && echo "kill test passed" || echo "kill test: $fails failures"
 [ $fails -eq 0 ]

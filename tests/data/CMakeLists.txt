@@ -28,6 +28,13 @@ add_test(NAME sim_panoramas
           ${PROJECT_BINARY_DIR}/sim_panoramas)
 set_tests_properties(sim_panoramas PROPERTIES TIMEOUT 900)
 
+# vloc-map update (a new wing added, one area replaced) against a fresh build
+# of the union, on a generated mall.
+add_test(NAME sim_update
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sim_update.sh ${PROJECT_BINARY_DIR}/bin
+          ${PROJECT_BINARY_DIR}/sim_update)
+set_tests_properties(sim_update PROPERTIES TIMEOUT 900)
+
 # A look-alike mall (one chain store's front at 4 places): confident
 # wrong-place answers and recall against the ground truth.
 add_test(NAME sim_look_alike

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <numeric>
 #include <random>
 #include <string>
 #include <vector>
@@ -201,6 +202,102 @@ TEST(BuildMapMemory, CalibrationThreadsFitBesideTheFile) {
   EXPECT_EQ(vloc::CalibrationThreadsFor(200, file, 2), 1u);  // 95 / 48 = 1
   EXPECT_EQ(vloc::CalibrationThreadsFor(100, file, 2), 1u);  // nothing fits: still one
   EXPECT_EQ(vloc::CalibrationThreadsFor(300, file, 0), 1u);
+}
+
+// Every point is seen by two images or more, and every point id a keypoint
+// holds names a point whose depth it carries.
+void ExpectConsistentTracks(const vloc::MapData& m) {
+  std::vector<uint32_t> views(m.points.size(), 0);
+  for (const vloc::MapImageData& im : m.images) {
+    ASSERT_EQ(im.descriptors.size(), im.keypoints.size() * m.descriptor_dim) << im.name;
+    for (const vloc::DbKeypoint& k : im.keypoints) {
+      if (k.point_id == vloc::kNoPoint) {
+        EXPECT_FALSE(k.has_depth());
+        continue;
+      }
+      ASSERT_LT(k.point_id, m.points.size()) << im.name;
+      ++views[k.point_id];
+      const Eigen::Vector3d X = m.points[k.point_id].cast<double>();
+      EXPECT_NEAR(k.depth, im.pose.Transform(X).z(), 1e-3 * (1 + k.depth)) << im.name;
+    }
+  }
+  for (size_t p = 0; p < views.size(); ++p) ASSERT_GE(views[p], 2u) << "point " << p;
+}
+
+// vloc-map update: the virtual gallery's first 8 images, then its last 4 added.
+TEST(UpdateMap, AddedImagesJoinTheKeptImagesTracksAndTheKeptImagesStayAsStored) {
+  if (!fs::exists(kVg)) GTEST_SKIP() << "dataset folder " << kVg << " not found; skipping";
+  vloc::ImageDataset all, first, rest;
+  ASSERT_TRUE(vloc::ReadKapture(kVg, true, &all).ok());
+  ASSERT_EQ(all.images.size(), 12u);
+  first.images.assign(all.images.begin(), all.images.begin() + 8);
+  rest.images.assign(all.images.begin() + 8, all.images.end());
+  const vloc::MapBuildOptions opt = SmallVgBuild();
+  vloc::MapData base, fresh, updated;
+  vloc::MapBuildReport base_rep, fresh_rep, rep;
+  ASSERT_TRUE(vloc::BuildMap(first, opt, &base, &base_rep).ok());
+  ASSERT_TRUE(vloc::BuildMap(all, opt, &fresh, &fresh_rep).ok());
+  std::vector<uint32_t> keep(8);
+  std::iota(keep.begin(), keep.end(), 0u);
+  vloc::MapBuildOptions other = opt;
+  other.max_features = 300;  // ignored: the base's extraction settings win
+  const vloc::Status st = vloc::UpdateMap(base, keep, rest, other, &updated, &rep);
+  ASSERT_TRUE(st.ok()) << st.message;
+  ASSERT_EQ(updated.images.size(), 12u);
+  EXPECT_EQ(updated.max_features, base.max_features);
+  EXPECT_EQ(updated.codec.basis, base.codec.basis);
+  for (size_t i = 0; i < 12; ++i) {
+    EXPECT_EQ(updated.images[i].name, all.images[i].name);
+    // Kept images: their keypoints and codes as stored; added ones: extracted
+    // as a fresh build extracts them.
+    const vloc::MapImageData& want = i < 8 ? base.images[i] : fresh.images[i];
+    ASSERT_EQ(updated.images[i].keypoints.size(), want.keypoints.size()) << i;
+    if (i < 8) EXPECT_EQ(updated.images[i].descriptors, want.descriptors) << i;
+    for (size_t k = 0; k < want.keypoints.size(); ++k) {
+      ASSERT_EQ(updated.images[i].keypoints[k].x, want.keypoints[k].x) << i;
+    }
+  }
+  ExpectConsistentTracks(updated);
+  // Only pairs with an added image were matched, and the added images were
+  // tied in: they have depth, and some of the kept images' points gained views.
+  EXPECT_LT(rep.pairs, fresh_rep.pairs);
+  EXPECT_GT(rep.pairs, 0u);
+  uint64_t added_depth = 0;
+  for (size_t i = 8; i < 12; ++i) {
+    for (const vloc::DbKeypoint& k : updated.images[i].keypoints) added_depth += k.has_depth();
+  }
+  EXPECT_GT(added_depth, 100u);
+  EXPECT_GT(rep.points, base_rep.points);
+  EXPECT_EQ(updated.index.permutation.size(), size_t(base.index.num_trees) * rep.keypoints);
+}
+
+TEST(UpdateMap, RemovedImagesTakeThePointsOnlyTheySawAndBadInputIsRefused) {
+  if (!fs::exists(kVg)) GTEST_SKIP() << "dataset folder " << kVg << " not found; skipping";
+  vloc::ImageDataset all, one;
+  ASSERT_TRUE(vloc::ReadKapture(kVg, true, &all).ok());
+  vloc::MapData base, updated;
+  vloc::MapBuildReport base_rep, rep;
+  ASSERT_TRUE(vloc::BuildMap(all, SmallVgBuild(), &base, &base_rep).ok());
+  // Images 0 to 5 leave; image 0 comes back (a replacement).
+  std::vector<uint32_t> keep;
+  for (uint32_t i = 6; i < 12; ++i) keep.push_back(i);
+  one.images.push_back(all.images[0]);
+  const vloc::Status st = vloc::UpdateMap(base, keep, one, SmallVgBuild(), &updated, &rep);
+  ASSERT_TRUE(st.ok()) << st.message;
+  ASSERT_EQ(updated.images.size(), 7u);
+  EXPECT_EQ(updated.images[0].name, all.images[6].name);
+  EXPECT_EQ(updated.images[6].name, all.images[0].name);
+  ExpectConsistentTracks(updated);
+  EXPECT_LT(rep.points, base_rep.points);
+
+  vloc::MapData out;
+  EXPECT_EQ(vloc::UpdateMap(base, keep, vloc::ImageDataset(), SmallVgBuild(), &out, nullptr).code,
+            vloc::StatusCode::kInvalidArgument);
+  const std::vector<uint32_t> twice = {1, 1}, outside = {12};
+  EXPECT_EQ(vloc::UpdateMap(base, twice, one, SmallVgBuild(), &out, nullptr).code,
+            vloc::StatusCode::kInvalidArgument);
+  EXPECT_EQ(vloc::UpdateMap(base, outside, one, SmallVgBuild(), &out, nullptr).code,
+            vloc::StatusCode::kInvalidArgument);
 }
 
 TEST(ProcessMemory, ReadsResidentAndPeak) {
