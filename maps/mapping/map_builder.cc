@@ -24,6 +24,7 @@
 #include "mapping/kd_forest_builder.h"
 #include "mapping/sift_store.h"
 #include "mapping/triangulation.h"
+#include "localize/correspondences.h"  // kBorrowRadiusFrac
 #include "geometry/vanishing.h"
 #include "map/map_format.h"
 
@@ -182,6 +183,41 @@ void RefinePoint(const std::vector<ImageFeatures>& feats, const std::vector<Obse
     *X += dx;
     if (dx.norm() < 1e-10 * (1 + X->norm())) return;
   }
+}
+
+// Per keypoint: whether it has no depth but lies within the query's borrowing
+// radius of one that has (localize/correspondences.h), so that a query match
+// on it becomes a 2D-3D correspondence. Buckets of the radius's size.
+std::vector<char> CanBorrowDepth(const std::vector<DbKeypoint>& kps, const Camera& cam) {
+  const double radius = kBorrowRadiusFrac * std::hypot(double(cam.width), double(cam.height));
+  std::vector<char> out(kps.size(), 0);
+  if (!(radius > 0)) return out;
+  const int gw = int(cam.width / radius) + 3, gh = int(cam.height / radius) + 3;
+  auto cell = [&](float x, float y) {
+    const int cx = std::clamp(int(std::floor(x / radius)) + 1, 0, gw - 1);
+    const int cy = std::clamp(int(std::floor(y / radius)) + 1, 0, gh - 1);
+    return std::make_pair(cx, cy);
+  };
+  std::vector<std::vector<uint32_t>> grid(size_t(gw) * gh);
+  for (uint32_t k = 0; k < kps.size(); ++k) {
+    if (!kps[k].has_depth()) continue;
+    const auto [cx, cy] = cell(kps[k].x, kps[k].y);
+    grid[size_t(cy) * gw + cx].push_back(k);
+  }
+  const double r2 = radius * radius;
+  for (uint32_t k = 0; k < kps.size(); ++k) {
+    if (kps[k].has_depth()) continue;
+    const auto [cx, cy] = cell(kps[k].x, kps[k].y);
+    for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, gh - 1) && !out[k]; ++y) {
+      for (int x = std::max(cx - 1, 0); x <= std::min(cx + 1, gw - 1) && !out[k]; ++x) {
+        for (uint32_t o : grid[size_t(y) * gw + x]) {
+          const double dx = kps[o].x - kps[k].x, dy = kps[o].y - kps[k].y;
+          if (dx * dx + dy * dy < r2) { out[k] = 1; break; }
+        }
+      }
+    }
+  }
+  return out;
 }
 
 }  // namespace
@@ -601,16 +637,22 @@ Status BuildOrUpdate(const ImageDataset& ds, const MapBuildOptions& opt, const M
     }
   }
   // Keypoints without a point past opt.keep_untracked per image leave the map;
-  // kept_rows[i] lists the rows of image i's raw descriptors that stay (empty:
-  // all of them).
+  // where trimmed[i], kept_rows[i] lists the rows of image i's raw descriptors
+  // that stay (none, when the image has no point); else all of them stay.
   std::vector<std::vector<uint32_t>> kept_rows(N);
+  std::vector<char> trimmed(N, 0);
   if (opt.keep_untracked != kKeepAllKeypoints) {
     for (size_t i = B; i < N; ++i) {  // a kept image keeps what the base kept
       std::vector<DbKeypoint>& kps = m.images[i].keypoints;
+      const std::vector<char> lends =
+          opt.keep_borrowers ? CanBorrowDepth(kps, m.images[i].camera) : std::vector<char>();
       std::vector<uint32_t> rows;
       uint32_t untracked = 0;
       for (uint32_t k = 0; k < kps.size(); ++k) {
-        if (kps[k].point_id != kNoPoint || untracked++ < opt.keep_untracked) rows.push_back(k);
+        if (kps[k].point_id != kNoPoint || (!lends.empty() && lends[k]) ||
+            untracked++ < opt.keep_untracked) {
+          rows.push_back(k);
+        }
       }
       if (rows.size() == kps.size()) continue;
       std::vector<DbKeypoint> kept;
@@ -619,6 +661,7 @@ Status BuildOrUpdate(const ImageDataset& ds, const MapBuildOptions& opt, const M
       rep.keypoints_left_out += kps.size() - kept.size();
       kps = std::move(kept);
       kept_rows[i] = std::move(rows);
+      trimmed[i] = 1;
     }
     rep.keypoints -= rep.keypoints_left_out;
   }
@@ -658,7 +701,7 @@ Status BuildOrUpdate(const ImageDataset& ds, const MapBuildOptions& opt, const M
     for (size_t i = B; i < N; ++i) {
       const std::vector<uint32_t>& rows = kept_rows[i];
       std::vector<int8_t>& codes = added_codes[i - B];
-      if (!rows.empty()) {
+      if (trimmed[i]) {
         std::vector<int8_t> kept;
         kept.reserve(rows.size() * m.descriptor_dim);
         for (uint32_t r : rows) {
@@ -695,11 +738,11 @@ Status BuildOrUpdate(const ImageDataset& ds, const MapBuildOptions& opt, const M
     block.reset();
     ParallelFor(N, threads, [&](size_t i) {
       const std::vector<uint32_t>& rows = kept_rows[i];
-      const size_t n = rows.empty() ? feats[i].n() : rows.size();
+      const size_t n = trimmed[i] ? rows.size() : feats[i].n();
       std::vector<float> raw;
       {
         const SiftStore::Block b = store.Get(uint32_t(i));
-        if (rows.empty()) {
+        if (!trimmed[i]) {
           raw.assign(b->begin(), b->end());
         } else {
           raw.reserve(n * kSiftDim);

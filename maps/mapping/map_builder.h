@@ -21,6 +21,14 @@ namespace vloc {
 
 constexpr uint32_t kKeepAllKeypoints = UINT32_MAX;
 
+// The kd-trees of a map's retrieval forest (vloc-map build --trees).
+constexpr uint32_t kDefaultMapTrees = 2;
+inline KdForestBuildOptions DefaultMapIndexOptions() {
+  KdForestBuildOptions o;
+  o.num_trees = kDefaultMapTrees;
+  return o;
+}
+
 struct MapBuildOptions {
   uint32_t max_image_size = 1600;  // longer side of the working image (COLMAP's default)
   uint32_t max_features = 2000;
@@ -32,8 +40,15 @@ struct MapBuildOptions {
   uint32_t descriptor_dim = 32;
   // Keypoints without a 3D point kept per image, strongest first (SIFT's
   // order); the rest are left out of the map (issue 12's size lever: they only
-  // vote in retrieval). kKeepAllKeypoints: every keypoint.
-  uint32_t keep_untracked = kKeepAllKeypoints;
+  // vote in retrieval). kKeepAllKeypoints: every keypoint. The default, none,
+  // and the index's two trees (kDefaultMapTrees) were chosen by
+  // tests/bench/map_levers.sh (README, "Map size"): under 40 KB per image on the
+  // shared datasets and the generated mall, with every query still localised.
+  uint32_t keep_untracked = 0;
+  // Also keep every keypoint without depth within the query's borrowing radius
+  // of one with depth (localize/correspondences.h): a match on it borrows that
+  // depth and becomes a 2D-3D correspondence, so it helps the pose.
+  bool keep_borrowers = true;
   // Pairs: each image is matched with up to this many others, nearest first, whose
   // optical axes are within max_pair_angle_deg of its own.
   uint32_t pair_neighbours = 10;
@@ -54,7 +69,7 @@ struct MapBuildOptions {
   uint64_t descriptor_memory_bytes = 0;
   bool gravity_known = false;
   Eigen::Vector3d gravity_world = Eigen::Vector3d(0, 1, 0);
-  KdForestBuildOptions index;
+  KdForestBuildOptions index = DefaultMapIndexOptions();
 };
 
 // vloc-map build's default --max-memory-mb: half this machine's memory.

@@ -199,7 +199,7 @@ struct BuildArgs {
   std::string tum, kitti, camera, image_list, camera_to_body, subsample;
   double max_dt = 0.02;
   MapBuildOptions map;
-  bool calibrate = false, no_calibrate = false;
+  bool calibrate = false, no_calibrate = false, no_borrowers = false;
 };
 
 CLI::App* AddBuild(CLI::App* app, BuildArgs* a) {
@@ -255,10 +255,18 @@ CLI::App* AddBuild(CLI::App* app, BuildArgs* a) {
   tools::AddCountOption(c, "--descriptor-dim", &a->map.descriptor_dim, 8, 128,
                         "Stored descriptor dimension, PCA of RootSIFT");
   tools::AddCountOption(c, "--trees", &a->map.index.num_trees, 1, 16,
-                        "kd-trees in the retrieval forest");
+                        "kd-trees in the retrieval forest")
+      ->capture_default_str();
   tools::AddCountOption(c, "--keep-untracked", &a->map.keep_untracked, 0, 65536,
                         "Keypoints without a 3D point kept per image, strongest first; the rest "
-                        "are left out of the map, which makes it smaller (default: all)");
+                        "are left out of the map, which makes it smaller (they would only vote in "
+                        "retrieval; 65536 keeps every keypoint). Those within the query's "
+                        "depth-borrowing radius of a keypoint with depth stay too, since a match on "
+                        "one becomes a 2D-3D correspondence, unless --no-borrowers")
+      ->capture_default_str();
+  c->add_flag("--no-borrowers", a->no_borrowers,
+              "Leave out the keypoints without a 3D point that --keep-untracked would keep for "
+              "lying near one with depth (a smaller map, fewer 2D-3D matches per query)");
   a->map.max_memory_mb = DefaultMaxMemoryMb();
   tools::AddCountOption(c, "--max-memory-mb", &a->map.max_memory_mb, 0, 1 << 20,
                         "Keep the build's peak resident memory under this (0: no limit; default "
@@ -286,6 +294,7 @@ CLI::App* AddBuild(CLI::App* app, BuildArgs* a) {
 int Build(const BuildArgs& args) {
   const std::string& out = args.out;
   MapBuildOptions opt = args.map;
+  if (args.no_borrowers) opt.keep_borrowers = false;
   double g[3];
   if (!args.gravity.empty() && tools::ParseVec3(args.gravity, g)) {
     const Eigen::Vector3d gv(g[0], g[1], g[2]);
@@ -516,7 +525,8 @@ CLI::App* AddUpdate(CLI::App* app, UpdateArgs* a) {
                 "them (a re-fitted shop)");
   AddThreads(c, &a->map_options.threads);
   tools::AddCountOption(c, "--keep-untracked", &a->map_options.keep_untracked, 0, 65536,
-                        "As build's, for the added images (default: all)");
+                        "As build's, for the added images")
+      ->capture_default_str();
   a->map_options.max_memory_mb = DefaultMaxMemoryMb();
   tools::AddCountOption(c, "--max-memory-mb", &a->map_options.max_memory_mb, 0, 1 << 20,
                         "As build's")

@@ -2,9 +2,11 @@
 # Pins localisation results: each shared dataset's queries, localised with the
 # default options against the map the build_test_maps fixture made, must give
 # the poses in tests/data/golden/ (last written by vloc-localize when the
-# fractional resize to the working size became the fixed-point ResizeAreaExact,
-# issue 16; before that when vloc's own SIFT and the 960 px default came in,
-# issue 10) to 1e-6 in every quaternion and translation component, with the
+# build's defaults became smaller maps, issue 12: of the keypoints without a 3D
+# point only those that can borrow depth, and two kd-trees; before that when
+# the fractional resize to the working size became the fixed-point
+# ResizeAreaExact, issue 16, and when vloc's own SIFT and the 960 px default
+# came in, issue 10) to 1e-6 in every quaternion and translation component, with the
 # same queries localised. A change that is meant to move
 # poses (a new extractor, new defaults) regenerates the golden files in the
 # same commit and says why; a refactoring never does.

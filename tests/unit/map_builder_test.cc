@@ -8,12 +8,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <numeric>
 #include <random>
 #include <string>
 #include <vector>
 
+#include "localize/correspondences.h"  // kBorrowRadiusFrac
 #include "map/map_format.h"
 #include "mapping/kapture.h"
 #include "support/test_util.h"
@@ -113,7 +115,7 @@ TEST(BuildMapMemory, SpilledDescriptorsBuildTheSameMap) {
   ASSERT_TRUE(st.ok()) << st.message;
   EXPECT_TRUE(rep.spilled);
   EXPECT_GE(rep.scratch_reads, ds.images.size());
-  EXPECT_EQ(rep.descriptor_bytes, ref_rep.keypoints * 128);
+  EXPECT_EQ(rep.descriptor_bytes, (ref_rep.keypoints + ref_rep.keypoints_left_out) * 128);  // all extracted
   ASSERT_EQ(spilled.images.size(), ref.images.size());
   for (size_t i = 0; i < ref.images.size(); ++i) {
     EXPECT_EQ(spilled.images[i].descriptors, ref.images[i].descriptors) << i;
@@ -136,17 +138,23 @@ TEST(BuildMapKeep, UntrackedKeypointsLeftOutAreExactlyTheWeakestWithoutAPoint) {
   vloc::ImageDataset ds;
   ASSERT_TRUE(vloc::ReadKapture(kVg, true, &ds).ok());
   vloc::MapBuildOptions opt = SmallVgBuild();
+  opt.keep_untracked = vloc::kKeepAllKeypoints;
   vloc::MapData all;
   vloc::MapBuildReport all_rep;
   ASSERT_TRUE(vloc::BuildMap(ds, opt, &all, &all_rep).ok());
   EXPECT_EQ(all_rep.keypoints_left_out, 0u);
-  for (const uint32_t keep : {0u, 25u}) {
+  const std::pair<uint32_t, bool> settings[] = {{0u, false}, {25u, false}, {0u, true}, {25u, true}};
+  for (const auto& [keep, borrowers] : settings) {
+    SCOPED_TRACE("keep " + std::to_string(keep) + (borrowers ? " with borrowers" : ""));
     opt.keep_untracked = keep;
+    opt.keep_borrowers = borrowers;
     vloc::MapData m;
     vloc::MapBuildReport rep;
     ASSERT_TRUE(vloc::BuildMap(ds, opt, &m, &rep).ok());
     // The same points, and per image exactly the full map's keypoints with a
-    // point plus its first `keep` without one, in order, with their codes.
+    // point, with borrowers those without one within the query's borrowing
+    // radius of one with depth, plus the first `keep` of the others, in order,
+    // with their codes.
     EXPECT_EQ(m.points, all.points);
     EXPECT_EQ(rep.keypoints + rep.keypoints_left_out, all_rep.keypoints);
     EXPECT_GT(rep.keypoints_left_out, 0u);
@@ -156,10 +164,21 @@ TEST(BuildMapKeep, UntrackedKeypointsLeftOutAreExactlyTheWeakestWithoutAPoint) {
     for (size_t i = 0; i < all.images.size(); ++i) {
       const auto& a = all.images[i];
       const auto& b = m.images[i];
+      const double r = vloc::kBorrowRadiusFrac * std::hypot(double(a.camera.width), double(a.camera.height));
+      auto near_depth = [&](const vloc::DbKeypoint& k) {
+        for (const vloc::DbKeypoint& o : a.keypoints) {
+          const double dx = o.x - k.x, dy = o.y - k.y;  // as the builder computes it
+          if (o.has_depth() && dx * dx + dy * dy < r * r) return true;
+        }
+        return false;
+      };
       std::vector<size_t> want;
       uint32_t untracked = 0;
       for (size_t k = 0; k < a.keypoints.size(); ++k) {
-        if (a.keypoints[k].point_id != vloc::kNoPoint || untracked++ < keep) want.push_back(k);
+        const vloc::DbKeypoint& y = a.keypoints[k];
+        if (y.point_id != vloc::kNoPoint || (borrowers && near_depth(y)) || untracked++ < keep) {
+          want.push_back(k);
+        }
       }
       ASSERT_EQ(b.keypoints.size(), want.size()) << i;
       ASSERT_EQ(b.descriptors.size(), want.size() * dim) << i;
@@ -232,7 +251,10 @@ TEST(UpdateMap, AddedImagesJoinTheKeptImagesTracksAndTheKeptImagesStayAsStored) 
   ASSERT_EQ(all.images.size(), 12u);
   first.images.assign(all.images.begin(), all.images.begin() + 8);
   rest.images.assign(all.images.begin() + 8, all.images.end());
-  const vloc::MapBuildOptions opt = SmallVgBuild();
+  // Every keypoint kept, so that the added images' keypoints do not depend on
+  // their tracks and compare with a fresh build's.
+  vloc::MapBuildOptions opt = SmallVgBuild();
+  opt.keep_untracked = vloc::kKeepAllKeypoints;
   vloc::MapData base, fresh, updated;
   vloc::MapBuildReport base_rep, fresh_rep, rep;
   ASSERT_TRUE(vloc::BuildMap(first, opt, &base, &base_rep).ok());
