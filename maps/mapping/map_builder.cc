@@ -185,6 +185,44 @@ void RefinePoint(const std::vector<ImageFeatures>& feats, const std::vector<Obse
   }
 }
 
+// Pairs (i < j) of the images with these poses, each image with its
+// opt.pair_neighbours nearest whose optical axes are within
+// opt.max_pair_angle_deg; never two cutouts of one panorama (`panoramas`: its
+// index, or -1). Images below `kept` are a base map's kept images: two of
+// them were matched when it was built, and a kept image's panorama is not
+// recorded, so its cutouts are known by their shared centre instead.
+std::vector<std::pair<uint32_t, uint32_t>> ChoosePairs(const std::vector<Pose>& poses,
+                                                       const std::vector<int32_t>& panoramas,
+                                                       size_t kept, const MapBuildOptions& opt) {
+  const size_t N = poses.size();
+  const double cos_max = std::cos(opt.max_pair_angle_deg * M_PI / 180.0);
+  std::vector<std::pair<uint32_t, uint32_t>> all;
+  for (uint32_t i = 0; i < N; ++i) {
+    const Eigen::Vector3d ci = poses[i].Centre();
+    const Eigen::Vector3d zi = poses[i].R.row(2).transpose();
+    std::vector<std::pair<double, uint32_t>> cand;
+    const int32_t pano_i = panoramas[i];
+    for (uint32_t j = 0; j < N; ++j) {
+      if (j == i) continue;
+      // Two cutouts of one panorama share a centre: no baseline to triangulate.
+      if (pano_i >= 0 && panoramas[j] == pano_i) continue;
+      const Eigen::Vector3d zj = poses[j].R.row(2).transpose();
+      if (zi.dot(zj) < cos_max) continue;
+      const double d = (poses[j].Centre() - ci).norm();
+      if ((i < kept || j < kept) && d < 1e-9) continue;
+      cand.emplace_back(d, j);
+    }
+    std::sort(cand.begin(), cand.end());
+    for (size_t k = 0; k < cand.size() && k < opt.pair_neighbours; ++k) {
+      if (i < kept && cand[k].second < kept) continue;
+      all.emplace_back(std::min(i, cand[k].second), std::max(i, cand[k].second));
+    }
+  }
+  std::sort(all.begin(), all.end());
+  all.erase(std::unique(all.begin(), all.end()), all.end());
+  return all;
+}
+
 // Per keypoint: whether it has no depth but lies within the query's borrowing
 // radius of one that has (localize/correspondences.h), so that a query match
 // on it becomes a 2D-3D correspondence. Buckets of the radius's size.
@@ -419,36 +457,11 @@ Status BuildOrUpdate(const ImageDataset& ds, const MapBuildOptions& opt, const M
   // 2. Pairs from the known poses: nearest cameras whose optical axes agree.
   std::vector<std::pair<uint32_t, uint32_t>> pairs;
   {
-    const double cos_max = std::cos(opt.max_pair_angle_deg * M_PI / 180.0);
-    std::vector<std::pair<uint32_t, uint32_t>> all;
-    // A kept image's panorama is not recorded: its cutouts are known by their
-    // shared centre instead.
-    auto panorama = [&](uint32_t i) { return i < B ? -1 : ds.images[i - B].panorama; };
-    for (uint32_t i = 0; i < N; ++i) {
-      const Eigen::Vector3d ci = feats[i].pose.Centre();
-      const Eigen::Vector3d zi = feats[i].pose.R.row(2).transpose();
-      std::vector<std::pair<double, uint32_t>> cand;
-      const int32_t pano_i = panorama(i);
-      for (uint32_t j = 0; j < N; ++j) {
-        if (j == i) continue;
-        // Two cutouts of one panorama share a centre: no baseline to triangulate.
-        if (pano_i >= 0 && panorama(j) == pano_i) continue;
-        const Eigen::Vector3d zj = feats[j].pose.R.row(2).transpose();
-        if (zi.dot(zj) < cos_max) continue;
-        const double d = (feats[j].pose.Centre() - ci).norm();
-        if ((i < B || j < B) && d < 1e-9) continue;
-        cand.emplace_back(d, j);
-      }
-      std::sort(cand.begin(), cand.end());
-      for (size_t k = 0; k < cand.size() && k < opt.pair_neighbours; ++k) {
-        // Two kept images were matched when the base was built.
-        if (i < B && cand[k].second < B) continue;
-        all.emplace_back(std::min(i, cand[k].second), std::max(i, cand[k].second));
-      }
-    }
-    std::sort(all.begin(), all.end());
-    all.erase(std::unique(all.begin(), all.end()), all.end());
-    pairs = std::move(all);
+    std::vector<Pose> poses(N);
+    std::vector<int32_t> panoramas(N, -1);
+    for (size_t i = 0; i < N; ++i) poses[i] = feats[i].pose;
+    for (size_t i = B; i < N; ++i) panoramas[i] = ds.images[i - B].panorama;
+    pairs = ChoosePairs(poses, panoramas, B, opt);
   }
   rep.pairs = uint32_t(pairs.size());
 
