@@ -37,23 +37,16 @@ build "$work/a" "$work/a.vloc"
   tee "$work/updated.txt"
 # The area: the walk's middle fifth, across the corridor (2 m either side of
 # the rig centres, which the cameras sit a few cm off).
-read -r x0 z0 x1 z1 < <(python3 - "$map/sensors/trajectories.txt" "$count" <<'EOF'
-import sys, math
-rows = [l.split(',') for l in open(sys.argv[1]) if not l.startswith('#') and l.strip()]
-n = int(sys.argv[2])
-times = sorted({int(r[0]) for r in rows})
+read -r x0 z0 x1 z1 < <(python3 - "$here" "$map" <<'EOF'
+import sys
+sys.path.insert(0, sys.argv[1])
+from split_kapture import trajectory_centres
+centres = trajectory_centres(sys.argv[2])
+times = sorted({t for t, _ in centres})
+n = len(times)
 mid = set(times[2 * n // 5: 3 * n // 5])
-xs, zs = [], []
-for r in rows:
-    if int(r[0]) not in mid:
-        continue
-    qw, qx, qy, qz, tx, ty, tz = (float(v) for v in r[2:9])
-    # centre = -R^T t for the rig pose (world to rig)
-    R = [[1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw)],
-         [2 * (qx * qy + qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qx * qw)],
-         [2 * (qx * qz - qy * qw), 2 * (qy * qz + qx * qw), 1 - 2 * (qx * qx + qy * qy)]]
-    c = [-sum(R[k][i] * t for k, t in enumerate((tx, ty, tz))) for i in range(3)]
-    xs.append(c[0]); zs.append(c[2])
+xs = [c[0] for (t, _), c in centres.items() if t in mid]
+zs = [c[2] for (t, _), c in centres.items() if t in mid]
 print(min(xs), min(zs) - 2, max(xs), max(zs) + 2)
 EOF
 )

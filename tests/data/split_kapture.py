@@ -14,9 +14,11 @@ to the same file), as new photos of the same places would be. Prints the number
 of images written.
 """
 import argparse
-import math
 import os
 import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'cli'))
+from kapture_to_trajectory import mul, pose as kapture_pose  # noqa: E402  (one copy of the pose maths)
 
 
 def rows(path):
@@ -33,30 +35,23 @@ def fields(line):
     return [x.strip() for x in line.split(',')]
 
 
-def quat_to_r(qw, qx, qy, qz):
-    n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-    w, x, y, z = qw / n, qx / n, qy / n, qz / n
-    return [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
-
-
-def pose(values):  # qw qx qy qz tx ty tz -> (R, t)
-    v = [float(x) for x in values]
-    return quat_to_r(*v[:4]), v[4:7]
-
-
-def compose(a, b):  # a after b: x -> Ra (Rb x + tb) + ta
-    ra, ta = a
-    rb, tb = b
-    r = [[sum(ra[i][k] * rb[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
-    t = [sum(ra[i][k] * tb[k] for k in range(3)) + ta[i] for i in range(3)]
-    return r, t
+def pose(values):  # text fields qw qx qy qz tx ty tz -> (R, t)
+    return kapture_pose([float(x) for x in values])
 
 
 def centre(p):
     r, t = p
     return [-sum(r[k][i] * t[k] for k in range(3)) for i in range(3)]
+
+
+def trajectory_centres(kapture):
+    """{(timestamp, device): camera or rig centre} of a kapture's trajectories."""
+    _, body = rows(os.path.join(kapture, 'sensors', 'trajectories.txt'))
+    out = {}
+    for r in body:
+        f = fields(r)
+        out[(int(f[0]), f[1])] = centre(pose(f[2:9]))
+    return out
 
 
 def main():
@@ -94,7 +89,7 @@ def main():
             if p is None:
                 for (rig_id, sensor), t in rig.items():
                     if sensor == dev and (ts, rig_id) in traj:
-                        p = compose(t, traj[(ts, rig_id)])
+                        p = mul(t, traj[(ts, rig_id)])
                         break
             if p is None:
                 sys.exit('split_kapture: no pose for %s at %d' % (dev, ts))
