@@ -24,7 +24,7 @@
 #include "mapping/kd_forest_builder.h"
 #include "mapping/sift_store.h"
 #include "mapping/triangulation.h"
-#include "localize/correspondences.h"  // kBorrowRadiusFrac
+#include "localize/correspondences.h"  // BorrowRadius
 #include "geometry/vanishing.h"
 #include "map/map_format.h"
 
@@ -227,13 +227,15 @@ std::vector<std::pair<uint32_t, uint32_t>> ChoosePairs(const std::vector<Pose>& 
 // radius of one that has (localize/correspondences.h), so that a query match
 // on it becomes a 2D-3D correspondence. Buckets of the radius's size.
 std::vector<char> CanBorrowDepth(const std::vector<DbKeypoint>& kps, const Camera& cam) {
-  const double radius = kBorrowRadiusFrac * std::hypot(double(cam.width), double(cam.height));
+  const double radius = BorrowRadius(cam);
   std::vector<char> out(kps.size(), 0);
   if (!(radius > 0)) return out;
   const int gw = int(cam.width / radius) + 3, gh = int(cam.height / radius) + 3;
   auto cell = [&](float x, float y) {
-    const int cx = std::clamp(int(std::floor(x / radius)) + 1, 0, gw - 1);
-    const int cy = std::clamp(int(std::floor(y / radius)) + 1, 0, gh - 1);
+    // Clamped off the border (a keypoint may lie a little outside the image):
+    // two points within the radius still fall in neighbouring cells.
+    const int cx = std::clamp(int(std::floor(x / radius)) + 1, 1, gw - 2);
+    const int cy = std::clamp(int(std::floor(y / radius)) + 1, 1, gh - 2);
     return std::make_pair(cx, cy);
   };
   std::vector<std::vector<uint32_t>> grid(size_t(gw) * gh);
@@ -243,16 +245,19 @@ std::vector<char> CanBorrowDepth(const std::vector<DbKeypoint>& kps, const Camer
     grid[size_t(cy) * gw + cx].push_back(k);
   }
   const double r2 = radius * radius;
+  // Whether a keypoint with depth in cell (x, y) lies within the radius of k.
+  auto lender_in = [&](uint32_t k, int x, int y) {
+    for (uint32_t o : grid[size_t(y) * gw + x]) {
+      const double dx = kps[o].x - kps[k].x, dy = kps[o].y - kps[k].y;
+      if (dx * dx + dy * dy < r2) return true;
+    }
+    return false;
+  };
   for (uint32_t k = 0; k < kps.size(); ++k) {
     if (kps[k].has_depth()) continue;
     const auto [cx, cy] = cell(kps[k].x, kps[k].y);
-    for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, gh - 1) && !out[k]; ++y) {
-      for (int x = std::max(cx - 1, 0); x <= std::min(cx + 1, gw - 1) && !out[k]; ++x) {
-        for (uint32_t o : grid[size_t(y) * gw + x]) {
-          const double dx = kps[o].x - kps[k].x, dy = kps[o].y - kps[k].y;
-          if (dx * dx + dy * dy < r2) { out[k] = 1; break; }
-        }
-      }
+    for (int y = cy - 1; y <= cy + 1 && !out[k]; ++y) {
+      for (int x = cx - 1; x <= cx + 1 && !out[k]; ++x) out[k] = lender_in(k, x, y);
     }
   }
   return out;

@@ -33,6 +33,21 @@ using tools::Fail;
 
 int OpenMap(const std::string& path, MappedFile* file, MapView* view);
 
+// Runs a build or an update (`job`, returning Status) with the builder's
+// scratch folder beside `out`; the builder's exceptions become statuses.
+template <typename F>
+Status RunMapJob(const std::string& out, MapBuildOptions* opt, F&& job) {
+  const std::string dir = std::filesystem::path(out).parent_path().string();
+  opt->scratch_dir = dir.empty() ? "." : dir;
+  try {
+    return job();
+  } catch (const Error& e) {
+    return {e.code(), e.what()};
+  } catch (const std::exception& e) {
+    return {StatusCode::kInternal, e.what()};
+  }
+}
+
 // Trains the confidence model on the map in `bytes`, a file SerializeMap wrote
 // with ConfidenceModelSlot, and writes it into `bytes` in place: the map is
 // held once, as its file, while calibration runs on it. Prints the calibration
@@ -383,17 +398,7 @@ int Build(const BuildArgs& args) {
 
   MapData map;
   MapBuildReport rep;
-  {
-    const std::string dir = std::filesystem::path(out).parent_path().string();
-    opt.scratch_dir = dir.empty() ? "." : dir;
-  }
-  try {
-    st = BuildMap(ds, opt, &map, &rep);
-  } catch (const Error& e) {
-    st = {e.code(), e.what()};
-  } catch (const std::exception& e) {
-    st = {StatusCode::kInternal, e.what()};
-  }
+  st = RunMapJob(out, &opt, [&] { return BuildMap(ds, opt, &map, &rep); });
   if (!st.ok()) return Fail(st.message + " (no map written)");
   map.source = source;
   // Serialised once, then the map is held only as its file: calibration runs
@@ -589,17 +594,7 @@ int UpdateCommand(const UpdateArgs& args) {
   MapData map;
   MapBuildReport rep;
   MapBuildOptions opt = args.map_options;
-  {
-    const std::string out_dir = std::filesystem::path(out).parent_path().string();
-    opt.scratch_dir = out_dir.empty() ? "." : out_dir;
-  }
-  try {
-    st = UpdateMap(base, keep, ds, opt, &map, &rep);
-  } catch (const Error& e) {
-    st = {e.code(), e.what()};
-  } catch (const std::exception& e) {
-    st = {StatusCode::kInternal, e.what()};
-  }
+  st = RunMapJob(out, &opt, [&] { return UpdateMap(base, keep, ds, opt, &map, &rep); });
   if (!st.ok()) return Fail(st.message + " (map not changed)");
   base = MapData();
   const bool calibrated = !map.confidence.empty();

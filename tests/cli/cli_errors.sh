@@ -168,6 +168,17 @@ expect calibrate-no-pose "no calibration sample got a pose" \
   "$bin/vloc-map" calibrate "$tmp/mall_uncal.vloc" --kapture "$tmp/noise" --quiet
 check calibrate-no-pose-map-unchanged test "$(sha256sum < "$tmp/mall_uncal.vloc")" = "$sum_before"
 check calibrate-no-pose-no-temporary no_temporaries "$tmp"
+# vloc-map update: a bad box, a kapture that is not there, a map that is not
+# a map; each a message, and the map left as it was.
+expect update-bad-box "x0,y0,z0,x1,y1,z1" \
+  "$bin/vloc-map" update "$tmp/mall_uncal.vloc" --kapture "$tmp/mall/mapping" --replace-area 1,2,3
+expect update-missing-kapture "sensors.txt" \
+  "$bin/vloc-map" update "$tmp/mall_uncal.vloc" --kapture "$tmp/nope" --quiet
+echo "not a map" > "$tmp/notmap.vloc"
+expect update-not-a-map "notmap.vloc" \
+  "$bin/vloc-map" update "$tmp/notmap.vloc" --kapture "$tmp/mall/mapping" --quiet
+check update-errors-map-unchanged test "$(sha256sum < "$tmp/mall_uncal.vloc")" = "$sum_before"
+check update-errors-no-temporary no_temporaries "$tmp"
 # Too few images: build warns and writes an uncalibrated map; --calibrate fails
 # and leaves the old map.
 "$bin/vloc-map" build --kapture "$tmp/k0" --out "$tmp/m11.vloc" --quiet > "$tmp/b11.txt" 2> "$tmp/b11.err"

@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "localize/correspondences.h"  // kBorrowRadiusFrac
+#include "localize/correspondences.h"  // BorrowRadius
 #include "map/map_format.h"
 #include "mapping/kapture.h"
 #include "support/test_util.h"
@@ -164,7 +164,7 @@ TEST(BuildMapKeep, UntrackedKeypointsLeftOutAreExactlyTheWeakestWithoutAPoint) {
     for (size_t i = 0; i < all.images.size(); ++i) {
       const auto& a = all.images[i];
       const auto& b = m.images[i];
-      const double r = vloc::kBorrowRadiusFrac * std::hypot(double(a.camera.width), double(a.camera.height));
+      const double r = vloc::BorrowRadius(a.camera);
       auto near_depth = [&](const vloc::DbKeypoint& k) {
         for (const vloc::DbKeypoint& o : a.keypoints) {
           const double dx = o.x - k.x, dy = o.y - k.y;  // as the builder computes it

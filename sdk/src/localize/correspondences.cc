@@ -21,7 +21,7 @@ Status BuildCorrespondences(const MapView& map, const VerifiedCandidate& v,
   const std::vector<DbKeypoint>& db = *db_keypoints;
   const Pose pose = map.image_pose(v.report.image);
   const Camera cam = map.image_camera(v.report.image);
-  const double radius = kBorrowRadiusFrac * std::hypot(double(cam.width), double(cam.height));
+  const double radius = BorrowRadius(cam);
   for (const Match& m : v.matches) {
     const DbKeypoint& k = db[m.db_local];
     if (k.point_id != kNoPoint) {

@@ -42,6 +42,13 @@ struct Correspondences {
 
 constexpr double kBorrowRadiusFrac = 0.02;  // of the database image diagonal
 
+// The radius, in the database image's working pixels, within which a matched
+// keypoint without depth borrows the depth of the nearest one with depth; the
+// map builder keeps such keypoints (MapBuildOptions::keep_borrowers).
+inline double BorrowRadius(const Camera& cam) {
+  return kBorrowRadiusFrac * std::hypot(double(cam.width), double(cam.height));
+}
+
 // The world point at working pixel (x, y) of a database image with pose
 // `pose` (world to camera) and camera `cam`, `depth` along its optical axis.
 Eigen::Vector3d DbPointFromDepth(const Pose& pose, const Camera& cam, double x, double y,
