@@ -82,7 +82,7 @@ uint32_t DefaultMaxMemoryMb();
 //    (keypoint, code, index) and the file it becomes, 120 B above the base at
 //    the highest stage (the index) with the raw descriptors spilled: 130;
 //  * the calibration: the map's file (68 B per keypoint: 75) and, per thread, a
-//    Localizer's own buffers (34 MB, bench_memory) and the mapping image it
+//    Localizer's own buffers (30 MB, bench_memory) and the mapping image it
 //    localises (48 MB); the threads are cut to what fits;
 //  * not the raw descriptors (128 B per keypoint): SiftStore keeps them within
 //    a quarter of the limit and spills the rest to a scratch file.

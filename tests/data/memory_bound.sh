@@ -6,11 +6,11 @@
 # SIFT pyramid buffers, the keypoint cache) plus what a call allocates on top.
 #
 # Frames: virtual-gallery's own 1920x1080 BGR images, fox's portrait phone
-# photos as 1080x1920, strecha-entry's 6 MP photos cropped and resized to
-# 1920x1080. Strecha has its own, looser bound: one of its queries runs the
-# vanishing-point fallback for a weak candidate, whose OpenCV LSD needs 7.6 MB
-# on top of the 34 MB of SIFT buffers (42.0 MB in all), so it guards against a
-# regression there rather than holding the target.
+# photos as 1080x1920, the Strecha scenes' 6 MP photos cropped and resized to
+# 1920x1080. Some Strecha queries (one of entry, two of castle) run the
+# vanishing-point fallback for a weak candidate, whose OpenCV LSD needs about
+# 5 MB more than a plain query on top of the 29.6 MB
+# of SIFT buffers; they are held to the same 40 MB (37.5 and 37.6 MB measured).
 # Skips (exit 77) when the datasets are absent.
 # Usage: memory_bound.sh BENCH_MEMORY DATASETS_DIR MAPS_DIR
 set -euo pipefail
@@ -20,7 +20,8 @@ if [ ! -d "$datasets" ]; then
   exit 77
 fi
 status=0 ran=0
-for spec in virtual-gallery:1920x1080:40 fox:1080x1920:40 strecha-entry-P10:1920x1080:43; do
+for spec in virtual-gallery:1920x1080:40 fox:1080x1920:40 strecha-entry-P10:1920x1080:40 \
+            strecha-castle-P19:1920x1080:40; do
   IFS=: read -r d frame max <<< "$spec"
   [ -d "$datasets/$d/query" ] && [ -f "$maps/$d.vloc" ] || { echo "SKIP: $d absent"; continue; }
   echo "== $d as $frame frames, at most $max MB"

@@ -32,13 +32,23 @@ constexpr float kDescScale = 512.f;
 // Intensities stay in [0, 255]; derivatives are scaled to [0, 1] units.
 constexpr float kImgScale = 1.f / 255.f;
 
-// What an octave keeps: its DoG layers while it is scanned (views on buffers
-// shared by all octaves) and, for orientations and descriptors, the gradients
-// of its Gaussian layers 1..kLayers. The Gaussian layers themselves live in
-// three rotating buffers only while the octave is built.
+// What an octave keeps for orientations and descriptors, until the keypoints
+// are selected: the gradients of its Gaussian layers 1..kLayers.
 struct Octave {
-  cv::Mat dog[kDogPerOctave];
   cv::Mat mag[kLayers + 1], ang[kLayers + 1];  // [1..kLayers]
+};
+
+// The octave being scanned: its kGaussPerOctave Gaussian layers, views on
+// buffers shared by all octaves. Its difference-of-Gaussian layer i is
+// g[i + 1] - g[i], computed where it is read instead of stored: the same IEEE
+// subtraction cv::subtract does, so every value is bit-identical to a stored
+// layer's, and the octave needs six planes instead of five DoG planes beside
+// the Gaussian ones.
+struct ScaleSpace {
+  cv::Mat g[kGaussPerOctave];
+  float Dog(int i, int r, int c) const { return g[i + 1].ptr<float>(r)[c] - g[i].ptr<float>(r)[c]; }
+  int rows() const { return g[0].rows; }
+  int cols() const { return g[0].cols; }
 };
 
 // A refined extremum, before orientation.
@@ -64,15 +74,12 @@ void LayerSigmas(double sigma, double* inc) {
 
 void ComputeGradients(const cv::Mat& img, cv::Mat* mag, cv::Mat* ang, std::vector<float>* tmp);
 
-// Builds an octave from its first Gaussian layer *g[0]; g[1..5] are views on
-// buffers of the same size, g[i] and g[i + 3] sharing one (a layer is dead
-// three blurs later, and layer kLayers = 3 stays in g[0]'s buffer for the next
-// octave). The dog headers are set; fills them and the gradients.
-void BuildOctave(const double* inc, cv::Mat* const* g, Octave* o, std::vector<float>* tmp) {
+// Blurs the octave's layers 1..5 from its first one, and computes the
+// gradients of layers 1..kLayers.
+void BuildOctave(const double* inc, ScaleSpace* s, Octave* o, std::vector<float>* tmp) {
   for (int i = 1; i < kGaussPerOctave; ++i) {
-    cv::GaussianBlur(*g[i - 1], *g[i], cv::Size(), inc[i], inc[i], cv::BORDER_REFLECT_101);
-    cv::subtract(*g[i], *g[i - 1], o->dog[i - 1]);
-    if (i <= kLayers) ComputeGradients(*g[i], &o->mag[i], &o->ang[i], tmp);
+    cv::GaussianBlur(s->g[i - 1], s->g[i], cv::Size(), inc[i], inc[i], cv::BORDER_REFLECT_101);
+    if (i <= kLayers) ComputeGradients(s->g[i], &o->mag[i], &o->ang[i], tmp);
   }
 }
 
@@ -94,38 +101,47 @@ void Solve3(const float H[3][3], const float b[3], float x[3]) {
   x[2] = float((C * b[0] + F * b[1] + I * b[2]) / det);
 }
 
+// The DoG samples a refinement step reads around (layer, r, c): d[l][i][j] is
+// layer layer - 1 + l at row r - 1 + i, column c - 1 + j; of the layers above
+// and below only the centre and its four neighbours (the corners are unused).
+void DogCube(const ScaleSpace& s, int layer, int r, int c, float d[3][3][3]) {
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) d[1][i][j] = s.Dog(layer, r - 1 + i, c - 1 + j);
+  }
+  for (int l = 0; l < 3; l += 2) {
+    d[l][1][1] = s.Dog(layer - 1 + l, r, c);
+    d[l][1][0] = s.Dog(layer - 1 + l, r, c - 1);
+    d[l][1][2] = s.Dog(layer - 1 + l, r, c + 1);
+    d[l][0][1] = s.Dog(layer - 1 + l, r - 1, c);
+    d[l][2][1] = s.Dog(layer - 1 + l, r + 1, c);
+  }
+}
+
 // Sub-pixel, sub-scale refinement of a DoG extremum (Brown & Lowe), then the
 // contrast and edge tests. Fills `out` and returns true when the point stays.
-bool Refine(const Octave& oc, int octave, int layer, int r, int c, double contrast_threshold,
+bool Refine(const ScaleSpace& s, int octave, int layer, int r, int c, double contrast_threshold,
             const VlocSiftParams& p, Candidate* out) {
-  const float seed = std::fabs(oc.dog[layer].ptr<float>(r)[c]);
+  const float seed = std::fabs(s.Dog(layer, r, c));
   const float ds = kImgScale * 0.5f, s2 = kImgScale, cs = kImgScale * 0.25f;
-  const int rows = oc.dog[0].rows, cols = oc.dog[0].cols;
+  const int rows = s.rows(), cols = s.cols();
   float xi = 0, xr = 0, xc = 0, dD[3] = {0, 0, 0};
+  float d[3][3][3] = {};  // the samples around the current (layer, r, c)
   int step = 0;
   for (; step < kMaxRefineSteps; ++step) {
-    const cv::Mat& img = oc.dog[layer];
-    const cv::Mat& prv = oc.dog[layer - 1];
-    const cv::Mat& nxt = oc.dog[layer + 1];
-    const float* m0 = img.ptr<float>(r - 1);
-    const float* m1 = img.ptr<float>(r);
-    const float* m2 = img.ptr<float>(r + 1);
-    const float* p0 = prv.ptr<float>(r - 1);
-    const float* p1 = prv.ptr<float>(r);
-    const float* p2 = prv.ptr<float>(r + 1);
-    const float* n0 = nxt.ptr<float>(r - 1);
-    const float* n1 = nxt.ptr<float>(r);
-    const float* n2 = nxt.ptr<float>(r + 1);
-    dD[0] = (m1[c + 1] - m1[c - 1]) * ds;
-    dD[1] = (m2[c] - m0[c]) * ds;
-    dD[2] = (n1[c] - p1[c]) * ds;
-    const float v2 = m1[c] * 2;
-    const float dxx = (m1[c + 1] + m1[c - 1] - v2) * s2;
-    const float dyy = (m2[c] + m0[c] - v2) * s2;
-    const float dss = (n1[c] + p1[c] - v2) * s2;
-    const float dxy = (m2[c + 1] - m2[c - 1] - m0[c + 1] + m0[c - 1]) * cs;
-    const float dxs = (n1[c + 1] - n1[c - 1] - p1[c + 1] + p1[c - 1]) * cs;
-    const float dys = (n2[c] - n0[c] - p2[c] + p0[c]) * cs;
+    DogCube(s, layer, r, c, d);
+    const float(&m)[3][3] = d[1];
+    const float(&pv)[3][3] = d[0];
+    const float(&nx)[3][3] = d[2];
+    dD[0] = (m[1][2] - m[1][0]) * ds;
+    dD[1] = (m[2][1] - m[0][1]) * ds;
+    dD[2] = (nx[1][1] - pv[1][1]) * ds;
+    const float v2 = m[1][1] * 2;
+    const float dxx = (m[1][2] + m[1][0] - v2) * s2;
+    const float dyy = (m[2][1] + m[0][1] - v2) * s2;
+    const float dss = (nx[1][1] + pv[1][1] - v2) * s2;
+    const float dxy = (m[2][2] - m[2][0] - m[0][2] + m[0][0]) * cs;
+    const float dxs = (nx[1][2] - nx[1][0] - pv[1][2] + pv[1][0]) * cs;
+    const float dys = (nx[2][1] - nx[0][1] - pv[2][1] + pv[0][1]) * cs;
     const float H[3][3] = {{dxx, dxy, dxs}, {dxy, dyy, dys}, {dxs, dys, dss}};
     float X[3];
     Solve3(H, dD, X);
@@ -142,19 +158,17 @@ bool Refine(const Octave& oc, int octave, int layer, int r, int c, double contra
   }
   if (step >= kMaxRefineSteps) return false;
 
-  const cv::Mat& img = oc.dog[layer];
-  const float* m0 = img.ptr<float>(r - 1);
-  const float* m1 = img.ptr<float>(r);
-  const float* m2 = img.ptr<float>(r + 1);
+  // d still holds the samples around the sample it converged on.
+  const float(&m)[3][3] = d[1];
   const float t = dD[0] * xc + dD[1] * xr + dD[2] * xi;
-  const float contrast = m1[c] * kImgScale + t * 0.5f;
+  const float contrast = m[1][1] * kImgScale + t * 0.5f;
   if (std::fabs(contrast) * kLayers < float(contrast_threshold)) return false;
 
   // Lowe's edge test on the 2x2 Hessian: tr^2 / det < (r + 1)^2 / r.
-  const float v2 = m1[c] * 2;
-  const float dxx = (m1[c + 1] + m1[c - 1] - v2) * s2;
-  const float dyy = (m2[c] + m0[c] - v2) * s2;
-  const float dxy = (m2[c + 1] - m2[c - 1] - m0[c + 1] + m0[c - 1]) * cs;
+  const float v2 = m[1][1] * 2;
+  const float dxx = (m[1][2] + m[1][0] - v2) * s2;
+  const float dyy = (m[2][1] + m[0][1] - v2) * s2;
+  const float dxy = (m[2][2] - m[2][0] - m[0][2] + m[0][0]) * cs;
   const float tr = dxx + dyy, det = dxx * dyy - dxy * dxy;
   const float e = float(p.edge_threshold);
   if (det <= 0 || tr * tr * e >= (e + 1) * (e + 1) * det) return false;
@@ -182,62 +196,81 @@ float PreThreshold(double contrast_threshold) {
 inline float Max(float a, float b) { return a > b ? a : b; }
 inline float Min(float a, float b) { return a < b ? a : b; }
 
-// vmax[c] / vmin[c]: the extremes of column c over rows r-1..r+1 of the three
-// layers, for c in [c0, c1).
-void ColumnExtremes(const cv::Mat* const* L, int r, int c0, int c1, float* __restrict vmax,
+// vmax[c] / vmin[c]: the extremes of column c over the three rows (r - 1, r,
+// r + 1) of the three DoG layers in L[layer][row], for c in [c0, c1).
+void ColumnExtremes(const float* const (&L)[3][3], int c0, int c1, float* __restrict vmax,
                     float* __restrict vmin) {
-  const float* __restrict a0 = L[0]->ptr<float>(r - 1);
-  const float* __restrict a1 = L[0]->ptr<float>(r);
-  const float* __restrict a2 = L[0]->ptr<float>(r + 1);
-  const float* __restrict b0 = L[1]->ptr<float>(r - 1);
-  const float* __restrict b1 = L[1]->ptr<float>(r);
-  const float* __restrict b2 = L[1]->ptr<float>(r + 1);
-  const float* __restrict d0 = L[2]->ptr<float>(r - 1);
-  const float* __restrict d1 = L[2]->ptr<float>(r);
-  const float* __restrict d2 = L[2]->ptr<float>(r + 1);
+  const float* __restrict a0 = L[0][0];
+  const float* __restrict a1 = L[0][1];
+  const float* __restrict a2 = L[0][2];
+  const float* __restrict b0 = L[1][0];
+  const float* __restrict b1 = L[1][1];
+  const float* __restrict b2 = L[1][2];
+  const float* __restrict d0 = L[2][0];
+  const float* __restrict d1 = L[2][1];
+  const float* __restrict d2 = L[2][2];
   for (int c = c0; c < c1; ++c) {
     vmax[c] = Max(Max(Max(Max(a0[c], a1[c]), Max(a2[c], b0[c])), Max(Max(b1[c], b2[c]), Max(d0[c], d1[c]))), d2[c]);
     vmin[c] = Min(Min(Min(Min(a0[c], a1[c]), Min(a2[c], b0[c])), Min(Min(b1[c], b2[c]), Min(d0[c], d1[c]))), d2[c]);
   }
 }
 
-// Scans DoG layer `layer` of an octave for samples above the pre-threshold that
-// are the maximum (or minimum) of their 3x3x3 neighbourhood, refines them and
-// appends the survivors. The neighbourhood extremes are computed a row at a
-// time with branch-free loops the compiler vectorises.
-void FindExtrema(const Octave& oc, int octave, int layer, double contrast_threshold,
-                 const VlocSiftParams& p, std::vector<float>* scratch,
-                 std::vector<Candidate>* out) {
+// Row r of DoG layer i: g[i + 1] - g[i].
+void DogRow(const ScaleSpace& s, int i, int r, float* __restrict out) {
+  const float* __restrict hi = s.g[i + 1].ptr<float>(r);
+  const float* __restrict lo = s.g[i].ptr<float>(r);
+  const int cols = s.cols();
+  for (int c = 0; c < cols; ++c) out[c] = hi[c] - lo[c];
+}
+
+// Scans DoG layers 1..kLayers of an octave for samples above the pre-threshold
+// that are the maximum (or minimum) of their 3x3x3 neighbourhood, refines them
+// and appends the survivors. One sweep down the rows holds three rows of each
+// DoG layer (each row computed once), and the neighbourhood extremes are
+// computed a row at a time with branch-free loops the compiler vectorises.
+void FindExtrema(const ScaleSpace& s, int octave, double contrast_threshold, const VlocSiftParams& p,
+                 std::vector<float>* scratch, std::vector<Candidate>* out) {
   const float pre_threshold = PreThreshold(contrast_threshold);
-  const cv::Mat& img = oc.dog[layer];
-  const int rows = img.rows, cols = img.cols;
+  const int rows = s.rows(), cols = s.cols();
   if (rows <= 2 * kBorder || cols <= 2 * kBorder) return;
-  scratch->resize(size_t(cols) * 4);
+  scratch->resize(size_t(cols) * (4 + 3 * kDogPerOctave));
   float* vmax = scratch->data();
   float* vmin = vmax + cols;
   int32_t* flag = reinterpret_cast<int32_t*>(vmin + cols);  // 2 * cols floats of room
-  const cv::Mat* L[3] = {&oc.dog[layer - 1], &img, &oc.dog[layer + 1]};
+  float* ring = vmin + 3 * cols;  // DoG layer i, row y: ring + (i * 3 + y % 3) * cols
+  auto dog_row = [&](int i, int y) { return ring + size_t(i * 3 + y % 3) * size_t(cols); };
+  for (int i = 0; i < kDogPerOctave; ++i) {
+    DogRow(s, i, kBorder - 1, dog_row(i, kBorder - 1));
+    DogRow(s, i, kBorder, dog_row(i, kBorder));
+  }
   const int c0 = kBorder - 1, c1 = cols - kBorder + 1;  // vmax/vmin span, one wider each side
   for (int r = kBorder; r < rows - kBorder; ++r) {
-    // Column extremes over the 3 layers x 3 rows, then over 3 columns: plain
-    // loops on restrict pointers, which the compiler vectorises.
-    ColumnExtremes(L, r, c0, c1, vmax, vmin);
-    const float* __restrict v = img.ptr<float>(r);
-    int32_t any = 0;
-    for (int c = kBorder; c < cols - kBorder; ++c) {
-      const float hi = Max(Max(vmax[c - 1], vmax[c]), vmax[c + 1]);
-      const float lo = Min(Min(vmin[c - 1], vmin[c]), vmin[c + 1]);
-      const float x = v[c];
-      const int32_t is = (int32_t(x > pre_threshold) & int32_t(x >= hi)) |
-                         (int32_t(x < -pre_threshold) & int32_t(x <= lo));
-      flag[c] = is;
-      any |= is;
-    }
-    if (!any) continue;
-    for (int c = kBorder; c < cols - kBorder; ++c) {
-      if (!flag[c]) continue;
-      Candidate cand;
-      if (Refine(oc, octave, layer, r, c, contrast_threshold, p, &cand)) out->push_back(cand);
+    for (int i = 0; i < kDogPerOctave; ++i) DogRow(s, i, r + 1, dog_row(i, r + 1));
+    for (int layer = 1; layer <= kLayers; ++layer) {
+      // Column extremes over the 3 layers x 3 rows, then over 3 columns: plain
+      // loops on restrict pointers, which the compiler vectorises.
+      const float* const L[3][3] = {
+          {dog_row(layer - 1, r - 1), dog_row(layer - 1, r), dog_row(layer - 1, r + 1)},
+          {dog_row(layer, r - 1), dog_row(layer, r), dog_row(layer, r + 1)},
+          {dog_row(layer + 1, r - 1), dog_row(layer + 1, r), dog_row(layer + 1, r + 1)}};
+      ColumnExtremes(L, c0, c1, vmax, vmin);
+      const float* __restrict v = L[1][1];
+      int32_t any = 0;
+      for (int c = kBorder; c < cols - kBorder; ++c) {
+        const float hi = Max(Max(vmax[c - 1], vmax[c]), vmax[c + 1]);
+        const float lo = Min(Min(vmin[c - 1], vmin[c]), vmin[c + 1]);
+        const float x = v[c];
+        const int32_t is = (int32_t(x > pre_threshold) & int32_t(x >= hi)) |
+                           (int32_t(x < -pre_threshold) & int32_t(x <= lo));
+        flag[c] = is;
+        any |= is;
+      }
+      if (!any) continue;
+      for (int c = kBorder; c < cols - kBorder; ++c) {
+        if (!flag[c]) continue;
+        Candidate cand;
+        if (Refine(s, octave, layer, r, c, contrast_threshold, p, &cand)) out->push_back(cand);
+      }
     }
   }
 }
@@ -523,11 +556,10 @@ void ForRange(size_t n, uint32_t threads, Fn fn) {
 
 struct SiftScratch {
   std::vector<Octave> pyr;
-  // Octave 0's size; every octave's layers are views on their front, so a
-  // stream of same-sized frames never reallocates.
-  cv::Mat dog_store[kDogPerOctave];
-  cv::Mat gauss_store[3];
-  cv::Mat half_store;  // the next octave's first layer
+  // The Gaussian layers of the octave being built and scanned, at octave 0's
+  // size; every octave's layers are views on their front, so a stream of
+  // same-sized frames never reallocates.
+  cv::Mat gauss_store[kGaussPerOctave];
   std::vector<Candidate> cands;
   std::vector<float> scan, buf;
   std::vector<uint32_t> order;
@@ -565,9 +597,7 @@ void VlocSift(const cv::Mat& working, const VlocSiftParams& p, SiftScratch* scra
   LayerSigmas(p.sigma, inc);
   std::vector<Octave>& pyr = S.pyr;
   pyr.resize(size_t(num_octaves));
-  for (cv::Mat& m : S.dog_store) m.create(working.rows, working.cols, CV_32F);
   for (cv::Mat& m : S.gauss_store) m.create(working.rows, working.cols, CV_32F);
-  S.half_store.create((working.rows + 1) / 2, (working.cols + 1) / 2, CV_32F);
   auto view = [](const cv::Mat& store, int rows, int cols) { return cv::Mat(rows, cols, CV_32F, store.data); };
   // Candidates are kept down to the scan threshold; Select takes those that
   // pass p.contrast_threshold, and VlocSiftReselect others without a rescan.
@@ -577,9 +607,8 @@ void VlocSift(const cv::Mat& working, const VlocSiftParams& p, SiftScratch* scra
   S.scan_threshold = scan_threshold;
   std::vector<Candidate>& cands = S.cands;
   cands.clear();
-  cv::Mat g[kGaussPerOctave];
-  cv::Mat* gp[kGaussPerOctave];
-  for (int i = 0; i < kGaussPerOctave; ++i) gp[i] = &g[i];
+  ScaleSpace space;
+  cv::Mat* g = space.g;
   int rows = working.rows, cols = working.cols;
   for (int o = 0; o < num_octaves; ++o) {
     Octave& oc = pyr[size_t(o)];
@@ -596,16 +625,15 @@ void VlocSift(const cv::Mat& working, const VlocSiftParams& p, SiftScratch* scra
         pyr.resize(size_t(o));
         break;
       }
-      const cv::Mat prev = view(S.gauss_store[0], rows, cols);
+      const cv::Mat prev = view(S.gauss_store[kLayers], rows, cols);
       rows /= 2;
       cols /= 2;
-      g[0] = view(S.half_store, rows, cols);
+      g[0] = view(S.gauss_store[0], rows, cols);  // the previous layer 0 is no longer needed
       cv::resize(prev, g[0], cv::Size(cols, rows), 0, 0, cv::INTER_NEAREST);
     }
-    for (int i = 1; i < kGaussPerOctave; ++i) g[i] = view(S.gauss_store[i % 3], rows, cols);
-    for (int i = 0; i < kDogPerOctave; ++i) oc.dog[i] = view(S.dog_store[i], rows, cols);
-    BuildOctave(inc, gp, &oc, &S.buf);
-    for (int layer = 1; layer <= kLayers; ++layer) FindExtrema(oc, o, layer, scan_threshold, p, &S.scan, &cands);
+    for (int i = 1; i < kGaussPerOctave; ++i) g[i] = view(S.gauss_store[i], rows, cols);
+    BuildOctave(inc, &space, &oc, &S.buf);
+    FindExtrema(space, o, scan_threshold, p, &S.scan, &cands);
   }
 
   // Strongest first; ties by position so the order never depends on the scan.

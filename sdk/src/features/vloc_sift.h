@@ -44,9 +44,10 @@ struct VlocSiftParams {
   uint32_t threads = 1;            // orientation and descriptors; 1: the caller's thread only
 };
 
-// Buffers kept between calls (the pyramid, the difference-of-Gaussian layers,
-// candidate lists): with one per thread, a steady stream of same-sized frames
-// allocates nothing and touches no new pages after the first.
+// Buffers kept between calls (the six Gaussian layers of the octave being
+// scanned, every octave's gradients, the candidate lists): with one per
+// thread, a steady stream of same-sized frames allocates nothing and touches
+// no new pages after the first.
 struct SiftScratch;
 struct SiftScratchDeleter {
   void operator()(SiftScratch* s) const;

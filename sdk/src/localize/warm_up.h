@@ -1,7 +1,7 @@
 // Warm-up at localizer creation (issue 10, section 4). The first query of a
 // process cost about 5 to 6 times the median one (bench_first_query on
 // virtual-gallery, one thread): its SIFT call page-faulted the pyramid into
-// memory that had never held it (9,100 faults for vloc's 34 MB of buffers at
+// memory that had never held it (9,100 faults for vloc's buffers, 34 MB then, at
 // 960 px; 14,800 for OpenCV's 54 MB at 640 px), and OpenCV's filters, USAC and
 // zstd initialised on first use. What the first query still faults in (about
 // 600 pages at 1080p) is the full-size grey frame and the resize copies: the
