@@ -126,7 +126,8 @@ TEST(ConfidenceModel, TableRoundTripsInFloats) {
   RetrievalFeatures rf{};
   PoseFeatures pf{};
   rf = {1, 1, 1, 1, 1, 1};
-  pf = {1, 1, 1, 1, 1, 1, 1, 1};
+  pf = {1, 1, 1000, 1, 1, 1, 1, 1, 1};  // 1 px at a 1000 px focal length: 1 mrad
+  for (double v : pf.Values()) ASSERT_EQ(v, 1.0);
   double zr = double(0.5f), zp = double(float(-1.0 / 3));
   for (size_t i = 0; i < kRetrievalFeatures; ++i) zr += double(float(0.25 + 0.1 * i));
   for (size_t i = 0; i < kPoseFeatures; ++i) zp += double(float(0.125 - 0.01 * i));
@@ -169,7 +170,7 @@ TEST(ConfidenceModel, MalformedTablesMakeTheMapCorrupt) {
       {"threshold is not in (0, 1)", [](ConfidenceModel* m) { m->threshold = 0.0; }},
       {"threshold is not in (0, 1)", [](ConfidenceModel* m) { m->threshold = nan; }},
       {"unknown combination 3", [](ConfidenceModel* m) { m->combination = Combination(3); }},
-      {"feature set 2 is not this library's (1)", [](ConfidenceModel* m) { m->feature_set = 2; }},
+      {"feature set 3 is not one this library reads (1 to 2)", [](ConfidenceModel* m) { m->feature_set = 3; }},
       {"feature set 0", [](ConfidenceModel* m) { m->feature_set = 0; }},
   };
   for (const Case& c : cases) {
@@ -182,6 +183,44 @@ TEST(ConfidenceModel, MalformedTablesMakeTheMapCorrupt) {
         << opened.status.message;
     EXPECT_NE(opened.status.message.find(c.what), std::string::npos) << opened.status.message;
   }
+}
+
+// A map calibrated by an older library (feature set 1) still opens, and its
+// model sees the reprojection error in working pixels, as it was trained; a
+// model of today's set sees it as an angle, so the same error on a camera of
+// twice the focal length (a finer working image) counts the same.
+TEST(ConfidenceModel, EachFeatureSetSeesTheReprojectionErrorAsItWasTrained) {
+  MapData data = MakeSyntheticMap(3, 20, 16, false, 4);
+  data.confidence = SomeModel();
+  data.confidence.feature_set = 1;
+  const OpenedMap old_map(data);
+  ASSERT_TRUE(old_map.status.ok()) << old_map.status.message;
+  EXPECT_EQ(old_map.view.confidence_model().feature_set, 1u);
+
+  PoseFeatures at_500;
+  at_500.reprojection_px = 1.0;
+  at_500.focal_px = 500;
+  PoseFeatures at_1000 = at_500;
+  at_1000.reprojection_px = 2.0;
+  at_1000.focal_px = 1000;
+  EXPECT_EQ(at_500.Values(1)[1], 1.0);
+  EXPECT_EQ(at_1000.Values(1)[1], 2.0);
+  EXPECT_DOUBLE_EQ(at_500.Values()[1], 2.0);  // milliradians
+  EXPECT_DOUBLE_EQ(at_1000.Values()[1], 2.0);
+  EXPECT_STREQ(PoseFeatureName(1), "reprojection mrad");
+
+  // Evaluate follows the model's set: only the reprojection weight is non-zero.
+  ConfidenceModel m = SomeModel();
+  m.retrieval.weights.assign(kRetrievalFeatures, 0.0);
+  m.pose.weights.assign(kPoseFeatures, 0.0);
+  m.pose.weights[1] = -1.0;
+  m.pose.bias = 0.0;
+  m.combination = Combination::kPose;
+  const RetrievalFeatures rf;
+  m.feature_set = 1;
+  EXPECT_GT(Evaluate(m, rf, at_500).pose, Evaluate(m, rf, at_1000).pose);
+  m.feature_set = kConfidenceFeatureSet;
+  EXPECT_DOUBLE_EQ(Evaluate(m, rf, at_500).pose, Evaluate(m, rf, at_1000).pose);
 }
 
 TEST(ConfidenceModel, TablesWithoutASubModelAreRefused) {

@@ -16,7 +16,7 @@ const char* RetrievalFeatureName(size_t i) {
 
 const char* PoseFeatureName(size_t i) {
   static const char* names[kPoseFeatures] = {
-      "log(1+inliers)", "reprojection px", "log(1+2D-3D matches)", "inlier ratio",
+      "log(1+inliers)", "reprojection mrad", "log(1+2D-3D matches)", "inlier ratio",
       "log(1+iterations)", "gravity disagreement deg", "has gravity", "inlier coverage"};
   return i < kPoseFeatures ? names[i] : "?";
 }
@@ -52,9 +52,10 @@ std::string LinearProblem(const LinearModel& m, size_t expect, const char* name)
 }  // namespace
 
 std::string ConfidenceModel::Problem() const {
-  if (feature_set != kConfidenceFeatureSet) {
-    return "feature set " + std::to_string(feature_set) + " is not this library's (" +
-           std::to_string(kConfidenceFeatureSet) + "); calibrate the map again";
+  if (feature_set < kOldestConfidenceFeatureSet || feature_set > kConfidenceFeatureSet) {
+    return "feature set " + std::to_string(feature_set) + " is not one this library reads (" +
+           std::to_string(kOldestConfidenceFeatureSet) + " to " + std::to_string(kConfidenceFeatureSet) +
+           "); calibrate the map again with this version (vloc-map calibrate)";
   }
   std::string p = LinearProblem(retrieval, kRetrievalFeatures, "retrieval");
   if (p.empty()) p = LinearProblem(pose, kPoseFeatures, "pose");
@@ -72,7 +73,7 @@ ConfidenceOutput Evaluate(const ConfidenceModel& m, const RetrievalFeatures& r,
                           const PoseFeatures& p) {
   ConfidenceOutput o;
   const std::array<double, kRetrievalFeatures> rv = r.Values();
-  const std::array<double, kPoseFeatures> pv = p.Values();
+  const std::array<double, kPoseFeatures> pv = p.Values(m.feature_set);
   o.retrieval = m.retrieval.Probability(rv.data(), rv.size());
   o.pose = m.pose.Probability(pv.data(), pv.size());
   switch (m.combination) {

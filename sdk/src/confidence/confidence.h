@@ -15,6 +15,9 @@
 
 namespace vloc {
 
+// The confidence features' current set (kConfidenceFeatureSet below).
+constexpr uint32_t kConfidenceFeatureSetValue = 2;
+
 // Retrieval: (a) tentative matches of the best candidate before the geometric
 // check, (b) after it, their ratio, (c) the vote distribution (the best
 // candidate's share of all votes; its margin over the runner-up after
@@ -44,16 +47,25 @@ struct RetrievalFeatures {
 // The pose evidence, by name; Values() is the model's order.
 struct PoseFeatures {
   double log_inliers = 0;                // log(1 + inliers)
-  double reprojection_px = 0;            // mean reprojection error of the inliers
+  double reprojection_px = 0;            // mean reprojection error of the inliers, working pixels
+  double focal_px = 0;                   // the query's focal length, working pixels (not a feature)
   double log_matches = 0;                // log(1 + 2D-3D correspondences scored)
   double inlier_ratio = 0;               // inliers / max(1, correspondences)
   double log_iterations = 0;             // log(1 + RANSAC iterations)
   double gravity_disagreement_deg = 0;   // between the pose's down and the measured one
   double has_gravity = 0;                // 1 when the query and the map have gravity
   double inlier_coverage = 0;            // share of a 4x4 image grid holding an inlier
-  std::array<double, kPoseFeatures> Values() const {
-    return {log_inliers,    reprojection_px,          log_matches, inlier_ratio,
-            log_iterations, gravity_disagreement_deg, has_gravity, inlier_coverage};
+  // Feature set 1 took the reprojection error in working pixels, so a query
+  // from a camera whose working image resolves finer than the mapping images'
+  // (a 960 px phone frame against 640 px robot frames) looked worse by the
+  // ratio of their focal lengths; since set 2 it is an angle, in milliradians.
+  double ReprojectionFeature(uint32_t feature_set) const {
+    if (feature_set < 2) return reprojection_px;
+    return focal_px > 0 ? 1000.0 * reprojection_px / focal_px : 0.0;
+  }
+  std::array<double, kPoseFeatures> Values(uint32_t feature_set = kConfidenceFeatureSetValue) const {
+    return {log_inliers,    ReprojectionFeature(feature_set), log_matches, inlier_ratio,
+            log_iterations, gravity_disagreement_deg,         has_gravity, inlier_coverage};
   }
 };
 
@@ -61,9 +73,14 @@ const char* RetrievalFeatureName(size_t i);
 const char* PoseFeatureName(size_t i);
 
 // Which features, in which order: the map's confidence model names the set it
-// was trained on, and a library reads only a model of its own set. Bump it when
-// a feature is added, removed, reordered or computed differently.
-constexpr uint32_t kConfidenceFeatureSet = 1;
+// was trained on. Calibration writes kConfidenceFeatureSet; a library reads a
+// model of any set from kOldestConfidenceFeatureSet on and evaluates it on the
+// features as that set computes them (PoseFeatures::Values). Bump it when a
+// feature is added, removed, reordered or computed differently.
+//   1: the first set.
+//   2: the reprojection error as an angle (milliradians), not working pixels.
+constexpr uint32_t kConfidenceFeatureSet = kConfidenceFeatureSetValue;
+constexpr uint32_t kOldestConfidenceFeatureSet = 1;
 
 // A logistic model on standardised features, folded into plain weights:
 // p = sigmoid(bias + sum w_i x_i).

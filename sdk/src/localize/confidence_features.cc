@@ -30,6 +30,7 @@ PoseFeatures ComputePoseFeatures(const PoseEvidence& e) {
   const RefinedPose& best = *e.pose;
   pf.log_inliers = std::log1p(double(best.stats.num_inliers));
   pf.reprojection_px = best.stats.mean_reprojection_error_px;
+  pf.focal_px = 0.5 * (e.K.fx + e.K.fy);
   pf.log_matches = std::log1p(double(best.num_matches));
   pf.inlier_ratio = double(best.stats.num_inliers) / std::max(1.0, double(best.num_matches));
   pf.log_iterations = std::log1p(double(best.stats.iterations));
