@@ -4,7 +4,9 @@
 # resident memory an open adds, peak resident memory while localising, median
 # and p90 time per query (one thread), and recall at (0.25 m, 2 deg). Malls
 # already rendered in WORK_DIR (mallN/) are reused.
-#   tests/bench/bench_scale.sh BUILD_DIR WORK_DIR SIZE [SIZE ...]
+#   [SIZE=640] tests/bench/bench_scale.sh BUILD_DIR WORK_DIR IMAGES [IMAGES ...]
+# SIZE is the queries' working size (the README's table: 640; the library's
+# default is 960).
 set -euo pipefail
 bin=$1/bin work=$2
 shift 2
@@ -22,7 +24,7 @@ for n in "$@"; do
   mb=$(stat -c %s "$d.vloc" | awk '{printf "%.1f", $1/1e6}')
   read -r open open_rss < <("$bin/bench_map_open" "$d.vloc" --repeats 11 |
       awk 'NR==2 {printf "%s/%s %s\n", $3, $4, $7}')
-  "$bin/bench_localize" --map "$d.vloc" --kapture "$d/query" --sizes 640 --repeats 1 --json > "$d.bench.json"
+  "$bin/bench_localize" --map "$d.vloc" --kapture "$d/query" --sizes "${SIZE:-640}" --repeats 1 --json > "$d.bench.json"
   read -r recall median p90 rss < <(jq -r '[(.["recall_0.25m_2deg"] * 100 | round | tostring) + "%",
       (.total_ms * 10 | round / 10), (.total_p90_ms * 10 | round / 10),
       (.peak_rss_kb / 1024 | round)] | @tsv' "$d.bench.json")
