@@ -672,6 +672,18 @@ int Inspect(const InspectArgs& args) {
   const double n = std::max<double>(1, map.num_images());
   const double share = double(map.num_keypoints_with_depth()) / std::max<double>(1, map.num_keypoints());
   const Eigen::Vector3d lo = map.bounds_min(), hi = map.bounds_max();
+  // The confidence model's feature set: a map calibrated before set 2 sees
+  // the reprojection error in pixels, which misjudges queries from cameras
+  // that resolve finer than the mapping images (README, Confidence).
+  const uint32_t feature_set = map.calibrated() ? map.confidence_model().feature_set : 0;
+  std::string confidence = "not calibrated (vloc-map calibrate MAP --kapture MAPPING_DIR)";
+  if (feature_set == kConfidenceFeatureSet) {
+    confidence = "calibrated, feature set " + std::to_string(feature_set);
+  } else if (feature_set != 0) {
+    confidence = "calibrated, feature set " + std::to_string(feature_set) + " of an older vloc (" +
+                 "reprojection in pixels); vloc-map calibrate moves it to set " +
+                 std::to_string(kConfidenceFeatureSet);
+  }
   if (args.json) {
     nlohmann::ordered_json j = {
         {"file", path},
@@ -686,6 +698,8 @@ int Inspect(const InspectArgs& args) {
         {"descriptor_dim", map.descriptor_dim()},
         {"has_index", map.has_index()},
         {"gravity_known", map.gravity_known()},
+        {"calibrated", feature_set != 0},
+        {"confidence_feature_set", feature_set},
         {"bytes_per_image", map.size_bytes() / n},
         {"block_size", map.blocks() ? map.blocks()->block_size() : 0},
         {"blocks", map.blocks() ? map.blocks()->num_blocks() : 0},
@@ -706,6 +720,7 @@ int Inspect(const InspectArgs& args) {
     std::printf("  descriptors          %u-D int8 (PCA of RootSIFT)\n", map.descriptor_dim());
     std::printf("  retrieval index      %s\n", map.has_index() ? "kd-forest" : "none");
     std::printf("  gravity              %s\n", map.gravity_known() ? "known" : "unknown");
+    std::printf("  confidence           %s\n", confidence.c_str());
     std::printf("  bounds               [%.2f %.2f %.2f] .. [%.2f %.2f %.2f]\n", lo.x(), lo.y(),
                 lo.z(), hi.x(), hi.y(), hi.z());
     std::printf("  bytes per image      %.1f KB\n", map.size_bytes() / 1024.0 / n);

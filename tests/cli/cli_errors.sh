@@ -153,6 +153,12 @@ check build-calibrates-by-default grep -q "calibrated           yes" "$tmp/build
   --quiet 2> "$tmp/l10.err"
 check localize-quiet-still-says-uncalibrated grep -q "not calibrated" "$tmp/l10.err"
 check build-no-calibrate grep -q "calibrated           no (--no-calibrate)" "$tmp/build_uncal.txt"
+# inspect names the confidence model's feature set (2 since the reprojection
+# error became an angle), and says how to calibrate a map that is not.
+"$bin/vloc-map" inspect "$tmp/mall.vloc" > "$tmp/i10.txt"
+check inspect-feature-set grep -q "confidence           calibrated, feature set 2" "$tmp/i10.txt"
+"$bin/vloc-map" inspect --json "$tmp/mall_uncal.vloc" > "$tmp/i10u.json"
+check inspect-json-uncalibrated grep -q '"calibrated":false,"confidence_feature_set":0' "$tmp/i10u.json"
 exit_is build-calibrate-and-no-calibrate 2 "$bin/vloc-map" build --kapture "$tmp/mall/mapping" \
   --out "$tmp/m10.vloc" --calibrate --no-calibrate
 
