@@ -15,8 +15,15 @@
 
 namespace vloc {
 
-// The confidence features' current set (kConfidenceFeatureSet below).
-constexpr uint32_t kConfidenceFeatureSetValue = 2;
+// Which features, in which order: the map's confidence model names the set it
+// was trained on. Calibration writes kConfidenceFeatureSet; a library reads a
+// model of any set from kOldestConfidenceFeatureSet on and evaluates it on the
+// features as that set computes them (PoseFeatures::Values). Bump it when a
+// feature is added, removed, reordered or computed differently.
+//   1: the first set.
+//   2: the reprojection error as an angle (milliradians), not working pixels.
+constexpr uint32_t kConfidenceFeatureSet = 2;
+constexpr uint32_t kOldestConfidenceFeatureSet = 1;
 
 // Retrieval: (a) tentative matches of the best candidate before the geometric
 // check, (b) after it, their ratio, (c) the vote distribution (the best
@@ -63,7 +70,7 @@ struct PoseFeatures {
     if (feature_set < 2) return reprojection_px;
     return focal_px > 0 ? 1000.0 * reprojection_px / focal_px : 0.0;
   }
-  std::array<double, kPoseFeatures> Values(uint32_t feature_set = kConfidenceFeatureSetValue) const {
+  std::array<double, kPoseFeatures> Values(uint32_t feature_set = kConfidenceFeatureSet) const {
     return {log_inliers,    ReprojectionFeature(feature_set), log_matches, inlier_ratio,
             log_iterations, gravity_disagreement_deg,         has_gravity, inlier_coverage};
   }
@@ -71,16 +78,6 @@ struct PoseFeatures {
 
 const char* RetrievalFeatureName(size_t i);
 const char* PoseFeatureName(size_t i);
-
-// Which features, in which order: the map's confidence model names the set it
-// was trained on. Calibration writes kConfidenceFeatureSet; a library reads a
-// model of any set from kOldestConfidenceFeatureSet on and evaluates it on the
-// features as that set computes them (PoseFeatures::Values). Bump it when a
-// feature is added, removed, reordered or computed differently.
-//   1: the first set.
-//   2: the reprojection error as an angle (milliradians), not working pixels.
-constexpr uint32_t kConfidenceFeatureSet = kConfidenceFeatureSetValue;
-constexpr uint32_t kOldestConfidenceFeatureSet = 1;
 
 // A logistic model on standardised features, folded into plain weights:
 // p = sigmoid(bias + sum w_i x_i).
