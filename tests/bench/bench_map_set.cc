@@ -12,12 +12,11 @@
 // first map, so the others stay untouched until a query searches them.
 #include <opencv2/core.hpp>
 
+#include <cctype>
 #include <climits>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -25,6 +24,7 @@
 #include "mapping/kapture.h"
 #include "mapping/photo.h"
 #include "tool_main.h"
+#include "util/memory.h"
 #include "vloc/vloc.h"
 
 namespace vloc {
@@ -57,15 +57,6 @@ long MappedRssKb(const std::string& path) {
   return kb;
 }
 
-long VmRssKb() {
-  std::ifstream f("/proc/self/status");
-  std::string line;
-  while (std::getline(f, line)) {
-    if (line.compare(0, 6, "VmRSS:") == 0) return std::atol(line.c_str() + 6);
-  }
-  return -1;
-}
-
 int Run(const Args& args) {
   if (args.maps.size() < 2) return tools::Fail("give two --map at least");
   const std::string qdir = ResolveKaptureSplit(args.kapture, "query");
@@ -94,7 +85,7 @@ int Run(const Args& args) {
   }
   if (queries.empty()) return tools::Fail("no query images in " + qdir);
 
-  const long rss0 = VmRssKb();
+  const long rss0 = long(ResidentKb());
   std::vector<vloc_map*> maps;
   char msg[256];
   for (const std::string& p : args.maps) {
@@ -109,7 +100,7 @@ int Run(const Args& args) {
   };
   std::vector<Row> rows;
   auto snapshot = [&](const char* step) {
-    Row r{step, {}, VmRssKb() - rss0};
+    Row r{step, {}, long(ResidentKb()) - rss0};
     for (const std::string& p : args.maps) r.kb.push_back(MappedRssKb(p));
     rows.push_back(r);
   };

@@ -9,8 +9,8 @@
 # photos as 1080x1920, the Strecha scenes' 6 MP photos cropped and resized to
 # 1920x1080. Some Strecha queries (one of entry, two of castle) run the
 # vanishing-point fallback for a weak candidate, whose OpenCV LSD needs about
-# 5 MB more than a plain query on top of the 29.6 MB
-# of SIFT buffers; they are held to the same 40 MB (37.5 and 37.6 MB measured).
+# 5 MB more than a plain query on top of the 29.6 MB of SIFT buffers; they are
+# held to the same 40 MB (37.5 and 37.6 MB measured).
 # Skips (exit 77) when the datasets are absent.
 # Usage: memory_bound.sh BENCH_MEMORY DATASETS_DIR MAPS_DIR
 set -euo pipefail

@@ -237,7 +237,7 @@ void FindExtrema(const ScaleSpace& s, int octave, double contrast_threshold, con
   float* vmax = scratch->data();
   float* vmin = vmax + cols;
   int32_t* flag = reinterpret_cast<int32_t*>(vmin + cols);  // 2 * cols floats of room
-  float* ring = vmin + 3 * cols;  // DoG layer i, row y: ring + (i * 3 + y % 3) * cols
+  float* ring = vmax + 4 * cols;  // DoG layer i, row y: ring + (i * 3 + y % 3) * cols
   auto dog_row = [&](int i, int y) { return ring + size_t(i * 3 + y % 3) * size_t(cols); };
   for (int i = 0; i < kDogPerOctave; ++i) {
     DogRow(s, i, kBorder - 1, dog_row(i, kBorder - 1));
