@@ -2,12 +2,14 @@
 """Writes a kapture folder holding part of another's images, for map updates.
 
 Usage: split_kapture.py SRC DST [--time-from T] [--time-to T]
-                                [--box x0,y0,z0,x1,y1,z1] [--invert] [--prefix P]
+                                [--box x0,y0,z0,x1,y1,z1] [--every K [--offset J]]
+                                [--invert] [--prefix P]
 
 SRC and DST are kapture folders (with sensors/). An image is selected when its
 timestamp lies in [--time-from, --time-to] and its camera centre in --box
 (world frame; rig poses composed with rigs.txt, which kapture stores as
-rig-to-camera); --invert takes the others. DST gets sensors.txt and rigs.txt as
+rig-to-camera) and, with --every K, its row of records_camera.txt is J modulo K
+(a fold of a K-fold hold-out); --invert takes the others. DST gets sensors.txt and rigs.txt as
 they are, the selected records and their trajectory rows, and records_data as a
 link to SRC's; with --prefix, every image is named P + its name instead (a link
 to the same file), as new photos of the same places would be. Prints the number
@@ -61,6 +63,8 @@ def main():
     ap.add_argument('--time-from', type=int)
     ap.add_argument('--time-to', type=int)
     ap.add_argument('--box')
+    ap.add_argument('--every', type=int)
+    ap.add_argument('--offset', type=int, default=0)
     ap.add_argument('--invert', action='store_true')
     ap.add_argument('--prefix', default='')
     a = ap.parse_args()
@@ -80,10 +84,13 @@ def main():
         traj[(int(f[0]), f[1])] = pose(f[2:9])
     rec_h, rec_rows = rows(os.path.join(s, 'records_camera.txt'))
     kept, kept_times = [], set()
-    for r in rec_rows:
+    if a.every is not None and not 0 <= a.offset < a.every:
+        sys.exit('split_kapture: --offset must be in [0, --every)')
+    for row, r in enumerate(rec_rows):
         f = fields(r)
         ts, dev = int(f[0]), f[1]
         sel = (a.time_from is None or ts >= a.time_from) and (a.time_to is None or ts <= a.time_to)
+        sel = sel and (a.every is None or row % a.every == a.offset)
         if sel and box:
             p = traj.get((ts, dev))
             if p is None:
