@@ -654,7 +654,8 @@ Status BuildOrUpdate(const ImageDataset& ds, const MapBuildOptions& opt, const M
       d.depth = float(feats[o.image].pose.Transform(track_point[t]).z());
     }
   }
-  // Keypoints without a point past opt.keep_untracked per image leave the map;
+  // Keypoints without a point past opt.keep_untracked per image, and past the
+  // image's keypoint budget, leave the map;
   // where trimmed[i], kept_rows[i] lists the rows of image i's raw descriptors
   // that stay (none, when the image has no point); else all of them stay.
   std::vector<std::vector<uint32_t>> kept_rows(N);
@@ -664,11 +665,17 @@ Status BuildOrUpdate(const ImageDataset& ds, const MapBuildOptions& opt, const M
       std::vector<DbKeypoint>& kps = m.images[i].keypoints;
       const std::vector<char> lends =
           opt.keep_borrowers ? CanBorrowDepth(kps, m.images[i].camera) : std::vector<char>();
+      uint32_t with_point = 0;
+      for (const DbKeypoint& kp : kps) with_point += kp.point_id != kNoPoint;
+      // What the budget leaves for keypoints without a point.
+      uint32_t others = opt.keypoint_budget > with_point ? opt.keypoint_budget - with_point : 0;
       std::vector<uint32_t> rows;
       uint32_t untracked = 0;
       for (uint32_t k = 0; k < kps.size(); ++k) {
-        if (kps[k].point_id != kNoPoint || (!lends.empty() && lends[k]) ||
-            untracked++ < opt.keep_untracked) {
+        if (kps[k].point_id != kNoPoint) {
+          rows.push_back(k);
+        } else if (((!lends.empty() && lends[k]) || untracked++ < opt.keep_untracked) && others > 0) {
+          --others;
           rows.push_back(k);
         }
       }

@@ -40,15 +40,23 @@ struct MapBuildOptions {
   uint32_t descriptor_dim = 32;
   // Keypoints without a 3D point kept per image, strongest first (SIFT's
   // order); the rest are left out of the map (issue 12's size lever: they only
-  // vote in retrieval). kKeepAllKeypoints: every keypoint. The default, none,
-  // and the index's two trees (kDefaultMapTrees) were chosen by
-  // tests/bench/map_levers.sh (README, "Map size"): under 40 KB per image on the
-  // shared datasets and the generated mall, with every query still localised.
+  // vote in retrieval). kKeepAllKeypoints: every keypoint, whatever the
+  // borrowers and the budget. The default, none, no borrowers and the index's
+  // two trees (kDefaultMapTrees) were chosen by tests/bench/map_levers.sh and
+  // tests/bench/holdout.sh (README, "Map size"): under 40 KB per image on the
+  // shared datasets and the generated mall, with their recall and medians kept.
   uint32_t keep_untracked = 0;
   // Also keep every keypoint without depth within the query's borrowing radius
   // of one with depth (localize/correspondences.h): a match on it borrows that
-  // depth and becomes a 2D-3D correspondence, so it helps the pose.
-  bool keep_borrowers = true;
+  // depth and becomes a 2D-3D correspondence. Off by default: on the shared
+  // datasets they cost a third to half of the map for no accuracy that a
+  // hold-out of their mapping images can measure.
+  bool keep_borrowers = false;
+  // Keypoints per image, at most, once those without a 3D point are counted:
+  // every keypoint with a point stays, and the borrowers and keep_untracked's
+  // fill what is left of the budget, strongest first. kKeepAllKeypoints (the
+  // default): no budget.
+  uint32_t keypoint_budget = kKeepAllKeypoints;
   // Pairs: each image is matched with up to this many others, nearest first, whose
   // optical axes are within max_pair_angle_deg of its own.
   uint32_t pair_neighbours = 10;

@@ -153,6 +153,23 @@ CLI::Option* AddThreads(CLI::App* c, unsigned* threads) {
   return tools::AddCountOption(c, "--threads", threads, 0, 1024, "Worker threads (0: all cores)");
 }
 
+// --borrowers and --keypoint-budget of build and update.
+constexpr uint32_t kNoKeypointBudget = 65536;
+void AddKeepOptions(CLI::App* c, MapBuildOptions* m) {
+  c->add_flag("--borrowers", m->keep_borrowers,
+              "Also keep the keypoints without a 3D point that lie within the query's "
+              "depth-borrowing radius of one with depth: a match on one borrows that depth and "
+              "becomes a 2D-3D correspondence. A third to half more map on the shared datasets, "
+              "for no accuracy a hold-out of their mapping images measured (README, Map size)");
+  m->keypoint_budget = kNoKeypointBudget;
+  tools::AddCountOption(c, "--keypoint-budget", &m->keypoint_budget, 0, kNoKeypointBudget,
+                        "Keypoints per image the map keeps, at most: every keypoint with a 3D "
+                        "point stays, and those without one that --borrowers and "
+                        "--keep-untracked keep fill the rest, strongest first (65536, the most "
+                        "features an image has: no budget; 0: only those with a point)")
+      ->capture_default_str();
+}
+
 CLI::App* AddCalibrate(CLI::App* app, CalibrateArgs* a) {
   CLI::App* c = app->add_subcommand(
       "calibrate",
@@ -214,7 +231,7 @@ struct BuildArgs {
   std::string tum, kitti, camera, image_list, camera_to_body, subsample;
   double max_dt = 0.02;
   MapBuildOptions map;
-  bool calibrate = false, no_calibrate = false, no_borrowers = false;
+  bool calibrate = false, no_calibrate = false;
 };
 
 CLI::App* AddBuild(CLI::App* app, BuildArgs* a) {
@@ -275,13 +292,9 @@ CLI::App* AddBuild(CLI::App* app, BuildArgs* a) {
   tools::AddCountOption(c, "--keep-untracked", &a->map.keep_untracked, 0, 65536,
                         "Keypoints without a 3D point kept per image, strongest first; the rest "
                         "are left out of the map, which makes it smaller (they would only vote in "
-                        "retrieval; 65536 keeps every keypoint). Those within the query's "
-                        "depth-borrowing radius of a keypoint with depth stay too, since a match on "
-                        "one becomes a 2D-3D correspondence, unless --no-borrowers")
+                        "retrieval; 65536 keeps every keypoint)")
       ->capture_default_str();
-  c->add_flag("--no-borrowers", a->no_borrowers,
-              "Leave out the keypoints without a 3D point that --keep-untracked would keep for "
-              "lying near one with depth (a smaller map, fewer 2D-3D matches per query)");
+  AddKeepOptions(c, &a->map);
   a->map.max_memory_mb = DefaultMaxMemoryMb();
   tools::AddCountOption(c, "--max-memory-mb", &a->map.max_memory_mb, 0, 1 << 20,
                         "Keep the build's peak resident memory under this (0: no limit; default "
@@ -309,7 +322,6 @@ CLI::App* AddBuild(CLI::App* app, BuildArgs* a) {
 int Build(const BuildArgs& args) {
   const std::string& out = args.out;
   MapBuildOptions opt = args.map;
-  if (args.no_borrowers) opt.keep_borrowers = false;
   double g[3];
   if (!args.gravity.empty() && tools::ParseVec3(args.gravity, g)) {
     const Eigen::Vector3d gv(g[0], g[1], g[2]);
@@ -451,8 +463,10 @@ int Build(const BuildArgs& args) {
   std::printf("  keypoints            %llu (%.0f per image)", (unsigned long long)rep.keypoints,
               rep.keypoints / n);
   if (opt.keep_untracked != kKeepAllKeypoints) {
-    std::printf("; %llu without a 3D point left out (--keep-untracked %u)",
-                (unsigned long long)rep.keypoints_left_out, opt.keep_untracked);
+    std::printf("; %llu without a 3D point left out (--keep-untracked %u%s", (unsigned long long)rep.keypoints_left_out,
+                opt.keep_untracked, opt.keep_borrowers ? ", --borrowers" : "");
+    if (opt.keypoint_budget < kNoKeypointBudget) std::printf(", --keypoint-budget %u", opt.keypoint_budget);
+    std::printf(")");
   }
   std::printf("\n");
   std::printf("  pairs matched        %u\n", rep.pairs);
@@ -532,6 +546,7 @@ CLI::App* AddUpdate(CLI::App* app, UpdateArgs* a) {
   tools::AddCountOption(c, "--keep-untracked", &a->map_options.keep_untracked, 0, 65536,
                         "As build's, for the added images")
       ->capture_default_str();
+  AddKeepOptions(c, &a->map_options);
   a->map_options.max_memory_mb = DefaultMaxMemoryMb();
   tools::AddCountOption(c, "--max-memory-mb", &a->map_options.max_memory_mb, 0, 1 << 20,
                         "As build's")

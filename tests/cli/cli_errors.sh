@@ -153,6 +153,18 @@ check build-calibrates-by-default grep -q "calibrated           yes" "$tmp/build
   --quiet 2> "$tmp/l10.err"
 check localize-quiet-still-says-uncalibrated grep -q "not calibrated" "$tmp/l10.err"
 check build-no-calibrate grep -q "calibrated           no (--no-calibrate)" "$tmp/build_uncal.txt"
+# By default a map keeps only the keypoints with a 3D point; --borrowers keeps
+# more, and a budget of 0 takes the map back to those with a point.
+kp() { sed -n 's/^  keypoints  *\([0-9]*\) .*/\1/p' "$1"; }
+check build-default-only-points grep -q "keypoints with depth .*(100.0%)" "$tmp/build.txt"
+"$bin/vloc-map" build --kapture "$tmp/mall/mapping" --out "$tmp/mall_bor.vloc" --gravity 0,1,0 \
+  --no-calibrate --borrowers --quiet > "$tmp/build_bor.txt"
+check build-borrowers-keep-more test "$(kp "$tmp/build_bor.txt")" -gt "$(kp "$tmp/build_uncal.txt")"
+"$bin/vloc-map" build --kapture "$tmp/mall/mapping" --out "$tmp/mall_b0.vloc" --gravity 0,1,0 \
+  --no-calibrate --borrowers --keypoint-budget 0 --quiet > "$tmp/build_b0.txt"
+check build-budget-zero-only-points test "$(kp "$tmp/build_b0.txt")" -eq "$(kp "$tmp/build_uncal.txt")"
+expect build-budget-range "keypoint-budget: value 70000 not in range" "$bin/vloc-map" build \
+  --kapture "$tmp/mall/mapping" --out "$tmp/mall_b1.vloc" --keypoint-budget 70000
 # inspect names the confidence model's feature set (2 since the reprojection
 # error became an angle), and says how to calibrate a map that is not.
 "$bin/vloc-map" inspect "$tmp/mall.vloc" > "$tmp/i10.txt"

@@ -2,6 +2,9 @@
 # Pins localisation results: each shared dataset's queries, localised with the
 # default options against the map the build_test_maps fixture made, must give
 # the poses in tests/data/golden/ (last written by vloc-localize when the
+# build stopped keeping the borrowers by default, issue 12: a map keeps only the
+# keypoints with a 3D point, and the castle answers its 9 queries again; before
+# that when the
 # confidence's reprojection feature became an angle, feature set 2, and the
 # recalibrated castle map stopped accepting images/0015.jpg, a right pose whose
 # confidence had been 0.567; before that when the

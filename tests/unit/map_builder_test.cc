@@ -13,6 +13,7 @@
 #include <numeric>
 #include <random>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "localize/correspondences.h"  // BorrowRadius
@@ -143,11 +144,27 @@ TEST(BuildMapKeep, UntrackedKeypointsLeftOutAreExactlyTheWeakestWithoutAPoint) {
   vloc::MapBuildReport all_rep;
   ASSERT_TRUE(vloc::BuildMap(ds, opt, &all, &all_rep).ok());
   EXPECT_EQ(all_rep.keypoints_left_out, 0u);
-  const std::pair<uint32_t, bool> settings[] = {{0u, false}, {25u, false}, {0u, true}, {25u, true}};
-  for (const auto& [keep, borrowers] : settings) {
-    SCOPED_TRACE("keep " + std::to_string(keep) + (borrowers ? " with borrowers" : ""));
+  // (keep_untracked, borrowers, keypoint budget). Budget 0 keeps only the
+  // keypoints with a point; the last budget leaves some room on about half the
+  // images (the median image's keypoints with a point, plus 20).
+  std::vector<uint32_t> with_points;
+  for (const auto& img : all.images) {
+    with_points.push_back(uint32_t(std::count_if(img.keypoints.begin(), img.keypoints.end(),
+                                                 [](const vloc::DbKeypoint& k) { return k.point_id != vloc::kNoPoint; })));
+  }
+  std::nth_element(with_points.begin(), with_points.begin() + long(with_points.size() / 2), with_points.end());
+  const uint32_t some_room = with_points[with_points.size() / 2] + 20;
+  const std::tuple<uint32_t, bool, uint32_t> settings[] = {
+      {0u, false, vloc::kKeepAllKeypoints}, {25u, false, vloc::kKeepAllKeypoints},
+      {0u, true, vloc::kKeepAllKeypoints},  {25u, true, vloc::kKeepAllKeypoints},
+      {25u, true, 0u},                      {25u, true, some_room}};
+  bool budget_bound = false;
+  for (const auto& [keep, borrowers, budget] : settings) {
+    SCOPED_TRACE("keep " + std::to_string(keep) + (borrowers ? " with borrowers" : "") + ", budget " +
+                 std::to_string(budget));
     opt.keep_untracked = keep;
     opt.keep_borrowers = borrowers;
+    opt.keypoint_budget = budget;
     vloc::MapData m;
     vloc::MapBuildReport rep;
     ASSERT_TRUE(vloc::BuildMap(ds, opt, &m, &rep).ok());
@@ -172,14 +189,26 @@ TEST(BuildMapKeep, UntrackedKeypointsLeftOutAreExactlyTheWeakestWithoutAPoint) {
         }
         return false;
       };
+      // Every keypoint with a point; the others while the budget lasts.
+      uint32_t with_point = 0;
+      for (const vloc::DbKeypoint& y : a.keypoints) with_point += y.point_id != vloc::kNoPoint;
+      uint32_t room = budget > with_point ? budget - with_point : 0;
       std::vector<size_t> want;
       uint32_t untracked = 0;
       for (size_t k = 0; k < a.keypoints.size(); ++k) {
         const vloc::DbKeypoint& y = a.keypoints[k];
-        if (y.point_id != vloc::kNoPoint || (borrowers && near_depth(y)) || untracked++ < keep) {
+        if (y.point_id != vloc::kNoPoint) {
           want.push_back(k);
+        } else if ((borrowers && near_depth(y)) || untracked++ < keep) {
+          if (room > 0) {
+            --room;
+            want.push_back(k);
+          } else {
+            budget_bound = true;
+          }
         }
       }
+      if (budget == 0) EXPECT_EQ(b.keypoints.size(), with_point) << i;
       ASSERT_EQ(b.keypoints.size(), want.size()) << i;
       ASSERT_EQ(b.descriptors.size(), want.size() * dim) << i;
       for (size_t j = 0; j < want.size(); ++j) {
@@ -197,6 +226,7 @@ TEST(BuildMapKeep, UntrackedKeypointsLeftOutAreExactlyTheWeakestWithoutAPoint) {
     EXPECT_EQ(total, rep.keypoints);
     EXPECT_EQ(m.index.permutation.size(), size_t(opt.index.num_trees) * rep.keypoints);
   }
+  EXPECT_TRUE(budget_bound);  // the budgets left keypoints out that the rest kept
 }
 
 TEST(BuildMapMemory, ALimitTooSmallIsRefusedWithWhatItNeeds) {

@@ -44,7 +44,8 @@ constexpr double kBorrowRadiusFrac = 0.02;  // of the database image diagonal
 
 // The radius, in the database image's working pixels, within which a matched
 // keypoint without depth borrows the depth of the nearest one with depth; the
-// map builder keeps such keypoints (MapBuildOptions::keep_borrowers).
+// map builder keeps such keypoints when asked (MapBuildOptions::keep_borrowers,
+// vloc-map build --borrowers).
 inline double BorrowRadius(const Camera& cam) {
   return kBorrowRadiusFrac * std::hypot(double(cam.width), double(cam.height));
 }
