@@ -16,6 +16,7 @@
 #include <climits>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -129,9 +130,10 @@ int Run(const Args& args) {
   std::printf("resident KB of each map's file mapping (/proc/self/smaps), and VmRSS above the start\n\n");
   std::printf("%-28s", "step");
   for (size_t i = 0; i < maps.size(); ++i) {
-    std::ifstream f(args.maps[i], std::ios::ate | std::ios::binary);
+    std::error_code ec;
+    const uintmax_t bytes = std::filesystem::file_size(args.maps[i], ec);
     char head[48];
-    std::snprintf(head, sizeof head, "map %zu (%.1f MB)", i, double(f.tellg()) / 1e6);
+    std::snprintf(head, sizeof head, "map %zu (%.1f MB)", i, ec ? 0.0 : double(bytes) / 1e6);
     std::printf(" %18s", head);
   }
   std::printf(" %12s\n", "VmRSS KB");

@@ -126,6 +126,7 @@ bool Refine(const ScaleSpace& s, int octave, int layer, int r, int c, double con
   const int rows = s.rows(), cols = s.cols();
   float xi = 0, xr = 0, xc = 0, dD[3] = {0, 0, 0};
   float d[3][3][3] = {};  // the samples around the current (layer, r, c)
+  float dxx = 0, dyy = 0, dxy = 0;  // the spatial Hessian there, for the edge test
   int step = 0;
   for (; step < kMaxRefineSteps; ++step) {
     DogCube(s, layer, r, c, d);
@@ -136,10 +137,10 @@ bool Refine(const ScaleSpace& s, int octave, int layer, int r, int c, double con
     dD[1] = (m[2][1] - m[0][1]) * ds;
     dD[2] = (nx[1][1] - pv[1][1]) * ds;
     const float v2 = m[1][1] * 2;
-    const float dxx = (m[1][2] + m[1][0] - v2) * s2;
-    const float dyy = (m[2][1] + m[0][1] - v2) * s2;
+    dxx = (m[1][2] + m[1][0] - v2) * s2;
+    dyy = (m[2][1] + m[0][1] - v2) * s2;
     const float dss = (nx[1][1] + pv[1][1] - v2) * s2;
-    const float dxy = (m[2][2] - m[2][0] - m[0][2] + m[0][0]) * cs;
+    dxy = (m[2][2] - m[2][0] - m[0][2] + m[0][0]) * cs;
     const float dxs = (nx[1][2] - nx[1][0] - pv[1][2] + pv[1][0]) * cs;
     const float dys = (nx[2][1] - nx[0][1] - pv[2][1] + pv[0][1]) * cs;
     const float H[3][3] = {{dxx, dxy, dxs}, {dxy, dyy, dys}, {dxs, dys, dss}};
@@ -158,17 +159,12 @@ bool Refine(const ScaleSpace& s, int octave, int layer, int r, int c, double con
   }
   if (step >= kMaxRefineSteps) return false;
 
-  // d still holds the samples around the sample it converged on.
-  const float(&m)[3][3] = d[1];
+  // d, dD and the Hessian are still those of the sample it converged on.
   const float t = dD[0] * xc + dD[1] * xr + dD[2] * xi;
-  const float contrast = m[1][1] * kImgScale + t * 0.5f;
+  const float contrast = d[1][1][1] * kImgScale + t * 0.5f;
   if (std::fabs(contrast) * kLayers < float(contrast_threshold)) return false;
 
   // Lowe's edge test on the 2x2 Hessian: tr^2 / det < (r + 1)^2 / r.
-  const float v2 = m[1][1] * 2;
-  const float dxx = (m[1][2] + m[1][0] - v2) * s2;
-  const float dyy = (m[2][1] + m[0][1] - v2) * s2;
-  const float dxy = (m[2][2] - m[2][0] - m[0][2] + m[0][0]) * cs;
   const float tr = dxx + dyy, det = dxx * dyy - dxy * dxy;
   const float e = float(p.edge_threshold);
   if (det <= 0 || tr * tr * e >= (e + 1) * (e + 1) * det) return false;
