@@ -165,10 +165,11 @@ check build-borrowers-keep-more test "$(kp "$tmp/build_bor.txt")" -gt "$(kp "$tm
 check build-budget-zero-only-points test "$(kp "$tmp/build_b0.txt")" -eq "$(kp "$tmp/build_uncal.txt")"
 expect build-budget-range "keypoint-budget: value 70000 not in range" "$bin/vloc-map" build \
   --kapture "$tmp/mall/mapping" --out "$tmp/mall_b1.vloc" --keypoint-budget 70000
-# inspect names the confidence model's feature set (2 since the reprojection
-# error became an angle), and says how to calibrate a map that is not.
+# inspect names the confidence model's feature set (3 since the pose features
+# are read after the second look, localize/rematch.h), and says how to
+# calibrate a map that is not.
 "$bin/vloc-map" inspect "$tmp/mall.vloc" > "$tmp/i10.txt"
-check inspect-feature-set grep -q "confidence           calibrated, feature set 2" "$tmp/i10.txt"
+check inspect-feature-set grep -q "confidence           calibrated, feature set 3" "$tmp/i10.txt"
 "$bin/vloc-map" inspect --json "$tmp/mall_uncal.vloc" > "$tmp/i10u.json"
 check inspect-json-uncalibrated grep -q '"calibrated":false,"confidence_feature_set":0' "$tmp/i10u.json"
 exit_is build-calibrate-and-no-calibrate 2 "$bin/vloc-map" build --kapture "$tmp/mall/mapping" \

@@ -20,6 +20,7 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include "capi/translate.h"
@@ -430,6 +431,63 @@ TEST(Localize, WarmUpChangesNoResult) {
       EXPECT_EQ(a.confidence, b.confidence);
     }
   }
+}
+
+// The second look at a weakly supported pose (localize/rematch.h) on the
+// castle, whose hardest queries verify with fewer than 100 inliers: it runs on
+// those, never loses inliers, keeps every right pose right, and is skipped
+// under a confidence model calibrated without it (feature set 2), which then
+// answers exactly as a localizer with it turned off.
+TEST(Localize, SecondLookRunsOnWeakPosesOnlyUnderAModelCalibratedWithIt) {
+  const char* d = "strecha-castle-P19";
+  REQUIRE_DATASET(d);
+  MappedFile file;
+  MapView view;
+  ASSERT_TRUE(file.Open(MapPath(d)).ok());
+  ASSERT_TRUE(MapView::Open(file.data(), file.size(), &view).ok());
+  ASSERT_EQ(view.confidence_model().feature_set, kConfidenceFeatureSet);
+  const Queries q = LoadQueries(d);
+  LocalizerOptions off_options;
+  off_options.rematch_below_inliers = 0;
+  Localizer on(&view, LocalizerOptions()), off(&view, off_options), old(&view, LocalizerOptions());
+  ConfidenceModel before = view.confidence_model();
+  before.feature_set = 2;
+  old.SetConfidenceModel(before);
+  size_t ran = 0;
+  for (size_t i = 0; i < q.images.size(); ++i) {
+    const vloc_image img = ImageOf(q.images[i]);
+    const vloc_camera cam = CameraOf(q.ds.images[i]);
+    vloc_gravity g{};
+    const auto it = q.ds.accelerometer.find(q.ds.images[i].timestamp);
+    if (it != q.ds.accelerometer.end()) g = ToVlocGravity(it->second);
+    const vloc_gravity* gp = it != q.ds.accelerometer.end() ? &g : nullptr;
+    vloc_result a{}, b{}, c{};
+    a.struct_size = b.struct_size = c.struct_size = sizeof(a);
+    LocalizeDetails da, db, dc;
+    std::string error;
+    for (auto [loc, r, det] : {std::tuple{&on, &a, &da}, {&off, &b, &db}, {&old, &c, &dc}}) {
+      const vloc_status st = capi::Localize(*loc, img, cam, gp, r, &error, det);
+      ASSERT_TRUE(st == VLOC_OK || st == VLOC_NOT_LOCALISED) << i << ": " << error;
+    }
+    const Pose& truth = q.ds.images[i].pose;
+    EXPECT_FALSE(db.rematch.ran);
+    EXPECT_FALSE(dc.rematch.ran);
+    EXPECT_EQ(b.status, c.status) << i;
+    EXPECT_EQ(db.pose.t, dc.pose.t) << i;
+    EXPECT_EQ(db.pose.R, dc.pose.R) << i;
+    if (!db.have_pose) continue;
+    ASSERT_TRUE(da.have_pose) << i;
+    if (!da.rematch.ran) continue;
+    ++ran;
+    EXPECT_LT(da.rematch.inliers_before, LocalizerOptions().rematch_below_inliers) << i;
+    EXPECT_GE(da.rematch.inliers_after, da.rematch.inliers_before) << i;
+    EXPECT_GT(da.rematch.guided_matches, 0u) << i;
+    if (PositionError(db.pose, truth) <= 0.25 && RotationErrorDeg(db.pose, truth) <= 2.0) {
+      EXPECT_LE(PositionError(da.pose, truth), 0.25) << i;
+      EXPECT_LE(RotationErrorDeg(da.pose, truth), 2.0) << i;
+    }
+  }
+  EXPECT_GE(ran, 1u);
 }
 
 TEST(Localize, EveryPixelFormatAndStrideGivesThePose) {

@@ -1,7 +1,11 @@
 #!/usr/bin/env bash
 # Pins localisation results: each shared dataset's queries, localised with the
 # default options against the map the build_test_maps fixture made, must give
-# the poses in tests/data/golden/ (last written by vloc-localize when the
+# the poses in tests/data/golden/ (last written by vloc-localize when a pose
+# with fewer than 100 inliers got the second look, localize/rematch.h, and the
+# confidence feature set 3: the castle's three weakest queries and one each of
+# strecha-entry and fox moved, and the recalibrated castle map stopped
+# accepting images/0015.jpg again, a right pose; before that when the
 # build stopped keeping the borrowers by default, issue 12: a map keeps only the
 # keypoints with a 3D point, and the castle answers its 9 queries again; before
 # that when the

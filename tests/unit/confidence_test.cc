@@ -170,7 +170,7 @@ TEST(ConfidenceModel, MalformedTablesMakeTheMapCorrupt) {
       {"threshold is not in (0, 1)", [](ConfidenceModel* m) { m->threshold = 0.0; }},
       {"threshold is not in (0, 1)", [](ConfidenceModel* m) { m->threshold = nan; }},
       {"unknown combination 3", [](ConfidenceModel* m) { m->combination = Combination(3); }},
-      {"feature set 3 is not one this library reads (1 to 2)", [](ConfidenceModel* m) { m->feature_set = 3; }},
+      {"feature set 4 is not one this library reads (1 to 3)", [](ConfidenceModel* m) { m->feature_set = 4; }},
       {"feature set 0", [](ConfidenceModel* m) { m->feature_set = 0; }},
   };
   for (const Case& c : cases) {

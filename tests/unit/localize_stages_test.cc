@@ -18,6 +18,7 @@
 #include "localize/pose_estimation.h"
 #include "localize/query_features.h"
 #include "localize/refinement.h"
+#include "localize/rematch.h"
 #include "localize/retrieval.h"
 #include "localize/verification.h"
 #include "map/map_format.h"
@@ -335,6 +336,82 @@ TEST_F(LocalizeStages, PoseOverCandidatesKeepsTheBestAndPoolsEveryVerifiedCandid
   EXPECT_FALSE(none.solved);
   EXPECT_EQ(none.pool.size(), 0u);
   EXPECT_EQ(none.best.num_matches, 0u);
+}
+
+// The second look (rematch.h): a right pose found on a few correspondences
+// gains every query feature the map around it explains, each matched to its
+// true 3D point, and stays exact; a wrong pose gains next to nothing.
+TEST_F(LocalizeStages, SecondLookGainsTheMapsMatchesForARightPoseOnly) {
+  RetrievalVotes votes;
+  std::vector<VerifiedCandidate> cands;
+  Verified(&votes, &cands);
+  Correspondences all;
+  ASSERT_TRUE(BuildCorrespondences(map_, cands[0], query_px_, &cache_, &all).ok());
+  ASSERT_GE(all.size(), 60u);
+  Correspondences few;
+  for (size_t i = 0; i < 25; ++i) few.AddFrom(all, i);
+  PoseProblem p;
+  p.K = kK;
+  p.requested = Solver::kPnp;
+  p.first_choice = Solver::kPnp;
+  const CandidatePose cp = EstimateCandidatePose(map_, p, few, cands[0].report.image);
+  ASSERT_TRUE(cp.solved);
+  const std::vector<DatabaseView> views = DatabaseViews(map_);
+  double spacing = 1e9;  // the nearest two cameras' distance
+  for (size_t i = 0; i < views.size(); ++i) {
+    for (size_t j = i + 1; j < views.size(); ++j) spacing = std::min(spacing, (views[i].centre - views[j].centre).norm());
+  }
+  GuidedQuery q;
+  q.work_px = &query_px_;
+  q.codes = codes_.data();
+  q.K = kK;
+  q.width = 640;
+  q.height = 480;
+  const RematchOptions o;
+  const double thr = 4.0;
+
+  CandidatesPose right;
+  right.solved = true;
+  right.best = {cp.pose, cp.stats, uint32_t(few.size())};
+  right.pool = few;
+  RematchStats rs;
+  ASSERT_TRUE(RematchAroundPose(map_, views, spacing, q, {}, o, thr, &cache_, &right, &rs).ok());
+  EXPECT_TRUE(rs.ran);
+  EXPECT_EQ(rs.inliers_before, cp.stats.num_inliers);
+  // A window with one query feature in it has no ratio test to pass, so a
+  // few features stay unmatched.
+  EXPECT_GE(rs.inliers_after, uint32_t(0.8 * query_px_.size()));
+  EXPECT_GE(rs.inliers_after, 2 * rs.inliers_before);
+  EXPECT_EQ(right.best.stats.num_inliers, rs.inliers_after);
+  EXPECT_LT(PositionError(right.best.pose, truth_), 0.005);
+  EXPECT_LT(RotationErrorDeg(right.best.pose, truth_), 0.05);
+  std::vector<char> seen(query_px_.size(), 0);
+  for (size_t i = 0; i < right.pool.size(); ++i) {
+    const uint32_t f = right.pool.query[i];
+    EXPECT_FALSE(seen[f]) << "query feature " << f << " twice in the pool";
+    seen[f] = 1;
+    EXPECT_LT((right.pool.p3[i] - data_.points[query_point_[f]].cast<double>()).norm(), 1e-3) << f;
+  }
+
+  // Turned 20 degrees and a metre off: the map projects where the query
+  // shows other features.
+  CandidatesPose wrong;
+  wrong.solved = true;
+  wrong.best.pose.R = Eigen::AngleAxisd(20 * M_PI / 180, Eigen::Vector3d::UnitY()).toRotationMatrix() * truth_.R;
+  wrong.best.pose.t = -wrong.best.pose.R * (truth_.Centre() + Eigen::Vector3d(1.0, 0, 0));
+  wrong.best.num_matches = uint32_t(few.size());
+  wrong.pool = few;
+  ASSERT_TRUE(RematchAroundPose(map_, views, spacing, q, {}, o, thr, &cache_, &wrong, &rs).ok());
+  EXPECT_TRUE(rs.ran);
+  EXPECT_LT(rs.inliers_after, 20u);
+  EXPECT_GT(PositionError(wrong.best.pose, truth_), 0.5);
+
+  // No pose: nothing runs, nothing changes.
+  CandidatesPose none;
+  none.pool = few;
+  ASSERT_TRUE(RematchAroundPose(map_, views, spacing, q, {}, o, thr, &cache_, &none, &rs).ok());
+  EXPECT_FALSE(rs.ran);
+  EXPECT_EQ(none.pool.size(), few.size());
 }
 
 TEST_F(LocalizeStages, ConfidenceFeaturesAreNamedAndInTheModelsOrder) {

@@ -22,7 +22,12 @@ namespace vloc {
 // feature is added, removed, reordered or computed differently.
 //   1: the first set.
 //   2: the reprojection error as an angle (milliradians), not working pixels.
-constexpr uint32_t kConfidenceFeatureSet = 2;
+//   3: the pose features are read after the second look at a weakly supported
+//      pose (localize/rematch.h), which adds the map's guided matches to the
+//      pool: more inliers and matches for the same evidence. A model of set 1
+//      or 2 was fitted without it, so a localizer with such a model skips it.
+constexpr uint32_t kConfidenceFeatureSet = 3;
+constexpr uint32_t kRematchConfidenceFeatureSet = 3;
 constexpr uint32_t kOldestConfidenceFeatureSet = 1;
 
 // Retrieval: (a) tentative matches of the best candidate before the geometric

@@ -90,6 +90,25 @@ Status GuidedMatch(const MapView& map, const std::vector<uint32_t>& candidates,
                    const PosePrior& prior, const GuidedQuery& q, const GuidedOptions& o,
                    KeypointCache* keypoints, Correspondences* out, GuidedStats* stats = nullptr);
 
+// The map around a pose matched into the query: the database images whose
+// view overlaps the pose's (SelectPriorCandidates, `max_images` of them,
+// optical axes within `max_axis_angle_deg`), their keypoints with depth
+// matched within windows of the pose's uncertainty (GuidedMatch). Place
+// verification and the second look (rematch.h) use it; `images` (optional)
+// receives the images, best overlap first.
+struct PoseNeighbourhood {
+  Pose pose;
+  double position_sigma = 0;      // map units
+  double rotation_sigma_deg = 0;
+  uint32_t max_images = 16;
+  double max_axis_angle_deg = 90;
+};
+Status MatchMapAroundPose(const MapView& map, const std::vector<DatabaseView>& views,
+                          double camera_spacing, const PoseNeighbourhood& around,
+                          const GuidedQuery& q, const std::vector<char>& excluded,
+                          KeypointCache* keypoints, Correspondences* out,
+                          std::vector<uint32_t>* images = nullptr, GuidedStats* stats = nullptr);
+
 // Whether `pose` is within the gate of `prior` (GuidedOptions::gate_*).
 bool WithinPriorGate(const Pose& pose, const PosePrior& prior, const GuidedOptions& o);
 

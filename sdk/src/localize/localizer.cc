@@ -348,7 +348,8 @@ Status Localizer::PriorPath(const PosePrior& prior, const QueryFeatures& q, doub
 Status Localizer::GlobalPath(const QueryFeatures& q, const PoseProblem& problem, double width,
                              double height, LocalizeResult* result,
                              std::vector<VerifiedCandidate>* cands, uint32_t* total_votes,
-                             CandidatesPose* poses, PlaceVerification* places) {
+                             CandidatesPose* poses, PlaceVerification* places,
+                             RematchStats* rematch) {
   Timer lap;
   std::vector<std::vector<Neighbour>> neighbours;
   Status st =
@@ -386,8 +387,22 @@ Status Localizer::GlobalPath(const QueryFeatures& q, const PoseProblem& problem,
   if (poses->solved) {
     poses->best = RescoreAndRefine(poses->best, poses->pool, q.K, opt_.reprojection_error_px);
   }
+  // A weakly supported pose: the map around it explains the query too. Not
+  // when its place is ambiguous: the answer is no pose whatever it gains.
+  if (poses->solved && !poses->ambiguous_place && RematchOn() &&
+      poses->best.stats.num_inliers < opt_.rematch_below_inliers) {
+    if (views_.empty()) views_ = DatabaseViews(*map_);
+    st = RematchAroundPose(*map_, views_, camera_spacing_, pq.features, excluded_, rematch_,
+                           opt_.reprojection_error_px, &keypoints_, poses, rematch);
+    if (!st.ok()) return st;
+  }
   result->times.pose_ms += lap.LapMs();
   return Status::Ok();
+}
+
+bool Localizer::RematchOn() const {
+  return opt_.rematch_below_inliers > 0 &&
+         (model_.empty() || model_.feature_set >= kRematchConfidenceFeatureSet);
 }
 
 static Status CheckPrior(const PosePrior& p) {
@@ -459,6 +474,7 @@ Status Localizer::LocalizeImpl(const ImageView& image, const Camera& camera,
   std::vector<VerifiedCandidate> cands;
   uint32_t total_votes = 0;
   PlaceVerification places;
+  RematchStats rematch;
   bool on_prior = false;
   if (prior != nullptr) {
     st = PriorPath(*prior, q, double(image.width) * q.scale, double(image.height) * q.scale,
@@ -476,7 +492,7 @@ Status Localizer::LocalizeImpl(const ImageView& image, const Camera& camera,
       problem.K = q.K;
     }
     st = GlobalPath(q, problem, double(image.width) * q.scale, double(image.height) * q.scale,
-                    result, &cands, &total_votes, &poses, &places);
+                    result, &cands, &total_votes, &poses, &places, &rematch);
     if (!st.ok()) return st;
   }
   lap.LapMs();
@@ -508,6 +524,7 @@ Status Localizer::LocalizeImpl(const ImageView& image, const Camera& camera,
   }
   if (details) {
     FillDetails(cands, total_votes, q, poses, rf, pf, details);
+    details->rematch = rematch;
     details->vp_checked = vp_checked;
     details->vp_check = vp_outcome;
   }

@@ -29,6 +29,7 @@
 #include "localize/guided.h"
 #include "localize/keypoint_cache.h"
 #include "localize/place_verification.h"
+#include "localize/rematch.h"
 #include "localize/pose_estimation.h"
 #include "localize/query_features.h"
 #include "localize/types.h"
@@ -56,6 +57,8 @@ struct LocalizeDetails {
   // that came out (CheckPoseWithVanishingPoints).
   bool vp_checked = false;
   VpCheckOutcome vp_check = VpCheckOutcome::kNoVanishingPoints;
+  // The second look at a weakly supported pose (rematch.h).
+  RematchStats rematch;
 };
 
 class Localizer {
@@ -160,10 +163,14 @@ class Localizer {
                    bool* accepted);
   // Global retrieval: search, votes, verification, pose over the candidates.
   // `width` x `height`: the working image; `places` receives the
-  // verification against look-alikes.
+  // verification against look-alikes, `rematch` the second look.
   Status GlobalPath(const QueryFeatures& q, const PoseProblem& problem, double width,
                     double height, LocalizeResult* result, std::vector<VerifiedCandidate>* cands,
-                    uint32_t* total_votes, CandidatesPose* poses, PlaceVerification* places);
+                    uint32_t* total_votes, CandidatesPose* poses, PlaceVerification* places,
+                    RematchStats* rematch);
+  // Whether the second look runs: on, and the confidence model (if any) was
+  // calibrated with it (feature set 3 on).
+  bool RematchOn() const;
   void StageDone(const char* stage) const {
     if (observer_ != nullptr) observer_(observer_user_, stage);
   }
@@ -180,6 +187,7 @@ class Localizer {
   bool has_building_ = false;
   GuidedOptions guided_;
   PlaceVerificationOptions place_;
+  RematchOptions rematch_;
   std::vector<DatabaseView> views_;  // read on first use (DatabaseViews): priors, places
   StageObserver observer_ = nullptr;
   void* observer_user_ = nullptr;

@@ -20,16 +20,12 @@ Status ExplainAt(const MapView& map, const PlaceQuery& q, const PoseProblem& pro
                  const std::vector<char>& excluded, const std::vector<DatabaseView>& views,
                  KeypointCache* keypoints, const Pose& pose, Correspondences* matches,
                  CandidatePose* refit, uint32_t* projected) {
-  PosePrior at;
-  at.pose = pose;
-  at.position_sigma = o.position_sigma_spacings * camera_spacing;
-  at.rotation_sigma_deg = o.rotation_sigma_deg;
-  GuidedOptions go;
-  go.max_candidates = o.max_images;
-  go.max_axis_angle_deg = o.max_axis_angle_deg;
-  const std::vector<uint32_t> images = SelectPriorCandidates(views, at, camera_spacing, go, excluded);
+  const PoseNeighbourhood around{pose, o.position_sigma_spacings * camera_spacing,
+                                 o.rotation_sigma_deg, o.max_images, o.max_axis_angle_deg};
+  std::vector<uint32_t> images;
   GuidedStats gs;
-  const Status st = GuidedMatch(map, images, at, q.features, go, keypoints, matches, &gs);
+  const Status st = MatchMapAroundPose(map, views, camera_spacing, around, q.features, excluded,
+                                       keypoints, matches, &images, &gs);
   if (!st.ok()) return st;
   *projected = gs.projected;
   *refit = CandidatePose();

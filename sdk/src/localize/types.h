@@ -53,6 +53,13 @@ struct LocalizerOptions {
   // A fallback to global retrieval extracts again at the sizes above.
   uint32_t prior_max_image_size = 576;  // bench_tracker, seed 3: 640 px 0.39x, 576 px 0.34x the cold time
   uint32_t prior_max_features = 1000;
+  // A global-path pose with fewer inliers than this gets a second look: the
+  // map around it is projected into the query and the pose refined on what it
+  // explains (localize/rematch.h). 0: never. 100 measured best for recall on
+  // the generated malls and the shared datasets (README, "The second look");
+  // every pose (UINT32_MAX) gives lower median errors for 1 to 2 ms a query,
+  // but its recalibrated castle map answers one query fewer.
+  uint32_t rematch_below_inliers = 100;
 };
 
 enum class GravityKind : uint32_t {
