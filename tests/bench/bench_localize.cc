@@ -101,6 +101,7 @@ struct BenchArgs {
   std::string map, kapture, colmap_reference, dataset, poses_dir;
   std::vector<unsigned> sizes{640, 800, 1024, 1600};
   std::vector<unsigned> features;  // empty: the library's default
+  std::vector<unsigned> rematch;   // rematch_below_inliers; empty: the library's default
   unsigned repeats = 3, baseline_size = 640, baseline_features = 0;
   uint32_t checks = 0;
   SiftImpl sift = SiftImpl::kVloc;
@@ -176,6 +177,8 @@ int Run(const BenchArgs& args) {
   }
   const std::vector<unsigned> features =
       args.features.empty() ? std::vector<unsigned>{base.max_features} : args.features;
+  const std::vector<unsigned> rematch =
+      args.rematch.empty() ? std::vector<unsigned>{base.rematch_below_inliers} : args.rematch;
   const unsigned baseline_features = args.baseline_features ? args.baseline_features : base.max_features;
   const bool gravity = !args.no_gravity;
 
@@ -200,106 +203,111 @@ int Run(const BenchArgs& args) {
     if (colmap_m > 0) {
       std::printf("COLMAP median position error %.4f m (%s)\n", colmap_m, ref_path.c_str());
     }
-    std::printf("\n%5s %5s | %-17s %9s %8s %7s | %7s | %7s %7s %7s %7s %7s %7s %7s | %7s %7s %7s | %7s\n",
-                "size", "feat", "recall", "med m", "med deg", "/COLMAP", "inliers", "extract",
+    std::printf("\n%5s %5s %5s | %-17s %9s %8s %7s | %7s | %7s %7s %7s %7s %7s %7s %7s | %7s %7s %7s | %7s\n",
+                "size", "feat", "2nd<", "recall", "med m", "med deg", "/COLMAP", "inliers", "extract",
                 "search", "vote", "verify", "pose", "total", "p90", "/OCV640", "cpu", "/cpu", "faults");
-    std::printf("%5s %5s | %-17s %9s %8s %7s | %7s | %-55s | %-23s | %7s\n", "", "",
+    std::printf("%5s %5s %5s | %-17s %9s %8s %7s | %7s | %-55s | %-23s | %7s\n", "", "", "",
                 ".25/2  .5/5  5/10", "", "", "", "median", "wall ms per stage, median (p90 of the total)",
                 "total CPU ms and /OCV640", "minor");
   }
   struct Row {
-    unsigned size, features;
+    unsigned size, features, rematch;
     double r1, r2, r3, med_m, med_deg, inliers, mean_inliers;
     double ext, search, vote, verify, pose, other, total, total_p90, total_cpu, faults;
   };
   std::vector<Row> rows;
   for (unsigned size : args.sizes) {
     for (unsigned nf : features) {
-      LocalizerOptions o = base;
-      o.max_image_size = size;
-      o.max_features = nf;
-      st = Localizer::ValidateOptions(o);
-      if (!st.ok()) return tools::Fail(st.message);
-      Localizer loc(&view, o);
-      std::vector<double> t_ext, t_search, t_vote, t_verify, t_pose, t_other, t_total, t_cpu, faults,
-          em, ed, inl;
-      size_t n1 = 0, n2 = 0, n3 = 0;
-      std::ofstream poses;
-      if (!args.poses_dir.empty()) {
-        const std::string p = args.poses_dir + "/poses_" + std::to_string(size) + "_" + std::to_string(nf) + ".txt";
-        poses.open(p);
-        if (!poses) return tools::Fail("cannot write " + p);
-      }
-      for (size_t i = 0; i < images.size(); ++i) {
-        const PosedImage& im = ds.images[i];
-        const vloc_image vi = ToVlocImage(images[i]);
-        const vloc_camera cam = ToVlocCamera(im.camera);
-        vloc_gravity g{};
-        const vloc_gravity* gp = nullptr;
-        auto it = ds.accelerometer.find(im.timestamp);
-        if (gravity && it != ds.accelerometer.end()) {
-          g = ToVlocGravity(it->second);
-          gp = &g;
+      for (unsigned rb : rematch) {
+        LocalizerOptions o = base;
+        o.max_image_size = size;
+        o.max_features = nf;
+        o.rematch_below_inliers = rb;
+        st = Localizer::ValidateOptions(o);
+        if (!st.ok()) return tools::Fail(st.message);
+        Localizer loc(&view, o);
+        std::vector<double> t_ext, t_search, t_vote, t_verify, t_pose, t_other, t_total, t_cpu, faults,
+            em, ed, inl;
+        size_t n1 = 0, n2 = 0, n3 = 0;
+        std::ofstream poses;
+        if (!args.poses_dir.empty()) {
+          std::string p = args.poses_dir + "/poses_" + std::to_string(size) + "_" + std::to_string(nf);
+          if (rematch.size() > 1) p += "_" + std::to_string(rb);
+          p += ".txt";
+          poses.open(p);
+          if (!poses) return tools::Fail("cannot write " + p);
         }
-        for (unsigned r = 0; r < args.repeats; ++r) {
-          vloc_result res{};
-          res.struct_size = sizeof(res);
-          std::string error;
-          const double f0 = ThreadMinorFaults(), c0 = ThreadCpuMs();
-          const vloc_status s = capi::Localize(loc, vi, cam, gp, &res, &error);
-          t_cpu.push_back(ThreadCpuMs() - c0);
-          faults.push_back(ThreadMinorFaults() - f0);
-          if (s != VLOC_OK && s != VLOC_NOT_LOCALISED) return tools::Fail(im.name + ": " + error);
-          const vloc_stage_times& t = res.times;
-          t_ext.push_back(t.extract_ms);
-          t_search.push_back(t.search_ms);
-          t_vote.push_back(t.vote_ms);
-          t_verify.push_back(t.verify_ms);
-          t_pose.push_back(t.pose_ms);
-          t_other.push_back(t.total_ms - t.extract_ms - t.search_ms - t.vote_ms - t.verify_ms - t.pose_ms);
-          t_total.push_back(t.total_ms);
-          if (r > 0) continue;
-          inl.push_back(res.num_inliers);
-          if (s == VLOC_OK) {
-            const Pose est = Pose::FromQuaternion(res.qw, res.qx, res.qy, res.qz,
-                                                  Eigen::Vector3d(res.tx, res.ty, res.tz));
-            const double m = PositionError(est, im.pose), d = RotationErrorDeg(est, im.pose);
-            em.push_back(m);
-            ed.push_back(d);
-            n1 += m <= 0.25 && d <= 2.0;
-            n2 += m <= 0.5 && d <= 5.0;
-            n3 += m <= 5.0 && d <= 10.0;
-            if (poses) {
-              char line[256];
-              std::snprintf(line, sizeof(line), " %.12g %.12g %.12g %.12g %.12g %.12g %.12g\n", res.qw,
-                            res.qx, res.qy, res.qz, res.tx, res.ty, res.tz);
-              poses << im.name << line;
+        for (size_t i = 0; i < images.size(); ++i) {
+          const PosedImage& im = ds.images[i];
+          const vloc_image vi = ToVlocImage(images[i]);
+          const vloc_camera cam = ToVlocCamera(im.camera);
+          vloc_gravity g{};
+          const vloc_gravity* gp = nullptr;
+          auto it = ds.accelerometer.find(im.timestamp);
+          if (gravity && it != ds.accelerometer.end()) {
+            g = ToVlocGravity(it->second);
+            gp = &g;
+          }
+          for (unsigned r = 0; r < args.repeats; ++r) {
+            vloc_result res{};
+            res.struct_size = sizeof(res);
+            std::string error;
+            const double f0 = ThreadMinorFaults(), c0 = ThreadCpuMs();
+            const vloc_status s = capi::Localize(loc, vi, cam, gp, &res, &error);
+            t_cpu.push_back(ThreadCpuMs() - c0);
+            faults.push_back(ThreadMinorFaults() - f0);
+            if (s != VLOC_OK && s != VLOC_NOT_LOCALISED) return tools::Fail(im.name + ": " + error);
+            const vloc_stage_times& t = res.times;
+            t_ext.push_back(t.extract_ms);
+            t_search.push_back(t.search_ms);
+            t_vote.push_back(t.vote_ms);
+            t_verify.push_back(t.verify_ms);
+            t_pose.push_back(t.pose_ms);
+            t_other.push_back(t.total_ms - t.extract_ms - t.search_ms - t.vote_ms - t.verify_ms - t.pose_ms);
+            t_total.push_back(t.total_ms);
+            if (r > 0) continue;
+            inl.push_back(res.num_inliers);
+            if (s == VLOC_OK) {
+              const Pose est = Pose::FromQuaternion(res.qw, res.qx, res.qy, res.qz,
+                                                    Eigen::Vector3d(res.tx, res.ty, res.tz));
+              const double m = PositionError(est, im.pose), d = RotationErrorDeg(est, im.pose);
+              em.push_back(m);
+              ed.push_back(d);
+              n1 += m <= 0.25 && d <= 2.0;
+              n2 += m <= 0.5 && d <= 5.0;
+              n3 += m <= 5.0 && d <= 10.0;
+              if (poses) {
+                char line[256];
+                std::snprintf(line, sizeof(line), " %.12g %.12g %.12g %.12g %.12g %.12g %.12g\n", res.qw,
+                              res.qx, res.qy, res.qz, res.tx, res.ty, res.tz);
+                poses << im.name << line;
+              }
+            } else {
+              em.push_back(1e9);
+              ed.push_back(180);
             }
-          } else {
-            em.push_back(1e9);
-            ed.push_back(180);
           }
         }
-      }
-      double mean_inl = 0;
-      for (double v : inl) mean_inl += v / double(inl.size());
-      const double n = double(images.size());
-      rows.push_back({size, nf, n1 / n, n2 / n, n3 / n, Median(em), Median(ed),
-                      Median(inl), mean_inl, Median(t_ext), Median(t_search),
-                      Median(t_vote), Median(t_verify), Median(t_pose),
-                      Median(t_other), Median(t_total), Quantile(t_total, 0.9),
-                      Median(t_cpu), Median(faults)});
-      if (!args.json) {
-        const Row& w = rows.back();
-        char vs[16] = "-";
-        if (colmap_m > 0) std::snprintf(vs, sizeof(vs), "%.2fx", w.med_m / colmap_m);
-        std::printf("%5u %5u | %4.0f%% %4.0f%% %4.0f%% %9.4f %8.3f %7s | %7.0f | %7.1f %7.1f %7.1f "
-                    "%7.1f %7.1f %7.1f %7.1f | %6.2fx %7.1f %6.2fx | %7.0f\n",
-                    w.size, w.features, 100 * w.r1, 100 * w.r2, 100 * w.r3, w.med_m, w.med_deg, vs,
-                    w.inliers, w.ext, w.search, w.vote, w.verify, w.pose, w.total, w.total_p90,
-                    w.total / std::max(1e-9, Median(baseline)), w.total_cpu,
-                    w.total_cpu / std::max(1e-9, Median(baseline_cpu)), w.faults);
-        std::fflush(stdout);
+        double mean_inl = 0;
+        for (double v : inl) mean_inl += v / double(inl.size());
+        const double n = double(images.size());
+        rows.push_back({size, nf, rb, n1 / n, n2 / n, n3 / n, Median(em), Median(ed),
+                        Median(inl), mean_inl, Median(t_ext), Median(t_search),
+                        Median(t_vote), Median(t_verify), Median(t_pose),
+                        Median(t_other), Median(t_total), Quantile(t_total, 0.9),
+                        Median(t_cpu), Median(faults)});
+        if (!args.json) {
+          const Row& w = rows.back();
+          char vs[16] = "-";
+          if (colmap_m > 0) std::snprintf(vs, sizeof(vs), "%.2fx", w.med_m / colmap_m);
+          std::printf("%5u %5u %5u | %4.0f%% %4.0f%% %4.0f%% %9.4f %8.3f %7s | %7.0f | %7.1f %7.1f %7.1f "
+                      "%7.1f %7.1f %7.1f %7.1f | %6.2fx %7.1f %6.2fx | %7.0f\n",
+                      w.size, w.features, w.rematch, 100 * w.r1, 100 * w.r2, 100 * w.r3, w.med_m, w.med_deg, vs,
+                      w.inliers, w.ext, w.search, w.vote, w.verify, w.pose, w.total, w.total_p90,
+                      w.total / std::max(1e-9, Median(baseline)), w.total_cpu,
+                      w.total_cpu / std::max(1e-9, Median(baseline_cpu)), w.faults);
+          std::fflush(stdout);
+        }
       }
     }
   }
@@ -317,6 +325,7 @@ int Run(const BenchArgs& args) {
                        {"sift", tools::SiftImplName(args.sift)},
                        {"size", w.size},
                        {"features", w.features},
+                       {"rematch_below_inliers", w.rematch},
                        {"queries", images.size()},
                        {"recall_0.25m_2deg", w.r1},
                        {"recall_0.5m_5deg", w.r2},
@@ -373,6 +382,10 @@ int main(int argc, char** argv) {
                  "SIFT features per query, comma-separated (default: the library's)")
       ->delimiter(',')
       ->check(CLI::Range(16u, 65536u));
+  app.add_option("--rematch-below", a.rematch,
+                 "Second look at poses with fewer inliers than this, comma-separated; 0: off "
+                 "(default: the library's). The map's confidence model is the same in every row")
+      ->delimiter(',');
   vloc::tools::AddSiftImplOption(&app, &a.sift, "SIFT of the queries (the map's must match)");
   app.add_option("--repeats", a.repeats, "Runs per query")->check(CLI::Range(1u, 1000u));
   app.add_option("--checks", a.checks, "kd-forest leaves visited (default: the library's)");
