@@ -248,7 +248,7 @@ struct LocalizeArgs {
   std::vector<std::string> maps;
   std::string kapture, out, jsonl, overlay, db_images;
   vloc_solver solver = VLOC_SOLVER_AUTO;
-  uint32_t max_image_size = 0, max_features = 0;
+  uint32_t max_image_size = 0, max_features = 0, rematch_below = 0;
   unsigned threads = 1;
   bool no_gravity = false, quiet = false;
   bool sequence = false;
@@ -260,6 +260,7 @@ struct LocalizeArgs {
 void AddOptions(CLI::App* app, LocalizeArgs* a, const vloc_localizer_options& defaults) {
   a->max_image_size = defaults.max_image_size;
   a->max_features = defaults.max_features;
+  a->rematch_below = defaults.rematch_below_inliers;
   app->add_option("--map", a->maps,
                   "The .vloc map. Repeat it for several maps (floors, wings, buildings): each "
                   "query is localised in all of them, the answer is the most confident map's, "
@@ -284,6 +285,11 @@ void AddOptions(CLI::App* app, LocalizeArgs* a, const vloc_localizer_options& de
                         "Query working resolution, longer side");
   tools::AddCountOption(app, "--max-features", &a->max_features, 16, 65536,
                         "SIFT features per query");
+  tools::AddCountOption(app, "--rematch-below", &a->rematch_below, 0, 4294967295LL,
+                        "The second look at a pose with fewer inliers than this: the map around "
+                        "it matched into the query and the pose refined on it; 0 never, "
+                        "4294967295 every pose (lower median error, 1 to 2 ms more per query). "
+                        "A map calibrated before 0.7 skips it until vloc-map calibrate");
   tools::AddCountOption(app, "--threads", &a->threads, 1, 256,
                         "Queries in parallel, one localizer each");
   app->add_option("--overlay", a->overlay,
@@ -451,6 +457,7 @@ int Run(const LocalizeArgs& args) {
   vloc_localizer_options_default(&opt);
   opt.max_image_size = args.max_image_size;
   opt.max_features = args.max_features;
+  opt.rematch_below_inliers = args.rematch_below;
   opt.solver = args.solver;
   const unsigned threads = args.threads;
   const bool quiet = args.quiet;

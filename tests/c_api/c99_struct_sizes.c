@@ -67,7 +67,9 @@ static int untouched(const unsigned char* p, size_t n) {
 static void check_options_default(void) {
   const uint32_t first_release =
       (uint32_t)(offsetof(vloc_localizer_options, random_seed) + sizeof(uint64_t));
-  const uint32_t sizes[] = {0, first_release, (uint32_t)sizeof(vloc_localizer_options),
+  /* 0.3 to 0.6 ended at prior_max_features. */
+  const uint32_t before_rematch = (uint32_t)offsetof(vloc_localizer_options, rematch_below_inliers);
+  const uint32_t sizes[] = {0, first_release, before_rematch, (uint32_t)sizeof(vloc_localizer_options),
                             (uint32_t)sizeof(options_next), 3, 0xFFFFFFFFu};
   vloc_localizer_options plain;
   options_next o;

@@ -226,6 +226,21 @@ expect localize-jsonl-dev-full "no space left" "$bin/vloc-localize" --map "$tmp/
   --out "$tmp/p12.txt" --jsonl /dev/full --quiet
 check localize-dev-full-poses-kept test "$(cat "$tmp/p12.txt")" = OLD
 "$bin/vloc-localize" --map "$tmp/mall.vloc" --kapture "$q" --out /dev/stdout --quiet > "$tmp/stdout.txt"
+# The second look: off, and on every pose, which can only add inliers.
+expect localize-rematch-range "rematch-below: value -1 not in range" "$bin/vloc-localize" \
+  --map "$tmp/mall.vloc" --kapture "$q" --out "$tmp/p12r.txt" --rematch-below -1
+for rb in 0 4294967295; do
+  "$bin/vloc-localize" --map "$tmp/mall.vloc" --kapture "$q" --out "$tmp/p12r$rb.txt" \
+    --jsonl "$tmp/d12r$rb.jsonl" --rematch-below "$rb" --quiet
+done
+check localize-rematch-every-pose-adds-inliers python3 -c '
+import json, sys
+off = [json.loads(l) for l in open(sys.argv[1])]
+on = [json.loads(l) for l in open(sys.argv[2])]
+assert len(off) == len(on) > 0
+assert all(b["inliers"] >= a["inliers"] for a, b in zip(off, on) if a["solver"] != "none")
+assert sum(b["inliers"] for b in on) > sum(a["inliers"] for a in off)
+' "$tmp/d12r0.jsonl" "$tmp/d12r4294967295.jsonl"
 check localize-out-dev-stdout test -s "$tmp/stdout.txt"
 # One image whose PNG header claims 60000x60000, one whose name is not UTF-8:
 # the first is that query's error line, the others are localised and written,

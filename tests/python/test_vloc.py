@@ -93,6 +93,16 @@ def test_localises_a_shared_query_within_025m_2deg(gallery):
         assert r.inliers >= 12 and 0 < r.confidence <= 1 and r.features > r.matches > 0
         assert r.db_image_name and r.db_image_name == gallery.image_name(r.db_image)
         assert r.times["total_ms"] > 0 and r.path == "global"
+    # The second look's threshold passes through: on every pose it can only
+    # add inliers (the refined pose is kept only when it gains), and the
+    # pose stays right; off, the same query is still localised.
+    base = loc.localize(grey, K, gravity=acc, gravity_kind="accelerometer")
+    for rb in (0, 4294967295):
+        r2 = vloc.Localizer(gallery, rematch_below_inliers=rb).localize(
+            grey, K, gravity=acc, gravity_kind="accelerometer")
+        assert r2.ok and pose_error(r2, R_gt, t_gt)[0] < 0.25
+        if rb:
+            assert r2.inliers >= base.inliers
     # K as (fx, fy, cx, cy), no gravity, and a prior at the truth.
     r = loc.localize(grey, (K[0, 0], K[1, 1], K[0, 2], K[1, 2]))
     assert r.ok and pose_error(r, R_gt, t_gt)[0] < 0.25
@@ -157,6 +167,8 @@ def test_bad_input_raises_with_the_message(gallery):
     with pytest.raises(vloc.Error, match="16") as e:
         loc.localize(np.zeros((8, 8), np.uint8), (8.0, 8.0, 4.0, 4.0))
     assert e.value.status == vloc.Status.INVALID_ARGUMENT
+    with pytest.raises(ValueError, match="rematch_below_inliers is out of range"):
+        vloc.Localizer(gallery, rematch_below_inliers=-1)
     with pytest.raises(TypeError, match="unknown option 'max_featurez'"):
         vloc.Localizer(gallery, max_featurez=10)
     with pytest.raises(vloc.Error) as e:

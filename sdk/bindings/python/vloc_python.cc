@@ -318,6 +318,7 @@ vloc_localizer_options ToOptions(const py::kwargs& kw) {
     else if (k == "random_seed") o.random_seed = py::cast<uint64_t>(v);
     else if (k == "prior_max_image_size") o.prior_max_image_size = u32(v, "prior_max_image_size");
     else if (k == "prior_max_features") o.prior_max_features = u32(v, "prior_max_features");
+    else if (k == "rematch_below_inliers") o.rematch_below_inliers = u32(v, "rematch_below_inliers");
     else
       throw py::type_error("unknown option '" + k + "'; see help(vloc.Localizer) for the list");
   }
@@ -567,7 +568,7 @@ PYBIND11_MODULE(vloc, m) {
                         "vloc_localizer_options fields: max_image_size, max_features, "
                         "num_candidates, num_pose_candidates, kd_max_checks, min_inliers, "
                         "reprojection_error_px, solver, ransac_max_iterations, random_seed, "
-                        "prior_max_image_size, prior_max_features.")
+                        "prior_max_image_size, prior_max_features, rematch_below_inliers.")
       .def(py::init<std::shared_ptr<Map>, const py::kwargs&>(), py::arg("map"))
       .def("localize", &Localizer::Localize, localize_doc, py::arg("image"), py::arg("K"),
            py::arg("gravity") = py::none(), py::arg("distortion") = py::none(),

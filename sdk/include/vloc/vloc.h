@@ -57,7 +57,7 @@ extern "C" {
 
 /* The one place the version is defined; CMake reads these three lines. */
 #define VLOC_VERSION_MAJOR 0
-#define VLOC_VERSION_MINOR 6
+#define VLOC_VERSION_MINOR 7
 #define VLOC_VERSION_PATCH 0
 #define VLOC_VERSION_NUMBER \
   (VLOC_VERSION_MAJOR * 10000 + VLOC_VERSION_MINOR * 100 + VLOC_VERSION_PATCH)
@@ -260,6 +260,12 @@ typedef struct vloc_localizer_options {
    * extracts again at max_image_size and max_features. */
   uint32_t prior_max_image_size;
   uint32_t prior_max_features;
+  /* Appended in 0.7: a pose with fewer inliers than this gets a second look
+   * (the map around the pose matched into the query, the pose refined on it).
+   * Default 100; 0 never; 0xFFFFFFFF every pose (a lower median error for 1 to
+   * 2 ms more per query). A map calibrated before 0.7 (confidence feature set
+   * 1 or 2) skips it until `vloc-map calibrate` is run on it. */
+  uint32_t rematch_below_inliers;
 } vloc_localizer_options;
 
 /* Fills `options` with the defaults and sets struct_size to the number of bytes

@@ -113,6 +113,7 @@ Status ToLocalizerOptions(const vloc_localizer_options& c, LocalizerOptions* out
   r.random_seed = o.random_seed;
   r.prior_max_image_size = o.prior_max_image_size;
   r.prior_max_features = o.prior_max_features;
+  r.rematch_below_inliers = o.rematch_below_inliers;
   *out = r;
   return Status::Ok();
 }

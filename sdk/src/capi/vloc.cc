@@ -250,6 +250,7 @@ void vloc_localizer_options_default(vloc_localizer_options* o) {
   c.random_seed = d.random_seed;
   c.prior_max_image_size = d.prior_max_image_size;
   c.prior_max_features = d.prior_max_features;
+  c.rematch_below_inliers = d.rematch_below_inliers;
   std::memcpy(static_cast<void*>(o), &c, size);
 }
 

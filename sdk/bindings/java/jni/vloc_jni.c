@@ -19,7 +19,7 @@
 
 #define RESULT_SIZE 35
 #define TRACK_RESULT_SIZE 17
-#define LOCALIZER_INTS 11
+#define LOCALIZER_INTS 12
 
 static void throw_vloc(JNIEnv* env, vloc_status status, const char* message) {
   jclass cls = (*env)->FindClass(env, "org/vloc/VlocException");
@@ -141,6 +141,7 @@ static void options_from_java(JNIEnv* env, jlongArray ints, jdouble reprojection
   o->random_seed = (uint64_t)v[8];
   o->prior_max_image_size = (uint32_t)v[9];
   o->prior_max_features = (uint32_t)v[10];
+  o->rematch_below_inliers = (uint32_t)v[11];
   o->reprojection_error_px = reprojection;
 }
 
@@ -164,6 +165,7 @@ JNIEXPORT void JNICALL Java_org_vloc_Localizer_nativeDefaults(JNIEnv* env, jclas
   v[8] = (jlong)o.random_seed;
   v[9] = o.prior_max_image_size;
   v[10] = o.prior_max_features;
+  v[11] = o.rematch_below_inliers;
   d = o.reprojection_error_px;
   (*env)->SetLongArrayRegion(env, ints, 0, LOCALIZER_INTS, v);
   (*env)->SetDoubleArrayRegion(env, doubles, 0, 1, &d);

@@ -16,9 +16,11 @@ public final class Localizer implements AutoCloseable {
     public int solver, ransacMaxIterations;
     public long randomSeed;
     public int priorMaxImageSize, priorMaxFeatures;
+    /** The second look below this many inliers; 0 never, 4294967295 every pose. */
+    public long rematchBelowInliers;
 
     public Options() {
-      long[] o = new long[11];
+      long[] o = new long[12];
       double[] d = new double[1];
       nativeDefaults(o, d);
       maxImageSize = (int) o[0];
@@ -32,12 +34,14 @@ public final class Localizer implements AutoCloseable {
       randomSeed = o[8];
       priorMaxImageSize = (int) o[9];
       priorMaxFeatures = (int) o[10];
+      rematchBelowInliers = o[11];
       reprojectionErrorPx = d[0];
     }
 
     long[] packInts() {
       return new long[] {maxImageSize, maxFeatures, numCandidates, numPoseCandidates, kdMaxChecks,
-        minInliers, solver, ransacMaxIterations, randomSeed, priorMaxImageSize, priorMaxFeatures};
+        minInliers, solver, ransacMaxIterations, randomSeed, priorMaxImageSize, priorMaxFeatures,
+        rematchBelowInliers};
     }
   }
 
