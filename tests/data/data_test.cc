@@ -186,6 +186,13 @@ Queries LoadQueries(const std::string& d) {
 
 vloc_camera CameraOf(const PosedImage& im) { return ToVlocCamera(im.camera); }
 vloc_image ImageOf(const cv::Mat& bgr) { return ToVlocImage(bgr); }
+// Query i's accelerometer reading in *g, or nullptr when it has none.
+const vloc_gravity* GravityOf(const Queries& q, size_t i, vloc_gravity* g) {
+  const auto it = q.ds.accelerometer.find(q.ds.images[i].timestamp);
+  if (it == q.ds.accelerometer.end()) return nullptr;
+  *g = ToVlocGravity(it->second);
+  return g;
+}
 
 Outcome LocalizeOne(vloc_localizer* loc, const Queries& q, size_t i, bool gravity) {
   Outcome o{};
@@ -193,12 +200,7 @@ Outcome LocalizeOne(vloc_localizer* loc, const Queries& q, size_t i, bool gravit
   const vloc_image img = ImageOf(q.images[i]);
   const vloc_camera cam = CameraOf(q.ds.images[i]);
   vloc_gravity g{};
-  const vloc_gravity* gp = nullptr;
-  auto it = q.ds.accelerometer.find(q.ds.images[i].timestamp);
-  if (gravity && it != q.ds.accelerometer.end()) {
-    g = ToVlocGravity(it->second);
-    gp = &g;
-  }
+  const vloc_gravity* gp = gravity ? GravityOf(q, i, &g) : nullptr;
   o.status = vloc_localize(loc, &img, &cam, gp, &o.result);
   return o;
 }
@@ -414,9 +416,7 @@ TEST(Localize, WarmUpChangesNoResult) {
       const vloc_image img = ImageOf(q.images[i]);
       const vloc_camera cam = CameraOf(q.ds.images[i]);
       vloc_gravity g{};
-      const auto it = q.ds.accelerometer.find(q.ds.images[i].timestamp);
-      if (it != q.ds.accelerometer.end()) g = ToVlocGravity(it->second);
-      const vloc_gravity* gp = it != q.ds.accelerometer.end() ? &g : nullptr;
+      const vloc_gravity* gp = GravityOf(q, i, &g);
       vloc_result a{}, b{};
       a.struct_size = b.struct_size = sizeof(a);
       std::string error;
@@ -458,9 +458,7 @@ TEST(Localize, SecondLookRunsOnWeakPosesOnlyUnderAModelCalibratedWithIt) {
     const vloc_image img = ImageOf(q.images[i]);
     const vloc_camera cam = CameraOf(q.ds.images[i]);
     vloc_gravity g{};
-    const auto it = q.ds.accelerometer.find(q.ds.images[i].timestamp);
-    if (it != q.ds.accelerometer.end()) g = ToVlocGravity(it->second);
-    const vloc_gravity* gp = it != q.ds.accelerometer.end() ? &g : nullptr;
+    const vloc_gravity* gp = GravityOf(q, i, &g);
     vloc_result a{}, b{}, c{};
     a.struct_size = b.struct_size = c.struct_size = sizeof(a);
     LocalizeDetails da, db, dc;

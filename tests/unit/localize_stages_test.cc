@@ -73,6 +73,22 @@ class LocalizeStages : public ::testing::Test {
     ASSERT_FALSE(cands->empty());
   }
 
+  // The best verified candidate's 2D-3D correspondences (`cands` as
+  // Verified leaves them).
+  void BestCandidateCorrespondences(std::vector<VerifiedCandidate>* cands, Correspondences* c) {
+    RetrievalVotes votes;
+    Verified(&votes, cands);
+    ASSERT_TRUE(BuildCorrespondences(map_, (*cands)[0], query_px_, &cache_, c).ok());
+  }
+
+  static PoseProblem Problem(Solver requested, Solver first_choice) {
+    PoseProblem p;
+    p.K = kK;
+    p.requested = requested;
+    p.first_choice = first_choice;
+    return p;
+  }
+
   MapData data_;
   std::vector<uint8_t> bytes_;
   MapView map_;
@@ -146,11 +162,9 @@ TEST_F(LocalizeStages, OrientationTestDropsMatchesThatTurnTheOtherWay) {
 }
 
 TEST_F(LocalizeStages, CorrespondencesGiveTheTrue3DPoints) {
-  RetrievalVotes votes;
   std::vector<VerifiedCandidate> cands;
-  Verified(&votes, &cands);
   Correspondences c;
-  ASSERT_TRUE(BuildCorrespondences(map_, cands[0], query_px_, &cache_, &c).ok());
+  BestCandidateCorrespondences(&cands, &c);
   ASSERT_EQ(c.size(), cands[0].matches.size());
   for (size_t k = 0; k < c.size(); ++k) {
     EXPECT_EQ(c.p3[k], data_.points[query_point_[c.query[k]]].cast<double>());
@@ -208,16 +222,11 @@ TEST_F(LocalizeStages, DepthIsLentByTheNearestKeypointWithDepth) {
 }
 
 TEST_F(LocalizeStages, PoseRecoversTheTruePoseAndRefinementKeepsIt) {
-  RetrievalVotes votes;
   std::vector<VerifiedCandidate> cands;
-  Verified(&votes, &cands);
   Correspondences c;
-  ASSERT_TRUE(BuildCorrespondences(map_, cands[0], query_px_, &cache_, &c).ok());
+  BestCandidateCorrespondences(&cands, &c);
   for (Solver s : {Solver::kPnp, Solver::kUpright}) {
-    PoseProblem p;
-    p.K = kK;
-    p.requested = s;
-    p.first_choice = s;
+    PoseProblem p = Problem(s, s);
     p.can_use_gravity = true;
     p.ransac.gravity_cam = truth_.R * data_.gravity_world;
     p.ransac.gravity_world = data_.gravity_world;
@@ -236,15 +245,10 @@ TEST_F(LocalizeStages, PoseRecoversTheTruePoseAndRefinementKeepsIt) {
 }
 
 TEST_F(LocalizeStages, AutoFallsBackToP3PWhenGravityMisleadsAndSaysSo) {
-  RetrievalVotes votes;
   std::vector<VerifiedCandidate> cands;
-  Verified(&votes, &cands);
   Correspondences c;
-  ASSERT_TRUE(BuildCorrespondences(map_, cands[0], query_px_, &cache_, &c).ok());
-  PoseProblem p;
-  p.K = kK;
-  p.requested = Solver::kAuto;
-  p.first_choice = Solver::kUpright;  // what AUTO picks when gravity is known
+  BestCandidateCorrespondences(&cands, &c);
+  PoseProblem p = Problem(Solver::kAuto, Solver::kUpright);  // AUTO's pick with gravity
   p.can_use_gravity = true;
   p.min_inliers = 20;
   // Gravity pointing the wrong way (sideways in the camera, as from a phone
@@ -302,10 +306,7 @@ TEST_F(LocalizeStages, PoseOverCandidatesKeepsTheBestAndPoolsEveryVerifiedCandid
     AddToPool(own[i], &in_pool, &expect_pool);
   }
   ASSERT_GE(own[0].size(), 30u);  // enough for a pose on its own
-  PoseProblem p;
-  p.K = kK;
-  p.requested = Solver::kPnp;
-  p.first_choice = Solver::kPnp;
+  const PoseProblem p = Problem(Solver::kPnp, Solver::kPnp);
   for (uint32_t max_tried : {1u, 3u}) {
     std::vector<VerifiedCandidate> cands = ranked;
     CandidatesPose out;
@@ -342,18 +343,13 @@ TEST_F(LocalizeStages, PoseOverCandidatesKeepsTheBestAndPoolsEveryVerifiedCandid
 // gains every query feature the map around it explains, each matched to its
 // true 3D point, and stays exact; a wrong pose gains next to nothing.
 TEST_F(LocalizeStages, SecondLookGainsTheMapsMatchesForARightPoseOnly) {
-  RetrievalVotes votes;
   std::vector<VerifiedCandidate> cands;
-  Verified(&votes, &cands);
   Correspondences all;
-  ASSERT_TRUE(BuildCorrespondences(map_, cands[0], query_px_, &cache_, &all).ok());
+  BestCandidateCorrespondences(&cands, &all);
   ASSERT_GE(all.size(), 60u);
   Correspondences few;
   for (size_t i = 0; i < 25; ++i) few.AddFrom(all, i);
-  PoseProblem p;
-  p.K = kK;
-  p.requested = Solver::kPnp;
-  p.first_choice = Solver::kPnp;
+  const PoseProblem p = Problem(Solver::kPnp, Solver::kPnp);
   const CandidatePose cp = EstimateCandidatePose(map_, p, few, cands[0].report.image);
   ASSERT_TRUE(cp.solved);
   const std::vector<DatabaseView> views = DatabaseViews(map_);
@@ -367,7 +363,7 @@ TEST_F(LocalizeStages, SecondLookGainsTheMapsMatchesForARightPoseOnly) {
   q.K = kK;
   q.width = 640;
   q.height = 480;
-  const RematchOptions o;
+  const NeighbourhoodOptions o;
   const double thr = 4.0;
 
   CandidatesPose right;

@@ -193,17 +193,17 @@ Status GuidedMatch(const MapView& map, const std::vector<uint32_t>& candidates,
 }
 
 Status MatchMapAroundPose(const MapView& map, const std::vector<DatabaseView>& views,
-                          double camera_spacing, const PoseNeighbourhood& around,
+                          double camera_spacing, const Pose& pose, const NeighbourhoodOptions& o,
                           const GuidedQuery& q, const std::vector<char>& excluded,
                           KeypointCache* keypoints, Correspondences* out,
                           std::vector<uint32_t>* images, GuidedStats* stats) {
   PosePrior at;
-  at.pose = around.pose;
-  at.position_sigma = around.position_sigma;
-  at.rotation_sigma_deg = around.rotation_sigma_deg;
+  at.pose = pose;
+  at.position_sigma = o.position_sigma_spacings * camera_spacing;
+  at.rotation_sigma_deg = o.rotation_sigma_deg;
   GuidedOptions go;
-  go.max_candidates = around.max_images;
-  go.max_axis_angle_deg = around.max_axis_angle_deg;
+  go.max_candidates = o.max_images;
+  go.max_axis_angle_deg = o.max_axis_angle_deg;
   const std::vector<uint32_t> chosen = SelectPriorCandidates(views, at, camera_spacing, go, excluded);
   if (images != nullptr) *images = chosen;
   return GuidedMatch(map, chosen, at, q, go, keypoints, out, stats);

@@ -93,18 +93,18 @@ Status GuidedMatch(const MapView& map, const std::vector<uint32_t>& candidates,
 // The map around a pose matched into the query: the database images whose
 // view overlaps the pose's (SelectPriorCandidates, `max_images` of them,
 // optical axes within `max_axis_angle_deg`), their keypoints with depth
-// matched within windows of the pose's uncertainty (GuidedMatch). Place
+// matched within windows of the pose's small uncertainty (GuidedMatch). Place
 // verification and the second look (rematch.h) use it; `images` (optional)
 // receives the images, best overlap first.
-struct PoseNeighbourhood {
-  Pose pose;
-  double position_sigma = 0;      // map units
-  double rotation_sigma_deg = 0;
-  uint32_t max_images = 16;
-  double max_axis_angle_deg = 90;
+struct NeighbourhoodOptions {
+  // The pose's uncertainty that sizes the windows.
+  double position_sigma_spacings = 0.05;  // camera spacings
+  double rotation_sigma_deg = 0.5;
+  uint32_t max_images = 16;        // database images around the pose projected
+  double max_axis_angle_deg = 90;  // their optical axes within this of the pose's
 };
 Status MatchMapAroundPose(const MapView& map, const std::vector<DatabaseView>& views,
-                          double camera_spacing, const PoseNeighbourhood& around,
+                          double camera_spacing, const Pose& pose, const NeighbourhoodOptions& o,
                           const GuidedQuery& q, const std::vector<char>& excluded,
                           KeypointCache* keypoints, Correspondences* out,
                           std::vector<uint32_t>* images = nullptr, GuidedStats* stats = nullptr);

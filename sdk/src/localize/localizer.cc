@@ -392,7 +392,7 @@ Status Localizer::GlobalPath(const QueryFeatures& q, const PoseProblem& problem,
   if (poses->solved && !poses->ambiguous_place && RematchOn() &&
       poses->best.stats.num_inliers < opt_.rematch_below_inliers) {
     if (views_.empty()) views_ = DatabaseViews(*map_);
-    st = RematchAroundPose(*map_, views_, camera_spacing_, pq.features, excluded_, rematch_,
+    st = RematchAroundPose(*map_, views_, camera_spacing_, pq.features, excluded_, place_.around,
                            opt_.reprojection_error_px, &keypoints_, poses, rematch);
     if (!st.ok()) return st;
   }

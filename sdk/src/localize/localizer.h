@@ -187,7 +187,6 @@ class Localizer {
   bool has_building_ = false;
   GuidedOptions guided_;
   PlaceVerificationOptions place_;
-  RematchOptions rematch_;
   std::vector<DatabaseView> views_;  // read on first use (DatabaseViews): priors, places
   StageObserver observer_ = nullptr;
   void* observer_user_ = nullptr;

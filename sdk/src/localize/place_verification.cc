@@ -20,12 +20,10 @@ Status ExplainAt(const MapView& map, const PlaceQuery& q, const PoseProblem& pro
                  const std::vector<char>& excluded, const std::vector<DatabaseView>& views,
                  KeypointCache* keypoints, const Pose& pose, Correspondences* matches,
                  CandidatePose* refit, uint32_t* projected) {
-  const PoseNeighbourhood around{pose, o.position_sigma_spacings * camera_spacing,
-                                 o.rotation_sigma_deg, o.max_images, o.max_axis_angle_deg};
   std::vector<uint32_t> images;
   GuidedStats gs;
-  const Status st = MatchMapAroundPose(map, views, camera_spacing, around, q.features, excluded,
-                                       keypoints, matches, &images, &gs);
+  const Status st = MatchMapAroundPose(map, views, camera_spacing, pose, o.around, q.features,
+                                       excluded, keypoints, matches, &images, &gs);
   if (!st.ok()) return st;
   *projected = gs.projected;
   *refit = CandidatePose();

@@ -43,11 +43,8 @@ namespace vloc {
 
 struct PlaceVerificationOptions {
   double place_separation = 5.0;  // camera spacings between two places' centres, at least
-  // The place's uncertainty that sizes the guided-match windows.
-  double position_sigma_spacings = 0.05;  // camera spacings
-  double rotation_sigma_deg = 0.5;
-  uint32_t max_images = 16;       // database images around a place projected into the query
-  double max_axis_angle_deg = 90; // their optical axes within this of the pose's
+  // The map around each place projected into the query (guided.h).
+  NeighbourhoodOptions around;
   int grid_cols = 8, grid_rows = 6;  // cells of the coverage
   double ambiguous_ratio = 0.8;   // runner-up's score over the winner's above this: ambiguous
   uint32_t min_distinct = 20;     // the winner's distinct features, at least (else ambiguous)

@@ -9,16 +9,14 @@ namespace vloc {
 
 Status RematchAroundPose(const MapView& map, const std::vector<DatabaseView>& views,
                          double camera_spacing, const GuidedQuery& q,
-                         const std::vector<char>& excluded, const RematchOptions& o,
+                         const std::vector<char>& excluded, const NeighbourhoodOptions& o,
                          double threshold_px, KeypointCache* keypoints, CandidatesPose* poses,
                          RematchStats* stats) {
   *stats = RematchStats();
   if (!poses->solved) return Status::Ok();
-  const PoseNeighbourhood around{poses->best.pose, o.position_sigma_spacings * camera_spacing,
-                                 o.rotation_sigma_deg, o.max_images, o.max_axis_angle_deg};
   Correspondences guided;
-  const Status st =
-      MatchMapAroundPose(map, views, camera_spacing, around, q, excluded, keypoints, &guided);
+  const Status st = MatchMapAroundPose(map, views, camera_spacing, poses->best.pose, o, q,
+                                       excluded, keypoints, &guided);
   if (!st.ok()) return st;
   // The pool's correspondences first: each query feature keeps the one its
   // pose was found on, and only features the pool lacks take a guided match.

@@ -25,16 +25,6 @@
 
 namespace vloc {
 
-struct RematchOptions {
-  // The pose's uncertainty that sizes the windows: a right weak pose is
-  // centimetres and a fraction of a degree off (measured on the generated
-  // mall: median 1 cm, 0.1 deg).
-  double position_sigma_spacings = 0.05;  // camera spacings
-  double rotation_sigma_deg = 0.5;
-  uint32_t max_images = 16;         // database images around the pose projected
-  double max_axis_angle_deg = 90;   // their optical axes within this of the pose's
-};
-
 struct RematchStats {
   bool ran = false;
   uint32_t inliers_before = 0, inliers_after = 0;
@@ -45,10 +35,13 @@ struct RematchStats {
 // poses->best (one correspondence per query feature; the pool's own stay), and
 // poses->best is re-scored and refined on it (RescoreAndRefine keeps it
 // unchanged unless that gains inliers). `views` is the map's DatabaseViews.
+// The localizer passes place verification's `o`. The poses this is for, right
+// but refused with under 100 inliers on the 10,000-image generated mall, were
+// 1 to 19 cm and 0.1 to 1.4 degrees off before it.
 // Errors: a keypoint block that does not decode (kMapCorrupt).
 Status RematchAroundPose(const MapView& map, const std::vector<DatabaseView>& views,
                          double camera_spacing, const GuidedQuery& q,
-                         const std::vector<char>& excluded, const RematchOptions& o,
+                         const std::vector<char>& excluded, const NeighbourhoodOptions& o,
                          double threshold_px, KeypointCache* keypoints, CandidatesPose* poses,
                          RematchStats* stats);
 
