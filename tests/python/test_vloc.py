@@ -93,16 +93,17 @@ def test_localises_a_shared_query_within_025m_2deg(gallery):
         assert r.inliers >= 12 and 0 < r.confidence <= 1 and r.features > r.matches > 0
         assert r.db_image_name and r.db_image_name == gallery.image_name(r.db_image)
         assert r.times["total_ms"] > 0 and r.path == "global"
-    # The second look's threshold passes through: on every pose it can only
-    # add inliers (the refined pose is kept only when it gains), and the
-    # pose stays right; off, the same query is still localised.
+    # The second look's threshold passes through. This query has more than
+    # the default's 100 inliers, so only "every pose" gives it the second
+    # look, which adds the map's matches around the pose; off, it is the
+    # default's answer. The pose stays right either way.
     base = loc.localize(grey, K, gravity=acc, gravity_kind="accelerometer")
+    assert base.inliers >= 100
     for rb in (0, 4294967295):
         r2 = vloc.Localizer(gallery, rematch_below_inliers=rb).localize(
             grey, K, gravity=acc, gravity_kind="accelerometer")
         assert r2.ok and pose_error(r2, R_gt, t_gt)[0] < 0.25
-        if rb:
-            assert r2.inliers >= base.inliers
+        assert r2.inliers > base.inliers if rb else r2.inliers == base.inliers
     # K as (fx, fy, cx, cy), no gravity, and a prior at the truth.
     r = loc.localize(grey, (K[0, 0], K[1, 1], K[0, 2], K[1, 2]))
     assert r.ok and pose_error(r, R_gt, t_gt)[0] < 0.25
