@@ -1,7 +1,13 @@
 #!/usr/bin/env bash
 # Pins localisation results: each shared dataset's queries, localised with the
 # default options against the map the build_test_maps fixture made, must give
-# the poses in tests/data/golden/ (last written by vloc-localize when a pose
+# the poses in tests/data/golden/ (last written by vloc-localize when each
+# candidate's pose came to be found on its group's correspondences, the
+# candidates at its place (localize/correspondences.h), and place verification
+# matched each place's map twice: one virtual-gallery query, three of
+# strecha-entry and three of fox moved, and the recalibrated strecha-entry map
+# stopped accepting images/0009.jpg, a right pose whose confidence is 0.484;
+# before that when a pose
 # with fewer than 100 inliers got the second look, localize/rematch.h, and the
 # confidence feature set 3: the castle's three weakest queries and one each of
 # strecha-entry and fox moved, and the recalibrated castle map stopped

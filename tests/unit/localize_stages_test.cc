@@ -8,12 +8,15 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <limits>
+#include <string>
 #include <vector>
 
 #include "common/pose.h"
 #include "localize/confidence_features.h"
 #include "localize/correspondences.h"
 #include "localize/keypoint_cache.h"
+#include "localize/localizer.h"
 #include "features/sift.h"
 #include "localize/pose_estimation.h"
 #include "localize/query_features.h"
@@ -307,10 +310,15 @@ TEST_F(LocalizeStages, PoseOverCandidatesKeepsTheBestAndPoolsEveryVerifiedCandid
   }
   ASSERT_GE(own[0].size(), 30u);  // enough for a pose on its own
   const PoseProblem p = Problem(Solver::kPnp, Solver::kPnp);
+  // Every candidate is the same image, so groups would join them all; each
+  // is tried alone here (grouping: PoseOverCandidatesTriesEachOnItsGroup).
+  CandidateGroupOptions alone;
+  alone.radius_spacings = 0;
   for (uint32_t max_tried : {1u, 3u}) {
     std::vector<VerifiedCandidate> cands = ranked;
     CandidatesPose out;
-    ASSERT_TRUE(EstimatePoseOverCandidates(map_, p, query_px_, max_tried, &cache_, &cands, &out).ok());
+    CandidateCorrespondences cc(map_, cands, query_px_, &cache_, 1.0, alone);
+    ASSERT_TRUE(EstimatePoseOverCandidates(map_, p, query_px_.size(), max_tried, &cc, &cands, &out).ok());
     ASSERT_TRUE(out.solved);
     EXPECT_EQ(out.solver, Solver::kPnp);
     EXPECT_LT(RotationErrorDeg(out.best.pose, truth_), 0.05);
@@ -333,10 +341,92 @@ TEST_F(LocalizeStages, PoseOverCandidatesKeepsTheBestAndPoolsEveryVerifiedCandid
   // No candidate with enough verified matches: nothing walked, no pose.
   std::vector<VerifiedCandidate> weak = {cut(kMinVerified - 1), cut(full.matches.size())};
   CandidatesPose none;
-  ASSERT_TRUE(EstimatePoseOverCandidates(map_, p, query_px_, 3, &cache_, &weak, &none).ok());
+  CandidateCorrespondences cc(map_, weak, query_px_, &cache_, 1.0, alone);
+  ASSERT_TRUE(EstimatePoseOverCandidates(map_, p, query_px_.size(), 3, &cc, &weak, &none).ok());
   EXPECT_FALSE(none.solved);
   EXPECT_EQ(none.pool.size(), 0u);
   EXPECT_EQ(none.best.num_matches, 0u);
+}
+
+TEST(LocalizerOptionsCheck, CandidateGroupSpacingsMustBeFiniteAndNotNegative) {
+  LocalizerOptions o;
+  EXPECT_TRUE(Localizer::ValidateOptions(o).ok());
+  o.candidate_group_spacings = 0;  // each candidate alone
+  EXPECT_TRUE(Localizer::ValidateOptions(o).ok());
+  for (double bad : {-1.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    o.candidate_group_spacings = bad;
+    const Status st = Localizer::ValidateOptions(o);
+    EXPECT_EQ(st.code, StatusCode::kInvalidArgument) << bad;
+    EXPECT_NE(st.message.find("candidate_group_spacings"), std::string::npos) << st.message;
+  }
+}
+
+// Candidates at one place (CandidateGroupOptions): a verified candidate's pose
+// is found on its group's correspondences, and candidates each too weak to
+// verify give a pose together when no verified one does, but not alone.
+TEST_F(LocalizeStages, PoseOverCandidatesTriesEachOnItsGroup) {
+  RetrievalVotes votes;
+  std::vector<VerifiedCandidate> verified;
+  Verified(&votes, &verified);
+  const VerifiedCandidate& full = verified[0];
+  const size_t n = full.matches.size();
+  ASSERT_GE(n, 4 * (kMinVerified - 1));
+  const PoseProblem p = Problem(Solver::kPnp, Solver::kPnp);
+  // A with 40% of the true candidate's matches, B with the rest: A's pose
+  // uses B's too.
+  VerifiedCandidate a = full, b = full;
+  a.matches.resize(n * 2 / 5);
+  b.matches.erase(b.matches.begin(), b.matches.begin() + long(n * 2 / 5));
+  a.report.verified = uint32_t(a.matches.size());
+  b.report.verified = uint32_t(b.matches.size());
+  Correspondences all;
+  ASSERT_TRUE(BuildCorrespondences(map_, full, query_px_, &cache_, &all).ok());
+  {
+    std::vector<VerifiedCandidate> cands = {a, b};
+    CandidateCorrespondences cc(map_, cands, query_px_, &cache_, 1.0, CandidateGroupOptions());
+    CandidatesPose out;
+    ASSERT_TRUE(EstimatePoseOverCandidates(map_, p, query_px_.size(), 1, &cc, &cands, &out).ok());
+    ASSERT_TRUE(out.solved);
+    ASSERT_EQ(out.tried.size(), 1u);
+    EXPECT_EQ(out.tried[0].members, 2u);
+    EXPECT_EQ(out.best.num_matches, all.size());
+    EXPECT_LT(PositionError(out.best.pose, truth_), 0.005);
+  }
+  // Four candidates of kMinVerified - 1 consistent matches each, none
+  // verified: one pose from all four, near the truth, and their matches pooled.
+  std::vector<VerifiedCandidate> weak;
+  for (size_t k = 0; k < 4; ++k) {
+    VerifiedCandidate w;
+    w.report = full.report;
+    w.report.verified = 0;
+    w.consistent.assign(full.matches.begin() + long(k * (kMinVerified - 1)),
+                        full.matches.begin() + long((k + 1) * (kMinVerified - 1)));
+    weak.push_back(w);
+  }
+  {
+    std::vector<VerifiedCandidate> cands = weak;
+    CandidateCorrespondences cc(map_, cands, query_px_, &cache_, 1.0, CandidateGroupOptions());
+    CandidatesPose out;
+    ASSERT_TRUE(EstimatePoseOverCandidates(map_, p, query_px_.size(), 3, &cc, &cands, &out).ok());
+    ASSERT_TRUE(out.solved);
+    EXPECT_EQ(out.tried[0].members, 4u);
+    EXPECT_LT(PositionError(out.best.pose, truth_), 0.05);
+    EXPECT_LT(RotationErrorDeg(out.best.pose, truth_), 0.5);
+    EXPECT_GE(out.pool.size(), 3 * (kMinVerified - 1));
+  }
+  // Alone (grouping off, or a single weak candidate): no pose.
+  CandidateGroupOptions alone;
+  alone.radius_spacings = 0;
+  for (const auto& [cands0, group] : {std::pair{weak, alone},
+                                      std::pair{std::vector<VerifiedCandidate>{weak[0]},
+                                                CandidateGroupOptions()}}) {
+    std::vector<VerifiedCandidate> cands = cands0;
+    CandidateCorrespondences cc(map_, cands, query_px_, &cache_, 1.0, group);
+    CandidatesPose out;
+    ASSERT_TRUE(EstimatePoseOverCandidates(map_, p, query_px_.size(), 3, &cc, &cands, &out).ok());
+    EXPECT_FALSE(out.solved);
+    EXPECT_TRUE(out.tried.empty());
+  }
 }
 
 // The second look (rematch.h): a right pose found on a few correspondences

@@ -61,6 +61,49 @@ Status BuildCorrespondences(const MapView& map, const VerifiedCandidate& candida
                             const std::vector<Eigen::Vector2d>& query_px, KeypointCache* keypoints,
                             Correspondences* out);
 
+// The candidates at one place. A query frame taken away from where the
+// mapping cameras stood matches a stretch of neighbouring frames of the
+// mapping walk, a few features each. On vloc-sim's 10,000-image mall, five
+// phone frames had no verified candidate: four of them had 4 to 10 votes on
+// each of several consecutive mapping frames, too few for any one to verify,
+// and others verified one image with too few inliers to be believed. Their
+// correspondences together hold the pose. A candidate's
+// group is the candidates whose database camera stands within
+// `radius_spacings` camera spacings of its own and looks within
+// `max_axis_deg` of its direction; a radius of 0 makes every group the
+// candidate alone.
+struct CandidateGroupOptions {
+  double radius_spacings = 5.0;
+  double max_axis_deg = 45.0;
+};
+
+// The candidates' correspondences, each built on first use, and the
+// correspondences of a candidate's group. `candidates`, `query_px` and
+// `keypoints` are borrowed; the candidates' matches must not change while
+// this is in use.
+class CandidateCorrespondences {
+ public:
+  CandidateCorrespondences(const MapView& map, const std::vector<VerifiedCandidate>& candidates,
+                           const std::vector<Eigen::Vector2d>& query_px, KeypointCache* keypoints,
+                           double camera_spacing, const CandidateGroupOptions& group);
+  // Candidate i's own correspondences: from its verified matches, or, for a
+  // candidate with too few matches to verify, its orientation-consistent ones.
+  Status Own(size_t i, const Correspondences** out);
+  // Candidate i's own correspondences, then its group's (the verified
+  // candidates' before the others', each in rank order), one per query
+  // feature; *members counts the candidates that gave any (i included).
+  Status Group(size_t i, Correspondences* out, uint32_t* members);
+
+ private:
+  const MapView& map_;
+  const std::vector<VerifiedCandidate>& candidates_;
+  const std::vector<Eigen::Vector2d>& query_px_;
+  KeypointCache* keypoints_;
+  double radius_ = 0, min_cos_ = 1;
+  std::vector<Correspondences> own_;
+  std::vector<char> built_;
+};
+
 }  // namespace vloc
 
 #endif  // VLOC_LOCALIZE_CORRESPONDENCES_H_

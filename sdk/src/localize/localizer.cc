@@ -113,6 +113,9 @@ Status Localizer::ValidateOptions(const LocalizerOptions& o) {
   if (o.kd_max_checks < 1) return OutOfRange("kd_max_checks", 0, ">= 1");
   if (o.min_inliers < 4) return OutOfRange("min_inliers", o.min_inliers, ">= 4");
   if (o.ransac_max_iterations < 1) return OutOfRange("ransac_max_iterations", 0, ">= 1");
+  if (!(o.candidate_group_spacings >= 0) || !Finite(o.candidate_group_spacings)) {
+    return Invalid("candidate_group_spacings must be finite and >= 0");
+  }
   if (!(o.reprojection_error_px > 0) || !Finite(o.reprojection_error_px)) {
     return Invalid("reprojection_error_px must be a positive number");
   }
@@ -374,15 +377,19 @@ Status Localizer::GlobalPath(const QueryFeatures& q, const PoseProblem& problem,
   result->times.verify_ms += lap.LapMs();
   StageDone("verify");
 
-  st = EstimatePoseOverCandidates(*map_, problem, q.work_px, opt_.num_pose_candidates,
-                                  &keypoints_, cands, poses);
+  CandidateGroupOptions group;
+  group.radius_spacings = opt_.candidate_group_spacings;
+  CandidateCorrespondences correspondences(*map_, *cands, q.work_px, &keypoints_, camera_spacing_,
+                                           group);
+  st = EstimatePoseOverCandidates(*map_, problem, q.size(), opt_.num_pose_candidates,
+                                  &correspondences, cands, poses);
   if (!st.ok()) return st;
   // Candidates at different places: the map around each explains the query.
   PlaceQuery pq;
   pq.features = GuidedQueryOf(q, width, height);
   pq.threshold_px = opt_.reprojection_error_px;
   st = VerifyPlaces(*map_, pq, problem, camera_spacing_, place_, excluded_, &views_, &keypoints_,
-                    *cands, poses, places);
+                    *cands, &correspondences, poses, places);
   if (!st.ok()) return st;
   if (poses->solved) {
     poses->best = RescoreAndRefine(poses->best, poses->pool, q.K, opt_.reprojection_error_px);

@@ -6,9 +6,11 @@
 //   retrieval        kd-forest k-NN, votes per database image, top-K
 //   verification     orientation consistency (0.2 rad), fundamental-matrix RANSAC,
 //                    re-rank by verified matches
-//   correspondences  2D-3D from the sparse depth (lent by the nearest keypoint)
+//   correspondences  2D-3D from the sparse depth (lent by the nearest keypoint);
+//                    a candidate's group: the candidates at its place
 //   pose_estimation  P3P / upright P2P / vanishing-point yaw in LO-RANSAC, AUTO's
-//                    fallbacks; the best-supported pose over the best few candidates
+//                    fallbacks; the best-supported pose over the best few candidates,
+//                    each on its group's correspondences
 //   refinement       re-scored on every candidate's matches, pooled, and refined;
 //                    a weak pose checked against the vanishing points (AUTO)
 //   confidence_features  the evidence the calibrated confidence model reads

@@ -30,6 +30,26 @@ Status ExplainAt(const MapView& map, const PlaceQuery& q, const PoseProblem& pro
   if (matches->size() >= problem.min_inliers && !images.empty()) {
     *refit = EstimateCandidatePose(map, problem, *matches, images[0]);
   }
+  // Again from the refit pose: each place is then judged at about the best
+  // pose its map gives, not at whatever its candidate's pose was. A place
+  // found on a weak candidate otherwise loses to one whose candidate had more
+  // of the map's matches (vloc-sim's look-alike mall: one query went to a
+  // look-alike 17 m away with confidence 0.95 in a single round).
+  for (uint32_t round = 1; round < o.explain_rounds && refit->solved; ++round) {
+    Correspondences again;
+    std::vector<uint32_t> again_images;
+    GuidedStats again_stats;
+    const Status s2 = MatchMapAroundPose(map, views, camera_spacing, refit->pose, o.around,
+                                         q.features, excluded, keypoints, &again, &again_images,
+                                         &again_stats);
+    if (!s2.ok()) return s2;
+    if (again.size() < problem.min_inliers || again_images.empty()) break;
+    const CandidatePose r = EstimateCandidatePose(map, problem, again, again_images[0]);
+    if (!r.solved) break;
+    *matches = std::move(again);
+    *refit = r;
+    *projected = again_stats.projected;
+  }
   return Status::Ok();
 }
 
@@ -39,7 +59,8 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
                     double camera_spacing,
                     const PlaceVerificationOptions& o, const std::vector<char>& excluded,
                     std::vector<DatabaseView>* views, KeypointCache* keypoints,
-                    const std::vector<VerifiedCandidate>& candidates, CandidatesPose* poses,
+                    const std::vector<VerifiedCandidate>& candidates,
+                    CandidateCorrespondences* correspondences, CandidatesPose* poses,
                     PlaceVerification* out) {
   *out = PlaceVerification();
   if (poses->tried.size() < 2) return Status::Ok();
@@ -84,7 +105,8 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
     for (const auto& p : places) known |= (p[0]->pose.pose.Centre() - c).norm() <= sep;
     if (known) continue;
     Correspondences corr;
-    const Status st = BuildCorrespondences(map, v, *q.features.work_px, keypoints, &corr);
+    uint32_t members = 0;
+    const Status st = correspondences->Group(i, &corr, &members);
     if (!st.ok()) return st;
     const CandidatePose cp = EstimateCandidatePose(map, problem, corr, v.report.image);
     if (!cp.solved || cp.stats.num_inliers < o.min_inliers ||
@@ -97,6 +119,7 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
     t.pose.stats = cp.stats;
     t.pose.num_matches = uint32_t(corr.size());
     t.solver = cp.solver;
+    t.members = members;
     extra.push_back(t);
     bool joined = false;
     for (auto& p : places) {
@@ -193,10 +216,10 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
   for (const CandidatesPose::Tried* t : places[w]) members.push_back(t->candidate);
   std::sort(members.begin(), members.end());
   for (uint32_t m : members) {
-    Correspondences c;
-    const Status st = BuildCorrespondences(map, candidates[m], *q.features.work_px, keypoints, &c);
+    const Correspondences* c = nullptr;
+    const Status st = correspondences->Own(m, &c);
     if (!st.ok()) return st;
-    AddToPool(c, &in_pool, &pool);
+    AddToPool(*c, &in_pool, &pool);
   }
   poses->pool = std::move(pool);
   return Status::Ok();

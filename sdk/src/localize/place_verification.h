@@ -50,9 +50,15 @@ struct PlaceVerificationOptions {
   uint32_t min_distinct = 20;     // the winner's distinct features, at least (else ambiguous)
   // A tried pose makes a place only with this share of the best tried pose's
   // inliers, and min_inliers: a stray candidate's weak pose elsewhere is no
-  // look-alike, and leaves the answer as it was.
-  double min_support_share = 0.5;
+  // look-alike, and leaves the answer as it was. Since candidate poses come
+  // from their groups (CandidateGroupOptions), a place that the mapping walk
+  // passed often has a pose on several images' matches, against the true
+  // place's one: 0.5 then dropped a true place at 31 inliers against a
+  // look-alike's 80 (vloc-sim look-alike mall, seed 2), and 0.3 kept it.
+  double min_support_share = 0.3;
   uint32_t min_inliers = 20;
+  // Rounds of matching the map around a place and refitting its pose there.
+  uint32_t explain_rounds = 2;
 };
 
 // A place's explanation of the query (tests and details).
@@ -78,15 +84,18 @@ struct PlaceQuery {
   double threshold_px = 8;  // the pose's inlier threshold
 };
 
-// `tried` are the candidates' own poses (CandidatesPose::tried); `candidates`
-// their verified candidates, for their correspondences. When the places
-// differ, *poses gets the winner's pose (its own stats) and the winner's pool.
-// `views` is the map's DatabaseViews (filled on first use when empty).
+// `tried` are the candidates' poses (CandidatesPose::tried); `candidates`
+// their candidates, and `correspondences` theirs. A verified candidate not
+// tried, at none of the places, gets a pose on its group's correspondences as
+// a tried one did. When the places differ, *poses gets the winner's pose (its
+// own stats) and the winner's pool. `views` is the map's DatabaseViews
+// (filled on first use when empty).
 Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& problem,
                     double camera_spacing,
                     const PlaceVerificationOptions& o, const std::vector<char>& excluded,
                     std::vector<DatabaseView>* views, KeypointCache* keypoints,
-                    const std::vector<VerifiedCandidate>& candidates, CandidatesPose* poses,
+                    const std::vector<VerifiedCandidate>& candidates,
+                    CandidateCorrespondences* correspondences, CandidatesPose* poses,
                     PlaceVerification* out);
 
 }  // namespace vloc

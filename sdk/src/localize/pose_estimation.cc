@@ -144,38 +144,53 @@ VpCheckOutcome CheckPoseWithVanishingPoints(const MapView& map, const PoseProble
 }
 
 Status EstimatePoseOverCandidates(const MapView& map, const PoseProblem& problem,
-                                  const std::vector<Eigen::Vector2d>& query_px, uint32_t max_tried,
-                                  KeypointCache* keypoints,
+                                  size_t num_query_features, uint32_t max_tried,
+                                  CandidateCorrespondences* correspondences,
                                   std::vector<VerifiedCandidate>* candidates, CandidatesPose* out) {
   *out = CandidatesPose();
   uint32_t tried = 0;
-  std::vector<char> in_pool(query_px.size(), 0);
-  for (VerifiedCandidate& v : *candidates) {
-    if (v.report.verified < kMinVerified) break;
-    Correspondences c;
-    const Status st = BuildCorrespondences(map, v, query_px, keypoints, &c);
-    if (!st.ok()) return st;
-    AddToPool(c, &in_pool, &out->pool);
+  std::vector<char> in_pool(num_query_features, 0);
+  std::vector<Correspondences> groups;  // tried, to join the pool after the verified ones
+  bool past_verified = false;
+  for (size_t i = 0; i < candidates->size(); ++i) {
+    VerifiedCandidate& v = (*candidates)[i];
+    // The walk over the verified candidates ends at the first one with too
+    // few; the ones after are only tried when no verified one gave a pose.
+    past_verified |= v.report.verified < kMinVerified;
+    const bool verified = !past_verified;
+    if (!verified && (out->solved || v.consistent.empty())) continue;
+    if (verified) {
+      const Correspondences* own = nullptr;
+      const Status st = correspondences->Own(i, &own);
+      if (!st.ok()) return st;
+      AddToPool(*own, &in_pool, &out->pool);
+    }
     if (tried >= max_tried) continue;  // still pooled
+    Correspondences c;
+    uint32_t members = 0;
+    const Status st = correspondences->Group(i, &c, &members);
+    if (!st.ok()) return st;
+    if (!verified && (members < 2 || c.size() < kMinVerified)) continue;
     ++tried;
     const CandidatePose cp = EstimateCandidatePose(map, problem, c, v.report.image);
+    groups.push_back(std::move(c));
     if (!cp.solved) continue;
     v.report.pose_inliers = cp.stats.num_inliers;
     CandidatesPose::Tried t;
-    t.candidate = uint32_t(&v - candidates->data());
+    t.candidate = uint32_t(i);
     t.pose.pose = cp.pose;
     t.pose.stats = cp.stats;
-    t.pose.num_matches = uint32_t(c.size());
+    t.pose.num_matches = uint32_t(groups.back().size());
     t.solver = cp.solver;
+    t.members = members;
     out->tried.push_back(t);
     if (!out->solved || cp.stats.num_inliers > out->best.stats.num_inliers) {
-      out->best.pose = cp.pose;
-      out->best.stats = cp.stats;
-      out->best.num_matches = uint32_t(c.size());
+      out->best = t.pose;
       out->solver = cp.solver;
       out->solved = true;
     }
   }
+  for (const Correspondences& g : groups) AddToPool(g, &in_pool, &out->pool);
   return Status::Ok();
 }
 

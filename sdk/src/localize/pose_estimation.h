@@ -92,8 +92,9 @@ struct CandidatesPose {
   // Every tried candidate that gave a pose, in rank order (place_verification.h).
   struct Tried {
     uint32_t candidate = 0;  // index into the candidates
-    RefinedPose pose;        // on its own correspondences
+    RefinedPose pose;        // on its group's correspondences
     Solver solver = Solver::kAuto;
+    uint32_t members = 1;    // candidates whose correspondences it used (its group)
   };
   std::vector<Tried> tried;
   // The poses fell at places that explain the query about equally well
@@ -102,13 +103,20 @@ struct CandidatesPose {
 };
 
 // Walks `candidates` in rank order while they have kMinVerified verified
-// matches: builds each one's correspondences and pools them; the first
-// `max_tried` are tried for a pose, the pose with the most inliers kept (the
-// better-ranked on a tie), and each tried candidate that gives a pose gets
-// its pose_inliers in its report. Errors: a keypoint block that does not decode.
+// matches: pools each one's correspondences; the first `max_tried` are tried
+// for a pose on their group's correspondences (CandidateGroupOptions), the
+// pose with the most inliers kept (the better-ranked on a tie), and each
+// tried candidate that gives a pose gets its pose_inliers in its report.
+// When none gives a pose, the candidates too weak to verify are tried the
+// same way, in vote order, until one gives a pose (and at most `max_tried`),
+// where their group holds at least two candidates and kMinVerified
+// correspondences. The groups tried join the pool after the verified
+// candidates' own correspondences.
+// `correspondences` is over `candidates`. Errors: a keypoint block that does
+// not decode.
 Status EstimatePoseOverCandidates(const MapView& map, const PoseProblem& problem,
-                                  const std::vector<Eigen::Vector2d>& query_px, uint32_t max_tried,
-                                  KeypointCache* keypoints,
+                                  size_t num_query_features, uint32_t max_tried,
+                                  CandidateCorrespondences* correspondences,
                                   std::vector<VerifiedCandidate>* candidates, CandidatesPose* out);
 
 // AUTO's check of a weakly supported pose against the rotation that gravity

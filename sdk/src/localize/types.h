@@ -60,6 +60,11 @@ struct LocalizerOptions {
   // every pose (UINT32_MAX) gives lower median errors for 1 to 2 ms a query,
   // but its recalibrated castle map answers one query fewer.
   uint32_t rematch_below_inliers = 100;
+  // A candidate's pose is found on the correspondences of the candidates whose
+  // cameras stand within this many camera spacings of its own, looking within
+  // 45 degrees of it (localize/correspondences.h, CandidateGroupOptions).
+  // 0: each candidate alone, as before this option.
+  double candidate_group_spacings = 5.0;
 };
 
 enum class GravityKind : uint32_t {

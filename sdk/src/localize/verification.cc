@@ -89,6 +89,8 @@ Status VerifyCandidates(const RetrievalVotes& votes, const std::vector<Eigen::Ve
           }
         }
         v.report.verified = uint32_t(v.matches.size());
+      } else {
+        v.consistent = oc;
       }
     }
     cands.push_back(std::move(v));

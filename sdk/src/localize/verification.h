@@ -27,6 +27,10 @@ struct CandidateReport {
 struct VerifiedCandidate {
   CandidateReport report;
   std::vector<Match> matches;  // fundamental-matrix inliers
+  // A candidate with too few orientation-consistent matches for a fundamental
+  // matrix (fewer than kMinVerified, but votes past the gate): those matches,
+  // for a pose from several such candidates at one place (pose_estimation.h).
+  std::vector<Match> consistent;
 };
 
 constexpr double kOrientationTolerance = 0.2;  // radians
