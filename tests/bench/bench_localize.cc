@@ -29,6 +29,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -102,6 +103,7 @@ struct BenchArgs {
   std::vector<unsigned> sizes{640, 800, 1024, 1600};
   std::vector<unsigned> features;  // empty: the library's default
   std::vector<unsigned> rematch;   // rematch_below_inliers; empty: the library's default
+  std::vector<double> group;       // candidate_group_spacings; empty: the library's default
   unsigned repeats = 3, baseline_size = 640, baseline_features = 0;
   uint32_t checks = 0;
   SiftImpl sift = SiftImpl::kVloc;
@@ -179,6 +181,8 @@ int Run(const BenchArgs& args) {
       args.features.empty() ? std::vector<unsigned>{base.max_features} : args.features;
   const std::vector<unsigned> rematch =
       args.rematch.empty() ? std::vector<unsigned>{base.rematch_below_inliers} : args.rematch;
+  const std::vector<double> group =
+      args.group.empty() ? std::vector<double>{base.candidate_group_spacings} : args.group;
   const unsigned baseline_features = args.baseline_features ? args.baseline_features : base.max_features;
   const bool gravity = !args.no_gravity;
 
@@ -203,15 +207,16 @@ int Run(const BenchArgs& args) {
     if (colmap_m > 0) {
       std::printf("COLMAP median position error %.4f m (%s)\n", colmap_m, ref_path.c_str());
     }
-    std::printf("\n%5s %5s %5s | %-17s %9s %8s %7s | %7s | %7s %7s %7s %7s %7s %7s %7s | %7s %7s %7s | %7s\n",
-                "size", "feat", "2nd<", "recall", "med m", "med deg", "/COLMAP", "inliers", "extract",
+    std::printf("\n%5s %5s %5s %4s | %-17s %9s %8s %7s | %7s | %7s %7s %7s %7s %7s %7s %7s | %7s %7s %7s | %7s\n",
+                "size", "feat", "2nd<", "grp", "recall", "med m", "med deg", "/COLMAP", "inliers", "extract",
                 "search", "vote", "verify", "pose", "total", "p90", "/OCV640", "cpu", "/cpu", "faults");
-    std::printf("%5s %5s %5s | %-17s %9s %8s %7s | %7s | %-55s | %-23s | %7s\n", "", "", "",
+    std::printf("%5s %5s %5s %4s | %-17s %9s %8s %7s | %7s | %-55s | %-23s | %7s\n", "", "", "", "",
                 ".25/2  .5/5  5/10", "", "", "", "median", "wall ms per stage, median (p90 of the total)",
                 "total CPU ms and /OCV640", "minor");
   }
   struct Row {
     unsigned size, features, rematch;
+    double group;
     double r1, r2, r3, med_m, med_deg, inliers, mean_inliers;
     double ext, search, vote, verify, pose, other, total, total_p90, total_cpu, faults;
   };
@@ -219,7 +224,9 @@ int Run(const BenchArgs& args) {
   for (unsigned size : args.sizes) {
     for (unsigned nf : features) {
       for (unsigned rb : rematch) {
+      for (double gs : group) {
         LocalizerOptions o = base;
+        o.candidate_group_spacings = gs;
         o.max_image_size = size;
         o.max_features = nf;
         o.rematch_below_inliers = rb;
@@ -233,6 +240,7 @@ int Run(const BenchArgs& args) {
         if (!args.poses_dir.empty()) {
           std::string p = args.poses_dir + "/poses_" + std::to_string(size) + "_" + std::to_string(nf);
           if (rematch.size() > 1) p += "_" + std::to_string(rb);
+          if (group.size() > 1) p += "_g" + std::to_string(int(std::lround(gs * 10)));
           p += ".txt";
           poses.open(p);
           if (!poses) return tools::Fail("cannot write " + p);
@@ -291,7 +299,7 @@ int Run(const BenchArgs& args) {
         double mean_inl = 0;
         for (double v : inl) mean_inl += v / double(inl.size());
         const double n = double(images.size());
-        rows.push_back({size, nf, rb, n1 / n, n2 / n, n3 / n, Median(em), Median(ed),
+        rows.push_back({size, nf, rb, gs, n1 / n, n2 / n, n3 / n, Median(em), Median(ed),
                         Median(inl), mean_inl, Median(t_ext), Median(t_search),
                         Median(t_vote), Median(t_verify), Median(t_pose),
                         Median(t_other), Median(t_total), Quantile(t_total, 0.9),
@@ -300,14 +308,15 @@ int Run(const BenchArgs& args) {
           const Row& w = rows.back();
           char vs[16] = "-";
           if (colmap_m > 0) std::snprintf(vs, sizeof(vs), "%.2fx", w.med_m / colmap_m);
-          std::printf("%5u %5u %5u | %4.0f%% %4.0f%% %4.0f%% %9.4f %8.3f %7s | %7.0f | %7.1f %7.1f %7.1f "
+          std::printf("%5u %5u %5u %4.1f | %4.0f%% %4.0f%% %4.0f%% %9.4f %8.3f %7s | %7.0f | %7.1f %7.1f %7.1f "
                       "%7.1f %7.1f %7.1f %7.1f | %6.2fx %7.1f %6.2fx | %7.0f\n",
-                      w.size, w.features, w.rematch, 100 * w.r1, 100 * w.r2, 100 * w.r3, w.med_m, w.med_deg, vs,
+                      w.size, w.features, w.rematch, w.group, 100 * w.r1, 100 * w.r2, 100 * w.r3, w.med_m, w.med_deg, vs,
                       w.inliers, w.ext, w.search, w.vote, w.verify, w.pose, w.total, w.total_p90,
                       w.total / std::max(1e-9, Median(baseline)), w.total_cpu,
                       w.total_cpu / std::max(1e-9, Median(baseline_cpu)), w.faults);
           std::fflush(stdout);
         }
+      }
       }
     }
   }
@@ -326,6 +335,7 @@ int Run(const BenchArgs& args) {
                        {"size", w.size},
                        {"features", w.features},
                        {"rematch_below_inliers", w.rematch},
+                       {"candidate_group_spacings", w.group},
                        {"queries", images.size()},
                        {"recall_0.25m_2deg", w.r1},
                        {"recall_0.5m_5deg", w.r2},
@@ -386,6 +396,11 @@ int main(int argc, char** argv) {
                  "Second look at poses with fewer inliers than this, comma-separated; 0: off "
                  "(default: the library's). The map's confidence model is the same in every row")
       ->delimiter(',');
+  app.add_option("--group", a.group,
+                 "Candidates within this many camera spacings lend a candidate their "
+                 "correspondences, comma-separated; 0: each alone (default: the library's)")
+      ->delimiter(',')
+      ->check(CLI::Range(0.0, 1000.0));
   vloc::tools::AddSiftImplOption(&app, &a.sift, "SIFT of the queries (the map's must match)");
   app.add_option("--repeats", a.repeats, "Runs per query")->check(CLI::Range(1u, 1000u));
   app.add_option("--checks", a.checks, "kd-forest leaves visited (default: the library's)");
