@@ -310,6 +310,7 @@ TEST_F(LocalizeStages, PoseOverCandidatesKeepsTheBestAndPoolsEveryVerifiedCandid
   }
   ASSERT_GE(own[0].size(), 30u);  // enough for a pose on its own
   const PoseProblem p = Problem(Solver::kPnp, Solver::kPnp);
+  const std::vector<DatabaseView> views = DatabaseViews(map_);
   // Every candidate is the same image, so groups would join them all; each
   // is tried alone here (grouping: PoseOverCandidatesTriesEachOnItsGroup).
   CandidateGroupOptions alone;
@@ -317,8 +318,8 @@ TEST_F(LocalizeStages, PoseOverCandidatesKeepsTheBestAndPoolsEveryVerifiedCandid
   for (uint32_t max_tried : {1u, 3u}) {
     std::vector<VerifiedCandidate> cands = ranked;
     CandidatesPose out;
-    CandidateCorrespondences cc(map_, cands, query_px_, &cache_, 1.0, alone);
-    ASSERT_TRUE(EstimatePoseOverCandidates(map_, p, query_px_.size(), max_tried, &cc, &cands, &out).ok());
+    CandidateCorrespondences cc(map_, cands, query_px_, &cache_, views, 1.0, alone);
+    ASSERT_TRUE(EstimatePoseOverCandidates(map_, p, max_tried, &cc, &cands, &out).ok());
     ASSERT_TRUE(out.solved);
     EXPECT_EQ(out.solver, Solver::kPnp);
     EXPECT_LT(RotationErrorDeg(out.best.pose, truth_), 0.05);
@@ -341,8 +342,8 @@ TEST_F(LocalizeStages, PoseOverCandidatesKeepsTheBestAndPoolsEveryVerifiedCandid
   // No candidate with enough verified matches: nothing walked, no pose.
   std::vector<VerifiedCandidate> weak = {cut(kMinVerified - 1), cut(full.matches.size())};
   CandidatesPose none;
-  CandidateCorrespondences cc(map_, weak, query_px_, &cache_, 1.0, alone);
-  ASSERT_TRUE(EstimatePoseOverCandidates(map_, p, query_px_.size(), 3, &cc, &weak, &none).ok());
+  CandidateCorrespondences cc(map_, weak, query_px_, &cache_, views, 1.0, alone);
+  ASSERT_TRUE(EstimatePoseOverCandidates(map_, p, 3, &cc, &weak, &none).ok());
   EXPECT_FALSE(none.solved);
   EXPECT_EQ(none.pool.size(), 0u);
   EXPECT_EQ(none.best.num_matches, 0u);
@@ -372,6 +373,7 @@ TEST_F(LocalizeStages, PoseOverCandidatesTriesEachOnItsGroup) {
   const size_t n = full.matches.size();
   ASSERT_GE(n, 4 * (kMinVerified - 1));
   const PoseProblem p = Problem(Solver::kPnp, Solver::kPnp);
+  const std::vector<DatabaseView> views = DatabaseViews(map_);
   // A with 40% of the true candidate's matches, B with the rest: A's pose
   // uses B's too.
   VerifiedCandidate a = full, b = full;
@@ -383,9 +385,10 @@ TEST_F(LocalizeStages, PoseOverCandidatesTriesEachOnItsGroup) {
   ASSERT_TRUE(BuildCorrespondences(map_, full, query_px_, &cache_, &all).ok());
   {
     std::vector<VerifiedCandidate> cands = {a, b};
-    CandidateCorrespondences cc(map_, cands, query_px_, &cache_, 1.0, CandidateGroupOptions());
+    CandidateCorrespondences cc(map_, cands, query_px_, &cache_, views, 1.0,
+                                CandidateGroupOptions());
     CandidatesPose out;
-    ASSERT_TRUE(EstimatePoseOverCandidates(map_, p, query_px_.size(), 1, &cc, &cands, &out).ok());
+    ASSERT_TRUE(EstimatePoseOverCandidates(map_, p, 1, &cc, &cands, &out).ok());
     ASSERT_TRUE(out.solved);
     ASSERT_EQ(out.tried.size(), 1u);
     EXPECT_EQ(out.tried[0].members, 2u);
@@ -405,9 +408,10 @@ TEST_F(LocalizeStages, PoseOverCandidatesTriesEachOnItsGroup) {
   }
   {
     std::vector<VerifiedCandidate> cands = weak;
-    CandidateCorrespondences cc(map_, cands, query_px_, &cache_, 1.0, CandidateGroupOptions());
+    CandidateCorrespondences cc(map_, cands, query_px_, &cache_, views, 1.0,
+                                CandidateGroupOptions());
     CandidatesPose out;
-    ASSERT_TRUE(EstimatePoseOverCandidates(map_, p, query_px_.size(), 3, &cc, &cands, &out).ok());
+    ASSERT_TRUE(EstimatePoseOverCandidates(map_, p, 3, &cc, &cands, &out).ok());
     ASSERT_TRUE(out.solved);
     EXPECT_EQ(out.tried[0].members, 4u);
     EXPECT_LT(PositionError(out.best.pose, truth_), 0.05);
@@ -421,9 +425,9 @@ TEST_F(LocalizeStages, PoseOverCandidatesTriesEachOnItsGroup) {
                                       std::pair{std::vector<VerifiedCandidate>{weak[0]},
                                                 CandidateGroupOptions()}}) {
     std::vector<VerifiedCandidate> cands = cands0;
-    CandidateCorrespondences cc(map_, cands, query_px_, &cache_, 1.0, group);
+    CandidateCorrespondences cc(map_, cands, query_px_, &cache_, views, 1.0, group);
     CandidatesPose out;
-    ASSERT_TRUE(EstimatePoseOverCandidates(map_, p, query_px_.size(), 3, &cc, &cands, &out).ok());
+    ASSERT_TRUE(EstimatePoseOverCandidates(map_, p, 3, &cc, &cands, &out).ok());
     EXPECT_FALSE(out.solved);
     EXPECT_TRUE(out.tried.empty());
   }

@@ -56,9 +56,10 @@ Status BuildCorrespondences(const MapView& map, const VerifiedCandidate& v,
 
 CandidateCorrespondences::CandidateCorrespondences(
     const MapView& map, const std::vector<VerifiedCandidate>& candidates,
-    const std::vector<Eigen::Vector2d>& query_px, KeypointCache* keypoints, double camera_spacing,
+    const std::vector<Eigen::Vector2d>& query_px, KeypointCache* keypoints,
+    const std::vector<DatabaseView>& views, double camera_spacing,
     const CandidateGroupOptions& group)
-    : map_(map), candidates_(candidates), query_px_(query_px), keypoints_(keypoints),
+    : map_(map), candidates_(candidates), query_px_(query_px), keypoints_(keypoints), views_(views),
       radius_(group.radius_spacings * camera_spacing),
       min_cos_(std::cos(group.max_axis_deg * M_PI / 180.0)),
       own_(candidates.size()), built_(candidates.size(), 0) {}
@@ -78,9 +79,7 @@ Status CandidateCorrespondences::Own(size_t i, const Correspondences** out) {
 Status CandidateCorrespondences::Group(size_t i, Correspondences* out, uint32_t* members) {
   *out = Correspondences();
   *members = 0;
-  const Pose seed = map_.image_pose(candidates_[i].report.image);
-  const Eigen::Vector3d centre = seed.Centre();
-  const Eigen::Vector3d axis = seed.R.row(2).transpose();
+  const DatabaseView& seed = views_[candidates_[i].report.image];
   std::vector<char> seen(query_px_.size(), 0);
   const auto add = [&](size_t k) -> Status {
     const Correspondences* c = nullptr;
@@ -102,8 +101,8 @@ Status CandidateCorrespondences::Group(size_t i, Correspondences* out, uint32_t*
   for (size_t k = 0; k < candidates_.size(); ++k) {
     const VerifiedCandidate& v = candidates_[k];
     if (k == i || (v.matches.empty() && v.consistent.empty())) continue;
-    const Pose p = map_.image_pose(v.report.image);
-    if ((p.Centre() - centre).norm() > radius_ || p.R.row(2).dot(axis) < min_cos_) continue;
+    const DatabaseView& w = views_[v.report.image];
+    if ((w.centre - seed.centre).norm() > radius_ || w.axis.dot(seed.axis) < min_cos_) continue;
     st = add(k);
     if (!st.ok()) return st;
   }

@@ -10,7 +10,9 @@
 #include <vector>
 
 #include "common/status.h"
+#include "localize/database_views.h"
 #include "localize/keypoint_cache.h"
+#include "localize/types.h"
 #include "localize/verification.h"
 #include "map/map_reader.h"
 
@@ -73,19 +75,20 @@ Status BuildCorrespondences(const MapView& map, const VerifiedCandidate& candida
 // `max_axis_deg` of its direction; a radius of 0 makes every group the
 // candidate alone.
 struct CandidateGroupOptions {
-  double radius_spacings = 5.0;
+  double radius_spacings = kCandidateGroupSpacings;  // LocalizerOptions' default
   double max_axis_deg = 45.0;
 };
 
 // The candidates' correspondences, each built on first use, and the
-// correspondences of a candidate's group. `candidates`, `query_px` and
-// `keypoints` are borrowed; the candidates' matches must not change while
-// this is in use.
+// correspondences of a candidate's group. `candidates`, `query_px`,
+// `keypoints` and `views` (the map's DatabaseViews) are borrowed; the
+// candidates' matches must not change while this is in use.
 class CandidateCorrespondences {
  public:
   CandidateCorrespondences(const MapView& map, const std::vector<VerifiedCandidate>& candidates,
                            const std::vector<Eigen::Vector2d>& query_px, KeypointCache* keypoints,
-                           double camera_spacing, const CandidateGroupOptions& group);
+                           const std::vector<DatabaseView>& views, double camera_spacing,
+                           const CandidateGroupOptions& group);
   // Candidate i's own correspondences: from its verified matches, or, for a
   // candidate with too few matches to verify, its orientation-consistent ones.
   Status Own(size_t i, const Correspondences** out);
@@ -93,12 +96,14 @@ class CandidateCorrespondences {
   // candidates' before the others', each in rank order), one per query
   // feature; *members counts the candidates that gave any (i included).
   Status Group(size_t i, Correspondences* out, uint32_t* members);
+  size_t num_query_features() const { return query_px_.size(); }
 
  private:
   const MapView& map_;
   const std::vector<VerifiedCandidate>& candidates_;
   const std::vector<Eigen::Vector2d>& query_px_;
   KeypointCache* keypoints_;
+  const std::vector<DatabaseView>& views_;
   double radius_ = 0, min_cos_ = 1;
   std::vector<Correspondences> own_;
   std::vector<char> built_;

@@ -22,6 +22,7 @@
 #include "common/pose.h"
 #include "common/status.h"
 #include "localize/correspondences.h"
+#include "localize/database_views.h"
 #include "localize/keypoint_cache.h"
 #include "localize/types.h"
 #include "map/map_reader.h"
@@ -50,16 +51,6 @@ struct GuidedOptions {
   double gate_floor_position = 0.05;  // map units
   double gate_floor_rotation_deg = 2.0;
 };
-
-// Where each database image is and looks, read from the map once (a
-// localizer keeps them from its first prior on), so that choosing candidates
-// costs no pose decoding per frame.
-struct DatabaseView {
-  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  // optical axis, world frame
-  bool has_depth = false;                           // any keypoint to project
-};
-std::vector<DatabaseView> DatabaseViews(const MapView& map);
 
 // Up to `o.max_candidates` database images (indices into `views`), best
 // overlap first: those whose optical axis is within the angle limit of the

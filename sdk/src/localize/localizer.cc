@@ -311,9 +311,8 @@ Status Localizer::PriorPath(const PosePrior& prior, const QueryFeatures& q, doub
   Timer lap;
   *accepted = false;
   *poses = CandidatesPose();
-  if (views_.empty()) views_ = DatabaseViews(*map_);
   const std::vector<uint32_t> images =
-      SelectPriorCandidates(views_, prior, camera_spacing_, guided_, excluded_);
+      SelectPriorCandidates(Views(), prior, camera_spacing_, guided_, excluded_);
   result->times.vote_ms += lap.LapMs();
   StageDone("vote");
   const GuidedQuery gq = GuidedQueryOf(q, width, height);
@@ -379,16 +378,16 @@ Status Localizer::GlobalPath(const QueryFeatures& q, const PoseProblem& problem,
 
   CandidateGroupOptions group;
   group.radius_spacings = opt_.candidate_group_spacings;
-  CandidateCorrespondences correspondences(*map_, *cands, q.work_px, &keypoints_, camera_spacing_,
-                                           group);
-  st = EstimatePoseOverCandidates(*map_, problem, q.size(), opt_.num_pose_candidates,
-                                  &correspondences, cands, poses);
+  CandidateCorrespondences correspondences(*map_, *cands, q.work_px, &keypoints_, Views(),
+                                           camera_spacing_, group);
+  st = EstimatePoseOverCandidates(*map_, problem, opt_.num_pose_candidates, &correspondences, cands,
+                                  poses);
   if (!st.ok()) return st;
   // Candidates at different places: the map around each explains the query.
   PlaceQuery pq;
   pq.features = GuidedQueryOf(q, width, height);
   pq.threshold_px = opt_.reprojection_error_px;
-  st = VerifyPlaces(*map_, pq, problem, camera_spacing_, place_, excluded_, &views_, &keypoints_,
+  st = VerifyPlaces(*map_, pq, problem, camera_spacing_, place_, excluded_, Views(), &keypoints_,
                     *cands, &correspondences, poses, places);
   if (!st.ok()) return st;
   if (poses->solved) {
@@ -398,8 +397,7 @@ Status Localizer::GlobalPath(const QueryFeatures& q, const PoseProblem& problem,
   // when its place is ambiguous: the answer is no pose whatever it gains.
   if (poses->solved && !poses->ambiguous_place && RematchOn() &&
       poses->best.stats.num_inliers < opt_.rematch_below_inliers) {
-    if (views_.empty()) views_ = DatabaseViews(*map_);
-    st = RematchAroundPose(*map_, views_, camera_spacing_, pq.features, excluded_, place_.around,
+    st = RematchAroundPose(*map_, Views(), camera_spacing_, pq.features, excluded_, place_.around,
                            opt_.reprojection_error_px, &keypoints_, poses, rematch);
     if (!st.ok()) return st;
   }

@@ -189,7 +189,12 @@ class Localizer {
   bool has_building_ = false;
   GuidedOptions guided_;
   PlaceVerificationOptions place_;
-  std::vector<DatabaseView> views_;  // read on first use (DatabaseViews): priors, places
+  // Where the database images are and look, read on first use (Views()).
+  const std::vector<DatabaseView>& Views() {
+    if (views_.empty()) views_ = DatabaseViews(*map_);
+    return views_;
+  }
+  std::vector<DatabaseView> views_;
   StageObserver observer_ = nullptr;
   void* observer_user_ = nullptr;
 };

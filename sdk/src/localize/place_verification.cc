@@ -58,7 +58,7 @@ Status ExplainAt(const MapView& map, const PlaceQuery& q, const PoseProblem& pro
 Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& problem,
                     double camera_spacing,
                     const PlaceVerificationOptions& o, const std::vector<char>& excluded,
-                    std::vector<DatabaseView>* views, KeypointCache* keypoints,
+                    const std::vector<DatabaseView>& views, KeypointCache* keypoints,
                     const std::vector<VerifiedCandidate>& candidates,
                     CandidateCorrespondences* correspondences, CandidatesPose* poses,
                     PlaceVerification* out) {
@@ -131,7 +131,6 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
     }
     if (!joined) places.push_back({&extra.back()});
   }
-  if (views->empty()) *views = DatabaseViews(map);
   std::vector<Correspondences> explained(places.size());
   std::vector<CandidatePose> refits(places.size());
   std::vector<uint32_t> projected(places.size(), 0);
@@ -140,7 +139,7 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
   std::vector<std::vector<char>> explains(places.size(), std::vector<char>(q.features.work_px->size(), 0));
   for (size_t k = 0; k < places.size(); ++k) {
     const CandidatesPose::Tried& t = *places[k][0];
-    const Status st = ExplainAt(map, q, problem, camera_spacing, o, excluded, *views, keypoints,
+    const Status st = ExplainAt(map, q, problem, camera_spacing, o, excluded, views, keypoints,
                                 t.pose.pose, &explained[k], &refits[k], &projected[k]);
     if (!st.ok()) return st;
     const CandidatePose& r = refits[k];

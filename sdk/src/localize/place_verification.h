@@ -88,12 +88,11 @@ struct PlaceQuery {
 // their candidates, and `correspondences` theirs. A verified candidate not
 // tried, at none of the places, gets a pose on its group's correspondences as
 // a tried one did. When the places differ, *poses gets the winner's pose (its
-// own stats) and the winner's pool. `views` is the map's DatabaseViews
-// (filled on first use when empty).
+// own stats) and the winner's pool. `views` is the map's DatabaseViews.
 Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& problem,
                     double camera_spacing,
                     const PlaceVerificationOptions& o, const std::vector<char>& excluded,
-                    std::vector<DatabaseView>* views, KeypointCache* keypoints,
+                    const std::vector<DatabaseView>& views, KeypointCache* keypoints,
                     const std::vector<VerifiedCandidate>& candidates,
                     CandidateCorrespondences* correspondences, CandidatesPose* poses,
                     PlaceVerification* out);

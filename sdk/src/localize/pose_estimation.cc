@@ -144,12 +144,11 @@ VpCheckOutcome CheckPoseWithVanishingPoints(const MapView& map, const PoseProble
 }
 
 Status EstimatePoseOverCandidates(const MapView& map, const PoseProblem& problem,
-                                  size_t num_query_features, uint32_t max_tried,
-                                  CandidateCorrespondences* correspondences,
+                                  uint32_t max_tried, CandidateCorrespondences* correspondences,
                                   std::vector<VerifiedCandidate>* candidates, CandidatesPose* out) {
   *out = CandidatesPose();
   uint32_t tried = 0;
-  std::vector<char> in_pool(num_query_features, 0);
+  std::vector<char> in_pool(correspondences->num_query_features(), 0);
   std::vector<Correspondences> groups;  // tried, to join the pool after the verified ones
   bool past_verified = false;
   for (size_t i = 0; i < candidates->size(); ++i) {

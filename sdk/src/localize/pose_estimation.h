@@ -115,8 +115,7 @@ struct CandidatesPose {
 // `correspondences` is over `candidates`. Errors: a keypoint block that does
 // not decode.
 Status EstimatePoseOverCandidates(const MapView& map, const PoseProblem& problem,
-                                  size_t num_query_features, uint32_t max_tried,
-                                  CandidateCorrespondences* correspondences,
+                                  uint32_t max_tried, CandidateCorrespondences* correspondences,
                                   std::vector<VerifiedCandidate>* candidates, CandidatesPose* out);
 
 // AUTO's check of a weakly supported pose against the rotation that gravity

@@ -37,6 +37,9 @@ inline bool SolverUsesVanishingPoints(Solver s) {
   return s == Solver::kVpHomography || s == Solver::kVpTranslation;
 }
 
+// LocalizerOptions::candidate_group_spacings' default (CandidateGroupOptions).
+constexpr double kCandidateGroupSpacings = 5.0;
+
 struct LocalizerOptions {
   uint32_t max_image_size = 960;  // chosen by the issue-10 sweep (README, "Working size")
   uint32_t max_features = 1500;
@@ -63,8 +66,8 @@ struct LocalizerOptions {
   // A candidate's pose is found on the correspondences of the candidates whose
   // cameras stand within this many camera spacings of its own, looking within
   // 45 degrees of it (localize/correspondences.h, CandidateGroupOptions).
-  // 0: each candidate alone, as before this option.
-  double candidate_group_spacings = 5.0;
+  // 0: each candidate alone.
+  double candidate_group_spacings = kCandidateGroupSpacings;
 };
 
 enum class GravityKind : uint32_t {
