@@ -23,7 +23,16 @@
 namespace vloc {
 namespace {
 
-constexpr double kCalibrationL2 = 10.0;
+// Calibration data are often separable, so the fit needs a penalty (on
+// standardised features) to keep its slopes finite and moderate. Since the
+// distant view gives the model right poses with little evidence from the map's
+// own images, it no longer needs a firm one to keep queries from another
+// camera away from 0: at 10 it let a wrong place at 80 inliers through on the
+// 10,000-image generated mall, at 3 it did not (the closing note of the stop
+// that set it has the table).
+constexpr double kCalibrationL2 = 3.0;
+// held-out, mirrored, shuffled, cropped, distant
+constexpr size_t kCalibrationVariants = 5;
 
 // Share of the candidate's 3D points that fall inside the true view.
 double Covisibility(const MapView& map, uint32_t candidate, const PosedImage& truth) {
@@ -79,12 +88,9 @@ ConfidenceModel Fit(const std::vector<const CalibrationSample*>& s) {
     xp.emplace_back(pv.begin(), pv.end());
     yp.push_back(c->pose_label);
     // Wrong answers count as 100 units off, as Liang et al. do for their negatives.
-    const bool real_view = c->kind == "held-out" || c->kind == "cropped";
+    const bool real_view = c->kind == "held-out" || c->kind == "cropped" || c->kind == "distant";
     ye.push_back(std::log(std::clamp(real_view ? c->error_m : 100.0, 1e-3, 100.0)));
   }
-  // Calibration data are often separable; a firm L2 penalty (on standardised
-  // features) keeps the slopes moderate so queries from another camera, with
-  // less evidence than any mapping image, are not pushed to 0 or 1.
   ConfidenceModel m;
   m.retrieval = FitLogistic(xr, yr, kCalibrationL2);
   m.pose = FitLogistic(xp, yp, kCalibrationL2);
@@ -104,6 +110,12 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
   if (n < kMinCalibrationImages) {
     return {StatusCode::kNotLocalised, std::to_string(n) + " mapping images: calibration needs " +
                                            std::to_string(kMinCalibrationImages) + " at least"};
+  }
+  if (!std::isfinite(opt.distant_separation_spacings) || opt.distant_separation_spacings < 0 ||
+      !(opt.distant_separation_deg > 0 && opt.distant_separation_deg <= 180)) {
+    return {StatusCode::kInvalidArgument,
+            "the distant view's separation must be 0 or more camera spacings and its angle in "
+            "(0, 180] degrees"};
   }
   const size_t want = std::min<size_t>(opt.max_holdout, n);
   for (size_t k = 0; k < want; ++k) held.push_back(k * n / want);
@@ -125,7 +137,7 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
     locs.emplace_back(new Localizer(&map, localizer_options));
     locs.back()->SetConfidenceModel(ConfidenceModel());  // features only; uncalibrated decisions
   }
-  std::vector<std::array<CalibrationSample, 4>> out(held.size());
+  std::vector<std::array<CalibrationSample, kCalibrationVariants>> out(held.size());
   Progress progress("calibrating", held.size(), opt.quiet);
   ParallelForWithWorker(held.size(), threads, [&](size_t k, unsigned worker) {
     const PosedImage& im = mapping.images[held[k]];
@@ -155,7 +167,24 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
         }
       }
     }
-    loc.SetExcludedImages(excluded);
+    // The distant view: the same image with every mapping camera near it hidden
+    // as well (centre within distant_separation_spacings camera spacings, axis
+    // within distant_separation_deg), so the pose must come from cameras
+    // farther off, as an app's query taken away from the mapping walk does:
+    // fewer inliers and larger reprojection errors for a right pose, and wrong
+    // poses from the retrieval's real mistakes rather than from altered pixels.
+    std::vector<char> excluded_far = excluded;
+    if (opt.distant_separation_spacings > 0) {
+      const Eigen::Vector3d c = im.pose.Centre(), z = im.pose.R.row(2).transpose();
+      const double r = opt.distant_separation_spacings * loc.camera_spacing();
+      const double cos_max = std::cos(opt.distant_separation_deg * M_PI / 180.0);
+      for (uint32_t j = 0; j < map.num_images(); ++j) {
+        const Pose pj = map.image_pose(j);
+        if ((pj.Centre() - c).norm() < r && z.dot(pj.R.row(2).transpose()) > cos_max) {
+          excluded_far[j] = 1;
+        }
+      }
+    }
     cv::Mat bgr = ReadPosedImagePixels(im, /*gray=*/false);
     if (bgr.empty()) throw Error(StatusCode::kIo, "cannot read " + im.path);
     cv::Mat mirrored, shuffled, cropped;
@@ -170,9 +199,12 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
       for (int i = 0; i < 256; ++i) lut.at<uint8_t>(i) = cv::saturate_cast<uint8_t>(255.0 * std::pow(i / 255.0, 1.6));
       cv::LUT(bgr(crop), lut, cropped);
     }
-    const cv::Mat* imgs[4] = {&bgr, &mirrored, &shuffled, &cropped};
-    const char* kinds[4] = {"held-out", "mirrored", "shuffled", "cropped"};
-    for (int v = 0; v < 4; ++v) {
+    const cv::Mat* imgs[kCalibrationVariants] = {&bgr, &mirrored, &shuffled, &cropped, &bgr};
+    const char* kinds[kCalibrationVariants] = {"held-out", "mirrored", "shuffled", "cropped",
+                                               "distant"};
+    for (int v = 0; v < int(kCalibrationVariants); ++v) {
+      if (v == 4 && opt.distant_separation_spacings <= 0) continue;
+      loc.SetExcludedImages(v == 4 ? excluded_far : excluded);
       const vloc_image vi = ToVlocImage(*imgs[v]);
       vloc_camera cam = CameraOf(im.camera, v == 1);
       if (v == 3) {
@@ -211,7 +243,7 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
       // Mirrored views match no real camera; shuffled ones keep the right image
       // but not its geometry, so only their retrieval can be right.
       c.retrieval_label = v != 1 && has_candidate && Covisibility(map, d.candidates[0].image, im) >= 0.25;
-      if ((v == 0 || v == 3) && d.have_pose) {
+      if ((v == 0 || v == 3 || v == 4) && d.have_pose) {
         c.error_m = PositionError(d.pose, im.pose);
         c.pose_label = c.error_m <= opt.pose_threshold_m &&
                        RotationErrorDeg(d.pose, im.pose) <= opt.pose_threshold_deg;
@@ -225,6 +257,7 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
   std::vector<const CalibrationSample*> all, fold[2];
   for (size_t k = 0; k < out.size(); ++k) {
     for (const CalibrationSample& c : out[k]) {
+      if (c.kind.empty()) continue;  // a variant that is off
       rep.samples.push_back(c);
       all.push_back(&c);
       fold[k % 2].push_back(&c);

@@ -4,7 +4,9 @@
 // comes out right), and two altered copies that no real camera could have taken
 // are localised as negatives (Liang et al., IPIN 2013, use 50 images from elsewhere): the image
 // mirrored left-right, and the image cut into a 4x4 grid of shuffled tiles. A
-// darker central crop of each adds a harder positive.
+// darker central crop of each adds a harder positive, and the same image with
+// the mapping cameras near it hidden as well (the distant view) a positive, or
+// a real mistake, like those of a query taken away from the mapping walk.
 #ifndef VLOC_MAPPING_CALIBRATE_H_
 #define VLOC_MAPPING_CALIBRATE_H_
 
@@ -28,6 +30,12 @@ struct CalibrationOptions {
   // robot log's neighbouring frames). 0 hides the image alone.
   double holdout_separation_m = 0.3;
   double holdout_separation_deg = 15.0;
+  // Each held-out image is localised once more with the mapping cameras near
+  // it hidden too (calibrate.cc, the distant view): centre within this many
+  // camera spacings (the map's median nearest-neighbour distance) and optical
+  // axis within distant_separation_deg. 0 leaves that view out.
+  double distant_separation_spacings = 8.0;
+  double distant_separation_deg = 45.0;
   unsigned threads = 0;
   bool quiet = false;
   vloc_localizer_options localizer{};  // as the app will run it
@@ -35,7 +43,7 @@ struct CalibrationOptions {
 
 struct CalibrationSample {
   std::string image;
-  std::string kind;  // "held-out", "mirrored", "shuffled", "cropped"
+  std::string kind;  // "held-out", "mirrored", "shuffled", "cropped", "distant"
   RetrievalFeatures retrieval{};
   PoseFeatures pose{};
   bool have_pose = false;

@@ -188,6 +188,12 @@ CLI::App* AddCalibrate(CLI::App* app, CalibrateArgs* a) {
   c->add_option("--pose-threshold-deg", a->calibration.pose_threshold_deg,
                 "... and this rotation error")
       ->check(CLI::PositiveNumber);
+  c->add_option("--distant-spacings", a->calibration.distant_separation_spacings,
+                "Each held-out image is also localised with the mapping cameras within this many "
+                "camera spacings (and 45 degrees) of it hidden, as a query taken away from the "
+                "mapping walk; 0 leaves that view out")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   AddThreads(c, &a->threads);
   c->add_flag("--quiet", a->quiet, "No progress");
   return c;

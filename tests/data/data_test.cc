@@ -31,6 +31,7 @@
 #include "map/map_format.h"
 #include "map/map_reader.h"
 #include "map/vloc_map_generated.h"
+#include "mapping/calibrate.h"
 #include "mapping/kapture.h"
 #include "mapping/photo.h"
 #include "mapping/api_glue.h"
@@ -354,6 +355,55 @@ TEST(Confidence, CalibratedMapKeepsRightAnswersAndRefusesForeignQueries) {
   }
   vloc_localizer_destroy(loc);
   std::remove(cal.c_str());
+}
+
+// Calibration's distant view (mapping/calibrate.h): each held-out image once
+// more with the mapping cameras near it hidden, so its right poses rest on
+// less of the map than the held-out view's, and its label follows its error.
+TEST(Confidence, CalibrationsDistantViewHidesTheNearbyCameras) {
+  REQUIRE_DATASET("fox");
+  MappedFile file;
+  MapView map;
+  ASSERT_TRUE(file.Open(MapPath("fox")).ok());
+  ASSERT_TRUE(MapView::Open(file.data(), file.size(), &map).ok());
+  ImageDataset mapping;
+  ASSERT_TRUE(ReadKapture(DatasetDir("fox") + "/mapping", true, &mapping).ok());
+  CalibrationOptions opt;
+  opt.max_holdout = 16;
+  opt.threads = 2;
+  opt.quiet = true;
+  vloc_localizer_options_default(&opt.localizer);
+  ConfidenceModel model;
+  CalibrationReport rep;
+  opt.distant_separation_spacings = 0;
+  Status st = Calibrate(map, mapping, opt, &model, &rep);
+  ASSERT_TRUE(st.ok()) << st.message;
+  for (const CalibrationSample& c : rep.samples) EXPECT_NE(c.kind, "distant");
+  opt.distant_separation_spacings = 3;
+  st = Calibrate(map, mapping, opt, &model, &rep);
+  ASSERT_TRUE(st.ok()) << st.message;
+  std::vector<double> held, distant;
+  size_t n_distant = 0;
+  for (const CalibrationSample& c : rep.samples) {
+    if (c.kind != "distant" && c.kind != "held-out") continue;
+    n_distant += c.kind == "distant";
+    if (!c.have_pose) continue;
+    if (c.pose_label) EXPECT_LE(c.error_m, opt.pose_threshold_m) << c.image;
+    if (c.pose_label) (c.kind == "distant" ? distant : held).push_back(c.pose.log_inliers);
+  }
+  EXPECT_EQ(n_distant, size_t(opt.max_holdout));
+  ASSERT_FALSE(distant.empty());
+  ASSERT_FALSE(held.empty());
+  EXPECT_LT(Median(distant), Median(held));
+  std::printf("fox, 16 held out: right held-out poses %zu (median log(1+inliers) %.2f), right "
+              "distant poses %zu (%.2f)\n",
+              held.size(), Median(held), distant.size(), Median(distant));
+  // Options it cannot use are refused, not run.
+  opt.distant_separation_spacings = std::nan("");
+  EXPECT_EQ(Calibrate(map, mapping, opt, &model, &rep).code, StatusCode::kInvalidArgument);
+  opt.distant_separation_spacings = 3;
+  opt.distant_separation_deg = 0;
+  EXPECT_EQ(Calibrate(map, mapping, opt, &model, &rep).code, StatusCode::kInvalidArgument);
 }
 
 TEST(Localize, FourThreadsGiveTheSameResultsAsOne) {

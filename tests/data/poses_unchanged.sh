@@ -1,7 +1,11 @@
 #!/usr/bin/env bash
 # Pins localisation results: each shared dataset's queries, localised with the
 # default options against the map the build_test_maps fixture made, must give
-# the poses in tests/data/golden/ (last written by vloc-localize when each
+# the poses in tests/data/golden/ (last written by vloc-localize when
+# calibration gained the distant view and a lighter penalty,
+# mapping/calibrate.h: the recalibrated maps accept strecha-entry's
+# images/0009.jpg and the castle's images/0015.jpg, right poses that the
+# models before refused, and no pose moved; before that when each
 # candidate's pose came to be found on its group's correspondences, the
 # candidates at its place (localize/correspondences.h), and place verification
 # matched each place's map twice: one virtual-gallery query, three of

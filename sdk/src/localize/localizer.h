@@ -61,6 +61,8 @@ struct LocalizeDetails {
   VpCheckOutcome vp_check = VpCheckOutcome::kNoVanishingPoints;
   // The second look at a weakly supported pose (rematch.h).
   RematchStats rematch;
+  // The verification against look-alike places (place_verification.h).
+  PlaceVerification places;
 };
 
 class Localizer {
@@ -99,6 +101,8 @@ class Localizer {
                            LocalizeResult* result, LocalizeDetails* details = nullptr);
   const LocalizerOptions& options() const { return opt_; }
   const MapView& map() const { return *map_; }
+  // The median nearest-neighbour distance of the database cameras, map units.
+  double camera_spacing() const { return camera_spacing_; }
 
   // The prior path's settings (tests and benches change them).
   GuidedOptions& guided_options() { return guided_; }
