@@ -3,9 +3,13 @@
 # --look-alike 4; every other query faces one of them), end to end, scored by
 # look_alike_report.py against the ground truth: wrong-place answers (more
 # than 5 m off) with confidence >= 0.5, and the share within (0.25 m, 2 deg).
-# The bars were set from measurement (seed 1, issue 13 part 3) and must not
-# be loosened to pass: before the verification against look-alikes, 2
-# confident wrong-place answers and 22/40 within; with it, 1 and 27/40. The
+# The bars were set from measurement (issue 13 part 3) and must not be
+# loosened to pass. Seed 1: before the verification against look-alikes, 2
+# confident wrong-place answers and 22/40 within; with it, 1 and 27/40; with
+# candidate groups and calibration's distant view, 0 and 31/40. Seed 2: 3
+# confident wrong places (the true place's candidates ranked below the
+# look-alike's, place verification never ran) until the probe of untried
+# candidates at other places (place_verification.h), then 0 and 33/40. The
 # issue's goal, no confident wrong place and 95% within, is not reached yet.
 # Usage: sim_look_alike.sh BIN_DIR WORK_DIR
 set -euo pipefail
@@ -13,11 +17,19 @@ bin=$1 work=$2
 here=$(dirname "$0")
 rm -rf "$work"
 mkdir -p "$work"
-"$bin/vloc-sim" --out "$work/mall" --mapping-images 300 --queries 40 --no-depth --look-alike 4 \
-  --threads 0 --quiet > /dev/null
-"$bin/vloc-map" build --kapture "$work/mall/mapping" --out "$work/mall.vloc" --gravity 0,1,0 \
-  --quiet > /dev/null
-"$bin/vloc-localize" --map "$work/mall.vloc" --kapture "$work/mall/query" --out "$work/poses.txt" \
-  --jsonl "$work/details.jsonl" --quiet
-python3 "$here/look_alike_report.py" "$work/mall/query" "$work/poses.txt" "$work/details.jsonl" \
-  --max-wrong-confident 1 --min-recall 0.65
+# seed, then the bars: confident wrong places at most, share within at least
+for run in "1 0 0.75" "2 0 0.80"; do
+  set -- $run
+  seed=$1 w=$work
+  [ "$seed" = 1 ] || w=$work/seed$seed
+  mkdir -p "$w"
+  echo "== seed $seed"
+  "$bin/vloc-sim" --out "$w/mall" --seed "$seed" --mapping-images 300 --queries 40 --no-depth \
+    --look-alike 4 --threads 0 --quiet > /dev/null
+  "$bin/vloc-map" build --kapture "$w/mall/mapping" --out "$w/mall.vloc" --gravity 0,1,0 \
+    --quiet > /dev/null
+  "$bin/vloc-localize" --map "$w/mall.vloc" --kapture "$w/mall/query" --out "$w/poses.txt" \
+    --jsonl "$w/details.jsonl" --quiet
+  python3 "$here/look_alike_report.py" "$w/mall/query" "$w/poses.txt" "$w/details.jsonl" \
+    --max-wrong-confident "$2" --min-recall "$3"
+done

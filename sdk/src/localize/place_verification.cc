@@ -89,47 +89,81 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
     }
     if (!joined) places.push_back({t});
   }
-  if (places.size() < 2) return Status::Ok();
-  out->ran = true;
-  // Look-alikes: the verified candidates not tried yet whose database image
-  // is at none of the places found may be the true one's; each gets a pose.
+  // The verified candidates not tried yet whose database image is at none of
+  // the places found: each gets a pose on its group, and one with the support
+  // asked for (`min_share` of the best tried pose's inliers, and min_inliers)
+  // joins the place it falls at, or makes a new one. At most `max_tries` of
+  // them get a pose (0: no limit).
   std::vector<char> was_tried(candidates.size(), 0);
   for (const CandidatesPose::Tried& t : poses->tried) was_tried[t.candidate] = 1;
   std::deque<CandidatesPose::Tried> extra;  // stable addresses for `places`
-  for (uint32_t i = 0; i < candidates.size(); ++i) {
-    const VerifiedCandidate& v = candidates[i];
-    if (v.report.verified < kMinVerified) break;
-    if (was_tried[i]) continue;
-    const Eigen::Vector3d c = map.image_pose(v.report.image).Centre();
-    bool known = false;
-    for (const auto& p : places) known |= (p[0]->pose.pose.Centre() - c).norm() <= sep;
-    if (known) continue;
-    Correspondences corr;
-    uint32_t members = 0;
-    const Status st = correspondences->Group(i, &corr, &members);
-    if (!st.ok()) return st;
-    const CandidatePose cp = EstimateCandidatePose(map, problem, corr, v.report.image);
-    if (!cp.solved || cp.stats.num_inliers < o.min_inliers ||
-        cp.stats.num_inliers < o.min_support_share * most) {
-      continue;
-    }
-    CandidatesPose::Tried t;
-    t.candidate = i;
-    t.pose.pose = cp.pose;
-    t.pose.stats = cp.stats;
-    t.pose.num_matches = uint32_t(corr.size());
-    t.solver = cp.solver;
-    t.members = members;
-    extra.push_back(t);
-    bool joined = false;
-    for (auto& p : places) {
-      if ((p[0]->pose.pose.Centre() - cp.pose.Centre()).norm() <= sep) {
-        p.push_back(&extra.back());
-        joined = true;
-        break;
+  auto pose_untried = [&](double min_share, size_t max_tries) -> Status {
+    size_t tries = 0;
+    for (uint32_t i = 0; i < candidates.size(); ++i) {
+      if (max_tries > 0 && tries >= max_tries) break;
+      const VerifiedCandidate& v = candidates[i];
+      if (v.report.verified < kMinVerified) break;
+      if (was_tried[i]) continue;
+      // At a known place: near its pose, or near the camera of a candidate
+      // whose pose is there (a front seen from a few metres puts the
+      // mapping cameras farther from the pose than the separation).
+      const Eigen::Vector3d c = map.image_pose(v.report.image).Centre();
+      bool known = false;
+      for (const auto& p : places) {
+        known |= (p[0]->pose.pose.Centre() - c).norm() <= sep;
+        for (const CandidatesPose::Tried* m : p) {
+          known |= (map.image_pose(candidates[m->candidate].report.image).Centre() - c).norm() <= sep;
+        }
       }
+      if (known) continue;
+      was_tried[i] = 1;
+      ++tries;
+      Correspondences corr;
+      uint32_t members = 0;
+      const Status st = correspondences->Group(i, &corr, &members);
+      if (!st.ok()) return st;
+      const CandidatePose cp = EstimateCandidatePose(map, problem, corr, v.report.image);
+      if (!cp.solved || cp.stats.num_inliers < o.min_inliers ||
+          cp.stats.num_inliers < min_share * most) {
+        continue;
+      }
+      CandidatesPose::Tried t;
+      t.candidate = i;
+      t.pose.pose = cp.pose;
+      t.pose.stats = cp.stats;
+      t.pose.num_matches = uint32_t(corr.size());
+      t.solver = cp.solver;
+      t.members = members;
+      extra.push_back(t);
+      bool joined = false;
+      for (auto& p : places) {
+        if ((p[0]->pose.pose.Centre() - cp.pose.Centre()).norm() <= sep) {
+          p.push_back(&extra.back());
+          joined = true;
+          break;
+        }
+      }
+      if (!joined) places.push_back({&extra.back()});
     }
-    if (!joined) places.push_back({&extra.back()});
+    return Status::Ok();
+  };
+  // One place among the tried poses, but verified candidates elsewhere: a
+  // front repeated at another place that the mapping walk saw head-on, while
+  // it saw the true one only obliquely, verifies the tried candidates at the
+  // look-alike, and the true place's candidates rank below them with a
+  // fraction of their matches. Their poses, held to min_inliers only, make
+  // the places that are compared.
+  if (places.size() == 1 && o.probe_untried_places > 0) {
+    const Status st = pose_untried(0.0, o.probe_untried_places);
+    if (!st.ok()) return st;
+  }
+  if (places.size() < 2) return Status::Ok();
+  out->ran = true;
+  // Look-alikes: the other untried candidates at none of the places found
+  // may be the true one's.
+  {
+    const Status st = pose_untried(o.min_support_share, 0);
+    if (!st.ok()) return st;
   }
   std::vector<Correspondences> explained(places.size());
   std::vector<CandidatePose> refits(places.size());

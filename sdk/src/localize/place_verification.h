@@ -24,7 +24,10 @@
 // winner has fewer than `min_distinct` features of its own, or another
 // place's map agrees with the query at a larger share of the keypoints it
 // projects there (`agreement`: the two measures disagree).
-// Queries whose candidates agree on one place (nearly all) skip all of it.
+// When the tried candidates' poses agree on one place, up to
+// `probe_untried_places` verified candidates elsewhere get a pose first, and
+// the places are compared when one of them makes a second place; queries with
+// no such candidate (most) skip all of it.
 #ifndef VLOC_LOCALIZE_PLACE_VERIFICATION_H_
 #define VLOC_LOCALIZE_PLACE_VERIFICATION_H_
 
@@ -59,6 +62,14 @@ struct PlaceVerificationOptions {
   uint32_t min_inliers = 20;
   // Rounds of matching the map around a place and refitting its pose there.
   uint32_t explain_rounds = 2;
+  // When the tried poses agree on one place, the first this many verified
+  // candidates at other places get a pose (held to min_inliers only), and
+  // the places are compared when one does: a front repeated at a place the
+  // mapping walk saw head-on verifies every tried candidate there, while the
+  // true place, seen only obliquely, ranks below them (vloc-sim's look-alike
+  // mall, seed 2: three wrong places at confidence 0.97 to 0.99, its true
+  // place's candidate 9th). 0: such queries skip verification.
+  uint32_t probe_untried_places = 2;
 };
 
 // A place's explanation of the query (tests and details).
