@@ -68,7 +68,7 @@ struct PlaceVerificationOptions {
   // mapping walk saw head-on verifies every tried candidate there, while the
   // true place, seen only obliquely, ranks below them (vloc-sim's look-alike
   // mall, seed 2: three wrong places at confidence 0.97 to 0.99, its true
-  // place's candidate 9th). 0: such queries skip verification.
+  // place's candidate 10th). 0: such queries skip verification.
   uint32_t probe_untried_places = 2;
 };
 
