@@ -193,7 +193,7 @@ CLI::App* AddCalibrate(CLI::App* app, CalibrateArgs* a) {
                 "camera spacings (and 45 degrees) of it hidden, as a query taken away from the "
                 "mapping walk; 0 leaves that view out")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0.0, 1000.0));
   AddThreads(c, &a->threads);
   c->add_flag("--quiet", a->quiet, "No progress");
   return c;
