@@ -35,12 +35,13 @@ add_test(NAME sim_update
           ${PROJECT_BINARY_DIR}/sim_update)
 set_tests_properties(sim_update PROPERTIES TIMEOUT 900)
 
-# A look-alike mall (one chain store's front at 4 places): confident
-# wrong-place answers and recall against the ground truth.
+# Look-alike malls (one chain store's front at 4 places; seeds 1 and 2):
+# confident wrong-place answers and recall against the ground truth. Under
+# ASan + UBSan the two seeds took 602 s here, so the limit leaves room.
 add_test(NAME sim_look_alike
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sim_look_alike.sh ${PROJECT_BINARY_DIR}/bin
           ${PROJECT_BINARY_DIR}/sim_look_alike)
-set_tests_properties(sim_look_alike PROPERTIES TIMEOUT 900)
+set_tests_properties(sim_look_alike PROPERTIES TIMEOUT 1800)
 
 # vloc-sim's hard frames (blur, dark, mostly one textureless surface), end to
 # end against ground truth: no pose more than 1 m off, and a recall floor.
