@@ -16,6 +16,7 @@
 #include "util/parallel.h"
 #include "util/progress.h"
 #include "capi/translate.h"
+#include "localize/database_views.h"
 #include "localize/localizer.h"
 #include "map/map_format.h"
 #include "mapping/api_glue.h"
@@ -31,8 +32,20 @@ namespace {
 // 10,000-image generated mall, at 3 it did not (the closing note of the stop
 // that set it has the table).
 constexpr double kCalibrationL2 = 3.0;
-// held-out, mirrored, shuffled, cropped, distant
+// held-out, mirrored, shuffled, cropped, distant (the last, kDistantView)
 constexpr size_t kCalibrationVariants = 5;
+constexpr int kDistantView = 4;
+
+// Marks the database cameras whose centre is within `radius` of `pose`'s and
+// whose optical axis is within `max_deg` of its axis.
+void HideCamerasNear(const std::vector<DatabaseView>& views, const Pose& pose, double radius,
+                     double max_deg, std::vector<char>* excluded) {
+  const Eigen::Vector3d c = pose.Centre(), z = pose.R.row(2).transpose();
+  const double cos_max = std::cos(max_deg * M_PI / 180.0);
+  for (size_t j = 0; j < views.size(); ++j) {
+    if ((views[j].centre - c).norm() < radius && z.dot(views[j].axis) > cos_max) (*excluded)[j] = 1;
+  }
+}
 
 // Share of the candidate's 3D points that fall inside the true view.
 double Covisibility(const MapView& map, uint32_t candidate, const PosedImage& truth) {
@@ -137,6 +150,7 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
     locs.emplace_back(new Localizer(&map, localizer_options));
     locs.back()->SetConfidenceModel(ConfidenceModel());  // features only; uncalibrated decisions
   }
+  const std::vector<DatabaseView> views = DatabaseViews(map);
   std::vector<std::array<CalibrationSample, kCalibrationVariants>> out(held.size());
   Progress progress("calibrating", held.size(), opt.quiet);
   ParallelForWithWorker(held.size(), threads, [&](size_t k, unsigned worker) {
@@ -157,15 +171,8 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
     // an app's queries will be to any mapping image, and would teach the model
     // that a right pose needs their inlier counts.
     if (opt.holdout_separation_m > 0) {
-      const Eigen::Vector3d c = im.pose.Centre(), z = im.pose.R.row(2).transpose();
-      const double cos_max = std::cos(opt.holdout_separation_deg * M_PI / 180.0);
-      for (uint32_t j = 0; j < map.num_images(); ++j) {
-        const Pose pj = map.image_pose(j);
-        if ((pj.Centre() - c).norm() < opt.holdout_separation_m &&
-            z.dot(pj.R.row(2).transpose()) > cos_max) {
-          excluded[j] = 1;
-        }
-      }
+      HideCamerasNear(views, im.pose, opt.holdout_separation_m, opt.holdout_separation_deg,
+                      &excluded);
     }
     // The distant view: the same image with every mapping camera near it hidden
     // as well (centre within distant_separation_spacings camera spacings, axis
@@ -175,15 +182,8 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
     // poses from the retrieval's real mistakes rather than from altered pixels.
     std::vector<char> excluded_far = excluded;
     if (opt.distant_separation_spacings > 0) {
-      const Eigen::Vector3d c = im.pose.Centre(), z = im.pose.R.row(2).transpose();
-      const double r = opt.distant_separation_spacings * loc.camera_spacing();
-      const double cos_max = std::cos(opt.distant_separation_deg * M_PI / 180.0);
-      for (uint32_t j = 0; j < map.num_images(); ++j) {
-        const Pose pj = map.image_pose(j);
-        if ((pj.Centre() - c).norm() < r && z.dot(pj.R.row(2).transpose()) > cos_max) {
-          excluded_far[j] = 1;
-        }
-      }
+      HideCamerasNear(views, im.pose, opt.distant_separation_spacings * loc.camera_spacing(),
+                      opt.distant_separation_deg, &excluded_far);
     }
     cv::Mat bgr = ReadPosedImagePixels(im, /*gray=*/false);
     if (bgr.empty()) throw Error(StatusCode::kIo, "cannot read " + im.path);
@@ -203,8 +203,8 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
     const char* kinds[kCalibrationVariants] = {"held-out", "mirrored", "shuffled", "cropped",
                                                "distant"};
     for (int v = 0; v < int(kCalibrationVariants); ++v) {
-      if (v == 4 && opt.distant_separation_spacings <= 0) continue;
-      loc.SetExcludedImages(v == 4 ? excluded_far : excluded);
+      if (v == kDistantView && opt.distant_separation_spacings <= 0) continue;
+      loc.SetExcludedImages(v == kDistantView ? excluded_far : excluded);
       const vloc_image vi = ToVlocImage(*imgs[v]);
       vloc_camera cam = CameraOf(im.camera, v == 1);
       if (v == 3) {
@@ -243,7 +243,7 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
       // Mirrored views match no real camera; shuffled ones keep the right image
       // but not its geometry, so only their retrieval can be right.
       c.retrieval_label = v != 1 && has_candidate && Covisibility(map, d.candidates[0].image, im) >= 0.25;
-      if ((v == 0 || v == 3 || v == 4) && d.have_pose) {
+      if ((v == 0 || v == 3 || v == kDistantView) && d.have_pose) {
         c.error_m = PositionError(d.pose, im.pose);
         c.pose_label = c.error_m <= opt.pose_threshold_m &&
                        RotationErrorDeg(d.pose, im.pose) <= opt.pose_threshold_deg;

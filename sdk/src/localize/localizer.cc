@@ -530,7 +530,6 @@ Status Localizer::LocalizeImpl(const ImageView& image, const Camera& camera,
   if (details) {
     FillDetails(cands, total_votes, q, poses, rf, pf, details);
     details->rematch = rematch;
-    details->places = places;
     details->vp_checked = vp_checked;
     details->vp_check = vp_outcome;
   }

@@ -61,8 +61,6 @@ struct LocalizeDetails {
   VpCheckOutcome vp_check = VpCheckOutcome::kNoVanishingPoints;
   // The second look at a weakly supported pose (rematch.h).
   RematchStats rematch;
-  // The verification against look-alike places (place_verification.h).
-  PlaceVerification places;
 };
 
 class Localizer {

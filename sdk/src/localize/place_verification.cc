@@ -97,6 +97,18 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
   std::vector<char> was_tried(candidates.size(), 0);
   for (const CandidatesPose::Tried& t : poses->tried) was_tried[t.candidate] = 1;
   std::deque<CandidatesPose::Tried> extra;  // stable addresses for `places`
+  // At a known place: near its pose, or near the camera of a candidate whose
+  // pose is there (a front seen from a few metres puts the mapping cameras
+  // farther from the pose than the separation).
+  const auto at_known_place = [&](const Eigen::Vector3d& c) {
+    for (const auto& p : places) {
+      if ((p[0]->pose.pose.Centre() - c).norm() <= sep) return true;
+      for (const CandidatesPose::Tried* m : p) {
+        if ((views[candidates[m->candidate].report.image].centre - c).norm() <= sep) return true;
+      }
+    }
+    return false;
+  };
   auto pose_untried = [&](double min_share, size_t max_tries) -> Status {
     size_t tries = 0;
     for (uint32_t i = 0; i < candidates.size(); ++i) {
@@ -104,18 +116,7 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
       const VerifiedCandidate& v = candidates[i];
       if (v.report.verified < kMinVerified) break;
       if (was_tried[i]) continue;
-      // At a known place: near its pose, or near the camera of a candidate
-      // whose pose is there (a front seen from a few metres puts the
-      // mapping cameras farther from the pose than the separation).
-      const Eigen::Vector3d c = map.image_pose(v.report.image).Centre();
-      bool known = false;
-      for (const auto& p : places) {
-        known |= (p[0]->pose.pose.Centre() - c).norm() <= sep;
-        for (const CandidatesPose::Tried* m : p) {
-          known |= (map.image_pose(candidates[m->candidate].report.image).Centre() - c).norm() <= sep;
-        }
-      }
-      if (known) continue;
+      if (at_known_place(views[v.report.image].centre)) continue;
       was_tried[i] = 1;
       ++tries;
       Correspondences corr;

@@ -15,9 +15,8 @@ Status RematchAroundPose(const MapView& map, const std::vector<DatabaseView>& vi
   *stats = RematchStats();
   if (!poses->solved) return Status::Ok();
   Correspondences guided;
-  GuidedStats gs;
   const Status st = MatchMapAroundPose(map, views, camera_spacing, poses->best.pose, o, q,
-                                       excluded, keypoints, &guided, nullptr, &gs);
+                                       excluded, keypoints, &guided);
   if (!st.ok()) return st;
   // The pool's correspondences first: each query feature keeps the one its
   // pose was found on, and only features the pool lacks take a guided match.
@@ -28,7 +27,6 @@ Status RematchAroundPose(const MapView& map, const std::vector<DatabaseView>& vi
   stats->ran = true;
   stats->inliers_before = poses->best.stats.num_inliers;
   stats->guided_matches = uint32_t(guided.size());
-  stats->projected = gs.projected;
   poses->best = RescoreAndRefine(poses->best, merged, q.K, threshold_px);
   poses->pool = std::move(merged);
   stats->inliers_after = poses->best.stats.num_inliers;

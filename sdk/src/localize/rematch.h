@@ -29,7 +29,6 @@ struct RematchStats {
   bool ran = false;
   uint32_t inliers_before = 0, inliers_after = 0;
   uint32_t guided_matches = 0;  // correspondences the map's projection gave
-  uint32_t projected = 0;       // the map's keypoints with depth that fell in the query
 };
 
 // When poses->solved: poses->pool gains the guided matches of the map around
