@@ -123,6 +123,10 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
       uint32_t members = 0;
       const Status st = correspondences->Group(i, &corr, &members);
       if (!st.ok()) return st;
+      // Fewer correspondences than the inliers asked for: no pose could have
+      // them, and AUTO's fallbacks would try every solver first, the
+      // vanishing points' line segments (30 ms the first time) included.
+      if (corr.size() < o.min_inliers) continue;
       const CandidatePose cp = EstimateCandidatePose(map, problem, corr, v.report.image);
       if (!cp.solved || cp.stats.num_inliers < o.min_inliers ||
           cp.stats.num_inliers < min_share * most) {
