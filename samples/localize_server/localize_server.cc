@@ -675,6 +675,8 @@ void HandleLocalize(const httplib::Request& req, httplib::Response& res, const S
   const bool ok = st == VLOC_OK;
   Json j;
   j["status"] = vloc_status_str(st);
+  // Why there is no pose: "ambiguous place" asks for a view of what differs.
+  j["refusal"] = ok ? Json(nullptr) : Json(vloc_refusal_str(r.refusal));
   for (const auto& [key, value] : {std::pair<const char*, double>{"qw", r.qw}, {"qx", r.qx},
                                    {"qy", r.qy}, {"qz", r.qz}, {"tx", r.tx}, {"ty", r.ty},
                                    {"tz", r.tz}}) {

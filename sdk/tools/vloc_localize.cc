@@ -210,6 +210,8 @@ nlohmann::ordered_json ResultJson(const std::string& name, vloc_status status, c
   nlohmann::ordered_json line = {
       {"image", name},
       {"status", vloc_status_str(status)},
+      {"refusal", status == VLOC_NOT_LOCALISED ? nlohmann::ordered_json(vloc_refusal_str(r.refusal))
+                                               : nlohmann::ordered_json(nullptr)},
       {"confidence", round(r.confidence, 1e4)},
       {"retrieval_confidence", round(r.retrieval_confidence, 1e4)},
       {"pose_confidence", round(r.pose_confidence, 1e4)},
@@ -566,6 +568,7 @@ int Run(const LocalizeArgs& args) {
 
   size_t ok = 0, errors = 0;
   std::vector<size_t> answered_by(num_maps, 0);
+  std::map<std::string, size_t> refusals;  // not localised, by reason
   std::vector<double> totals;
   for (size_t i = 0; i < n; ++i) {
     const Outcome& o = out[i];
@@ -574,7 +577,9 @@ int Run(const LocalizeArgs& args) {
       ++ok;
       if (r.map_index < num_maps) ++answered_by[r.map_index];
       outputs.Pose(ds.images[i].name, r.qw, r.qx, r.qy, r.qz, r.tx, r.ty, r.tz);
-    } else if (o.status != VLOC_NOT_LOCALISED) {
+    } else if (o.status == VLOC_NOT_LOCALISED) {
+      ++refusals[vloc_refusal_str(r.refusal)];
+    } else {
       ++errors;
       std::fprintf(stderr, "vloc-localize: %s: %s (%s)\n", ds.images[i].name.c_str(),
                    o.error.c_str(), vloc_status_str(o.status));
@@ -596,6 +601,13 @@ int Run(const LocalizeArgs& args) {
     std::printf("localised %zu of %zu queries (%zu not localised, %zu errors); map opened in "
                 "%.1f ms; median %.1f ms per query\n",
                 ok, n, n - ok - errors, errors, open_ms, median);
+    if (!refusals.empty()) {
+      std::string why;
+      for (const auto& [reason, count] : refusals) {
+        why += (why.empty() ? "" : ", ") + reason + " " + std::to_string(count);
+      }
+      std::printf("  not localised: %s\n", why.c_str());
+    }
     for (size_t m = 0; num_maps > 1 && m < num_maps; ++m) {
       std::printf("  map %zu (%s): %zu localised\n", m, set.paths[m].c_str(), answered_by[m]);
     }

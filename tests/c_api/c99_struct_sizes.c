@@ -244,6 +244,8 @@ int main(int argc, char** argv) {
   CHECK(r_new.s.struct_size == sizeof(r_new));
   CHECK(untouched(r_new.tail, PAD));
   CHECK(r_new.s.solver != VLOC_SOLVER_AUTO);
+  CHECK(r_new.s.refusal == VLOC_REFUSAL_NONE); /* appended in 0.8 */
+  CHECK(strcmp(vloc_refusal_str(VLOC_REFUSAL_LOW_CONFIDENCE), "low confidence") == 0);
   /* How the features were extracted (appended after solver): at least one
    * run, at a threshold no higher than the default. */
   CHECK(r_new.s.extractions >= 1);

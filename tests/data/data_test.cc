@@ -314,6 +314,7 @@ TEST(Localize, QueriesOfAnotherDatasetAreNotLocalised) {
                         << " with " << o.result.num_inliers << " inliers";
         }
         EXPECT_EQ(o.result.confidence, 0.0);  // a hint is allowed, a pose is not
+        if (o.status == VLOC_NOT_LOCALISED) EXPECT_NE(o.result.refusal, VLOC_REFUSAL_NONE) << d;
       }
     }
     vloc_localizer_destroy(loc);
@@ -536,6 +537,62 @@ TEST(Localize, SecondLookRunsOnWeakPosesOnlyUnderAModelCalibratedWithIt) {
     }
   }
   EXPECT_GE(ran, 1u);
+}
+
+// A query without a pose says why (vloc_result.refusal): each reason made to
+// happen on a calibrated map, through the C API's result.
+TEST(Localize, ARefusalSaysWhy) {
+  const char* d = "strecha-castle-P19";
+  REQUIRE_DATASET(d);
+  MappedFile file;
+  MapView view;
+  ASSERT_TRUE(file.Open(MapPath(d)).ok());
+  ASSERT_TRUE(MapView::Open(file.data(), file.size(), &view).ok());
+  ASSERT_FALSE(view.confidence_model().empty());
+  const Queries q = LoadQueries(d);
+  LocalizerOptions strict;
+  strict.min_inliers = 100000;  // no pose has that many
+  Localizer normal(&view, LocalizerOptions()), few(&view, strict), doubtful(&view, LocalizerOptions());
+  ConfidenceModel unreachable = view.confidence_model();
+  unreachable.threshold = 1.5;  // no confidence reaches it
+  doubtful.SetConfidenceModel(unreachable);
+  size_t localised = 0, few_inliers = 0;
+  for (size_t i = 0; i < q.images.size(); ++i) {
+    const vloc_image img = ImageOf(q.images[i]);
+    const vloc_camera cam = CameraOf(q.ds.images[i]);
+    vloc_gravity g{};
+    const vloc_gravity* gp = GravityOf(q, i, &g);
+    vloc_result a{}, b{}, c{};
+    a.struct_size = b.struct_size = c.struct_size = sizeof(a);
+    std::string error;
+    ASSERT_NE(capi::Localize(normal, img, cam, gp, &a, &error, nullptr), VLOC_ERROR_INTERNAL);
+    if (a.status == VLOC_OK) {
+      ++localised;
+      EXPECT_EQ(a.refusal, VLOC_REFUSAL_NONE) << i;
+      EXPECT_EQ(capi::Localize(doubtful, img, cam, gp, &c, &error, nullptr), VLOC_NOT_LOCALISED);
+      EXPECT_EQ(c.refusal, VLOC_REFUSAL_LOW_CONFIDENCE) << i;
+      EXPECT_STREQ(vloc_refusal_str(c.refusal), "low confidence");
+    } else {
+      EXPECT_NE(a.refusal, VLOC_REFUSAL_NONE) << i;
+    }
+    EXPECT_EQ(capi::Localize(few, img, cam, gp, &b, &error, nullptr), VLOC_NOT_LOCALISED);
+    // A pose was found but fell short, or (on a weak query) none was.
+    EXPECT_TRUE(b.refusal == VLOC_REFUSAL_FEW_INLIERS || b.refusal == VLOC_REFUSAL_NO_POSE) << i;
+    few_inliers += b.refusal == VLOC_REFUSAL_FEW_INLIERS;
+  }
+  EXPECT_GE(localised, q.images.size() - 1);
+  EXPECT_GE(few_inliers, localised);
+  // A blank frame: nothing to match.
+  const cv::Mat blank(480, 640, CV_8UC3, cv::Scalar(128, 128, 128));
+  const vloc_image img = ImageOf(blank);
+  const vloc_camera cam = CameraOf(q.ds.images[0]);
+  vloc_result r{};
+  r.struct_size = sizeof(r);
+  std::string error;
+  EXPECT_EQ(capi::Localize(normal, img, cam, nullptr, &r, &error, nullptr), VLOC_NOT_LOCALISED);
+  EXPECT_EQ(r.refusal, VLOC_REFUSAL_NO_POSE);
+  EXPECT_STREQ(vloc_refusal_str(VLOC_REFUSAL_AMBIGUOUS_PLACE), "ambiguous place");
+  EXPECT_STREQ(vloc_refusal_str(99), "unknown refusal");
 }
 
 TEST(Localize, EveryPixelFormatAndStrideGivesThePose) {

@@ -31,5 +31,5 @@ for run in "1 0 0.75" "2 0 0.80"; do
   "$bin/vloc-localize" --map "$w/mall.vloc" --kapture "$w/mall/query" --out "$w/poses.txt" \
     --jsonl "$w/details.jsonl" --quiet
   python3 "$here/look_alike_report.py" "$w/mall/query" "$w/poses.txt" "$w/details.jsonl" \
-    --max-wrong-confident "$2" --min-recall "$3"
+    --max-wrong-confident "$2" --min-recall "$3" --min-ambiguous 1
 done

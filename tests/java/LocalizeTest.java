@@ -13,6 +13,7 @@ import org.vloc.Image;
 import org.vloc.Localizer;
 import org.vloc.Map;
 import org.vloc.PixelFormat;
+import org.vloc.Refusal;
 import org.vloc.Result;
 import org.vloc.Status;
 import org.vloc.TrackResult;
@@ -166,6 +167,10 @@ public final class LocalizeTest {
       Result g = loc.localize(new Image(grey, PixelFormat.GRAY8, w, h, stride), camera, null);
       System.out.printf("query %s grey, stride %d, no gravity: %.1f cm%n", ts, stride, distance(g.getPosition(), cgt) * 100);
       check(g.isLocalised() && distance(g.getPosition(), cgt) < 0.25, "the grey, strided query without gravity");
+      check(g.getRefusal() == Refusal.NONE, "a localised query has no refusal");
+      Result blank = loc.localize(new Image(ByteBuffer.allocateDirect(w * h), PixelFormat.GRAY8, w, h), camera, null);
+      check(!blank.isLocalised() && blank.getRefusal() == Refusal.NO_POSE,
+          "a black frame is not localised, for want of a pose: " + blank.getRefusal());
 
       // Bad input: exceptions with messages, and the localizer still works after them.
       expect(IllegalArgumentException.class, null, "a heap ByteBuffer",

@@ -298,6 +298,8 @@ TEST_F(ServerProtocol, NoiseIsNotLocalisedEvenWithConcurrentClients) {
     const nlohmann::json j = Parse(bodies[size_t(i)]);
     EXPECT_TRUE(j["qw"].is_null()) << bodies[size_t(i)];
     EXPECT_EQ(j["width"], 320) << bodies[size_t(i)];
+    // Why: noise gives no pose, or one on a handful of chance matches.
+    EXPECT_TRUE(j["refusal"] == "no pose" || j["refusal"] == "few inliers") << bodies[size_t(i)];
   }
 }
 

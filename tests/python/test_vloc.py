@@ -176,7 +176,12 @@ def test_bad_input_raises_with_the_message(gallery):
         vloc.Localizer(gallery, max_features=0)
     assert e.value.status == vloc.Status.INVALID_ARGUMENT and "max_features" in str(e.value)
     # The localizer is still usable after each refusal.
-    assert loc.localize(grey, K).ok
+    r = loc.localize(grey, K)
+    assert r.ok and r.refusal is None
+    # A blank frame has no pose, and says so.
+    blank = loc.localize(np.full_like(grey, 128), K)
+    assert not blank.ok and blank.status == vloc.Status.NOT_LOCALISED
+    assert blank.refusal == "no pose" and "no pose" in repr(blank)
 
 
 def test_bad_map_files_raise_with_the_status(tmp_path):

@@ -543,9 +543,17 @@ PYBIND11_MODULE(vloc, m) {
           default: return "none";
         }
       })
+      .def_property_readonly(
+          "refusal",
+          [](const Result& r) -> py::object {
+            if (r.ok()) return py::none();
+            return py::str(vloc_refusal_str(r.c.refusal));
+          },
+          "why there is no pose ('no pose', 'few inliers', 'ambiguous place', 'low confidence'); "
+          "None when localised")
       .def_property_readonly("times", &Result::times, "milliseconds per stage")
       .def("__repr__", [](const Result& r) {
-        if (!r.ok()) return std::string("<vloc.Result not localised>");
+        if (!r.ok()) return std::string("<vloc.Result not localised: ") + vloc_refusal_str(r.c.refusal) + ">";
         char b[200];
         std::snprintf(b, sizeof(b), "<vloc.Result position (%.3f, %.3f, %.3f), %u inliers, "
                       "confidence %.2f>", r.c.position[0], r.c.position[1], r.c.position[2],

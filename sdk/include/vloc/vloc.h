@@ -16,7 +16,7 @@
  *     threads may share one map.
  *   - vloc_localizer: reentrant, not thread-safe. One thread at a time per
  *     localizer; use one localizer per thread.
- *   - vloc_status_str, vloc_version_number: thread-safe.
+ *   - vloc_status_str, vloc_refusal_str, vloc_version_number: thread-safe.
  *
  * Errors
  *   Every call that can fail returns a vloc_status. Constructors write NULL to their
@@ -57,7 +57,7 @@ extern "C" {
 
 /* The one place the version is defined; CMake reads these three lines. */
 #define VLOC_VERSION_MAJOR 0
-#define VLOC_VERSION_MINOR 7
+#define VLOC_VERSION_MINOR 8
 #define VLOC_VERSION_PATCH 0
 #define VLOC_VERSION_NUMBER \
   (VLOC_VERSION_MAJOR * 10000 + VLOC_VERSION_MINOR * 100 + VLOC_VERSION_PATCH)
@@ -371,7 +371,32 @@ typedef struct vloc_result {
    * one map); UINT32_MAX when no map gave even a hint (db_image_index is
    * UINT32_MAX too). */
   uint32_t map_index;
+  /* Appended in 0.8: why there is no pose, a vloc_refusal (VLOC_REFUSAL_NONE
+   * when status is VLOC_OK). On several maps, the reason of the map that gave
+   * the best answer. */
+  uint32_t refusal;
 } vloc_result;
+
+/* Why a query was not localised (vloc_result.refusal), so that an app can act:
+ * ask the user to point the camera elsewhere, or to turn a little. */
+typedef enum vloc_refusal {
+  VLOC_REFUSAL_NONE = 0,       /* localised */
+  /* No database image verified against the frame, or its matches gave no
+   * pose: a view the map does not hold, or too little texture. */
+  VLOC_REFUSAL_NO_POSE = 1,
+  /* A pose, held up by fewer inliers than min_inliers. */
+  VLOC_REFUSAL_FEW_INLIERS = 2,
+  /* Places that look alike (a chain store's front, a repeated door) explain
+   * the frame about equally well: a view that takes in what differs
+   * around them answers. */
+  VLOC_REFUSAL_AMBIGUOUS_PLACE = 3,
+  /* A pose whose calibrated confidence is below the map's threshold. */
+  VLOC_REFUSAL_LOW_CONFIDENCE = 4
+} vloc_refusal;
+
+/* Appended in 0.8: static text naming a vloc_refusal ("ambiguous place");
+ * never NULL. */
+VLOC_API const char* vloc_refusal_str(uint32_t refusal);
 
 /* Which localisation path ran (vloc_result.path). */
 typedef enum vloc_path {

@@ -44,6 +44,11 @@ VLOC_SAME_VALUE_(VLOC_PATH_NONE, LocalizePath::kNone);
 VLOC_SAME_VALUE_(VLOC_PATH_GLOBAL, LocalizePath::kGlobal);
 VLOC_SAME_VALUE_(VLOC_PATH_PRIOR, LocalizePath::kPrior);
 VLOC_SAME_VALUE_(VLOC_PATH_PRIOR_THEN_GLOBAL, LocalizePath::kPriorThenGlobal);
+VLOC_SAME_VALUE_(VLOC_REFUSAL_NONE, Refusal::kNone);
+VLOC_SAME_VALUE_(VLOC_REFUSAL_NO_POSE, Refusal::kNoPose);
+VLOC_SAME_VALUE_(VLOC_REFUSAL_FEW_INLIERS, Refusal::kFewInliers);
+VLOC_SAME_VALUE_(VLOC_REFUSAL_AMBIGUOUS_PLACE, Refusal::kAmbiguousPlace);
+VLOC_SAME_VALUE_(VLOC_REFUSAL_LOW_CONFIDENCE, Refusal::kLowConfidence);
 VLOC_SAME_VALUE_(VLOC_TRACK_LOST, TrackState::kLost);
 VLOC_SAME_VALUE_(VLOC_TRACK_TRACKING, TrackState::kTracking);
 VLOC_SAME_VALUE_(VLOC_TRACK_RELOCALISED, TrackState::kRelocalised);
@@ -321,6 +326,7 @@ void WriteResult(const LocalizeResult& r, vloc_result* out) {
   c.path = uint32_t(r.path);
   c.map_index = r.status != StatusCode::kOk && r.db_image_index == UINT32_MAX ? UINT32_MAX
                                                                              : r.map_index;
+  c.refusal = c.status == VLOC_NOT_LOCALISED ? uint32_t(r.refusal) : uint32_t(VLOC_REFUSAL_NONE);
   std::memcpy(static_cast<void*>(out), &c, std::min<size_t>(size, sizeof(c)));
 }
 

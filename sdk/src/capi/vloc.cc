@@ -133,6 +133,17 @@ const char* vloc_status_str(vloc_status status) {
   }
 }
 
+const char* vloc_refusal_str(uint32_t refusal) {
+  switch (refusal) {
+    case VLOC_REFUSAL_NONE: return "none";
+    case VLOC_REFUSAL_NO_POSE: return "no pose";
+    case VLOC_REFUSAL_FEW_INLIERS: return "few inliers";
+    case VLOC_REFUSAL_AMBIGUOUS_PLACE: return "ambiguous place";
+    case VLOC_REFUSAL_LOW_CONFIDENCE: return "low confidence";
+    default: return "unknown refusal";
+  }
+}
+
 int vloc_version_number(void) { return VLOC_VERSION_NUMBER; }
 
 vloc_status vloc_map_open(const char* path, vloc_map** out_map, char* error_message,

@@ -293,6 +293,17 @@ void Localizer::FillResult(const CandidatesPose& poses, const RetrievalFeatures&
     }
   }
   result->status = localised ? StatusCode::kOk : StatusCode::kNotLocalised;
+  if (localised) {
+    result->refusal = Refusal::kNone;
+  } else if (!have_pose) {
+    result->refusal = Refusal::kNoPose;
+  } else if (poses.ambiguous_place) {
+    result->refusal = Refusal::kAmbiguousPlace;
+  } else if (best.stats.num_inliers < opt_.min_inliers) {
+    result->refusal = Refusal::kFewInliers;
+  } else {
+    result->refusal = Refusal::kLowConfidence;
+  }
 }
 
 GuidedQuery Localizer::GuidedQueryOf(const QueryFeatures& q, double width, double height) {

@@ -100,6 +100,15 @@ enum class LocalizePath : uint32_t {
 };
 constexpr uint32_t kNumLocalizePaths = 4;
 
+// Why a query has no pose (vloc_refusal; the values are the C API's).
+enum class Refusal : uint32_t {
+  kNone = 0,            // localised
+  kNoPose = 1,          // no candidate verified, or no pose from the matches
+  kFewInliers = 2,      // a pose with fewer than min_inliers inliers
+  kAmbiguousPlace = 3,  // look-alike places explain the query about equally
+  kLowConfidence = 4,   // a pose below the calibrated confidence's threshold
+};
+
 // Milliseconds per stage of one Localize call. On the prior path, vote_ms is
 // the candidate selection and search_ms the guided matching.
 struct StageTimes {
@@ -136,6 +145,7 @@ struct LocalizeResult {
   // MultiLocalizer's set (0 on one map); UINT32_MAX when no map gave even a
   // hint (db_image_index is UINT32_MAX too).
   uint32_t map_index = 0;
+  Refusal refusal = Refusal::kNone;  // why not kOk, once localisation ran
 };
 
 }  // namespace vloc

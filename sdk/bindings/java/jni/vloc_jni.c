@@ -17,7 +17,7 @@
 #include "org_vloc_Tracker.h"
 #include "vloc/vloc.h"
 
-#define RESULT_SIZE 35
+#define RESULT_SIZE 36
 #define TRACK_RESULT_SIZE 17
 #define LOCALIZER_INTS 12
 
@@ -291,6 +291,7 @@ static void pack_result(const vloc_result* r, jdouble* v) {
   v[32] = r->extractions;
   v[33] = r->contrast_threshold;
   v[34] = r->path;
+  v[35] = r->refusal;
 }
 
 static int check_out(JNIEnv* env, jdoubleArray out, jsize size) {

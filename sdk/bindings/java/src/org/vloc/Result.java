@@ -2,7 +2,7 @@ package org.vloc;
 
 /** One localisation's answer. The pose is world to camera: x_cam = R x_world + t. */
 public final class Result {
-  static final int SIZE = 35;
+  static final int SIZE = 36;
   final double[] v;
 
   Result(double[] v) {
@@ -93,9 +93,14 @@ public final class Result {
     return v[30] != 0;
   }
 
+  /** Why there is no pose (NONE when localised). */
+  public Refusal getRefusal() {
+    return Refusal.of((int) v[35]);
+  }
+
   @Override
   public String toString() {
-    if (!isLocalised()) return "Result{not localised}";
+    if (!isLocalised()) return "Result{not localised: " + getRefusal() + "}";
     return String.format("Result{position (%.3f, %.3f, %.3f), %d inliers, confidence %.2f, %.1f ms}",
         v[8], v[9], v[10], getNumInliers(), getConfidence(), getTotalMs());
   }
