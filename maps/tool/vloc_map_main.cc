@@ -2,6 +2,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <cstdio>
@@ -81,6 +82,31 @@ Status CalibrateInPlace(MapBytes* bytes, const ImageDataset& mapping,
   }
   std::printf("calibration: %zu samples (%zu with a pose); %zu right retrievals, %zu right poses\n",
               rep.retrieval_samples, rep.pose_samples, pos_r, pos_p);
+  // Per view of the held-out images, in the order they are made: how many got
+  // a pose and how many of those are right (the altered views' never are).
+  std::vector<std::string> kinds;
+  std::vector<std::array<size_t, 3>> by_kind;  // samples, with a pose, right poses
+  for (const CalibrationSample& c : rep.samples) {
+    const size_t k = size_t(std::find(kinds.begin(), kinds.end(), c.kind) - kinds.begin());
+    if (k == kinds.size()) {
+      kinds.push_back(c.kind);
+      by_kind.push_back({0, 0, 0});
+    }
+    by_kind[k][0] += 1;
+    by_kind[k][1] += c.have_pose;
+    by_kind[k][2] += c.have_pose && c.pose_label;
+  }
+  std::printf("  by view (samples / with a pose / right):");
+  for (size_t k = 0; k < kinds.size(); ++k) {
+    std::printf(" %s %zu/%zu/%zu%s", kinds[k].c_str(), by_kind[k][0], by_kind[k][1], by_kind[k][2],
+                k + 1 < kinds.size() ? "," : "\n");
+  }
+  const auto distant = std::find(kinds.begin(), kinds.end(), "distant");
+  if (distant != kinds.end() && by_kind[size_t(distant - kinds.begin())][1] == 0) {
+    std::printf("  the distant view got no pose: the mapping walk has nothing beyond %.3g camera "
+                "spacings of its images; a smaller --distant-spacings gives it some\n",
+                copt.distant_separation_spacings);
+  }
   std::printf("  2-fold cross-validated: retrieval label accuracy %.1f%%, pose label accuracy %.1f%%\n",
               100 * rep.retrieval_accuracy, 100 * rep.pose_accuracy);
   const char* names[3] = {"mean (Liang)", "product", "pose only"};
