@@ -18,6 +18,8 @@
 #include "localize/keypoint_cache.h"
 #include "localize/localizer.h"
 #include "features/sift.h"
+#include "localize/database_views.h"
+#include "localize/place_verification.h"
 #include "localize/pose_estimation.h"
 #include "localize/query_features.h"
 #include "localize/refinement.h"
@@ -680,6 +682,120 @@ TEST_F(VpCheckTest, WrongVanishingPointsDoNotReplaceAWellSupportedPose) {
   problem_.yaws = &none;
   EXPECT_EQ(CheckPoseWithVanishingPoints(map_, problem_, VpCheck(), &poses_),
             VpCheckOutcome::kNoVanishingPoints);
+}
+
+// Place verification's probe (place_verification.h) on a ring of 24 cameras
+// whose camera `a` faces a front that the ring repeats opposite, in front of
+// camera `b` and its neighbour: the same points turned 180 degrees about the
+// vertical, with the same descriptors. The query stands beside `a`. The
+// look-alike's two cameras rank first and are the only ones tried, so their
+// poses agree on one place; the probe gives `a`, untried, a pose, and the map
+// around each place decides: `a`'s explains the query's whole view, the
+// look-alike's only the front.
+TEST(PlaceVerification, TheProbeFindsTheTruePlaceBelowALookAlike) {
+  constexpr uint32_t kRing = 24, a = 3, b = 15;  // b = a + kRing / 2: opposite
+  MapData data = MakeSyntheticMap(kRing, 150, 32, /*with_index=*/false, 5);
+  const uint32_t dim = data.descriptor_dim;
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  Pose truth = data.images[a].pose;
+  truth.t = -truth.R * (truth.Centre() + truth.R.transpose() * Eigen::Vector3d(0.03, 0, 0));
+  // The query: camera a's keypoints with depth, seen from the truth; its
+  // front is the middle third of the image.
+  std::vector<Eigen::Vector2d> query_px;
+  std::vector<int8_t> codes;
+  std::vector<uint32_t> db_local, front;  // a's keypoint of each query feature; the front's features
+  const MapImageData& ia = data.images[a];
+  for (uint32_t k = 0; k < ia.keypoints.size(); ++k) {
+    const DbKeypoint& kp = ia.keypoints[k];
+    if (kp.point_id == kNoPoint) continue;
+    const Eigen::Vector3d xc = truth.Transform(data.points[kp.point_id].cast<double>());
+    const Eigen::Vector2d px = kK.Project(xc);
+    if (xc.z() < 0.5 || px.x() < 0 || px.y() < 0 || px.x() > 639 || px.y() > 479) continue;
+    if (px.x() > 213 && px.x() < 426) front.push_back(uint32_t(query_px.size()));
+    query_px.push_back(px);
+    db_local.push_back(k);
+    codes.insert(codes.end(), ia.descriptors.begin() + long(k * dim), ia.descriptors.begin() + long((k + 1) * dim));
+  }
+  ASSERT_GT(front.size(), 30u);
+  ASSERT_GT(query_px.size(), 2 * front.size());
+  // The look-alike front: each front point turned, seen by b and b + 1.
+  std::vector<VerifiedCandidate> cands(3);
+  for (const uint32_t f : front) {
+    const uint32_t p = ia.keypoints[db_local[f]].point_id;
+    const uint32_t copy = uint32_t(data.points.size());
+    data.points.push_back((turn * data.points[p].cast<double>()).cast<float>());
+    for (uint32_t c = 0; c < 2; ++c) {
+      MapImageData& im = data.images[b + c];
+      const Eigen::Vector3d xc = im.pose.Transform(data.points[copy].cast<double>());
+      const Eigen::Vector2d px = kK.Project(xc);
+      if (xc.z() < 0.5 || px.x() < 0 || px.y() < 0 || px.x() > 639 || px.y() > 479) continue;
+      DbKeypoint k = ia.keypoints[db_local[f]];
+      k.x = float(px.x());
+      k.y = float(px.y());
+      k.depth = float(xc.z());
+      k.point_id = copy;
+      cands[c].matches.push_back({f, uint32_t(im.keypoints.size())});
+      im.keypoints.push_back(k);
+      im.descriptors.insert(im.descriptors.end(), codes.begin() + long(f * dim), codes.begin() + long((f + 1) * dim));
+    }
+  }
+  for (uint32_t f = 0; f < query_px.size(); ++f) cands[2].matches.push_back({f, db_local[f]});
+  for (uint32_t c = 0; c < 3; ++c) {
+    cands[c].report.image = c < 2 ? b + c : a;
+    cands[c].report.verified = cands[c].report.votes = uint32_t(cands[c].matches.size());
+  }
+  ASSERT_GE(cands[1].matches.size(), 20u);
+  const std::vector<uint8_t> bytes = SerializeMap(data);
+  MapView map;
+  ASSERT_TRUE(MapView::Open(bytes.data(), bytes.size(), &map).ok());
+  KeypointCache cache(&map);
+  const std::vector<DatabaseView> views = DatabaseViews(map);
+  const double spacing = (views[0].centre - views[1].centre).norm();
+  PoseProblem problem;
+  problem.K = kK;
+  problem.requested = problem.first_choice = Solver::kPnp;
+  PlaceQuery pq;
+  pq.features.work_px = &query_px;
+  pq.features.codes = codes.data();
+  pq.features.K = kK;
+  pq.features.width = 640;
+  pq.features.height = 480;
+  pq.threshold_px = 4;
+  const Pose look_alike_pose = [&] {  // where the front puts the query at b
+    Pose p = truth;
+    p.R = truth.R * turn.transpose();
+    return p;
+  }();
+
+  for (const uint32_t probe : {0u, 2u}) {
+    std::vector<VerifiedCandidate> cs = cands;
+    CandidateCorrespondences cc(map, cs, query_px, &cache, views, spacing, CandidateGroupOptions());
+    CandidatesPose poses;
+    ASSERT_TRUE(EstimatePoseOverCandidates(map, problem, 2, &cc, &cs, &poses).ok());
+    ASSERT_TRUE(poses.solved);
+    ASSERT_EQ(poses.tried.size(), 2u);  // the look-alike's two cameras
+    EXPECT_LT(RotationErrorDeg(poses.best.pose, look_alike_pose), 0.5);
+    EXPECT_GT(PositionError(poses.best.pose, truth), 1.0);
+    PlaceVerificationOptions o;
+    o.probe_untried_places = probe;
+    PlaceVerification out;
+    ASSERT_TRUE(VerifyPlaces(map, pq, problem, spacing, o, {}, views, &cache, cs, &cc, &poses, &out).ok());
+    if (probe == 0) {  // the tried poses agree: nothing to compare
+      EXPECT_FALSE(out.ran);
+      EXPECT_GT(PositionError(poses.best.pose, truth), 1.0);
+      continue;
+    }
+    ASSERT_TRUE(out.ran);
+    ASSERT_EQ(out.places.size(), 2u);
+    EXPECT_FALSE(out.ambiguous);
+    EXPECT_FALSE(poses.ambiguous_place);
+    // The true place explains the view around the front, which only it has.
+    EXPECT_LT(PositionError(out.places[0].pose, truth), 0.01);
+    EXPECT_GT(out.places[0].distinct, out.places[1].distinct);
+    EXPECT_GT(out.places[0].agreement, out.places[1].agreement);
+    EXPECT_LT(PositionError(poses.best.pose, truth), 0.01);
+    EXPECT_LT(RotationErrorDeg(poses.best.pose, truth), 0.1);
+  }
 }
 
 }  // namespace
