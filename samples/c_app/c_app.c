@@ -125,8 +125,9 @@ int main(int argc, char** argv) {
     printf("time: %.1f ms\n", result.times.total_ms);
     rc = 0;
   } else if (status == VLOC_NOT_LOCALISED) {
-    printf("status: %s (best database image %u, confidence %.4f)\n", vloc_status_str(status),
-           result.db_image_index, result.confidence);
+    /* Why: "ambiguous place" asks the user for a view of what differs. */
+    printf("status: %s: %s (best database image %u)\n", vloc_status_str(status),
+           vloc_refusal_str(result.refusal), result.db_image_index);
     rc = 3;
   } else {
     fprintf(stderr, "c_app: %s: %s\n", vloc_status_str(status), vloc_localizer_last_error(localizer));

@@ -148,6 +148,7 @@ class Localiser {
                          ? vloc_map_image_name(map_, r.db_image_index)
                          : nullptr;
     j["db_image"] = db ? Json(db) : Json(nullptr);
+    j["refusal"] = st == VLOC_NOT_LOCALISED ? Json(vloc_refusal_str(r.refusal)) : Json(nullptr);
     j["time_ms"] = Rounded(ms, 2);
     if (job.has_gravity && use_gravity_) {
       j["gravity"] = {job.gravity.v[0], job.gravity.v[1], job.gravity.v[2]};

@@ -18,7 +18,8 @@
 //                      map_only=1            search map N alone
 //   GET /health      the maps and the limits.
 //
-// Answers: 200 with {"status": "ok" | "not localised", pose (qw..qz, tx..tz
+// Answers: 200 with {"status": "ok" | "not localised", "refusal" (why not:
+// vloc_refusal_str, null when ok), pose (qw..qz, tx..tz
 // world to camera, "position" the camera centre), confidence,
 // "confidence_calibrated", "map" {index, path} of the answering map,
 // "intrinsics" (request or exif), "times_ms", ...}; 400 bad or missing parameters, an image that is

@@ -755,6 +755,14 @@ TEST(CApp, LocalisesAVirtualGalleryQueryFromPpmAndPgm) {
     ASSERT_EQ(std::sscanf(r.out.c_str() + i + 10, "%lf %lf %lf", &p.x(), &p.y(), &p.z()), 3);
     EXPECT_LT((p - im.pose.Centre()).norm(), 0.25) << r.out;
   }
+  // A blank frame: not localised (exit 3), and the reason.
+  const std::string blank = (dir / "blank.pgm").string();
+  ASSERT_TRUE(cv::imwrite(blank, cv::Mat(gray.size(), CV_8UC1, cv::Scalar(128))));
+  const test::ProcessResult r = test::RunProcess({kBin + "/c_app", kGalleryMap, blank, Fmt(im.camera.fx()),
+                                                  Fmt(im.camera.fy()), Fmt(im.camera.cx()),
+                                                  Fmt(im.camera.cy())}, 300);
+  EXPECT_EQ(r.exit_code, 3) << r.out << r.err;
+  EXPECT_NE(r.out.find("status: not localised: no pose"), std::string::npos) << r.out;
   fs::remove_all(dir);
 }
 
