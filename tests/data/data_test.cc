@@ -49,6 +49,19 @@ bool Exists(const std::string& p) {
 std::string DatasetDir(const std::string& d) { return std::string(VLOC_DATASETS_DIR) + "/" + d; }
 std::string MapPath(const std::string& d) { return std::string(VLOC_TEST_MAPS_DIR) + "/" + d + ".vloc"; }
 
+// Dataset d's test map, memory-mapped and opened in place (C++ tests; the C
+// API's are MapHandle). Fatal failures inside: call it through
+// ASSERT_NO_FATAL_FAILURE.
+struct TestMapView {
+  MappedFile file;
+  MapView view;
+};
+void OpenTestMapView(const std::string& d, TestMapView* m) {
+  ASSERT_TRUE(m->file.Open(MapPath(d)).ok()) << MapPath(d);
+  const Status st = MapView::Open(m->file.data(), m->file.size(), &m->view);
+  ASSERT_TRUE(st.ok()) << MapPath(d) << ": " << st.message;
+}
+
 #define REQUIRE_DATASET(d)                                                               \
   do {                                                                                   \
     if (!Exists(DatasetDir(d))) GTEST_SKIP() << DatasetDir(d) << " is absent";           \
@@ -67,11 +80,9 @@ class MapOfDataset : public ::testing::TestWithParam<const char*> {};
 TEST_P(MapOfDataset, EveryPointReprojectsIntoItsImagesWithinTwoPixels) {
   const std::string d = GetParam();
   REQUIRE_DATASET(d);
-  MappedFile file;
-  ASSERT_TRUE(file.Open(MapPath(d)).ok());
-  MapView map;
-  const Status st = MapView::Open(file.data(), file.size(), &map);
-  ASSERT_TRUE(st.ok()) << st.message;
+  TestMapView opened;
+  ASSERT_NO_FATAL_FAILURE(OpenTestMapView(d, &opened));
+  const MapView& map = opened.view;
   // Ground truth is the dataset's own poses and intrinsics, read independently.
   ImageDataset ds;
   ASSERT_TRUE(ReadKapture(DatasetDir(d) + "/mapping", true, &ds).ok());
@@ -363,10 +374,9 @@ TEST(Confidence, CalibratedMapKeepsRightAnswersAndRefusesForeignQueries) {
 // less of the map than the held-out view's, and its label follows its error.
 TEST(Confidence, CalibrationsDistantViewHidesTheNearbyCameras) {
   REQUIRE_DATASET("fox");
-  MappedFile file;
-  MapView map;
-  ASSERT_TRUE(file.Open(MapPath("fox")).ok());
-  ASSERT_TRUE(MapView::Open(file.data(), file.size(), &map).ok());
+  TestMapView opened;
+  ASSERT_NO_FATAL_FAILURE(OpenTestMapView("fox", &opened));
+  const MapView& map = opened.view;
   ImageDataset mapping;
   ASSERT_TRUE(ReadKapture(DatasetDir("fox") + "/mapping", true, &mapping).ok());
   CalibrationOptions opt;
@@ -455,10 +465,9 @@ TEST(Localize, FourThreadsGiveTheSameResultsAsOne) {
 TEST(Localize, WarmUpChangesNoResult) {
   for (const char* d : {"virtual-gallery", "strecha-entry-P10"}) {
     if (!Exists(DatasetDir(d))) GTEST_SKIP() << DatasetDir(d) << " is absent";
-    MappedFile file;
-    MapView view;
-    ASSERT_TRUE(file.Open(MapPath(d)).ok());
-    ASSERT_TRUE(MapView::Open(file.data(), file.size(), &view).ok());
+    TestMapView opened;
+    ASSERT_NO_FATAL_FAILURE(OpenTestMapView(d, &opened));
+    const MapView& view = opened.view;
     const Queries q = LoadQueries(d);
     Localizer cold(&view, LocalizerOptions());
     Localizer warm(&view, LocalizerOptions());
@@ -492,10 +501,9 @@ TEST(Localize, WarmUpChangesNoResult) {
 TEST(Localize, SecondLookRunsOnWeakPosesOnlyUnderAModelCalibratedWithIt) {
   const char* d = "strecha-castle-P19";
   REQUIRE_DATASET(d);
-  MappedFile file;
-  MapView view;
-  ASSERT_TRUE(file.Open(MapPath(d)).ok());
-  ASSERT_TRUE(MapView::Open(file.data(), file.size(), &view).ok());
+  TestMapView opened;
+  ASSERT_NO_FATAL_FAILURE(OpenTestMapView(d, &opened));
+  const MapView& view = opened.view;
   ASSERT_EQ(view.confidence_model().feature_set, kConfidenceFeatureSet);
   const Queries q = LoadQueries(d);
   LocalizerOptions off_options;
@@ -544,10 +552,9 @@ TEST(Localize, SecondLookRunsOnWeakPosesOnlyUnderAModelCalibratedWithIt) {
 TEST(Localize, ARefusalSaysWhy) {
   const char* d = "strecha-castle-P19";
   REQUIRE_DATASET(d);
-  MappedFile file;
-  MapView view;
-  ASSERT_TRUE(file.Open(MapPath(d)).ok());
-  ASSERT_TRUE(MapView::Open(file.data(), file.size(), &view).ok());
+  TestMapView opened;
+  ASSERT_NO_FATAL_FAILURE(OpenTestMapView(d, &opened));
+  const MapView& view = opened.view;
   ASSERT_FALSE(view.confidence_model().empty());
   const Queries q = LoadQueries(d);
   LocalizerOptions strict;

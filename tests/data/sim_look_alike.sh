@@ -11,6 +11,8 @@
 # look-alike's, place verification never ran) until the probe of untried
 # candidates at other places (place_verification.h), then 0 and 33/40. The
 # issue's goal, no confident wrong place and 95% within, is not reached yet.
+# Each seed must also refuse at least one query as an ambiguous place
+# (vloc_result.refusal through --jsonl): 6 and 5 of them when it was added.
 # Usage: sim_look_alike.sh BIN_DIR WORK_DIR
 set -euo pipefail
 bin=$1 work=$2

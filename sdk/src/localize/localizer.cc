@@ -270,17 +270,22 @@ void Localizer::FillResult(const CandidatesPose& poses, const RetrievalFeatures&
   // The solver that produced the pose: AUTO's P3P fallback uses no gravity.
   result->solver = have_pose ? poses.solver : Solver::kAuto;
   result->used_gravity = have_pose && SolverUsesGravity(poses.solver);
-  // Look-alike places that the query cannot tell apart: no answer.
-  bool localised = have_pose && best.stats.num_inliers >= opt_.min_inliers && !poses.ambiguous_place;
+  // The first reason there is no answer, in the order an app can act on it:
+  // look-alike places the query cannot tell apart come before the inliers.
+  Refusal refusal = !have_pose                                   ? Refusal::kNoPose
+                    : poses.ambiguous_place                      ? Refusal::kAmbiguousPlace
+                    : best.stats.num_inliers < opt_.min_inliers  ? Refusal::kFewInliers
+                                                                 : Refusal::kNone;
   ConfidenceOutput conf;
-  if (localised && calibrated) {
+  if (refusal == Refusal::kNone && calibrated) {
     conf = Evaluate(model_, rf, pf);
-    localised = conf.overall >= model_.threshold;
-  } else if (localised) {
+    if (conf.overall < model_.threshold) refusal = Refusal::kLowConfidence;
+  } else if (refusal == Refusal::kNone) {
     // Uncalibrated map: monotone in the inlier count, 0.5 at twice the minimum.
     const double x = (double(best.stats.num_inliers) - 2.0 * opt_.min_inliers) / (0.5 * opt_.min_inliers);
     conf.overall = 1.0 / (1.0 + std::exp(-x));
   }
+  const bool localised = refusal == Refusal::kNone;
   if (localised) {
     result->pose = best.pose;
     result->mean_reprojection_error_px = best.stats.mean_reprojection_error_px;
@@ -293,17 +298,7 @@ void Localizer::FillResult(const CandidatesPose& poses, const RetrievalFeatures&
     }
   }
   result->status = localised ? StatusCode::kOk : StatusCode::kNotLocalised;
-  if (localised) {
-    result->refusal = Refusal::kNone;
-  } else if (!have_pose) {
-    result->refusal = Refusal::kNoPose;
-  } else if (poses.ambiguous_place) {
-    result->refusal = Refusal::kAmbiguousPlace;
-  } else if (best.stats.num_inliers < opt_.min_inliers) {
-    result->refusal = Refusal::kFewInliers;
-  } else {
-    result->refusal = Refusal::kLowConfidence;
-  }
+  result->refusal = refusal;
 }
 
 GuidedQuery Localizer::GuidedQueryOf(const QueryFeatures& q, double width, double height) {
