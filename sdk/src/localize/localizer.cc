@@ -454,6 +454,14 @@ Status Localizer::LocalizeImpl(const ImageView& image, const Camera& camera,
   // a fallback to global retrieval extracts again at the full ones. A query
   // extracted elsewhere (LocalizeExtracted) only gets this map's codes.
   QueryFeatures q;
+  const auto sift_for = [&](bool for_prior) {
+    SiftOptions sift;
+    sift.max_image_size = for_prior ? opt_.prior_max_image_size : opt_.max_image_size;
+    sift.max_features = for_prior ? opt_.prior_max_features : opt_.max_features;
+    sift.scratch = sift_scratch_.get();
+    sift.impl = SiftImpl(map_->feature_extractor());  // queries as the map was built
+    return sift;
+  };
   const auto extract = [&](bool for_prior) -> Status {
     if (pre != nullptr) {
       Timer t;
@@ -465,11 +473,7 @@ Status Localizer::LocalizeImpl(const ImageView& image, const Camera& camera,
       result->times.extract_ms += t.LapMs();
       return Status::Ok();
     }
-    SiftOptions sift;
-    sift.max_image_size = for_prior ? opt_.prior_max_image_size : opt_.max_image_size;
-    sift.max_features = for_prior ? opt_.prior_max_features : opt_.max_features;
-    sift.scratch = sift_scratch_.get();
-    sift.impl = SiftImpl(map_->feature_extractor());  // queries as the map was built
+    const SiftOptions sift = sift_for(for_prior);
     cv::Mat descriptors;
     const Status es = ExtractQuery(image, camera, sift, &q, &descriptors, result, observer_,
                                    observer_user_);
@@ -506,41 +510,65 @@ Status Localizer::LocalizeImpl(const ImageView& image, const Camera& camera,
                     result, &cands, &total_votes, &poses, &places, &rematch);
     if (!st.ok()) return st;
   }
-  lap.LapMs();
+  // The pose's last checks and the answer, after either path.
+  const auto conclude = [&] {
+    lap.LapMs();
+    // A frame with little to hold on to (its extraction adapted, or its pose
+    // weakly supported): AUTO checks the rotation against the vanishing points
+    // (pose_estimation.h). Normal frames never get here (kWeakSupport).
+    const bool weak = q.extractions > 1 ||
+                      poses.best.stats.num_inliers < kWeakSupport * opt_.min_inliers;
+    bool vp_checked = false;
+    VpCheckOutcome vp_outcome = VpCheckOutcome::kNoVanishingPoints;
+    if (poses.solved && weak && opt_.solver == Solver::kAuto && can_use_gravity && has_building_ &&
+        !SolverUsesVanishingPoints(poses.solver)) {
+      vp_outcome = CheckPoseWithVanishingPoints(*map_, problem, VpCheck(), &poses);
+      vp_checked = true;
+    }
+    result->times.pose_ms += lap.LapMs();
+    StageDone("pose");
 
-  // A frame with little to hold on to (its extraction adapted, or its pose
-  // weakly supported): AUTO checks the rotation against the vanishing points
-  // (pose_estimation.h). Normal frames never get here (kWeakSupport).
-  const bool weak = q.extractions > 1 ||
-                    poses.best.stats.num_inliers < kWeakSupport * opt_.min_inliers;
-  bool vp_checked = false;
-  VpCheckOutcome vp_outcome = VpCheckOutcome::kNoVanishingPoints;
-  if (poses.solved && weak && opt_.solver == Solver::kAuto && can_use_gravity && has_building_ &&
-      !SolverUsesVanishingPoints(poses.solver)) {
-    vp_outcome = CheckPoseWithVanishingPoints(*map_, problem, VpCheck(), &poses);
-    vp_checked = true;
-  }
-  result->times.pose_ms += lap.LapMs();
-  StageDone("pose");
+    // The confidence features feed the map's calibrated model and the
+    // details; an uncalibrated map asked for no details needs neither. The
+    // model was trained on the global path's evidence, so the prior path does
+    // not use it.
+    RetrievalFeatures rf;
+    PoseFeatures pf;
+    const bool use_model = !model_.empty() && !on_prior;
+    if (use_model || details != nullptr) {
+      rf = ComputeRetrievalFeatures(*map_, cands, total_votes, camera_spacing_);
+      pf = PoseEvidenceOf(poses, q, image, can_use_gravity, g_cam);
+    }
+    if (details) {
+      FillDetails(cands, total_votes, q, poses, rf, pf, details);
+      details->rematch = rematch;
+      details->vp_checked = vp_checked;
+      details->vp_check = vp_outcome;
+    }
+    FillResult(poses, rf, pf, use_model, result);
+    StageDone("confidence");
+  };
+  conclude();
 
-  // The confidence features feed the map's calibrated model and the details;
-  // an uncalibrated map asked for no details needs neither. The model was
-  // trained on the global path's evidence, so the prior path does not use it.
-  RetrievalFeatures rf;
-  PoseFeatures pf;
-  const bool use_model = !model_.empty() && !on_prior;
-  if (use_model || details != nullptr) {
-    rf = ComputeRetrievalFeatures(*map_, cands, total_votes, camera_spacing_);
-    pf = PoseEvidenceOf(poses, q, image, can_use_gravity, g_cam);
+  // Refused on the global path: once more, with an oblique view's features
+  // added (query_features.h), squashed along the world's vertical in the
+  // image (the image's rows unless gravity says the camera is on its side).
+  if (result->refusal != Refusal::kNone && !on_prior && pre == nullptr && opt_.oblique_retry) {
+    const TiltAxis axis = std::abs(g_cam.x()) > std::abs(g_cam.y()) ? TiltAxis::kColumns
+                                                                      : TiltAxis::kRows;
+    st = AppendTiltedFeatures(image, camera, sift_for(false), axis, *map_, &q, result);
+    if (!st.ok()) return st;
+    cands.clear();
+    total_votes = 0;
+    poses = CandidatesPose();
+    places = PlaceVerification();
+    rematch = RematchStats();
+    st = GlobalPath(q, problem, double(image.width) * q.scale, double(image.height) * q.scale,
+                    result, &cands, &total_votes, &poses, &places, &rematch);
+    if (!st.ok()) return st;
+    conclude();
+    result->retried = true;
   }
-  if (details) {
-    FillDetails(cands, total_votes, q, poses, rf, pf, details);
-    details->rematch = rematch;
-    details->vp_checked = vp_checked;
-    details->vp_check = vp_outcome;
-  }
-  FillResult(poses, rf, pf, use_model, result);
-  StageDone("confidence");
   result->times.total_ms = total.ElapsedMs();
   return Status::Ok();
 }

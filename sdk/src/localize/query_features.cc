@@ -1,8 +1,10 @@
 #include "localize/query_features.h"
 
 #include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <utility>
 
 #include "common/timer.h"
@@ -57,10 +59,19 @@ void ExtractQueryKeypoints(cv::Mat* gray, const Camera& camera, const SiftOption
   }
   out->contrast_threshold = as_given.contrast_threshold;
   working.release();
-  const size_t nq = sf.keypoints.size();
+  out->original_px.clear();
+  out->work_px.clear();
+  out->angle_deg.clear();
+  AppendWorkingKeypoints(sf.keypoints, s, camera, out);
+  *descriptors = std::move(sf.descriptors);
+}
+
+void AppendWorkingKeypoints(const std::vector<cv::KeyPoint>& keypoints, double s,
+                            const Camera& camera, QueryFeatures* out) {
+  const size_t nq = keypoints.size();
   std::vector<cv::Point2f> q_px(nq);
-  for (size_t i = 0; i < nq; ++i) q_px[i] = WorkingToOriginal(sf.keypoints[i].pt, s);
-  out->original_px = q_px;
+  for (size_t i = 0; i < nq; ++i) q_px[i] = WorkingToOriginal(keypoints[i].pt, s);
+  out->original_px.insert(out->original_px.end(), q_px.begin(), q_px.end());
   if (camera.has_distortion && nq > 0) {
     const cv::Matx33d K(camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1);
     const cv::Vec4d dist(camera.k1, camera.k2, camera.p1, camera.p2);
@@ -69,16 +80,12 @@ void ExtractQueryKeypoints(cv::Mat* gray, const Camera& camera, const SiftOption
     q_px = und;
   }
   out->scale = s;
-  out->work_px.resize(nq);
-  out->angle_deg.resize(nq);
   for (size_t i = 0; i < nq; ++i) {
-    out->work_px[i] = (Eigen::Vector2d(q_px[i].x, q_px[i].y).array() + 0.5) * s - 0.5;
-    out->angle_deg[i] = sf.keypoints[i].angle;
+    out->work_px.push_back((Eigen::Vector2d(q_px[i].x, q_px[i].y).array() + 0.5) * s - 0.5);
+    out->angle_deg.push_back(keypoints[i].angle);
   }
   out->K = Camera{camera.fx * s, camera.fy * s, (camera.cx + 0.5) * s - 0.5,
                     (camera.cy + 0.5) * s - 0.5};
-  out->codes.clear();
-  *descriptors = std::move(sf.descriptors);
 }
 
 Status ExtractQuery(const ImageView& image, const Camera& camera, const SiftOptions& sift,
@@ -98,6 +105,42 @@ Status ExtractQuery(const ImageView& image, const Camera& camera, const SiftOpti
   result->extractions += out->extractions;
   result->times.extract_ms += t.LapMs();
   if (stage != nullptr) stage(stage_user, "extract");
+  return Status::Ok();
+}
+
+Status AppendTiltedFeatures(const ImageView& image, const Camera& camera, const SiftOptions& sift,
+                            TiltAxis axis, const MapView& map, QueryFeatures* q,
+                            LocalizeResult* result) {
+  Timer t;
+  cv::Mat gray, working, tilted;
+  const Status cs = ImageToGray(image, &gray);
+  if (!cs.ok()) return {StatusCode::kInvalidArgument, cs.message};
+  const double s = ResizeToWorking(gray, sift.max_image_size, &working);
+  gray.release();
+  const bool rows = axis == TiltAxis::kRows;
+  const cv::Size size(rows ? working.cols : int(std::lround(working.cols * kTilt)),
+                      rows ? int(std::lround(working.rows * kTilt)) : working.rows);
+  cv::resize(working, tilted, size, 0, 0, cv::INTER_AREA);  // area: the squash is anti-aliased
+  const double tx = double(size.width) / working.cols, ty = double(size.height) / working.rows;
+  working.release();
+  SiftOptions o = sift;
+  o.max_image_size = 0;
+  o.max_features = std::max<uint32_t>(1, sift.max_features / 2);
+  o.contrast_threshold = q->contrast_threshold;  // as low as the frame needed
+  SiftFeatures sf;
+  ExtractSift(tilted, o, &sf);
+  for (cv::KeyPoint& k : sf.keypoints) {  // back to working pixels
+    k.pt.x = float((k.pt.x + 0.5) / tx - 0.5);
+    k.pt.y = float((k.pt.y + 0.5) / ty - 0.5);
+  }
+  const size_t before = q->size(), n = sf.keypoints.size();
+  AppendWorkingKeypoints(sf.keypoints, s, camera, q);
+  const size_t dim = map.descriptor_dim();
+  q->codes.resize((before + n) * dim, 0);
+  if (n > 0) EncodeDescriptors(map.codec(), sf.descriptors.ptr<float>(0), n, &q->codes[before * dim]);
+  result->num_features = uint32_t(q->size());
+  result->extractions += 1;
+  result->times.extract_ms += t.LapMs();
   return Status::Ok();
 }
 

@@ -85,6 +85,40 @@ Status ExtractQuery(const ImageView& image, const Camera& camera, const SiftOpti
                     void (*stage)(void* user, const char* name) = nullptr,
                     void* stage_user = nullptr);
 
+// Appends keypoints found in the working image (working pixels, as SIFT
+// returns them at scale 1) to `out`: original pixels, undistorted working
+// pixels and orientations; sets out->scale (`s`) and out->K.
+void AppendWorkingKeypoints(const std::vector<cv::KeyPoint>& keypoints, double s,
+                            const Camera& camera, QueryFeatures* out);
+
+// The query seen from an oblique camera, for a query that found no answer
+// (LocalizerOptions::oblique_retry). A wall or shop front seen at a grazing
+// angle from a corridor is foreshortened across the image, and SIFT matches
+// it poorly to the mapping cameras that faced it; ASIFT (Morel and Yu, SIAM
+// J. Imaging Sciences, 2009) simulates the views such a camera would see by
+// squashing the image along one direction. This is ASIFT's first tilt,
+// 1/sqrt(2) (a view 45 degrees more oblique), along the world's vertical in
+// the image (`axis`), which undoes part of the foreshortening of the walls on
+// both sides at once.
+//
+// Measured on the generated malls (issue 12 part 3, issue 13 part 3) as a
+// retry of the refused queries: tilts 0.4, 0.5, 0.6 and 0.71 all added
+// answers; 0.71 the most, with none wrong; two tilts (0.71 and 0.5) added a
+// wrong place with confidence over 0.5 on a look-alike mall; at 0.5,
+// max_features or half of it for the tilted view gave the same answers.
+constexpr double kTilt = 0.70710678118654752;
+enum class TiltAxis { kRows, kColumns };  // squash the image's height, or its width
+
+// Extracts features of `image` squashed by kTilt along `axis`, at the working
+// size of `sift` and the contrast threshold `q` was extracted at, with half of
+// sift.max_features, and appends them to `q` (keypoints mapped back to the
+// unsquashed image, codes in `map`'s space). Adds to result->num_features,
+// extractions and extract_ms. A pixel buffer that does not convert is
+// kInvalidArgument.
+Status AppendTiltedFeatures(const ImageView& image, const Camera& camera, const SiftOptions& sift,
+                            TiltAxis axis, const MapView& map, QueryFeatures* q,
+                            LocalizeResult* result);
+
 }  // namespace vloc
 
 #endif  // VLOC_LOCALIZE_QUERY_FEATURES_H_

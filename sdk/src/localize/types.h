@@ -68,6 +68,13 @@ struct LocalizerOptions {
   // 45 degrees of it (localize/correspondences.h, CandidateGroupOptions).
   // 0: each candidate alone.
   double candidate_group_spacings = kCandidateGroupSpacings;
+  // A global-path query that is not localised is tried once more with the
+  // features of an oblique view of it added (AppendTiltedFeatures): the cost
+  // of a second try falls on refused queries only. A frame the prior path
+  // answers needs none (its fallback to global retrieval retries like any
+  // query); a query extracted for several maps (LocalizeExtracted) does not
+  // retry.
+  bool oblique_retry = true;
 };
 
 enum class GravityKind : uint32_t {
@@ -146,6 +153,9 @@ struct LocalizeResult {
   // hint (db_image_index is UINT32_MAX too).
   uint32_t map_index = 0;
   Refusal refusal = Refusal::kNone;  // why not kOk, once localisation ran
+  // The answer is the oblique retry's (LocalizerOptions::oblique_retry): the
+  // first try was refused. Its counts and times include both tries.
+  bool retried = false;
 };
 
 }  // namespace vloc
