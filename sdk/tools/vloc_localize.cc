@@ -220,6 +220,7 @@ nlohmann::ordered_json ResultJson(const std::string& name, vloc_status status, c
       {"features", r.num_features},
       {"contrast_threshold", round(r.contrast_threshold, 1e6)},
       {"extractions", r.extractions},
+      {"retried", r.retried != 0},
       {"verified", r.num_verified},
       {"matches", r.num_matches},
       {"inliers", r.num_inliers},
@@ -253,6 +254,7 @@ struct LocalizeArgs {
   uint32_t max_image_size = 0, max_features = 0, rematch_below = 0;
   unsigned threads = 1;
   bool no_gravity = false, quiet = false;
+  bool no_oblique_retry = false;
   bool sequence = false;
   std::string odometry;
   double timestamp_scale = 1e-6;
@@ -292,6 +294,9 @@ void AddOptions(CLI::App* app, LocalizeArgs* a, const vloc_localizer_options& de
                         "it matched into the query and the pose refined on it; 0 never, "
                         "4294967295 every pose (lower median error, 1 to 2 ms more per query). "
                         "A map calibrated before 0.7 skips it until vloc-map calibrate");
+  app->add_flag("--no-oblique-retry", a->no_oblique_retry,
+               "Do not try a refused query again with an oblique view's features (the retry "
+               "costs about one more query's time, on refused queries only)");
   tools::AddCountOption(app, "--threads", &a->threads, 1, 256,
                         "Queries in parallel, one localizer each");
   app->add_option("--overlay", a->overlay,
@@ -460,6 +465,7 @@ int Run(const LocalizeArgs& args) {
   opt.max_image_size = args.max_image_size;
   opt.max_features = args.max_features;
   opt.rematch_below_inliers = args.rematch_below;
+  opt.oblique_retry = args.no_oblique_retry ? 0 : 1;
   opt.solver = args.solver;
   const unsigned threads = args.threads;
   const bool quiet = args.quiet;
@@ -569,6 +575,7 @@ int Run(const LocalizeArgs& args) {
   size_t ok = 0, errors = 0;
   std::vector<size_t> answered_by(num_maps, 0);
   std::map<std::string, size_t> refusals;  // not localised, by reason
+  size_t retried = 0, retried_ok = 0;       // the oblique retry ran / then localised
   std::vector<double> totals;
   for (size_t i = 0; i < n; ++i) {
     const Outcome& o = out[i];
@@ -585,6 +592,10 @@ int Run(const LocalizeArgs& args) {
                    o.error.c_str(), vloc_status_str(o.status));
     }
     if (o.status == VLOC_OK || o.status == VLOC_NOT_LOCALISED) totals.push_back(r.times.total_ms);
+    if ((o.status == VLOC_OK || o.status == VLOC_NOT_LOCALISED) && r.retried) {
+      ++retried;
+      if (o.status == VLOC_OK) ++retried_ok;
+    }
     if (outputs.has_jsonl()) {
       nlohmann::ordered_json line =
           ResultJson(ds.images[i].name, o.status, r, o.decode_ms, set, o.photo);
@@ -607,6 +618,10 @@ int Run(const LocalizeArgs& args) {
         why += (why.empty() ? "" : ", ") + reason + " " + std::to_string(count);
       }
       std::printf("  not localised: %s\n", why.c_str());
+    }
+    if (retried > 0) {
+      std::printf("  oblique retry: %zu refused at the first try, %zu of them localised by it\n",
+                  retried, retried_ok);
     }
     for (size_t m = 0; num_maps > 1 && m < num_maps; ++m) {
       std::printf("  map %zu (%s): %zu localised\n", m, set.paths[m].c_str(), answered_by[m]);

@@ -332,6 +332,12 @@ static void options_cases(const vloc_map* map) {
   bad.solver = (vloc_solver)-1;
   st = vloc_localizer_create(map, &bad, &loc, msg, sizeof(msg));
   record("vloc_localizer_create", C_ENUM, "solver -1", st, BIT(VLOC_ERROR_INVALID_ARGUMENT), msg);
+  bad = o;
+  bad.oblique_retry = 2;
+  st = vloc_localizer_create(map, &bad, &loc, msg, sizeof(msg));
+  record("vloc_localizer_create", C_ENUM, "oblique_retry 2", st, BIT(VLOC_ERROR_INVALID_ARGUMENT),
+         msg);
+  CHECK(strstr(msg, "oblique_retry") != NULL, "oblique_retry 2: the message names it");
   memset(msg, CANARY, sizeof(msg));
   bad.solver = (vloc_solver)77;
   st = vloc_localizer_create(map, &bad, &loc, msg, 0);

@@ -67,9 +67,11 @@ static int untouched(const unsigned char* p, size_t n) {
 static void check_options_default(void) {
   const uint32_t first_release =
       (uint32_t)(offsetof(vloc_localizer_options, random_seed) + sizeof(uint64_t));
-  /* 0.3 to 0.6 ended at prior_max_features. */
+  /* 0.3 to 0.6 ended at prior_max_features, 0.7 and 0.8 at rematch_below_inliers. */
   const uint32_t before_rematch = (uint32_t)offsetof(vloc_localizer_options, rematch_below_inliers);
-  const uint32_t sizes[] = {0, first_release, before_rematch, (uint32_t)sizeof(vloc_localizer_options),
+  const uint32_t before_retry = (uint32_t)offsetof(vloc_localizer_options, oblique_retry);
+  const uint32_t sizes[] = {0, first_release, before_rematch, before_retry,
+                            (uint32_t)sizeof(vloc_localizer_options),
                             (uint32_t)sizeof(options_next), 3, 0xFFFFFFFFu};
   vloc_localizer_options plain;
   options_next o;
@@ -78,6 +80,7 @@ static void check_options_default(void) {
   vloc_localizer_options_default(&plain);
   CHECK(plain.struct_size == sizeof(plain));
   CHECK(plain.min_inliers >= 4 && plain.max_features > 0 && plain.reprojection_error_px > 0);
+  CHECK(plain.oblique_retry == 1); /* appended in 0.9, on by default */
   for (i = 0; i < sizeof(sizes) / sizeof(sizes[0]); ++i) {
     const uint32_t expect = sizes[i] >= first_release && sizes[i] <= sizeof(vloc_localizer_options)
                                 ? sizes[i]
@@ -245,6 +248,7 @@ int main(int argc, char** argv) {
   CHECK(untouched(r_new.tail, PAD));
   CHECK(r_new.s.solver != VLOC_SOLVER_AUTO);
   CHECK(r_new.s.refusal == VLOC_REFUSAL_NONE); /* appended in 0.8 */
+  CHECK(r_new.s.retried == 0); /* appended in 0.9: localised at the first try */
   CHECK(strcmp(vloc_refusal_str(VLOC_REFUSAL_LOW_CONFIDENCE), "low confidence") == 0);
   /* How the features were extracted (appended after solver): at least one
    * run, at a threshold no higher than the default. */

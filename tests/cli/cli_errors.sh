@@ -244,6 +244,43 @@ assert all(b["inliers"] >= a["inliers"] for a, b in zip(off, on) if a["solver"] 
 assert sum(b["inliers"] for b in on) > sum(a["inliers"] for a in off)
 ' "$tmp/d12r0.jsonl" "$tmp/d12r4294967295.jsonl"
 check localize-out-dev-stdout test -s "$tmp/stdout.txt"
+# The oblique retry runs only on queries the first try refused: off, those
+# are the refused ones, and every other answer is the same. One query is
+# made a blank grey frame (a PGM under its name: images are read by their
+# content), which every try refuses.
+cp -r "$q" "$tmp/qblank"
+python3 - "$tmp/qblank" <<'PY'
+import os, sys
+d = sys.argv[1]
+rows = [[x.strip() for x in l.split(",")] for l in open(os.path.join(d, "sensors", "records_camera.txt"))
+        if l.strip() and not l.startswith("#")]
+cams = {f[0]: f for f in ([x.strip() for x in l.split(",")]
+                          for l in open(os.path.join(d, "sensors", "sensors.txt"))
+                          if l.strip() and not l.startswith("#"))}
+w, h = int(cams[rows[0][1]][4]), int(cams[rows[0][1]][5])
+with open(os.path.join(d, "sensors", "records_data", rows[0][2]), "wb") as f:
+    f.write(b"P5 %d %d 255\n" % (w, h) + bytes([128]) * (w * h))
+PY
+for retry in on off; do
+  flag=(); [ "$retry" = off ] && flag=(--no-oblique-retry)
+  "$bin/vloc-localize" --map "$tmp/mall.vloc" --kapture "$tmp/qblank" --out "$tmp/p12o$retry.txt" \
+    --jsonl "$tmp/d12o$retry.jsonl" "${flag[@]}" --quiet
+done
+check localize-oblique-retry-only-on-refused python3 -c '
+import json, sys
+on = [json.loads(l) for l in open(sys.argv[1])]
+off = [json.loads(l) for l in open(sys.argv[2])]
+assert len(on) == len(off) > 0 and not any(b["retried"] for b in off)
+for a, b in zip(on, off):
+    assert a["image"] == b["image"]
+    if a["retried"]:
+        assert b["status"] == "not localised", a["image"]
+    else:
+        assert b["status"] == a["status"] and b["inliers"] == a["inliers"], a["image"]
+        assert b["status"] != "not localised", a["image"]
+assert any(a["retried"] and a["status"] == "not localised" for a in on)  # the blank frame
+print(sum(a["retried"] for a in on), "of", len(on), "retried")
+' "$tmp/d12oon.jsonl" "$tmp/d12ooff.jsonl"
 # One image whose PNG header claims 60000x60000, one whose name is not UTF-8:
 # the first is that query's error line, the others are localised and written,
 # and every --jsonl line is valid UTF-8 JSON.

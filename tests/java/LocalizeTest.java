@@ -167,10 +167,18 @@ public final class LocalizeTest {
       Result g = loc.localize(new Image(grey, PixelFormat.GRAY8, w, h, stride), camera, null);
       System.out.printf("query %s grey, stride %d, no gravity: %.1f cm%n", ts, stride, distance(g.getPosition(), cgt) * 100);
       check(g.isLocalised() && distance(g.getPosition(), cgt) < 0.25, "the grey, strided query without gravity");
-      check(g.getRefusal() == Refusal.NONE, "a localised query has no refusal");
+      check(g.getRefusal() == Refusal.NONE && !g.isRetried(), "a localised query has no refusal");
       Result blank = loc.localize(new Image(ByteBuffer.allocateDirect(w * h), PixelFormat.GRAY8, w, h), camera, null);
       check(!blank.isLocalised() && blank.getRefusal() == Refusal.NO_POSE,
           "a black frame is not localised, for want of a pose: " + blank.getRefusal());
+      check(blank.isRetried(), "a refused frame was tried again with the oblique view");
+      Localizer.Options once = new Localizer.Options();
+      check(once.obliqueRetry, "the oblique retry is on by default");
+      once.obliqueRetry = false;
+      try (Localizer noRetry = new Localizer(map, once)) {
+        Result b2 = noRetry.localize(new Image(ByteBuffer.allocateDirect(w * h), PixelFormat.GRAY8, w, h), camera, null);
+        check(!b2.isLocalised() && !b2.isRetried(), "with the retry off, a refused frame is not tried again");
+      }
 
       // Bad input: exceptions with messages, and the localizer still works after them.
       expect(IllegalArgumentException.class, null, "a heap ByteBuffer",

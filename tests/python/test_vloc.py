@@ -177,11 +177,15 @@ def test_bad_input_raises_with_the_message(gallery):
     assert e.value.status == vloc.Status.INVALID_ARGUMENT and "max_features" in str(e.value)
     # The localizer is still usable after each refusal.
     r = loc.localize(grey, K)
-    assert r.ok and r.refusal is None
-    # A blank frame has no pose, and says so.
+    assert r.ok and r.refusal is None and not r.retried
+    # A blank frame has no pose, and says so. It was refused at the first
+    # try, so the oblique retry ran (one more extraction), unless turned off.
     blank = loc.localize(np.full_like(grey, 128), K)
     assert not blank.ok and blank.status == vloc.Status.NOT_LOCALISED
     assert blank.refusal == "no pose" and "no pose" in repr(blank)
+    assert blank.retried and blank.extractions >= 2
+    once = vloc.Localizer(gallery, oblique_retry=False).localize(np.full_like(grey, 128), K)
+    assert not once.ok and not once.retried and once.extractions == blank.extractions - 1
 
 
 def test_bad_map_files_raise_with_the_status(tmp_path):

@@ -319,6 +319,7 @@ vloc_localizer_options ToOptions(const py::kwargs& kw) {
     else if (k == "prior_max_image_size") o.prior_max_image_size = u32(v, "prior_max_image_size");
     else if (k == "prior_max_features") o.prior_max_features = u32(v, "prior_max_features");
     else if (k == "rematch_below_inliers") o.rematch_below_inliers = u32(v, "rematch_below_inliers");
+    else if (k == "oblique_retry") o.oblique_retry = py::cast<bool>(v) ? 1u : 0u;
     else
       throw py::type_error("unknown option '" + k + "'; see help(vloc.Localizer) for the list");
   }
@@ -551,6 +552,9 @@ PYBIND11_MODULE(vloc, m) {
           },
           "why there is no pose ('no pose', 'few inliers', 'ambiguous place', 'low confidence'); "
           "None when localised")
+      .def_property_readonly(
+          "retried", [](const Result& r) { return r.c.retried != 0; },
+          "the answer comes from the oblique retry (the first try was refused)")
       .def_property_readonly("times", &Result::times, "milliseconds per stage")
       .def("__repr__", [](const Result& r) {
         if (!r.ok()) return std::string("<vloc.Result not localised: ") + vloc_refusal_str(r.c.refusal) + ">";
@@ -576,7 +580,8 @@ PYBIND11_MODULE(vloc, m) {
                         "vloc_localizer_options fields: max_image_size, max_features, "
                         "num_candidates, num_pose_candidates, kd_max_checks, min_inliers, "
                         "reprojection_error_px, solver, ransac_max_iterations, random_seed, "
-                        "prior_max_image_size, prior_max_features, rematch_below_inliers.")
+                        "prior_max_image_size, prior_max_features, rematch_below_inliers, "
+                        "oblique_retry (bool).")
       .def(py::init<std::shared_ptr<Map>, const py::kwargs&>(), py::arg("map"))
       .def("localize", &Localizer::Localize, localize_doc, py::arg("image"), py::arg("K"),
            py::arg("gravity") = py::none(), py::arg("distortion") = py::none(),

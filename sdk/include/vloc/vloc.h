@@ -57,7 +57,7 @@ extern "C" {
 
 /* The one place the version is defined; CMake reads these three lines. */
 #define VLOC_VERSION_MAJOR 0
-#define VLOC_VERSION_MINOR 8
+#define VLOC_VERSION_MINOR 9
 #define VLOC_VERSION_PATCH 0
 #define VLOC_VERSION_NUMBER \
   (VLOC_VERSION_MAJOR * 10000 + VLOC_VERSION_MINOR * 100 + VLOC_VERSION_PATCH)
@@ -266,6 +266,13 @@ typedef struct vloc_localizer_options {
    * 2 ms more per query). A map calibrated before 0.7 (confidence feature set
    * 1 or 2) skips it until `vloc-map calibrate` is run on it. */
   uint32_t rematch_below_inliers;
+  /* Appended in 0.9: a query that is not localised is tried once more, with
+   * the features of an oblique view of it added (the image squashed by
+   * 1/sqrt(2) along the world's vertical, ASIFT's first tilt): walls and shop
+   * fronts seen at a grazing angle match the mapping images that faced them.
+   * Only refused queries pay for it (about one more query's time); 1 (the
+   * default) on, 0 off. A localizer on several maps does not retry. */
+  uint32_t oblique_retry;
 } vloc_localizer_options;
 
 /* Fills `options` with the defaults and sets struct_size to the number of bytes
@@ -375,6 +382,10 @@ typedef struct vloc_result {
    * when status is VLOC_OK). On several maps, the reason of the map that gave
    * the best answer. */
   uint32_t refusal;
+  /* Appended in 0.9: 1 when the answer comes from the oblique retry
+   * (vloc_localizer_options.oblique_retry): the first try was refused. The
+   * counts are the retry's, the times both tries'. */
+  uint32_t retried;
 } vloc_result;
 
 /* Why a query was not localised (vloc_result.refusal), so that an app can act:

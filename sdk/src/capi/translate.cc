@@ -105,6 +105,11 @@ Status ToLocalizerOptions(const vloc_localizer_options& c, LocalizerOptions* out
                                               " is not a vloc_solver value (0 to " +
                                               std::to_string(kNumSolvers - 1) + ")"};
   }
+  if (o.oblique_retry > 1) {
+    return {StatusCode::kInvalidArgument, "options.oblique_retry is " +
+                                              std::to_string(o.oblique_retry) +
+                                              "; it is 0 (off) or 1 (on)"};
+  }
   LocalizerOptions r;
   r.max_image_size = o.max_image_size;
   r.max_features = o.max_features;
@@ -119,6 +124,7 @@ Status ToLocalizerOptions(const vloc_localizer_options& c, LocalizerOptions* out
   r.prior_max_image_size = o.prior_max_image_size;
   r.prior_max_features = o.prior_max_features;
   r.rematch_below_inliers = o.rematch_below_inliers;
+  r.oblique_retry = o.oblique_retry != 0;
   *out = r;
   return Status::Ok();
 }
@@ -327,6 +333,7 @@ void WriteResult(const LocalizeResult& r, vloc_result* out) {
   c.map_index = r.status != StatusCode::kOk && r.db_image_index == UINT32_MAX ? UINT32_MAX
                                                                              : r.map_index;
   c.refusal = c.status == VLOC_NOT_LOCALISED ? uint32_t(r.refusal) : uint32_t(VLOC_REFUSAL_NONE);
+  c.retried = r.retried ? 1u : 0u;
   std::memcpy(static_cast<void*>(out), &c, std::min<size_t>(size, sizeof(c)));
 }
 

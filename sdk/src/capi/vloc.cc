@@ -262,6 +262,7 @@ void vloc_localizer_options_default(vloc_localizer_options* o) {
   c.prior_max_image_size = d.prior_max_image_size;
   c.prior_max_features = d.prior_max_features;
   c.rematch_below_inliers = d.rematch_below_inliers;
+  c.oblique_retry = d.oblique_retry ? 1u : 0u;
   std::memcpy(static_cast<void*>(o), &c, size);
 }
 

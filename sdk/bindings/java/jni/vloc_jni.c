@@ -17,9 +17,9 @@
 #include "org_vloc_Tracker.h"
 #include "vloc/vloc.h"
 
-#define RESULT_SIZE 36
+#define RESULT_SIZE 37
 #define TRACK_RESULT_SIZE 17
-#define LOCALIZER_INTS 12
+#define LOCALIZER_INTS 13
 
 static void throw_vloc(JNIEnv* env, vloc_status status, const char* message) {
   jclass cls = (*env)->FindClass(env, "org/vloc/VlocException");
@@ -142,6 +142,7 @@ static void options_from_java(JNIEnv* env, jlongArray ints, jdouble reprojection
   o->prior_max_image_size = (uint32_t)v[9];
   o->prior_max_features = (uint32_t)v[10];
   o->rematch_below_inliers = (uint32_t)v[11];
+  o->oblique_retry = (uint32_t)v[12];
   o->reprojection_error_px = reprojection;
 }
 
@@ -166,6 +167,7 @@ JNIEXPORT void JNICALL Java_org_vloc_Localizer_nativeDefaults(JNIEnv* env, jclas
   v[9] = o.prior_max_image_size;
   v[10] = o.prior_max_features;
   v[11] = o.rematch_below_inliers;
+  v[12] = o.oblique_retry;
   d = o.reprojection_error_px;
   (*env)->SetLongArrayRegion(env, ints, 0, LOCALIZER_INTS, v);
   (*env)->SetDoubleArrayRegion(env, doubles, 0, 1, &d);
@@ -292,6 +294,7 @@ static void pack_result(const vloc_result* r, jdouble* v) {
   v[33] = r->contrast_threshold;
   v[34] = r->path;
   v[35] = r->refusal;
+  v[36] = r->retried;
 }
 
 static int check_out(JNIEnv* env, jdoubleArray out, jsize size) {

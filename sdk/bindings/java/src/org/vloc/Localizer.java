@@ -18,9 +18,11 @@ public final class Localizer implements AutoCloseable {
     public int priorMaxImageSize, priorMaxFeatures;
     /** The second look below this many inliers; 0 never, 4294967295 every pose. */
     public long rematchBelowInliers;
+    /** A refused query tried once more with an oblique view's features. */
+    public boolean obliqueRetry;
 
     public Options() {
-      long[] o = new long[12];
+      long[] o = new long[13];
       double[] d = new double[1];
       nativeDefaults(o, d);
       maxImageSize = (int) o[0];
@@ -35,13 +37,14 @@ public final class Localizer implements AutoCloseable {
       priorMaxImageSize = (int) o[9];
       priorMaxFeatures = (int) o[10];
       rematchBelowInliers = o[11];
+      obliqueRetry = o[12] != 0;
       reprojectionErrorPx = d[0];
     }
 
     long[] packInts() {
       return new long[] {maxImageSize, maxFeatures, numCandidates, numPoseCandidates, kdMaxChecks,
         minInliers, solver, ransacMaxIterations, randomSeed, priorMaxImageSize, priorMaxFeatures,
-        rematchBelowInliers};
+        rematchBelowInliers, obliqueRetry ? 1 : 0};
     }
   }
 

@@ -2,7 +2,7 @@ package org.vloc;
 
 /** One localisation's answer. The pose is world to camera: x_cam = R x_world + t. */
 public final class Result {
-  static final int SIZE = 36;
+  static final int SIZE = 37;
   final double[] v;
 
   Result(double[] v) {
@@ -96,6 +96,11 @@ public final class Result {
   /** Why there is no pose (NONE when localised). */
   public Refusal getRefusal() {
     return Refusal.of((int) v[35]);
+  }
+
+  /** The answer comes from the oblique retry: the first try was refused. */
+  public boolean isRetried() {
+    return v[36] != 0;
   }
 
   @Override
