@@ -9,8 +9,11 @@
 #   - no localised pose more than 1 m off (issue 10). The code before adaptive
 #     extraction and the vanishing-point check gave one (15/40 within
 #     (0.25 m, 2 deg)).
-#   - at least 55% within (0.25 m, 2 deg): the code of this test gave 23/40
-#     (57.5%) when it was written, so one frame may be lost to noise, no more.
+#   - at least 70% within (0.25 m, 2 deg): the code of this test gave 23/40
+#     (57.5%) when it was written (bar 55%), 27/40 with candidate groups, and
+#     30/40 (75%) with the oblique retry of refused queries, which it checks:
+#     without the retry it gives 27/40, under the bar. Two frames may be lost
+#     to noise, no more.
 # Issue 10's goal, 95% within (0.25 m, 2 deg), is printed, met or not; it is
 # not met (see the report line "goal 95%").
 # Usage: sim_hard_frames.sh BIN_DIR WORK_DIR
@@ -31,4 +34,4 @@ mkdir -p "$work"
 "$bin/vloc-localize" --map "$work/mall.vloc" --kapture "$work/mall/query_hard" \
   --out "$work/poses.txt" --jsonl "$work/details.jsonl" --quiet
 python3 "$here/hard_frames_report.py" "$work/mall/query_hard" "$work/poses.txt" \
-  --jsonl "$work/details.jsonl" --min-recall 0.55 --goal 0.95
+  --jsonl "$work/details.jsonl" --min-recall 0.70 --goal 0.95
