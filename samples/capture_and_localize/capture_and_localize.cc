@@ -149,6 +149,7 @@ class Localiser {
                          : nullptr;
     j["db_image"] = db ? Json(db) : Json(nullptr);
     j["refusal"] = st == VLOC_NOT_LOCALISED ? Json(vloc_refusal_str(r.refusal)) : Json(nullptr);
+    j["retried"] = r.retried != 0;
     j["time_ms"] = Rounded(ms, 2);
     if (job.has_gravity && use_gravity_) {
       j["gravity"] = {job.gravity.v[0], job.gravity.v[1], job.gravity.v[2]};

@@ -19,7 +19,8 @@
 //   GET /health      the maps and the limits.
 //
 // Answers: 200 with {"status": "ok" | "not localised", "refusal" (why not:
-// vloc_refusal_str, null when ok), pose (qw..qz, tx..tz
+// vloc_refusal_str, null when ok), "retried" (the first try was refused and
+// the oblique retry ran), pose (qw..qz, tx..tz
 // world to camera, "position" the camera centre), confidence,
 // "confidence_calibrated", "map" {index, path} of the answering map,
 // "intrinsics" (request or exif), "times_ms", ...}; 400 bad or missing parameters, an image that is
@@ -678,6 +679,7 @@ void HandleLocalize(const httplib::Request& req, httplib::Response& res, const S
   j["status"] = vloc_status_str(st);
   // Why there is no pose: "ambiguous place" asks for a view of what differs.
   j["refusal"] = ok ? Json(nullptr) : Json(vloc_refusal_str(r.refusal));
+  j["retried"] = r.retried != 0;  // the oblique retry gave the answer (or ran and refused too)
   for (const auto& [key, value] : {std::pair<const char*, double>{"qw", r.qw}, {"qx", r.qx},
                                    {"qy", r.qy}, {"qz", r.qz}, {"tx", r.tx}, {"ty", r.ty},
                                    {"tz", r.tz}}) {

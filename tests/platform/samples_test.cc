@@ -300,6 +300,8 @@ TEST_F(ServerProtocol, NoiseIsNotLocalisedEvenWithConcurrentClients) {
     EXPECT_EQ(j["width"], 320) << bodies[size_t(i)];
     // Why: noise gives no pose, or one on a handful of chance matches.
     EXPECT_TRUE(j["refusal"] == "no pose" || j["refusal"] == "few inliers") << bodies[size_t(i)];
+    // One map: refused at the first try, the oblique retry ran too.
+    EXPECT_EQ(j["retried"], true) << bodies[size_t(i)];
   }
 }
 
