@@ -145,6 +145,12 @@ Status Calibrate(const MapView& map, const ImageDataset& mapping, const Calibrat
   Status options_st = capi::ToLocalizerOptions(opt.localizer, &localizer_options);
   if (options_st.ok()) options_st = Localizer::ValidateOptions(localizer_options);
   if (!options_st.ok()) return options_st;
+  // The samples are the first try's evidence: the oblique retry of a refused
+  // query (query_features.h) would retry most negatives, doubling the time,
+  // and on a map of 10 images its mirrored negatives with a pose moved the
+  // model enough to refuse a right strecha-castle query at 0.5. Calibrated
+  // either way, the generated malls gave the same recalls with the retry on.
+  localizer_options.oblique_retry = false;
   std::vector<std::unique_ptr<Localizer>> locs;
   for (unsigned t = 0; t < threads; ++t) {
     locs.emplace_back(new Localizer(&map, localizer_options));
