@@ -34,8 +34,19 @@ constexpr float kImgScale = 1.f / 255.f;
 
 // What an octave keeps for orientations and descriptors, until the keypoints
 // are selected: the gradients of its Gaussian layers 1..kLayers.
+// A rows x cols CV_32F view on `store`, which grows and never shrinks: a
+// smaller image (the localizer's oblique retry, query_features.h) reuses the
+// buffers a full frame allocated, and the next full frame finds them in place
+// instead of faulting in new pages.
+cv::Mat GrowingView(cv::Mat* store, int rows, int cols) {
+  const size_t need = size_t(rows) * size_t(cols);
+  if (store->empty() || store->total() < need) store->create(1, int(need), CV_32F);
+  return cv::Mat(rows, cols, CV_32F, store->data);
+}
+
 struct Octave {
-  cv::Mat mag[kLayers + 1], ang[kLayers + 1];  // [1..kLayers]
+  cv::Mat mag[kLayers + 1], ang[kLayers + 1];  // [1..kLayers], views on the stores
+  cv::Mat mag_store[kLayers + 1], ang_store[kLayers + 1];
 };
 
 // The octave being scanned: its kGaussPerOctave Gaussian layers, views on
@@ -79,7 +90,11 @@ void ComputeGradients(const cv::Mat& img, cv::Mat* mag, cv::Mat* ang, std::vecto
 void BuildOctave(const double* inc, ScaleSpace* s, Octave* o, std::vector<float>* tmp) {
   for (int i = 1; i < kGaussPerOctave; ++i) {
     cv::GaussianBlur(s->g[i - 1], s->g[i], cv::Size(), inc[i], inc[i], cv::BORDER_REFLECT_101);
-    if (i <= kLayers) ComputeGradients(s->g[i], &o->mag[i], &o->ang[i], tmp);
+    if (i <= kLayers) {
+      o->mag[i] = GrowingView(&o->mag_store[i], s->g[i].rows, s->g[i].cols);
+      o->ang[i] = GrowingView(&o->ang_store[i], s->g[i].rows, s->g[i].cols);
+      ComputeGradients(s->g[i], &o->mag[i], &o->ang[i], tmp);  // fills the views in place
+    }
   }
 }
 
@@ -593,7 +608,7 @@ void VlocSift(const cv::Mat& working, const VlocSiftParams& p, SiftScratch* scra
   LayerSigmas(p.sigma, inc);
   std::vector<Octave>& pyr = S.pyr;
   pyr.resize(size_t(num_octaves));
-  for (cv::Mat& m : S.gauss_store) m.create(working.rows, working.cols, CV_32F);
+  for (cv::Mat& m : S.gauss_store) GrowingView(&m, working.rows, working.cols);
   auto view = [](const cv::Mat& store, int rows, int cols) { return cv::Mat(rows, cols, CV_32F, store.data); };
   // Candidates are kept down to the scan threshold; Select takes those that
   // pass p.contrast_threshold, and VlocSiftReselect others without a rescan.
