@@ -206,14 +206,32 @@ const vloc_gravity* GravityOf(const Queries& q, size_t i, vloc_gravity* g) {
   return g;
 }
 
+// Query i as the C API takes it: its pixels, its intrinsics and, when asked
+// for and recorded, its accelerometer reading (gravity(): nullptr otherwise).
+struct QueryInput {
+  vloc_image img;
+  vloc_camera cam;
+  vloc_gravity g{};
+  bool has_gravity = false;
+  QueryInput(const Queries& q, size_t i, bool with_gravity = true)
+      : img(ImageOf(q.images[i])), cam(CameraOf(q.ds.images[i])) {
+    has_gravity = with_gravity && GravityOf(q, i, &g) != nullptr;
+  }
+  const vloc_gravity* gravity() const { return has_gravity ? &g : nullptr; }
+};
+
+// An empty result of this header's size, as the C API wants it.
+vloc_result NewResult() {
+  vloc_result r{};
+  r.struct_size = sizeof(r);
+  return r;
+}
+
 Outcome LocalizeOne(vloc_localizer* loc, const Queries& q, size_t i, bool gravity) {
   Outcome o{};
-  o.result.struct_size = sizeof(o.result);
-  const vloc_image img = ImageOf(q.images[i]);
-  const vloc_camera cam = CameraOf(q.ds.images[i]);
-  vloc_gravity g{};
-  const vloc_gravity* gp = gravity ? GravityOf(q, i, &g) : nullptr;
-  o.status = vloc_localize(loc, &img, &cam, gp, &o.result);
+  o.result = NewResult();
+  const QueryInput in(q, i, gravity);
+  o.status = vloc_localize(loc, &in.img, &in.cam, in.gravity(), &o.result);
   return o;
 }
 
@@ -473,14 +491,11 @@ TEST(Localize, WarmUpChangesNoResult) {
     Localizer warm(&view, LocalizerOptions());
     warm.WarmUp();
     for (size_t i = 0; i < q.images.size(); ++i) {
-      const vloc_image img = ImageOf(q.images[i]);
-      const vloc_camera cam = CameraOf(q.ds.images[i]);
-      vloc_gravity g{};
-      const vloc_gravity* gp = GravityOf(q, i, &g);
-      vloc_result a{}, b{};
-      a.struct_size = b.struct_size = sizeof(a);
+      const QueryInput in(q, i);
+      vloc_result a = NewResult(), b = NewResult();
       std::string error;
-      ASSERT_EQ(capi::Localize(cold, img, cam, gp, &a, &error), capi::Localize(warm, img, cam, gp, &b, &error));
+      ASSERT_EQ(capi::Localize(cold, in.img, in.cam, in.gravity(), &a, &error),
+                capi::Localize(warm, in.img, in.cam, in.gravity(), &b, &error));
       ASSERT_EQ(a.status, b.status) << d << " query " << i;
       EXPECT_EQ(a.qw, b.qw); EXPECT_EQ(a.qx, b.qx); EXPECT_EQ(a.qy, b.qy); EXPECT_EQ(a.qz, b.qz);
       EXPECT_EQ(a.tx, b.tx); EXPECT_EQ(a.ty, b.ty); EXPECT_EQ(a.tz, b.tz);
@@ -514,16 +529,12 @@ TEST(Localize, SecondLookRunsOnWeakPosesOnlyUnderAModelCalibratedWithIt) {
   old.SetConfidenceModel(before);
   size_t ran = 0;
   for (size_t i = 0; i < q.images.size(); ++i) {
-    const vloc_image img = ImageOf(q.images[i]);
-    const vloc_camera cam = CameraOf(q.ds.images[i]);
-    vloc_gravity g{};
-    const vloc_gravity* gp = GravityOf(q, i, &g);
-    vloc_result a{}, b{}, c{};
-    a.struct_size = b.struct_size = c.struct_size = sizeof(a);
+    const QueryInput in(q, i);
+    vloc_result a = NewResult(), b = NewResult(), c = NewResult();
     LocalizeDetails da, db, dc;
     std::string error;
     for (auto [loc, r, det] : {std::tuple{&on, &a, &da}, {&off, &b, &db}, {&old, &c, &dc}}) {
-      const vloc_status st = capi::Localize(*loc, img, cam, gp, r, &error, det);
+      const vloc_status st = capi::Localize(*loc, in.img, in.cam, in.gravity(), r, &error, det);
       ASSERT_TRUE(st == VLOC_OK || st == VLOC_NOT_LOCALISED) << i << ": " << error;
     }
     const Pose& truth = q.ds.images[i].pose;
@@ -565,12 +576,11 @@ TEST(Localize, ARefusalSaysWhy) {
   doubtful.SetConfidenceModel(unreachable);
   size_t localised = 0, few_inliers = 0;
   for (size_t i = 0; i < q.images.size(); ++i) {
-    const vloc_image img = ImageOf(q.images[i]);
-    const vloc_camera cam = CameraOf(q.ds.images[i]);
-    vloc_gravity g{};
-    const vloc_gravity* gp = GravityOf(q, i, &g);
-    vloc_result a{}, b{}, c{};
-    a.struct_size = b.struct_size = c.struct_size = sizeof(a);
+    const QueryInput in(q, i);
+    const vloc_image& img = in.img;
+    const vloc_camera& cam = in.cam;
+    const vloc_gravity* gp = in.gravity();
+    vloc_result a = NewResult(), b = NewResult(), c = NewResult();
     std::string error;
     ASSERT_NE(capi::Localize(normal, img, cam, gp, &a, &error, nullptr), VLOC_ERROR_INTERNAL);
     if (a.status == VLOC_OK) {
@@ -593,8 +603,7 @@ TEST(Localize, ARefusalSaysWhy) {
   const cv::Mat blank(480, 640, CV_8UC3, cv::Scalar(128, 128, 128));
   const vloc_image img = ImageOf(blank);
   const vloc_camera cam = CameraOf(q.ds.images[0]);
-  vloc_result r{};
-  r.struct_size = sizeof(r);
+  vloc_result r = NewResult();
   std::string error;
   EXPECT_EQ(capi::Localize(normal, img, cam, nullptr, &r, &error, nullptr), VLOC_NOT_LOCALISED);
   EXPECT_EQ(r.refusal, VLOC_REFUSAL_NO_POSE);
@@ -670,8 +679,7 @@ TEST(Localize, EveryPixelFormatAndStrideGivesThePose) {
     img.height = uint32_t(H);
     img.stride = c.stride;
     img.data = c.bytes.data();
-    vloc_result r{};
-    r.struct_size = sizeof(r);
+    vloc_result r = NewResult();
     ASSERT_EQ(vloc_localize(loc, &img, &cam, nullptr, &r), VLOC_OK)
         << "format " << c.fmt << ": " << vloc_localizer_last_error(loc);
     const Pose est = PoseOf(r);
@@ -741,17 +749,11 @@ TEST_P(PriorPath, NearPriorIsUsedAndFarPriorFallsBackToGlobal) {
   size_t cold_good = 0, prior_good = 0, on_prior = 0, fell_back = 0, far_good = 0;
   for (size_t i = 0; i < q.images.size(); ++i) {
     const PosedImage& im = q.ds.images[i];
-    const vloc_image img = ImageOf(q.images[i]);
-    const vloc_camera cam = CameraOf(im);
-    vloc_gravity g{};
-    const vloc_gravity* gp = nullptr;
-    auto it = q.ds.accelerometer.find(im.timestamp);
-    if (it != q.ds.accelerometer.end()) {
-      g = ToVlocGravity(it->second);
-      gp = &g;
-    }
-    vloc_result cold{};
-    cold.struct_size = sizeof(cold);
+    const QueryInput in(q, i);
+    const vloc_image& img = in.img;
+    const vloc_camera& cam = in.cam;
+    const vloc_gravity* gp = in.gravity();
+    vloc_result cold = NewResult();
     ASSERT_LE(vloc_localize(loc, &img, &cam, gp, &cold), VLOC_NOT_LOCALISED);
     EXPECT_EQ(cold.path, uint32_t(VLOC_PATH_GLOBAL));
     const auto good = [&](const vloc_result& r) {
@@ -763,8 +765,7 @@ TEST_P(PriorPath, NearPriorIsUsedAndFarPriorFallsBackToGlobal) {
 
     const Pose near = Perturbed(im.pose, spread * 0.02 * Eigen::Vector3d(0.6, 0.0, 0.8), 2.0);
     const vloc_pose_prior prior = PriorAt(near, spread * 0.03, 3.0);
-    vloc_result r{};
-    r.struct_size = sizeof(r);
+    vloc_result r = NewResult();
     ASSERT_LE(vloc_localize_with_prior(loc, &img, &cam, gp, &prior, &r), VLOC_NOT_LOCALISED)
         << vloc_localizer_last_error(loc);
     on_prior += r.path == VLOC_PATH_PRIOR;
@@ -779,8 +780,7 @@ TEST_P(PriorPath, NearPriorIsUsedAndFarPriorFallsBackToGlobal) {
 
     const Pose far = Perturbed(im.pose, spread * Eigen::Vector3d(0.0, 0.0, 1.0), 90.0);
     const vloc_pose_prior wrong = PriorAt(far, spread * 0.03, 3.0);
-    vloc_result f{};
-    f.struct_size = sizeof(f);
+    vloc_result f = NewResult();
     ASSERT_LE(vloc_localize_with_prior(loc, &img, &cam, gp, &wrong, &f), VLOC_NOT_LOCALISED);
     EXPECT_EQ(f.path, uint32_t(VLOC_PATH_PRIOR_THEN_GLOBAL)) << im.name;
     fell_back += f.path == VLOC_PATH_PRIOR_THEN_GLOBAL;
@@ -840,8 +840,7 @@ TEST(PriorPath, BadPriorGetsInvalidArgument) {
   cases.push_back({"struct_size 0", good, "struct_size"});
   cases.back().prior.struct_size = 0;
   for (const Case& c : cases) {
-    vloc_result r{};
-    r.struct_size = sizeof(r);
+    vloc_result r = NewResult();
     EXPECT_EQ(vloc_localize_with_prior(loc, &img, &cam, nullptr, &c.prior, &r),
               VLOC_ERROR_INVALID_ARGUMENT)
         << c.what;
@@ -849,8 +848,7 @@ TEST(PriorPath, BadPriorGetsInvalidArgument) {
         << c.what << ": " << vloc_localizer_last_error(loc);
     EXPECT_EQ(r.path, uint32_t(VLOC_PATH_NONE)) << c.what;
   }
-  vloc_result r{};
-  r.struct_size = sizeof(r);
+  vloc_result r = NewResult();
   EXPECT_EQ(vloc_localize_with_prior(loc, &img, &cam, nullptr, &good, &r), VLOC_OK);
   EXPECT_EQ(r.path, uint32_t(VLOC_PATH_PRIOR));
   vloc_localizer_destroy(loc);
@@ -1202,8 +1200,7 @@ TEST(Localize, BadInputGetsAStatusAndAMessage) {
   cam.fx = cam.fy = 500;
   cam.cx = 320;
   cam.cy = 240;
-  vloc_result r{};
-  r.struct_size = sizeof(r);
+  vloc_result r = NewResult();
   auto expect_invalid = [&](const vloc_image* i, const vloc_camera* c, const vloc_gravity* g,
                             vloc_result* res, const char* needle) {
     EXPECT_EQ(vloc_localize(loc, i, c, g, res), VLOC_ERROR_INVALID_ARGUMENT) << needle;
@@ -1428,8 +1425,7 @@ TEST(MapSet, BadArgumentsGetAStatusAndAMessage) {
   const Queries q = LoadQueries("virtual-gallery");
   const vloc_image img = ImageOf(q.images[0]);
   const vloc_camera cam = CameraOf(q.ds.images[0]);
-  vloc_result r{};
-  r.struct_size = sizeof(r);
+  vloc_result r = NewResult();
   vloc_pose_prior prior{};
   prior.struct_size = sizeof(prior);
   prior.qw = 1;
