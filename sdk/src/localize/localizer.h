@@ -14,6 +14,9 @@
 //   refinement       re-scored on every candidate's matches, pooled, and refined;
 //                    a weak pose checked against the vanishing points (AUTO)
 //   confidence_features  the evidence the calibrated confidence model reads
+// A query refused on the global path runs these stages once more, its
+// features joined by an oblique view's (query_features.h,
+// AppendTiltedFeatures; LocalizerOptions::oblique_retry).
 // When nothing verifies the answer is NOT_LOCALISED, never a fallback pose.
 #ifndef VLOC_LOCALIZE_LOCALIZER_H_
 #define VLOC_LOCALIZE_LOCALIZER_H_
