@@ -35,3 +35,32 @@ mkdir -p "$work"
   --out "$work/poses.txt" --jsonl "$work/details.jsonl" --quiet
 python3 "$here/hard_frames_report.py" "$work/mall/query_hard" "$work/poses.txt" \
   --jsonl "$work/details.jsonl" --min-recall 0.70 --goal 0.95
+
+# The same frames through a localizer on two maps, another mall first: the set
+# retries refused frames as one map's localizer does (extracting the oblique
+# view once for both), so its poses are the mall's alone, byte for byte, every
+# localised one from map 1, and the same frames are retried. Before the set
+# retried, it gave 27/40 here.
+"$bin/vloc-sim" --out "$work/other" --seed 5 --mapping-images 30 --queries 0 --quiet > /dev/null
+"$bin/vloc-map" build --kapture "$work/other/mapping" --out "$work/other.vloc" --gravity 0,1,0 \
+  --no-calibrate --quiet > /dev/null
+"$bin/vloc-localize" --map "$work/other.vloc" --map "$work/mall.vloc" \
+  --kapture "$work/mall/query_hard" --out "$work/poses_set.txt" \
+  --jsonl "$work/details_set.jsonl" --quiet
+if ! cmp -s "$work/poses.txt" "$work/poses_set.txt"; then
+  echo "FAIL: the two-map set's poses differ from the mall's alone:"
+  diff "$work/poses.txt" "$work/poses_set.txt" | head -20
+  exit 1
+fi
+python3 - "$work/details.jsonl" "$work/details_set.jsonl" <<'PY'
+import json, sys
+alone = {j["image"]: j for j in map(json.loads, open(sys.argv[1]))}
+in_set = {j["image"]: j for j in map(json.loads, open(sys.argv[2]))}
+bad = [n for n in alone if alone[n]["retried"] != in_set[n]["retried"]]
+bad += [n for n, j in in_set.items() if j["status"] == "ok" and j["map"]["index"] != 1]
+retried = sum(j["retried"] for j in in_set.values())
+if bad or retried == 0:
+    print("FAIL: the two-map set retried or answered differently:", bad[:10], "retried", retried)
+    sys.exit(1)
+print("ok: the two-map set gives the mall's poses; %d frames retried in both" % retried)
+PY

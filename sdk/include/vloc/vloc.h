@@ -271,7 +271,8 @@ typedef struct vloc_localizer_options {
    * 1/sqrt(2) along the world's vertical, ASIFT's first tilt): walls and shop
    * fronts seen at a grazing angle match the mapping images that faced them.
    * Only refused queries pay for it (about one more query's time); 1 (the
-   * default) on, 0 off. A localizer on several maps does not retry. */
+   * default) on, 0 off. A localizer on several maps retries when every map
+   * searched refused: the oblique view is extracted once and tried in each. */
   uint32_t oblique_retry;
 } vloc_localizer_options;
 

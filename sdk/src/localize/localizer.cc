@@ -554,9 +554,8 @@ Status Localizer::LocalizeImpl(const ImageView& image, const Camera& camera,
   // added (query_features.h), squashed along the world's vertical in the
   // image (the image's rows unless gravity says the camera is on its side).
   if (result->refusal != Refusal::kNone && !on_prior && pre == nullptr && opt_.oblique_retry) {
-    const TiltAxis axis = std::abs(g_cam.x()) > std::abs(g_cam.y()) ? TiltAxis::kColumns
-                                                                      : TiltAxis::kRows;
-    st = AppendTiltedFeatures(image, camera, sift_for(false), axis, *map_, &q, result);
+    st = AppendTiltedFeatures(image, camera, sift_for(false), TiltAxisFor(gravity), *map_, &q,
+                              result);
     if (!st.ok()) return st;
     cands.clear();
     total_votes = 0;

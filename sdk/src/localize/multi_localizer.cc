@@ -76,7 +76,7 @@ Status MultiLocalizer::Localize(const ImageView& image, const Camera& camera,
   }
   // One extraction per extractor the searched maps use (kVloc, kOpenCv).
   struct Extraction {
-    bool done = false;
+    bool done = false, tilted = false;
     QueryFeatures features;
     cv::Mat descriptors;
   };
@@ -84,39 +84,71 @@ Status MultiLocalizer::Localize(const ImageView& image, const Camera& camera,
   StageTimes times;
   LocalizeResult best;
   uint32_t best_map = UINT32_MAX;
-  for (const uint32_t m : order) {
-    const MapView& map = *maps_[m];
-    const SiftImpl impl = SiftImpl(map.feature_extractor());
-    Extraction& x = extracted[impl == SiftImpl::kOpenCv ? 1 : 0];
-    if (!x.done) {
-      SiftOptions sift;
-      sift.max_image_size = opt_.max_image_size;
-      sift.max_features = opt_.max_features;
-      sift.scratch = scratch_.get();
-      sift.impl = impl;
+  const auto sift_for = [&](SiftImpl impl) {
+    SiftOptions sift;
+    sift.max_image_size = opt_.max_image_size;
+    sift.max_features = opt_.max_features;
+    sift.scratch = scratch_.get();
+    sift.impl = impl;
+    return sift;
+  };
+  // Each map in `order` on its extraction's features; stops at a hinted map
+  // that localises, which answers for the set.
+  const auto search = [&](bool retry) -> Status {
+    for (const uint32_t m : order) {
+      const MapView& map = *maps_[m];
+      const SiftImpl impl = SiftImpl(map.feature_extractor());
+      Extraction& x = extracted[impl == SiftImpl::kOpenCv ? 1 : 0];
       LocalizeResult er;
-      const Status st = ExtractQuery(image, camera, sift, &x.features, &x.descriptors, &er);
+      if (!x.done) {
+        const Status st =
+            ExtractQuery(image, camera, sift_for(impl), &x.features, &x.descriptors, &er);
+        if (!st.ok()) return st;
+        x.done = true;
+      }
+      if (retry && !x.tilted) {
+        // The oblique view's features join the first try's, once for every
+        // map that uses this extractor.
+        cv::Mat added;
+        const Status st = ExtractTiltedKeypoints(image, camera, sift_for(impl),
+                                                 TiltAxisFor(gravity), &x.features, &added, &er);
+        if (!st.ok()) return st;
+        x.descriptors.push_back(added);
+        x.tilted = true;
+      }
       times.convert_ms += er.times.convert_ms;
       times.extract_ms += er.times.extract_ms;
-      if (!st.ok()) return st;
-      x.done = true;
+      LocalizeResult r;
+      const Localizer::Extracted query{&x.features, &x.descriptors};
+      const Status st = MapLocalizer(m).LocalizeExtracted(image, camera, gravity, query, &r);
+      if (!st.ok()) {
+        if (st.code == StatusCode::kInvalidArgument) return st;  // the inputs, for every map
+        return {st.code, "map " + std::to_string(m) + ": " + st.message};
+      }
+      r.map_index = m;
+      if (retry) {
+        r.retried = true;
+        r.extractions += 1;  // the oblique view's
+      }
+      AddMapTimes(r.times, &times);
+      if (answers != nullptr) (*answers)[m] = MapAnswer{true, r};
+      if (best_map == UINT32_MAX || Better(r, best)) {
+        best = r;
+        best_map = m;
+      }
+      if (hint != nullptr && m == hint->map && r.status == StatusCode::kOk) break;
     }
-    LocalizeResult r;
-    const Localizer::Extracted query{&x.features, &x.descriptors};
-    const Status st = MapLocalizer(m).LocalizeExtracted(image, camera, gravity, query, &r);
-    if (!st.ok()) {
-      if (st.code == StatusCode::kInvalidArgument) return st;  // the inputs, for every map
-      return {st.code, "map " + std::to_string(m) + ": " + st.message};
-    }
-    r.map_index = m;
-    AddMapTimes(r.times, &times);
-    if (answers != nullptr) (*answers)[m] = MapAnswer{true, r};
-    if (best_map == UINT32_MAX || Better(r, best)) {
-      best = r;
-      best_map = m;
-    }
-    // A hinted map that localises answers for the set.
-    if (hint != nullptr && m == hint->map && r.status == StatusCode::kOk) break;
+    return Status::Ok();
+  };
+  Status st = search(false);
+  if (!st.ok()) return st;
+  // Refused by every map searched: once more, with an oblique view's features
+  // added, as a single map's localizer does (LocalizerOptions::oblique_retry).
+  const bool retry = opt_.oblique_retry && best_map != UINT32_MAX &&
+                     best.status != StatusCode::kOk && best.refusal != Refusal::kNone;
+  if (retry) {
+    st = search(true);
+    if (!st.ok()) return st;
   }
   if (best_map == UINT32_MAX) return Status::Ok();  // not reached: order is never empty
   *result = best;
@@ -125,6 +157,7 @@ Status MultiLocalizer::Localize(const ImageView& image, const Camera& camera,
   if (best.status != StatusCode::kOk && best.db_image_index == UINT32_MAX) {
     result->map_index = UINT32_MAX;
   }
+  result->retried = retry;
   result->times = times;
   result->times.total_ms = total.ElapsedMs();
   return Status::Ok();

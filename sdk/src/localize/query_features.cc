@@ -108,9 +108,9 @@ Status ExtractQuery(const ImageView& image, const Camera& camera, const SiftOpti
   return Status::Ok();
 }
 
-Status AppendTiltedFeatures(const ImageView& image, const Camera& camera, const SiftOptions& sift,
-                            TiltAxis axis, const MapView& map, QueryFeatures* q,
-                            LocalizeResult* result) {
+Status ExtractTiltedKeypoints(const ImageView& image, const Camera& camera,
+                              const SiftOptions& sift, TiltAxis axis, QueryFeatures* q,
+                              cv::Mat* descriptors, LocalizeResult* result) {
   Timer t;
   cv::Mat gray, working, tilted;
   const Status cs = ImageToGray(image, &gray);
@@ -133,13 +133,25 @@ Status AppendTiltedFeatures(const ImageView& image, const Camera& camera, const 
     k.pt.x = float((k.pt.x + 0.5) / tx - 0.5);
     k.pt.y = float((k.pt.y + 0.5) / ty - 0.5);
   }
-  const size_t before = q->size(), n = sf.keypoints.size();
   AppendWorkingKeypoints(sf.keypoints, s, camera, q);
-  const size_t dim = map.descriptor_dim();
-  q->codes.resize((before + n) * dim, 0);
-  if (n > 0) EncodeDescriptors(map.codec(), sf.descriptors.ptr<float>(0), n, &q->codes[before * dim]);
+  *descriptors = std::move(sf.descriptors);
   result->num_features = uint32_t(q->size());
   result->extractions += 1;
+  result->times.extract_ms += t.LapMs();
+  return Status::Ok();
+}
+
+Status AppendTiltedFeatures(const ImageView& image, const Camera& camera, const SiftOptions& sift,
+                            TiltAxis axis, const MapView& map, QueryFeatures* q,
+                            LocalizeResult* result) {
+  const size_t before = q->size();
+  cv::Mat added;
+  const Status st = ExtractTiltedKeypoints(image, camera, sift, axis, q, &added, result);
+  if (!st.ok()) return st;
+  Timer t;
+  const size_t n = q->size() - before, dim = map.descriptor_dim();
+  q->codes.resize((before + n) * dim, 0);
+  if (n > 0) EncodeDescriptors(map.codec(), added.ptr<float>(0), n, &q->codes[before * dim]);
   result->times.extract_ms += t.LapMs();
   return Status::Ok();
 }

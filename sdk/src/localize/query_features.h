@@ -6,6 +6,7 @@
 #include <opencv2/core.hpp>
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -109,12 +110,27 @@ void AppendWorkingKeypoints(const std::vector<cv::KeyPoint>& keypoints, double s
 constexpr double kTilt = 0.70710678118654752;
 enum class TiltAxis { kRows, kColumns };  // squash the image's height, or its width
 
+// The world's vertical in the image: the rows, unless gravity says the camera
+// is on its side (no gravity: the rows).
+inline TiltAxis TiltAxisFor(const GravityReading* gravity) {
+  if (gravity == nullptr) return TiltAxis::kRows;
+  return std::abs(gravity->v[0]) > std::abs(gravity->v[1]) ? TiltAxis::kColumns : TiltAxis::kRows;
+}
+
 // Extracts features of `image` squashed by kTilt along `axis`, at the working
 // size of `sift` and the contrast threshold `q` was extracted at, with half of
 // sift.max_features, and appends them to `q` (keypoints mapped back to the
 // unsquashed image, codes in `map`'s space). Adds to result->num_features,
 // extractions and extract_ms. A pixel buffer that does not convert is
 // kInvalidArgument.
+//
+// ExtractTiltedKeypoints is its map-independent half, for a query localised
+// in several maps (MultiLocalizer): it appends the keypoints to `q` and
+// leaves their SIFT descriptors (one float row each) in *descriptors, for
+// EncodeQueryCodes per map.
+Status ExtractTiltedKeypoints(const ImageView& image, const Camera& camera,
+                              const SiftOptions& sift, TiltAxis axis, QueryFeatures* q,
+                              cv::Mat* descriptors, LocalizeResult* result);
 Status AppendTiltedFeatures(const ImageView& image, const Camera& camera, const SiftOptions& sift,
                             TiltAxis axis, const MapView& map, QueryFeatures* q,
                             LocalizeResult* result);
