@@ -357,17 +357,23 @@ Status Localizer::GlobalPath(const QueryFeatures& q, const PoseProblem& problem,
                              double height, LocalizeResult* result,
                              std::vector<VerifiedCandidate>* cands, uint32_t* total_votes,
                              CandidatesPose* poses, PlaceVerification* places,
-                             RematchStats* rematch) {
+                             RematchStats* rematch,
+                             std::vector<std::vector<Neighbour>>* neighbours) {
   Timer lap;
-  std::vector<std::vector<Neighbour>> neighbours;
-  Status st =
-      SearchNeighbours(*map_, &searcher_, q.codes.data(), q.size(), opt_.kd_max_checks, &neighbours);
+  // Only the features not searched yet (the retry's added ones): a feature's
+  // neighbours depend on its code alone.
+  const size_t searched = std::min(neighbours->size(), q.size());
+  neighbours->resize(searched);
+  std::vector<std::vector<Neighbour>> added;
+  Status st = SearchNeighbours(*map_, &searcher_, q.codes.data() + searched * map_->descriptor_dim(),
+                               q.size() - searched, opt_.kd_max_checks, &added);
   if (!st.ok()) return st;
+  for (std::vector<Neighbour>& n : added) neighbours->push_back(std::move(n));
   result->times.search_ms += lap.LapMs();
   StageDone("search");
 
   RetrievalVotes votes;
-  VoteForImages(*map_, neighbours, excluded_, opt_.num_candidates, &votes);
+  VoteForImages(*map_, *neighbours, excluded_, opt_.num_candidates, &votes);
   result->db_image_index = votes.ranked.empty() ? UINT32_MAX : votes.ranked[0].second;
   *total_votes = votes.total_votes;
   result->times.vote_ms += lap.LapMs();
@@ -490,6 +496,7 @@ Status Localizer::LocalizeImpl(const ImageView& image, const Camera& camera,
   uint32_t total_votes = 0;
   PlaceVerification places;
   RematchStats rematch;
+  std::vector<std::vector<Neighbour>> neighbours;  // the global path's, kept for the retry
   bool on_prior = false;
   if (prior != nullptr) {
     st = PriorPath(*prior, q, double(image.width) * q.scale, double(image.height) * q.scale,
@@ -507,7 +514,7 @@ Status Localizer::LocalizeImpl(const ImageView& image, const Camera& camera,
       problem.K = q.K;
     }
     st = GlobalPath(q, problem, double(image.width) * q.scale, double(image.height) * q.scale,
-                    result, &cands, &total_votes, &poses, &places, &rematch);
+                    result, &cands, &total_votes, &poses, &places, &rematch, &neighbours);
     if (!st.ok()) return st;
   }
   // The pose's last checks and the answer, after either path.
@@ -563,7 +570,7 @@ Status Localizer::LocalizeImpl(const ImageView& image, const Camera& camera,
     places = PlaceVerification();
     rematch = RematchStats();
     st = GlobalPath(q, problem, double(image.width) * q.scale, double(image.height) * q.scale,
-                    result, &cands, &total_votes, &poses, &places, &rematch);
+                    result, &cands, &total_votes, &poses, &places, &rematch, &neighbours);
     if (!st.ok()) return st;
     conclude();
     result->retried = true;

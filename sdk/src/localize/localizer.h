@@ -171,10 +171,13 @@ class Localizer {
   // Global retrieval: search, votes, verification, pose over the candidates.
   // `width` x `height`: the working image; `places` receives the
   // verification against look-alikes, `rematch` the second look.
+  // `neighbours` holds the kd-forest neighbours of q's first features from an
+  // earlier pass on the same query (empty: none); only the rest are searched,
+  // and it ends with all of q's.
   Status GlobalPath(const QueryFeatures& q, const PoseProblem& problem, double width,
                     double height, LocalizeResult* result, std::vector<VerifiedCandidate>* cands,
                     uint32_t* total_votes, CandidatesPose* poses, PlaceVerification* places,
-                    RematchStats* rematch);
+                    RematchStats* rematch, std::vector<std::vector<Neighbour>>* neighbours);
   // Whether the second look runs: on, and the confidence model (if any) was
   // calibrated with it (feature set 3 on).
   bool RematchOn() const;
