@@ -210,10 +210,10 @@ int Run(const Args& args) {
   const int64_t kept = HeapLive() - before_create;
   std::printf("vloc_localizer_create: peak %.2f MB (its warm-up), keeps %.2f MB; VmHWM %.1f MB\n\n",
               Mb(HeapPeak() - live0), Mb(kept), double(ProcStatusKb("VmHWM")) / 1e3 * 1.024);
-  std::printf("%-34s %-14s %9s %12s %12s %11s\n", "vloc_localize, query", "status",
-              "peak MB", "retained MB", "allocations", "VmHWM MB");
+  std::printf("%-34s %-14s %-8s %9s %12s %12s %11s\n", "vloc_localize, query", "status",
+              "retried", "peak MB", "retained MB", "allocations", "VmHWM MB");
   int64_t worst = 0, needed = 0;
-  size_t worst_query = 0;
+  size_t worst_query = 0, retried = 0;
   for (size_t i = 0; i < frames.size(); ++i) {
     const Frame& f = frames[i];
     const vloc_image vi = ToVlocImage(f.pixels);
@@ -228,12 +228,15 @@ int Run(const Args& args) {
     if (peak > worst) worst_query = i;
     worst = std::max(worst, peak);
     needed = std::max(needed, HeapPeak() - before_create);
-    std::printf("%-34s %-14s %9.2f %12.2f %12llu %11.1f\n", f.name.substr(0, 34).c_str(),
-                vloc_status_str(s), Mb(peak), Mb(HeapLive() - live0),
+    retried += res.retried != 0;
+    std::printf("%-34s %-14s %-8s %9.2f %12.2f %12llu %11.1f\n", f.name.substr(0, 34).c_str(),
+                vloc_status_str(s), res.retried ? "yes" : "no", Mb(peak), Mb(HeapLive() - live0),
                 static_cast<unsigned long long>(bench::HeapAllocations() - calls0),
                 double(ProcStatusKb("VmHWM")) / 1e3 * 1.024);
   }
-  std::printf("%-34s %-14s %9.2f\n", "largest", "", Mb(worst));
+  std::printf("%-34s %-14s %-8s %9.2f\n", "largest", "", "", Mb(worst));
+  std::printf("retried (the oblique retry of a refused query): %zu of %zu\n", retried,
+              frames.size());
   std::printf("heap a query needs: %.2f MB (the most above the heap before vloc_localizer_create; "
               "%.2f MB of it kept by the localizer after creation)\n",
               Mb(needed), Mb(kept));

@@ -29,5 +29,20 @@ for spec in virtual-gallery:1920x1080:40 fox:1080x1920:40 strecha-entry-P10:1920
     --max-query-mb "$max" || status=1
   ran=$((ran + 1))
 done
+# Refused frames: strecha-entry's queries on virtual-gallery's map are not
+# localised, so each runs the oblique retry (a second SIFT on the squashed
+# working image, and retrieval to pose again) on top of the first try's
+# vanishing-point fallback; the same bound holds (37.5 MB measured).
+if [ -d "$datasets/strecha-entry-P10/query" ] && [ -f "$maps/virtual-gallery.vloc" ]; then
+  echo "== strecha-entry-P10 as 1920x1080 frames on virtual-gallery's map (refused), at most 40 MB"
+  out=$("$bench" --map "$maps/virtual-gallery.vloc" --kapture "$datasets/strecha-entry-P10/query" \
+    --frame 1920x1080 --max-query-mb 40) || status=1
+  echo "$out"
+  # Every one of them must have been retried, or this measures nothing new.
+  if ! grep -Eq '^retried .*: ([0-9]+) of \1$' <<< "$out"; then
+    echo "FAIL: not every refused frame ran the oblique retry"
+    status=1
+  fi
+fi
 [ "$ran" -gt 0 ] || { echo "SKIP: no dataset found"; exit 77; }
 exit $status
