@@ -4,7 +4,10 @@
 // into each map's own descriptor space, and run through each map's own
 // retrieval, verification and pose (Localizer::LocalizeExtracted). The answer
 // is the localised result with the highest confidence (then the most
-// inliers); a query that localises in none of the maps is NOT_LOCALISED.
+// inliers); a query that localises in none of the maps is NOT_LOCALISED,
+// after the oblique retry (LocalizerOptions::oblique_retry) in each of them,
+// the oblique view's features extracted once and appended to the first
+// try's.
 //
 // Each map's Localizer is made the first time that map is searched, so a set
 // whose queries a hint keeps to one map never touches the others' pages or

@@ -72,8 +72,9 @@ struct LocalizerOptions {
   // features of an oblique view of it added (AppendTiltedFeatures): the cost
   // of a second try falls on refused queries only. A frame the prior path
   // answers needs none (its fallback to global retrieval retries like any
-  // query); a query extracted for several maps (LocalizeExtracted) does not
-  // retry.
+  // query). A query extracted for several maps (LocalizeExtracted) does not
+  // retry inside one map: MultiLocalizer retries it in every map when all of
+  // them refused, with the oblique view extracted once.
   bool oblique_retry = true;
 };
 
