@@ -496,7 +496,11 @@ Status Localizer::LocalizeImpl(const ImageView& image, const Camera& camera,
   uint32_t total_votes = 0;
   PlaceVerification places;
   RematchStats rematch;
-  std::vector<std::vector<Neighbour>> neighbours;  // the global path's, kept for the retry
+  // The global path's kd-forest neighbours, kept for the retry (or the
+  // caller's, from its earlier call on this query).
+  std::vector<std::vector<Neighbour>> own_neighbours;
+  std::vector<std::vector<Neighbour>>& neighbours =
+      pre != nullptr && pre->neighbours != nullptr ? *pre->neighbours : own_neighbours;
   bool on_prior = false;
   if (prior != nullptr) {
     st = PriorPath(*prior, q, double(image.width) * q.scale, double(image.height) * q.scale,

@@ -93,9 +93,14 @@ class Localizer {
   // codes), from `image` at this localizer's max_image_size and max_features
   // with this map's extractor, and their SIFT `descriptors`. The result has
   // no convert time, and extract_ms is the encoding into this map's codes.
+  // `neighbours` (optional, in and out): this map's kd-forest neighbours of
+  // the first features, from an earlier call on the same query whose
+  // features these extend (MultiLocalizer's oblique retry); only the rest are
+  // searched, and it ends with all of them.
   struct Extracted {
     const QueryFeatures* features = nullptr;
     const cv::Mat* descriptors = nullptr;
+    std::vector<std::vector<Neighbour>>* neighbours = nullptr;
   };
   Status LocalizeExtracted(const ImageView& image, const Camera& camera,
                            const GravityReading* gravity, const Extracted& query,

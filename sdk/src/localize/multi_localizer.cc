@@ -84,6 +84,9 @@ Status MultiLocalizer::Localize(const ImageView& image, const Camera& camera,
   StageTimes times;
   LocalizeResult best;
   uint32_t best_map = UINT32_MAX;
+  // Each map's kd-forest neighbours of the first try's features: the retry
+  // searches only the features it adds.
+  std::vector<std::vector<std::vector<Neighbour>>> neighbours(maps_.size());
   const auto sift_for = [&](SiftImpl impl) {
     SiftOptions sift;
     sift.max_image_size = opt_.max_image_size;
@@ -119,7 +122,7 @@ Status MultiLocalizer::Localize(const ImageView& image, const Camera& camera,
       times.convert_ms += er.times.convert_ms;
       times.extract_ms += er.times.extract_ms;
       LocalizeResult r;
-      const Localizer::Extracted query{&x.features, &x.descriptors};
+      const Localizer::Extracted query{&x.features, &x.descriptors, &neighbours[m]};
       const Status st = MapLocalizer(m).LocalizeExtracted(image, camera, gravity, query, &r);
       if (!st.ok()) {
         if (st.code == StatusCode::kInvalidArgument) return st;  // the inputs, for every map
