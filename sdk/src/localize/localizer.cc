@@ -460,13 +460,9 @@ Status Localizer::LocalizeImpl(const ImageView& image, const Camera& camera,
   // a fallback to global retrieval extracts again at the full ones. A query
   // extracted elsewhere (LocalizeExtracted) only gets this map's codes.
   QueryFeatures q;
-  const auto sift_for = [&](bool for_prior) {
-    SiftOptions sift;
-    sift.max_image_size = for_prior ? opt_.prior_max_image_size : opt_.max_image_size;
-    sift.max_features = for_prior ? opt_.prior_max_features : opt_.max_features;
-    sift.scratch = sift_scratch_.get();
-    sift.impl = SiftImpl(map_->feature_extractor());  // queries as the map was built
-    return sift;
+  const auto sift_for = [&](bool for_prior) {  // queries as the map was built
+    return QuerySiftOptions(opt_, for_prior, SiftImpl(map_->feature_extractor()),
+                            sift_scratch_.get());
   };
   const auto extract = [&](bool for_prior) -> Status {
     if (pre != nullptr) {

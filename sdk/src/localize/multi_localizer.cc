@@ -88,12 +88,7 @@ Status MultiLocalizer::Localize(const ImageView& image, const Camera& camera,
   // searches only the features it adds.
   std::vector<std::vector<std::vector<Neighbour>>> neighbours(maps_.size());
   const auto sift_for = [&](SiftImpl impl) {
-    SiftOptions sift;
-    sift.max_image_size = opt_.max_image_size;
-    sift.max_features = opt_.max_features;
-    sift.scratch = scratch_.get();
-    sift.impl = impl;
-    return sift;
+    return QuerySiftOptions(opt_, /*for_prior=*/false, impl, scratch_.get());
   };
   // Each map in `order` on its extraction's features; stops at a hinted map
   // that localises, which answers for the set.
@@ -148,7 +143,7 @@ Status MultiLocalizer::Localize(const ImageView& image, const Camera& camera,
   // Refused by every map searched: once more, with an oblique view's features
   // added, as a single map's localizer does (LocalizerOptions::oblique_retry).
   const bool retry = opt_.oblique_retry && best_map != UINT32_MAX &&
-                     best.status != StatusCode::kOk && best.refusal != Refusal::kNone;
+                     best.status != StatusCode::kOk;
   if (retry) {
     st = search(true);
     if (!st.ok()) return st;

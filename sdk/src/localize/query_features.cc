@@ -88,6 +88,16 @@ void AppendWorkingKeypoints(const std::vector<cv::KeyPoint>& keypoints, double s
                     (camera.cy + 0.5) * s - 0.5};
 }
 
+SiftOptions QuerySiftOptions(const LocalizerOptions& o, bool for_prior, SiftImpl impl,
+                             SiftScratch* scratch) {
+  SiftOptions sift;
+  sift.max_image_size = for_prior ? o.prior_max_image_size : o.max_image_size;
+  sift.max_features = for_prior ? o.prior_max_features : o.max_features;
+  sift.scratch = scratch;
+  sift.impl = impl;
+  return sift;
+}
+
 Status ExtractQuery(const ImageView& image, const Camera& camera, const SiftOptions& sift,
                     QueryFeatures* out, cv::Mat* descriptors, LocalizeResult* result,
                     void (*stage)(void* user, const char* name), void* stage_user) {

@@ -75,6 +75,12 @@ void ExtractQueryKeypoints(cv::Mat* gray, const Camera& camera, const SiftOption
                            cv::Mat* descriptors);
 void EncodeQueryCodes(const cv::Mat& descriptors, const MapView& map, QueryFeatures* out);
 
+// The SIFT options a localizer extracts a query with: the global path's
+// working size and feature count, or the prior path's (`for_prior`), with
+// the map's extractor `impl` and the localizer's `scratch`.
+SiftOptions QuerySiftOptions(const LocalizerOptions& o, bool for_prior, SiftImpl impl,
+                             SiftScratch* scratch);
+
 // What a localizer runs first on a query: `image` to grey, then
 // ExtractQueryKeypoints with the adaptive contrast. Accumulates into *result
 // its convert and extract times, extractions, and sets num_features and
