@@ -255,6 +255,7 @@ struct LocalizeArgs {
   unsigned threads = 1;
   bool no_gravity = false, quiet = false;
   bool no_oblique_retry = false;
+  bool fine_octave = false;
   bool sequence = false;
   std::string odometry;
   double timestamp_scale = 1e-6;
@@ -297,6 +298,10 @@ void AddOptions(CLI::App* app, LocalizeArgs* a, const vloc_localizer_options& de
   app->add_flag("--no-oblique-retry", a->no_oblique_retry,
                "Do not try a refused query again with an oblique view's features (the retry "
                "costs about one more query's time, on refused queries only)");
+  app->add_flag("--fine-octave", a->fine_octave,
+               "vloc's SIFT adds an octave at the working size below its first; with "
+               "--max-image-size 640 more accurate than the default on the shared real "
+               "datasets, in less time (README, \"The fine octave\")");
   tools::AddCountOption(app, "--threads", &a->threads, 1, 256,
                         "Queries in parallel, one localizer each");
   app->add_option("--overlay", a->overlay,
@@ -466,6 +471,7 @@ int Run(const LocalizeArgs& args) {
   opt.max_features = args.max_features;
   opt.rematch_below_inliers = args.rematch_below;
   opt.oblique_retry = args.no_oblique_retry ? 0 : 1;
+  opt.fine_octave = args.fine_octave ? 1 : 0;
   opt.solver = args.solver;
   const unsigned threads = args.threads;
   const bool quiet = args.quiet;

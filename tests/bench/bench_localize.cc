@@ -3,7 +3,7 @@
 //
 //   bench_localize --map FILE --kapture DIR [--sizes 640,800,1024,1600]
 //                  [--features 1000,1500,2000] [--sift vloc|opencv] [--repeats 3]
-//                  [--no-gravity] [--checks 64] [--poses-dir DIR] [--json]
+//                  [--no-gravity] [--checks 64] [--fine-octave] [--poses-dir DIR] [--json]
 //
 // One row per (working size, feature count): recall at (0.25 m, 2 deg),
 // (0.5 m, 5 deg) and (5 m, 10 deg), median position/rotation error (and its
@@ -104,6 +104,7 @@ struct BenchArgs {
   std::vector<unsigned> features;  // empty: the library's default
   std::vector<unsigned> rematch;   // rematch_below_inliers; empty: the library's default
   std::vector<double> group;       // candidate_group_spacings; empty: the library's default
+  bool fine_octave = false;        // LocalizerOptions::fine_octave, every row
   unsigned repeats = 3, baseline_size = 640, baseline_features = 0;
   uint32_t checks = 0;
   SiftImpl sift = SiftImpl::kVloc;
@@ -200,10 +201,11 @@ int Run(const BenchArgs& args) {
   TimeOpenCvSift(gray, args.baseline_size, baseline_features, args.repeats, &baseline, &baseline_cpu);
 
   if (!args.json) {
-    std::printf("map %s (%s), %zu queries x %u repeats, single thread, sift %s, kd checks %u, "
+    std::printf("map %s (%s), %zu queries x %u repeats, single thread, sift %s%s, kd checks %u, "
                 "gravity %s\n",
                 args.map.c_str(), dataset.c_str(), images.size(), args.repeats,
-                tools::SiftImplName(args.sift), base.kd_max_checks, gravity ? "on" : "off");
+                tools::SiftImplName(args.sift), args.fine_octave ? " with the fine octave" : "",
+                base.kd_max_checks, gravity ? "on" : "off");
     if (colmap_m > 0) {
       std::printf("COLMAP median position error %.4f m (%s)\n", colmap_m, ref_path.c_str());
     }
@@ -230,6 +232,7 @@ int Run(const BenchArgs& args) {
         o.max_image_size = size;
         o.max_features = nf;
         o.rematch_below_inliers = rb;
+        o.fine_octave = args.fine_octave;
         st = Localizer::ValidateOptions(o);
         if (!st.ok()) return tools::Fail(st.message);
         Localizer loc(&view, o);
@@ -332,6 +335,7 @@ int Run(const BenchArgs& args) {
     for (const Row& w : rows) {
       nlohmann::json j{{"dataset", dataset},
                        {"sift", tools::SiftImplName(args.sift)},
+                       {"fine_octave", args.fine_octave},
                        {"size", w.size},
                        {"features", w.features},
                        {"rematch_below_inliers", w.rematch},
@@ -414,6 +418,8 @@ int main(int argc, char** argv) {
   app.add_option("--poses-dir", a.poses_dir,
                  "Write each row's poses (benchmark format) as DIR/poses_SIZE_FEATURES.txt");
   app.add_flag("--no-gravity", a.no_gravity, "Ignore records_accelerometer.txt");
+  app.add_flag("--fine-octave", a.fine_octave,
+               "vloc's SIFT adds an octave at the working size below its first (every row)");
   app.add_flag("--json", a.json, "One JSON object per row, one per line, instead of the table");
   return vloc::tools::RunMain(&app, argc, argv, [&] { return vloc::Run(a); });
 }

@@ -6,13 +6,16 @@
 # run (the criterion is at most 0.6). Builds the maps it needs first.
 #   tests/bench/sweep.sh BUILD_DIR WORK_DIR [DATASETS_DIR]
 # Environment: SIZES (512,640,800,1024), FEATURES (1000,1500,2000), REPEATS (3),
-# SIFT (vloc; opencv for the before table), DATASETS (the four), THREADS (2).
+# SIFT (vloc; opencv for the before table), FINE (1: queries with the fine
+# octave, --fine-octave), DATASETS (the four), THREADS (2).
 set -euo pipefail
 build=$1 work=$2
 datasets=${3:-$(cd "$(dirname "$0")/../.." && pwd)/../shared/datasets}
 bin=$build/bin
 here=$(cd "$(dirname "$0")" && pwd)
 sift=${SIFT:-vloc}
+fine=() tag=$sift
+if [ "${FINE:-0}" = 1 ]; then fine=(--fine-octave); tag=$sift.fine; fi
 names=(${DATASETS:-fox strecha-castle-P19 strecha-entry-P10 virtual-gallery})
 mkdir -p "$work"
 out=()
@@ -23,11 +26,11 @@ for d in "${names[@]}"; do
   echo "== $d: sweep" >&2
   "$bin/bench_localize" --map "$map" --kapture "$datasets/$d" --sift "$sift" \
       --sizes "${SIZES:-512,640,800,1024}" --features "${FEATURES:-1000,1500,2000}" \
-      --repeats "${REPEATS:-3}" --json > "$work/$d.sweep.$sift.json"
-  out+=("$work/$d.sweep.$sift.json")
+      --repeats "${REPEATS:-3}" "${fine[@]}" --json > "$work/$d.sweep.$tag.json"
+  out+=("$work/$d.sweep.$tag.json")
 done
 echo
-echo "Sweep, $sift SIFT, one thread, median over queries x ${REPEATS:-3} repeats; OCV640 = OpenCV SIFT alone at 640 px on the same queries, same run"
+echo "Sweep, $sift SIFT${fine:+ with the fine octave}, one thread, median over queries x ${REPEATS:-3} repeats; OCV640 = OpenCV SIFT alone at 640 px on the same queries, same run"
 echo
 echo "| dataset | size | features | recall (0.25 m, 2 deg) | (0.5 m, 5 deg) | median error | vs COLMAP | inliers | extract ms | search ms | vote ms | verify ms | pose ms | total ms | OCV640 ms | total / OCV640 | total / OCV640, CPU time | page faults / query |"
 echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"

@@ -338,6 +338,11 @@ static void options_cases(const vloc_map* map) {
   record("vloc_localizer_create", C_ENUM, "oblique_retry 2", st, BIT(VLOC_ERROR_INVALID_ARGUMENT),
          msg);
   CHECK(strstr(msg, "oblique_retry") != NULL, "oblique_retry 2: the message names it");
+  bad = o;
+  bad.fine_octave = 7;
+  st = vloc_localizer_create(map, &bad, &loc, msg, sizeof(msg));
+  record("vloc_localizer_create", C_ENUM, "fine_octave 7", st, BIT(VLOC_ERROR_INVALID_ARGUMENT), msg);
+  CHECK(strstr(msg, "fine_octave") != NULL, "fine_octave 7: the message names it");
   memset(msg, CANARY, sizeof(msg));
   bad.solver = (vloc_solver)77;
   st = vloc_localizer_create(map, &bad, &loc, msg, 0);

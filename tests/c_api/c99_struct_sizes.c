@@ -67,10 +67,12 @@ static int untouched(const unsigned char* p, size_t n) {
 static void check_options_default(void) {
   const uint32_t first_release =
       (uint32_t)(offsetof(vloc_localizer_options, random_seed) + sizeof(uint64_t));
-  /* 0.3 to 0.6 ended at prior_max_features, 0.7 and 0.8 at rematch_below_inliers. */
+  /* 0.3 to 0.6 ended at prior_max_features, 0.7 and 0.8 at rematch_below_inliers,
+   * 0.9 at oblique_retry. */
   const uint32_t before_rematch = (uint32_t)offsetof(vloc_localizer_options, rematch_below_inliers);
   const uint32_t before_retry = (uint32_t)offsetof(vloc_localizer_options, oblique_retry);
-  const uint32_t sizes[] = {0, first_release, before_rematch, before_retry,
+  const uint32_t before_fine = (uint32_t)offsetof(vloc_localizer_options, fine_octave);
+  const uint32_t sizes[] = {0, first_release, before_rematch, before_retry, before_fine,
                             (uint32_t)sizeof(vloc_localizer_options),
                             (uint32_t)sizeof(options_next), 3, 0xFFFFFFFFu};
   vloc_localizer_options plain;
@@ -81,6 +83,7 @@ static void check_options_default(void) {
   CHECK(plain.struct_size == sizeof(plain));
   CHECK(plain.min_inliers >= 4 && plain.max_features > 0 && plain.reprojection_error_px > 0);
   CHECK(plain.oblique_retry == 1); /* appended in 0.9, on by default */
+  CHECK(plain.fine_octave == 0);   /* appended in 0.10, off by default */
   for (i = 0; i < sizeof(sizes) / sizeof(sizes[0]); ++i) {
     const uint32_t expect = sizes[i] >= first_release && sizes[i] <= sizeof(vloc_localizer_options)
                                 ? sizes[i]

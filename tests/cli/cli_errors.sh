@@ -281,6 +281,22 @@ for a, b in zip(on, off):
 assert any(a["retried"] and a["status"] == "not localised" for a in on)  # the blank frame
 print(sum(a["retried"] for a in on), "of", len(on), "retried")
 ' "$tmp/d12oon.jsonl" "$tmp/d12ooff.jsonl"
+# --fine-octave reaches vloc's SIFT: at the same working size every query
+# has more features with it, and those the plain run localises are localised.
+for fine in plain fine; do
+  flag=(); [ "$fine" = fine ] && flag=(--fine-octave)
+  "$bin/vloc-localize" --map "$tmp/mall.vloc" --kapture "$q" --max-image-size 640 \
+    --out "$tmp/p12f$fine.txt" --jsonl "$tmp/d12f$fine.jsonl" "${flag[@]}" --quiet
+done
+check localize-fine-octave python3 -c '
+import json, sys
+plain = [json.loads(l) for l in open(sys.argv[1])]
+fine = [json.loads(l) for l in open(sys.argv[2])]
+assert len(plain) == len(fine) > 0
+for a, b in zip(plain, fine):
+    assert a["image"] == b["image"] and b["features"] > a["features"], (a["image"], a["features"], b["features"])
+assert sum(b["status"] == "ok" for b in fine) >= sum(a["status"] == "ok" for a in plain)
+' "$tmp/d12fplain.jsonl" "$tmp/d12ffine.jsonl"
 # One image whose PNG header claims 60000x60000, one whose name is not UTF-8:
 # the first is that query's error line, the others are localised and written,
 # and every --jsonl line is valid UTF-8 JSON.

@@ -174,10 +174,18 @@ public final class LocalizeTest {
       check(blank.isRetried(), "a refused frame was tried again with the oblique view");
       Localizer.Options once = new Localizer.Options();
       check(once.obliqueRetry, "the oblique retry is on by default");
+      check(!once.fineOctave, "the fine octave is off by default");
       once.obliqueRetry = false;
       try (Localizer noRetry = new Localizer(map, once)) {
         Result b2 = noRetry.localize(new Image(ByteBuffer.allocateDirect(w * h), PixelFormat.GRAY8, w, h), camera, null);
         check(!b2.isLocalised() && !b2.isRetried(), "with the retry off, a refused frame is not tried again");
+      }
+      Localizer.Options fineOpt = new Localizer.Options();
+      fineOpt.fineOctave = true;
+      fineOpt.maxImageSize = 640;
+      try (Localizer fine = new Localizer(map, fineOpt)) {
+        Result f = fine.localize(new Image(grey, PixelFormat.GRAY8, w, h, stride), camera, null);
+        check(f.isLocalised() && distance(f.getPosition(), cgt) < 0.25, "the fine octave at 640 px");
       }
 
       // Bad input: exceptions with messages, and the localizer still works after them.

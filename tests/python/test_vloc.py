@@ -104,6 +104,12 @@ def test_localises_a_shared_query_within_025m_2deg(gallery):
             grey, K, gravity=acc, gravity_kind="accelerometer")
         assert r2.ok and pose_error(r2, R_gt, t_gt)[0] < 0.25
         assert r2.inliers > base.inliers if rb else r2.inliers == base.inliers
+    # The fine octave passes through: at 640 px it finds more features than
+    # the same size without it, and the pose stays right.
+    at640 = [vloc.Localizer(gallery, max_image_size=640, fine_octave=f).localize(
+        grey, K, gravity=acc, gravity_kind="accelerometer") for f in (False, True)]
+    assert all(a.ok and pose_error(a, R_gt, t_gt)[0] < 0.25 for a in at640)
+    assert at640[1].features > at640[0].features
     # K as (fx, fy, cx, cy), no gravity, and a prior at the truth.
     r = loc.localize(grey, (K[0, 0], K[1, 1], K[0, 2], K[1, 2]))
     assert r.ok and pose_error(r, R_gt, t_gt)[0] < 0.25

@@ -69,6 +69,63 @@ TEST(VlocSift, FindsBlobsAtTheirPositionAndScale) {
   }
 }
 
+// The fine octave (blur 0.8 to 1.6 px at the working size) finds blobs too
+// small for the first octave, at their position and scale; the larger blobs
+// are found as before, and every keypoint's descriptor is described in the
+// octave it came from (the tiny-image and flat cases hold too).
+TEST(VlocSift, FineOctaveFindsSmallBlobsAndKeepsTheLargeOnes) {
+  const std::vector<cv::Point3f> small = {{40, 40, 1.2f}, {90, 50, 1.3f}, {60, 120, 1.4f}};
+  const std::vector<cv::Point3f> large = {{180, 70, 6}, {160, 190, 10}};
+  std::vector<cv::Point3f> all = small;
+  all.insert(all.end(), large.begin(), large.end());
+  const cv::Mat img = Blobs(256, 256, all);
+  VlocSiftParams fine;
+  fine.fine_octave = true;
+  std::vector<cv::KeyPoint> plain_kps, fine_kps;
+  cv::Mat plain_desc, fine_desc;
+  VlocSift(img, VlocSiftParams(), nullptr, &plain_kps, &plain_desc);
+  VlocSift(img, fine, nullptr, &fine_kps, &fine_desc);
+  ASSERT_EQ(fine_desc.rows, int(fine_kps.size()));
+  auto nearest = [](const std::vector<cv::KeyPoint>& kps, const cv::Point3f& b) {
+    const cv::KeyPoint* best = nullptr;
+    for (const cv::KeyPoint& k : kps) {
+      if (!best || cv::norm(k.pt - cv::Point2f(b.x, b.y)) < cv::norm(best->pt - cv::Point2f(b.x, b.y))) {
+        best = &k;
+      }
+    }
+    return best;
+  };
+  for (const cv::Point3f& b : small) {
+    const cv::KeyPoint* f = nearest(fine_kps, b);
+    ASSERT_NE(f, nullptr);
+    EXPECT_LT(cv::norm(f->pt - cv::Point2f(b.x, b.y)), 0.5) << "blob sigma " << b.z;
+    EXPECT_NEAR(f->size / 2, b.z, 0.25 * b.z) << "blob sigma " << b.z;
+    // Without the fine octave the smallest scale is 1.6 px: no keypoint of
+    // this blob's size is there.
+    const cv::KeyPoint* p = nearest(plain_kps, b);
+    EXPECT_TRUE(p == nullptr || cv::norm(p->pt - cv::Point2f(b.x, b.y)) > 0.5 || p->size / 2 > 1.5)
+        << "blob sigma " << b.z;
+  }
+  for (const cv::Point3f& b : large) {
+    const cv::KeyPoint* f = nearest(fine_kps, b);
+    ASSERT_NE(f, nullptr);
+    EXPECT_LT(cv::norm(f->pt - cv::Point2f(b.x, b.y)), 0.5) << "blob sigma " << b.z;
+    EXPECT_NEAR(f->size / 2, b.z, 0.25 * b.z) << "blob sigma " << b.z;
+  }
+  // The coarser octaves are the same scale space as without the fine one
+  // (their first layer is reached by other blurs, so equal to rounding): the
+  // large blobs' keypoints and descriptors agree with the plain run's.
+  for (const cv::Point3f& b : large) {
+    const cv::KeyPoint* f = nearest(fine_kps, b);
+    const cv::KeyPoint* p = nearest(plain_kps, b);
+    ASSERT_NE(p, nullptr);
+    EXPECT_LT(cv::norm(f->pt - p->pt), 0.05) << "blob sigma " << b.z;
+    EXPECT_NEAR(f->size, p->size, 0.01 * p->size) << "blob sigma " << b.z;
+    const cv::Mat df = fine_desc.row(int(f - fine_kps.data())), dp = plain_desc.row(int(p - plain_kps.data()));
+    EXPECT_LT(cv::norm(df, dp, cv::NORM_L2), 0.05 * cv::norm(dp, cv::NORM_L2)) << "blob sigma " << b.z;
+  }
+}
+
 TEST(VlocSift, DescriptorEqualsOpenCvsOnTheSameKeypoints) {
   // With keypoints of octave >= 0, cv::SIFT::compute builds no doubled octave,
   // so its descriptors are Lowe's on the same pyramid as ours.

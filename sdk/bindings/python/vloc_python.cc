@@ -320,6 +320,7 @@ vloc_localizer_options ToOptions(const py::kwargs& kw) {
     else if (k == "prior_max_features") o.prior_max_features = u32(v, "prior_max_features");
     else if (k == "rematch_below_inliers") o.rematch_below_inliers = u32(v, "rematch_below_inliers");
     else if (k == "oblique_retry") o.oblique_retry = py::cast<bool>(v) ? 1u : 0u;
+    else if (k == "fine_octave") o.fine_octave = py::cast<bool>(v) ? 1u : 0u;
     else
       throw py::type_error("unknown option '" + k + "'; see help(vloc.Localizer) for the list");
   }
@@ -581,7 +582,7 @@ PYBIND11_MODULE(vloc, m) {
                         "num_candidates, num_pose_candidates, kd_max_checks, min_inliers, "
                         "reprojection_error_px, solver, ransac_max_iterations, random_seed, "
                         "prior_max_image_size, prior_max_features, rematch_below_inliers, "
-                        "oblique_retry (bool).")
+                        "oblique_retry (bool), fine_octave (bool).")
       .def(py::init<std::shared_ptr<Map>, const py::kwargs&>(), py::arg("map"))
       .def("localize", &Localizer::Localize, localize_doc, py::arg("image"), py::arg("K"),
            py::arg("gravity") = py::none(), py::arg("distortion") = py::none(),

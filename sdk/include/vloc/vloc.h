@@ -57,7 +57,7 @@ extern "C" {
 
 /* The one place the version is defined; CMake reads these three lines. */
 #define VLOC_VERSION_MAJOR 0
-#define VLOC_VERSION_MINOR 9
+#define VLOC_VERSION_MINOR 10
 #define VLOC_VERSION_PATCH 0
 #define VLOC_VERSION_NUMBER \
   (VLOC_VERSION_MAJOR * 10000 + VLOC_VERSION_MINOR * 100 + VLOC_VERSION_PATCH)
@@ -274,6 +274,14 @@ typedef struct vloc_localizer_options {
    * default) on, 0 off. A localizer on several maps retries when every map
    * searched refused: the oblique view is extracted once and tried in each. */
   uint32_t oblique_retry;
+  /* Appended in 0.10: vloc's SIFT adds one octave at the working image's own
+   * size below its first (blur 0.8 to 1.6 px), where OpenCV doubles the image
+   * for it. With max_image_size 640 it was more accurate than the default on
+   * the shared real datasets, at about two thirds of its time (README, "The
+   * fine octave"). 0 (the default) off, 1 on; off because on the generated
+   * look-alike malls it let wrong places through. No effect on a map built
+   * with OpenCV's SIFT. */
+  uint32_t fine_octave;
 } vloc_localizer_options;
 
 /* Fills `options` with the defaults and sets struct_size to the number of bytes

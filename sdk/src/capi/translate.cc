@@ -110,6 +110,10 @@ Status ToLocalizerOptions(const vloc_localizer_options& c, LocalizerOptions* out
                                               std::to_string(o.oblique_retry) +
                                               "; it is 0 (off) or 1 (on)"};
   }
+  if (o.fine_octave > 1) {
+    return {StatusCode::kInvalidArgument, "options.fine_octave is " + std::to_string(o.fine_octave) +
+                                              "; it is 0 (off) or 1 (on)"};
+  }
   LocalizerOptions r;
   r.max_image_size = o.max_image_size;
   r.max_features = o.max_features;
@@ -125,6 +129,7 @@ Status ToLocalizerOptions(const vloc_localizer_options& c, LocalizerOptions* out
   r.prior_max_features = o.prior_max_features;
   r.rematch_below_inliers = o.rematch_below_inliers;
   r.oblique_retry = o.oblique_retry != 0;
+  r.fine_octave = o.fine_octave != 0;
   *out = r;
   return Status::Ok();
 }

@@ -263,6 +263,7 @@ void vloc_localizer_options_default(vloc_localizer_options* o) {
   c.prior_max_features = d.prior_max_features;
   c.rematch_below_inliers = d.rematch_below_inliers;
   c.oblique_retry = d.oblique_retry ? 1u : 0u;
+  c.fine_octave = d.fine_octave ? 1u : 0u;
   std::memcpy(static_cast<void*>(o), &c, size);
 }
 

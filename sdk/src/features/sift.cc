@@ -49,6 +49,7 @@ VlocSiftParams ParamsOf(const SiftOptions& opt) {
   p.contrast_threshold = opt.contrast_threshold;
   p.scan_contrast_threshold = opt.scan_contrast_threshold;
   p.threads = opt.threads;
+  p.fine_octave = opt.fine_octave;
   return p;
 }
 

@@ -27,6 +27,11 @@ struct SiftOptions {
   // so that ReselectSift can lower the threshold without a new pyramid.
   double scan_contrast_threshold = 0;
   SiftImpl impl = SiftImpl::kVloc;
+  // vloc's only: one more octave at the working image's own size, of blur 0.8
+  // to 1.6 px, below the first (VlocSiftParams::fine_octave). A query at 640 px
+  // then finds the small features a map built at 1600 px holds in its first
+  // octave, for half again the extraction time.
+  bool fine_octave = false;
   uint32_t threads = 1;  // vloc's only: descriptors on this many threads
   // vloc's only: buffers reused between calls (features/vloc_sift.h); null: a
   // temporary one. One scratch per thread.

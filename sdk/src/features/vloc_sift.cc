@@ -45,6 +45,8 @@ cv::Mat GrowingView(cv::Mat* store, int rows, int cols) {
 }
 
 struct Octave {
+  float unit = 1;     // its pixel in working pixels
+  float sigma = 1.6f; // blur of its layer 0, in its pixels
   cv::Mat mag[kLayers + 1], ang[kLayers + 1];  // [1..kLayers], views on the stores
   cv::Mat mag_store[kLayers + 1], ang_store[kLayers + 1];
 };
@@ -134,8 +136,8 @@ void DogCube(const ScaleSpace& s, int layer, int r, int c, float d[3][3][3]) {
 
 // Sub-pixel, sub-scale refinement of a DoG extremum (Brown & Lowe), then the
 // contrast and edge tests. Fills `out` and returns true when the point stays.
-bool Refine(const ScaleSpace& s, int octave, int layer, int r, int c, double contrast_threshold,
-            const VlocSiftParams& p, Candidate* out) {
+bool Refine(const ScaleSpace& s, int octave, const Octave& geo, int layer, int r, int c,
+            double contrast_threshold, const VlocSiftParams& p, Candidate* out) {
   const float seed = std::fabs(s.Dog(layer, r, c));
   const float ds = kImgScale * 0.5f, s2 = kImgScale, cs = kImgScale * 0.25f;
   const int rows = s.rows(), cols = s.cols();
@@ -184,7 +186,7 @@ bool Refine(const ScaleSpace& s, int octave, int layer, int r, int c, double con
   const float e = float(p.edge_threshold);
   if (det <= 0 || tr * tr * e >= (e + 1) * (e + 1) * det) return false;
 
-  const float unit = float(1 << octave);
+  const float unit = geo.unit;
   out->x = (float(c) + xc);
   out->y = (float(r) + xr);
   out->octave = octave;
@@ -192,7 +194,7 @@ bool Refine(const ScaleSpace& s, int octave, int layer, int r, int c, double con
   out->r = r;
   out->c = c;
   out->sub_layer = xi;
-  out->size = float(p.sigma) * std::pow(2.f, (float(layer) + xi) / kLayers) * unit * 2.f;
+  out->size = geo.sigma * std::pow(2.f, (float(layer) + xi) / kLayers) * unit * 2.f;
   out->response = std::fabs(contrast);
   out->seed = seed;
   return true;
@@ -239,8 +241,8 @@ void DogRow(const ScaleSpace& s, int i, int r, float* __restrict out) {
 // and appends the survivors. One sweep down the rows holds three rows of each
 // DoG layer (each row computed once), and the neighbourhood extremes are
 // computed a row at a time with branch-free loops the compiler vectorises.
-void FindExtrema(const ScaleSpace& s, int octave, double contrast_threshold, const VlocSiftParams& p,
-                 std::vector<float>* scratch, std::vector<Candidate>* out) {
+void FindExtrema(const ScaleSpace& s, int octave, const Octave& geo, double contrast_threshold,
+                 const VlocSiftParams& p, std::vector<float>* scratch, std::vector<Candidate>* out) {
   const float pre_threshold = PreThreshold(contrast_threshold);
   const int rows = s.rows(), cols = s.cols();
   if (rows <= 2 * kBorder || cols <= 2 * kBorder) return;
@@ -280,7 +282,7 @@ void FindExtrema(const ScaleSpace& s, int octave, double contrast_threshold, con
       for (int c = kBorder; c < cols - kBorder; ++c) {
         if (!flag[c]) continue;
         Candidate cand;
-        if (Refine(s, octave, layer, r, c, contrast_threshold, p, &cand)) out->push_back(cand);
+        if (Refine(s, octave, geo, layer, r, c, contrast_threshold, p, &cand)) out->push_back(cand);
       }
     }
   }
@@ -330,9 +332,9 @@ void GaussianTaps(int radius, float sigma, float* g) {
 
 // The dominant orientations at a candidate (degrees, OpenCV's convention:
 // 360 - the gradient angle in image coordinates with y down).
-int Orientations(const cv::Mat& mag, const cv::Mat& ang, const Candidate& k, std::vector<float>* buf,
-                 float* angles) {
-  const float scl = k.size * 0.5f / float(1 << k.octave);
+int Orientations(const cv::Mat& mag, const cv::Mat& ang, float unit, const Candidate& k,
+                 std::vector<float>* buf, float* angles) {
+  const float scl = k.size * 0.5f / unit;
   const int radius = int(std::lround(kOriRadius * scl));
   buf->resize(size_t(radius) + 1);
   float* g = buf->data();
@@ -402,10 +404,9 @@ void ClipToBand(float u, float b, int* lo, int* hi) {
 }
 
 // Lowe's 4x4x8 descriptor of a keypoint, from its Gaussian layer's gradients.
-void Describe(const cv::Mat& mag, const cv::Mat& ang, const cv::KeyPoint& kpt, std::vector<float>* buf,
-              float* dst) {
-  const int octave = kpt.octave & 255;
-  const float unit = 1.f / float(1 << octave);
+void Describe(const cv::Mat& mag, const cv::Mat& ang, float octave_unit, const cv::KeyPoint& kpt,
+              std::vector<float>* buf, float* dst) {
+  const float unit = 1.f / octave_unit;
   const int ix = int(std::lround(kpt.pt.x * unit)), iy = int(std::lround(kpt.pt.y * unit));
   const float scl = kpt.size * unit * 0.5f;
   float ori = 360.f - kpt.angle;
@@ -601,11 +602,14 @@ void VlocSift(const cv::Mat& working, const VlocSiftParams& p, SiftScratch* scra
   *descriptors = cv::Mat(0, kDescDim, CV_32F);
   const int min_side = std::min(working.cols, working.rows);
   // Octaves down to about 8 px on the shorter side, as OpenCV counts them.
-  const int num_octaves = min_side > 0 ? int(std::lround(std::log2(double(min_side)) - 2)) : 0;
-  if (num_octaves < 1) return;
+  const int coarse_octaves = min_side > 0 ? int(std::lround(std::log2(double(min_side)) - 2)) : 0;
+  if (coarse_octaves < 1) return;
+  const int fine = p.fine_octave ? 1 : 0;
+  const int num_octaves = coarse_octaves + fine;
 
-  double inc[kGaussPerOctave];
+  double inc[kGaussPerOctave], inc_fine[kGaussPerOctave];
   LayerSigmas(p.sigma, inc);
+  LayerSigmas(p.sigma * 0.5, inc_fine);
   std::vector<Octave>& pyr = S.pyr;
   pyr.resize(size_t(num_octaves));
   for (cv::Mat& m : S.gauss_store) GrowingView(&m, working.rows, working.cols);
@@ -623,13 +627,22 @@ void VlocSift(const cv::Mat& working, const VlocSiftParams& p, SiftScratch* scra
   int rows = working.rows, cols = working.cols;
   for (int o = 0; o < num_octaves; ++o) {
     Octave& oc = pyr[size_t(o)];
+    const bool fine_here = fine && o == 0;
+    oc.sigma = float(fine_here ? p.sigma * 0.5 : p.sigma);
+    oc.unit = float(o <= fine ? 1 : 1 << (o - fine));
     if (o == 0) {
-      // The working image, taken from its assumed blur to sigma.
+      // The working image, taken from its assumed blur to the octave's sigma.
       g[0] = view(S.gauss_store[0], rows, cols);
       cv::Mat f = view(S.gauss_store[1], rows, cols);
       working.convertTo(f, CV_32F);
-      const double s0 = std::sqrt(std::max(p.sigma * p.sigma - double(kInitSigma * kInitSigma), 0.01));
+      const double s = oc.sigma;
+      const double s0 = std::sqrt(std::max(s * s - double(kInitSigma * kInitSigma), 0.01));
       cv::GaussianBlur(f, g[0], cv::Size(), s0, s0, cv::BORDER_REFLECT_101);
+    } else if (o == fine) {
+      // After the fine octave: its layer kLayers (sigma 2x) at the same size.
+      cv::Mat prev = view(S.gauss_store[kLayers], rows, cols);
+      g[0] = view(S.gauss_store[0], rows, cols);
+      prev.copyTo(g[0]);
     } else {
       // Every second pixel of the previous octave's layer kLayers (sigma 2x).
       if (cols < 4 || rows < 4) {
@@ -643,8 +656,8 @@ void VlocSift(const cv::Mat& working, const VlocSiftParams& p, SiftScratch* scra
       cv::resize(prev, g[0], cv::Size(cols, rows), 0, 0, cv::INTER_NEAREST);
     }
     for (int i = 1; i < kGaussPerOctave; ++i) g[i] = view(S.gauss_store[i], rows, cols);
-    BuildOctave(inc, &space, &oc, &S.buf);
-    FindExtrema(space, o, scan_threshold, p, &S.scan, &cands);
+    BuildOctave(fine_here ? inc_fine : inc, &space, &oc, &S.buf);
+    FindExtrema(space, o, oc, scan_threshold, p, &S.scan, &cands);
   }
 
   // Strongest first; ties by position so the order never depends on the scan.
@@ -690,8 +703,8 @@ void Select(const VlocSiftParams& p, SiftScratch* scratch, std::vector<cv::KeyPo
       if (keypoints->size() >= cap) break;
       if (!(k.seed > pre) || k.response * kLayers < float(p.contrast_threshold)) continue;
       const Octave& oc = pyr[size_t(k.octave)];
-      const int n = Orientations(oc.mag[k.layer], oc.ang[k.layer], k, &S.buf, angles);
-      const float unit = float(1 << k.octave);
+      const int n = Orientations(oc.mag[k.layer], oc.ang[k.layer], oc.unit, k, &S.buf, angles);
+      const float unit = oc.unit;
       const int sub = int(std::lround((k.sub_layer + 0.5f) * 255.f));
       for (int i = 0; i < n && keypoints->size() < cap; ++i) {
         cv::KeyPoint kp(k.x * unit, k.y * unit, k.size, angles[i], k.response,
@@ -720,7 +733,7 @@ void Select(const VlocSiftParams& p, SiftScratch* scratch, std::vector<cv::KeyPo
       const cv::KeyPoint& kp = (*keypoints)[i];
       const int octave = kp.octave & 255, layer = (kp.octave >> 8) & 255;
       const Octave& oc = pyr[size_t(octave)];
-      Describe(oc.mag[layer], oc.ang[layer], kp, buf, descriptors->ptr<float>(int(i)));
+      Describe(oc.mag[layer], oc.ang[layer], oc.unit, kp, buf, descriptors->ptr<float>(int(i)));
     }
   });
 }

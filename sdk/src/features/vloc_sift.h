@@ -41,6 +41,10 @@ struct VlocSiftParams {
   double scan_contrast_threshold = 0;
   double edge_threshold = 10;
   double sigma = 1.6;
+  // An extra octave at the working image's own size below the first, of blur
+  // sigma / 2 to sigma: the small features OpenCV finds in its doubled octave,
+  // at a quarter of that octave's pixels.
+  bool fine_octave = false;
   uint32_t threads = 1;            // orientation and descriptors; 1: the caller's thread only
 };
 

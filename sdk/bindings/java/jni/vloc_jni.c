@@ -19,7 +19,7 @@
 
 #define RESULT_SIZE 37
 #define TRACK_RESULT_SIZE 17
-#define LOCALIZER_INTS 13
+#define LOCALIZER_INTS 14
 
 static void throw_vloc(JNIEnv* env, vloc_status status, const char* message) {
   jclass cls = (*env)->FindClass(env, "org/vloc/VlocException");
@@ -143,6 +143,7 @@ static void options_from_java(JNIEnv* env, jlongArray ints, jdouble reprojection
   o->prior_max_features = (uint32_t)v[10];
   o->rematch_below_inliers = (uint32_t)v[11];
   o->oblique_retry = (uint32_t)v[12];
+  o->fine_octave = (uint32_t)v[13];
   o->reprojection_error_px = reprojection;
 }
 
@@ -168,6 +169,7 @@ JNIEXPORT void JNICALL Java_org_vloc_Localizer_nativeDefaults(JNIEnv* env, jclas
   v[10] = o.prior_max_features;
   v[11] = o.rematch_below_inliers;
   v[12] = o.oblique_retry;
+  v[13] = o.fine_octave;
   d = o.reprojection_error_px;
   (*env)->SetLongArrayRegion(env, ints, 0, LOCALIZER_INTS, v);
   (*env)->SetDoubleArrayRegion(env, doubles, 0, 1, &d);

@@ -20,9 +20,11 @@ public final class Localizer implements AutoCloseable {
     public long rematchBelowInliers;
     /** A refused query tried once more with an oblique view's features. */
     public boolean obliqueRetry;
+    /** vloc's SIFT adds an octave at the working size below its first (off by default). */
+    public boolean fineOctave;
 
     public Options() {
-      long[] o = new long[13];
+      long[] o = new long[14];
       double[] d = new double[1];
       nativeDefaults(o, d);
       maxImageSize = (int) o[0];
@@ -38,13 +40,14 @@ public final class Localizer implements AutoCloseable {
       priorMaxFeatures = (int) o[10];
       rematchBelowInliers = o[11];
       obliqueRetry = o[12] != 0;
+      fineOctave = o[13] != 0;
       reprojectionErrorPx = d[0];
     }
 
     long[] packInts() {
       return new long[] {maxImageSize, maxFeatures, numCandidates, numPoseCandidates, kdMaxChecks,
         minInliers, solver, ransacMaxIterations, randomSeed, priorMaxImageSize, priorMaxFeatures,
-        rematchBelowInliers, obliqueRetry ? 1 : 0};
+        rematchBelowInliers, obliqueRetry ? 1 : 0, fineOctave ? 1 : 0};
     }
   }
 
