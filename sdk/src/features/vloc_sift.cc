@@ -628,14 +628,15 @@ void VlocSift(const cv::Mat& working, const VlocSiftParams& p, SiftScratch* scra
   for (int o = 0; o < num_octaves; ++o) {
     Octave& oc = pyr[size_t(o)];
     const bool fine_here = fine && o == 0;
-    oc.sigma = float(fine_here ? p.sigma * 0.5 : p.sigma);
+    const double octave_sigma = fine_here ? p.sigma * 0.5 : p.sigma;
+    oc.sigma = float(octave_sigma);
     oc.unit = float(o <= fine ? 1 : 1 << (o - fine));
     if (o == 0) {
       // The working image, taken from its assumed blur to the octave's sigma.
       g[0] = view(S.gauss_store[0], rows, cols);
       cv::Mat f = view(S.gauss_store[1], rows, cols);
       working.convertTo(f, CV_32F);
-      const double s = oc.sigma;
+      const double s = octave_sigma;  // in double: the float would change the blur's last bits
       const double s0 = std::sqrt(std::max(s * s - double(kInitSigma * kInitSigma), 0.01));
       cv::GaussianBlur(f, g[0], cv::Size(), s0, s0, cv::BORDER_REFLECT_101);
     } else if (o == fine) {
