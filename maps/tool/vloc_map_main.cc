@@ -61,7 +61,9 @@ Status CalibrateInPlace(MapBytes* bytes, const ImageDataset& mapping,
   MapView view;
   Status st = MapView::Open(bytes->data.get(), bytes->size, &view);
   if (!st.ok()) return st;
-  vloc_localizer_options_default(&copt.localizer);
+  // The app's localizer options when the caller set them (calibrate's
+  // --max-image-size, --fine-octave), else the defaults.
+  if (copt.localizer.struct_size == 0) vloc_localizer_options_default(&copt.localizer);
   copt.threads = threads;
   copt.quiet = quiet;
   ConfidenceModel model;
@@ -82,6 +84,8 @@ Status CalibrateInPlace(MapBytes* bytes, const ImageDataset& mapping,
   }
   std::printf("calibration: %zu samples (%zu with a pose); %zu right retrievals, %zu right poses\n",
               rep.retrieval_samples, rep.pose_samples, pos_r, pos_p);
+  std::printf("  localised as the app will: %u px working size, fine octave %s\n",
+              copt.localizer.max_image_size, copt.localizer.fine_octave ? "on" : "off");
   // Per view of the held-out images, in the order they are made: how many got
   // a pose and how many of those are right (the altered views' never are).
   std::vector<std::string> kinds;
@@ -169,6 +173,8 @@ constexpr const char* kOutHelp =
 struct CalibrateArgs {
   std::string map, kapture, out;
   CalibrationOptions calibration;
+  uint32_t max_image_size = 0;  // 0: the localizer's default
+  bool fine_octave = false;
   unsigned threads = 0;
   bool quiet = false;
 };
@@ -220,6 +226,11 @@ CLI::App* AddCalibrate(CLI::App* app, CalibrateArgs* a) {
                 "mapping walk; 0 leaves that view out")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1000.0));
+  tools::AddCountOption(c, "--max-image-size", &a->max_image_size, 64, 8192,
+                        "The working size the app localises at (vloc-localize --max-image-size; "
+                        "default: the localizer's): calibrate with the options the app runs");
+  c->add_flag("--fine-octave", a->fine_octave,
+              "The app localises with the fine octave (vloc-localize --fine-octave)");
   AddThreads(c, &a->threads);
   c->add_flag("--quiet", a->quiet, "No progress");
   return c;
@@ -227,6 +238,9 @@ CLI::App* AddCalibrate(CLI::App* app, CalibrateArgs* a) {
 
 int CalibrateCommand(const CalibrateArgs& args) {
   CalibrationOptions copt = args.calibration;
+  vloc_localizer_options_default(&copt.localizer);
+  if (args.max_image_size) copt.localizer.max_image_size = args.max_image_size;
+  copt.localizer.fine_octave = args.fine_octave ? 1 : 0;
   const unsigned threads = args.threads;
   const std::string path = args.map;
   MappedFile file;

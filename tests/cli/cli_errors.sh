@@ -155,6 +155,19 @@ check build-calibrates-by-default grep -q "calibrated           yes" "$tmp/build
   --quiet 2> "$tmp/l10.err"
 check localize-quiet-still-says-uncalibrated grep -q "not calibrated" "$tmp/l10.err"
 check build-no-calibrate grep -q "calibrated           no (--no-calibrate)" "$tmp/build_uncal.txt"
+# calibrate localises its samples with the app's options when given: it says
+# which, and the model it writes differs from the default options' one.
+"$bin/vloc-map" calibrate "$tmp/mall.vloc" --kapture "$tmp/mall/mapping" --out "$tmp/mall_cal.vloc" \
+  --quiet > "$tmp/cal_default.txt"
+"$bin/vloc-map" calibrate "$tmp/mall.vloc" --kapture "$tmp/mall/mapping" --out "$tmp/mall_fine.vloc" \
+  --max-image-size 240 --fine-octave --quiet > "$tmp/cal_fine.txt"
+check calibrate-says-its-options grep -q "localised as the app will: 240 px working size, fine octave on" \
+  "$tmp/cal_fine.txt"
+check calibrate-default-options grep -q "localised as the app will: 960 px working size, fine octave off" \
+  "$tmp/cal_default.txt"
+check calibrate-options-change-the-model bash -c "! cmp -s '$tmp/mall_cal.vloc' '$tmp/mall_fine.vloc'"
+expect calibrate-size-small "max-image-size: value 8 not in range" \
+  "$bin/vloc-map" calibrate "$tmp/mall.vloc" --kapture "$tmp/mall/mapping" --max-image-size 8
 # By default a map keeps only the keypoints with a 3D point; --borrowers keeps
 # more, and a budget of 0 takes the map back to those with a point.
 kp() { sed -n 's/^  keypoints  *\([0-9]*\) .*/\1/p' "$1"; }
