@@ -300,8 +300,8 @@ void AddOptions(CLI::App* app, LocalizeArgs* a, const vloc_localizer_options& de
                "costs about one more query's time, on refused queries only)");
   app->add_flag("--fine-octave", a->fine_octave,
                "vloc's SIFT adds an octave at the working size below its first; with "
-               "--max-image-size 640 more accurate than the default on the shared real "
-               "datasets, in less time (README, \"The fine octave\")");
+               "--max-image-size 640 faster than the default, and more accurate on three "
+               "of the four shared real datasets (README, \"The fine octave\")");
   tools::AddCountOption(app, "--threads", &a->threads, 1, 256,
                         "Queries in parallel, one localizer each");
   app->add_option("--overlay", a->overlay,

@@ -14,7 +14,9 @@
 // orientation histogram with peaks within 80% of the highest, and the 4x4x8
 // descriptor clipped at 0.2 and scaled by 512. Angles are in degrees in
 // OpenCV's convention, `octave` packs octave | layer << 8 | sub-layer << 16,
-// sizes are diameters in working pixels.
+// sizes are diameters in working pixels. With VlocSiftParams::fine_octave,
+// octave 0 is the fine octave, at the working image's size like octave 1, and
+// octave o > 0 has a pixel of 2^(o - 1) working pixels.
 //
 // Speed: separable Gaussian blurs and the arithmetic run through OpenCV's SIMD
 // kernels (cv::GaussianBlur, cv::hal::fastAtan32f/exp32f/magnitude32f), the

@@ -44,9 +44,10 @@ struct LocalizerOptions {
   uint32_t max_image_size = 960;  // chosen by the issue-10 sweep (README, "Working size")
   // vloc's SIFT extracts the query with a fine octave below its first
   // (SiftOptions::fine_octave), on both paths. With max_image_size 640 it is
-  // more accurate and faster than the default on the shared real datasets,
-  // but it is off by default: on the generated look-alike malls it let two
-  // wrong places through as confident answers (README, "The fine octave").
+  // faster than the default on the shared real datasets and more accurate on
+  // three of the four, but it is off by default: on the generated look-alike
+  // malls it let two wrong places through as confident answers (README, "The
+  // fine octave").
   bool fine_octave = false;
   uint32_t max_features = 1500;
   uint32_t num_candidates = 10;
