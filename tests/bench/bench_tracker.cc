@@ -113,7 +113,9 @@ int Main(int argc, char** argv) {
   app.add_option("--blackout", blackout,
                  "START:LEN: frames START to START+LEN-1 are black (a covered lens): no fix, so "
                  "the trackers predict, with the app's motion or without");
+  app.add_option("--size", lo.max_image_size, "Working size without a prior");
   app.add_option("--prior-size", lo.prior_max_image_size, "Working size with a prior");
+  app.add_flag("--fine-octave", lo.fine_octave, "vloc's SIFT adds an octave at the working size (global path)");
   app.add_option("--prior-features", lo.prior_max_features, "Features with a prior");
   app.add_option("--relocalise-interval", to.relocalise_interval_s, "Seconds between global checks");
   app.add_option("--acceleration-sigma", to.acceleration_sigma, "Process noise, m/s^2");

@@ -798,5 +798,20 @@ TEST(PlaceVerification, TheProbeFindsTheTruePlaceBelowALookAlike) {
   }
 }
 
+// The fine octave reaches the global path's extraction only: a query with a
+// prior keeps its own cheaper size and features, without it.
+TEST(QuerySiftOptions, FineOctaveOnTheGlobalPathOnly) {
+  LocalizerOptions o;
+  EXPECT_FALSE(QuerySiftOptions(o, false, SiftImpl::kVloc, nullptr).fine_octave);
+  o.fine_octave = true;
+  const SiftOptions global = QuerySiftOptions(o, false, SiftImpl::kVloc, nullptr);
+  const SiftOptions prior = QuerySiftOptions(o, true, SiftImpl::kVloc, nullptr);
+  EXPECT_TRUE(global.fine_octave);
+  EXPECT_EQ(global.max_image_size, o.max_image_size);
+  EXPECT_FALSE(prior.fine_octave);
+  EXPECT_EQ(prior.max_image_size, o.prior_max_image_size);
+  EXPECT_EQ(prior.max_features, o.prior_max_features);
+}
+
 }  // namespace
 }  // namespace vloc

@@ -276,11 +276,12 @@ typedef struct vloc_localizer_options {
   uint32_t oblique_retry;
   /* Appended in 0.10: vloc's SIFT adds one octave at the working image's own
    * size below its first (blur 0.8 to 1.6 px), where OpenCV doubles the image
-   * for it. With max_image_size 640 it took less time than the default on the
-   * shared real datasets, and was more accurate on three of the four (README,
-   * "The fine octave"). 0 (the default) off, 1 on; off because on the
-   * generated look-alike malls it let wrong places through with confidence.
-   * No effect on a map built with OpenCV's SIFT. */
+   * for it. Global retrieval only: a query with a prior keeps its cheaper
+   * extraction at prior_max_image_size. With max_image_size 640 it took less
+   * time than the default on the shared real datasets, and was more accurate
+   * on three of the four (README, "The fine octave"). 0 (the default) off, 1
+   * on; off because on the generated look-alike malls it let wrong places
+   * through with confidence. No effect on a map built with OpenCV's SIFT. */
   uint32_t fine_octave;
 } vloc_localizer_options;
 

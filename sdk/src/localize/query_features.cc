@@ -95,7 +95,7 @@ SiftOptions QuerySiftOptions(const LocalizerOptions& o, bool for_prior, SiftImpl
   sift.max_features = for_prior ? o.prior_max_features : o.max_features;
   sift.scratch = scratch;
   sift.impl = impl;
-  sift.fine_octave = o.fine_octave;
+  sift.fine_octave = o.fine_octave && !for_prior;  // the prior path stays cheap (types.h)
   return sift;
 }
 

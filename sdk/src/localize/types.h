@@ -43,7 +43,9 @@ constexpr double kCandidateGroupSpacings = 5.0;
 struct LocalizerOptions {
   uint32_t max_image_size = 960;  // chosen by the issue-10 sweep (README, "Working size")
   // vloc's SIFT extracts the query with a fine octave below its first
-  // (SiftOptions::fine_octave), on both paths. With max_image_size 640 it is
+  // (SiftOptions::fine_octave), on the global path only: on the prior path
+  // (bench_tracker) it cost half again a tracked frame's time for no gain in
+  // accuracy, so a tracked frame stays cheap. With max_image_size 640 it is
   // faster than the default on the shared real datasets and more accurate on
   // three of the four, but it is off by default: on the generated look-alike
   // malls it let two wrong places through as confident answers (README, "The
