@@ -254,19 +254,23 @@ TEST(VlocSift, ReselectAtALowerThresholdEqualsAFreshExtraction) {
 }
 
 TEST(VlocSift, TinyAndFlatImagesGiveNoFeatures) {
-  for (const cv::Size& s : {cv::Size(1, 1), cv::Size(8, 8), cv::Size(1000, 3), cv::Size(3, 1000),
-                            cv::Size(16, 16)}) {
+  for (bool fine : {false, true}) {
+    VlocSiftParams p;
+    p.fine_octave = fine;
+    for (const cv::Size& s : {cv::Size(1, 1), cv::Size(8, 8), cv::Size(1000, 3), cv::Size(3, 1000),
+                              cv::Size(16, 16), cv::Size(24, 24)}) {
+      std::vector<cv::KeyPoint> kps;
+      cv::Mat desc;
+      VlocSift(Texture(std::max(s.width, 4), std::max(s.height, 4), 1)(cv::Rect(0, 0, s.width, s.height)),
+               p, nullptr, &kps, &desc);
+      EXPECT_EQ(desc.rows, int(kps.size())) << fine;
+      EXPECT_EQ(desc.cols, 128) << fine;
+    }
     std::vector<cv::KeyPoint> kps;
     cv::Mat desc;
-    VlocSift(Texture(std::max(s.width, 4), std::max(s.height, 4), 1)(cv::Rect(0, 0, s.width, s.height)),
-             VlocSiftParams(), nullptr, &kps, &desc);
-    EXPECT_EQ(desc.rows, int(kps.size()));
-    EXPECT_EQ(desc.cols, 128);
+    VlocSift(cv::Mat(240, 320, CV_8U, cv::Scalar(90)), p, nullptr, &kps, &desc);
+    EXPECT_TRUE(kps.empty()) << fine;
   }
-  std::vector<cv::KeyPoint> kps;
-  cv::Mat desc;
-  VlocSift(cv::Mat(240, 320, CV_8U, cv::Scalar(90)), VlocSiftParams(), nullptr, &kps, &desc);
-  EXPECT_TRUE(kps.empty());
 }
 
 TEST(ExtractSift, ReportsOriginalPixelsForBothImplementations) {
