@@ -87,11 +87,14 @@ void LayerSigmas(double sigma, double* inc) {
 
 void ComputeGradients(const cv::Mat& img, cv::Mat* mag, cv::Mat* ang, std::vector<float>* tmp);
 
-// Blurs the octave's layers 1..5 from its first one, and computes the
-// gradients of layers 1..kLayers.
-void BuildOctave(const double* inc, ScaleSpace* s, Octave* o, std::vector<float>* tmp) {
+// Blurs the octave's layers `first`..5, each from the one before (layers
+// below `first` are already there), and computes the gradients of layers
+// 1..kLayers.
+void BuildOctave(const double* inc, int first, ScaleSpace* s, Octave* o, std::vector<float>* tmp) {
   for (int i = 1; i < kGaussPerOctave; ++i) {
-    cv::GaussianBlur(s->g[i - 1], s->g[i], cv::Size(), inc[i], inc[i], cv::BORDER_REFLECT_101);
+    if (i >= first) {
+      cv::GaussianBlur(s->g[i - 1], s->g[i], cv::Size(), inc[i], inc[i], cv::BORDER_REFLECT_101);
+    }
     if (i <= kLayers) {
       o->mag[i] = GrowingView(&o->mag_store[i], s->g[i].rows, s->g[i].cols);
       o->ang[i] = GrowingView(&o->ang_store[i], s->g[i].rows, s->g[i].cols);
@@ -640,10 +643,10 @@ void VlocSift(const cv::Mat& working, const VlocSiftParams& p, SiftScratch* scra
       const double s0 = std::sqrt(std::max(s * s - double(kInitSigma * kInitSigma), 0.01));
       cv::GaussianBlur(f, g[0], cv::Size(), s0, s0, cv::BORDER_REFLECT_101);
     } else if (o == fine) {
-      // After the fine octave: its layer kLayers (sigma 2x) at the same size.
-      cv::Mat prev = view(S.gauss_store[kLayers], rows, cols);
+      // After the fine octave, at the same size: its layers kLayers..5 are
+      // this octave's 0..2 (blur sigma * k^i both), so only 3..5 are blurred.
+      std::rotate(S.gauss_store, S.gauss_store + kLayers, S.gauss_store + kGaussPerOctave);
       g[0] = view(S.gauss_store[0], rows, cols);
-      prev.copyTo(g[0]);
     } else {
       // Every second pixel of the previous octave's layer kLayers (sigma 2x).
       if (cols < 4 || rows < 4) {
@@ -657,7 +660,8 @@ void VlocSift(const cv::Mat& working, const VlocSiftParams& p, SiftScratch* scra
       cv::resize(prev, g[0], cv::Size(cols, rows), 0, 0, cv::INTER_NEAREST);
     }
     for (int i = 1; i < kGaussPerOctave; ++i) g[i] = view(S.gauss_store[i], rows, cols);
-    BuildOctave(fine_here ? inc_fine : inc, &space, &oc, &S.buf);
+    const int first = o == fine && fine ? kGaussPerOctave - kLayers : 1;
+    BuildOctave(fine_here ? inc_fine : inc, first, &space, &oc, &S.buf);
     FindExtrema(space, o, oc, scan_threshold, p, &S.scan, &cands);
   }
 
