@@ -53,7 +53,7 @@ Status RunMapJob(const std::string& out, MapBuildOptions* opt, F&& job) {
 // with ConfidenceModelSlot, and writes it into `bytes` in place: the map is
 // held once, as its file, while calibration runs on it. Prints the calibration
 // report. On failure `bytes` is unchanged; kNotLocalised says the data cannot
-// calibrate (calibrate.h).
+// calibrate (calibrate.h). copt.localizer: the options the app localises with.
 Status CalibrateInPlace(MapBytes* bytes, const ImageDataset& mapping,
                         CalibrationOptions copt, unsigned threads, bool quiet) {
   // operator new aligns to at least 16 bytes; MapView needs 8.
@@ -61,9 +61,6 @@ Status CalibrateInPlace(MapBytes* bytes, const ImageDataset& mapping,
   MapView view;
   Status st = MapView::Open(bytes->data.get(), bytes->size, &view);
   if (!st.ok()) return st;
-  // The app's localizer options when the caller set them (calibrate's
-  // --max-image-size, --fine-octave), else the defaults.
-  if (copt.localizer.struct_size == 0) vloc_localizer_options_default(&copt.localizer);
   copt.threads = threads;
   copt.quiet = quiet;
   ConfidenceModel model;
@@ -480,7 +477,9 @@ int Build(const BuildArgs& args) {
       std::fprintf(stderr, "--max-memory-mb %u: %u calibration threads instead of %u\n",
                    opt.max_memory_mb, fit, threads);
     }
-    st = CalibrateInPlace(&bytes, ds, CalibrationOptions{}, fit, opt.quiet);
+    CalibrationOptions copt;
+    vloc_localizer_options_default(&copt.localizer);  // build calibrates for the defaults
+    st = CalibrateInPlace(&bytes, ds, copt, fit, opt.quiet);
     calibrate_s = ct.ElapsedMs() / 1000.0;
     if (!st.ok() && (args.calibrate || st.code != StatusCode::kNotLocalised)) {
       return Fail(st.message + " (no map written)");
