@@ -306,6 +306,9 @@ Status BuildOrUpdate(const ImageDataset& ds, const MapBuildOptions& opt, const M
     return {StatusCode::kInvalidArgument, "--max-image-size must be between 64 and 4000"};
   }
   if (opt.max_features < 16) return {StatusCode::kInvalidArgument, "--max-features must be >= 16"};
+  if (!(opt.contrast_threshold >= kMinMapContrastThreshold && opt.contrast_threshold <= kMaxMapContrastThreshold)) {
+    return {StatusCode::kInvalidArgument, "--contrast-threshold must be between 0.001 and 0.5 (default 0.04)"};
+  }
   for (const PosedImage& im : ds.images) {
     if (!im.has_pose) {
       return {StatusCode::kInvalidArgument,
@@ -419,6 +422,7 @@ Status BuildOrUpdate(const ImageDataset& ds, const MapBuildOptions& opt, const M
       SiftOptions sift;
       sift.max_image_size = opt.max_image_size;
       sift.max_features = opt.max_features;
+      sift.contrast_threshold = opt.contrast_threshold;
       sift.impl = opt.sift_impl;
       ExtractSift(gray, sift, &sf);
       ImageFeatures& f = feats[i];
@@ -624,6 +628,7 @@ Status BuildOrUpdate(const ImageDataset& ds, const MapBuildOptions& opt, const M
   m = MapData();
   m.max_image_size = opt.max_image_size;
   m.max_features = opt.max_features;
+  m.contrast_threshold = opt.contrast_threshold;
   m.feature_extractor = uint8_t(opt.sift_impl);
   m.gravity_known = opt.gravity_known;
   m.gravity_world = opt.gravity_world.normalized();
@@ -827,6 +832,12 @@ Status UpdateMap(const MapData& base, const std::vector<uint32_t>& keep, const I
   MapBuildOptions opt = options;
   opt.max_image_size = base.max_image_size;
   opt.max_features = base.max_features;
+  opt.contrast_threshold = base.contrast_threshold;
+  if (!(opt.contrast_threshold >= kMinMapContrastThreshold && opt.contrast_threshold <= kMaxMapContrastThreshold)) {
+    return {StatusCode::kInvalidArgument, "the map records a SIFT contrast threshold of " +
+                                              std::to_string(base.contrast_threshold) +
+                                              ", outside 0.001 to 0.5: the file is damaged; rebuild the map"};
+  }
   opt.sift_impl = SiftImpl(base.feature_extractor);
   opt.descriptor_dim = base.descriptor_dim;
   opt.gravity_known = base.gravity_known;

@@ -29,9 +29,23 @@ inline KdForestBuildOptions DefaultMapIndexOptions() {
   return o;
 }
 
+// The range of MapBuildOptions::contrast_threshold.
+constexpr double kMinMapContrastThreshold = 0.001;
+constexpr double kMaxMapContrastThreshold = 0.5;
+
 struct MapBuildOptions {
   uint32_t max_image_size = 1600;  // longer side of the working image (COLMAP's default)
   uint32_t max_features = 2000;
+  // SIFT's contrast threshold for the map's images (SiftOptions' convention),
+  // in [kMinMapContrastThreshold, kMaxMapContrastThreshold]. Lower finds more
+  // keypoints on faint texture (plain walls, shutters, floor coverings), and so
+  // more 3D points where a query that sees mostly such a surface needs them:
+  // on vloc-sim's hard frames 0.005 localised 34/40 against the default's 30
+  // (README, "Maps of plain surfaces"). The default stays, because on the
+  // shared datasets 0.01 made virtual-gallery's median four times worse and
+  // cost strecha-castle a query. The map records it, and vloc-map update
+  // extracts its new images with the map's.
+  double contrast_threshold = 0.04;
   // Query and map descriptors must come from the same extractor: the map
   // records it and the localiser follows (vloc-map build --sift).
   SiftImpl sift_impl = SiftImpl::kVloc;

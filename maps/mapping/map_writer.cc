@@ -277,7 +277,7 @@ MapBytes Serialize(const MapData& map, MapData* consume, MapWriteStats* stats) {
   const auto v_tool = fbb.CreateString(map.tool);
   const auto info = fb::CreateCreationInfo(fbb, v_tool, created, v_source, v_units, map.gravity_known,
                                            &g, &blo, &bhi, map.max_image_size, map.max_features,
-                                           map.feature_extractor);
+                                           map.feature_extractor, map.contrast_threshold);
 
   flatbuffers::Offset<fb::BuildingDirections> building;
   if (!map.building_directions.empty()) {

@@ -325,6 +325,21 @@ CLI::App* AddBuild(CLI::App* app, BuildArgs* a) {
                         "Longer side of the working image");
   tools::AddCountOption(c, "--max-features", &a->map.max_features, 16, 65536,
                         "SIFT features per image");
+  c->add_option("--contrast-threshold", a->map.contrast_threshold,
+                "SIFT's contrast threshold for the map's images (OpenCV's convention). Lower finds "
+                "more keypoints, and so more 3D points, on faint texture: for a site of plain walls, "
+                "shutters or floor coverings try 0.005 (README, \"Maps of plain surfaces\"); it "
+                "can make a textured site's map larger and less accurate")
+      ->check([](const std::string& v) -> std::string {
+        // CLI::Range lets NaN through (every comparison with it is false).
+        char* end = nullptr;
+        const double x = std::strtod(v.c_str(), &end);
+        if (end == v.c_str() || *end != '\0' || !(x >= kMinMapContrastThreshold && x <= kMaxMapContrastThreshold)) {
+          return "value " + v + " not in range [0.001, 0.5] (default 0.04)";
+        }
+        return std::string();
+      })
+      ->capture_default_str();
   tools::AddSiftImplOption(c, &a->map.sift_impl, "SIFT of the map's images (queries must use the same)");
   AddThreads(c, &a->map.threads);
   tools::AddCountOption(c, "--descriptor-dim", &a->map.descriptor_dim, 8, 128,
@@ -503,8 +518,12 @@ int Build(const BuildArgs& args) {
   const double n = rep.images;
   std::printf("map %s\n", out.c_str());
   std::printf("  images               %u\n", rep.images);
-  std::printf("  sift                 %s, %u px, %u features\n", tools::SiftImplName(opt.sift_impl),
+  std::printf("  sift                 %s, %u px, %u features", tools::SiftImplName(opt.sift_impl),
               opt.max_image_size, opt.max_features);
+  if (opt.contrast_threshold != MapBuildOptions().contrast_threshold) {
+    std::printf(", contrast threshold %g", opt.contrast_threshold);
+  }
+  std::printf("\n");
   std::printf("  keypoints            %llu (%.0f per image)", (unsigned long long)rep.keypoints,
               rep.keypoints / n);
   if (opt.keep_untracked != kKeepAllKeypoints) {
@@ -756,6 +775,10 @@ int Inspect(const InspectArgs& args) {
         {"points3d", map.num_points()},
         {"mean_track_length", mean_track},
         {"descriptor_dim", map.descriptor_dim()},
+        {"sift", tools::SiftImplName(SiftImpl(map.feature_extractor()))},
+        {"sift_max_image_size", map.sift_max_image_size()},
+        {"sift_max_features", map.sift_max_features()},
+        {"sift_contrast_threshold", map.sift_contrast_threshold()},
         {"has_index", map.has_index()},
         {"gravity_known", map.gravity_known()},
         {"calibrated", feature_set != 0},
@@ -778,6 +801,9 @@ int Inspect(const InspectArgs& args) {
     std::printf("  keypoints with depth %u (%.1f%%)\n", map.num_keypoints_with_depth(), 100 * share);
     std::printf("  3D points            %u (mean track length %.2f)\n", map.num_points(), mean_track);
     std::printf("  descriptors          %u-D int8 (PCA of RootSIFT)\n", map.descriptor_dim());
+    std::printf("  sift                 %s, %u px, %u features, contrast threshold %g\n",
+                tools::SiftImplName(SiftImpl(map.feature_extractor())), map.sift_max_image_size(),
+                map.sift_max_features(), map.sift_contrast_threshold());
     std::printf("  retrieval index      %s\n", map.has_index() ? "kd-forest" : "none");
     std::printf("  gravity              %s\n", map.gravity_known() ? "known" : "unknown");
     std::printf("  confidence           %s\n", confidence.c_str());

@@ -130,6 +130,10 @@ expect build-threads-huge "threads: value 4294967296 not in range \[0, 1024\]" \
   "$bin/vloc-map" build --kapture "$tmp/k0" --out "$tmp/m9.vloc" --threads 4294967296
 expect build-max-features-huge "max-features: value 4294967312 not in range" \
   "$bin/vloc-map" build --kapture "$tmp/k0" --out "$tmp/m9.vloc" --max-features 4294967312
+for v in 0 0.9 nan -0.01; do
+  expect "build-contrast-threshold-$v" "contrast-threshold: value $v not in range" \
+    "$bin/vloc-map" build --kapture "$tmp/k0" --out "$tmp/m9.vloc" --contrast-threshold "$v"
+done
 expect calibrate-threads-huge "threads: value 4294967296 not in range" \
   "$bin/vloc-map" calibrate "$tmp/m9.vloc" --kapture "$tmp/k0" --threads 4294967296
 expect calibrate-holdout-zero "holdout: value 0 not in range" \

@@ -19,6 +19,8 @@
 #include "localize/correspondences.h"  // BorrowRadius
 #include "map/map_format.h"
 #include "mapping/kapture.h"
+#include "mapping/map_writer.h"
+#include "map/map_reader.h"
 #include "support/test_util.h"
 #include "util/memory.h"
 
@@ -273,14 +275,19 @@ void ExpectConsistentTracks(const vloc::MapData& m) {
   for (size_t p = 0; p < views.size(); ++p) ASSERT_GE(views[p], 2u) << "point " << p;
 }
 
+// The virtual gallery's 12 mapping images, its first 8 and its last 4.
+void SplitVg(vloc::ImageDataset* all, vloc::ImageDataset* first, vloc::ImageDataset* rest) {
+  ASSERT_TRUE(vloc::ReadKapture(kVg, true, all).ok());
+  ASSERT_EQ(all->images.size(), 12u);
+  first->images.assign(all->images.begin(), all->images.begin() + 8);
+  rest->images.assign(all->images.begin() + 8, all->images.end());
+}
+
 // vloc-map update: the virtual gallery's first 8 images, then its last 4 added.
 TEST(UpdateMap, AddedImagesJoinTheKeptImagesTracksAndTheKeptImagesStayAsStored) {
   if (!fs::exists(kVg)) GTEST_SKIP() << "dataset folder " << kVg << " not found; skipping";
   vloc::ImageDataset all, first, rest;
-  ASSERT_TRUE(vloc::ReadKapture(kVg, true, &all).ok());
-  ASSERT_EQ(all.images.size(), 12u);
-  first.images.assign(all.images.begin(), all.images.begin() + 8);
-  rest.images.assign(all.images.begin() + 8, all.images.end());
+  ASSERT_NO_FATAL_FAILURE(SplitVg(&all, &first, &rest));
   // Every keypoint kept, so that the added images' keypoints do not depend on
   // their tracks and compare with a fresh build's.
   vloc::MapBuildOptions opt = SmallVgBuild();
@@ -350,6 +357,63 @@ TEST(UpdateMap, RemovedImagesTakeThePointsOnlyTheySawAndBadInputIsRefused) {
             vloc::StatusCode::kInvalidArgument);
   EXPECT_EQ(vloc::UpdateMap(base, outside, one, SmallVgBuild(), &out, nullptr).code,
             vloc::StatusCode::kInvalidArgument);
+}
+
+// vloc-map build --contrast-threshold: a lower threshold finds more keypoints
+// on faint texture, the file records it (a default map's bytes do not hold
+// the field), vloc-map update extracts with the map's threshold whatever it
+// is given, and a threshold outside the range is refused, from the options or
+// from a damaged file.
+TEST(BuildMapContrast, ALowerThresholdFindsMoreAndTheMapRecordsIt) {
+  if (!fs::exists(kVg)) GTEST_SKIP() << "dataset folder " << kVg << " not found; skipping";
+  vloc::ImageDataset all, first, rest;
+  ASSERT_NO_FATAL_FAILURE(SplitVg(&all, &first, &rest));
+  vloc::MapBuildOptions plain = SmallVgBuild(), faint = SmallVgBuild();
+  plain.keep_untracked = faint.keep_untracked = vloc::kKeepAllKeypoints;
+  faint.contrast_threshold = 0.01;
+  vloc::MapData a, b;
+  vloc::MapBuildReport ra, rb;
+  ASSERT_TRUE(vloc::BuildMap(all, plain, &a, &ra).ok());
+  ASSERT_TRUE(vloc::BuildMap(all, faint, &b, &rb).ok());
+  EXPECT_GT(rb.keypoints, ra.keypoints + ra.keypoints / 10);
+  EXPECT_EQ(a.contrast_threshold, 0.04);
+  EXPECT_EQ(b.contrast_threshold, 0.01);
+  // Through the file: the faint map reads back its threshold; the default
+  // map's file is byte for byte what it was before the field existed (a
+  // default is not written), so it reads 0.04.
+  for (const vloc::MapData* m : {&a, &b}) {
+    const std::vector<uint8_t> bytes = vloc::SerializeMap(*m);
+    vloc::MapView view;
+    ASSERT_TRUE(vloc::MapView::Open(bytes.data(), bytes.size(), &view).ok());
+    vloc::MapData back;
+    ASSERT_TRUE(vloc::LoadMapData(view, &back).ok());
+    EXPECT_EQ(back.contrast_threshold, m->contrast_threshold);
+  }
+  // An update extracts the new images at the base's threshold.
+  vloc::MapData base, updated;
+  ASSERT_TRUE(vloc::BuildMap(first, faint, &base, nullptr).ok());
+  std::vector<uint32_t> keep(8);
+  std::iota(keep.begin(), keep.end(), 0u);
+  const vloc::Status st = vloc::UpdateMap(base, keep, rest, plain, &updated, nullptr);
+  ASSERT_TRUE(st.ok()) << st.message;
+  EXPECT_EQ(updated.contrast_threshold, 0.01);
+  for (size_t i = 8; i < 12; ++i) {
+    EXPECT_EQ(updated.images[i].keypoints.size(), b.images[i].keypoints.size()) << i;
+  }
+  // Out of range: refused before any image is read, with the option's name.
+  for (double bad : {0.0, -0.04, 0.6, double(NAN)}) {
+    vloc::MapBuildOptions o = plain;
+    o.contrast_threshold = bad;
+    vloc::MapData out;
+    const vloc::Status s = vloc::BuildMap(all, o, &out, nullptr);
+    EXPECT_EQ(s.code, vloc::StatusCode::kInvalidArgument) << bad;
+    EXPECT_NE(s.message.find("--contrast-threshold"), std::string::npos) << s.message;
+  }
+  base.contrast_threshold = NAN;  // as a damaged file would give it
+  vloc::MapData out;
+  const vloc::Status s = vloc::UpdateMap(base, keep, rest, plain, &out, nullptr);
+  EXPECT_EQ(s.code, vloc::StatusCode::kInvalidArgument);
+  EXPECT_NE(s.message.find("rebuild the map"), std::string::npos) << s.message;
 }
 
 TEST(ProcessMemory, ReadsResidentAndPeak) {

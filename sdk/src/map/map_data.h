@@ -34,6 +34,7 @@ struct MapData {
   uint32_t max_image_size = 0;
   uint32_t max_features = 0;
   uint8_t feature_extractor = 0;  // SiftImpl (features/sift.h)
+  double contrast_threshold = 0.04;  // SIFT's, of the map's images (SiftOptions)
 
   uint32_t descriptor_dim = 0;
   DescriptorCodecData codec;

@@ -477,6 +477,9 @@ bool MapView::building_directions(std::vector<Eigen::Vector3d>* directions,
 
 bool MapView::gravity_known() const { return root_->info()->gravity_known(); }
 uint8_t MapView::feature_extractor() const { return root_->info()->feature_extractor(); }
+uint32_t MapView::sift_max_image_size() const { return root_->info()->max_image_size(); }
+uint32_t MapView::sift_max_features() const { return root_->info()->max_features(); }
+double MapView::sift_contrast_threshold() const { return root_->info()->contrast_threshold(); }
 Eigen::Vector3d MapView::gravity_world() const {
   const fb::Vec3d* g = root_->info()->gravity_world();
   return g ? Eigen::Vector3d(g->x(), g->y(), g->z()) : Eigen::Vector3d(0, 1, 0);
@@ -532,6 +535,7 @@ Status LoadMapData(const MapView& v, MapData* out) {
   m.max_image_size = info->max_image_size();
   m.max_features = info->max_features();
   m.feature_extractor = info->feature_extractor();
+  m.contrast_threshold = info->contrast_threshold();
   m.descriptor_dim = v.descriptor_dim();
   const DescriptorCodecView c = v.codec();
   m.codec.input_dim = c.input_dim;

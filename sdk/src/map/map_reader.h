@@ -100,6 +100,11 @@ class MapView {
   bool gravity_known() const;
   // The SIFT that built the map (SiftImpl in features/sift.h), checked at open.
   uint8_t feature_extractor() const;
+  // How the map's images were extracted (vloc-map build's --max-image-size,
+  // --max-features and --contrast-threshold), as vloc-map update repeats it.
+  uint32_t sift_max_image_size() const;
+  uint32_t sift_max_features() const;
+  double sift_contrast_threshold() const;
   Eigen::Vector3d gravity_world() const;
   Eigen::Vector3d bounds_min() const;
   Eigen::Vector3d bounds_max() const;
