@@ -15,7 +15,8 @@
 #     without the retry it gives 27/40, under the bar. Two frames may be lost
 #     to noise, no more.
 # Issue 10's goal, 95% within (0.25 m, 2 deg), is printed, met or not; it is
-# not met (see the report line "goal 95%").
+# not met (see the report line "goal 95%"), on this map or on the one built at
+# a lower contrast threshold below.
 # Usage: sim_hard_frames.sh BIN_DIR WORK_DIR
 set -euo pipefail
 bin=$1 work=$2
@@ -35,6 +36,42 @@ mkdir -p "$work"
   --out "$work/poses.txt" --jsonl "$work/details.jsonl" --quiet
 python3 "$here/hard_frames_report.py" "$work/mall/query_hard" "$work/poses.txt" \
   --jsonl "$work/details.jsonl" --min-recall 0.70 --goal 0.95
+
+# map_coverage (tests/bench) at the ground truth: a frame answered with 60
+# inliers or more must hold 20 or more features whose nearest map descriptor is
+# a map point there (its geometry is right), and the refused frames are
+# mostly thin: 10 of 10 when written.
+"$bin/map_coverage" --map "$work/mall.vloc" --kapture "$work/mall/query_hard" --json \
+  > "$work/coverage.jsonl"
+python3 - "$work/details.jsonl" "$work/coverage.jsonl" <<'PY'
+import json, sys
+det = {j["image"]: j for j in map(json.loads, open(sys.argv[1]))}
+cov = {j["image"]: j for j in map(json.loads, open(sys.argv[2]))}
+assert set(det) == set(cov), "map_coverage did not cover every frame"
+strong = [n for n, j in det.items() if j["status"] == "ok" and j["inliers"] >= 60]
+bad = [n for n in strong if cov[n]["thin"]]
+refused = [n for n, j in det.items() if j["status"] != "ok"]
+thin = [n for n in refused if cov[n]["thin"]]
+print("map_coverage: %d of %d refused frames thin; %d strong answers, %d of them thin"
+      % (len(thin), len(refused), len(strong), len(bad)))
+if bad or not strong or len(thin) * 10 < len(refused) * 8:
+    print("FAIL: map_coverage disagrees with the localizer:", bad[:5])
+    sys.exit(1)
+PY
+
+# The same frames on a map built at SIFT contrast threshold 0.005 (vloc-map
+# build --contrast-threshold, README "Maps of plain surfaces"): more 3D points
+# on the plain surfaces these frames mostly see. It gave 34/40 when written
+# (30 on the default map), so the bar is 80%: two frames of noise, no more,
+# and still none more than 1 m off.
+"$bin/vloc-map" build --kapture "$work/mall/mapping" --out "$work/mall_faint.vloc" --gravity 0,1,0 \
+  --no-calibrate --contrast-threshold 0.005 --quiet > "$work/build_faint.txt"
+grep -q "contrast threshold 0.005" "$work/build_faint.txt" || {
+  echo "FAIL: vloc-map build did not report its contrast threshold:"; cat "$work/build_faint.txt"; exit 1; }
+"$bin/vloc-localize" --map "$work/mall_faint.vloc" --kapture "$work/mall/query_hard" \
+  --out "$work/poses_faint.txt" --jsonl "$work/details_faint.jsonl" --quiet
+python3 "$here/hard_frames_report.py" "$work/mall/query_hard" "$work/poses_faint.txt" \
+  --jsonl "$work/details_faint.jsonl" --min-recall 0.80 --goal 0.95
 
 # The same frames through a localizer on two maps, another mall first: the set
 # retries refused frames as one map's localizer does (extracting the oblique
