@@ -4,9 +4,9 @@
 // size, stride, pixel format (known or any 32-bit value), NV12 plane layout,
 // struct sizes, intrinsics and distortion, gravity, the prior, the motion and
 // the timestamps, and pixels (a texture XORed with input bytes, so SIFT keeps
-// features). Buffers always hold what vloc.h says a caller must pass for the
-// given width, height, stride and format, so that a crash is the SDK's bug,
-// never the harness's.
+// features); odd-length inputs run with the fine octave on. Buffers always
+// hold what vloc.h says a caller must pass for the given width, height, stride
+// and format, so that a crash is the SDK's bug, never the harness's.
 #ifdef VLOC_FUZZED_DATA_PROVIDER_H  // the replay build (tests/fuzz/replay.cmake), e.g. with gcc
 #include VLOC_FUZZED_DATA_PROVIDER_H
 #else
@@ -32,6 +32,7 @@ struct Fixture {
   std::vector<uint64_t> map_bytes;  // 8-byte aligned, as the API requires
   vloc_map* map = nullptr;
   vloc_localizer* localizer = nullptr;
+  vloc_localizer* fine = nullptr;  // the same options with the fine octave on
   vloc_tracker* tracker = nullptr;
 
   Fixture() {
@@ -54,6 +55,8 @@ struct Fixture {
         vloc_tracker_create(map, &o, nullptr, &tracker, message, sizeof(message)) != VLOC_OK) {
       std::abort();
     }
+    o.fine_octave = 1;
+    if (vloc_localizer_create(map, &o, &fine, message, sizeof(message)) != VLOC_OK) std::abort();
   }
 };
 
@@ -192,13 +195,17 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static Fixture fixture;
   FuzzedDataProvider p(data, size);
   const int mode = p.ConsumeIntegralInRange(0, 2);
+  // Odd-length inputs go through the localizer with the fine octave (an
+  // extra octave at the working size, global path only). Chosen by the
+  // length, not by a byte, so that the corpus decodes as it did before.
+  vloc_localizer* localizer = (size & 1) ? fixture.fine : fixture.localizer;
   vloc_result result;
   std::memset(&result, 0, sizeof(result));
   result.struct_size = sizeof(result);
   Frame frame;
   if (mode == 0) {
     MakeFrame(p, &frame);
-    (void)vloc_localize(fixture.localizer, &frame.image, &frame.camera,
+    (void)vloc_localize(localizer, &frame.image, &frame.camera,
                         frame.has_gravity ? &frame.gravity : nullptr, &result);
   } else if (mode == 1) {
     MakeFrame(p, &frame);
@@ -211,7 +218,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     prior.tz = PickDouble(p, -3, 3);
     prior.position_sigma = PickDouble(p, 0, 5);
     prior.rotation_sigma_deg = PickDouble(p, 0, 90);
-    (void)vloc_localize_with_prior(fixture.localizer, &frame.image, &frame.camera,
+    (void)vloc_localize_with_prior(localizer, &frame.image, &frame.camera,
                                    frame.has_gravity ? &frame.gravity : nullptr,
                                    p.ConsumeIntegralInRange(0, 7) ? &prior : nullptr, &result);
   } else {
