@@ -10,11 +10,17 @@ Prints one line per kind and a total: frames, localised, within
 right). With --jsonl (vloc-localize --jsonl) it adds the contrast threshold
 and solver columns.
 
+With --coverage (map_coverage --json on the same map and frames) it also
+prints the share within among the frames the map can support (not "thin":
+20 or more features whose nearest map descriptor is a map point there), and
+marks each unanswered thin frame.
+
 Exit 0 when at least MIN_RECALL of all frames are within (0.25 m, 2 deg) and
 no localised pose is more than 1 m off; else 1. --goal G only reports whether
 the share reaches G (issue 10 asks for 0.95); it does not change the exit.
 
 Usage: hard_frames_report.py QUERY_HARD POSES [--min-recall R] [--goal G] [--jsonl FILE]
+                             [--coverage FILE]
 """
 import argparse
 import json
@@ -61,6 +67,7 @@ def main():
     ap.add_argument("--min-recall", type=float, default=0.95)
     ap.add_argument("--goal", type=float)
     ap.add_argument("--jsonl")
+    ap.add_argument("--coverage")
     a = ap.parse_args()
     d = a.query_hard
     name_of = {r[0]: r[2] for r in kapture_rows(d + "/sensors/records_camera.txt")}
@@ -79,6 +86,12 @@ def main():
             for line in f:
                 j = json.loads(line)
                 extra[j["image"]] = j
+    thin = {}
+    if a.coverage:
+        with open(a.coverage) as f:
+            for line in f:
+                j = json.loads(line)
+                thin[j["image"]] = bool(j["thin"])
     kinds = []
     for k in kind.values():
         if k not in kinds:
@@ -99,7 +112,7 @@ def main():
                 vp += str(extra[name].get("solver", "")).startswith("vp")
             if name not in est:
                 if k != "all":
-                    failures.append(f"{name} ({k}): not localised")
+                    failures.append(f"{name} ({k}): not localised" + (" (thin)" if thin.get(name) else ""))
                 continue
             loc += 1
             dm, deg = errors(est[name], truth[name])
@@ -123,6 +136,12 @@ def main():
         sys.exit("no hard frames found in " + d)
     recall = total["good"] / total["n"]
     ok = recall >= a.min_recall and total["wrong"] == 0
+    if thin:
+        supported = [n for n in truth if not thin.get(n, False)]
+        good_s = sum(1 for n in supported if n in est and
+                     (lambda e: e[0] <= 0.25 and e[1] <= 2.0)(errors(est[n], truth[n])))
+        print(f"of the {len(supported)} frames the map can support (map_coverage: not thin), "
+              f"{good_s} within (0.25 m, 2 deg); {len(truth) - len(supported)} thin")
     if a.goal is not None:
         print(f"goal {100 * a.goal:.0f}% within (0.25 m, 2 deg): "
               f"{'met' if recall >= a.goal else 'not met'} ({total['good']}/{total['n']})")

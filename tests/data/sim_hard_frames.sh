@@ -34,15 +34,15 @@ mkdir -p "$work"
   --no-calibrate --quiet > /dev/null
 "$bin/vloc-localize" --map "$work/mall.vloc" --kapture "$work/mall/query_hard" \
   --out "$work/poses.txt" --jsonl "$work/details.jsonl" --quiet
+"$bin/map_coverage" --map "$work/mall.vloc" --kapture "$work/mall/query_hard" --json \
+  > "$work/coverage.jsonl"
 python3 "$here/hard_frames_report.py" "$work/mall/query_hard" "$work/poses.txt" \
-  --jsonl "$work/details.jsonl" --min-recall 0.70 --goal 0.95
+  --jsonl "$work/details.jsonl" --coverage "$work/coverage.jsonl" --min-recall 0.70 --goal 0.95
 
 # map_coverage (tests/bench) at the ground truth: a frame answered with 60
 # inliers or more must hold 20 or more features whose nearest map descriptor is
 # a map point there (its geometry is right), and the refused frames are
 # mostly thin: 10 of 10 when written.
-"$bin/map_coverage" --map "$work/mall.vloc" --kapture "$work/mall/query_hard" --json \
-  > "$work/coverage.jsonl"
 python3 - "$work/details.jsonl" "$work/coverage.jsonl" <<'PY'
 import json, sys
 det = {j["image"]: j for j in map(json.loads, open(sys.argv[1]))}
@@ -70,8 +70,11 @@ grep -q "contrast threshold 0.005" "$work/build_faint.txt" || {
   echo "FAIL: vloc-map build did not report its contrast threshold:"; cat "$work/build_faint.txt"; exit 1; }
 "$bin/vloc-localize" --map "$work/mall_faint.vloc" --kapture "$work/mall/query_hard" \
   --out "$work/poses_faint.txt" --jsonl "$work/details_faint.jsonl" --quiet
+"$bin/map_coverage" --map "$work/mall_faint.vloc" --kapture "$work/mall/query_hard" --json \
+  > "$work/coverage_faint.jsonl"
 python3 "$here/hard_frames_report.py" "$work/mall/query_hard" "$work/poses_faint.txt" \
-  --jsonl "$work/details_faint.jsonl" --min-recall 0.80 --goal 0.95
+  --jsonl "$work/details_faint.jsonl" --coverage "$work/coverage_faint.jsonl" \
+  --min-recall 0.80 --goal 0.95
 
 # The same frames through a localizer on two maps, another mall first: the set
 # retries refused frames as one map's localizer does (extracting the oblique
