@@ -24,6 +24,11 @@ add_subdirectory(unit)
 if(VLOC_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
+# Not a benchmark: whether a map holds what each query needs at its ground
+# truth (README, "Maps of plain surfaces"). sim_hard_frames runs it, so it is
+# built with the tests, benchmarks or not (scripts/sanitize.sh builds none).
+add_executable(map_coverage bench/map_coverage.cc)
+target_link_libraries(map_coverage PRIVATE vloc_maps vloc_tool_main opencv_imgcodecs)
 add_subdirectory(data)
 add_subdirectory(c_api)
 add_subdirectory(cli)

@@ -24,7 +24,3 @@ target_link_libraries(bench_tracker PRIVATE vloc_maps vloc_tool_main opencv_imgc
 add_executable(bench_resize bench_resize.cc)
 target_link_libraries(bench_resize PRIVATE vloc_maps vloc_tool_main opencv_imgcodecs)
 target_compile_definitions(bench_resize PRIVATE VLOC_DATASETS_DIR="${VLOC_DATASETS_DIR}")
-# Not a timing: whether a map holds what each query needs at its ground truth
-# (README, "Maps of plain surfaces").
-add_executable(map_coverage map_coverage.cc)
-target_link_libraries(map_coverage PRIVATE vloc_maps vloc_tool_main opencv_imgcodecs)
