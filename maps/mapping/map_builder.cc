@@ -306,7 +306,7 @@ Status BuildOrUpdate(const ImageDataset& ds, const MapBuildOptions& opt, const M
     return {StatusCode::kInvalidArgument, "--max-image-size must be between 64 and 4000"};
   }
   if (opt.max_features < 16) return {StatusCode::kInvalidArgument, "--max-features must be >= 16"};
-  if (!(opt.contrast_threshold >= kMinMapContrastThreshold && opt.contrast_threshold <= kMaxMapContrastThreshold)) {
+  if (!MapContrastThresholdOk(opt.contrast_threshold)) {
     return {StatusCode::kInvalidArgument, "--contrast-threshold must be between 0.001 and 0.5 (default 0.04)"};
   }
   for (const PosedImage& im : ds.images) {
@@ -833,7 +833,7 @@ Status UpdateMap(const MapData& base, const std::vector<uint32_t>& keep, const I
   opt.max_image_size = base.max_image_size;
   opt.max_features = base.max_features;
   opt.contrast_threshold = base.contrast_threshold;
-  if (!(opt.contrast_threshold >= kMinMapContrastThreshold && opt.contrast_threshold <= kMaxMapContrastThreshold)) {
+  if (!MapContrastThresholdOk(opt.contrast_threshold)) {
     return {StatusCode::kInvalidArgument, "the map records a SIFT contrast threshold of " +
                                               std::to_string(base.contrast_threshold) +
                                               ", outside 0.001 to 0.5: the file is damaged; rebuild the map"};

@@ -32,6 +32,9 @@ inline KdForestBuildOptions DefaultMapIndexOptions() {
 // The range of MapBuildOptions::contrast_threshold.
 constexpr double kMinMapContrastThreshold = 0.001;
 constexpr double kMaxMapContrastThreshold = 0.5;
+inline bool MapContrastThresholdOk(double t) {
+  return t >= kMinMapContrastThreshold && t <= kMaxMapContrastThreshold;  // false for NaN
+}
 
 struct MapBuildOptions {
   uint32_t max_image_size = 1600;  // longer side of the working image (COLMAP's default)

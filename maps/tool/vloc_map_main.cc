@@ -222,7 +222,7 @@ CLI::App* AddCalibrate(CLI::App* app, CalibrateArgs* a) {
                 "camera spacings (and 45 degrees) of it hidden, as a query taken away from the "
                 "mapping walk; 0 leaves that view out")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 1000.0));
+      ->check(tools::RealRange(0.0, 1000.0));
   tools::AddCountOption(c, "--max-image-size", &a->max_image_size, 64, 8192,
                         "The working size the app localises at (vloc-localize --max-image-size; "
                         "default: the localizer's): calibrate with the options the app runs");
@@ -330,15 +330,7 @@ CLI::App* AddBuild(CLI::App* app, BuildArgs* a) {
                 "more keypoints, and so more 3D points, on faint texture: for a site of plain walls, "
                 "shutters or floor coverings try 0.005 (README, \"Maps of plain surfaces\"); it "
                 "can make a textured site's map larger and less accurate")
-      ->check([](const std::string& v) -> std::string {
-        // CLI::Range lets NaN through (every comparison with it is false).
-        char* end = nullptr;
-        const double x = std::strtod(v.c_str(), &end);
-        if (end == v.c_str() || *end != '\0' || !(x >= kMinMapContrastThreshold && x <= kMaxMapContrastThreshold)) {
-          return "value " + v + " not in range [0.001, 0.5] (default 0.04)";
-        }
-        return std::string();
-      })
+      ->check(tools::RealRange(kMinMapContrastThreshold, kMaxMapContrastThreshold))
       ->capture_default_str();
   tools::AddSiftImplOption(c, &a->map.sift_impl, "SIFT of the map's images (queries must use the same)");
   AddThreads(c, &a->map.threads);

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <map>
+#include <sstream>
 
 #include "vloc/vloc.h"
 
@@ -106,6 +107,24 @@ CLI::Validator IntRange(int64_t lo, int64_t hi) {
         return std::string();
       },
       "INT in " + range);
+}
+
+CLI::Validator RealRange(double lo, double hi) {
+  std::ostringstream r;
+  r << "[" << lo << ", " << hi << "]";
+  const std::string range = r.str();
+  return CLI::Validator(
+      [lo, hi, range](std::string& value) -> std::string {
+        const char* s = value.c_str();
+        while (*s == ' ') ++s;
+        char* end = nullptr;
+        const double v = std::strtod(s, &end);
+        if (end == s || *end != '\0' || !(v >= lo && v <= hi)) {
+          return "value " + value + " not in range " + range;
+        }
+        return std::string();
+      },
+      "FLOAT in " + range);
 }
 
 CLI::Option* AddSiftImplOption(CLI::App* app, SiftImpl* impl, const std::string& what) {

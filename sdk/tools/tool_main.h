@@ -54,6 +54,10 @@ extern const CLI::Validator kVec3;
 // conversion (which would read 010 as octal) sees the number checked.
 CLI::Validator IntRange(int64_t lo, int64_t hi);
 
+// A finite real number in [lo, hi]. CLI::Range lets "nan" through (every
+// comparison with NaN is false); this does not. The message gives the range.
+CLI::Validator RealRange(double lo, double hi);
+
 // add_option(name, *value, help)->check(IntRange(lo, hi)) for any integer type.
 template <typename T>
 CLI::Option* AddCountOption(CLI::App* app, const std::string& name, T* value, int64_t lo,

@@ -404,7 +404,7 @@ int main(int argc, char** argv) {
                  "Candidates within this many camera spacings lend a candidate their "
                  "correspondences, comma-separated; 0: each alone (default: the library's)")
       ->delimiter(',')
-      ->check(CLI::Range(0.0, 1000.0));
+      ->check(vloc::tools::RealRange(0.0, 1000.0));
   vloc::tools::AddSiftImplOption(&app, &a.sift, "SIFT of the queries (the map's must match)");
   app.add_option("--repeats", a.repeats, "Runs per query")->check(CLI::Range(1u, 1000u));
   app.add_option("--checks", a.checks, "kd-forest leaves visited (default: the library's)");

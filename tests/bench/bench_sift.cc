@@ -791,7 +791,7 @@ int main(int argc, char** argv) {
   app.add_option("--pairs", a.pairs, "Quality pairs per image")->check(CLI::Range(1u, 100u));
   app.add_option("--px", a.px, "Repeatability / correct-match threshold, working pixels")
       ->check(CLI::PositiveNumber);
-  app.add_option("--ratio", a.ratio, "Lowe's ratio for the matching score")->check(CLI::Range(0.1, 1.0));
+  app.add_option("--ratio", a.ratio, "Lowe's ratio for the matching score")->check(vloc::tools::RealRange(0.1, 1.0));
   app.add_option("--reference-size", a.reference_size, "Working size of the ground-truth reconstruction")
       ->check(CLI::Range(64u, 4000u));
   app.add_option("--reference-features", a.reference_features, "Its SIFT features per image")

@@ -187,14 +187,15 @@ int Run(const Args& a) {
 
 int main(int argc, char** argv) {
   CLI::App app("Whether the map holds what each query needs at its ground-truth pose: the query's "
-               "features whose nearest map descriptor is a map point projecting onto them.");
+               "features whose nearest map descriptor is a map point projecting onto them.",
+               "map_coverage");
   vloc::tools::ConfigureApp(&app);
   vloc::Args a;
   app.add_option("--map", a.map, "The .vloc map")->required();
   app.add_option("--kapture", a.kapture, "kapture query split with ground-truth poses")->required();
   app.add_option("--images", a.images, "Only these query images, comma-separated (kapture names)");
   app.add_option("--radius", a.radius, "Pixels (working) within which a projected point counts")
-      ->check(CLI::Range(0.5, 100.0))
+      ->check(vloc::tools::RealRange(0.5, 100.0))
       ->capture_default_str();
   app.add_option("--min", a.min, "Below this many, the query is marked thin")->capture_default_str();
   app.add_flag("--json", a.json, "One JSON object per query instead of the table");

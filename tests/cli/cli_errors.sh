@@ -138,7 +138,9 @@ expect calibrate-threads-huge "threads: value 4294967296 not in range" \
   "$bin/vloc-map" calibrate "$tmp/m9.vloc" --kapture "$tmp/k0" --threads 4294967296
 expect calibrate-holdout-zero "holdout: value 0 not in range" \
   "$bin/vloc-map" calibrate "$tmp/m9.vloc" --kapture "$tmp/k0" --holdout 0
-expect calibrate-distant-negative "distant-spacings: value -1 not in range 0" \
+expect calibrate-distant-nan "distant-spacings: value nan not in range \[0, 1000\]" \
+  "$bin/vloc-map" calibrate "$tmp/m9.vloc" --kapture "$tmp/k0" --distant-spacings nan
+expect calibrate-distant-negative "distant-spacings: value -1 not in range \[0, 1000\]" \
   "$bin/vloc-map" calibrate "$tmp/m9.vloc" --kapture "$tmp/k0" --distant-spacings -1
 expect localize-max-image-size-huge "max-image-size: value 4294967360 not in range" \
   "$bin/vloc-localize" --map "$tmp/none.vloc" --kapture "$tmp/k0" --out "$tmp/p.txt" --max-image-size 4294967360

@@ -21,6 +21,7 @@
 #include "mapping/kapture.h"
 #include "mapping/map_writer.h"
 #include "map/map_reader.h"
+#include "map/vloc_map_generated.h"
 #include "support/test_util.h"
 #include "util/memory.h"
 
@@ -388,6 +389,10 @@ TEST(BuildMapContrast, ALowerThresholdFindsMoreAndTheMapRecordsIt) {
     vloc::MapData back;
     ASSERT_TRUE(vloc::LoadMapData(view, &back).ok());
     EXPECT_EQ(back.contrast_threshold, m->contrast_threshold);
+    EXPECT_EQ(view.sift_contrast_threshold(), m->contrast_threshold);
+    // Written only when it is not the default.
+    const auto* info = reinterpret_cast<const flatbuffers::Table*>(view.root()->info());
+    EXPECT_EQ(info->CheckField(vloc::fb::CreationInfo::VT_CONTRAST_THRESHOLD), m == &b);
   }
   // An update extracts the new images at the base's threshold.
   vloc::MapData base, updated;

@@ -642,7 +642,7 @@ void VlocSift(const cv::Mat& working, const VlocSiftParams& p, SiftScratch* scra
       const double s = octave_sigma;  // in double: the float would change the blur's last bits
       const double s0 = std::sqrt(std::max(s * s - double(kInitSigma * kInitSigma), 0.01));
       cv::GaussianBlur(f, g[0], cv::Size(), s0, s0, cv::BORDER_REFLECT_101);
-    } else if (o == fine) {
+    } else if (fine && o == 1) {
       // After the fine octave, at the same size: its layers kLayers..5 are
       // this octave's 0..2 (blur sigma * k^i both), so only 3..5 are blurred.
       std::rotate(S.gauss_store, S.gauss_store + kLayers, S.gauss_store + kGaussPerOctave);
@@ -660,7 +660,7 @@ void VlocSift(const cv::Mat& working, const VlocSiftParams& p, SiftScratch* scra
       cv::resize(prev, g[0], cv::Size(cols, rows), 0, 0, cv::INTER_NEAREST);
     }
     for (int i = 1; i < kGaussPerOctave; ++i) g[i] = view(S.gauss_store[i], rows, cols);
-    const int first = o == fine && fine ? kGaussPerOctave - kLayers : 1;
+    const int first = fine && o == 1 ? kGaussPerOctave - kLayers : 1;
     BuildOctave(fine_here ? inc_fine : inc, first, &space, &oc, &S.buf);
     FindExtrema(space, o, oc, scan_threshold, p, &S.scan, &cands);
   }
