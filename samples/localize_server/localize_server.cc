@@ -84,6 +84,7 @@
 #include <fstream>
 #include <mutex>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -1024,6 +1025,24 @@ int Run(const Args& a, const sigset_t& stop_signals) {
   return rc;
 }
 
+// CLI::Range for seconds, without NaN: CLI11 compares with < and >, which
+// "nan" passes, and a NaN timeout would reach the std::chrono conversions.
+// (The samples build on the public headers only, so not tools::RealRange.)
+CLI::Validator Seconds(double lo, double hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& v) -> std::string {
+        char* end = nullptr;
+        const double x = std::strtod(v.c_str(), &end);
+        if (end == v.c_str() || *end != '\0' || !(x >= lo && x <= hi)) {
+          std::ostringstream m;
+          m << "value " << v << " not in range [" << lo << ", " << hi << "] (seconds)";
+          return m.str();
+        }
+        return std::string();
+      },
+      "SECONDS");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -1075,17 +1094,17 @@ int main(int argc, char** argv) {
   app.add_option("--busy-timeout", a.busy_timeout,
                  "seconds a request waits for a free localizer before a 503 'busy, retry'")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 600.0));
+      ->check(Seconds(0.0, 600.0));
   app.add_option("--read-timeout", a.read_timeout, "seconds of silence from a client before it is dropped")
       ->capture_default_str()
-      ->check(CLI::Range(0.05, 600.0));
+      ->check(Seconds(0.05, 600.0));
   app.add_option("--header-timeout", a.header_timeout,
                  "seconds for a request's line and headers to arrive, whole (408 after)")
       ->capture_default_str()
-      ->check(CLI::Range(0.05, 600.0));
+      ->check(Seconds(0.05, 600.0));
   app.add_option("--body-timeout", a.body_timeout, "seconds for a request's body to arrive, whole (408 after)")
       ->capture_default_str()
-      ->check(CLI::Range(0.05, 3600.0));
+      ->check(Seconds(0.05, 3600.0));
   app.add_option("--max-body-mb", a.max_body_mb, "largest request body")
       ->capture_default_str()
       ->check(CLI::Range(1, 4096));
@@ -1094,7 +1113,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 65535));
   app.add_option("--max-seconds", a.max_seconds, "exit after this long (0: run until SIGINT/SIGTERM)")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 1e9));
+      ->check(Seconds(0.0, 1e9));
   app.add_flag("--allow-remote", a.allow_remote,
                "allow plain HTTP on an address other than loopback (behind a proxy that "
                "terminates TLS); HTTPS needs no flag");

@@ -547,6 +547,12 @@ TEST(ServerCommandLine, RefusesNonLoopbackAddressesWithoutAllowRemote) {
   }
   EXPECT_EQ(test::RunProcess({kBin + "/localize_server", "--map=x", "--max-body-mb=4294967296"}, 60).exit_code, 2);
   EXPECT_EQ(test::RunProcess({kBin + "/localize_server", "--map=x", "--header-timeout=0"}, 60).exit_code, 2);
+  // CLI::Range lets NaN through; a NaN timeout would reach std::chrono.
+  for (const char* t : {"--read-timeout=nan", "--busy-timeout=nan", "--body-timeout=NaN", "--max-seconds=nan"}) {
+    const test::ProcessResult r = test::RunProcess({kBin + "/localize_server", "--map=x", t}, 60);
+    EXPECT_EQ(r.exit_code, 2) << t << ": " << r.err;
+    EXPECT_NE(r.err.find("not in range"), std::string::npos) << r.err;
+  }
   const test::ProcessResult help = test::RunProcess({kBin + "/localize_server", "--help"}, 60);
   EXPECT_EQ(help.exit_code, 0);
   EXPECT_NE(help.out.find("--max-body-mb"), std::string::npos) << help.out;
