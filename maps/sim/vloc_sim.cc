@@ -70,13 +70,13 @@ int Run(int argc, char** argv) {
       ->check(CLI::IsMember({1, 2}));
   app.add_option("--image-size", image_size, "Mapping camera (default 640x480)")->check(kSize);
   app.add_option("--focal", o.map_focal, "Mapping focal length in pixels (default 500 at 640 wide)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(tools::NonNegativeReal());
   app.add_option("--query-size", query_size,
                  "Query camera, landscape; portrait shots swap it (default 1152x864)")
       ->check(kSize);
   app.add_option("--query-focal", o.query_focal, "Query focal length (default 0.8 x the longer side)")
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--spacing", o.spacing, "Metres between rig frames")->check(CLI::Range(0.1, 0.5));
+      ->check(tools::NonNegativeReal());
+  app.add_option("--spacing", o.spacing, "Metres between rig frames")->check(tools::RealRange(0.1, 0.5));
   app.add_option("--threads", o.threads, "Images rendered in parallel (0: all cores)")
       ->check(tools::IntRange(0, 1024));
   app.add_flag("--no-depth", no_depth, "Skip the depth maps");

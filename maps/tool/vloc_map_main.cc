@@ -213,10 +213,10 @@ CLI::App* AddCalibrate(CLI::App* app, CalibrateArgs* a) {
                         "Mapping images held out at most");
   c->add_option("--pose-threshold-m", a->calibration.pose_threshold_m,
                 "A right pose is within this position error")
-      ->check(CLI::PositiveNumber);
+      ->check(tools::PositiveReal());
   c->add_option("--pose-threshold-deg", a->calibration.pose_threshold_deg,
                 "... and this rotation error")
-      ->check(CLI::PositiveNumber);
+      ->check(tools::PositiveReal());
   c->add_option("--distant-spacings", a->calibration.distant_separation_spacings,
                 "Each held-out image is also localised with the mapping cameras within this many "
                 "camera spacings (and 45 degrees) of it hidden, as a query taken away from the "
@@ -305,7 +305,7 @@ CLI::App* AddBuild(CLI::App* app, BuildArgs* a) {
   CLI::Option* dt = c->add_option("--max-dt", a->max_dt,
                                   "--tum: an image takes the pose nearest in time within this "
                                   "many seconds, or is left out")
-                        ->check(CLI::NonNegativeNumber)
+                        ->check(tools::NonNegativeReal())
                         ->capture_default_str();
   CLI::Option* c2b = c->add_option(
       "--camera-to-body", a->camera_to_body,

@@ -127,6 +127,26 @@ CLI::Validator RealRange(double lo, double hi) {
       "FLOAT in " + range);
 }
 
+namespace {
+CLI::Validator FiniteReal(bool zero_ok) {
+  return CLI::Validator(
+      [zero_ok](std::string& value) -> std::string {
+        const char* s = value.c_str();
+        while (*s == ' ') ++s;
+        char* end = nullptr;
+        const double v = std::strtod(s, &end);
+        if (end == s || *end != '\0' || !std::isfinite(v) || v < 0 || (v == 0 && !zero_ok)) {
+          return "value " + value + " is not a finite number " + (zero_ok ? ">= 0" : "> 0");
+        }
+        return std::string();
+      },
+      zero_ok ? "FLOAT >= 0" : "FLOAT > 0");
+}
+}  // namespace
+
+CLI::Validator PositiveReal() { return FiniteReal(false); }
+CLI::Validator NonNegativeReal() { return FiniteReal(true); }
+
 CLI::Option* AddSiftImplOption(CLI::App* app, SiftImpl* impl, const std::string& what) {
   // A string option: SiftImpl's uint8_t would print as a character in CLI11's messages.
   return app

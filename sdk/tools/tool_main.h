@@ -57,6 +57,10 @@ CLI::Validator IntRange(int64_t lo, int64_t hi);
 // A finite real number in [lo, hi]. CLI::Range lets "nan" through (every
 // comparison with NaN is false); this does not. The message gives the range.
 CLI::Validator RealRange(double lo, double hi);
+// A finite real number > 0, or >= 0: CLI::PositiveNumber and
+// CLI::NonNegativeNumber without NaN and infinity.
+CLI::Validator PositiveReal();
+CLI::Validator NonNegativeReal();
 
 // add_option(name, *value, help)->check(IntRange(lo, hi)) for any integer type.
 template <typename T>

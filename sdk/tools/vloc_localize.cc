@@ -321,7 +321,7 @@ void AddOptions(CLI::App* app, LocalizeArgs* a, const vloc_localizer_options& de
                   "the relative motion between consecutive frames");
   app->add_option("--timestamp-scale", a->timestamp_scale,
                   "Seconds per kapture timestamp unit, for --sequence (default 1e-6: microseconds)")
-      ->check(CLI::PositiveNumber);
+      ->check(tools::PositiveReal());
   app->add_flag("--exif-orientation", a->photo.exif_orientation,
                 "Turn each image as its EXIF Orientation says, and its intrinsics with it (they "
                 "stay given for the pixels as stored); poses are still written for the stored "

@@ -790,7 +790,7 @@ int main(int argc, char** argv) {
   app.add_option("--max-images", a.max_images, "Use at most this many images, evenly spaced (0: all)");
   app.add_option("--pairs", a.pairs, "Quality pairs per image")->check(CLI::Range(1u, 100u));
   app.add_option("--px", a.px, "Repeatability / correct-match threshold, working pixels")
-      ->check(CLI::PositiveNumber);
+      ->check(vloc::tools::PositiveReal());
   app.add_option("--ratio", a.ratio, "Lowe's ratio for the matching score")->check(vloc::tools::RealRange(0.1, 1.0));
   app.add_option("--reference-size", a.reference_size, "Working size of the ground-truth reconstruction")
       ->check(CLI::Range(64u, 4000u));

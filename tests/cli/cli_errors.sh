@@ -138,6 +138,16 @@ expect calibrate-threads-huge "threads: value 4294967296 not in range" \
   "$bin/vloc-map" calibrate "$tmp/m9.vloc" --kapture "$tmp/k0" --threads 4294967296
 expect calibrate-holdout-zero "holdout: value 0 not in range" \
   "$bin/vloc-map" calibrate "$tmp/m9.vloc" --kapture "$tmp/k0" --holdout 0
+# CLI::PositiveNumber, NonNegativeNumber and Range let NaN and infinity through;
+# tools::PositiveReal, NonNegativeReal and RealRange do not.
+expect calibrate-pose-threshold-nan "pose-threshold-m: value nan is not a finite number > 0" \
+  "$bin/vloc-map" calibrate "$tmp/m9.vloc" --kapture "$tmp/k0" --pose-threshold-m nan
+expect build-max-dt-inf "max-dt: value inf is not a finite number >= 0" \
+  "$bin/vloc-map" build --tum "$tmp/t.txt" --images "$tmp" --camera "PINHOLE, 4, 4, 1, 1, 1, 1" \
+  --out "$tmp/m9.vloc" --max-dt inf
+expect localize-timestamp-scale-nan "timestamp-scale: value nan is not a finite number > 0" \
+  "$bin/vloc-localize" --map "$tmp/none.vloc" --kapture "$tmp/k0" --out "$tmp/p.txt" --timestamp-scale nan
+expect sim-focal-nan "focal: value nan is not a finite number >= 0" "$bin/vloc-sim" --out "$tmp/s9" --focal nan
 expect calibrate-distant-nan "distant-spacings: value nan not in range \[0, 1000\]" \
   "$bin/vloc-map" calibrate "$tmp/m9.vloc" --kapture "$tmp/k0" --distant-spacings nan
 expect calibrate-distant-negative "distant-spacings: value -1 not in range \[0, 1000\]" \
