@@ -100,7 +100,9 @@ Status GuidedMatch(const MapView& map, const std::vector<uint32_t>& candidates,
                    KeypointCache* keypoints, Correspondences* out, GuidedStats* stats) {
   GuidedStats local;
   GuidedStats& s = stats ? *stats : local;
+  const bool keep = s.keep_projected;
   s = GuidedStats();
+  s.keep_projected = keep;
   const std::vector<Eigen::Vector2d>& qpx = *q.work_px;
   const uint32_t dim = map.descriptor_dim();
   const double f = 0.5 * q.K.fx + 0.5 * q.K.fy;  // (fx + fy) / 2 would overflow near DBL_MAX
@@ -149,6 +151,7 @@ Status GuidedMatch(const MapView& map, const std::vector<uint32_t>& candidates,
       const double r = window(xq.z());
       if (p.x() < -r || p.y() < -r || p.x() > q.width + r || p.y() > q.height + r) continue;
       ++s.projected;
+      if (keep) s.projected_px.push_back(p.cast<float>());
       const int8_t* dc = db_codes + k * dim;
       int32_t d1 = std::numeric_limits<int32_t>::max(), d2 = d1;
       uint32_t arg = UINT32_MAX;

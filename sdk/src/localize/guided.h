@@ -73,6 +73,11 @@ struct GuidedQuery {
 struct GuidedStats {
   uint32_t projected = 0;  // database keypoints that fell in the predicted image
   uint32_t matched = 0;    // of those, matched (before one per query feature)
+  // Where they fell (working pixels, the window's margin included), filled
+  // only when the caller set keep_projected before the call (place
+  // verification's contradicted cells).
+  bool keep_projected = false;
+  std::vector<Eigen::Vector2f> projected_px;
 };
 
 // Appends to `out` one correspondence per matched query feature. Errors: a
