@@ -793,6 +793,13 @@ TEST(PlaceVerification, TheProbeFindsTheTruePlaceBelowALookAlike) {
     EXPECT_LT(PositionError(out.places[0].pose, truth), 0.01);
     EXPECT_GT(out.places[0].distinct, out.places[1].distinct);
     EXPECT_GT(out.places[0].agreement, out.places[1].agreement);
+    // The look-alike's map predicts its own surroundings around the front,
+    // in cells where the query shows the true place's: contradicted there.
+    EXPECT_GT(out.places[0].predicted_cells, 0u);
+    EXPECT_GT(out.places[1].predicted_cells, 0u);
+    EXPECT_GT(out.places[1].contradicted_cells, 0u);
+    EXPECT_GT(out.places[0].consistency, out.places[1].consistency);
+    EXPECT_LE(out.places[0].contradicted_cells, out.places[0].predicted_cells / 10);
     EXPECT_LT(PositionError(poses.best.pose, truth), 0.01);
     EXPECT_LT(RotationErrorDeg(poses.best.pose, truth), 0.1);
   }

@@ -19,13 +19,14 @@ Status ExplainAt(const MapView& map, const PlaceQuery& q, const PoseProblem& pro
                  double camera_spacing, const PlaceVerificationOptions& o,
                  const std::vector<char>& excluded, const std::vector<DatabaseView>& views,
                  KeypointCache* keypoints, const Pose& pose, Correspondences* matches,
-                 CandidatePose* refit, uint32_t* projected) {
+                 CandidatePose* refit, GuidedStats* projected) {
   std::vector<uint32_t> images;
   GuidedStats gs;
+  gs.keep_projected = true;
   const Status st = MatchMapAroundPose(map, views, camera_spacing, pose, o.around, q.features,
                                        excluded, keypoints, matches, &images, &gs);
   if (!st.ok()) return st;
-  *projected = gs.projected;
+  *projected = std::move(gs);
   *refit = CandidatePose();
   if (matches->size() >= problem.min_inliers && !images.empty()) {
     *refit = EstimateCandidatePose(map, problem, *matches, images[0]);
@@ -39,6 +40,7 @@ Status ExplainAt(const MapView& map, const PlaceQuery& q, const PoseProblem& pro
     Correspondences again;
     std::vector<uint32_t> again_images;
     GuidedStats again_stats;
+    again_stats.keep_projected = true;
     const Status s2 = MatchMapAroundPose(map, views, camera_spacing, refit->pose, o.around,
                                          q.features, excluded, keypoints, &again, &again_images,
                                          &again_stats);
@@ -48,7 +50,7 @@ Status ExplainAt(const MapView& map, const PlaceQuery& q, const PoseProblem& pro
     if (!r.solved) break;
     *matches = std::move(again);
     *refit = r;
-    *projected = again_stats.projected;
+    *projected = std::move(again_stats);
   }
   return Status::Ok();
 }
@@ -172,7 +174,7 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
   }
   std::vector<Correspondences> explained(places.size());
   std::vector<CandidatePose> refits(places.size());
-  std::vector<uint32_t> projected(places.size(), 0);
+  std::vector<GuidedStats> projected(places.size());
   std::vector<char> refit_ok(places.size(), 0);  // the refit stayed at its place
   // Which query features each place's map explains at its pose.
   std::vector<std::vector<char>> explains(places.size(), std::vector<char>(q.features.work_px->size(), 0));
@@ -192,28 +194,49 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
   }
   // A place's evidence: the features only its map explains (the repeated
   // part is explained at every look-alike place and tells them nothing),
-  // weighted by the share of the image's cells those cover.
+  // weighted by the share of the image's cells those cover, both discounted
+  // by the share of the cells its map predicts that the query contradicts.
+  const size_t num_cells = size_t(o.grid_cols * o.grid_rows);
+  const auto cell_of = [&](double x, double y) {
+    const int cx = std::clamp(int(x / q.features.width * o.grid_cols), 0, o.grid_cols - 1);
+    const int cy = std::clamp(int(y / q.features.height * o.grid_rows), 0, o.grid_rows - 1);
+    return size_t(cy * o.grid_cols + cx);
+  };
+  std::vector<uint32_t> query_in_cell(num_cells, 0);
+  for (const Eigen::Vector2d& p : *q.features.work_px) ++query_in_cell[cell_of(p.x(), p.y())];
   for (size_t k = 0; k < places.size(); ++k) {
     PlaceScore s;
     s.pose = refit_ok[k] ? refits[k].pose : places[k][0]->pose.pose;
     s.candidate = places[k][0]->candidate;
-    std::vector<char> cells(size_t(o.grid_cols * o.grid_rows), 0);
+    std::vector<char> cells(num_cells, 0);   // holding a distinct feature
+    std::vector<char> agrees(num_cells, 0);  // holding an explained feature
     for (size_t i = 0; i < q.features.work_px->size(); ++i) {
       if (!explains[k][i]) continue;
       ++s.agreeing;
+      const Eigen::Vector2d& p = (*q.features.work_px)[i];
+      const size_t c = cell_of(p.x(), p.y());
+      agrees[c] = 1;
       bool elsewhere = false;
       for (size_t j = 0; j < places.size() && !elsewhere; ++j) elsewhere = j != k && explains[j][i];
       if (elsewhere) continue;
       ++s.distinct;
-      const Eigen::Vector2d& p = (*q.features.work_px)[i];
-      const int cx = std::clamp(int(p.x() / q.features.width * o.grid_cols), 0, o.grid_cols - 1);
-      const int cy = std::clamp(int(p.y() / q.features.height * o.grid_rows), 0, o.grid_rows - 1);
-      cells[size_t(cy * o.grid_cols + cx)] = 1;
+      cells[c] = 1;
     }
-    s.coverage = double(std::count(cells.begin(), cells.end(), 1)) / double(cells.size());
-    s.score = s.distinct * s.coverage;
-    s.projected = projected[k];
-    s.agreement = projected[k] > 0 ? double(s.agreeing) / projected[k] : 0.0;
+    std::vector<uint32_t> predicted(num_cells, 0);
+    for (const Eigen::Vector2f& p : projected[k].projected_px) {
+      if (p.x() < 0 || p.y() < 0 || p.x() >= q.features.width || p.y() >= q.features.height) continue;
+      ++predicted[cell_of(p.x(), p.y())];
+    }
+    for (size_t c = 0; c < num_cells; ++c) {
+      if (predicted[c] < o.predicted_min) continue;
+      ++s.predicted_cells;
+      s.contradicted_cells += !agrees[c] && query_in_cell[c] >= o.contradict_min;
+    }
+    s.consistency = 1.0 - double(s.contradicted_cells) / double(std::max<uint32_t>(s.predicted_cells, 1));
+    s.coverage = double(std::count(cells.begin(), cells.end(), 1)) / double(num_cells);
+    s.score = s.distinct * s.coverage * s.consistency * s.consistency;
+    s.projected = projected[k].projected;
+    s.agreement = s.projected > 0 ? double(s.agreeing) / s.projected : 0.0;
     out->places.push_back(s);
   }
   std::vector<size_t> rank(places.size());
@@ -226,9 +249,12 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
   // Ambiguous: the runner-up explains nearly as much, or the winner itself
   // too little to tell (a pose that the rest of its map does not confirm).
   // Or the map around another place agrees with the query at a larger share
-  // of what it predicts there: the two kinds of evidence disagree.
+  // of what it predicts there, beyond the margin: the two kinds of evidence
+  // disagree.
   bool agreement_best = true;
-  for (size_t k = 1; k < sorted.size(); ++k) agreement_best &= sorted[0].agreement >= sorted[k].agreement;
+  for (size_t k = 1; k < sorted.size(); ++k) {
+    agreement_best &= o.agreement_margin * sorted[0].agreement >= sorted[k].agreement;
+  }
   out->ambiguous = sorted[1].score >= o.ambiguous_ratio * sorted[0].score ||
                    sorted[0].distinct < o.min_distinct || !agreement_best;
   poses->ambiguous_place = out->ambiguous;

@@ -17,13 +17,21 @@
 // those matches, and the query features it then explains count. A place's
 // score is the features only its map explains (the repeated front is
 // explained everywhere and tells nothing), times the share of the image's
-// cells they cover. The best-scoring place wins: its refit pose, and a pool
+// cells they cover, times its consistency squared (both factors discounted):
+// the share of the cells where its map predicts content (`predicted_min`
+// projected keypoints or more) that the query does not contradict. A cell
+// contradicts a place when the query has features there (`contradict_min` or
+// more) and the place's map explains none of them: a look-alike's map
+// predicts its own surroundings around the repeated front, where the query
+// shows the true place's. The best-scoring place wins: its refit pose, and a pool
 // of its matches and its candidates' correspondences, go on to refinement.
 // The answer is NOT_LOCALISED instead when the query cannot tell the places
 // apart: the runner-up scores `ambiguous_ratio` of the winner or more, the
 // winner has fewer than `min_distinct` features of its own, or another
 // place's map agrees with the query at a larger share of the keypoints it
-// projects there (`agreement`: the two measures disagree).
+// projects there, by more than `agreement_margin` (`agreement`: the two
+// measures disagree; the margin is its noise: a dense map's place projects
+// more keypoints than the query can match, and agrees at a lower share).
 // When the tried candidates' poses agree on one place, up to
 // `probe_untried_places` verified candidates elsewhere get a pose first, and
 // the places are compared when one of them makes a second place; queries with
@@ -51,6 +59,17 @@ struct PlaceVerificationOptions {
   int grid_cols = 8, grid_rows = 6;  // cells of the coverage
   double ambiguous_ratio = 0.8;   // runner-up's score over the winner's above this: ambiguous
   uint32_t min_distinct = 20;     // the winner's distinct features, at least (else ambiguous)
+  // A cell predicted by a place: this many of its map's keypoints project
+  // there. Contradicted: the query has this many features there, none
+  // explained by the place.
+  uint32_t predicted_min = 5;
+  uint32_t contradict_min = 3;
+  // Another place's agreement above the winner's times this: ambiguous. In
+  // vloc-sim's look-alike malls the rule refused two true winners whose
+  // look-alike agreed at 1.09 (seed 1, query 14) and 1.03 (seed 2, query 20)
+  // times their share; the look-alikes that it must refuse agreed at 1.27 to
+  // 2.3 times the winner's.
+  double agreement_margin = 1.15;
   // A tried pose makes a place only with this share of the best tried pose's
   // inliers, and min_inliers: a stray candidate's weak pose elsewhere is no
   // look-alike, and leaves the answer as it was. Since candidate poses come
@@ -79,7 +98,10 @@ struct PlaceScore {
   uint32_t agreeing = 0;    // query features its map explains at the pose
   uint32_t distinct = 0;    // of those, explained at no other place
   double coverage = 0;      // share of grid cells holding a distinct one
-  double score = 0;         // distinct * coverage
+  uint32_t predicted_cells = 0;     // cells where its map predicts content
+  uint32_t contradicted_cells = 0;  // of those, where the query contradicts it
+  double consistency = 1;   // 1 - contradicted / predicted (1 when none is predicted)
+  double score = 0;         // distinct * coverage * consistency^2
   uint32_t projected = 0;   // the map's keypoints with depth that fell in the query there
   double agreement = 0;     // agreeing / projected
 };
