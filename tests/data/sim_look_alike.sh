@@ -9,7 +9,9 @@
 # candidate groups and calibration's distant view, 0 and 31/40. Seed 2: 3
 # confident wrong places (the true place's candidates ranked below the
 # look-alike's, place verification never ran) until the probe of untried
-# candidates at other places (place_verification.h), then 0 and 33/40. The
+# candidates at other places (place_verification.h), then 0 and 33/40. With
+# the cells a look-alike's map predicts and the query contradicts, and the
+# agreement rule's 1.15 margin: seed 1 0 and 35/40, seed 2 0 and 36/40. The
 # issue's goal, no confident wrong place and 95% within, is not reached yet.
 # Each seed must also refuse at least one query as an ambiguous place
 # (vloc_result.refusal through --jsonl): 6 and 5 of them when it was added.
@@ -20,7 +22,7 @@ here=$(dirname "$0")
 rm -rf "$work"
 mkdir -p "$work"
 # seed, then the bars: confident wrong places at most, share within at least
-for run in "1 0 0.75" "2 0 0.80"; do
+for run in "1 0 0.85" "2 0 0.875"; do
   set -- $run
   seed=$1 w=$work
   [ "$seed" = 1 ] || w=$work/seed$seed
