@@ -66,8 +66,8 @@ struct PlaceVerificationOptions {
   uint32_t contradict_min = 3;
   // Another place's agreement above the winner's times this: ambiguous. In
   // vloc-sim's look-alike malls the rule refused two true winners whose
-  // look-alike agreed at 1.09 (seed 1, query 14) and 1.03 (seed 2, query 20)
-  // times their share; the look-alikes that it must refuse agreed at 1.27 to
+  // look-alike agreed at 1.09 (seed 1, query 14) and 1.04 (seed 2, query 20)
+  // times their share; the look-alikes that it must refuse agreed at 1.26 to
   // 2.3 times the winner's.
   double agreement_margin = 1.15;
   // A tried pose makes a place only with this share of the best tried pose's
