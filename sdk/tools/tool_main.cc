@@ -109,33 +109,22 @@ CLI::Validator IntRange(int64_t lo, int64_t hi) {
       "INT in " + range);
 }
 
-CLI::Validator RealRange(double lo, double hi) {
-  std::ostringstream r;
-  r << "[" << lo << ", " << hi << "]";
-  const std::string range = r.str();
-  return CLI::Validator(
-      [lo, hi, range](std::string& value) -> std::string {
-        const char* s = value.c_str();
-        while (*s == ' ') ++s;
-        char* end = nullptr;
-        const double v = std::strtod(s, &end);
-        if (end == s || *end != '\0' || !(v >= lo && v <= hi)) {
-          return "value " + value + " not in range " + range;
-        }
-        return std::string();
-      },
-      "FLOAT in " + range);
+namespace {
+// The whole of `value` (after leading spaces) as a real number; NaN and
+// infinity parse, for the caller's range check to refuse.
+bool ParseReal(const std::string& value, double* v) {
+  const char* s = value.c_str();
+  while (*s == ' ') ++s;
+  char* end = nullptr;
+  *v = std::strtod(s, &end);
+  return end != s && *end == '\0';
 }
 
-namespace {
 CLI::Validator FiniteReal(bool zero_ok) {
   return CLI::Validator(
       [zero_ok](std::string& value) -> std::string {
-        const char* s = value.c_str();
-        while (*s == ' ') ++s;
-        char* end = nullptr;
-        const double v = std::strtod(s, &end);
-        if (end == s || *end != '\0' || !std::isfinite(v) || v < 0 || (v == 0 && !zero_ok)) {
+        double v;
+        if (!ParseReal(value, &v) || !std::isfinite(v) || v < 0 || (v == 0 && !zero_ok)) {
           return "value " + value + " is not a finite number " + (zero_ok ? ">= 0" : "> 0");
         }
         return std::string();
@@ -143,6 +132,19 @@ CLI::Validator FiniteReal(bool zero_ok) {
       zero_ok ? "FLOAT >= 0" : "FLOAT > 0");
 }
 }  // namespace
+
+CLI::Validator RealRange(double lo, double hi) {
+  std::ostringstream r;
+  r << "[" << lo << ", " << hi << "]";
+  const std::string range = r.str();
+  return CLI::Validator(
+      [lo, hi, range](std::string& value) -> std::string {
+        double v;
+        if (!ParseReal(value, &v) || !(v >= lo && v <= hi)) return "value " + value + " not in range " + range;
+        return std::string();
+      },
+      "FLOAT in " + range);
+}
 
 CLI::Validator PositiveReal() { return FiniteReal(false); }
 CLI::Validator NonNegativeReal() { return FiniteReal(true); }

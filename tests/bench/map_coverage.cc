@@ -29,12 +29,13 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <set>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "common/mapped_file.h"
+#include "localize/correspondences.h"
 #include "localize/query_features.h"
 #include "localize/types.h"
 #include "map/map_reader.h"
@@ -46,7 +47,8 @@ namespace vloc {
 namespace {
 
 struct Args {
-  std::string map, kapture, images;
+  std::string map, kapture;
+  std::vector<std::string> images;
   double radius = 6;
   uint32_t min = 20;
   bool json = false;
@@ -69,14 +71,7 @@ int Run(const Args& a) {
   ImageDataset ds;
   st = ReadKapture(a.kapture, true, &ds);
   if (!st.ok()) return tools::Fail(st.message);
-  std::set<std::string> want;
-  {
-    std::stringstream ss(a.images);
-    std::string n;
-    while (std::getline(ss, n, ',')) {
-      if (!n.empty()) want.insert(n);
-    }
-  }
+  const std::set<std::string> want(a.images.begin(), a.images.end());
 
   // World points of the map keypoints with depth (NaN: none).
   const uint32_t K = view.num_keypoints(), D = view.descriptor_dim();
@@ -90,9 +85,7 @@ int Run(const Args& a) {
     const uint32_t b = view.image_keypoint_begin(i);
     for (size_t k = 0; k < kps.size(); ++k) {
       if (!kps[k].has_depth()) continue;
-      const double z = kps[k].depth;
-      const Eigen::Vector3d xc((kps[k].x - C.cx) / C.fx * z, (kps[k].y - C.cy) / C.fy * z, z);
-      world[b + k] = P.R.transpose() * (xc - P.t);
+      world[b + k] = DbPointFromDepth(P, C, kps[k].x, kps[k].y, kps[k].depth);
     }
   }
   const int8_t* codes = view.descriptors();
@@ -157,9 +150,10 @@ int Run(const Args& a) {
     }
     out.push_back(c);
     if (a.json) {
-      std::printf("{\"image\":\"%s\",\"features\":%zu,\"near_point\":%zu,\"nn_on_point\":%zu,"
-                  "\"nn_on_point_ratio\":%zu,\"thin\":%s}\n",
-                  c.name.c_str(), c.features, c.near, c.nn, c.nn_ratio, c.nn < a.min ? "true" : "false");
+      const nlohmann::json j{{"image", c.name},          {"features", c.features},
+                             {"near_point", c.near},       {"nn_on_point", c.nn},
+                             {"nn_on_point_ratio", c.nn_ratio}, {"thin", c.nn < a.min}};
+      std::printf("%s\n", j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
       std::fflush(stdout);
     }
   }
@@ -193,7 +187,8 @@ int main(int argc, char** argv) {
   vloc::Args a;
   app.add_option("--map", a.map, "The .vloc map")->required();
   app.add_option("--kapture", a.kapture, "kapture query split with ground-truth poses")->required();
-  app.add_option("--images", a.images, "Only these query images, comma-separated (kapture names)");
+  app.add_option("--images", a.images, "Only these query images, comma-separated (kapture names)")
+      ->delimiter(',');
   app.add_option("--radius", a.radius, "Pixels (working) within which a projected point counts")
       ->check(vloc::tools::RealRange(0.5, 100.0))
       ->capture_default_str();
