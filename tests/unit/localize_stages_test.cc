@@ -800,9 +800,68 @@ TEST(PlaceVerification, TheProbeFindsTheTruePlaceBelowALookAlike) {
     EXPECT_GT(out.places[1].contradicted_cells, 0u);
     EXPECT_GT(out.places[0].consistency, out.places[1].consistency);
     EXPECT_LE(out.places[0].contradicted_cells, out.places[0].predicted_cells / 10);
+    // Its map predicts content where nearly all the query's features are.
+    EXPECT_LE(out.places[0].silent, o.waive_silent_max);
     EXPECT_LT(PositionError(poses.best.pose, truth), 0.01);
     EXPECT_LT(RotationErrorDeg(poses.best.pose, truth), 0.1);
   }
+}
+
+// The answer's rule over the places' scores. The numbers are those of one
+// look-alike mall query (vloc-sim --look-alike 4, seed 1, phone/000032): the
+// true place wins with a dense map that projects more keypoints than the
+// query can match, so a look-alike agrees at nearly twice its share.
+TEST(PlaceVerification, TheAgreementRuleIsWaivedOnlyForTheSparserOfTwoMapsThatCoverTheQuery) {
+  const PlaceVerificationOptions o;
+  PlaceScore winner;
+  winner.score = 50.0;
+  winner.distinct = 98;
+  winner.agreement = 0.065;
+  winner.consistency = 0.95;
+  winner.silent = 0.0;
+  PlaceScore other;
+  other.score = 6.1;
+  other.distinct = 27;
+  other.agreement = 0.124;
+  other.consistency = 0.84;
+  other.silent = 0.05;
+  const auto ambiguous = [&](const PlaceScore& w, const PlaceScore& k) {
+    return PlacesAmbiguous({w, k}, o);
+  };
+  // Both maps speak to the whole query and the query contradicts the other's
+  // more: its larger share is its sparser map.
+  EXPECT_FALSE(ambiguous(winner, other));
+  // The other's map is silent on half the query: what it does not predict may
+  // be what tells the places apart (seed 2's refusals, where the true place is
+  // the sparse one).
+  PlaceScore sparse = other;
+  sparse.silent = 0.54;
+  EXPECT_TRUE(ambiguous(winner, sparse));
+  // The winner's own map is silent on a quarter of the query.
+  PlaceScore holed = winner;
+  holed.silent = 0.28;
+  EXPECT_TRUE(ambiguous(holed, other));
+  // The winner is hardly the more consistent.
+  PlaceScore consistent = other;
+  consistent.consistency = winner.consistency - 0.02;
+  EXPECT_TRUE(ambiguous(winner, consistent));
+  // Within the margin the agreement says nothing, whatever the consistency.
+  PlaceScore close = consistent;
+  close.agreement = 1.1 * winner.agreement;
+  EXPECT_FALSE(ambiguous(winner, close));
+  // The score's own rules stand: a runner-up nearly as good, or a winner
+  // with too few features of its own.
+  PlaceScore runner = close;
+  runner.score = 0.85 * winner.score;
+  EXPECT_TRUE(ambiguous(winner, runner));
+  PlaceScore thin = winner;
+  thin.distinct = o.min_distinct - 1;
+  EXPECT_TRUE(ambiguous(thin, close));
+  // Every place that agrees at the larger share must be waived.
+  EXPECT_FALSE(PlacesAmbiguous({winner, other, close}, o));
+  EXPECT_TRUE(PlacesAmbiguous({winner, other, sparse}, o));
+  // One place: nothing to tell apart.
+  EXPECT_FALSE(PlacesAmbiguous({winner}, o));
 }
 
 // The fine octave reaches the global path's extraction only: a query with a

@@ -57,6 +57,22 @@ Status ExplainAt(const MapView& map, const PlaceQuery& q, const PoseProblem& pro
 
 }  // namespace
 
+bool PlacesAmbiguous(const std::vector<PlaceScore>& best_first, const PlaceVerificationOptions& o) {
+  if (best_first.size() < 2) return false;
+  const PlaceScore& w = best_first[0];
+  if (best_first[1].score >= o.ambiguous_ratio * w.score || w.distinct < o.min_distinct) {
+    return true;
+  }
+  for (size_t k = 1; k < best_first.size(); ++k) {
+    const PlaceScore& p = best_first[k];
+    if (p.agreement <= o.agreement_margin * w.agreement) continue;
+    const bool waived = w.silent <= o.waive_silent_max && p.silent <= o.waive_silent_max &&
+                        w.consistency - p.consistency >= o.waive_consistency;
+    if (!waived) return true;
+  }
+  return false;
+}
+
 Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& problem,
                     double camera_spacing,
                     const PlaceVerificationOptions& o, const std::vector<char>& excluded,
@@ -204,6 +220,7 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
   };
   std::vector<uint32_t> query_in_cell(num_cells, 0);
   for (const Eigen::Vector2d& p : *q.features.work_px) ++query_in_cell[cell_of(p.x(), p.y())];
+  const double num_query = double(std::max<size_t>(q.features.work_px->size(), 1));
   for (size_t k = 0; k < places.size(); ++k) {
     PlaceScore s;
     s.pose = refit_ok[k] ? refits[k].pose : places[k][0]->pose.pose;
@@ -227,8 +244,12 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
       if (p.x() < 0 || p.y() < 0 || p.x() >= q.features.width || p.y() >= q.features.height) continue;
       ++predicted[cell_of(p.x(), p.y())];
     }
+    uint32_t silent = 0;  // query features where the map predicts nothing
     for (size_t c = 0; c < num_cells; ++c) {
-      if (predicted[c] < o.predicted_min) continue;
+      if (predicted[c] < o.predicted_min) {
+        silent += query_in_cell[c];
+        continue;
+      }
       ++s.predicted_cells;
       s.contradicted_cells += !agrees[c] && query_in_cell[c] >= o.contradict_min;
     }
@@ -237,6 +258,7 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
     s.score = s.distinct * s.coverage * s.consistency * s.consistency;
     s.projected = projected[k].projected;
     s.agreement = s.projected > 0 ? double(s.agreeing) / s.projected : 0.0;
+    s.silent = silent / num_query;
     out->places.push_back(s);
   }
   std::vector<size_t> rank(places.size());
@@ -249,14 +271,10 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
   // Ambiguous: the runner-up explains nearly as much, or the winner itself
   // too little to tell (a pose that the rest of its map does not confirm).
   // Or the map around another place agrees with the query at a larger share
-  // of what it predicts there, beyond the margin: the two kinds of evidence
-  // disagree.
-  bool agreement_best = true;
-  for (size_t k = 1; k < sorted.size(); ++k) {
-    agreement_best &= o.agreement_margin * sorted[0].agreement >= sorted[k].agreement;
-  }
-  out->ambiguous = sorted[1].score >= o.ambiguous_ratio * sorted[0].score ||
-                   sorted[0].distinct < o.min_distinct || !agreement_best;
+  // of what it predicts there, beyond the margin, and that is not the
+  // sparser of two maps that both cover the query: the two kinds of
+  // evidence disagree.
+  out->ambiguous = PlacesAmbiguous(sorted, o);
   poses->ambiguous_place = out->ambiguous;
 
   // The winner's pose as its map's matches refit it, and its place's pool:

@@ -32,6 +32,13 @@
 // projects there, by more than `agreement_margin` (`agreement`: the two
 // measures disagree; the margin is its noise: a dense map's place projects
 // more keypoints than the query can match, and agrees at a lower share).
+// That rule is waived for a place when both maps speak to nearly the whole
+// query (each is `silent`, predicting no content, in cells holding at most
+// `waive_silent_max` of the query's features) and the winner's map is the
+// more consistent by `waive_consistency` or more: the other's higher share
+// is then its sparser map, and the query contradicts it more. A place whose
+// map is silent on much of the query stays a reason to refuse, since what it
+// does not predict may be the part that tells the places apart.
 // When the tried candidates' poses agree on one place, up to
 // `probe_untried_places` verified candidates elsewhere get a pose first, and
 // the places are compared when one of them makes a second place; queries with
@@ -70,6 +77,16 @@ struct PlaceVerificationOptions {
   // times their share; the look-alikes that it must refuse agreed at 1.26 to
   // 2.3 times the winner's.
   double agreement_margin = 1.15;
+  // The agreement rule's waiver (above). In vloc-sim's look-alike malls
+  // (seeds 1, 2 and 4), of the true winners it refused, those whose own map
+  // spoke to the whole query had the places agreeing at the larger share
+  // silent on 1% to 24% of it, and were 0.03 to 0.17 more consistent than
+  // each; 0.20 waives those up to 16%. Of the wrong winners it
+  // must still refuse, each had a place agreeing at the larger share that was
+  // at least as consistent (0.01 to 0.18 more), or silent on 48% to 57% of
+  // the query (the sparse map of a true place), or was silent on 28% itself.
+  double waive_consistency = 0.05;
+  double waive_silent_max = 0.20;
   // A tried pose makes a place only with this share of the best tried pose's
   // inliers, and min_inliers: a stray candidate's weak pose elsewhere is no
   // look-alike, and leaves the answer as it was. Since candidate poses come
@@ -104,6 +121,9 @@ struct PlaceScore {
   double score = 0;         // distinct * coverage * consistency^2
   uint32_t projected = 0;   // the map's keypoints with depth that fell in the query there
   double agreement = 0;     // agreeing / projected
+  // Share of the query's features in cells where its map predicts nothing
+  // (fewer than predicted_min projected keypoints).
+  double silent = 0;
 };
 
 struct PlaceVerification {
@@ -116,6 +136,10 @@ struct PlaceQuery {
   GuidedQuery features;     // the query's features, codes, intrinsics and working size
   double threshold_px = 8;  // the pose's inlier threshold
 };
+
+// The answer's rule over the places' scores, best first: true when the query
+// cannot tell the places apart (see above). Fewer than two places: false.
+bool PlacesAmbiguous(const std::vector<PlaceScore>& best_first, const PlaceVerificationOptions& o);
 
 // `tried` are the candidates' poses (CandidatesPose::tried); `candidates`
 // their candidates, and `correspondences` theirs. A verified candidate not
