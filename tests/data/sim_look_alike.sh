@@ -11,8 +11,14 @@
 # look-alike's, place verification never ran) until the probe of untried
 # candidates at other places (place_verification.h), then 0 and 33/40. With
 # the cells a look-alike's map predicts and the query contradicts, and the
-# agreement rule's 1.15 margin: seed 1 0 and 35/40, seed 2 0 and 36/40. The
-# issue's goal, no confident wrong place and 95% within, is not reached yet.
+# agreement rule's 1.15 margin: seed 1 0 and 35/40, seed 2 0 and 36/40. With
+# the agreement rule waived for the sparser of two maps that both cover the
+# query (place_verification.h): seed 1 0 and 37/40, seed 2 0 and 36/40, and
+# seed 4 (added then, 0 and 35/40 before) 0 and 37/40. The issue's goal, no
+# confident wrong place and 95% within, is not reached yet: seeds 3 and 5,
+# not run here, give 1 and 3 confident wrong places, before the waiver and
+# after it, where retrieval never reaches the true place (README, "Look-alike
+# places").
 # Each seed must also refuse at least one query as an ambiguous place
 # (vloc_result.refusal through --jsonl): 6 and 5 of them when it was added.
 # Usage: sim_look_alike.sh BIN_DIR WORK_DIR
@@ -22,7 +28,7 @@ here=$(dirname "$0")
 rm -rf "$work"
 mkdir -p "$work"
 # seed, then the bars: confident wrong places at most, share within at least
-for run in "1 0 0.85" "2 0 0.875"; do
+for run in "1 0 0.90" "2 0 0.875" "4 0 0.90"; do
   set -- $run
   seed=$1 w=$work
   [ "$seed" = 1 ] || w=$work/seed$seed
