@@ -13,12 +13,13 @@
 # the cells a look-alike's map predicts and the query contradicts, and the
 # agreement rule's 1.15 margin: seed 1 0 and 35/40, seed 2 0 and 36/40. With
 # the agreement rule waived for the sparser of two maps that both cover the
-# query (place_verification.h): seed 1 0 and 37/40, seed 2 0 and 36/40, and
-# seed 4 (added then, 0 and 35/40 before) 0 and 37/40. The issue's goal, no
-# confident wrong place and 95% within, is not reached yet: seeds 3 and 5,
-# not run here, give 1 and 3 confident wrong places, before the waiver and
-# after it, where retrieval never reaches the true place (README, "Look-alike
-# places").
+# query, and min_distinct at 15 (place_verification.h): seed 1 0 and 38/40,
+# seed 2 0 and 36/40, and seed 4 (added then, 0 and 35/40 before) 0 and
+# 38/40. The issue's goal, no confident wrong place and 95% within, is not
+# reached on every seed: seeds 3 and 5, not run here, give 1 and 3 confident
+# wrong places, before and after, where retrieval never reaches the true
+# place or the query sees little but the front (README, "Both maps cover the
+# query").
 # Each seed must also refuse at least one query as an ambiguous place
 # (vloc_result.refusal through --jsonl): 6 and 5 of them when it was added.
 # Usage: sim_look_alike.sh BIN_DIR WORK_DIR
@@ -28,7 +29,7 @@ here=$(dirname "$0")
 rm -rf "$work"
 mkdir -p "$work"
 # seed, then the bars: confident wrong places at most, share within at least
-for run in "1 0 0.90" "2 0 0.875" "4 0 0.90"; do
+for run in "1 0 0.925" "2 0 0.875" "4 0 0.925"; do
   set -- $run
   seed=$1 w=$work
   [ "$seed" = 1 ] || w=$work/seed$seed

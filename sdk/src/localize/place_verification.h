@@ -65,7 +65,11 @@ struct PlaceVerificationOptions {
   NeighbourhoodOptions around;
   int grid_cols = 8, grid_rows = 6;  // cells of the coverage
   double ambiguous_ratio = 0.8;   // runner-up's score over the winner's above this: ambiguous
-  uint32_t min_distinct = 20;     // the winner's distinct features, at least (else ambiguous)
+  // The winner's distinct features, at least (else ambiguous): a floor under
+  // the score's ratio. 20 refused true winners with 15 to 19 (look-alike
+  // malls, seeds 1 and 4); of the wrong winners logged in seeds 1 to 5, the
+  // fewest had 26.
+  uint32_t min_distinct = 15;
   // A cell predicted by a place: this many of its map's keypoints project
   // there. Contradicted: the query has this many features there, none
   // explained by the place.
