@@ -813,18 +813,18 @@ TEST(PlaceVerification, TheProbeFindsTheTruePlaceBelowALookAlike) {
 // query can match, so a look-alike agrees at nearly twice its share.
 TEST(PlaceVerification, TheAgreementRuleIsWaivedOnlyForTheSparserOfTwoMapsThatCoverTheQuery) {
   const PlaceVerificationOptions o;
-  PlaceScore winner;
-  winner.score = 50.0;
-  winner.distinct = 98;
-  winner.agreement = 0.065;
-  winner.consistency = 0.95;
-  winner.silent = 0.0;
-  PlaceScore other;
-  other.score = 6.1;
-  other.distinct = 27;
-  other.agreement = 0.124;
-  other.consistency = 0.84;
-  other.silent = 0.05;
+  const auto place = [](double score, uint32_t distinct, double agreement, double consistency,
+                        double silent) {
+    PlaceScore p;
+    p.score = score;
+    p.distinct = distinct;
+    p.agreement = agreement;
+    p.consistency = consistency;
+    p.silent = silent;
+    return p;
+  };
+  const PlaceScore winner = place(50.0, 98, 0.065, 0.95, 0.0);
+  const PlaceScore other = place(6.1, 27, 0.124, 0.84, 0.05);
   const auto ambiguous = [&](const PlaceScore& w, const PlaceScore& k) {
     return PlacesAmbiguous({w, k}, o);
   };
