@@ -2,6 +2,8 @@
 #ifndef VLOC_COMMON_POSE_H_
 #define VLOC_COMMON_POSE_H_
 
+#include <vector>
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -53,6 +55,12 @@ inline bool IsRigid(const Pose& p) {
 // Angle of R_a * R_b^T in degrees, and the distance between camera centres.
 double RotationErrorDeg(const Pose& a, const Pose& b);
 double PositionError(const Pose& a, const Pose& b);
+
+// Median nearest-neighbour distance among camera centres (a sample of at most
+// 256 of them, each against all): the unit of "near" for a map's cameras.
+// Centres closer than rounding (a panorama's cutouts) count as one camera,
+// since their zero distance would make the unit vanish. 0 when there is none.
+double MedianCameraSpacing(const std::vector<Eigen::Vector3d>& centres);
 
 }  // namespace vloc
 

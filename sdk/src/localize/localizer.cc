@@ -52,28 +52,13 @@ Localizer::Localizer(const MapView* map, const LocalizerOptions& options)
     }
   }
   model_ = map->confidence_model();  // checked at open; empty when uncalibrated
-  // Median nearest-neighbour spacing of the database cameras (a sample of at
-  // most 256 images), the unit of the retrieval-proximity feature, of the
-  // prior path's candidate selection and of the places told apart against
-  // look-alikes. Cameras at one centre (a panorama's cutouts) are one camera:
-  // their distance, zero up to rounding, would make the unit vanish.
-  const uint32_t n = map->num_images();
-  std::vector<double> nn;
-  const uint32_t step = std::max<uint32_t>(1, n / 256);
-  for (uint32_t i = 0; i < n; i += step) {
-    const Eigen::Vector3d ci = map->image_pose(i).Centre();
-    double best = std::numeric_limits<double>::infinity();
-    const double same_centre = 1e-6 * (1.0 + ci.norm());
-    for (uint32_t j = 0; j < n; ++j) {
-      const double d = (map->image_pose(j).Centre() - ci).norm();
-      if (j != i && d > same_centre) best = std::min(best, d);
-    }
-    if (std::isfinite(best) && best > 0) nn.push_back(best);
-  }
-  if (!nn.empty()) {
-    std::nth_element(nn.begin(), nn.begin() + long(nn.size() / 2), nn.end());
-    camera_spacing_ = nn[nn.size() / 2];
-  }
+  // The database cameras' spacing: the unit of the retrieval-proximity
+  // feature, of the prior path's candidate selection and of the places told
+  // apart against look-alikes.
+  std::vector<Eigen::Vector3d> centres(map->num_images());
+  for (uint32_t i = 0; i < map->num_images(); ++i) centres[i] = map->image_pose(i).Centre();
+  const double spacing = MedianCameraSpacing(centres);
+  if (spacing > 0) camera_spacing_ = spacing;
 }
 
 void Localizer::WarmUp() {
