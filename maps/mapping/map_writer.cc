@@ -125,6 +125,15 @@ MapBytes Serialize(const MapData& map, MapData* consume, MapWriteStats* stats) {
       map.building_directions.size() > 16) {
     throw Error(StatusCode::kInvalidArgument, "map: building directions and weights differ");
   }
+  for (size_t i = 0; i < map.look_alikes.size(); ++i) {
+    const LookAlikeLink& l = map.look_alikes[i];
+    const bool ordered = i == 0 || map.look_alikes[i - 1].from < l.from ||
+                         (map.look_alikes[i - 1].from == l.from && map.look_alikes[i - 1].to < l.to);
+    if (l.from >= map.images.size() || l.to >= map.images.size() || l.from == l.to || !ordered ||
+        !l.transform.R.allFinite() || !l.transform.t.allFinite()) {
+      throw Error(StatusCode::kInvalidArgument, "map: look-alike links out of range or order");
+    }
+  }
   MapWriteStats st;
   // Freed arrays stay resident in malloc's heap until handed back (most are
   // under glibc's mmap threshold, which rises as big blocks are freed), and the
@@ -287,6 +296,18 @@ MapBytes Serialize(const MapData& map, MapData* consume, MapWriteStats* stats) {
     const auto v_dirs = fbb.CreateVectorOfStructs(dirs);
     building = fb::CreateBuildingDirections(fbb, v_dirs, v_weights, map.building_manhattan);
   }
+  flatbuffers::Offset<flatbuffers::Vector<const fb::LookAlike*>> look_alikes;
+  if (!map.look_alikes.empty()) {
+    std::vector<fb::LookAlike> links;
+    links.reserve(map.look_alikes.size());
+    for (const LookAlikeLink& l : map.look_alikes) {
+      const Eigen::Quaterniond q = l.transform.Quaternion();
+      links.emplace_back(l.from, l.to, l.inliers, float(q.w()), float(q.x()), float(q.y()),
+                         float(q.z()), float(l.transform.t.x()), float(l.transform.t.y()),
+                         float(l.transform.t.z()));
+    }
+    look_alikes = fbb.CreateVectorOfStructs(links);
+  }
   // Checksums are patched in after Finish, once every section's bytes are final:
   // one slot per section present, plus Meta.
   const size_t num_sections = 7 + (index.IsNull() ? 0 : 3);
@@ -319,6 +340,7 @@ MapBytes Serialize(const MapData& map, MapData* consume, MapWriteStats* stats) {
   if (!building.IsNull()) mb.add_building_directions(building);
   if (!confidence.IsNull()) mb.add_confidence_model(confidence);
   mb.add_blocks(block_hashes);
+  if (!look_alikes.IsNull()) mb.add_look_alikes(look_alikes);
   fb::FinishMapBuffer(fbb, mb.Finish());
 
   const size_t payload = fbb.GetSize();

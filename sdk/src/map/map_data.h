@@ -24,6 +24,16 @@ struct MapImageData {
   std::vector<int8_t> descriptors;  // keypoints.size() x descriptor_dim
 };
 
+// A copy of what database image `from` shows, near image `to`: the rigid
+// world-to-world transform takes a point X near `from` to R X + t near `to`
+// (the schema's LookAlike; maps/mapping/look_alikes.h finds them).
+struct LookAlikeLink {
+  uint32_t from = 0;
+  uint32_t to = 0;
+  uint32_t inliers = 0;
+  Pose transform;  // R and t of X' = R X + t
+};
+
 struct MapData {
   std::string tool = "vloc-map";
   std::string source;
@@ -46,6 +56,7 @@ struct MapData {
   std::vector<double> building_weights;
   bool building_manhattan = false;
   ConfidenceModel confidence;  // empty until calibrated; written as floats
+  std::vector<LookAlikeLink> look_alikes;  // sorted by from, then to; written as floats
 };
 
 }  // namespace vloc

@@ -27,6 +27,30 @@ uint64_t Bytes(const flatbuffers::Vector<T>* v) {
 
 bool Finite(double v) { return std::isfinite(v); }
 
+// O(links), at open: the query side trusts each link's images and transform.
+Status CheckLookAlikes(const flatbuffers::Vector<const fb::LookAlike*>& links, size_t num_images) {
+  for (flatbuffers::uoffset_t i = 0; i < links.size(); ++i) {
+    const fb::LookAlike* l = links.Get(i);
+    const std::string which = "look-alike link " + std::to_string(i);
+    if (l->from() >= num_images || l->to() >= num_images || l->from() == l->to()) {
+      return Corrupt(which + " names a missing image");
+    }
+    if (i > 0) {
+      const fb::LookAlike* p = links.Get(i - 1);
+      if (p->from() > l->from() || (p->from() == l->from() && p->to() >= l->to())) {
+        return Corrupt(which + " is out of order (sorted by image, then copy)");
+      }
+    }
+    const double qn = double(l->qw()) * l->qw() + double(l->qx()) * l->qx() +
+                      double(l->qy()) * l->qy() + double(l->qz()) * l->qz();
+    if (!Finite(qn) || std::fabs(qn - 1.0) > 1e-3 || !Finite(l->tx()) || !Finite(l->ty()) ||
+        !Finite(l->tz())) {
+      return Corrupt(which + " is not a rotation and a finite translation");
+    }
+  }
+  return Status::Ok();
+}
+
 template <typename Table>
 bool ReadLinear(const Table* t, LinearModel* m) {
   if (!t) return false;
@@ -224,6 +248,10 @@ Status MapView::Open(const uint8_t* data, size_t size, MapView* out) {
         return Corrupt("building direction " + std::to_string(i));
       }
     }
+  }
+  if (const auto* la = root->look_alikes()) {
+    const Status st = CheckLookAlikes(*la, root->images()->size());
+    if (!st.ok()) return st;
   }
   if (const fb::ConfidenceModel* c = root->confidence_model()) {
     ConfidenceModel model;
@@ -475,6 +503,35 @@ bool MapView::building_directions(std::vector<Eigen::Vector3d>* directions,
   return true;
 }
 
+uint32_t MapView::num_look_alikes() const {
+  return root_->look_alikes() ? root_->look_alikes()->size() : 0;
+}
+
+void MapView::LookAlikesOf(uint32_t from, std::vector<LookAlikeLink>* out) const {
+  out->clear();
+  const auto* links = root_->look_alikes();
+  if (!links) return;
+  flatbuffers::uoffset_t lo = 0, hi = links->size();  // first link with from >= `from`
+  while (lo < hi) {
+    const flatbuffers::uoffset_t mid = lo + (hi - lo) / 2;
+    if (links->Get(mid)->from() < from) {
+      lo = mid + 1;
+    } else {
+      hi = mid;
+    }
+  }
+  for (flatbuffers::uoffset_t i = lo; i < links->size() && links->Get(i)->from() == from; ++i) {
+    const fb::LookAlike* l = links->Get(i);
+    LookAlikeLink k;
+    k.from = l->from();
+    k.to = l->to();
+    k.inliers = l->inliers();
+    k.transform = Pose::FromQuaternion(l->qw(), l->qx(), l->qy(), l->qz(),
+                                       Eigen::Vector3d(l->tx(), l->ty(), l->tz()));
+    out->push_back(k);
+  }
+}
+
 bool MapView::gravity_known() const { return root_->info()->gravity_known(); }
 uint8_t MapView::feature_extractor() const { return root_->info()->feature_extractor(); }
 uint32_t MapView::sift_max_image_size() const { return root_->info()->max_image_size(); }
@@ -566,6 +623,11 @@ Status LoadMapData(const MapView& v, MapData* out) {
   }
   v.building_directions(&m.building_directions, &m.building_weights, &m.building_manhattan);
   m.confidence = v.confidence_model();
+  std::vector<LookAlikeLink> links;
+  for (uint32_t i = 0; i < v.num_images() && v.num_look_alikes() > 0; ++i) {
+    v.LookAlikesOf(i, &links);
+    m.look_alikes.insert(m.look_alikes.end(), links.begin(), links.end());
+  }
   *out = std::move(m);
   return Status::Ok();
 }

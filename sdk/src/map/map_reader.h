@@ -97,6 +97,11 @@ class MapView {
   bool building_directions(std::vector<Eigen::Vector3d>* directions, std::vector<double>* weights,
                            bool* manhattan) const;
 
+  // The look-alike links from image `from` (see the schema; checked at
+  // Open), appended to `out` (cleared first). None on a map built without.
+  void LookAlikesOf(uint32_t from, std::vector<LookAlikeLink>* out) const;
+  uint32_t num_look_alikes() const;
+
   bool gravity_known() const;
   // The SIFT that built the map (SiftImpl in features/sift.h), checked at open.
   uint8_t feature_extractor() const;
