@@ -11,7 +11,7 @@ vloc_add_offline_library(vloc_maps
   SOURCES mapping/api_glue.cc mapping/calibrate.cc mapping/kapture.cc mapping/colmap_binary.cc
           mapping/photo.cc mapping/panorama.cc mapping/map_builder.cc mapping/text_fields.cc mapping/trajectory_input.cc
           mapping/sift_store.cc
-          mapping/map_writer.cc mapping/kd_forest_builder.cc mapping/confidence_training.cc
+          mapping/map_writer.cc mapping/kd_forest_builder.cc mapping/look_alikes.cc mapping/confidence_training.cc
           util/atomic_file.cc util/progress.cc util/memory.cc
           ${PROJECT_SOURCE_DIR}/platform/kapture_text.cc mapping/triangulation.cc plot/map_plot.cc plot/match_overlay.cc
   PUBLIC vloc_core opencv_core opencv_imgproc opencv_imgcodecs opencv_features2d opencv_calib3d

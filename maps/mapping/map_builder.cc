@@ -791,13 +791,18 @@ Status BuildOrUpdate(const ImageDataset& ds, const MapBuildOptions& opt, const M
     std::vector<int8_t> all;
     all.reserve(rep.keypoints * opt.descriptor_dim);
     for (const MapImageData& mi : m.images) all.insert(all.end(), mi.descriptors.begin(), mi.descriptors.end());
-    m.index = BuildKdForest({all.data(), size_t(rep.keypoints), opt.descriptor_dim}, opt.index);
+    const DescriptorSet codes{all.data(), size_t(rep.keypoints), opt.descriptor_dim};
+    m.index = BuildKdForest(codes, opt.index);
+    end_stage("index");
+    rep.index_s = stage.LapMs() / 1000.0;
+    if (opt.look_alikes) {
+      m.look_alikes = FindLookAlikes(m, codes, opt.look_alike, threads, opt.quiet, &rep.look_alikes);
+      end_stage("look-alikes");
+    }
   }
-  end_stage("index");
   rep.spilled = store.spilled();
   rep.scratch_reads = store.reads();
   rep.descriptor_bytes = store.bytes();
-  rep.index_s = stage.LapMs() / 1000.0;
   rep.total_s = total.ElapsedMs() / 1000.0;
   if (report) *report = rep;
   return Status::Ok();

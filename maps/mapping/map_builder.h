@@ -16,6 +16,7 @@
 #include "index/kd_forest.h"
 #include "map/map_data.h"
 #include "mapping/kapture.h"
+#include "mapping/look_alikes.h"
 
 namespace vloc {
 
@@ -95,6 +96,10 @@ struct MapBuildOptions {
   bool gravity_known = false;
   Eigen::Vector3d gravity_world = Eigen::Vector3d(0, 1, 0);
   KdForestBuildOptions index = DefaultMapIndexOptions();
+  // Find the map's look-alike places (mapping/look_alikes.h) after the index:
+  // vloc-map build --no-look-alikes leaves them out.
+  bool look_alikes = true;
+  LookAlikeOptions look_alike;
 };
 
 // vloc-map build's default --max-memory-mb: half this machine's memory.
@@ -149,6 +154,7 @@ struct MapBuildReport {
   uint64_t keypoints_with_depth = 0;
   uint32_t building_directions = 0;  // dominant horizontal directions found (gravity known)
   bool building_manhattan = false;
+  LookAlikeReport look_alikes;
   double extract_s = 0, match_s = 0, triangulate_s = 0, index_s = 0, total_s = 0;
   // Per stage: its peak and what stays resident at its end (KB; the peak is
   // the process's so far where /proc/self/clear_refs cannot reset it).

@@ -85,6 +85,23 @@ Status PlotMapTopDown(const MapView& map, const std::vector<PlotQuery>& queries,
     cv::arrowedLine(img, px(to2(c)), px(to2(c + arrow * z)), cv::Scalar(200, 80, 0), 1, cv::LINE_AA);
     cv::circle(img, px(to2(c)), 3, cv::Scalar(200, 80, 0), cv::FILLED, cv::LINE_AA);
   }
+  // Look-alike links (an image's view repeated elsewhere): magenta arcs from
+  // each image to its copy's image, bowed to one side so that links along a
+  // corridor stay visible beside its cameras.
+  std::vector<LookAlikeLink> links;
+  for (uint32_t i = 0; i < map.num_images() && map.num_look_alikes() > 0; ++i) {
+    map.LookAlikesOf(i, &links);
+    for (const LookAlikeLink& l : links) {
+      const Eigen::Vector2d a = to2(centres[l.from]), b = to2(centres[l.to]);
+      const Eigen::Vector2d bow = 0.15 * Eigen::Vector2d(-(b - a).y(), (b - a).x());
+      std::vector<cv::Point> arc;
+      for (int k = 0; k <= 16; ++k) {
+        const double u = k / 16.0;
+        arc.push_back(px((1 - u) * (1 - u) * a + 2 * u * (1 - u) * (0.5 * (a + b) + bow) + u * u * b));
+      }
+      cv::polylines(img, arc, false, cv::Scalar(200, 60, 200), 1, cv::LINE_AA);
+    }
+  }
   for (const PlotQuery& q : queries) {
     const cv::Point t = px(to2(q.truth.Centre()));
     if (!q.has_estimate) {
@@ -105,9 +122,9 @@ Status PlotMapTopDown(const MapView& map, const std::vector<PlotQuery>& queries,
   const double bar = target >= 5 * mag ? 5 * mag : target >= 2 * mag ? 2 * mag : mag;
   const cv::Point b0(20, H - 25), b1(20 + int(bar * s), H - 25);
   cv::line(img, b0, b1, cv::Scalar(0, 0, 0), 2);
-  char label[160];
-  std::snprintf(label, sizeof(label), "%g %s   %u images, %u points   (top-down, %s)", bar,
-                "map units", map.num_images(), map.num_points(),
+  char label[200];
+  std::snprintf(label, sizeof(label),
+                "%g %s   %u images, %u points, %u look-alike links   (top-down, %s)", bar, "map units", map.num_images(), map.num_points(), map.num_look_alikes(),
                 map.gravity_known() ? "gravity from the map" : "down = mean camera down axis");
   cv::putText(img, label, cv::Point(b1.x + 10, H - 20), cv::FONT_HERSHEY_SIMPLEX, 0.5,
               cv::Scalar(0, 0, 0), 1, cv::LINE_AA);

@@ -182,6 +182,16 @@ CLI::Option* AddThreads(CLI::App* c, unsigned* threads) {
   return tools::AddCountOption(c, "--threads", threads, 0, 1024, "Worker threads (0: all cores)");
 }
 
+// The look-alike links found (build and update).
+void PrintLookAlikes(const MapBuildOptions& opt, const MapBuildReport& rep) {
+  if (!opt.look_alikes) {
+    std::printf("  look-alike places    not looked for (--no-look-alikes)\n");
+    return;
+  }
+  std::printf("  look-alike places    %u links from %u images to copies elsewhere (%.1f s)\n",
+              rep.look_alikes.links, rep.look_alikes.images_with_links, rep.look_alikes.seconds);
+}
+
 // --borrowers and --keypoint-budget of build and update.
 constexpr uint32_t kNoKeypointBudget = 65536;
 void AddKeepOptions(CLI::App* c, MapBuildOptions* m) {
@@ -197,6 +207,11 @@ void AddKeepOptions(CLI::App* c, MapBuildOptions* m) {
                         "--keep-untracked keep fill the rest, strongest first (65536, the most "
                         "features an image has: no budget; 0: only those with a point)")
       ->capture_default_str();
+  c->add_flag_callback(
+      "--no-look-alikes", [m] { m->look_alikes = false; },
+      "Do not look for the places where the map repeats itself (chain-store fronts, signs): "
+      "the localiser then compares a copy's place only when retrieval finds it (README, "
+      "Look-alike places)");
 }
 
 CLI::App* AddCalibrate(CLI::App* app, CalibrateArgs* a) {
@@ -536,6 +551,7 @@ int Build(const BuildArgs& args) {
     std::printf("  building directions  %u dominant horizontal (%s)\n", rep.building_directions,
                 rep.building_manhattan ? "Manhattan" : "not Manhattan");
   }
+  PrintLookAlikes(opt, rep);
   std::printf("  file                 %.1f KB (%.1f KB per image)\n", ws.file_bytes / 1024.0,
               ws.file_bytes / 1024.0 / n);
   std::printf("  per image            descriptors %.1f KB, keypoints %.1f KB (zstd; %.1f KB raw), "
@@ -685,6 +701,7 @@ int UpdateCommand(const UpdateArgs& args) {
               (unsigned long long)rep.points, base_points, (unsigned long long)rep.tracks);
   std::printf("  keypoints with depth %llu of %llu\n", (unsigned long long)rep.keypoints_with_depth,
               (unsigned long long)rep.keypoints);
+  PrintLookAlikes(opt, rep);
   std::printf("  file                 %.1f KB (%.1f KB per image)\n", ws.file_bytes / 1024.0,
               ws.file_bytes / 1024.0 / std::max<double>(1, rep.images));
   std::printf("  time                 %.1f s (features %.1f s, matching %.1f s, triangulation "
@@ -775,6 +792,7 @@ int Inspect(const InspectArgs& args) {
         {"gravity_known", map.gravity_known()},
         {"calibrated", feature_set != 0},
         {"confidence_feature_set", feature_set},
+        {"look_alike_links", map.num_look_alikes()},
         {"bytes_per_image", map.size_bytes() / n},
         {"block_size", map.blocks() ? map.blocks()->block_size() : 0},
         {"blocks", map.blocks() ? map.blocks()->num_blocks() : 0},
@@ -799,6 +817,8 @@ int Inspect(const InspectArgs& args) {
     std::printf("  retrieval index      %s\n", map.has_index() ? "kd-forest" : "none");
     std::printf("  gravity              %s\n", map.gravity_known() ? "known" : "unknown");
     std::printf("  confidence           %s\n", confidence.c_str());
+    std::printf("  look-alike links     %u (an image's view repeated elsewhere in the map)\n",
+                map.num_look_alikes());
     std::printf("  bounds               [%.2f %.2f %.2f] .. [%.2f %.2f %.2f]\n", lo.x(), lo.y(),
                 lo.z(), hi.x(), hi.y(), hi.z());
     std::printf("  bytes per image      %.1f KB\n", map.size_bytes() / 1024.0 / n);
