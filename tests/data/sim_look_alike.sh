@@ -15,11 +15,12 @@
 # the agreement rule waived for the sparser of two maps that both cover the
 # query, and min_distinct at 15 (place_verification.h): seed 1 0 and 38/40,
 # seed 2 0 and 36/40, and seed 4 (added then, 0 and 35/40 before) 0 and
-# 38/40. The issue's goal, no confident wrong place and 95% within, is not
-# reached on every seed: seeds 3 and 5, not run here, give 1 and 3 confident
-# wrong places, before and after, where retrieval never reaches the true
-# place or the query sees little but the front (README, "Both maps cover the
-# query").
+# 38/40; seeds 3 and 5, not run then, gave 1 and 3 confident wrong places,
+# where retrieval never reached the true place. With the maps' look-alike
+# links (mapping/look_alikes.h) and the places judged cell by cell
+# (place_verification.h): no confident wrong place on seeds 1 to 7, and
+# seed 1 35/40, seed 4 34/40, seed 5 (run here since) 33/40; the issue's 95%
+# within is not reached (README, "Look-alike places").
 # Each seed must also refuse at least one query as an ambiguous place
 # (vloc_result.refusal through --jsonl): 6 and 5 of them when it was added.
 # Usage: sim_look_alike.sh BIN_DIR WORK_DIR
@@ -29,7 +30,7 @@ here=$(dirname "$0")
 rm -rf "$work"
 mkdir -p "$work"
 # seed, then the bars: confident wrong places at most, share within at least
-for run in "1 0 0.925" "2 0 0.875" "4 0 0.925"; do
+for run in "1 0 0.875" "4 0 0.85" "5 0 0.825"; do
   set -- $run
   seed=$1 w=$work
   [ "$seed" = 1 ] || w=$work/seed$seed

@@ -791,8 +791,8 @@ TEST(PlaceVerification, TheProbeFindsTheTruePlaceBelowALookAlike) {
     EXPECT_FALSE(poses.ambiguous_place);
     // The true place explains the view around the front, which only it has.
     EXPECT_LT(PositionError(out.places[0].pose, truth), 0.01);
-    EXPECT_GT(out.places[0].distinct, out.places[1].distinct);
-    EXPECT_GT(out.places[0].agreement, out.places[1].agreement);
+    EXPECT_GT(out.places[0].agreeing_cells, out.places[1].agreeing_cells);
+    EXPECT_GE(out.places[0].evidence, out.places[1].evidence + o.evidence_margin);
     // The look-alike's map predicts its own surroundings around the front,
     // in cells where the query shows the true place's: contradicted there.
     EXPECT_GT(out.places[0].predicted_cells, 0u);
@@ -801,68 +801,125 @@ TEST(PlaceVerification, TheProbeFindsTheTruePlaceBelowALookAlike) {
     EXPECT_GT(out.places[0].consistency, out.places[1].consistency);
     EXPECT_LE(out.places[0].contradicted_cells, out.places[0].predicted_cells / 10);
     // Its map predicts content where nearly all the query's features are.
-    EXPECT_LE(out.places[0].silent, o.waive_silent_max);
+    EXPECT_LE(out.places[0].silent, 0.2);
     EXPECT_LT(PositionError(poses.best.pose, truth), 0.01);
     EXPECT_LT(RotationErrorDeg(poses.best.pose, truth), 0.1);
   }
+
+  // No probe, but the map knows its copy: a look-alike link from each of the
+  // look-alike's cameras to `a`, whose transform takes the copy back
+  // (X = turn^T X'). The tried poses, moved by it, make the true place.
+  MapData linked_data = data;
+  for (const uint32_t from : {b, b + 1}) {
+    LookAlikeLink l;
+    l.from = from;
+    l.to = a;
+    l.inliers = 50;
+    l.transform.R = turn.transpose();
+    linked_data.look_alikes.push_back(l);
+  }
+  const std::vector<uint8_t> linked_bytes = SerializeMap(linked_data);
+  MapView linked;
+  ASSERT_TRUE(MapView::Open(linked_bytes.data(), linked_bytes.size(), &linked).ok());
+  KeypointCache linked_cache(&linked);
+  std::vector<VerifiedCandidate> cs = cands;
+  CandidateCorrespondences cc(linked, cs, query_px, &linked_cache, views, spacing, CandidateGroupOptions());
+  CandidatesPose poses;
+  ASSERT_TRUE(EstimatePoseOverCandidates(linked, problem, 2, &cc, &cs, &poses).ok());
+  PlaceVerificationOptions o;
+  o.probe_untried_places = 0;
+  PlaceVerification out;
+  ASSERT_TRUE(VerifyPlaces(linked, pq, problem, spacing, o, {}, views, &linked_cache, cs, &cc,
+                           &poses, &out).ok());
+  ASSERT_TRUE(out.ran);
+  EXPECT_EQ(out.linked, 1u);  // both cameras' links lead to one place
+  ASSERT_EQ(out.places.size(), 2u);
+  EXPECT_FALSE(out.ambiguous);
+  EXPECT_TRUE(out.places[0].linked);
+  EXPECT_LT(PositionError(poses.best.pose, truth), 0.01);
+  EXPECT_LT(RotationErrorDeg(poses.best.pose, truth), 0.1);
+  // Without links the same options leave the look-alike's pose.
+  o.max_linked_places = 0;
+  cs = cands;
+  CandidateCorrespondences cc0(linked, cs, query_px, &linked_cache, views, spacing, CandidateGroupOptions());
+  poses = CandidatesPose();
+  ASSERT_TRUE(EstimatePoseOverCandidates(linked, problem, 2, &cc0, &cs, &poses).ok());
+  ASSERT_TRUE(VerifyPlaces(linked, pq, problem, spacing, o, {}, views, &linked_cache, cs, &cc0,
+                           &poses, &out).ok());
+  EXPECT_FALSE(out.ran);
+  EXPECT_GT(PositionError(poses.best.pose, truth), 1.0);
 }
 
-// The answer's rule over the places' scores. The numbers are those of one
-// look-alike mall query (vloc-sim --look-alike 4, seed 1, phone/000032): the
-// true place wins with a dense map that projects more keypoints than the
-// query can match, so a look-alike agrees at nearly twice its share.
-TEST(PlaceVerification, TheAgreementRuleIsWaivedOnlyForTheSparserOfTwoMapsThatCoverTheQuery) {
-  const PlaceVerificationOptions o;
-  const auto place = [](double score, uint32_t distinct, double agreement, double consistency,
-                        double silent) {
-    PlaceScore p;
-    p.score = score;
-    p.distinct = distinct;
-    p.agreement = agreement;
-    p.consistency = consistency;
-    p.silent = silent;
-    return p;
-  };
-  const PlaceScore winner = place(50.0, 98, 0.065, 0.95, 0.0);
-  const PlaceScore other = place(6.1, 27, 0.124, 0.84, 0.05);
-  const auto ambiguous = [&](const PlaceScore& w, const PlaceScore& k) {
-    return PlacesAmbiguous({w, k}, o);
-  };
-  // Both maps speak to the whole query and the query contradicts the other's
-  // more: its larger share is its sparser map.
-  EXPECT_FALSE(ambiguous(winner, other));
-  // The other's map is silent on half the query: what it does not predict may
-  // be what tells the places apart (seed 2's refusals, where the true place is
-  // the sparse one).
-  PlaceScore sparse = other;
-  sparse.silent = 0.54;
-  EXPECT_TRUE(ambiguous(winner, sparse));
-  // The winner's own map is silent on a quarter of the query.
-  PlaceScore holed = winner;
-  holed.silent = 0.28;
-  EXPECT_TRUE(ambiguous(holed, other));
-  // The winner is hardly the more consistent.
-  PlaceScore consistent = other;
-  consistent.consistency = winner.consistency - 0.02;
-  EXPECT_TRUE(ambiguous(winner, consistent));
-  // Within the margin the agreement says nothing, whatever the consistency.
-  PlaceScore close = consistent;
-  close.agreement = 1.1 * winner.agreement;
-  EXPECT_FALSE(ambiguous(winner, close));
-  // The score's own rules stand: a runner-up nearly as good, or a winner
-  // with too few features of its own.
-  PlaceScore runner = close;
-  runner.score = 0.85 * winner.score;
-  EXPECT_TRUE(ambiguous(winner, runner));
-  PlaceScore thin = winner;
-  thin.distinct = o.min_distinct - 1;
-  EXPECT_TRUE(ambiguous(thin, close));
-  // Every place that agrees at the larger share must be waived.
-  EXPECT_FALSE(PlacesAmbiguous({winner, other, close}, o));
-  EXPECT_TRUE(PlacesAmbiguous({winner, other, sparse}, o));
-  // One place: nothing to tell apart.
-  EXPECT_FALSE(PlacesAmbiguous({winner}, o));
+// The answer's rule over the places' cells (place_verification.h). Each
+// place is given as its grid of 8 x 6 cells, row by row: 'A' a cell its map
+// explains, 'X' one the query refutes, 'p' one it predicts with little in the
+// query, '.' one it is silent on.
+PlaceScore PlaceOfCells(const char* grid, const PlaceVerificationOptions& o) {
+  PlaceScore p;
+  for (int c = 0; grid[c] != 0 && c < 64; ++c) {
+    const uint64_t bit = uint64_t(1) << c;
+    if (grid[c] == 'A') p.agree_mask |= bit;
+    if (grid[c] == 'X') p.contradicted_mask |= bit;
+    if (grid[c] == '.') p.silent_mask |= bit;
+  }
+  p.agreeing_cells = uint32_t(__builtin_popcountll(p.agree_mask));
+  p.contradicted_cells = uint32_t(__builtin_popcountll(p.contradicted_mask));
+  p.evidence = p.agreeing_cells - o.contradiction_weight * p.contradicted_cells;
+  return p;
 }
+
+TEST(PlaceVerification, TheQueryMustTellThePlacesApartCellByCell) {
+  const PlaceVerificationOptions o;
+  // A look-alike whose dense map explains the whole query but for its left
+  // column, where its own surroundings are refuted, against the true place,
+  // whose sparse map covers only the left three columns and explains them.
+  const PlaceScore dense_look_alike = PlaceOfCells(
+      "XAAAAAAA" "XAAAAAAA" "XAAAAAAA" "XAAAAAAA" "AAAAAAAA" "AAAAAAAA", o);
+  const PlaceScore sparse_true = PlaceOfCells(
+      "AAA....." "AAA....." "AAA....." "AAA....." "AAA....." "AAA.....", o);
+  EXPECT_DOUBLE_EQ(dense_look_alike.evidence, 44 - 2 * 4);
+  EXPECT_DOUBLE_EQ(sparse_true.evidence, 18);
+  // The look-alike leads by far more than the margin, but on cells the true
+  // map cannot speak to (the repeated front); on those it can, the true
+  // place leads: no answer.
+  EXPECT_TRUE(PlacesAmbiguous({dense_look_alike, sparse_true}, o));
+  // A winner whose map is silent where another plausible place explains the
+  // query cannot answer it.
+  const PlaceScore left = PlaceOfCells(
+      "AAAAA..." "AAAAA..." "AAAAA..." "AAAAA..." "AAAAA..." "AAAAA...", o);
+  const PlaceScore right = PlaceOfCells(
+      "X....AAA" "X....AAA" ".....AAA" ".....AAA" ".....AAA" ".....AAA", o);
+  EXPECT_GT(right.evidence, o.plausible_evidence);
+  EXPECT_GE(left.evidence - right.evidence, o.evidence_margin);
+  EXPECT_TRUE(PlacesAmbiguous({left, right}, o));
+  // A look-alike refuted by its surroundings across the image is no place the
+  // query could be at, whatever it explains on the front.
+  const PlaceScore refuted = PlaceOfCells(
+      "XXXAAXXX" "XXXAAXXX" "XXAAAAXX" "XXAAAAXX" "XXXAAXXX" "XXXAAXXX", o);
+  EXPECT_LE(refuted.evidence, o.plausible_evidence);
+  const PlaceScore whole_true = PlaceOfCells(
+      "AAAAAAAA" "AAAAAAAA" "AAAAAAAA" "AAAAAAAA" "AAAAAAAA" "AAAAAApp", o);
+  EXPECT_FALSE(PlacesAmbiguous({whole_true, refuted}, o));
+  // Two places that both explain the query, within the margin: no answer.
+  PlaceScore close = whole_true;
+  close.evidence = whole_true.evidence - o.evidence_margin + 1;
+  EXPECT_TRUE(PlacesAmbiguous({whole_true, close}, o));
+  // A winner refuted more than confirmed is no answer either.
+  EXPECT_TRUE(PlacesAmbiguous({refuted, PlaceOfCells("XXXXXXXX" "XXXXXXXX" "XXXXXXXX", o)}, o));
+  // Every other place is asked: a plausible one the winner's map cannot
+  // answer makes it ambiguous, one it answers does not.
+  const PlaceScore other_side = PlaceOfCells(
+      "XXXXXXAA" "......AA" "......AA" "......AA" "......AA" "......AA", o);
+  const PlaceScore sees_the_middle = PlaceOfCells(
+      "...AA..." "..AAAA.." "..AAAA.." "..AAAA.." "..AAAA.." "...AA...", o);
+  EXPECT_GT(other_side.evidence, o.plausible_evidence);
+  EXPECT_FALSE(PlacesAmbiguous({whole_true, other_side, refuted}, o));
+  EXPECT_FALSE(PlacesAmbiguous({whole_true, sees_the_middle}, o));
+  EXPECT_TRUE(PlacesAmbiguous({sees_the_middle, other_side, refuted}, o));
+  // One place: nothing to tell apart.
+  EXPECT_FALSE(PlacesAmbiguous({sparse_true}, o));
+}
+
 
 // The fine octave reaches the global path's extraction only: a query with a
 // prior keeps its own cheaper size and features, without it.

@@ -60,15 +60,23 @@ Status ExplainAt(const MapView& map, const PlaceQuery& q, const PoseProblem& pro
 bool PlacesAmbiguous(const std::vector<PlaceScore>& best_first, const PlaceVerificationOptions& o) {
   if (best_first.size() < 2) return false;
   const PlaceScore& w = best_first[0];
-  if (best_first[1].score >= o.ambiguous_ratio * w.score || w.distinct < o.min_distinct) {
+  if (w.evidence < o.min_evidence || w.evidence - best_first[1].evidence < o.evidence_margin) {
     return true;
   }
+  const auto cells = [](uint64_t m) { return double(__builtin_popcountll(m)); };
   for (size_t k = 1; k < best_first.size(); ++k) {
     const PlaceScore& p = best_first[k];
-    if (p.agreement <= o.agreement_margin * w.agreement) continue;
-    const bool waived = w.silent <= o.waive_silent_max && p.silent <= o.waive_silent_max &&
-                        w.consistency - p.consistency >= o.waive_consistency;
-    if (!waived) return true;
+    if (p.evidence <= o.plausible_evidence) continue;  // the query refutes it
+    // What its map explains where the winner's predicts nothing.
+    if (cells(p.agree_mask & w.silent_mask) >= o.unanswered_min) return true;
+    // The winner's lead on what both maps can speak to: the cells they both
+    // predict or explain, and every refuted cell (a map that refutes a cell
+    // predicts it, whatever the other's says there).
+    const uint64_t both = ~(w.silent_mask | p.silent_mask);
+    const double lead = cells(w.agree_mask & both) - cells(p.agree_mask & both) -
+                        o.contradiction_weight *
+                            (double(w.contradicted_cells) - double(p.contradicted_cells));
+    if (lead < o.common_margin) return true;
   }
   return false;
 }
@@ -81,7 +89,9 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
                     CandidateCorrespondences* correspondences, CandidatesPose* poses,
                     PlaceVerification* out) {
   *out = PlaceVerification();
-  if (poses->tried.size() < 2) return Status::Ok();
+  if (poses->tried.empty() || (poses->tried.size() < 2 && map.num_look_alikes() == 0)) {
+    return Status::Ok();
+  }
   // Places: the tried poses, most inliers first, each joining the first place
   // whose pose is within the separation.
   std::vector<const CandidatesPose::Tried*> order;
@@ -176,9 +186,36 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
   // look-alike, and the true place's candidates rank below them with a
   // fraction of their matches. Their poses, held to min_inliers only, make
   // the places that are compared.
-  if (places.size() == 1 && o.probe_untried_places > 0) {
+  if (places.size() == 1 && poses->tried.size() >= 2 && o.probe_untried_places > 0) {
     const Status st = pose_untried(0.0, o.probe_untried_places);
     if (!st.ok()) return st;
+  }
+  // The map's own copies of what the places' images show (look-alike links,
+  // found at build): each place's poses moved to each copy's place make the
+  // places that retrieval may not have surfaced.
+  if (map.num_look_alikes() > 0 && o.max_linked_places > 0) {
+    std::vector<LookAlikeLink> links;
+    const size_t found = places.size();
+    for (size_t k = 0; k < found && places.size() < found + o.max_linked_places; ++k) {
+      for (size_t m = 0; m < places[k].size() && places.size() < found + o.max_linked_places; ++m) {
+        const CandidatesPose::Tried* t = places[k][m];
+        map.LookAlikesOf(candidates[t->candidate].report.image, &links);
+        for (const LookAlikeLink& l : links) {
+          // x_cam = R X + t for X at this place, and X' = S X at the copy.
+          const Pose moved = t->pose.pose * l.transform.Inverse();
+          bool known = false;
+          for (const auto& p : places) known |= (p[0]->pose.pose.Centre() - moved.Centre()).norm() <= sep;
+          if (known) continue;
+          CandidatesPose::Tried c = *t;
+          c.pose.pose = moved;
+          c.linked = true;
+          extra.push_back(c);
+          places.push_back({&extra.back()});
+          ++out->linked;
+          if (places.size() >= found + o.max_linked_places) break;
+        }
+      }
+    }
   }
   if (places.size() < 2) return Status::Ok();
   out->ran = true;
@@ -194,10 +231,17 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
   std::vector<char> refit_ok(places.size(), 0);  // the refit stayed at its place
   // Which query features each place's map explains at its pose.
   std::vector<std::vector<char>> explains(places.size(), std::vector<char>(q.features.work_px->size(), 0));
+  // A copy's place is refit with the first-choice solver alone: AUTO's
+  // fallbacks (the vanishing points' line segments, 30 ms the first time) are
+  // for a query's own pose, and a copy whose map does not support that solver
+  // explains nothing there.
+  PoseProblem at_copy = problem;
+  at_copy.requested = problem.first_choice;
   for (size_t k = 0; k < places.size(); ++k) {
     const CandidatesPose::Tried& t = *places[k][0];
-    const Status st = ExplainAt(map, q, problem, camera_spacing, o, excluded, views, keypoints,
-                                t.pose.pose, &explained[k], &refits[k], &projected[k]);
+    const Status st = ExplainAt(map, q, t.linked ? at_copy : problem, camera_spacing, o, excluded,
+                                views, keypoints, t.pose.pose, &explained[k], &refits[k],
+                                &projected[k]);
     if (!st.ok()) return st;
     const CandidatePose& r = refits[k];
     // A refit that left its place explains nothing there.
@@ -208,72 +252,69 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
       if (i < r.stats.inlier_mask.size() && r.stats.inlier_mask[i]) explains[k][g.query[i]] = 1;
     }
   }
-  // A place's evidence: the features only its map explains (the repeated
-  // part is explained at every look-alike place and tells them nothing),
-  // weighted by the share of the image's cells those cover, both discounted
-  // by the share of the cells its map predicts that the query contradicts.
-  const size_t num_cells = size_t(o.grid_cols * o.grid_rows);
+  // A place's evidence, cell by cell of the query's grid: a cell where its
+  // map explains a query feature confirms it; one where its map predicts
+  // content (predicted_min projected keypoints) and the query has features
+  // (contradict_min), none explained, refutes it; a cell where its map
+  // predicts nothing says nothing. The repeated front confirms every copy
+  // alike, so only the cells around it tell them apart.
+  const int num_cells = std::min(o.grid_cols * o.grid_rows, 64);
   const auto cell_of = [&](double x, double y) {
     const int cx = std::clamp(int(x / q.features.width * o.grid_cols), 0, o.grid_cols - 1);
     const int cy = std::clamp(int(y / q.features.height * o.grid_rows), 0, o.grid_rows - 1);
-    return size_t(cy * o.grid_cols + cx);
+    return std::min(cy * o.grid_cols + cx, num_cells - 1);
   };
-  std::vector<uint32_t> query_in_cell(num_cells, 0);
-  for (const Eigen::Vector2d& p : *q.features.work_px) ++query_in_cell[cell_of(p.x(), p.y())];
+  std::vector<uint32_t> query_in_cell(size_t(num_cells), 0);
+  for (const Eigen::Vector2d& p : *q.features.work_px) ++query_in_cell[size_t(cell_of(p.x(), p.y()))];
   const double num_query = double(std::max<size_t>(q.features.work_px->size(), 1));
   for (size_t k = 0; k < places.size(); ++k) {
     PlaceScore s;
     s.pose = refit_ok[k] ? refits[k].pose : places[k][0]->pose.pose;
     s.candidate = places[k][0]->candidate;
-    std::vector<char> cells(num_cells, 0);   // holding a distinct feature
-    std::vector<char> agrees(num_cells, 0);  // holding an explained feature
+    s.linked = places[k][0]->linked;
     for (size_t i = 0; i < q.features.work_px->size(); ++i) {
       if (!explains[k][i]) continue;
       ++s.agreeing;
       const Eigen::Vector2d& p = (*q.features.work_px)[i];
-      const size_t c = cell_of(p.x(), p.y());
-      agrees[c] = 1;
-      bool elsewhere = false;
-      for (size_t j = 0; j < places.size() && !elsewhere; ++j) elsewhere = j != k && explains[j][i];
-      if (elsewhere) continue;
-      ++s.distinct;
-      cells[c] = 1;
+      s.agree_mask |= uint64_t(1) << cell_of(p.x(), p.y());
     }
-    std::vector<uint32_t> predicted(num_cells, 0);
+    std::vector<uint32_t> predicted(size_t(num_cells), 0);
     for (const Eigen::Vector2f& p : projected[k].projected_px) {
       if (p.x() < 0 || p.y() < 0 || p.x() >= q.features.width || p.y() >= q.features.height) continue;
-      ++predicted[cell_of(p.x(), p.y())];
+      ++predicted[size_t(cell_of(p.x(), p.y()))];
     }
     uint32_t silent = 0;  // query features where the map predicts nothing
-    for (size_t c = 0; c < num_cells; ++c) {
-      if (predicted[c] < o.predicted_min) {
-        silent += query_in_cell[c];
+    for (int c = 0; c < num_cells; ++c) {
+      const uint64_t bit = uint64_t(1) << c;
+      const bool agrees = (s.agree_mask & bit) != 0;
+      if (predicted[size_t(c)] < o.predicted_min) {
+        silent += query_in_cell[size_t(c)];
+        if (!agrees) s.silent_mask |= bit;
         continue;
       }
       ++s.predicted_cells;
-      s.contradicted_cells += !agrees[c] && query_in_cell[c] >= o.contradict_min;
+      if (!agrees && query_in_cell[size_t(c)] >= o.contradict_min) s.contradicted_mask |= bit;
     }
+    s.contradicted_cells = uint32_t(__builtin_popcountll(s.contradicted_mask));
+    s.agreeing_cells = uint32_t(__builtin_popcountll(s.agree_mask));
     s.consistency = 1.0 - double(s.contradicted_cells) / double(std::max<uint32_t>(s.predicted_cells, 1));
-    s.coverage = double(std::count(cells.begin(), cells.end(), 1)) / double(num_cells);
-    s.score = s.distinct * s.coverage * s.consistency * s.consistency;
+    s.evidence = double(s.agreeing_cells) - o.contradiction_weight * double(s.contradicted_cells);
     s.projected = projected[k].projected;
-    s.agreement = s.projected > 0 ? double(s.agreeing) / s.projected : 0.0;
     s.silent = silent / num_query;
     out->places.push_back(s);
   }
   std::vector<size_t> rank(places.size());
   for (size_t k = 0; k < rank.size(); ++k) rank[k] = k;
-  std::stable_sort(rank.begin(), rank.end(),
-                   [&](size_t a, size_t b) { return out->places[a].score > out->places[b].score; });
+  std::stable_sort(rank.begin(), rank.end(), [&](size_t a, size_t b) {
+    return out->places[a].evidence > out->places[b].evidence;
+  });
   std::vector<PlaceScore> sorted;
   for (size_t k : rank) sorted.push_back(out->places[k]);
   out->places = sorted;
-  // Ambiguous: the runner-up explains nearly as much, or the winner itself
-  // too little to tell (a pose that the rest of its map does not confirm).
-  // Or the map around another place agrees with the query at a larger share
-  // of what it predicts there, beyond the margin, and that is not the
-  // sparser of two maps that both cover the query: the two kinds of
-  // evidence disagree.
+  // Ambiguous: no place is confirmed well enough, or the runner-up nearly as
+  // well, or a place the query confirms more than it refutes has confirmed
+  // cells where the winner's map predicts nothing (what the winner cannot
+  // answer may be what tells the places apart).
   out->ambiguous = PlacesAmbiguous(sorted, o);
   poses->ambiguous_place = out->ambiguous;
 
@@ -282,6 +323,12 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
   // correspondences in rank order.
   const size_t w = rank[0];
   const CandidatesPose::Tried& best = *places[w][0];
+  // A copy's place wins on its map's own matches, or not at all: the moved
+  // pose's stats are its source's.
+  if (!refit_ok[w] && best.linked) {
+    out->ambiguous = true;
+    poses->ambiguous_place = true;
+  }
   if (refit_ok[w]) {
     poses->best.pose = refits[w].pose;
     poses->best.stats = refits[w].stats;
@@ -295,7 +342,9 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
   std::vector<char> in_pool(q.features.work_px->size(), 0);
   AddToPool(explained[w], &in_pool, &pool);  // what the winning pose's stats count
   std::vector<uint32_t> members;
-  for (const CandidatesPose::Tried* t : places[w]) members.push_back(t->candidate);
+  for (const CandidatesPose::Tried* t : places[w]) {
+    if (!t->linked) members.push_back(t->candidate);  // a moved pose's are at its own place
+  }
   std::sort(members.begin(), members.end());
   for (uint32_t m : members) {
     const Correspondences* c = nullptr;

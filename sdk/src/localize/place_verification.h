@@ -8,41 +8,40 @@
 // When the tried candidates' well-supported poses fall at two or more places
 // (centres more than `place_separation` camera spacings apart), the other
 // verified candidates at none of those places get a pose too (the true place
-// may rank below its look-alikes), and each place is scored by how well the
-// map around it explains the whole query at that pose: the database images
-// that overlap the predicted view (guided.h's selection, `max_images` of
-// them) have their keypoints with depth projected into the query and matched
-// there (descriptor agreement within a window of the place's small
-// uncertainty, Lowe's ratio among the features in it), the pose is refit on
-// those matches, and the query features it then explains count. A place's
-// score is the features only its map explains (the repeated front is
-// explained everywhere and tells nothing), times the share of the image's
-// cells they cover, times its consistency squared (both factors discounted):
-// the share of the cells where its map predicts content (`predicted_min`
-// projected keypoints or more) that the query does not contradict. A cell
-// contradicts a place when the query has features there (`contradict_min` or
-// more) and the place's map explains none of them: a look-alike's map
-// predicts its own surroundings around the repeated front, where the query
-// shows the true place's. The best-scoring place wins: its refit pose, and a pool
-// of its matches and its candidates' correspondences, go on to refinement.
-// The answer is NOT_LOCALISED instead when the query cannot tell the places
-// apart: the runner-up scores `ambiguous_ratio` of the winner or more, the
-// winner has fewer than `min_distinct` features of its own, or another
-// place's map agrees with the query at a larger share of the keypoints it
-// projects there, by more than `agreement_margin` (`agreement`: the two
-// measures disagree; the margin is its noise: a dense map's place projects
-// more keypoints than the query can match, and agrees at a lower share).
-// That rule is waived for a place when both maps speak to nearly the whole
-// query (each is `silent`, predicting no content, in cells holding at most
-// `waive_silent_max` of the query's features) and the winner's map is the
-// more consistent by `waive_consistency` or more: the other's higher share
-// is then its sparser map, and the query contradicts it more. A place whose
-// map is silent on much of the query stays a reason to refuse, since what it
-// does not predict may be the part that tells the places apart.
+// may rank below its look-alikes). The map's own look-alike links (found at
+// build, mapping/look_alikes.h) add the places retrieval may not surface:
+// each place's poses moved by its images' links to the copies, up to
+// `max_linked_places`; a query whose pose has links is compared with its
+// copies even when its candidates agree on one place.
+//
+// Each place is then judged by how well the map around it explains the whole
+// query at that pose: the database images that overlap the predicted view
+// (guided.h's selection, `max_images` of them) have their keypoints with
+// depth projected into the query and matched there (descriptor agreement
+// within a window of the place's small uncertainty, Lowe's ratio among the
+// features in it), the pose is refit on those matches, and the query
+// features it then explains count, cell by cell of a grid over the image. A
+// cell where the place's map explains a feature confirms it; a cell where its
+// map predicts content (`predicted_min` projected keypoints) and the query
+// has features (`contradict_min`), none explained, refutes it; a cell where
+// its map predicts nothing says nothing. A place's evidence is its confirmed
+// cells less `contradiction_weight` times its refuted ones: the repeated
+// front confirms every copy alike, and its surroundings refute a look-alike,
+// whose map predicts its own. The place with the most evidence wins: its
+// refit pose, and a pool of its matches and its candidates' correspondences,
+// go on to refinement. The answer is NOT_LOCALISED instead when the query
+// cannot tell the places apart (PlacesAmbiguous): the winner's evidence is
+// below `min_evidence`, or the runner-up's within `evidence_margin` of it;
+// or a place the query could be at (evidence above `plausible_evidence`)
+// has `unanswered_min` confirmed cells where the winner's map predicts
+// nothing, or the winner's lead over it on what both maps can speak to (the
+// confirmed cells where both predict something, and the refuted cells of
+// each) is below `common_margin`. A denser map's copy of the front confirms cells
+// a sparse true map cannot, which says nothing about the place.
 // When the tried candidates' poses agree on one place, up to
 // `probe_untried_places` verified candidates elsewhere get a pose first, and
 // the places are compared when one of them makes a second place; queries with
-// no such candidate (most) skip all of it.
+// neither such a candidate nor a link (most) skip all of it.
 #ifndef VLOC_LOCALIZE_PLACE_VERIFICATION_H_
 #define VLOC_LOCALIZE_PLACE_VERIFICATION_H_
 
@@ -64,33 +63,38 @@ struct PlaceVerificationOptions {
   // The map around each place projected into the query (guided.h).
   NeighbourhoodOptions around;
   int grid_cols = 8, grid_rows = 6;  // cells of the coverage
-  double ambiguous_ratio = 0.8;   // runner-up's score over the winner's above this: ambiguous
-  // The winner's distinct features, at least (else ambiguous): a floor under
-  // the score's ratio. 20 refused true winners with 15 to 19 (look-alike
-  // malls, seeds 1 and 4); of the wrong winners logged in seeds 1 to 5, the
-  // fewest had 26.
-  uint32_t min_distinct = 15;
   // A cell predicted by a place: this many of its map's keypoints project
-  // there. Contradicted: the query has this many features there, none
-  // explained by the place.
+  // there. Refuted: the query has this many features there, none explained
+  // by the place.
   uint32_t predicted_min = 5;
   uint32_t contradict_min = 3;
-  // Another place's agreement above the winner's times this: ambiguous. In
-  // vloc-sim's look-alike malls the rule refused two true winners whose
-  // look-alike agreed at 1.09 (seed 1, query 14) and 1.04 (seed 2, query 20)
-  // times their share; the look-alikes that it must refuse agreed at 1.26 to
-  // 2.3 times the winner's.
-  double agreement_margin = 1.15;
-  // The agreement rule's waiver (above). In vloc-sim's look-alike malls
-  // (seeds 1, 2 and 4), of the true winners it refused, those whose own map
-  // spoke to the whole query had the places agreeing at the larger share
-  // silent on 1% to 24% of it, and were 0.03 to 0.17 more consistent than
-  // each; 0.20 waives those up to 16%. Of the wrong winners it
-  // must still refuse, each had a place agreeing at the larger share that was
-  // at least as consistent (0.01 to 0.18 more), or silent on 48% to 57% of
-  // the query (the sparse map of a true place), or was silent on 28% itself.
-  double waive_consistency = 0.05;
-  double waive_silent_max = 0.20;
+  // A place's evidence: the cells where its map explains a query feature,
+  // less this weight times the cells that refute it. It and the four rules
+  // below were chosen by replaying the places' cells, logged for every query
+  // of vloc-sim's look-alike malls, seeds 1 to 6, with the maps' look-alike
+  // links (README, "Look-alike places"): a refuted cell is about twice as
+  // telling as a confirmed one, since a wrong place's repeated front confirms
+  // many cells.
+  double contradiction_weight = 2.0;
+  // The winner's evidence, at least (a place refuted more than confirmed is
+  // no answer), and its lead over the runner-up's, in cells; else ambiguous.
+  double min_evidence = 0.0;
+  double evidence_margin = 6.0;
+  // Ambiguous too when another place the query could be at has this many
+  // confirmed cells where the winner's map predicts nothing: the winner cannot
+  // answer what that place's map explains.
+  uint32_t unanswered_min = 3;
+  // That rule, and the next, ask only about places the query could be at:
+  // evidence above this (a sparse true map is refuted in a few cells).
+  double plausible_evidence = -3.0;
+  // The winner's evidence less such a place's, counting only the cells the
+  // other map can speak to (the winner's confirmed cells where the other
+  // predicts nothing are left out), at least this; else ambiguous. A denser
+  // map's copy of the repeated front confirms cells the other cannot, and
+  // that says nothing about which place the query is at. 0, the neutral
+  // value: on seed 8 (held out) 2 refused one more wrong place, and cost 12
+  // true answers over seeds 1 to 6.
+  double common_margin = 0.0;
   // A tried pose makes a place only with this share of the best tried pose's
   // inliers, and min_inliers: a stray candidate's weak pose elsewhere is no
   // look-alike, and leaves the answer as it was. Since candidate poses come
@@ -110,21 +114,28 @@ struct PlaceVerificationOptions {
   // mall, seed 2: three wrong places at confidence 0.97 to 0.99, its true
   // place's candidate 10th). 0: such queries skip verification.
   uint32_t probe_untried_places = 2;
+  // Places added by the map's look-alike links (map_reader.h LookAlikesOf):
+  // each place's poses, moved by its images' links to the copies, at most
+  // this many (0: the links are not used).
+  uint32_t max_linked_places = 4;
 };
 
-// A place's explanation of the query (tests and details).
+// A place's explanation of the query (tests and details). The cells are
+// those of the query's grid (grid_cols x grid_rows, at most 64).
 struct PlaceScore {
   Pose pose;
   uint32_t candidate = 0;   // index into the candidates whose pose it is
+  bool linked = false;      // added by a look-alike link of the map
   uint32_t agreeing = 0;    // query features its map explains at the pose
-  uint32_t distinct = 0;    // of those, explained at no other place
-  double coverage = 0;      // share of grid cells holding a distinct one
+  uint32_t agreeing_cells = 0;      // cells holding one (agree_mask's bits)
   uint32_t predicted_cells = 0;     // cells where its map predicts content
-  uint32_t contradicted_cells = 0;  // of those, where the query contradicts it
+  uint32_t contradicted_cells = 0;  // of those, where the query refutes it
   double consistency = 1;   // 1 - contradicted / predicted (1 when none is predicted)
-  double score = 0;         // distinct * coverage * consistency^2
+  double evidence = 0;      // agreeing_cells - contradiction_weight * contradicted_cells
+  uint64_t agree_mask = 0;  // bit c: cell c holds a feature its map explains
+  uint64_t silent_mask = 0; // bit c: its map predicts nothing in cell c, nor explains any
+  uint64_t contradicted_mask = 0;  // bit c: cell c refutes it
   uint32_t projected = 0;   // the map's keypoints with depth that fell in the query there
-  double agreement = 0;     // agreeing / projected
   // Share of the query's features in cells where its map predicts nothing
   // (fewer than predicted_min projected keypoints).
   double silent = 0;
@@ -133,6 +144,7 @@ struct PlaceScore {
 struct PlaceVerification {
   bool ran = false;        // the candidates fell at two or more places
   bool ambiguous = false;  // the runner-up explained nearly as much
+  uint32_t linked = 0;     // places added by the map's look-alike links
   std::vector<PlaceScore> places;  // best first
 };
 

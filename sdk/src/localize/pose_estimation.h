@@ -95,6 +95,10 @@ struct CandidatesPose {
     RefinedPose pose;        // on its group's correspondences
     Solver solver = Solver::kAuto;
     uint32_t members = 1;    // candidates whose correspondences it used (its group)
+    // Moved to a copy of its place by a look-alike link of the map
+    // (place_verification.h): a pose to score there, with no correspondences
+    // of its own there.
+    bool linked = false;
   };
   std::vector<Tried> tried;
   // The poses fell at places that explain the query about equally well
