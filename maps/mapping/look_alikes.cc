@@ -96,8 +96,8 @@ std::vector<LookAlikeLink> FindLookAlikes(const MapData& m, const DescriptorSet&
   std::vector<Eigen::Vector3d> centres(n);
   for (size_t i = 0; i < n; ++i) centres[i] = m.images[i].pose.Centre();
   const double spacing = MedianCameraSpacing(centres);
-  if (m.index.num_trees == 0 || n < 2 || spacing <= 0 || codes.num_points != begin[n] ||
-      codes.dim != m.descriptor_dim) {
+  if (!m.gravity_known || m.index.num_trees == 0 || n < 2 || spacing <= 0 ||
+      codes.num_points != begin[n] || codes.dim != m.descriptor_dim) {
     if (report) *report = rep;
     return links;
   }
@@ -173,7 +173,7 @@ std::vector<LookAlikeLink> FindLookAlikes(const MapData& m, const DescriptorSet&
       if (DistinctFrom(pairs, best) < o.min_inliers || !SpansSurface(m.points, pairs, best, thr)) {
         continue;
       }
-      if (m.gravity_known && (s.R * down).dot(down) < min_cos_tilt) continue;
+      if ((s.R * down).dot(down) < min_cos_tilt) continue;
       LookAlikeLink l;
       l.from = uint32_t(i);
       l.to = j;

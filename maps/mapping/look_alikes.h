@@ -9,10 +9,14 @@
 // the image and the point) are grouped by the image they land in, and a rigid
 // 3D transform is fitted to each group by RANSAC (Umeyama's least squares on
 // three pairs, refit on the inliers). A group with `min_inliers` consistent
-// pairs spread over a surface, and, in a map whose gravity is known, a
-// rotation about the vertical, is a link from the image to the copy's image,
-// with the transform that takes a point to its copy. Each image keeps its
-// best link per copy's place, `max_links` of them.
+// pairs spread over a surface, and a rotation about the vertical, is a link
+// from the image to the copy's image, with the transform that takes a point
+// to its copy. Each image keeps its best link per copy's place, `max_links`
+// of them. Only maps whose gravity is known get links: a copy of a store
+// front stands upright as the original does, and without the vertical a
+// rotation could be anything, an object's own symmetry included (the shared
+// fox dataset, mapped around a statue without gravity, gave 34 such links,
+// and two of its queries were refused for them).
 //
 // The query side (localize/place_verification.h) moves a candidate's pose by
 // its image's links and scores the map around each copy too.
@@ -34,7 +38,7 @@ struct LookAlikeOptions {
   uint32_t min_inliers = 20;   // pairs the transform explains, at least
   double inlier_spacings = 0.25;  // a pair's residual, at most, in camera spacings
   uint32_t ransac_iterations = 200;
-  double max_tilt_deg = 5.0;   // gravity known: the rotation keeps the vertical within this
+  double max_tilt_deg = 5.0;   // the rotation keeps the vertical within this
   uint32_t max_links = 4;      // per image, one per copy's place
   uint64_t seed = 7;
 };
@@ -48,7 +52,7 @@ struct LookAlikeReport {
 // Links of every image of `map` (its index built over `codes`, every image's
 // descriptors in image order; its keypoints' point ids and points set),
 // sorted by image, then copy's image: what MapData::look_alikes holds. None
-// without an index. `threads` as ParallelFor; progress on stderr unless `quiet`.
+// without an index or without the map's gravity. `threads` as ParallelFor; progress on stderr unless `quiet`.
 std::vector<LookAlikeLink> FindLookAlikes(const MapData& map, const DescriptorSet& codes,
                                           const LookAlikeOptions& o,
                                           unsigned threads, bool quiet,

@@ -1,6 +1,9 @@
 // Writes small valid maps as the fuzzer's seed corpus: make_seed_map DIR. The
-// maps with an index also carry a calibrated confidence model.
+// maps with an index also carry a calibrated confidence model and look-alike
+// links.
+#include <cmath>
 #include <cstdio>
+#include <utility>
 #include <string>
 
 #include "mapping/map_writer.h"
@@ -25,6 +28,16 @@ int main(int argc, char** argv) {
         c.log_error.weights.assign(vloc::kPoseFeatures, -0.125);
         c.combination = vloc::Combination::kPose;
         c.threshold = 0.6;
+        // Links both ways between the first and last image, so that the fuzzer
+        // reaches their checks at open and their use by place verification.
+        vloc::LookAlikeLink l;
+        l.from = 0;
+        l.to = images - 1;
+        l.inliers = 20;
+        l.transform.R = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY()).toRotationMatrix();
+        m.look_alikes.push_back(l);
+        std::swap(l.from, l.to);
+        m.look_alikes.push_back(l);
       }
       const std::string path = std::string(argv[1]) + "/seed" + std::to_string(k++) + ".vloc";
       const vloc::Status st = vloc::WriteMap(m, path);

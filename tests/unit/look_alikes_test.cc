@@ -93,6 +93,11 @@ TEST(LookAlikes, TheCopyOfACameraViewIsLinkedWithTheTransformThatMakesIt) {
   for (const LookAlikeLink& l : links) from_a += l.from == kA;
   EXPECT_EQ(from_a, 1u);
 
+  // Without the map's gravity a copy's rotation could be anything: none.
+  MapData no_gravity = data;
+  no_gravity.gravity_known = false;
+  EXPECT_TRUE(FindLookAlikes(no_gravity, codes, LookAlikeOptions(), 1, true).empty());
+
   // Stored, read back the same, and kept by a rewrite.
   data.look_alikes = links;
   const std::vector<uint8_t> bytes = SerializeMap(data);
