@@ -183,9 +183,13 @@ CLI::Option* AddThreads(CLI::App* c, unsigned* threads) {
 }
 
 // The look-alike links found (build and update).
-void PrintLookAlikes(const MapBuildOptions& opt, const MapBuildReport& rep) {
+void PrintLookAlikes(const MapBuildOptions& opt, bool gravity_known, const MapBuildReport& rep) {
   if (!opt.look_alikes) {
     std::printf("  look-alike places    not looked for (--no-look-alikes)\n");
+    return;
+  }
+  if (!gravity_known) {
+    std::printf("  look-alike places    not looked for: they need the map's gravity (--gravity)\n");
     return;
   }
   std::printf("  look-alike places    %u links from %u images to copies elsewhere (%.1f s)\n",
@@ -209,7 +213,8 @@ void AddKeepOptions(CLI::App* c, MapBuildOptions* m) {
       ->capture_default_str();
   c->add_flag_callback(
       "--no-look-alikes", [m] { m->look_alikes = false; },
-      "Do not look for the places where the map repeats itself (chain-store fronts, signs): "
+      "Do not look for the places where the map repeats itself (chain-store fronts, signs; "
+      "only maps built with --gravity have them): "
       "the localiser then compares a copy's place only when retrieval finds it (README, "
       "Look-alike places)");
 }
@@ -551,7 +556,7 @@ int Build(const BuildArgs& args) {
     std::printf("  building directions  %u dominant horizontal (%s)\n", rep.building_directions,
                 rep.building_manhattan ? "Manhattan" : "not Manhattan");
   }
-  PrintLookAlikes(opt, rep);
+  PrintLookAlikes(opt, opt.gravity_known, rep);
   std::printf("  file                 %.1f KB (%.1f KB per image)\n", ws.file_bytes / 1024.0,
               ws.file_bytes / 1024.0 / n);
   std::printf("  per image            descriptors %.1f KB, keypoints %.1f KB (zstd; %.1f KB raw), "
@@ -701,7 +706,7 @@ int UpdateCommand(const UpdateArgs& args) {
               (unsigned long long)rep.points, base_points, (unsigned long long)rep.tracks);
   std::printf("  keypoints with depth %llu of %llu\n", (unsigned long long)rep.keypoints_with_depth,
               (unsigned long long)rep.keypoints);
-  PrintLookAlikes(opt, rep);
+  PrintLookAlikes(opt, base.gravity_known, rep);
   std::printf("  file                 %.1f KB (%.1f KB per image)\n", ws.file_bytes / 1024.0,
               ws.file_bytes / 1024.0 / std::max<double>(1, rep.images));
   std::printf("  time                 %.1f s (features %.1f s, matching %.1f s, triangulation "
