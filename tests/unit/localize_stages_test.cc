@@ -800,8 +800,6 @@ TEST(PlaceVerification, TheProbeFindsTheTruePlaceBelowALookAlike) {
     EXPECT_GT(out.places[1].contradicted_cells, 0u);
     EXPECT_GT(out.places[0].consistency, out.places[1].consistency);
     EXPECT_LE(out.places[0].contradicted_cells, out.places[0].predicted_cells / 10);
-    // Its map predicts content where nearly all the query's features are.
-    EXPECT_LE(out.places[0].silent, 0.2);
     EXPECT_LT(PositionError(poses.best.pose, truth), 0.01);
     EXPECT_LT(RotationErrorDeg(poses.best.pose, truth), 0.1);
   }
@@ -865,6 +863,7 @@ PlaceScore PlaceOfCells(const char* grid, const PlaceVerificationOptions& o) {
   p.agreeing_cells = uint32_t(__builtin_popcountll(p.agree_mask));
   p.contradicted_cells = uint32_t(__builtin_popcountll(p.contradicted_mask));
   p.evidence = p.agreeing_cells - o.contradiction_weight * p.contradicted_cells;
+  p.refit = true;
   return p;
 }
 
@@ -904,6 +903,11 @@ TEST(PlaceVerification, TheQueryMustTellThePlacesApartCellByCell) {
   PlaceScore close = whole_true;
   close.evidence = whole_true.evidence - o.evidence_margin + 1;
   EXPECT_TRUE(PlacesAmbiguous({whole_true, close}, o));
+  // A winner whose refit failed (a copy's moved pose, whose stats are its
+  // source's) is no answer, however refuted the others are.
+  PlaceScore not_refit = whole_true;
+  not_refit.refit = false;
+  EXPECT_TRUE(PlacesAmbiguous({not_refit, refuted}, o));
   // A winner refuted more than confirmed is no answer either.
   EXPECT_TRUE(PlacesAmbiguous({refuted, PlaceOfCells("XXXXXXXX" "XXXXXXXX" "XXXXXXXX", o)}, o));
   // Every other place is asked: a plausible one the winner's map cannot

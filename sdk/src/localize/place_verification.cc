@@ -60,7 +60,10 @@ Status ExplainAt(const MapView& map, const PlaceQuery& q, const PoseProblem& pro
 bool PlacesAmbiguous(const std::vector<PlaceScore>& best_first, const PlaceVerificationOptions& o) {
   if (best_first.size() < 2) return false;
   const PlaceScore& w = best_first[0];
-  if (w.evidence < o.min_evidence || w.evidence - best_first[1].evidence < o.evidence_margin) {
+  // A winner whose refit failed explains nothing at its place (a copy's
+  // moved pose carries its source's stats).
+  if (!w.refit || w.evidence < o.min_evidence ||
+      w.evidence - best_first[1].evidence < o.evidence_margin) {
     return true;
   }
   const auto cells = [](uint64_t m) { return double(__builtin_popcountll(m)); };
@@ -106,17 +109,22 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
   });
   const double sep = o.place_separation * camera_spacing;
   std::vector<std::vector<const CandidatesPose::Tried*>> places;
-  for (const CandidatesPose::Tried* t : order) {
-    bool joined = false;
+  // The place whose first pose is within the separation of `c`, if any.
+  const auto place_at = [&](const Eigen::Vector3d& c) -> std::vector<const CandidatesPose::Tried*>* {
     for (auto& p : places) {
-      if ((p[0]->pose.pose.Centre() - t->pose.pose.Centre()).norm() <= sep) {
-        p.push_back(t);
-        joined = true;
-        break;
-      }
+      if ((p[0]->pose.pose.Centre() - c).norm() <= sep) return &p;
     }
-    if (!joined) places.push_back({t});
-  }
+    return nullptr;
+  };
+  // A pose joins the place it falls at, or makes a new one.
+  const auto add = [&](const CandidatesPose::Tried* t) {
+    if (auto* p = place_at(t->pose.pose.Centre())) {
+      p->push_back(t);
+    } else {
+      places.push_back({t});
+    }
+  };
+  for (const CandidatesPose::Tried* t : order) add(t);
   // The verified candidates not tried yet whose database image is at none of
   // the places found: each gets a pose on its group, and one with the support
   // asked for (`min_share` of the best tried pose's inliers, and min_inliers)
@@ -168,15 +176,7 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
       t.solver = cp.solver;
       t.members = members;
       extra.push_back(t);
-      bool joined = false;
-      for (auto& p : places) {
-        if ((p[0]->pose.pose.Centre() - cp.pose.Centre()).norm() <= sep) {
-          p.push_back(&extra.back());
-          joined = true;
-          break;
-        }
-      }
-      if (!joined) places.push_back({&extra.back()});
+      add(&extra.back());
     }
     return Status::Ok();
   };
@@ -194,26 +194,21 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
   // found at build): each place's poses moved to each copy's place make the
   // places that retrieval may not have surfaced.
   if (map.num_look_alikes() > 0 && o.max_linked_places > 0) {
+    std::vector<const CandidatesPose::Tried*> sources;  // every pose of the places found
+    for (const auto& p : places) sources.insert(sources.end(), p.begin(), p.end());
     std::vector<LookAlikeLink> links;
-    const size_t found = places.size();
-    for (size_t k = 0; k < found && places.size() < found + o.max_linked_places; ++k) {
-      for (size_t m = 0; m < places[k].size() && places.size() < found + o.max_linked_places; ++m) {
-        const CandidatesPose::Tried* t = places[k][m];
-        map.LookAlikesOf(candidates[t->candidate].report.image, &links);
-        for (const LookAlikeLink& l : links) {
-          // x_cam = R X + t for X at this place, and X' = S X at the copy.
-          const Pose moved = t->pose.pose * l.transform.Inverse();
-          bool known = false;
-          for (const auto& p : places) known |= (p[0]->pose.pose.Centre() - moved.Centre()).norm() <= sep;
-          if (known) continue;
-          CandidatesPose::Tried c = *t;
-          c.pose.pose = moved;
-          c.linked = true;
-          extra.push_back(c);
-          places.push_back({&extra.back()});
-          ++out->linked;
-          if (places.size() >= found + o.max_linked_places) break;
-        }
+    for (const CandidatesPose::Tried* t : sources) {
+      map.LookAlikesOf(candidates[t->candidate].report.image, &links);
+      for (const LookAlikeLink& l : links) {
+        if (out->linked >= o.max_linked_places) break;
+        // x_cam = R X + t for X at this place, and X' = S X at the copy.
+        CandidatesPose::Tried c = *t;
+        c.pose.pose = t->pose.pose * l.transform.Inverse();
+        c.linked = true;
+        if (place_at(c.pose.pose.Centre())) continue;
+        extra.push_back(c);
+        places.push_back({&extra.back()});
+        ++out->linked;
       }
     }
   }
@@ -266,12 +261,12 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
   };
   std::vector<uint32_t> query_in_cell(size_t(num_cells), 0);
   for (const Eigen::Vector2d& p : *q.features.work_px) ++query_in_cell[size_t(cell_of(p.x(), p.y()))];
-  const double num_query = double(std::max<size_t>(q.features.work_px->size(), 1));
   for (size_t k = 0; k < places.size(); ++k) {
     PlaceScore s;
     s.pose = refit_ok[k] ? refits[k].pose : places[k][0]->pose.pose;
     s.candidate = places[k][0]->candidate;
     s.linked = places[k][0]->linked;
+    s.refit = refit_ok[k] != 0;
     for (size_t i = 0; i < q.features.work_px->size(); ++i) {
       if (!explains[k][i]) continue;
       ++s.agreeing;
@@ -283,12 +278,10 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
       if (p.x() < 0 || p.y() < 0 || p.x() >= q.features.width || p.y() >= q.features.height) continue;
       ++predicted[size_t(cell_of(p.x(), p.y()))];
     }
-    uint32_t silent = 0;  // query features where the map predicts nothing
     for (int c = 0; c < num_cells; ++c) {
       const uint64_t bit = uint64_t(1) << c;
       const bool agrees = (s.agree_mask & bit) != 0;
       if (predicted[size_t(c)] < o.predicted_min) {
-        silent += query_in_cell[size_t(c)];
         if (!agrees) s.silent_mask |= bit;
         continue;
       }
@@ -300,7 +293,6 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
     s.consistency = 1.0 - double(s.contradicted_cells) / double(std::max<uint32_t>(s.predicted_cells, 1));
     s.evidence = double(s.agreeing_cells) - o.contradiction_weight * double(s.contradicted_cells);
     s.projected = projected[k].projected;
-    s.silent = silent / num_query;
     out->places.push_back(s);
   }
   std::vector<size_t> rank(places.size());
@@ -323,12 +315,6 @@ Status VerifyPlaces(const MapView& map, const PlaceQuery& q, const PoseProblem& 
   // correspondences in rank order.
   const size_t w = rank[0];
   const CandidatesPose::Tried& best = *places[w][0];
-  // A copy's place wins on its map's own matches, or not at all: the moved
-  // pose's stats are its source's.
-  if (!refit_ok[w] && best.linked) {
-    out->ambiguous = true;
-    poses->ambiguous_place = true;
-  }
   if (refit_ok[w]) {
     poses->best.pose = refits[w].pose;
     poses->best.stats = refits[w].stats;

@@ -30,8 +30,8 @@
 // whose map predicts its own. The place with the most evidence wins: its
 // refit pose, and a pool of its matches and its candidates' correspondences,
 // go on to refinement. The answer is NOT_LOCALISED instead when the query
-// cannot tell the places apart (PlacesAmbiguous): the winner's evidence is
-// below `min_evidence`, or the runner-up's within `evidence_margin` of it;
+// cannot tell the places apart (PlacesAmbiguous): the winner was not refit
+// at its place, or its evidence is below `min_evidence`, or the runner-up's within `evidence_margin` of it;
 // or a place the query could be at (evidence above `plausible_evidence`)
 // has `unanswered_min` confirmed cells where the winner's map predicts
 // nothing, or the winner's lead over it on what both maps can speak to (the
@@ -78,6 +78,7 @@ struct PlaceVerificationOptions {
   double contradiction_weight = 2.0;
   // The winner's evidence, at least (a place refuted more than confirmed is
   // no answer), and its lead over the runner-up's, in cells; else ambiguous.
+  // A winner must also have been refit at its place.
   double min_evidence = 0.0;
   double evidence_margin = 6.0;
   // Ambiguous too when another place the query could be at has this many
@@ -92,8 +93,8 @@ struct PlaceVerificationOptions {
   // predicts nothing are left out), at least this; else ambiguous. A denser
   // map's copy of the repeated front confirms cells the other cannot, and
   // that says nothing about which place the query is at. 0, the neutral
-  // value: on seed 8 (held out) 2 refused one more wrong place, and cost 12
-  // true answers over seeds 1 to 6.
+  // value: on seed 8 (held out) 2 refused one more wrong place, and cost 2
+  // true answers over seeds 1 to 6 (both on seed 4).
   double common_margin = 0.0;
   // A tried pose makes a place only with this share of the best tried pose's
   // inliers, and min_inliers: a stray candidate's weak pose elsewhere is no
@@ -126,6 +127,7 @@ struct PlaceScore {
   Pose pose;
   uint32_t candidate = 0;   // index into the candidates whose pose it is
   bool linked = false;      // added by a look-alike link of the map
+  bool refit = false;       // its map's matches refit the pose at the place
   uint32_t agreeing = 0;    // query features its map explains at the pose
   uint32_t agreeing_cells = 0;      // cells holding one (agree_mask's bits)
   uint32_t predicted_cells = 0;     // cells where its map predicts content
@@ -136,9 +138,6 @@ struct PlaceScore {
   uint64_t silent_mask = 0; // bit c: its map predicts nothing in cell c, nor explains any
   uint64_t contradicted_mask = 0;  // bit c: cell c refutes it
   uint32_t projected = 0;   // the map's keypoints with depth that fell in the query there
-  // Share of the query's features in cells where its map predicts nothing
-  // (fewer than predicted_min projected keypoints).
-  double silent = 0;
 };
 
 struct PlaceVerification {
