@@ -96,8 +96,13 @@ std::vector<LookAlikeLink> FindLookAlikes(const MapData& m, const DescriptorSet&
   std::vector<Eigen::Vector3d> centres(n);
   for (size_t i = 0; i < n; ++i) centres[i] = m.images[i].pose.Centre();
   const double spacing = MedianCameraSpacing(centres);
-  if (!m.gravity_known || m.index.num_trees == 0 || n < 2 || spacing <= 0 ||
-      codes.num_points != begin[n] || codes.dim != m.descriptor_dim) {
+  rep.not_searched = !m.gravity_known ? "they need the map's gravity (--gravity)"
+                     : m.index.num_trees == 0 ? "the map has no retrieval index"
+                     : n < 2 || spacing <= 0  ? "the map has fewer than two camera positions"
+                     : codes.num_points != begin[n] || codes.dim != m.descriptor_dim
+                         ? "the descriptors do not match the map's keypoints"
+                         : nullptr;
+  if (rep.not_searched) {
     if (report) *report = rep;
     return links;
   }

@@ -44,6 +44,8 @@ struct LookAlikeOptions {
 };
 
 struct LookAlikeReport {
+  // Why none were looked for (null when the search ran), for the tools to print.
+  const char* not_searched = nullptr;
   uint32_t links = 0;
   uint32_t images_with_links = 0;
   double seconds = 0;

@@ -88,19 +88,16 @@ Status PlotMapTopDown(const MapView& map, const std::vector<PlotQuery>& queries,
   // Look-alike links (an image's view repeated elsewhere): magenta arcs from
   // each image to its copy's image, bowed to one side so that links along a
   // corridor stay visible beside its cameras.
-  std::vector<LookAlikeLink> links;
-  for (uint32_t i = 0; i < map.num_images() && map.num_look_alikes() > 0; ++i) {
-    map.LookAlikesOf(i, &links);
-    for (const LookAlikeLink& l : links) {
-      const Eigen::Vector2d a = to2(centres[l.from]), b = to2(centres[l.to]);
-      const Eigen::Vector2d bow = 0.15 * Eigen::Vector2d(-(b - a).y(), (b - a).x());
-      std::vector<cv::Point> arc;
-      for (int k = 0; k <= 16; ++k) {
-        const double u = k / 16.0;
-        arc.push_back(px((1 - u) * (1 - u) * a + 2 * u * (1 - u) * (0.5 * (a + b) + bow) + u * u * b));
-      }
-      cv::polylines(img, arc, false, cv::Scalar(200, 60, 200), 1, cv::LINE_AA);
+  for (uint32_t k = 0; k < map.num_look_alikes(); ++k) {
+    const LookAlikeLink l = map.look_alike(k);
+    const Eigen::Vector2d a = to2(centres[l.from]), b = to2(centres[l.to]);
+    const Eigen::Vector2d bow = 0.15 * Eigen::Vector2d(-(b - a).y(), (b - a).x());
+    std::vector<cv::Point> arc;
+    for (int i = 0; i <= 16; ++i) {
+      const double u = i / 16.0;
+      arc.push_back(px((1 - u) * (1 - u) * a + 2 * u * (1 - u) * (0.5 * (a + b) + bow) + u * u * b));
     }
+    cv::polylines(img, arc, false, cv::Scalar(200, 60, 200), 1, cv::LINE_AA);
   }
   for (const PlotQuery& q : queries) {
     const cv::Point t = px(to2(q.truth.Centre()));

@@ -183,13 +183,10 @@ CLI::Option* AddThreads(CLI::App* c, unsigned* threads) {
 }
 
 // The look-alike links found (build and update).
-void PrintLookAlikes(const MapBuildOptions& opt, bool gravity_known, const MapBuildReport& rep) {
-  if (!opt.look_alikes) {
-    std::printf("  look-alike places    not looked for (--no-look-alikes)\n");
-    return;
-  }
-  if (!gravity_known) {
-    std::printf("  look-alike places    not looked for: they need the map's gravity (--gravity)\n");
+void PrintLookAlikes(const MapBuildOptions& opt, const MapBuildReport& rep) {
+  if (!opt.look_alikes || rep.look_alikes.not_searched) {
+    std::printf("  look-alike places    not looked for: %s\n",
+                opt.look_alikes ? rep.look_alikes.not_searched : "--no-look-alikes");
     return;
   }
   std::printf("  look-alike places    %u links from %u images to copies elsewhere (%.1f s)\n",
@@ -556,7 +553,7 @@ int Build(const BuildArgs& args) {
     std::printf("  building directions  %u dominant horizontal (%s)\n", rep.building_directions,
                 rep.building_manhattan ? "Manhattan" : "not Manhattan");
   }
-  PrintLookAlikes(opt, opt.gravity_known, rep);
+  PrintLookAlikes(opt, rep);
   std::printf("  file                 %.1f KB (%.1f KB per image)\n", ws.file_bytes / 1024.0,
               ws.file_bytes / 1024.0 / n);
   std::printf("  per image            descriptors %.1f KB, keypoints %.1f KB (zstd; %.1f KB raw), "
@@ -706,7 +703,7 @@ int UpdateCommand(const UpdateArgs& args) {
               (unsigned long long)rep.points, base_points, (unsigned long long)rep.tracks);
   std::printf("  keypoints with depth %llu of %llu\n", (unsigned long long)rep.keypoints_with_depth,
               (unsigned long long)rep.keypoints);
-  PrintLookAlikes(opt, base.gravity_known, rep);
+  PrintLookAlikes(opt, rep);
   std::printf("  file                 %.1f KB (%.1f KB per image)\n", ws.file_bytes / 1024.0,
               ws.file_bytes / 1024.0 / std::max<double>(1, rep.images));
   std::printf("  time                 %.1f s (features %.1f s, matching %.1f s, triangulation "

@@ -507,28 +507,26 @@ uint32_t MapView::num_look_alikes() const {
   return root_->look_alikes() ? root_->look_alikes()->size() : 0;
 }
 
+LookAlikeLink MapView::look_alike(uint32_t k) const {
+  const fb::LookAlike* l = root_->look_alikes()->Get(k);
+  LookAlikeLink link;
+  link.from = l->from();
+  link.to = l->to();
+  link.inliers = l->inliers();
+  link.transform = Pose::FromQuaternion(l->qw(), l->qx(), l->qy(), l->qz(),
+                                        Eigen::Vector3d(l->tx(), l->ty(), l->tz()));
+  return link;
+}
+
 void MapView::LookAlikesOf(uint32_t from, std::vector<LookAlikeLink>* out) const {
   out->clear();
   const auto* links = root_->look_alikes();
   if (!links) return;
-  flatbuffers::uoffset_t lo = 0, hi = links->size();  // first link with from >= `from`
-  while (lo < hi) {
-    const flatbuffers::uoffset_t mid = lo + (hi - lo) / 2;
-    if (links->Get(mid)->from() < from) {
-      lo = mid + 1;
-    } else {
-      hi = mid;
-    }
-  }
-  for (flatbuffers::uoffset_t i = lo; i < links->size() && links->Get(i)->from() == from; ++i) {
-    const fb::LookAlike* l = links->Get(i);
-    LookAlikeLink k;
-    k.from = l->from();
-    k.to = l->to();
-    k.inliers = l->inliers();
-    k.transform = Pose::FromQuaternion(l->qw(), l->qx(), l->qy(), l->qz(),
-                                       Eigen::Vector3d(l->tx(), l->ty(), l->tz()));
-    out->push_back(k);
+  // Sorted by `from` (checked at open): the first link from `from`.
+  const auto first = std::lower_bound(links->begin(), links->end(), from,
+                                      [](const fb::LookAlike* l, uint32_t f) { return l->from() < f; });
+  for (uint32_t k = uint32_t(first - links->begin()); k < links->size() && links->Get(k)->from() == from; ++k) {
+    out->push_back(look_alike(k));
   }
 }
 
@@ -623,11 +621,7 @@ Status LoadMapData(const MapView& v, MapData* out) {
   }
   v.building_directions(&m.building_directions, &m.building_weights, &m.building_manhattan);
   m.confidence = v.confidence_model();
-  std::vector<LookAlikeLink> links;
-  for (uint32_t i = 0; i < v.num_images() && v.num_look_alikes() > 0; ++i) {
-    v.LookAlikesOf(i, &links);
-    m.look_alikes.insert(m.look_alikes.end(), links.begin(), links.end());
-  }
+  for (uint32_t k = 0; k < v.num_look_alikes(); ++k) m.look_alikes.push_back(v.look_alike(k));
   *out = std::move(m);
   return Status::Ok();
 }

@@ -101,6 +101,7 @@ class MapView {
   // Open), appended to `out` (cleared first). None on a map built without.
   void LookAlikesOf(uint32_t from, std::vector<LookAlikeLink>* out) const;
   uint32_t num_look_alikes() const;
+  LookAlikeLink look_alike(uint32_t k) const;  // k < num_look_alikes(), in file order
 
   bool gravity_known() const;
   // The SIFT that built the map (SiftImpl in features/sift.h), checked at open.
