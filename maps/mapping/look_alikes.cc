@@ -153,6 +153,8 @@ std::vector<LookAlikeLink> FindLookAlikes(const MapData& m, const DescriptorSet&
     std::vector<LookAlikeLink>& out = per_image[i];
     size_t fitted = 0;
     for (const auto& [size, j] : order) {
+      // At most three fits per link kept: the largest groups are the likely
+      // copies, and each fit is a RANSAC over its pairs.
       if (out.size() >= o.max_links || fitted >= 3 * size_t(o.max_links)) break;
       // One link per copy's place: the first group there had the most pairs.
       bool place_known = false;
